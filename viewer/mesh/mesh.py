@@ -1,0 +1,71 @@
+"""The control mesh as flat arrays: what the OBJ reader produces and everything downstream consumes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+INFINITE_SHARPNESS = np.float32(10.0)
+
+
+@dataclass
+class Mesh:
+    """A polygon mesh with creases.
+
+    positions       (n, 3) float64
+    face_offsets    (F + 1,) int64; face f has vertices face_indices[face_offsets[f]:face_offsets[f+1]]
+    face_indices    (sum of face sizes,) int64, 0-based
+    crease_edges    (m, 2) int64, each row (i, j) with i < j, unique, an edge of the mesh
+    crease_values   (m,) float32 sharpness (>= 10 means infinitely sharp)
+    corner_vertices (c,) int64, unique
+    corner_values   (c,) float32
+    holes           (h,) int64 face indices, sorted unique
+    interpolate_boundary  None (not given) | "none" | "edge-and-corner" | "edge-only"
+    crease_method         None | "uniform" | "chaikin"   (the OBJ tag calls uniform "normal")
+    smooth_triangles      None | "catmark" | "smooth"
+    """
+
+    positions: np.ndarray
+    face_offsets: np.ndarray
+    face_indices: np.ndarray
+    crease_edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
+    crease_values: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+    corner_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    corner_values: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+    holes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    interpolate_boundary: str | None = None
+    crease_method: str | None = None
+    smooth_triangles: str | None = None
+    source: str = "<memory>"
+
+    @property
+    def num_vertices(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def num_faces(self) -> int:
+        return int(self.face_offsets.shape[0] - 1)
+
+    @property
+    def face_sizes(self) -> np.ndarray:
+        return np.diff(self.face_offsets)
+
+    @staticmethod
+    def from_faces(positions, faces, creases=None, corners=None, holes=None, **options) -> "Mesh":
+        """Convenience constructor: faces as a list of vertex lists, creases as {(i, j): s}, corners as {v: s}."""
+        positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+        sizes = np.array([len(f) for f in faces], dtype=np.int64)
+        offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        indices = np.array([i for f in faces for i in f], dtype=np.int64)
+        creases = creases or {}
+        ce = np.array([sorted(k) for k in creases.keys()], dtype=np.int64).reshape(-1, 2)
+        cv = np.array(list(creases.values()), dtype=np.float32)
+        if len(ce):
+            order = np.lexsort((ce[:, 1], ce[:, 0]))
+            ce, cv = ce[order], cv[order]
+        corners = corners or {}
+        vv = np.array(sorted(corners.keys()), dtype=np.int64)
+        vs = np.array([corners[k] for k in sorted(corners.keys())], dtype=np.float32)
+        h = np.array(sorted(set(holes or [])), dtype=np.int64)
+        return Mesh(positions, offsets, indices, ce, cv, vv, vs, h, **options)

@@ -1,0 +1,131 @@
+"""Limit stencils at the final level: limit positions, two limit tangents per normal slot, and the
+face-corner sums used where a tangent plane does not exist.
+
+Per vertex the limit rule is taken from the level's (decayed) sharpness, any remaining sharpness
+counting as infinitely sharp (as OpenSubdiv does):
+
+    smooth / dart (valence n != 2)   position (n^2 v + 4 sum e_i + sum f_i) / (n (n+5)),
+                                      tangents: the subdominant eigenvectors (cos-weighted rings)
+    crease                            position 2/3 v + 1/6 (a + b); per sector: along the crease
+                                      (a - b)/2, across the sector's faces (Biermann et al. 2000)
+    corner, smooth valence 2          position v; normal = normalized sum over the sector's faces of
+                                      the face-corner normals (e_i - v) x (e_{i+1} - v)
+
+Every face must be a quad (any level >= 1).  f_i is the vertex of face i opposite the centre.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import rules
+from .refine import limit_rules
+from .sectors import Sectors, compute_sectors, fan_positions
+from .tables import Table, from_triplets
+from .topology import Level
+
+
+@dataclass(frozen=True)
+class LimitTables:
+    position: Table            # V rows <- V
+    tangent1: Table            # slots <- V
+    tangent2: Table            # slots <- V
+    corner_normal: Table       # slots <- corners (sum of corner crosses)
+    regular_from_sectors: Table  # slots <- slots
+    rules: np.ndarray          # (V,) int8
+    sectors: Sectors
+
+
+def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
+    if (lvl.face_sizes != 4).any():
+        raise ValueError("limit stencils need an all-quad level (level >= 1)")
+    sec = compute_sectors(lvl) if sec is None else sec
+    V = lvl.num_vertices
+    rule = limit_rules(lvl)
+    fv = lvl.face_indices
+    ring = sec.ring_corners
+    nxt, prv = lvl.corner_next, lvl.corner_prev
+    edges = lvl.edges
+    nfaces = np.diff(sec.ring_offsets)
+    S = sec.sector_vertex.shape[0]
+    svert = sec.sector_vertex
+    srule = rule[svert]
+    sslot = sec.sector_slot
+    k = sec.sector_faces
+
+    def edge_nbr(which, i):
+        """Other endpoint of edge i (0..k) of sectors `which`."""
+        kk = k[which]
+        last = fan_positions(sec, which, np.minimum(i, kk - 1))
+        c = ring[last]
+        e = np.where(i < kk, lvl.corner_edge[c], lvl.corner_edge[prv[c]])
+        return edges[e].sum(axis=1) - svert[which]
+
+    def face_opp(which, i):
+        return fv[nxt[nxt[ring[fan_positions(sec, which, i)]]]]
+
+    pr, pc, pw = [np.arange(V)], [np.arange(V)], [np.zeros(V)]   # position rows
+    t1r, t1c, t1w, t2r, t2c, t2w = [], [], [], [], [], []
+    smooth_v = ((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces > 2)
+    corner_like_v = (rule == rules.CORNER) | (((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces <= 2))
+    pw[0] = np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)
+
+    # smooth / dart sectors (one per vertex, cyclic)
+    smooth_s = smooth_v[svert]
+    for n in np.unique(k[smooth_s]):
+        which = np.nonzero(smooth_s & (k == n))[0]
+        v = svert[which]
+        sw, ew, fw = rules.smooth_limit_weights(n)
+        pw[0][v] = sw
+        tew, tfw = rules.smooth_tangent_weights(n)
+        tew2, tfw2 = np.roll(tew, 1), np.roll(tfw, 1)
+        for i in range(n):
+            e = edge_nbr(which, i)
+            f = face_opp(which, i)
+            pr += [v, v]; pc += [e, f]; pw += [np.full(v.size, ew), np.full(v.size, fw)]
+            slot = sslot[which]
+            t1r += [slot, slot]; t1c += [e, f]; t1w += [np.full(v.size, tew[i]), np.full(v.size, tfw[i])]
+            t2r += [slot, slot]; t2c += [e, f]; t2w += [np.full(v.size, tew2[i]), np.full(v.size, tfw2[i])]
+
+    # crease vertices: position from the two sharp neighbours, tangents per sector
+    crease_v = rule == rules.CREASE
+    ends_v = edges.ravel()
+    ends_e = np.repeat(np.arange(lvl.num_edges), 2)
+    sharp_end = (lvl.edge_sharpness[ends_e] > 0) & crease_v[ends_v]
+    pw[0] = np.where(crease_v, 2.0 / 3.0, pw[0])
+    pr.append(ends_v[sharp_end]); pc.append(edges[ends_e[sharp_end]].sum(axis=1) - ends_v[sharp_end])
+    pw.append(np.full(int(sharp_end.sum()), 1.0 / 6.0))
+    crease_s = crease_v[svert]
+    for n in np.unique(k[crease_s]):
+        which = np.nonzero(crease_s & (k == n))[0]
+        v = svert[which]
+        slot = sslot[which]
+        a = edge_nbr(which, 0)
+        b = edge_nbr(which, n)
+        t1r += [slot, slot]; t1c += [a, b]; t1w += [np.full(v.size, 0.5), np.full(v.size, -0.5)]
+        vw, ew, fw = rules.crease_cross_tangent_weights(n)
+        t2r.append(slot); t2c.append(v); t2w.append(np.full(v.size, vw))
+        for i in range(n + 1):
+            t2r.append(slot); t2c.append(edge_nbr(which, i)); t2w.append(np.full(v.size, ew[i]))
+        for i in range(n):
+            t2r.append(slot); t2c.append(face_opp(which, i)); t2w.append(np.full(v.size, fw[i]))
+
+    num_slots = sec.num_slots
+    position = from_triplets(np.concatenate(pr), np.concatenate(pc), np.concatenate(pw), V, V)
+    cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt)
+    tangent1 = from_triplets(cat(t1r, np.int64), cat(t1c, np.int64), cat(t1w, float), num_slots, V)
+    tangent2 = from_triplets(cat(t2r, np.int64), cat(t2c, np.int64), cat(t2w, float), num_slots, V)
+
+    # corner-normal sums: every face corner of a corner-like sector
+    corner_pos = corner_like_v[svert[sec.ring_sector]]
+    cn = from_triplets(sslot[sec.ring_sector[corner_pos]], ring[corner_pos],
+                       np.ones(int(corner_pos.sum())), num_slots, lvl.num_corners)
+
+    # regular slot of a sharp vertex: sum of its sector normals; every other slot: itself
+    sharp_sec = sec.sharp[svert]
+    rows = np.concatenate([np.nonzero(~sec.sharp)[0], sslot[sharp_sec], svert[sharp_sec]])
+    cols = np.concatenate([np.nonzero(~sec.sharp)[0], sslot[sharp_sec], sslot[sharp_sec]])
+    reg = from_triplets(rows, cols, np.ones(rows.shape[0]), num_slots, num_slots)
+    return LimitTables(position, tangent1, tangent2, cn, reg, rule, sec)

@@ -1,0 +1,237 @@
+"""One Catmull-Clark step with (semi-)sharp creases: child topology in closed form plus the vertex table.
+
+Child vertices are numbered  [vertex points (V)] [face points (F)] [edge points (E)].
+Child edges:  2e, 2e+1 are the halves of parent edge e (the half at edges[e, 0], then the one at
+edges[e, 1]);  2E + c joins the edge point of corner_edge[c] to the face point of corner c's face.
+Child faces:  one quad per parent corner c (in corner order), (v', m_out, f', m_in).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SemisharpError
+from ..mesh.mesh import Mesh
+from . import rules
+from .rules import F32, INFINITE
+from .tables import Table, from_triplets
+from .topology import Level, build_level0
+
+
+@dataclass(frozen=True)
+class RefineOptions:
+    crease_method: str = "uniform"       # uniform | chaikin
+    boundary: str = "edge-and-corner"    # edge-only | edge-and-corner | none
+    smooth_triangles: str = "catmark"    # catmark | smooth
+
+
+def control_level(mesh: Mesh, opts: RefineOptions) -> Level:
+    """Level 0 from a control mesh: topology, crease and corner sharpness, boundary handling, holes."""
+    lvl = build_level0(mesh.num_vertices, mesh.face_offsets, mesh.face_indices, mesh.source)
+    es = np.zeros(lvl.num_edges, F32)
+    if len(mesh.crease_edges):
+        nv = np.int64(mesh.num_vertices)
+        ekey = lvl.edges[:, 0] * nv + lvl.edges[:, 1]
+        ce = np.sort(mesh.crease_edges, axis=1)
+        ckey = ce[:, 0] * nv + ce[:, 1]
+        pos = np.searchsorted(ekey, ckey)
+        pos = np.minimum(pos, len(ekey) - 1)
+        ok = ekey[pos] == ckey
+        if not ok.all():
+            i = int(np.nonzero(~ok)[0][0])
+            raise SemisharpError(f"crease ({int(ce[i, 0])}, {int(ce[i, 1])}) is not an edge of the mesh", mesh.source)
+        np.maximum.at(es, pos, np.asarray(mesh.crease_values, F32))
+    es = np.minimum(es, INFINITE)
+    tagged = es.copy()
+    es[lvl.edge_is_boundary] = INFINITE
+    vs = np.zeros(lvl.num_vertices, F32)
+    if len(mesh.corner_vertices):
+        np.maximum.at(vs, np.asarray(mesh.corner_vertices), np.asarray(mesh.corner_values, F32))
+    vs = np.minimum(vs, INFINITE)
+    holes = np.zeros(lvl.num_faces, bool)
+    if len(mesh.holes):
+        holes[np.asarray(mesh.holes)] = True
+    if opts.boundary == "none":
+        # faces at a boundary vertex with a boundary edge that was not tagged infinitely sharp become holes
+        soft = lvl.edge_is_boundary & (tagged < INFINITE)
+        vmark = np.zeros(lvl.num_vertices, bool)
+        vmark[lvl.edges[soft].ravel()] = True
+        holes |= np.bincount(lvl.corner_face, weights=vmark[lvl.face_indices], minlength=lvl.num_faces) > 0
+    if opts.boundary == "edge-and-corner":
+        corner = (lvl.vertex_face_count == 1) & (lvl.vertex_edge_count == 2)
+        vs[corner] = INFINITE
+    lvl.edge_sharpness = es
+    lvl.vertex_sharpness = vs
+    lvl.face_holes = holes
+    _ = lvl.ring  # refuses vertices whose faces form several fans
+    return lvl
+
+
+def _edge_ends(lvl: Level):
+    """Every (edge, end) pair: vertex, edge id, end index (0/1); 2E entries, edge-major."""
+    ne = lvl.num_edges
+    e = np.repeat(np.arange(ne), 2)
+    end = np.tile(np.array([0, 1]), ne)
+    return lvl.edges.ravel(), e, end
+
+
+def child_sharpness(lvl: Level, method: str):
+    """(2E,) float32 sharpness of the child half-edges (half 2e+k at vertex edges[e, k]) and (V,) child vertex sharpness."""
+    s = lvl.edge_sharpness
+    v_of_end, e_of_end, _ = _edge_ends(lvl)
+    s_end = s[e_of_end]
+    if method == "chaikin":
+        semi = rules.is_semisharp(s_end)
+        ssum = np.zeros(lvl.num_vertices, F32)
+        np.add.at(ssum, v_of_end, np.where(semi, s_end, F32(0)).astype(F32))
+        scnt = np.bincount(v_of_end, weights=semi, minlength=lvl.num_vertices).astype(np.int64)
+        other_sum = (ssum[v_of_end] - np.where(semi, s_end, F32(0))).astype(F32)
+        other_cnt = scnt[v_of_end] - semi
+        half = rules.chaikin_decay(s_end, other_sum, other_cnt)
+    else:
+        half = rules.decay(s_end)
+    return half.astype(F32), rules.decay(lvl.vertex_sharpness)
+
+
+def subdivide(lvl: Level, opts: RefineOptions) -> tuple[Level, Table]:
+    """One refinement step: the child level and the table (child vertices <- parent vertices)."""
+    V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
+    fv, fo = lvl.face_indices, lvl.face_offsets
+    sizes = lvl.face_sizes
+    cface = lvl.corner_face
+    s = lvl.edge_sharpness
+    half_s, child_vs = child_sharpness(lvl, opts.crease_method)
+    v_of_end, e_of_end, end_of_end = _edge_ends(lvl)
+    other_of_end = lvl.edges[e_of_end, 1 - end_of_end]
+
+    rows, cols, wts = [], [], []
+
+    # --- face points: centroids -------------------------------------------------------------
+    rows.append(V + cface)
+    cols.append(fv)
+    wts.append(1.0 / sizes[cface])
+
+    # --- edge points -------------------------------------------------------------------------
+    ec = lvl.edge_corners
+    boundary = lvl.edge_is_boundary
+    f0 = cface[ec[:, 0]]
+    f1 = np.where(boundary, -1, cface[np.maximum(ec[:, 1], 0)])
+    tri0 = sizes[f0] == 3
+    tri1 = np.where(boundary, False, sizes[np.maximum(f1, 0)] == 3)
+    vw_s, fw_s = rules.smooth_edge_weights(tri0, tri1, opts.smooth_triangles == "smooth")
+    parent_sharp = s > 0
+    child_crease = (half_s[0::2] > 0) & (half_s[1::2] > 0)
+    # crease: midpoint; smooth: smooth mask; otherwise blend with the parent sharpness s
+    blend = np.where(parent_sharp & ~child_crease, s.astype(np.float64), 0.0)
+    crease = parent_sharp & child_crease
+    vw = np.where(crease, 0.5, np.where(parent_sharp, blend * 0.5 + (1 - blend) * vw_s, vw_s))
+    fw = np.where(crease | boundary, 0.0, np.where(parent_sharp, (1 - blend) * fw_s, fw_s))
+    erow = V + F + np.arange(E)
+    rows += [erow, erow]
+    cols += [lvl.edges[:, 0], lvl.edges[:, 1]]
+    wts += [vw, vw]
+    # face-point contributions, expanded to face vertices: for every corner c starting edge e, face(c)'s vertices
+    ce_edge = lvl.corner_edge
+    reps = sizes[cface]
+    rr = np.repeat(ce_edge, reps)
+    f_of = np.repeat(cface, reps)
+    within = np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps)
+    rows.append(V + F + rr)
+    cols.append(fv[fo[f_of] + within])
+    wts.append(np.repeat(fw[ce_edge] / sizes[cface], reps))
+
+    # --- vertex points -----------------------------------------------------------------------
+    sharp_end = s[e_of_end] > 0
+    child_sharp_end = half_s > 0  # edge-end order == half order
+    n_sharp = np.bincount(v_of_end, weights=sharp_end, minlength=V).astype(np.int64)
+    n_child_sharp = np.bincount(v_of_end, weights=child_sharp_end, minlength=V).astype(np.int64)
+    p_rule = rules.vertex_rule(lvl.vertex_sharpness, n_sharp)
+    c_rule = rules.vertex_rule(child_vs, n_child_sharp)
+    # transitions: features sharp before this step and smooth after it
+    trans_end = sharp_end & ~child_sharp_end
+    tsum = np.zeros(V, F32)
+    np.add.at(tsum, v_of_end, np.where(trans_end, s[e_of_end], F32(0)).astype(F32))
+    tcnt = np.bincount(v_of_end, weights=trans_end, minlength=V).astype(np.int64)
+    vtrans = (lvl.vertex_sharpness > 0) & (child_vs <= 0)
+    tsum = np.where(vtrans, (tsum + lvl.vertex_sharpness).astype(F32), tsum)
+    tcnt = tcnt + vtrans
+    w_frac = rules.fractional_weight(tsum, tcnt)
+
+    smoothish = lambda r: (r == rules.SMOOTH) | (r == rules.DART)
+    p_smooth = smoothish(p_rule)
+    same = (p_rule == c_rule) | p_smooth
+    w_parent = np.where(same, 1.0, w_frac)
+    w_child = 1.0 - w_parent
+    ws = np.where(p_smooth, 1.0, 0.0) + np.where(~same & smoothish(c_rule), w_child, 0.0)
+    wc = np.where(~p_smooth & (p_rule == rules.CREASE), w_parent, 0.0) + \
+        np.where(~same & (c_rule == rules.CREASE), w_child, 0.0)
+    wk = np.where(~p_smooth & (p_rule == rules.CORNER), w_parent, 0.0)
+    # the crease edges: the parent's sharp edges if the parent is a crease, else the child's
+    crease_end = np.where((p_rule == rules.CREASE)[v_of_end], sharp_end, child_sharp_end)
+
+    valence = lvl.vertex_edge_count
+    a_self, a_edge, a_face = rules.smooth_vertex_weights(valence)
+    rows.append(np.arange(V))
+    cols.append(np.arange(V))
+    wts.append(ws * a_self + wc * 0.75 + wk)
+    rows.append(v_of_end)
+    cols.append(other_of_end)
+    wts.append(ws[v_of_end] * a_edge[v_of_end] + np.where(crease_end, wc[v_of_end] * 0.125, 0.0))
+    # face points around v: for every corner c at v, face(c)'s vertices with a_face / size
+    vc = fv
+    rows.append(np.repeat(vc, reps))
+    cols.append(fv[fo[f_of] + within])
+    wts.append(np.repeat(ws[vc] * a_face[vc] / sizes[cface], reps))
+
+    table = from_triplets(np.concatenate(rows), np.concatenate(cols), np.concatenate(wts), V + F + E, V)
+
+    # --- child topology ----------------------------------------------------------------------
+    prev = lvl.corner_prev
+    e_out = ce_edge
+    e_in = ce_edge[prev]
+    m_out = V + F + e_out
+    m_in = V + F + e_in
+    child_fv = np.stack([fv, m_out, V + cface, m_in], axis=1).ravel()
+    child_fo = np.arange(C + 1, dtype=np.int64) * 4
+    # child edges
+    e_ids = np.arange(E)
+    half_edges = np.empty((2 * E, 2), np.int64)
+    half_edges[0::2, 0] = lvl.edges[:, 0]
+    half_edges[0::2, 1] = V + F + e_ids
+    half_edges[1::2, 0] = V + F + e_ids
+    half_edges[1::2, 1] = lvl.edges[:, 1]
+    inner_edges = np.stack([V + F + e_out, V + cface], axis=1)
+    child_edges = np.concatenate([half_edges, inner_edges])
+    # which half of e lies at vertex fv[c]: end index of fv[c] in edges[e]
+    half_out = 2 * e_out + (lvl.edges[e_out, 1] == fv)
+    half_in = 2 * e_in + (lvl.edges[e_in, 1] == fv)
+    inner_out = 2 * E + np.arange(C)          # m_out -> f'
+    inner_in = 2 * E + prev                   # f' -> m_in  (the inner edge of the previous corner)
+    child_ce = np.stack([half_out, inner_out, inner_in, half_in], axis=1).ravel()
+    # corners starting each child edge: half_out is started by child corner 4c (v'->m_out);
+    # half_in is started by corner 4c+3 (m_in -> v'); inner_out by 4c+1 (m_out -> f'); inner_in by 4c+2
+    ne2 = 2 * E + C
+    starts = np.concatenate([half_out, inner_out, inner_in, half_in])
+    corners = np.concatenate([4 * np.arange(C), 4 * np.arange(C) + 1, 4 * np.arange(C) + 2, 4 * np.arange(C) + 3])
+    order = np.argsort(starts, kind="stable")
+    starts, corners = starts[order], corners[order]
+    first = np.concatenate([[True], starts[1:] != starts[:-1]])
+    child_ec = np.full((ne2, 2), -1, np.int64)
+    child_ec[starts[first], 0] = corners[first]
+    child_ec[starts[~first], 1] = corners[~first]
+    child_es = np.concatenate([half_s, np.zeros(C, F32)]).astype(F32)
+    child = Level(V + F + E, child_fo, child_fv, child_edges, child_ce, child_ec, child_es,
+                  np.concatenate([child_vs, np.zeros(F + E, F32)]).astype(F32),
+                  lvl.face_holes[cface].copy())
+    return child, table
+
+
+def limit_rules(lvl: Level) -> np.ndarray:
+    """(V,) limit rule per vertex at this level: any remaining sharpness counts as infinitely sharp."""
+    v_of_end, e_of_end, _ = _edge_ends(lvl)
+    n_sharp = np.bincount(v_of_end, weights=lvl.edge_sharpness[e_of_end] > 0, minlength=lvl.num_vertices)
+    rule = rules.vertex_rule(lvl.vertex_sharpness, n_sharp.astype(np.int64))
+    rule = np.where(lvl.vertex_face_count == 0, np.int8(rules.CORNER), rule)
+    return rule.astype(np.int8)

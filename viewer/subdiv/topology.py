@@ -1,0 +1,185 @@
+"""Topology of one subdivision level as flat int arrays (face CSR, edges, corners, twins).
+
+Corner c is the c-th entry of the face CSR: vertex ``face_indices[c]`` of face ``corner_face[c]``.
+``corner_edge[c]`` is the edge from that vertex to the next one of the face.  Every interior edge has
+two corners that start it (one per face, in opposite directions); a boundary edge has one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SemisharpError
+
+
+@dataclass
+class Level:
+    num_vertices: int
+    face_offsets: np.ndarray      # (F+1,)
+    face_indices: np.ndarray      # (C,) vertex of each corner
+    edges: np.ndarray             # (E, 2) endpoints
+    corner_edge: np.ndarray       # (C,) edge from corner vertex to the next corner's vertex
+    edge_corners: np.ndarray      # (E, 2) corners starting the edge; -1 where none (boundary)
+    edge_sharpness: np.ndarray    # (E,) float32
+    vertex_sharpness: np.ndarray  # (V,) float32
+    face_holes: np.ndarray        # (F,) bool
+
+    # ---- derived arrays, computed on demand and cached -------------------------------------
+    def __post_init__(self):
+        self._cache = {}
+
+    def _c(self, key, fn):
+        if key not in self._cache:
+            self._cache[key] = fn()
+        return self._cache[key]
+
+    @property
+    def num_faces(self) -> int:
+        return int(self.face_offsets.shape[0] - 1)
+
+    @property
+    def num_edges(self) -> int:
+        return int(self.edges.shape[0])
+
+    @property
+    def num_corners(self) -> int:
+        return int(self.face_indices.shape[0])
+
+    @property
+    def face_sizes(self) -> np.ndarray:
+        return self._c("face_sizes", lambda: np.diff(self.face_offsets))
+
+    @property
+    def corner_face(self) -> np.ndarray:
+        return self._c("corner_face", lambda: np.repeat(np.arange(self.num_faces), self.face_sizes))
+
+    @property
+    def corner_next(self) -> np.ndarray:
+        def f():
+            ar = np.arange(self.num_corners)
+            ends = np.repeat(self.face_offsets[1:], self.face_sizes)
+            starts = np.repeat(self.face_offsets[:-1], self.face_sizes)
+            return np.where(ar + 1 == ends, starts, ar + 1)
+        return self._c("corner_next", f)
+
+    @property
+    def corner_prev(self) -> np.ndarray:
+        def f():
+            ar = np.arange(self.num_corners)
+            ends = np.repeat(self.face_offsets[1:], self.face_sizes)
+            starts = np.repeat(self.face_offsets[:-1], self.face_sizes)
+            return np.where(ar == starts, ends - 1, ar - 1)
+        return self._c("corner_prev", f)
+
+    @property
+    def edge_is_boundary(self) -> np.ndarray:
+        return self._c("edge_is_boundary", lambda: self.edge_corners[:, 1] < 0)
+
+    @property
+    def vertex_face_count(self) -> np.ndarray:
+        return self._c("vfc", lambda: np.bincount(self.face_indices, minlength=self.num_vertices))
+
+    @property
+    def vertex_edge_count(self) -> np.ndarray:
+        return self._c("vec", lambda: np.bincount(self.edges.ravel(), minlength=self.num_vertices))
+
+    @property
+    def vertex_boundary(self) -> np.ndarray:
+        def f():
+            b = np.zeros(self.num_vertices, bool)
+            b[self.edges[self.edge_is_boundary].ravel()] = True
+            return b
+        return self._c("vb", f)
+
+    @property
+    def corner_twin(self) -> np.ndarray:
+        """(C,) the corner of the other face that starts the same edge (in the other direction), -1 on a boundary."""
+        def f():
+            ec = self.edge_corners
+            e = self.corner_edge
+            return np.where(ec[e, 0] == np.arange(self.num_corners), ec[e, 1], ec[e, 0])
+        return self._c("twin", f)
+
+    @property
+    def ring(self):
+        """Counter-clockwise corner rings around every vertex: (ring_offsets (V+1,), ring_corners (C,)).
+
+        Around vertex v the corners c_0, c_1, ... are ordered so that face(c_i) lies between edge
+        corner_edge[c_i] (edge i) and edge corner_edge[prev(c_i)] (edge i+1), and c_{i+1} is the corner
+        of the face across edge i+1.  A boundary vertex's ring starts at the corner whose edge 0 is a
+        boundary edge and ends at the corner whose edge i+1 is one.
+        """
+        return self._c("ring", self._build_ring)
+
+    def _build_ring(self):
+        nv, nc = self.num_vertices, self.num_corners
+        fv = self.face_indices
+        # next corner counter-clockwise: across the incoming edge of c (the outgoing edge of prev(c))
+        inc = self.corner_prev
+        # prev(c) runs prev -> v; the face across traverses v -> prev, starting at its corner at v
+        nxt = self.corner_twin[inc]
+        # start corner per vertex: boundary -> corner whose outgoing edge is a boundary edge
+        counts = np.bincount(fv, minlength=nv)
+        offsets = np.concatenate([[0], np.cumsum(counts)])
+        is_start_b = self.edge_is_boundary[self.corner_edge]
+        order = np.lexsort((~is_start_b, fv))       # per vertex: boundary-start corners first
+        start = np.full(nv, -1, np.int64)
+        has = counts > 0
+        start[has] = order[offsets[:-1][has]]
+        ring = np.full(nc, -1, np.int64)
+        placed = np.zeros(nc, bool)
+        verts = np.nonzero(has)[0]
+        cur = start[verts]
+        pos = offsets[verts].copy()
+        while verts.size:
+            ring[pos] = cur
+            placed[cur] = True
+            pos += 1
+            cur = nxt[cur]
+            keep = (cur >= 0) & (pos < offsets[verts + 1])
+            keep &= ~placed[np.maximum(cur, 0)]
+            verts, cur, pos = verts[keep], cur[keep], pos[keep]
+        if not placed.all():
+            bad = int(fv[np.nonzero(~placed)[0][0]])
+            raise SemisharpError(f"non-manifold vertex {bad} (its faces form several fans); "
+                                 "non-manifold meshes are not supported")
+        return offsets, ring
+
+
+def build_level0(num_vertices: int, face_offsets: np.ndarray, face_indices: np.ndarray, source: str) -> Level:
+    """Edges and corner/edge incidence of a control mesh; refuses non-manifold and non-orientable input."""
+    fo = np.asarray(face_offsets, np.int64)
+    fv = np.asarray(face_indices, np.int64)
+    sizes = np.diff(fo)
+    nc = fv.shape[0]
+    ar = np.arange(nc)
+    ends = np.repeat(fo[1:], sizes)
+    starts = np.repeat(fo[:-1], sizes)
+    nxt = np.where(ar + 1 == ends, starts, ar + 1)
+    a, b = fv, fv[nxt]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo * np.int64(num_vertices) + hi
+    uniq, first, inv, cnt = np.unique(key, return_index=True, return_inverse=True, return_counts=True)
+    if (cnt > 2).any():
+        e = int(np.nonzero(cnt > 2)[0][0])
+        raise SemisharpError(f"non-manifold edge ({int(uniq[e] // num_vertices)}, {int(uniq[e] % num_vertices)}) "
+                             f"has {int(cnt[e])} faces; non-manifold meshes are not supported", source)
+    edges = np.stack([uniq // num_vertices, uniq % num_vertices], axis=1)
+    ne = edges.shape[0]
+    edge_corners = np.full((ne, 2), -1, np.int64)
+    order = np.argsort(inv, kind="stable")
+    inv_sorted = inv[order]
+    firsts = np.concatenate([[True], inv_sorted[1:] != inv_sorted[:-1]])
+    edge_corners[inv_sorted[firsts], 0] = order[firsts]
+    edge_corners[inv_sorted[~firsts], 1] = order[~firsts]
+    two = edge_corners[:, 1] >= 0
+    same_dir = fv[edge_corners[two, 0]] == fv[edge_corners[two, 1]]
+    if same_dir.any():
+        e = int(np.nonzero(two)[0][np.nonzero(same_dir)[0][0]])
+        raise SemisharpError(f"faces on both sides of edge ({int(edges[e, 0])}, {int(edges[e, 1])}) are oriented "
+                             "inconsistently (non-orientable or flipped faces are not supported)", source)
+    nf = fo.shape[0] - 1
+    return Level(num_vertices, fo, fv, edges, inv.astype(np.int64), edge_corners,
+                 np.zeros(ne, np.float32), np.zeros(num_vertices, np.float32), np.zeros(nf, bool))
