@@ -55,63 +55,64 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     sslot = sec.sector_slot
     k = sec.sector_faces
 
-    def edge_nbr(which, i):
-        """Other endpoint of edge i (0..k) of sectors `which`."""
-        kk = k[which]
-        last = fan_positions(sec, which, np.minimum(i, kk - 1))
-        c = ring[last]
-        e = np.where(i < kk, lvl.corner_edge[c], lvl.corner_edge[prv[c]])
-        return edges[e].sum(axis=1) - svert[which]
+    def fan(which, n, closing):
+        """(m, n+1) edge neighbours and (m, n) opposite face vertices of the n-face fans `which`."""
+        pos = fan_positions(sec, which[:, None], np.arange(n)[None, :])
+        corners = ring[pos]
+        e = lvl.corner_edge[corners]
+        last = lvl.corner_edge[prv[corners[:, -1]]] if closing else e[:, 0]
+        e = np.concatenate([e, last[:, None]], axis=1)
+        nbr = edges[e].sum(axis=2) - svert[which][:, None]
+        return nbr, fv[nxt[nxt[corners]]]
 
-    def face_opp(which, i):
-        return fv[nxt[nxt[ring[fan_positions(sec, which, i)]]]]
+    def block(rows_list, cols_list, w_list, slot, cols, weights):
+        rows_list.append(np.broadcast_to(slot[:, None], cols.shape).ravel())
+        cols_list.append(cols.ravel())
+        w_list.append(np.broadcast_to(weights[None, :], cols.shape).ravel())
 
-    pr, pc, pw = [np.arange(V)], [np.arange(V)], [np.zeros(V)]   # position rows
+    pr, pc, pw = [], [], []   # position rows (besides the diagonal)
     t1r, t1c, t1w, t2r, t2c, t2w = [], [], [], [], [], []
     smooth_v = ((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces > 2)
     corner_like_v = (rule == rules.CORNER) | (((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces <= 2))
-    pw[0] = np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)
+    diag = np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)
 
     # smooth / dart sectors (one per vertex, cyclic)
     smooth_s = smooth_v[svert]
     for n in np.unique(k[smooth_s]):
+        n = int(n)
         which = np.nonzero(smooth_s & (k == n))[0]
         v = svert[which]
+        slot = sslot[which]
+        nbr, opp = fan(which, n, closing=False)
         sw, ew, fw = rules.smooth_limit_weights(n)
-        pw[0][v] = sw
+        diag[v] = sw
+        cols = np.concatenate([nbr[:, :n], opp], axis=1)
+        block(pr, pc, pw, v, cols, np.concatenate([np.full(n, ew), np.full(n, fw)]))
         tew, tfw = rules.smooth_tangent_weights(n)
-        tew2, tfw2 = np.roll(tew, 1), np.roll(tfw, 1)
-        for i in range(n):
-            e = edge_nbr(which, i)
-            f = face_opp(which, i)
-            pr += [v, v]; pc += [e, f]; pw += [np.full(v.size, ew), np.full(v.size, fw)]
-            slot = sslot[which]
-            t1r += [slot, slot]; t1c += [e, f]; t1w += [np.full(v.size, tew[i]), np.full(v.size, tfw[i])]
-            t2r += [slot, slot]; t2c += [e, f]; t2w += [np.full(v.size, tew2[i]), np.full(v.size, tfw2[i])]
+        block(t1r, t1c, t1w, slot, cols, np.concatenate([tew, tfw]))
+        block(t2r, t2c, t2w, slot, cols, np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)]))
 
     # crease vertices: position from the two sharp neighbours, tangents per sector
     crease_v = rule == rules.CREASE
     ends_v = edges.ravel()
     ends_e = np.repeat(np.arange(lvl.num_edges), 2)
     sharp_end = (lvl.edge_sharpness[ends_e] > 0) & crease_v[ends_v]
-    pw[0] = np.where(crease_v, 2.0 / 3.0, pw[0])
+    diag = np.where(crease_v, 2.0 / 3.0, diag)
     pr.append(ends_v[sharp_end]); pc.append(edges[ends_e[sharp_end]].sum(axis=1) - ends_v[sharp_end])
     pw.append(np.full(int(sharp_end.sum()), 1.0 / 6.0))
     crease_s = crease_v[svert]
     for n in np.unique(k[crease_s]):
+        n = int(n)
         which = np.nonzero(crease_s & (k == n))[0]
         v = svert[which]
         slot = sslot[which]
-        a = edge_nbr(which, 0)
-        b = edge_nbr(which, n)
-        t1r += [slot, slot]; t1c += [a, b]; t1w += [np.full(v.size, 0.5), np.full(v.size, -0.5)]
+        nbr, opp = fan(which, n, closing=True)
+        block(t1r, t1c, t1w, slot, nbr[:, [0, n]], np.array([0.5, -0.5]))
         vw, ew, fw = rules.crease_cross_tangent_weights(n)
-        t2r.append(slot); t2c.append(v); t2w.append(np.full(v.size, vw))
-        for i in range(n + 1):
-            t2r.append(slot); t2c.append(edge_nbr(which, i)); t2w.append(np.full(v.size, ew[i]))
-        for i in range(n):
-            t2r.append(slot); t2c.append(face_opp(which, i)); t2w.append(np.full(v.size, fw[i]))
+        cols = np.concatenate([v[:, None], nbr, opp], axis=1)
+        block(t2r, t2c, t2w, slot, cols, np.concatenate([[vw], ew, fw]))
 
+    pr.append(np.arange(V)); pc.append(np.arange(V)); pw.append(diag)
     num_slots = sec.num_slots
     position = from_triplets(np.concatenate(pr), np.concatenate(pc), np.concatenate(pw), V, V)
     cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt)

@@ -225,7 +225,33 @@ def subdivide(lvl: Level, opts: RefineOptions) -> tuple[Level, Table]:
     child = Level(V + F + E, child_fo, child_fv, child_edges, child_ce, child_ec, child_es,
                   np.concatenate([child_vs, np.zeros(F + E, F32)]).astype(F32),
                   lvl.face_holes[cface].copy())
+    child._cache["ring"] = _child_ring(lvl)
     return child, table
+
+
+def _child_ring(lvl: Level):
+    """Counter-clockwise rings of the child level in closed form from the parent's rings.
+
+    vertex point of v:  child corners 4c for c in ring(v), same order;
+    face point of f:    4c + 2 for the corners c of f in face order;
+    edge point of e:    interior [4c+1, 4 next(d)+3, 4d+1, 4 next(c)+3], boundary [4 next(c)+3, 4c+1],
+                        c, d being the corners that start e.
+    """
+    p_off, p_ring = lvl.ring
+    nxt = lvl.corner_next
+    c = lvl.edge_corners[:, 0]
+    d = lvl.edge_corners[:, 1]
+    b = d < 0
+    dd = np.maximum(d, 0)
+    quad = np.stack([4 * c + 1, 4 * nxt[dd] + 3, 4 * dd + 1, 4 * nxt[c] + 3], axis=1)
+    quad[b, 0] = 4 * nxt[c[b]] + 3
+    quad[b, 1] = 4 * c[b] + 1
+    keep = np.ones_like(quad, dtype=bool)
+    keep[b, 2:] = False
+    counts = np.concatenate([np.diff(p_off), lvl.face_sizes, np.where(b, 2, 4)])
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    ring = np.concatenate([4 * p_ring, 4 * np.arange(lvl.num_corners) + 2, quad[keep]]).astype(np.int64)
+    return offsets, ring
 
 
 def limit_rules(lvl: Level) -> np.ndarray:

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import sparse
 
 
 @dataclass(frozen=True)
@@ -43,12 +44,11 @@ class Table:
         values = np.asarray(values, dtype=np.float64)
         if values.shape[0] != self.num_inputs:
             raise ValueError(f"table expects {self.num_inputs} inputs, got {values.shape[0]}")
-        gathered = values[self.indices]
-        w = self.weights if values.ndim == 1 else self.weights[:, None]
-        prod = gathered * w
-        out = np.zeros((self.num_rows,) + values.shape[1:], dtype=np.float64)
-        np.add.at(out, self.row_ids, prod) if self.nnz < 64 else _segment_sum(prod, self.offsets, out)
-        return out
+        return np.asarray(to_sparse(self) @ values)
+
+    def diagonal(self) -> np.ndarray:
+        """(min(rows, inputs),) the weight of entry (i, i) of every row."""
+        return to_sparse(self).diagonal()
 
     def row_sums(self) -> np.ndarray:
         return _segment_sum(self.weights, self.offsets, np.zeros(self.num_rows))
@@ -62,15 +62,9 @@ class Table:
         """The table of ``self.apply(first.apply(x))`` (self after first)."""
         if first.num_rows != self.num_inputs:
             raise ValueError("table sizes do not chain")
-        # For each entry (i, j, w) of self and (j, k, u) of first: (i, k, w*u).
-        counts = np.diff(first.offsets)[self.indices]
-        rows = np.repeat(self.row_ids, counts)
-        src = np.repeat(np.arange(self.nnz), counts)
-        starts = np.repeat(first.offsets[self.indices], counts)
-        within = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-        pos = starts + within
-        return from_triplets(rows, first.indices[pos], self.weights[src] * first.weights[pos],
-                             self.num_rows, first.num_inputs)
+        m = to_sparse(self) @ to_sparse(first)
+        m.sum_duplicates()
+        return Table(m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data, first.num_inputs)
 
 
 def _segment_sum(values: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> np.ndarray:
@@ -85,32 +79,20 @@ def _segment_sum(values: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> np
 def from_triplets(rows, cols, weights, num_rows: int, num_inputs: int, merge: bool = True) -> Table:
     """Build a table from (row, col, weight) triplets; duplicate (row, col) pairs are summed.
 
-    Entries within a row are ordered by column; zero-weight entries are kept only if merge is False.
+    Entries within a row are ordered by column.  The grouping is a counting sort (scipy.sparse's
+    COO -> CSR conversion, linear in the number of entries), which is what keeps table building fast.
     """
     rows = np.asarray(rows, dtype=np.int64)
     cols = np.asarray(cols, dtype=np.int64)
     weights = np.asarray(weights, dtype=np.float64)
-    if merge and rows.size:
-        key = rows * np.int64(num_inputs) + cols
-        order = np.argsort(key, kind="stable")
-        key = key[order]
-        w_sorted = weights[order]
-        uniq_mask = np.concatenate([[True], key[1:] != key[:-1]])
-        group = np.cumsum(uniq_mask) - 1
-        w = np.zeros(int(group[-1]) + 1)
-        # Sum small weights first for precision: sort within group by magnitude is overkill here;
-        # np.add.at sums in order, which is deterministic.
-        np.add.at(w, group, w_sorted)
-        ukey = key[uniq_mask]
-        rows = ukey // num_inputs
-        cols = ukey % num_inputs
-        weights = w
-    elif rows.size:
-        order = np.lexsort((cols, rows))
-        rows, cols, weights = rows[order], cols[order], weights[order]
-    counts = np.bincount(rows, minlength=num_rows) if rows.size else np.zeros(num_rows, np.int64)
-    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    return Table(offsets, cols, weights, int(num_inputs))
+    m = sparse.csr_matrix((weights, (rows, cols)), shape=(int(num_rows), int(num_inputs)))
+    if merge:
+        m.sum_duplicates()
+    return Table(m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data, int(num_inputs))
+
+
+def to_sparse(table: Table) -> "sparse.csr_matrix":
+    return sparse.csr_matrix((table.weights, table.indices, table.offsets), shape=(table.num_rows, table.num_inputs))
 
 
 def identity(n: int) -> Table:

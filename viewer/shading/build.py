@@ -1,0 +1,88 @@
+"""Build the evaluation plan (viewer/shading/plan.py) from a mesh and the options, once per topology,
+sharpness and options."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..mesh.mesh import Mesh
+from ..options import Options
+from ..subdiv.hierarchy import Hierarchy, build_hierarchy
+from ..subdiv.limit import build_limit
+from ..subdiv.refine import RefineOptions
+from ..subdiv.sectors import compute_sectors
+from ..subdiv.tables import identity
+from .normals import slot_init_table, slot_table
+from .plan import Faces, Plan
+from .weights import bilinear_table, control_weights
+
+
+def refine_options(opts: Options) -> RefineOptions:
+    return RefineOptions(crease_method=opts.crease_method or "uniform",
+                         boundary=opts.boundary or "edge-and-corner",
+                         smooth_triangles=opts.smooth_triangles or "catmark")
+
+
+def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None) -> Plan:
+    opts = options.resolve_for(mesh).validated()
+    L, S, W = opts.level, opts.shading_level, opts.weights_level
+    h = hierarchy or build_hierarchy(mesh, refine_options(opts), max(L, 1))
+    levels = h.levels
+    # The limit needs an all-quad level: a level-0 display of a mesh evaluates the limit through level 1.
+    lvl_L = levels[L]
+    secs = {l: compute_sectors(levels[l]) for l in range(min(S, W), L + 1)}
+
+    normal_tables = []
+    for l in range(S, L):
+        parent, child = levels[l], levels[l + 1]
+        c2f = parent.corner_face[np.arange(child.num_corners) // 4]
+        normal_tables.append(slot_table(h.vertex_tables[l], secs[l + 1], c2f, parent, secs[l]))
+
+    if L == 0:
+        raise ValueError("build_plan needs level >= 1")
+    lim = build_limit(lvl_L, secs[L])
+    normal_limit = slot_table(lim.position, secs[L], lvl_L.corner_face, lvl_L, secs[L])
+
+    # blend weights
+    own = None
+    if opts.weights == "inverse-limit":
+        lvl_W = levels[W]
+        if W >= 1:
+            own = build_limit(lvl_W, secs[W]).position.diagonal()
+        else:
+            composed = build_limit(levels[1]).position.compose(h.vertex_tables[0])
+            own = composed.diagonal()[: lvl_W.num_vertices]
+    b0 = control_weights(levels[W], secs[W], opts.weights, opts.variant, opts.darts, own)
+    if opts.weights == "ev-bilinear":
+        weight_tables = [bilinear_table(levels[l]) for l in range(W, L)]
+        weight_limit = identity(lvl_L.num_vertices)
+    else:
+        weight_tables = list(h.vertex_tables[W:L])
+        weight_limit = lim.position
+
+    draw = ~lvl_L.face_holes[lvl_L.corner_face]
+    sizes = lvl_L.face_sizes[~lvl_L.face_holes]
+    faces = Faces(np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64), lvl_L.face_indices[draw])
+    return Plan(
+        level=L, shading_level=S, weights_level=W,
+        vertex_tables=list(h.vertex_tables[:L]),
+        shading_faces=Faces(levels[S].face_offsets, levels[S].face_indices),
+        slot_init=slot_init_table(levels[S], secs[S]),
+        normal_tables=normal_tables,
+        normal_limit=normal_limit,
+        limit_position=lim.position,
+        tangent1=lim.tangent1, tangent2=lim.tangent2,
+        corner_normal=lim.corner_normal,
+        regular_from_sectors=lim.regular_from_sectors,
+        control_weights=b0,
+        weight_tables=weight_tables,
+        weight_limit=weight_limit,
+        clamp_weights=opts.weights == "inverse-limit",
+        faces=faces,
+        corner_slot=secs[L].corner_slot[draw],
+        level_faces=Faces(lvl_L.face_offsets, lvl_L.face_indices),
+        num_slots=secs[L].num_slots,
+        averaging=opts.averaging,
+        sectors=np.where(secs[L].sharp, secs[L].vertex_sectors, 0),
+        rules=lim.rules.astype(np.int64),
+    )

@@ -1,0 +1,98 @@
+"""Normal-slot tables: the position masks re-targeted at normal slots by region matching (SPEC §4).
+
+A child slot's stencil is its vertex's geometric mask.  For each parent vertex p the mask uses, the
+entry reads the slot of p whose sector contains every parent face that (a) contains a child face of
+the child slot's region and (b) is incident to p.  If those faces fall into several sectors of p the
+entry is split evenly over those sectors' slots; it reads p's regular slot when the faces are all of
+p's faces or when none qualifies.  Only sharp parent vertices (two or more sectors) need the search:
+every other vertex has one slot, its regular one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..subdiv.sectors import Sectors
+from ..subdiv.tables import Table, from_triplets
+from ..subdiv.topology import Level
+
+
+def slot_regions(sec: Sectors, corner_to_face: np.ndarray):
+    """(slot, face) pairs, unique: for every slot of a level, the faces `corner_to_face[c]` of the
+    corners c in its region (all corners of the vertex for a regular slot, the sector's corners for
+    a sector slot)."""
+    ring = sec.ring_corners
+    vert = np.repeat(np.arange(sec.vertex_sectors.shape[0]), np.diff(sec.ring_offsets))
+    reg_slot = vert
+    faces = corner_to_face[ring]
+    sharp_pos = sec.sharp[vert]
+    sslot = sec.sector_slot[sec.ring_sector[sharp_pos]]
+    slots = np.concatenate([reg_slot, sslot])
+    faces = np.concatenate([faces, faces[sharp_pos]])
+    return slots, faces
+
+
+def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: np.ndarray,
+               source: Level, source_sec: Sectors) -> Table:
+    """Re-target a vertex mask (target vertices <- source vertices) at normal slots.
+
+    Rows: target slots (a target vertex's regular slot and sector slots all use its mask row);
+    inputs: source slots.  ``target_corner_to_source_face[c]`` is the source face that holds the
+    target level's corner c (its parent face for a refinement step; its own face for a limit).
+    """
+    nt = target_sec.num_slots
+    n_target_v = target_sec.vertex_sectors.shape[0]
+    slot_vertex = np.concatenate([np.arange(n_target_v), target_sec.sector_vertex[target_sec.sharp[target_sec.sector_vertex]]])
+    # expand every slot to its vertex's mask row
+    counts = np.diff(mask.offsets)[slot_vertex]
+    rows = np.repeat(np.arange(nt), counts)
+    starts = np.repeat(mask.offsets[slot_vertex], counts)
+    within = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    ent = starts + within
+    p = mask.indices[ent]
+    w = mask.weights[ent]
+    sharp_p = source_sec.sharp[p]
+    out_r, out_c, out_w = [rows[~sharp_p]], [p[~sharp_p]], [w[~sharp_p]]
+    if sharp_p.any():
+        r_s, p_s, w_s = rows[sharp_p], p[sharp_p], w[sharp_p]
+        entry = np.arange(r_s.shape[0])
+        # faces of each slot's region, as source faces
+        reg_slot, reg_face = slot_regions(target_sec, target_corner_to_source_face)
+        key = np.unique(reg_slot * np.int64(source.num_faces) + reg_face)
+        reg_slot, reg_face = key // source.num_faces, key % source.num_faces
+        order = np.argsort(reg_slot, kind="stable")
+        reg_slot, reg_face = reg_slot[order], reg_face[order]
+        r_off = np.searchsorted(reg_slot, np.arange(nt + 1))
+        # join entries (slot, p) with the region faces of the slot
+        cnt = r_off[r_s + 1] - r_off[r_s]
+        e_rep = np.repeat(entry, cnt)
+        f_rep = reg_face[np.repeat(r_off[r_s], cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))]
+        # is p a vertex of that face? find the corner of f at p
+        V = np.int64(source.num_vertices)
+        ckey = source.corner_face * V + source.face_indices
+        corder = np.argsort(ckey)
+        ckey_sorted = ckey[corder]
+        q = f_rep * V + p_s[e_rep]
+        pos = np.minimum(np.searchsorted(ckey_sorted, q), ckey_sorted.shape[0] - 1)
+        hit = ckey_sorted[pos] == q
+        e_hit = e_rep[hit]
+        sector = source_sec.corner_sector[corder[pos[hit]]]
+        nq = np.bincount(e_hit, minlength=entry.shape[0])
+        all_faces = nq == source.vertex_face_count[p_s]
+        use_regular = (nq == 0) | all_faces
+        out_r.append(r_s[use_regular]); out_c.append(p_s[use_regular]); out_w.append(w_s[use_regular])
+        # the distinct sectors touched per entry, weight split evenly
+        keep = ~use_regular[e_hit]
+        es = np.unique(e_hit[keep] * np.int64(source_sec.sector_vertex.shape[0]) + sector[keep])
+        e_u, s_u = es // source_sec.sector_vertex.shape[0], es % source_sec.sector_vertex.shape[0]
+        n_sec = np.bincount(e_u, minlength=entry.shape[0])
+        out_r.append(r_s[e_u]); out_c.append(source_sec.sector_slot[s_u]); out_w.append(w_s[e_u] / n_sec[e_u])
+    return from_triplets(np.concatenate(out_r), np.concatenate(out_c), np.concatenate(out_w),
+                         nt, source_sec.num_slots)
+
+
+def slot_init_table(lvl: Level, sec: Sectors) -> Table:
+    """Rows: the level's slots; inputs: its faces; weight 1: each slot sums the area vectors of the
+    faces of its region (all incident faces for a regular slot, hole faces included)."""
+    slots, faces = slot_regions(sec, lvl.corner_face)
+    return from_triplets(slots, faces, np.ones(slots.shape[0]), sec.num_slots, lvl.num_faces)

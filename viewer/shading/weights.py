@@ -1,0 +1,77 @@
+"""Control blend weights at level W (SPEC §5) and the tables that take them to the limit.
+
+EV (at level W): an interior vertex of valence != 4, or a boundary vertex with != 2 faces other than
+a corner (a boundary vertex with one face).  Methods:
+
+    one-ring       1 at EVs and at every vertex of their incident faces (BBK18)
+    ev             1 at EVs (AB08)
+    ev-bilinear    1 at EVs, subdivided with bilinear rules, no limit step (AB08)
+    inverse-limit  1 / (the EV's own weight in its limit stencil) at EVs; b is clamped to [0, 1] after
+                   the limit (BBK18)
+    all / none     b = 1 / b = 0 everywhere; the variant does not change them
+
+Sharp vertices (two or more sectors at level W; with darts "sharp" also darts, i.e. vertices with one
+interior edge of s > 0):  variant B sets them to 0 after everything else.  Variant A treats them like
+any vertex as far as being an EV goes, and initialises the regular ones (not EVs) with 0, as the
+paper describes ("initialising regular sharp vertices with 0"), even inside an EV's one-ring.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..subdiv.sectors import Sectors
+from ..subdiv.tables import Table, from_triplets
+from ..subdiv.topology import Level
+
+
+def extraordinary(lvl: Level) -> np.ndarray:
+    nf = lvl.vertex_face_count
+    boundary = lvl.vertex_boundary
+    return np.where(boundary, (nf != 2) & (nf != 1), (nf != 4) & (nf > 0))
+
+
+def darts(lvl: Level) -> np.ndarray:
+    """(V,) interior vertices with exactly one incident interior edge of s > 0."""
+    s = lvl.edge_sharpness
+    sharp_int = (s > 0) & ~lvl.edge_is_boundary
+    cnt = np.bincount(lvl.edges[sharp_int].ravel(), minlength=lvl.num_vertices)
+    return (cnt == 1) & ~lvl.vertex_boundary
+
+
+def control_weights(lvl: Level, sec: Sectors, method: str, variant: str, dart_mode: str,
+                    own_limit_weight: np.ndarray | None = None) -> np.ndarray:
+    """(V,) float64 control blend weights at level W."""
+    V = lvl.num_vertices
+    if method == "all":
+        return np.ones(V)
+    if method == "none":
+        return np.zeros(V)
+    ev = extraordinary(lvl)
+    if method == "one-ring":
+        ev_face = np.bincount(lvl.corner_face, weights=ev[lvl.face_indices], minlength=lvl.num_faces) > 0
+        b = (np.bincount(lvl.face_indices, weights=ev_face[lvl.corner_face], minlength=V) > 0).astype(float)
+        b[ev] = 1.0
+    elif method == "inverse-limit":
+        b = np.where(ev, 1.0 / own_limit_weight, 0.0)
+    else:  # ev, ev-bilinear
+        b = ev.astype(float)
+    sharp = sec.sharp.copy()
+    if dart_mode == "sharp":
+        sharp |= darts(lvl)
+    if variant == "B":
+        b[sharp] = 0.0
+    else:
+        b[sharp & ~ev] = 0.0
+    return b
+
+
+def bilinear_table(parent: Level) -> Table:
+    """Bilinear refinement: vertex points = v, edge points = midpoints, face points = centroids."""
+    V, F, E = parent.num_vertices, parent.num_faces, parent.num_edges
+    sizes = parent.face_sizes
+    cf = parent.corner_face
+    rows = np.concatenate([np.arange(V), V + cf, V + F + np.repeat(np.arange(E), 2)])
+    cols = np.concatenate([np.arange(V), parent.face_indices, parent.edges.ravel()])
+    w = np.concatenate([np.ones(V), 1.0 / sizes[cf], np.full(2 * E, 0.5)])
+    return from_triplets(rows, cols, w, V + F + E, V)

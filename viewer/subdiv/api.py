@@ -1,0 +1,56 @@
+"""One call for the command line: refine a mesh and evaluate everything the output files need."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..mesh.mesh import Mesh
+from ..options import Options
+
+
+@dataclass
+class Refined:
+    positions: np.ndarray        # (n, 3) level-N positions
+    limit_positions: np.ndarray  # (n, 3)
+    limit_normals: np.ndarray    # (n, 3) unit limit normal of each vertex's regular slot
+    sectors: np.ndarray          # (n,) number of sectors of sharp vertices, 0 elsewhere
+    rules: np.ndarray            # (n,) limit rule: 0 smooth, 1 dart, 2 crease, 3 corner
+    face_offsets: np.ndarray     # level-N faces without hole faces
+    face_indices: np.ndarray
+    corner_normals: np.ndarray | None  # (len(face_indices), 3) for the requested normal field
+
+
+def corner_normals(frame, plan, field: str, p: float) -> np.ndarray:
+    from ..shading.plan import blended_normals
+    if field == "limit":
+        return frame.limit_normals[plan.corner_slot]
+    if field == "subdivided":
+        return frame.subdivided_normals[plan.corner_slot]
+    return blended_normals(frame, plan, p)
+
+
+def refine(mesh: Mesh, options: Options, normals: str | None = None, backend: str = "cpu") -> Refined:
+    """Refine to options.level and evaluate positions, limits and (optionally) per-corner normals.
+
+    backend "gpu" evaluates the same plan with the GPU pipeline and reads the buffers back.
+    """
+    from ..shading.build import build_plan
+    from ..shading.plan import evaluate
+
+    plan = build_plan(mesh, options)
+    if backend == "gpu":
+        from ..gpu.context import create_headless_context
+        from ..gpu.pipeline import GpuPipeline
+        ctx = create_headless_context()
+        pipe = GpuPipeline(ctx, plan)
+        pipe.set_control_positions(mesh.positions)
+        pipe.evaluate()
+        frame = pipe.read_frame()
+    else:
+        frame = evaluate(plan, mesh.positions)
+    n = frame.positions.shape[0]
+    cn = corner_normals(frame, plan, normals, options.p) if normals else None
+    return Refined(frame.positions, frame.limit_positions, frame.limit_normals[:n], plan.sectors, plan.rules,
+                   plan.faces.offsets, plan.faces.indices, cn)
