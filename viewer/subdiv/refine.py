@@ -65,7 +65,10 @@ def control_level(mesh: Mesh, opts: RefineOptions) -> Level:
     lvl.edge_sharpness = es
     lvl.vertex_sharpness = vs
     lvl.face_holes = holes
-    _ = lvl.ring  # refuses vertices whose faces form several fans
+    try:
+        _ = lvl.ring  # refuses vertices whose faces form several fans
+    except SemisharpError as err:
+        raise SemisharpError(str(err), mesh.source) from None
     return lvl
 
 

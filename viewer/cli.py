@@ -1,0 +1,349 @@
+"""The ``semisharp`` command line (SPEC §7): argument parsing only; every command calls the layers below.
+
+    semisharp view [MESH]                          interactive viewer (no MESH: the bundled model)
+    semisharp render MESH -o OUT.png [options]     headless image
+    semisharp refine MESH --level N -o OUT.obj [--limit OUT.txt] [--normals ...] [--backend cpu|gpu]
+    semisharp convert MESH -o OUT.obj              rewrite with `t` tags
+    semisharp figures -o DIR                       the paper's Figures 1-5
+    semisharp bench [--json FILE]                  performance table
+
+The shared options become one validated :class:`viewer.options.Options`.  Every user error
+(SemisharpError, an OSError on input or output, a bad argument) is one line ``semisharp: ...`` on
+stderr and exit status 2, without a traceback; output files are written to a temporary file and
+renamed, so a failing command leaves no output behind.  An unexpected exception is reported as one
+``semisharp: internal error`` line with exit status 1 (set SEMISHARP_DEBUG=1 for the traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import inspect
+import math
+import os
+import sys
+from dataclasses import fields
+
+from . import __version__
+from . import options as opt
+from .errors import SemisharpError
+
+_EPILOG = """examples:
+  semisharp view
+  semisharp render model.obj -o model.png --mode isophotes --view 30,20
+  semisharp refine model.obj --level 2 -o refined.obj --limit limit.txt
+  semisharp convert paper_model.obj -o tagged.obj
+  semisharp figures -o figures/
+  semisharp bench --json bench.json
+"""
+
+
+class _UsageError(Exception):
+    """A bad command line (argparse's complaint), reported like any other user error."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):   # argparse prints usage + message over two lines; we want one
+        command = self.prog.partition(" ")[2]
+        raise _UsageError(f"{command + ': ' if command else ''}{message} (see '{self.prog} --help')")
+
+
+# --------------------------------------------------------------------------------------------
+# parser
+
+def _choices(values) -> str:
+    return "{" + ",".join(values) + "}"
+
+
+def _add_shared(p: argparse.ArgumentParser, positions_default: str, level_required: bool = False):
+    d = opt.Options()
+    g = p.add_argument_group("subdivision and shading options (shared by view, render and refine)")
+    g.add_argument("--level", type=int, metavar="N", required=level_required, default=None,
+                   help=f"subdivision level L, an integer 0-{opt.MAX_LEVEL} "
+                        + ("(required)" if level_required else f"(default: {d.level})"))
+    g.add_argument("--crease-method", metavar=_choices(opt.CREASE_METHODS),
+                   help="how semi-sharp creases decay: uniform (s-1 per level) or chaikin "
+                        "(default: the mesh's 't creasemethod' tag, else uniform)")
+    g.add_argument("--boundary", metavar=_choices(opt.BOUNDARY_MODES),
+                   help="boundary interpolation: edge-only, edge-and-corner or none "
+                        "(default: the mesh's 't interpolateboundary' tag, else edge-and-corner)")
+    g.add_argument("--smooth-triangles", metavar=_choices(opt.SMOOTH_TRIANGLES),
+                   help="edge points next to triangles: catmark (plain Catmull-Clark) or smooth "
+                        "(default: the mesh's 't smoothtriangles' tag, else catmark)")
+    g.add_argument("--shading-level", type=int, metavar="S",
+                   help=f"level S where subdivision shading starts, an integer 0-{opt.MAX_LEVEL}, "
+                        f"at most --level (default: {d.shading_level})")
+    g.add_argument("--weights-level", type=int, metavar="W",
+                   help=f"level W where the blend weights start, an integer 0-{opt.MAX_LEVEL}, "
+                        f"at most --level (default: {d.weights_level})")
+    g.add_argument("--weights", metavar="METHOD",
+                   help=f"blend weight method: {', '.join(opt.WEIGHT_METHODS)} (default: {d.weights})")
+    g.add_argument("--variant", metavar=_choices(opt.VARIANTS),
+                   help=f"sharp vertices: A (weighted by valence like any vertex) or B (weight 0) "
+                        f"(default: {d.variant})")
+    g.add_argument("--darts", metavar=_choices(opt.DART_MODES),
+                   help=f"darts are treated as smooth or as sharp vertices (default: {d.darts})")
+    g.add_argument("--p", type=float, metavar="P",
+                   help=f"exponent p of the blend weight b^p, a finite number > 0 (default: {d.p:g})")
+    g.add_argument("--averaging", metavar=_choices(opt.AVERAGING),
+                   help=f"how normals are averaged: linear or spherical (default: {d.averaging})")
+    g.add_argument("--positions", metavar=_choices(opt.POSITIONS), default=None,
+                   help=f"positions shown or written: limit or level (the level-L ones) "
+                        f"(default: {positions_default})")
+    p.set_defaults(positions_default=positions_default)
+
+
+def _add_picture(p: argparse.ArgumentParser):
+    d = opt.Options()
+    g = p.add_argument_group("picture options")
+    g.add_argument("--mode", metavar=_choices(opt.MODES),
+                   help=f"what the picture shows: {', '.join(opt.MODES)} (default: {d.mode})")
+    g.add_argument("--normals", metavar=_choices(opt.NORMAL_FIELDS),
+                   help=f"normal field: limit (N_L), subdivided (N_S) or blended (N_B) (default: {d.normals})")
+    g.add_argument("--isophote-frequency", type=float, metavar="F",
+                   help=f"stripes per unit of dot(N, direction) in isophotes mode, a finite number > 0 "
+                        f"(default: {d.isophote_frequency:g})")
+    return g
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="semisharp", description="Semi-sharp subdivision shading: Catmull-Clark "
+                     "subdivision with semi-sharp creases, subdivided and blended normals.",
+                     epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
+    parser.add_argument("--version", action="version", version=f"semisharp {__version__}",
+                        help="print the version and exit")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=_Parser)
+
+    def command(name, help, example):
+        return sub.add_parser(name, help=help, description=help, epilog=f"example:\n  {example}",
+                              formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
+
+    p = command("view", "open the interactive viewer", "semisharp view model.obj --level 4")
+    p.add_argument("mesh", nargs="?", metavar="MESH",
+                   help="OBJ file to open (default: the bundled cube with two sharp edges)")
+    _add_shared(p, positions_default="limit")
+    _add_picture(p)
+    p.set_defaults(handler=_cmd_view)
+
+    p = command("render", "render an image headlessly (EGL), with the viewer's pipeline",
+                "semisharp render model.obj -o model.png --size 800x600 --mode isophotes --cage")
+    p.add_argument("mesh", metavar="MESH", help="OBJ file to render")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.png", help="PNG file to write (required)")
+    _add_shared(p, positions_default="limit")
+    g = _add_picture(p)
+    g.add_argument("--size", default="1024x768", metavar="WxH",
+                   help="image size in pixels, two integers 1-16384 (default: 1024x768)")
+    g.add_argument("--view", default="30,20", metavar="AZIMUTH,ELEVATION",
+                   help="camera direction in degrees, azimuth any finite number, elevation -90 to 90; "
+                        "the camera frames the whole mesh (default: 30,20)")
+    g.add_argument("--cage", action="store_true",
+                   help="draw the control cage, sharp edges coloured by sharpness (default: off)")
+    p.set_defaults(handler=_cmd_render)
+
+    p = command("refine", "write the level-N mesh (and its limit positions and normals)",
+                "semisharp refine model.obj --level 2 -o refined.obj --limit limit.txt --normals blended")
+    p.add_argument("mesh", metavar="MESH", help="OBJ file to refine")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.obj",
+                   help="OBJ file to write: v and f lines, hole faces left out (required)")
+    p.add_argument("--limit", metavar="OUT.txt",
+                   help="also write one line 'x y z nx ny nz k r' per vertex of OUT.obj: limit position, "
+                        "unit limit normal, number of sectors (0 unless sharp), limit rule "
+                        "(0 smooth, 1 dart, 2 crease, 3 corner) (default: not written)")
+    p.add_argument("--normals", metavar=_choices(opt.NORMAL_FIELDS),
+                   help="also write a vn per face corner (f v//vn) from this normal field: limit, "
+                        "subdivided or blended (default: no normals)")
+    p.add_argument("--backend", default="cpu", choices=("cpu", "gpu"),
+                   help="compute on the CPU (numpy) or with the GPU pipeline (default: cpu)")
+    _add_shared(p, positions_default="level", level_required=True)
+    p.set_defaults(handler=_cmd_refine)
+
+    p = command("convert", "rewrite a mesh with OpenSubdiv 't' tags (e.g. from the fs/as format)",
+                "semisharp convert paper_model.obj -o tagged.obj")
+    p.add_argument("mesh", metavar="MESH", help="OBJ file to read (with its NAME.sharp file, if any)")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.obj", help="OBJ file to write (required)")
+    p.set_defaults(handler=_cmd_convert)
+
+    p = command("figures", "render the paper's Figures 1-5, one PNG each", "semisharp figures -o figures/")
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="directory for the PNG files (required)")
+    p.set_defaults(handler=_cmd_figures)
+
+    p = command("bench", "print the performance table", "semisharp bench --json bench.json")
+    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE (default: not written)")
+    p.set_defaults(handler=_cmd_bench)
+    return parser
+
+
+# --------------------------------------------------------------------------------------------
+# argument values
+
+def options_from_args(args) -> opt.Options:
+    """The validated Options of the parsed arguments (only the options a command has)."""
+    kw = {f.name: getattr(args, f.name) for f in fields(opt.Options) if getattr(args, f.name, None) is not None}
+    kw.setdefault("positions", getattr(args, "positions_default", opt.Options.positions))
+    return opt.Options.create(**kw)
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """'WxH' -> (W, H), each 1-16384."""
+    parts = text.lower().split("x")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        w, h = (int(v) for v in parts)
+        if not (1 <= w <= 16384 and 1 <= h <= 16384):
+            raise ValueError
+    except ValueError:
+        raise SemisharpError(f"--size: expected WxH with integers 1-16384, e.g. 1024x768 (got {text!r})") from None
+    return w, h
+
+
+def parse_view(text: str) -> tuple[float, float]:
+    """'AZIMUTH,ELEVATION' in degrees -> (azimuth, elevation); elevation in [-90, 90]."""
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        az, el = (float(v) for v in parts)
+        if not (math.isfinite(az) and math.isfinite(el) and -90 <= el <= 90):
+            raise ValueError
+    except ValueError:
+        raise SemisharpError("--view: expected AZIMUTH,ELEVATION in degrees, elevation from -90 to 90, "
+                             f"e.g. 30,20 (got {text!r})") from None
+    return az, el
+
+
+def _feature(command: str, module: str, attr: str):
+    """The function ``module.attr``, imported on first use; a clean error where it is not built."""
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as err:
+        missing = err.name or ""
+        if missing == "viewer" or missing.startswith("viewer."):
+            raise SemisharpError(f"{command} is not available in this build") from None
+        raise SemisharpError(f"{command} needs the Python module {missing!r}, which is not installed "
+                             "(install semisharp with its dependencies: pip install -e .)") from None
+    fn = getattr(mod, attr, None)
+    if fn is None:
+        raise SemisharpError(f"{command} is not available in this build")
+    return fn
+
+
+# --------------------------------------------------------------------------------------------
+# commands
+
+def _cmd_convert(args) -> int:
+    from .mesh.obj import read_obj, write_obj
+    write_obj(read_obj(args.mesh), args.output)
+    return 0
+
+
+def _cmd_refine(args) -> int:
+    from .atomic import write_text_atomic
+    from .mesh.obj import format_plain_obj, read_obj
+    options = options_from_args(args)
+    mesh = read_obj(args.mesh)
+    refine = _feature("refine", "viewer.subdiv.api", "refine")
+    if args.backend == "gpu":
+        if "backend" not in inspect.signature(refine).parameters:
+            raise SemisharpError("refine --backend gpu is not available in this build")
+        result = refine(mesh, options, backend="gpu")
+    else:
+        result = refine(mesh, options)
+    positions = result.limit_positions if options.positions == "limit" else result.positions
+    normals = None
+    if args.normals is not None:
+        normals = getattr(result, "corner_normals", None)
+        if normals is None:
+            raise SemisharpError("refine --normals is not available in this build")
+    header = (f"semisharp {__version__} refine: level {options.level}, {options.positions} positions"
+              + (f", {options.normals} normals" if normals is not None else "") + f", from {args.mesh}")
+    # Format everything before writing anything, so that an error leaves no output at all.
+    outputs = [(args.output, format_plain_obj(positions, result.face_offsets, result.face_indices, normals,
+                                              header=header))]
+    if args.limit:
+        outputs.append((args.limit, format_limit(result.limit_positions, result.limit_normals,
+                                                 result.sectors, result.rules)))
+    for path, text in outputs:
+        write_text_atomic(path, text)
+    return 0
+
+
+def format_limit(positions, normals, sectors, rules) -> str:
+    """One line 'x y z nx ny nz k r' per vertex (repr floats, int k and r)."""
+    import numpy as np
+    p = np.asarray(positions, dtype=np.float64).tolist()
+    n = np.asarray(normals, dtype=np.float64).tolist()
+    k = np.asarray(sectors).astype(np.int64).tolist()
+    r = np.asarray(rules).astype(np.int64).tolist()
+    if not len(p) == len(n) == len(k) == len(r):
+        raise ValueError("limit arrays differ in length")
+    return "".join(f"{a[0]!r} {a[1]!r} {a[2]!r} {b[0]!r} {b[1]!r} {b[2]!r} {c} {d}\n"
+                   for a, b, c, d in zip(p, n, k, r))
+
+
+def _cmd_view(args) -> int:
+    from .resources import default_model_path
+    options = options_from_args(args)
+    run_viewer = _feature("view", "viewer.app.window", "run_viewer")
+    rc = run_viewer(args.mesh or str(default_model_path()), options)
+    return rc if isinstance(rc, int) else 0
+
+
+def _cmd_render(args) -> int:
+    from .atomic import atomic_output
+    from .mesh.obj import read_obj
+    options = options_from_args(args)
+    size, view = parse_size(args.size), parse_view(args.view)
+    mesh = read_obj(args.mesh)
+    render_to_png = _feature("render", "viewer.gpu.render", "render_to_png")
+    with atomic_output(args.output) as tmp:
+        render_to_png(mesh, options, str(tmp), size, view, args.cage)
+    return 0
+
+
+def _cmd_figures(args) -> int:
+    make_figures = _feature("figures", "viewer.figures", "make_figures")
+    rc = make_figures(args.output)
+    return rc if isinstance(rc, int) else 0
+
+
+def _cmd_bench(args) -> int:
+    from .atomic import atomic_output
+    run_bench = _feature("bench", "viewer.bench", "run_bench")
+    if args.json is None:
+        rc = run_bench(None)
+    else:
+        with atomic_output(args.json) as tmp:
+            rc = run_bench(str(tmp))
+    return rc if isinstance(rc, int) else 0
+
+
+# --------------------------------------------------------------------------------------------
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def main(argv=None) -> int:
+    """Run the command line; returns the exit status (0 ok, 2 user error, 1 internal error)."""
+    try:
+        args = build_parser().parse_args(argv)
+        return args.handler(args)
+    except SystemExit as done:          # --help, --version
+        return done.code if isinstance(done.code, int) else 0
+    except (_UsageError, SemisharpError) as err:
+        print(f"semisharp: {_one_line(err)}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"semisharp: {where}{_one_line(err.strerror or err)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("semisharp: interrupted", file=sys.stderr)
+        return 130
+    except Exception as err:           # a bug: still one line, unless asked for the traceback
+        if os.environ.get("SEMISHARP_DEBUG"):
+            raise
+        print(f"semisharp: internal error: {type(err).__name__}: {_one_line(err)} "
+              "(SEMISHARP_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 1

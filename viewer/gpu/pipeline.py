@@ -1,0 +1,255 @@
+"""The per-frame evaluation of a Plan on the GPU: the same arrays as viewer.shading.plan.evaluate.
+
+``GpuPipeline(ctx, plan)`` uploads every table of the plan once.  Per frame,
+``set_control_positions(P0)`` uploads the control positions (the only per-frame upload) and
+``evaluate()`` runs the kernels in the order of ``plan.evaluate``:
+
+    positions    P_0 --vertex_tables[0]--> P_1 ... --> P_L                      stencil.comp
+    N_S          P_S --face_normals--> area --slot_init, normalize--> slots_S    face_normals.comp, stencil.comp
+                 --normal_tables (linear or spherical)--> slots_L
+                 --normal_limit, normalize (or spherical)--> N_S                 stencil.comp
+    limit        P_L --limit_position--> limit positions                         stencil.comp
+    N_L          P_L --tangent1, tangent2--> t1, t2;  P_L --corner_cross--> cx   stencil.comp, corner_cross.comp
+                 cx --corner_normal--> cc;  (t1, t2, cc) --> n                    stencil.comp, limit_normals.comp
+                 n --regular_from_sectors, normalize--> N_L                       stencil.comp
+    b            control_weights --weight_tables--> --weight_limit (clamp)--> b   stencil.comp
+
+The blend weights do not depend on positions, so they are computed once, when the pipeline is made.
+The buffers stay on the GPU for drawing (``viewer.gpu.render``); ``read_frame()`` reads them back
+as a ``viewer.shading.plan.Frame`` for tests and ``refine --backend gpu``.
+
+Precision: the GPU computes in float32 (tables' weights included) where the numpy reference uses
+float64, so the two agree to float32 round-off accumulated over the levels: positions to about
+1e-6 of the model size and unit normals to about 1e-5 (the tests allow 1e-5 and 1e-4).
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from ..errors import SemisharpError
+from ..shading.plan import Faces, Frame, Plan
+from . import programs
+from .programs import BINDINGS
+from .tables import GpuTable, float_buffer, int_buffer, make_buffer, read_floats
+
+
+class GpuFaces:
+    """A face CSR (offsets, indices) in two int32 buffers."""
+
+    def __init__(self, ctx: moderngl.Context, faces: Faces):
+        self.num_faces = int(len(faces.offsets) - 1)
+        self.num_corners = int(len(faces.indices))
+        self.offsets = int_buffer(ctx, faces.offsets)
+        self.indices = int_buffer(ctx, faces.indices)
+
+    def bind(self) -> None:
+        self.offsets.bind_to_storage_buffer(BINDINGS["FACE_OFFSETS_BINDING"])
+        self.indices.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
+
+
+def _vec3_buffer(ctx, count: int) -> moderngl.Buffer:
+    return make_buffer(ctx, nbytes=12 * count)
+
+
+class GpuPipeline:
+    """Plan tables on the GPU and the buffers of one frame.
+
+    Buffers (float32; vec3 as [3 n]), for drawing:
+      ``level_positions[l]`` (n_l x 3), ``positions`` = level L, ``limit_positions`` (n_L x 3),
+      ``limit_normals`` / ``subdivided_normals`` (slots x 3, unit), ``blend_weights`` (n_L).
+    """
+
+    def __init__(self, ctx: moderngl.Context, plan: Plan):
+        self.ctx = ctx
+        self.plan = plan
+        self._check(plan)
+        up = lambda t: GpuTable(ctx, t)  # noqa: E731
+        self.vertex_tables = [up(t) for t in plan.vertex_tables]
+        self.slot_init = up(plan.slot_init)
+        self.normal_tables = [up(t) for t in plan.normal_tables]
+        self.normal_limit = up(plan.normal_limit)
+        self.limit_position = up(plan.limit_position)
+        self.tangent1 = up(plan.tangent1)
+        self.tangent2 = up(plan.tangent2)
+        self.corner_normal = up(plan.corner_normal)
+        self.regular_from_sectors = up(plan.regular_from_sectors)
+        self.weight_tables = [up(t) for t in plan.weight_tables]
+        self.weight_limit = up(plan.weight_limit)
+        self.shading_faces = GpuFaces(ctx, plan.shading_faces)
+        self.level_faces = GpuFaces(ctx, plan.level_faces)
+
+        self.level_counts = self._level_counts(plan)
+        n_l = self.level_counts[-1]
+        self.level_positions = [_vec3_buffer(ctx, n) for n in self.level_counts]
+        self.positions = self.level_positions[-1]
+        self.limit_positions = _vec3_buffer(ctx, n_l)
+        self._area = _vec3_buffer(ctx, self.shading_faces.num_faces)
+        slot_counts = [plan.slot_init.num_rows] + [t.num_rows for t in plan.normal_tables]
+        self._slots = [_vec3_buffer(ctx, n) for n in slot_counts]
+        self.subdivided_normals = _vec3_buffer(ctx, plan.num_slots)
+        self._tangent1 = _vec3_buffer(ctx, plan.num_slots)
+        self._tangent2 = _vec3_buffer(ctx, plan.num_slots)
+        self._corner_cross = _vec3_buffer(ctx, self.level_faces.num_corners)
+        self._corner_normal = _vec3_buffer(ctx, plan.num_slots)
+        self._sector_normals = _vec3_buffer(ctx, plan.num_slots)
+        self.limit_normals = _vec3_buffer(ctx, plan.num_slots)
+        w_counts = [len(plan.control_weights)] + [t.num_rows for t in plan.weight_tables]
+        self._weights = [float_buffer(ctx, plan.control_weights)] + [make_buffer(ctx, nbytes=4 * n) for n in w_counts[1:]]
+        self.blend_weights = make_buffer(ctx, nbytes=4 * n_l)
+        self._evaluate_weights()
+        self._has_positions = False
+
+    # ------------------------------------------------------------------ structure
+
+    @staticmethod
+    def _level_counts(plan: Plan) -> list[int]:
+        if plan.vertex_tables:
+            return [plan.vertex_tables[0].num_inputs] + [t.num_rows for t in plan.vertex_tables]
+        return [plan.limit_position.num_inputs]
+
+    @classmethod
+    def _check(cls, plan: Plan) -> None:
+        """The table sizes must chain; a plan that does not is a bug upstream, refused here (not on the GPU)."""
+        counts = cls._level_counts(plan)
+        L, S, W = plan.level, plan.shading_level, plan.weights_level
+        problems = []
+        if len(plan.vertex_tables) != L:
+            problems.append(f"{len(plan.vertex_tables)} vertex tables for level {L}")
+        for l, t in enumerate(plan.vertex_tables):
+            if t.num_inputs != counts[l]:
+                problems.append(f"vertex table {l} inputs")
+        if not 0 <= S <= L or not 0 <= W <= L:
+            problems.append("S, W must be in 0..L")
+        n_l = counts[-1]
+        slots = plan.slot_init.num_rows
+        if len(plan.normal_tables) != L - S:
+            problems.append(f"{len(plan.normal_tables)} normal tables for S={S}, L={L}")
+        for t in plan.normal_tables:
+            if t.num_inputs != slots:
+                problems.append("normal tables do not chain")
+            slots = t.num_rows
+        if len(plan.shading_faces.offsets) - 1 != plan.slot_init.num_inputs:
+            problems.append("slot_init inputs != level-S faces")
+        for name in ("normal_limit", "tangent1", "tangent2", "corner_normal", "regular_from_sectors"):
+            if getattr(plan, name).num_rows != plan.num_slots:
+                problems.append(f"{name} rows != num_slots")
+        if plan.normal_limit.num_inputs != slots or slots != plan.num_slots:
+            problems.append("normal_limit inputs != level-L slots")
+        for name in ("limit_position", "tangent1", "tangent2", "weight_limit"):
+            if getattr(plan, name).num_inputs != n_l:
+                problems.append(f"{name} inputs != level-L vertices")
+        if plan.limit_position.num_rows != n_l or plan.weight_limit.num_rows != n_l:
+            problems.append("limit rows != level-L vertices")
+        if plan.corner_normal.num_inputs != len(plan.level_faces.indices):
+            problems.append("corner_normal inputs != level-L face corners")
+        if plan.regular_from_sectors.num_inputs != plan.num_slots:
+            problems.append("regular_from_sectors inputs != num_slots")
+        w = len(plan.control_weights)
+        if len(plan.weight_tables) != L - W:
+            problems.append(f"{len(plan.weight_tables)} weight tables for W={W}, L={L}")
+        for t in plan.weight_tables:
+            if t.num_inputs != w:
+                problems.append("weight tables do not chain")
+            w = t.num_rows
+        if w != n_l:
+            problems.append("weights do not reach level L")
+        if len(plan.corner_slot) != len(plan.faces.indices):
+            problems.append("corner_slot length != drawn face corners")
+        if problems:
+            raise SemisharpError("inconsistent plan: " + "; ".join(problems))
+
+    @property
+    def num_control_vertices(self) -> int:
+        return self.level_counts[0]
+
+    # ------------------------------------------------------------------ per frame
+
+    def set_control_positions(self, control_positions: np.ndarray) -> None:
+        """Upload (n0, 3) control positions (the only per-frame upload)."""
+        p = np.asarray(control_positions, dtype=np.float32)
+        if p.shape != (self.num_control_vertices, 3):
+            raise ValueError(f"expected ({self.num_control_vertices}, 3) control positions, got {p.shape}")
+        if p.size:
+            self.level_positions[0].write(np.ascontiguousarray(p).tobytes())
+        self._has_positions = True
+
+    def _evaluate_weights(self) -> None:
+        for l, t in enumerate(self.weight_tables):
+            t.apply(self._weights[l], self._weights[l + 1], 1, step=f"weight table {self.plan.weights_level + l}")
+        self.weight_limit.apply(self._weights[-1], self.blend_weights, 1,
+                                clamp_output=bool(self.plan.clamp_weights), step="weight limit")
+
+    def _face_kernel(self, name: str, faces: GpuFaces, positions: moderngl.Buffer, out: moderngl.Buffer) -> None:
+        prog = programs.compute_program(self.ctx, name)
+        faces.bind()
+        positions.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
+        out.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+        programs.run(self.ctx, prog, faces.num_faces, name)
+
+    def evaluate(self) -> None:
+        """Run every kernel for the current control positions (see the module docstring)."""
+        if not self._has_positions:
+            raise RuntimeError("set_control_positions() before evaluate()")
+        plan = self.plan
+        spherical = plan.averaging == "spherical"
+        P = self.level_positions
+        for l, t in enumerate(self.vertex_tables):
+            t.apply(P[l], P[l + 1], step=f"vertex table {l}")
+        # N_S
+        self._face_kernel("face_normals.comp", self.shading_faces, P[plan.shading_level], self._area)
+        self.slot_init.apply(self._area, self._slots[0], normalize_output=True, step="slot init")
+        for l, t in enumerate(self.normal_tables):
+            t.apply(self._slots[l], self._slots[l + 1], spherical=spherical,
+                    step=f"normal table {plan.shading_level + l}")
+        self.normal_limit.apply(self._slots[-1], self.subdivided_normals, spherical=spherical,
+                                normalize_output=not spherical, step="normal limit")
+        # limit positions and N_L
+        p_l = self.positions
+        self.limit_position.apply(p_l, self.limit_positions, step="limit position")
+        self.tangent1.apply(p_l, self._tangent1, step="tangent1")
+        self.tangent2.apply(p_l, self._tangent2, step="tangent2")
+        self._face_kernel("corner_cross.comp", self.level_faces, p_l, self._corner_cross)
+        self.corner_normal.apply(self._corner_cross, self._corner_normal, step="corner normal")
+        prog = programs.compute_program(self.ctx, "limit_normals.comp")
+        self._tangent1.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
+        self._tangent2.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
+        self._corner_normal.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
+        self._sector_normals.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+        programs.run(self.ctx, prog, self.plan.num_slots, "limit_normals.comp")
+        self.regular_from_sectors.apply(self._sector_normals, self.limit_normals, normalize_output=True,
+                                        step="regular from sectors")
+        # make the results visible to vertex pulling and to buffer reads
+        self.ctx.memory_barrier(moderngl.ALL_BARRIER_BITS)
+
+    def read_frame(self) -> Frame:
+        """Read the buffers back as float64 arrays (a viewer.shading.plan.Frame)."""
+        self.ctx.finish()
+        levels = [read_floats(b, n, 3) for b, n in zip(self.level_positions, self.level_counts)]
+        n_l = self.level_counts[-1]
+        return Frame(
+            positions=levels[-1],
+            limit_positions=read_floats(self.limit_positions, n_l, 3),
+            limit_normals=read_floats(self.limit_normals, self.plan.num_slots, 3),
+            subdivided_normals=read_floats(self.subdivided_normals, self.plan.num_slots, 3),
+            blend_weights=read_floats(self.blend_weights, n_l),
+            level_positions=levels,
+        )
+
+    def release(self) -> None:
+        """Free every GPU buffer of the pipeline."""
+        buffers = {}
+        for value in vars(self).values():
+            for item in value if isinstance(value, list) else [value]:
+                if isinstance(item, GpuTable):
+                    parts = [item.offsets, item.indices, item.weights]
+                elif isinstance(item, GpuFaces):
+                    parts = [item.offsets, item.indices]
+                elif isinstance(item, moderngl.Buffer):
+                    parts = [item]
+                else:
+                    continue
+                buffers.update((id(b), b) for b in parts)
+        for b in buffers.values():
+            b.release()

@@ -1,0 +1,246 @@
+"""Shader loading: files in shaders/, #include expansion, injected #defines, #line, a program cache.
+
+Every shader is a file in the top-level ``shaders/`` folder (installed as ``viewer._shaders``).  The
+loader
+
+* expands ``#include "common.glsl"`` (recursively, each file once per program) and surrounds the
+  included text with ``#line`` directives;
+* injects ``#define``s right after the ``#version`` line: the buffer bindings of ``BINDINGS`` (one
+  table shared by Python and GLSL, so the two can never disagree), ``SEMISHARP_BINDINGS`` (the guard
+  that ``common.glsl`` checks with ``#error``) and the caller's defines, followed by ``#line`` so the
+  compiler's line numbers are those of the file;
+* caches compiled programs per (context, file names, defines).
+
+Line numbers of included files are offset by ``_FILE_LINE_STRIDE * k`` (k = 1, 2, ... in include
+order) in the ``#line`` directives, and ``k`` is also the source-string number.  Mesa reports the
+source-string number only for preprocessor and syntax errors (``0`` for semantic ones), so the
+offset is what identifies the file reliably.  A compile error is re-raised as ``SemisharpError``
+``"shaders/FILE:LINE: error: ... (compiling NAME with DEFINES)"``.
+"""
+
+from __future__ import annotations
+
+import re
+import weakref
+from pathlib import Path
+
+import moderngl
+
+from ..errors import SemisharpError
+
+# Shader storage buffer binding points, by role.  At most 16 per stage (GL 4.3 minimum is 8 for
+# compute and 0 for vertex shaders; Mesa and every desktop driver give 16 or more).
+BINDINGS = {
+    # stencil tables (stencil.comp)
+    "TABLE_OFFSETS_BINDING": 0,
+    "TABLE_INDICES_BINDING": 1,
+    "TABLE_WEIGHTS_BINDING": 2,
+    # generic kernel inputs / output
+    "INPUT_BINDING": 3,
+    "OUTPUT_BINDING": 4,
+    "INPUT2_BINDING": 5,
+    "INPUT3_BINDING": 6,
+    # face CSR (face_normals.comp, corner_cross.comp)
+    "FACE_OFFSETS_BINDING": 7,
+    "FACE_INDICES_BINDING": 8,
+    # drawing (surface.vert, cage.vert)
+    "POSITIONS_BINDING": 0,
+    "LIMIT_NORMALS_BINDING": 1,
+    "SUBDIVIDED_NORMALS_BINDING": 2,
+    "BLEND_WEIGHTS_BINDING": 3,
+    "CORNER_VERTEX_BINDING": 4,
+    "CORNER_SLOT_BINDING": 5,
+    "CAGE_EDGES_BINDING": 6,
+    "CAGE_SHARPNESS_BINDING": 7,
+}
+
+LOCAL_SIZE = 64  # compute work-group size (x); see dispatch_size
+MAX_GROUPS_X = 65535  # GL_MAX_COMPUTE_WORK_GROUP_COUNT guaranteed by GL 4.3 (per dimension)
+
+_FILE_LINE_STRIDE = 100000
+_INCLUDE_RE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
+_VERSION_RE = re.compile(r"^\s*#\s*version\b")
+_ERROR_RE = re.compile(r"^\s*(\d+):(\d+)\((\d+)\):\s*(.*)$")
+
+_cache: "weakref.WeakKeyDictionary[moderngl.Context, dict]" = weakref.WeakKeyDictionary()
+
+
+# ----------------------------------------------------------------------------------------- files
+
+def _fallback_shader_dir() -> Path:
+    import viewer
+
+    pkg = Path(viewer.__file__).resolve().parent
+    for candidate in (pkg / "_shaders", pkg.parent / "shaders"):
+        if candidate.is_dir():
+            return candidate
+    return pkg.parent / "shaders"
+
+
+def shader_text(name: str) -> str:
+    """The text of shader file ``name`` (e.g. ``"stencil.comp"``)."""
+    try:
+        from .. import resources  # written by another part of the project; optional here
+    except ImportError:
+        resources = None
+    if resources is not None and hasattr(resources, "shader_source"):
+        try:
+            text = resources.shader_source(name)
+        except (OSError, LookupError, SemisharpError):
+            text = None
+        if isinstance(text, bytes):
+            text = text.decode("utf-8")
+        if isinstance(text, Path):
+            text = text.read_text(encoding="utf-8")
+        if isinstance(text, str):
+            return text
+    path = _fallback_shader_dir() / name
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SemisharpError(f"cannot read shader: {exc.strerror}", f"shaders/{name}") from None
+
+
+def _define_lines(defines: dict) -> list[str]:
+    lines = []
+    for key, value in defines.items():
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", key):
+            raise ValueError(f"bad define name {key!r}")
+        if value is None or value is True:
+            lines.append(f"#define {key}")
+        elif value is False:
+            continue
+        else:
+            lines.append(f"#define {key} {value}")
+    return lines
+
+
+def preprocess(name: str, defines: dict | None = None) -> tuple[str, list[str]]:
+    """The source to compile and the list of files it was made of (index = file number).
+
+    File 0 is ``name``; included files follow in the order they are first included.
+    """
+    files = [name]
+    all_defines = {**BINDINGS, "SEMISHARP_BINDINGS": 1, **(defines or {})}
+
+    def expand(fname: str, number: int, stack: tuple) -> list[str]:
+        out = []
+        lines = shader_text(fname).splitlines()
+        base = number * _FILE_LINE_STRIDE
+        for i, line in enumerate(lines, start=1):
+            m = _INCLUDE_RE.match(line)
+            if m:
+                inc = m.group(1)
+                if inc in stack:
+                    raise SemisharpError(f"#include cycle: {' -> '.join(stack + (inc,))}", f"shaders/{fname}", i)
+                if inc in files:  # already included in this program: include once
+                    out.append(f"// {line.strip()} (already included)")
+                    continue
+                files.append(inc)
+                k = len(files) - 1
+                out.append(f"#line {k * _FILE_LINE_STRIDE + 1} {k}")
+                out.extend(expand(inc, k, stack + (inc,)))
+                out.append(f"#line {base + i + 1} {number}")
+            else:
+                out.append(line)
+        return out
+
+    body = expand(name, 0, (name,))
+    for idx, line in enumerate(body):
+        if _VERSION_RE.match(line):
+            head = body[: idx + 1]
+            # the line after #version in the file is line idx + 2 (1-based)
+            return "\n".join(head + _define_lines(all_defines) + [f"#line {idx + 2} 0"] + body[idx + 1:]) + "\n", files
+    raise SemisharpError("no #version line", f"shaders/{name}")
+
+
+def _compile_error(exc: Exception, files: list[str], what: str) -> SemisharpError:
+    """Turn moderngl's compiler log into one line naming the file and line of the first error."""
+    log = str(exc)
+    errors = []
+    for line in log.splitlines():
+        m = _ERROR_RE.match(line)
+        if m:
+            source, lineno, col, msg = int(m.group(1)), int(m.group(2)), int(m.group(3)), m.group(4)
+            number = lineno // _FILE_LINE_STRIDE
+            if number == 0 and 0 < source < len(files):
+                number = source
+            number = min(number, len(files) - 1)
+            errors.append((files[number], lineno % _FILE_LINE_STRIDE, col, msg))
+    if not errors:
+        text = " ".join(part for part in log.split() if part)
+        return SemisharpError(f"shader program {what} failed to build: {text}")
+    fname, lineno, col, msg = errors[0]
+    more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+    return SemisharpError(f"{col}: {msg}{more} (compiling {what})", f"shaders/{fname}", lineno)
+
+
+def _describe(names: tuple, defines: dict | None) -> str:
+    d = ", ".join(k if v is None or v is True else f"{k}={v}" for k, v in (defines or {}).items() if v is not False)
+    return "+".join(names) + (f" with {d}" if d else "")
+
+
+def _key(names: tuple, defines: dict | None) -> tuple:
+    return names, tuple(sorted((k, str(v)) for k, v in (defines or {}).items()))
+
+
+def compute_program(ctx: moderngl.Context, name: str, defines: dict | None = None) -> moderngl.ComputeShader:
+    """The compiled compute shader ``shaders/name`` with ``defines`` (cached per context)."""
+    cache = _cache.setdefault(ctx, {})
+    key = _key((name,), defines)
+    prog = cache.get(key)
+    if prog is None:
+        source, files = preprocess(name, {"LOCAL_SIZE": LOCAL_SIZE, **(defines or {})})
+        try:
+            prog = ctx.compute_shader(source)
+        except Exception as exc:
+            raise _compile_error(exc, files, _describe((name,), defines)) from None
+        cache[key] = prog
+    return prog
+
+
+def render_program(ctx: moderngl.Context, vertex: str, fragment: str,
+                   defines: dict | None = None) -> moderngl.Program:
+    """The linked program of ``shaders/vertex`` + ``shaders/fragment`` with ``defines`` (cached per context)."""
+    cache = _cache.setdefault(ctx, {})
+    key = _key((vertex, fragment), defines)
+    prog = cache.get(key)
+    if prog is None:
+        vs, vfiles = preprocess(vertex, defines)
+        fs, ffiles = preprocess(fragment, defines)
+        what = _describe((vertex, fragment), defines)
+        try:
+            prog = ctx.program(vertex_shader=vs, fragment_shader=fs)
+        except Exception as exc:
+            log = str(exc)
+            # moderngl names the failing stage; map the line numbers with that stage's files
+            files = ffiles if "fragment_shader" in log and "vertex_shader" not in log else vfiles
+            raise _compile_error(exc, files, what) from None
+        cache[key] = prog
+    return prog
+
+
+def dispatch_size(count: int) -> tuple[int, int]:
+    """Work groups (x, y) covering ``count`` invocations of LOCAL_SIZE; y > 1 past 65535 groups.
+
+    Kernels compute their element as ``gl_GlobalInvocationID.x + gl_GlobalInvocationID.y *
+    gl_NumWorkGroups.x * LOCAL_SIZE`` (``element_index()`` in common.glsl) and skip past ``count``.
+    """
+    groups = max(1, -(-count // LOCAL_SIZE))
+    if groups <= MAX_GROUPS_X:
+        return groups, 1
+    gy = -(-groups // MAX_GROUPS_X)
+    return -(-groups // gy), gy
+
+
+def run(ctx: moderngl.Context, program: moderngl.ComputeShader, count: int, step: str) -> None:
+    """Dispatch ``program`` over ``count`` elements (uniform ``count``), then a storage barrier."""
+    from .context import check_gl
+
+    if count <= 0:
+        return
+    program["count"] = int(count)
+    gx, gy = dispatch_size(count)
+    program.run(gx, gy, 1)
+    ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+    check_gl(ctx, step)

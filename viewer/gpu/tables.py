@@ -1,0 +1,108 @@
+"""CSR tables on the GPU: upload a viewer.subdiv.tables.Table once, apply it with shaders/stencil.comp.
+
+The GPU copy holds offsets and indices as int32 and weights as float32 (the numpy ``Table`` holds
+int64 / float64); ``apply`` is ``Table.apply`` computed in float32, one invocation per row.
+vec3 data live in buffers as float32[3 n] (no std430 vec3 padding).
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from ..subdiv.tables import Table
+from . import programs
+from .programs import BINDINGS
+
+_INT32_MAX = np.iinfo(np.int32).max
+
+
+def make_buffer(ctx: moderngl.Context, data=None, nbytes: int = 0) -> moderngl.Buffer:
+    """A buffer holding ``data`` (bytes-like / array) or ``nbytes`` zeros; never zero-sized (GL needs >= 1)."""
+    if data is not None:
+        raw = np.ascontiguousarray(data).tobytes()
+        if raw:
+            return ctx.buffer(raw)
+        nbytes = 0
+    return ctx.buffer(reserve=max(int(nbytes), 4))
+
+
+def float_buffer(ctx: moderngl.Context, values: np.ndarray) -> moderngl.Buffer:
+    return make_buffer(ctx, np.asarray(values, dtype=np.float32))
+
+
+def int_buffer(ctx: moderngl.Context, values: np.ndarray) -> moderngl.Buffer:
+    values = np.asarray(values)
+    if values.size and (values.min() < -_INT32_MAX or values.max() > _INT32_MAX):
+        raise ValueError("ids do not fit in int32")
+    return make_buffer(ctx, values.astype(np.int32))
+
+
+def read_floats(buffer: moderngl.Buffer, count: int, components: int = 1) -> np.ndarray:
+    """The first ``count`` elements of a float32 buffer as float64, shape (count,) or (count, components)."""
+    n = count * components
+    data = np.frombuffer(buffer.read(size=4 * n), dtype=np.float32).astype(np.float64) if n else np.zeros(0)
+    return data.reshape(count, components) if components > 1 else data
+
+
+class GpuTable:
+    """A Table's CSR arrays in three GPU buffers; ``apply(src, dst)`` runs stencil.comp."""
+
+    def __init__(self, ctx: moderngl.Context, table: Table):
+        if table.nnz > _INT32_MAX:
+            raise ValueError("table too large for int32 offsets")
+        if table.nnz and (table.indices.min() < 0 or table.indices.max() >= table.num_inputs):
+            raise ValueError("table index out of range")
+        self.ctx = ctx
+        self.num_rows = table.num_rows
+        self.num_inputs = table.num_inputs
+        self.nnz = table.nnz
+        self.offsets = int_buffer(ctx, table.offsets)
+        self.indices = int_buffer(ctx, table.indices)
+        self.weights = float_buffer(ctx, table.weights)
+
+    def apply(self, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3, *,
+              normalize_output: bool = False, spherical: bool = False, clamp_output: bool = False,
+              iterations: int = 8, step: str = "stencil") -> None:
+        """dst[i] = sum_k w[k] src[idx[k]] over ``components`` floats per element (1 or 3).
+
+        normalize_output / spherical (3 components) and clamp_output (1) select stencil.comp's
+        variants; see the shader.  Buffers must hold num_inputs (src) and num_rows (dst) elements.
+        """
+        if components not in (1, 3):
+            raise ValueError("components must be 1 or 3")
+        if (normalize_output or spherical) and components != 3:
+            raise ValueError("normalize_output / spherical need 3 components")
+        if clamp_output and components != 1:
+            raise ValueError("clamp_output needs 1 component")
+        if self.num_rows == 0:
+            return
+        if src.glo == dst.glo:
+            raise ValueError(f"{step}: a table cannot be applied in place")
+        if src.size < 4 * components * self.num_inputs or dst.size < 4 * components * self.num_rows:
+            raise ValueError(f"{step}: buffer too small for a {self.num_rows} x {self.num_inputs} table")
+        defines = {"COMPONENTS": components}
+        if spherical:
+            defines["SPHERICAL"] = True
+            defines["SPHERICAL_ITERATIONS"] = int(iterations)
+        elif normalize_output:
+            defines["NORMALIZE_OUTPUT"] = True
+        if clamp_output:
+            defines["CLAMP_OUTPUT"] = True
+        prog = programs.compute_program(self.ctx, "stencil.comp", defines)
+        self.offsets.bind_to_storage_buffer(BINDINGS["TABLE_OFFSETS_BINDING"])
+        self.indices.bind_to_storage_buffer(BINDINGS["TABLE_INDICES_BINDING"])
+        self.weights.bind_to_storage_buffer(BINDINGS["TABLE_WEIGHTS_BINDING"])
+        src.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
+        dst.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+        programs.run(self.ctx, prog, self.num_rows, step)
+
+    def release(self) -> None:
+        for b in (self.offsets, self.indices, self.weights):
+            b.release()
+
+
+def apply_table(gpu_table: GpuTable, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3,
+                **variant) -> None:
+    """Free-function form of ``GpuTable.apply``."""
+    gpu_table.apply(src, dst, components, **variant)

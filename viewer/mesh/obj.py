@@ -1,0 +1,509 @@
+"""Wavefront OBJ with creases: read into a :class:`Mesh`, write back losslessly.
+
+Reading (SPEC §2) accepts, in any mix:
+
+* OpenSubdiv tags ``t NAME ni/nf/ns <ni ints> <nf floats> <ns strings>``:
+  ``crease`` (the ints are DISJOINT vertex pairs, 0-based; one float for all pairs or one per
+  pair), ``corner`` (one float for all vertices or one per vertex), ``hole`` (face indices),
+  ``interpolateboundary`` (0 none, 1 edge-and-corner, 2 edge-only), ``creasemethod``
+  (normal -> "uniform", chaikin) and ``smoothtriangles`` (catmark, smooth).  When tags name the
+  same edge (or corner) twice, the last one wins.  The face-varying tags
+  (``facevaryinginterpolateboundary``, ``facevaryingpropagatecorners``) have no effect on vertex
+  data and are ignored silently; any other tag is ignored with a one-line warning on stderr.
+* The paper authors' lines ``fs s1 .. sn`` (the edges of ONE face, in face order: value k is the
+  edge from the face's vertex k to vertex k+1) and ``as y s1 .. sn`` (the same list for the next y
+  faces), after the faces or in a sidecar ``NAME.sharp`` next to ``NAME.obj`` (the same lines).
+  Each source (the OBJ, the sidecar) starts at face 0.  Faces not covered give 0; where two faces
+  (or the two sources) disagree on an edge the larger value wins, and between a ``t crease`` and
+  fs/as the larger value wins.
+* Ordinary OBJ noise: vt, vn, vp, o, g, s, usemtl, mtllib, l, p, comments (also after data),
+  ``v/vt/vn`` and ``v//vn`` face tokens, negative (relative) indices, a UTF-8 byte-order mark,
+  CRLF (or CR) line ends, a trailing backslash that continues a line, ``v`` lines with a w or
+  colour values after x y z (only x y z are used).
+
+Decisions (SPEC §2 leaves them open):
+
+* Sharpness is float32 (``np.float32(float(text))``, as OpenSubdiv) and must be finite and >= 0
+  (10 or more is infinitely sharp).  Zero sharpness is not stored: a crease of 0 is a smooth edge.
+* Positive face indices may refer to vertices defined later in the file (checked at the end);
+  negative ones count back from the vertices read so far.
+* A face needs 3 or more vertex entries.  A face that repeats a vertex is loaded as written, with a
+  warning: OpenSubdiv's non-manifold regression shapes do it on purpose (``f 4 3 5 5``, a
+  degenerate edge; ``f 95 96 95 97``, a face touching itself; ``f 110 110 110 110``), and all of
+  them must load; the subdivider supports or refuses such faces.
+* A ``t crease`` must name an edge of some face (not a degenerate one).
+* An fs/as line whose count of values differs from its face's count of edges is an error, unless
+  all its values are 0: then it says nothing and only a warning is printed (the authors' Spot2.obj
+  gives "fs 0 0 0 0" for its pentagons and triangles).  fs/as lines for more faces than the mesh
+  has are an error.
+* Edge order of fs/as is SPEC §2's: value k belongs to the edge from vertex k to vertex k+1.  (The
+  authors' tool, objfile.cpp + mesh.cpp, starts at its face's last half-edge, so its value k is the
+  edge from vertex k-2 to vertex k-1; the two agree wherever a line's values are all equal, which
+  holds for every paper model except the dart variants, cube2and5 and two Loop-subdivision models.)
+
+Every error is a SemisharpError ``"PATH:LINE: message"``; warnings go to stderr as
+``semisharp: PATH:LINE: warning: ...``, once per kind and file.
+
+Writing produces ``v`` lines (``repr`` of each float64: shortest round-trip text), 1-based ``f``
+lines, then one ``t crease 2/1/0 i j s`` per crease edge, ``t corner 1/1/0 v s`` per corner, one
+``t hole`` and the option tags the mesh carries, so that ``read_obj(write_obj(m))`` is ``m`` again
+(positions and float32 sharpness bit-exact) and writing that again gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import write_text_atomic
+from ..errors import SemisharpError
+from .mesh import Mesh
+
+BOUNDARY_FROM_TAG = {0: "none", 1: "edge-and-corner", 2: "edge-only"}
+BOUNDARY_TO_TAG = {name: k for k, name in BOUNDARY_FROM_TAG.items()}
+CREASE_METHOD_FROM_TAG = {"normal": "uniform", "uniform": "uniform", "chaikin": "chaikin"}
+CREASE_METHOD_TO_TAG = {"uniform": "normal", "chaikin": "chaikin"}
+SMOOTH_TRIANGLES = ("catmark", "smooth")
+
+# Statements that carry nothing for subdivision and are skipped without a word.
+_IGNORED_STATEMENTS = frozenset(
+    "vt vn vp o g s usemtl mtllib l p mg maplib usemap lod bevel c_interp d_interp "
+    "shadow_obj trace_obj ctech stech".split())
+_SILENT_TAGS = frozenset({"facevaryinginterpolateboundary", "facevaryingpropagatecorners"})
+_MAX_INDEX = 1 << 40   # an index beyond this cannot be a real vertex count: refuse before numpy
+_BOM = b"\xef\xbb\xbf"
+
+
+# --------------------------------------------------------------------------------------------
+# reading
+
+def read_obj(path, sharp_sidecar: bool = True) -> Mesh:
+    """Read an OBJ file (and, with sharp_sidecar, ``NAME.sharp`` beside it) into a Mesh.
+
+    Raises SemisharpError naming the file (and line) for anything that is not a valid mesh.
+    """
+    path = Path(path)
+    name = str(path)
+    parser = _Parser(name)
+    parser.parse(_read_lines(path), sidecar=False)
+    sidecar = path.with_suffix(".sharp")
+    if sharp_sidecar and sidecar != path and sidecar.is_file():
+        parser.parse(_read_lines(sidecar), sidecar=True, sidecar_name=str(sidecar))
+    return parser.finish()
+
+
+def _read_lines(path: Path):
+    """The file's logical lines as (line number, text without comment) pairs."""
+    name = str(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise SemisharpError("no such file", name) from None
+    except IsADirectoryError:
+        raise SemisharpError("is a directory, not an OBJ file", name) from None
+    except OSError as err:
+        raise SemisharpError(f"cannot read: {err.strerror}", name) from None
+    if data.startswith(_BOM):
+        data = data[len(_BOM):]
+    nul = data.find(b"\0")
+    if nul >= 0:
+        raise SemisharpError("binary data (NUL byte), not an OBJ text file", name, data.count(b"\n", 0, nul) + 1)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise SemisharpError("not UTF-8 text", name, data.count(b"\n", 0, err.start) + 1) from None
+    text = text.replace("\r\n", "\n").replace("\r", "\n")
+    pending, start = "", 0
+    for number, raw in enumerate(text.split("\n"), 1):
+        body = raw.split("#", 1)[0]
+        stripped = body.rstrip()
+        if stripped.endswith("\\"):
+            if not pending:
+                start = number
+            pending += stripped[:-1] + " "
+            continue
+        if pending:
+            yield start, pending + body
+            pending = ""
+        elif body and not body.isspace():
+            yield number, body
+    if pending:
+        yield start, pending
+
+
+class _Parser:
+    """Collects the statements of one OBJ (plus sidecar) and turns them into a Mesh at the end."""
+
+    def __init__(self, path: str):
+        self.path = path
+        self.positions: list[float] = []
+        self.indices: list[int] = []
+        self.sizes: list[int] = []
+        self.face_lines: list[int] = []
+        # tag records, in file order: (i, j, s, line), (v, s, line), (f, line)
+        self.creases: list[tuple[int, int, float, int]] = []
+        self.corners: list[tuple[int, float, int]] = []
+        self.holes: list[tuple[int, int]] = []
+        self.options: dict[str, str] = {}
+        self.warned: set[str] = set()
+        # fs/as records per source: list of (values tuple, line), one per covered face in order
+        self.sharp_sources: list[tuple[str, list]] = []
+
+    # ---- statements ------------------------------------------------------------------------
+    def parse(self, lines, sidecar: bool, sidecar_name: str | None = None):
+        where = sidecar_name or self.path
+        covered: list = []
+        self.sharp_sources.append((where, covered))
+        for line, text in lines:
+            tokens = text.split()
+            if not tokens:
+                continue
+            key = tokens[0]
+            if sidecar and key not in ("fs", "as"):
+                raise SemisharpError(f"only fs and as lines may appear in a .sharp file (got {key!r})", where, line)
+            if key == "v":
+                self._vertex(tokens, line)
+            elif key == "f":
+                self._face(tokens, line)
+            elif key == "t":
+                self._tag(tokens, line)
+            elif key == "fs":
+                values = tuple(self._sharpness(tok, "fs", line, where) for tok in tokens[1:])
+                covered.append((values, line))
+            elif key == "as":
+                if len(tokens) < 2:
+                    raise SemisharpError("as needs a face count y and values", where, line)
+                y = self._int(tokens[1], "as", line, where)
+                if y < 1:
+                    raise SemisharpError(f"as: face count must be >= 1 (got {y})", where, line)
+                if y > _MAX_INDEX:
+                    raise SemisharpError(f"as: face count {y} is absurdly large", where, line)
+                values = tuple(self._sharpness(tok, "as", line, where) for tok in tokens[2:])
+                covered.extend([(values, line)] * y)
+            elif key in _IGNORED_STATEMENTS:
+                continue
+            else:
+                self._warn(f"unknown statement {key!r} ignored", line, key)
+
+    def _vertex(self, tokens, line):
+        if len(tokens) < 4:
+            raise SemisharpError(f"v needs 3 numbers (got {len(tokens) - 1})", self.path, line)
+        for tok in tokens[1:4]:
+            value = self._float(tok, "v", line)
+            if not math.isfinite(value):
+                raise SemisharpError(f"v: coordinate {tok!r} is not a finite number", self.path, line)
+            self.positions.append(value)
+
+    def _face(self, tokens, line):
+        if len(tokens) < 4:
+            raise SemisharpError(f"face has {len(tokens) - 1} vertices (at least 3 needed)", self.path, line)
+        nv = len(self.positions) // 3
+        face = []
+        for tok in tokens[1:]:
+            k = self._int(tok.split("/", 1)[0], "f", line)
+            if k == 0:
+                raise SemisharpError("face index 0 (OBJ indices start at 1)", self.path, line)
+            if abs(k) > _MAX_INDEX:
+                raise SemisharpError(f"face index {k} is absurdly large", self.path, line)
+            if k < 0:
+                k += nv          # relative: -1 is the last vertex read so far
+                if k < 0:
+                    raise SemisharpError(f"relative face index {tok} reaches before the first vertex", self.path, line)
+            else:
+                k -= 1
+            face.append(k)
+        # OpenSubdiv's non-manifold regression shapes repeat vertices on purpose ("f 4 3 5 5", a
+        # degenerate edge; "f 95 96 95 97", a face touching itself; even "f 110 110 110 110"): load
+        # them as written and let the subdivider support or refuse them.
+        if len(set(face)) < len(face):
+            self._warn("face repeats a vertex (degenerate or non-manifold); loaded as written", line, "repeat")
+        self.indices.extend(face)
+        self.sizes.append(len(face))
+        self.face_lines.append(line)
+
+    def _tag(self, tokens, line):
+        if len(tokens) < 3:
+            raise SemisharpError("t needs a name and counts ni/nf/ns", self.path, line)
+        name, counts = tokens[1], tokens[2].split("/")
+        try:
+            ni, nf, ns = (int(c) for c in counts)
+            if min(ni, nf, ns) < 0:
+                raise ValueError
+        except ValueError:
+            raise SemisharpError(f"t {name}: bad counts {tokens[2]!r} (expected ni/nf/ns)", self.path, line) from None
+        values = tokens[3:]
+        if len(values) != ni + nf + ns:
+            raise SemisharpError(f"t {name}: counts {tokens[2]} need {ni + nf + ns} values, got {len(values)}",
+                                 self.path, line)
+        if name in _SILENT_TAGS:
+            return
+        if name not in ("crease", "corner", "hole", "interpolateboundary", "creasemethod", "smoothtriangles"):
+            self._warn(f"unknown tag 't {name}' ignored", line, "t " + name)
+            return
+        ints = [self._int(v, f"t {name}", line) for v in values[:ni]]
+        if any(abs(v) > _MAX_INDEX for v in ints):
+            raise SemisharpError(f"t {name}: index is absurdly large", self.path, line)
+        floats_text = values[ni:ni + nf]
+        strings = values[ni + nf:]
+        if name == "crease":
+            if ni % 2:
+                raise SemisharpError(f"t crease: needs vertex pairs (an even number of ints, got {ni})", self.path, line)
+            pairs = ni // 2
+            if pairs and nf not in (1, pairs):
+                raise SemisharpError(f"t crease: needs 1 sharpness or one per pair ({pairs}), got {nf}",
+                                     self.path, line)
+            sharp = [self._sharpness(v, "t crease", line) for v in floats_text] * (pairs if nf == 1 else 1)
+            for p in range(pairs):
+                self.creases.append((ints[2 * p], ints[2 * p + 1], sharp[p], line))
+        elif name == "corner":
+            if ni and nf not in (1, ni):
+                raise SemisharpError(f"t corner: needs 1 sharpness or one per vertex ({ni}), got {nf}", self.path, line)
+            sharp = [self._sharpness(v, "t corner", line) for v in floats_text] * (ni if nf == 1 else 1)
+            for v, s in zip(ints, sharp):
+                self.corners.append((v, s, line))
+        elif name == "hole":
+            self.holes.extend((f, line) for f in ints)
+        elif name == "interpolateboundary":
+            if ni < 1 or ints[0] not in BOUNDARY_FROM_TAG:
+                raise SemisharpError("t interpolateboundary: needs one int 0 (none), 1 (edge-and-corner) "
+                                     "or 2 (edge-only)", self.path, line)
+            self.options["interpolate_boundary"] = BOUNDARY_FROM_TAG[ints[0]]
+        elif name == "creasemethod":
+            if ns < 1 or strings[0] not in CREASE_METHOD_FROM_TAG:
+                raise SemisharpError("t creasemethod: needs one string, normal or chaikin", self.path, line)
+            self.options["crease_method"] = CREASE_METHOD_FROM_TAG[strings[0]]
+        elif name == "smoothtriangles":
+            if ns < 1 or strings[0] not in SMOOTH_TRIANGLES:
+                raise SemisharpError("t smoothtriangles: needs one string, catmark or smooth", self.path, line)
+            self.options["smooth_triangles"] = strings[0]
+
+    # ---- numbers -----------------------------------------------------------------------------
+    def _float(self, tok, what, line, where=None) -> float:
+        try:
+            if "_" in tok:       # Python accepts 1_000; OBJ does not
+                raise ValueError
+            return float(tok)
+        except ValueError:
+            raise SemisharpError(f"{what}: {tok!r} is not a number", where or self.path, line) from None
+
+    def _int(self, tok, what, line, where=None) -> int:
+        try:
+            if "_" in tok:
+                raise ValueError
+            return int(tok)
+        except ValueError:
+            raise SemisharpError(f"{what}: {tok!r} is not an integer", where or self.path, line) from None
+
+    def _sharpness(self, tok, what, line, where=None) -> np.float32:
+        value = self._float(tok, what, line, where)
+        with np.errstate(over="ignore"):
+            s = np.float32(value)
+        if not np.isfinite(s) or s < 0:
+            raise SemisharpError(f"{what}: sharpness {tok!r} must be a finite number >= 0 "
+                                 "(10 or more is infinitely sharp)", where or self.path, line)
+        return s
+
+    def _warn(self, what, line, key, where=None):
+        if key in self.warned:      # once per kind and file is enough
+            return
+        self.warned.add(key)
+        print(f"semisharp: {where or self.path}:{line}: warning: {what}", file=sys.stderr)
+
+    # ---- assembly ----------------------------------------------------------------------------
+    def finish(self) -> Mesh:
+        path = self.path
+        if not self.sizes:
+            raise SemisharpError("no faces", path)
+        positions = np.array(self.positions, dtype=np.float64).reshape(-1, 3)
+        nv = positions.shape[0]
+        indices = np.array(self.indices, dtype=np.int64)
+        offsets = _offsets(self.sizes)
+        nf = offsets.shape[0] - 1
+        bad = np.flatnonzero(indices >= nv)
+        if bad.size:
+            face = int(np.searchsorted(offsets, bad[0], side="right") - 1)
+            raise SemisharpError(f"face index {int(indices[bad[0]]) + 1} out of range ({nv} vertices)",
+                                 path, self.face_lines[face])
+        edge_keys = _edge_keys(indices, offsets, nv)
+        mesh_edge_keys = np.unique(edge_keys[edge_keys >= 0])
+
+        keys, values = [], []
+        if self.creases:
+            ci, cj, cs, cl = (np.array(col) for col in zip(*self.creases))
+            self._check_vertices(np.concatenate([ci, cj]), np.concatenate([cl, cl]), nv, "t crease")
+            k = np.minimum(ci, cj) * nv + np.maximum(ci, cj)
+            missing = np.flatnonzero((ci == cj) | ~np.isin(k, mesh_edge_keys))
+            if missing.size:
+                m = missing[0]
+                raise SemisharpError(f"t crease: ({ci[m]}, {cj[m]}) is not an edge of any face", path, int(cl[m]))
+            # the last tag naming an edge wins: keep the last occurrence of every key
+            uk, first_in_reversed = np.unique(k[::-1], return_index=True)
+            keys.append(uk)
+            values.append(cs.astype(np.float32)[::-1][first_in_reversed])
+        for where, covered in self.sharp_sources:
+            if covered:
+                k, v = self._face_sharpness(where, covered, offsets, edge_keys)
+                keys.append(k)
+                values.append(v)
+        crease_edges = np.zeros((0, 2), np.int64)
+        crease_values = np.zeros(0, np.float32)
+        if keys:
+            uk, inverse = np.unique(np.concatenate(keys), return_inverse=True)
+            best = np.zeros(len(uk), np.float32)
+            np.maximum.at(best, inverse, np.concatenate(values).astype(np.float32))
+            keep = best > 0
+            uk = uk[keep]
+            crease_edges = np.stack([uk // nv, uk % nv], axis=1).astype(np.int64)
+            crease_values = best[keep]
+
+        corner_vertices = np.zeros(0, np.int64)
+        corner_values = np.zeros(0, np.float32)
+        if self.corners:
+            cv, cs, cl = (np.array(col) for col in zip(*self.corners))
+            self._check_vertices(cv, cl, nv, "t corner")
+            uv, first_in_reversed = np.unique(cv[::-1], return_index=True)
+            s = cs.astype(np.float32)[::-1][first_in_reversed]
+            corner_vertices, corner_values = uv[s > 0].astype(np.int64), s[s > 0]
+
+        holes = np.zeros(0, np.int64)
+        if self.holes:
+            hf, hl = (np.array(col) for col in zip(*self.holes))
+            bad = np.flatnonzero((hf < 0) | (hf >= nf))
+            if bad.size:
+                raise SemisharpError(f"t hole: face {hf[bad[0]]} out of range ({nf} faces, 0-based)", path,
+                                     int(hl[bad[0]]))
+            holes = np.unique(hf).astype(np.int64)
+
+        return Mesh(positions, offsets, indices, crease_edges, crease_values, corner_vertices, corner_values,
+                    holes, source=path, **self.options)
+
+    def _check_vertices(self, v, lines, nv, what):
+        bad = np.flatnonzero((v < 0) | (v >= nv))
+        if bad.size:
+            raise SemisharpError(f"{what}: vertex {v[bad[0]]} out of range ({nv} vertices, 0-based)", self.path,
+                                 int(lines[bad[0]]))
+
+    def _face_sharpness(self, where, covered, offsets, edge_keys):
+        """(edge keys, values) of one source's fs/as records: record r covers face r, its value k
+        the edge from the face's vertex k to vertex k+1.
+
+        A record whose count of values is not its face's count of edges is an error, unless all its
+        values are 0 (it then says nothing; the authors' Spot2.obj has such lines): warning only.
+        """
+        sizes = np.diff(offsets)
+        nf = sizes.shape[0]
+        if len(covered) > nf:
+            raise SemisharpError(f"fs/as lines cover more faces ({len(covered)}) than the mesh has ({nf})",
+                                 where, covered[nf][1])
+        misfit = [r for r, (v, _) in enumerate(covered) if len(v) != sizes[r]]
+        for r in misfit:
+            values, line = covered[r]
+            if any(values):
+                raise SemisharpError(f"{len(values)} sharpness values for face {r + 1}, which has {sizes[r]} edges",
+                                     where, line)
+        if misfit:
+            r = misfit[0]
+            self._warn(f"{len(covered[r][0])} sharpness values (all 0) for face {r + 1}, which has {sizes[r]} "
+                       "edges; ignored", covered[r][1], "misfit " + where, where)
+        faces = np.array([r for r, (v, _) in enumerate(covered) if len(v) == sizes[r] and any(v)], dtype=np.int64)
+        if not faces.size:
+            return np.zeros(0, np.int64), np.zeros(0, np.float32)
+        counts = sizes[faces]
+        flat = np.fromiter((s for r in faces.tolist() for s in covered[r][0]), dtype=np.float32,
+                           count=int(counts.sum()))
+        # value k of face r is corner offsets[r] + k, whose edge runs to the next corner
+        corner = np.arange(flat.shape[0]) + np.repeat(offsets[faces] - (np.cumsum(counts) - counts), counts)
+        k = edge_keys[corner]
+        real = k >= 0                 # a degenerate edge (a vertex repeated as neighbour) carries nothing
+        return k[real], flat[real]
+
+
+def _offsets(sizes) -> np.ndarray:
+    offsets = np.zeros(len(sizes) + 1, dtype=np.int64)
+    np.cumsum(np.asarray(sizes, dtype=np.int64), out=offsets[1:])
+    return offsets
+
+
+def _edge_keys(indices: np.ndarray, offsets: np.ndarray, nv: int) -> np.ndarray:
+    """(corners,) key i * nv + j (i < j) of the edge from each face corner to the next one; -1 where i == j."""
+    nxt = np.arange(1, indices.shape[0] + 1)
+    nxt[offsets[1:] - 1] = offsets[:-1]
+    a, b = indices, indices[nxt]
+    keys = np.minimum(a, b) * nv + np.maximum(a, b)
+    keys[a == b] = -1
+    return keys
+
+
+# --------------------------------------------------------------------------------------------
+# writing
+
+def format_float32(x) -> str:
+    """Shortest text that reads back (via float64, then float32) as exactly the float32 ``x``."""
+    x32 = np.float32(x)
+    text = np.format_float_positional(x32, unique=True, trim="-")
+    if np.float32(float(text)).tobytes() != x32.tobytes():
+        text = repr(float(x32))   # exact in float64, hence exact after the float32 rounding
+    return text
+
+
+def format_plain_obj(positions, face_offsets, face_indices, corner_normals=None, header: str | None = None) -> str:
+    """``v`` lines (repr of each float) and 1-based ``f`` lines of a polygon mesh.
+
+    corner_normals: None or (len(face_indices), 3): then one ``vn`` per face corner (in corner
+    order) and ``f v//vn`` tokens.
+    """
+    positions = np.asarray(positions, dtype=np.float64)
+    offsets = np.asarray(face_offsets, dtype=np.int64)
+    idx = (np.asarray(face_indices, dtype=np.int64) + 1).tolist()
+    lines = [f"# {header}"] if header else []
+    lines.extend(f"v {x!r} {y!r} {z!r}" for x, y, z in positions.tolist())
+    if corner_normals is not None:
+        normals = np.asarray(corner_normals, dtype=np.float64)
+        lines.extend(f"vn {x!r} {y!r} {z!r}" for x, y, z in normals.tolist())
+        tokens = [f"{v}//{c}" for c, v in enumerate(idx, 1)]
+    else:
+        tokens = [str(v) for v in idx]
+    bounds = offsets.tolist()
+    lines.extend("f " + " ".join(tokens[s:e]) for s, e in zip(bounds[:-1], bounds[1:]))
+    return "\n".join(lines) + "\n"
+
+
+def format_obj(mesh: Mesh) -> str:
+    """The OBJ text of ``mesh`` with its creases, corners, holes and option tags (see module doc)."""
+    ce = np.asarray(mesh.crease_edges, dtype=np.int64).reshape(-1, 2)
+    cv = np.asarray(mesh.crease_values, dtype=np.float32)
+    vv = np.asarray(mesh.corner_vertices, dtype=np.int64)
+    vs = np.asarray(mesh.corner_values, dtype=np.float32)
+    holes = np.asarray(mesh.holes, dtype=np.int64)
+    header = (f"semisharp OBJ: {mesh.num_vertices} vertices, {mesh.num_faces} faces, {len(ce)} crease edges, "
+              f"{len(vv)} corners, {len(holes)} holes (t tags: 0-based, OpenSubdiv)")
+    text = format_plain_obj(mesh.positions, mesh.face_offsets, mesh.face_indices, header=header)
+    tags = []
+    keep = cv > 0
+    tags.extend(f"t crease 2/1/0 {i} {j} {s}" for (i, j), s in zip(ce[keep].tolist(), _float32_texts(cv[keep])))
+    keep = vs > 0
+    tags.extend(f"t corner 1/1/0 {v} {s}" for v, s in zip(vv[keep].tolist(), _float32_texts(vs[keep])))
+    if len(holes):
+        tags.append(f"t hole {len(holes)}/0/0 " + " ".join(map(str, holes.tolist())))
+    if mesh.interpolate_boundary is not None:
+        tags.append(f"t interpolateboundary 1/0/0 {BOUNDARY_TO_TAG[mesh.interpolate_boundary]}")
+    if mesh.crease_method is not None:
+        tags.append(f"t creasemethod 0/0/1 {CREASE_METHOD_TO_TAG[mesh.crease_method]}")
+    if mesh.smooth_triangles is not None:
+        tags.append(f"t smoothtriangles 0/0/1 {mesh.smooth_triangles}")
+    return text + "".join(t + "\n" for t in tags)
+
+
+def _float32_texts(values: np.ndarray) -> list[str]:
+    """format_float32 of every value, formatting each distinct value once."""
+    uniq, inverse = np.unique(values, return_inverse=True)
+    texts = [format_float32(u) for u in uniq]
+    return [texts[i] for i in inverse.tolist()]
+
+
+def write_obj(mesh: Mesh, path) -> None:
+    """Write ``format_obj(mesh)`` to ``path`` atomically (temporary file, then rename)."""
+    write_text_atomic(path, format_obj(mesh))
