@@ -1,0 +1,107 @@
+"""Blend weights: methods, variants A/B at sharp vertices, dart handling (SPEC §5)."""
+
+import numpy as np
+import pytest
+
+from shapes import cube, icosahedron, two_crease_cube
+from viewer.options import Options
+from viewer.shading.build import build_plan, refine_options
+from viewer.shading.plan import evaluate
+from viewer.shading.weights import control_weights, darts, extraordinary
+from viewer.subdiv.hierarchy import build_hierarchy
+from viewer.subdiv.sectors import compute_sectors
+
+ICO_LOOP = icosahedron({(0, 1): 10.0, (1, 5): 10.0, (0, 5): 10.0})
+
+
+def weights_level(mesh, W=1, **kw):
+    opts = Options.create(level=max(W, 1), weights_level=W, **kw).resolve_for(mesh)
+    h = build_hierarchy(mesh, refine_options(opts), max(W, 1))
+    lvl = h.levels[W]
+    return lvl, compute_sectors(lvl)
+
+
+@pytest.mark.parametrize("mesh", [ICO_LOOP, two_crease_cube(10.0), cube({(0, 1): 3.0, (1, 2): 3.0, (2, 3): 3.0})])
+@pytest.mark.parametrize("W", [0, 1, 2])
+@pytest.mark.parametrize("method", ["one-ring", "ev", "ev-bilinear"])
+def test_variants_at_sharp_vertices(mesh, W, method):
+    lvl, sec = weights_level(mesh, W)
+    ev = extraordinary(lvl)
+    b = control_weights(lvl, sec, method, "B", "smooth")
+    assert (b[sec.sharp] == 0).all()
+    a = control_weights(lvl, sec, method, "A", "smooth")
+    assert (a[sec.sharp & ~ev] == 0).all()
+    assert (a[sec.sharp & ev] == 1).all()
+    # away from sharp vertices the variants agree
+    assert np.array_equal(a[~sec.sharp], b[~sec.sharp])
+
+
+def test_ev_definition():
+    lvl, _ = weights_level(icosahedron(), 0)
+    assert extraordinary(lvl).all()                  # valence 5 everywhere
+    lvl, _ = weights_level(icosahedron(), 1)
+    ev = extraordinary(lvl)
+    assert ev[:12].all() and ev[12:].sum() == 20     # the 12 old vertices and the 20 triangle centres
+    lvl, _ = weights_level(cube(), 1)
+    assert extraordinary(lvl).sum() == 8
+
+
+@pytest.mark.parametrize("variant", ["A", "B"])
+def test_one_ring_limit_weight_is_one_at_evs(variant):
+    for mesh in (icosahedron(), ICO_LOOP, cube()):
+        plan = build_plan(mesh, Options.create(level=3, weights="one-ring", variant=variant))
+        frame = evaluate(plan, mesh.positions)
+        lvl, sec = weights_level(mesh, 1)
+        ev = np.nonzero(extraordinary(lvl) & (plan.control_weights > 0))[0]
+        # EVs keep their index through refinement (vertex points come first)
+        b = frame.blend_weights
+        # an EV whose one-ring at level W is untouched by variant B has limit weight 1
+        untouched = [v for v in ev if _ring_all_one(lvl, plan.control_weights, v)]
+        assert len(untouched) > 0
+        assert np.allclose(b[untouched], 1.0, atol=1e-12)
+
+
+def _ring_all_one(lvl, b, v):
+    faces = lvl.corner_face[lvl.face_indices == v]
+    verts = np.unique(np.concatenate([lvl.face_indices[lvl.face_offsets[f]:lvl.face_offsets[f + 1]] for f in faces]))
+    return bool((b[verts] == 1).all())
+
+
+def test_methods_all_none_and_inverse_limit():
+    mesh = icosahedron()
+    for method, expect in (("all", 1.0), ("none", 0.0)):
+        plan = build_plan(ICO_LOOP, Options.create(level=2, weights=method, variant="B"))
+        assert np.all(plan.control_weights == expect)
+        assert np.allclose(evaluate(plan, ICO_LOOP.positions).blend_weights, expect)
+    plan = build_plan(mesh, Options.create(level=2, weights="inverse-limit", weights_level=1))
+    b = evaluate(plan, mesh.positions).blend_weights
+    assert b.min() >= 0 and b.max() <= 1
+    assert np.allclose(b[:12], 1.0)                   # the limit at an EV is 1 (clamped)
+    assert plan.control_weights.max() > 1             # 1 / own weight > 1 before the limit
+
+
+def test_ev_bilinear_has_no_limit_step():
+    plan = build_plan(icosahedron(), Options.create(level=2, weights="ev-bilinear"))
+    assert np.allclose(plan.weight_limit.to_dense(), np.eye(plan.weight_limit.num_rows))
+
+
+def test_darts_smooth_and_sharp_differ_only_near_darts():
+    mesh = cube({(4, 5): 4.0, (5, 6): 4.0, (6, 7): 4.0})    # ends 4 and 7 are darts
+    lvl, sec = weights_level(mesh, 2)
+    d = darts(lvl)
+    assert d.sum() == 2
+    smooth = build_plan(mesh, Options.create(level=3, weights_level=2, darts="smooth"))
+    sharp = build_plan(mesh, Options.create(level=3, weights_level=2, darts="sharp"))
+    diff = smooth.control_weights != sharp.control_weights
+    assert diff.any() and (diff <= d).all()           # only dart vertices change at level W
+    bs = evaluate(smooth, mesh.positions).blend_weights
+    bh = evaluate(sharp, mesh.positions).blend_weights
+    changed = np.abs(bs - bh) > 1e-12
+    assert changed.any()
+    # the change stays within the support of the darts' level-W weights
+    m = smooth.weight_limit
+    for t in reversed(smooth.weight_tables):
+        m = m.compose(t)
+    influenced = (m.to_dense()[:, np.nonzero(d)[0]] != 0).any(axis=1)
+    assert (changed <= influenced).all()
+    assert influenced.mean() < 0.25
