@@ -76,6 +76,21 @@ def match(ours, theirs, tol):
     return groups[nearest], groups, float(dist.max())
 
 
+def folded(x, plan):
+    """(n,) vertices where the surface folds back onto itself (two incident faces with opposite
+    normals, as where the two sheets of val2_back2back meet): no tangent plane exists there."""
+    fo, fi = plan.faces.offsets, plan.faces.indices
+    fn = np.cross(x[fi[fo[:-1] + 2]] - x[fi[fo[:-1]]], x[fi[fo[:-1] + 3]] - x[fi[fo[:-1] + 1]])
+    fn /= np.maximum(np.linalg.norm(fn, axis=1), 1e-300)[:, None]
+    face = np.repeat(np.arange(len(fo) - 1), np.diff(fo))
+    n = x.shape[0]
+    mean = np.zeros((n, 3))
+    np.add.at(mean, fi, fn[face])
+    lo = np.full(n, 1.0)
+    np.minimum.at(lo, fi, np.sum(fn[face] * (mean[fi] / np.maximum(np.linalg.norm(mean[fi], axis=1), 1e-300)[:, None]), axis=1))
+    return (lo < 0.0) | (np.linalg.norm(mean, axis=1) < 1e-9)
+
+
 def test_golden_data_is_present():
     assert len(CASES) >= 80 * 6, "tests/data/osd-golden is incomplete"
 
@@ -115,9 +130,10 @@ def test_matches_opensubdiv(name, level, method):
     # coincident vertices (val2 shapes) have ambiguous partners: compare those only when unique
     _, counts = np.unique(theirs, return_counts=True)
     unique = counts[np.searchsorted(np.unique(theirs), theirs[j])] == 1
-    defined &= unique
+    defined &= unique & ~folded(frame.positions, plan)
     err = np.linalg.norm(frame.limit_normals[:n] - g["normals"][j], axis=1)
-    assert defined.sum() > 0 or name in ("catmark_val2_interior",)
+    # every shape has well-defined normals somewhere, except the two sheets lying on each other
+    assert defined.sum() > 0 or name == "catmark_val2_back2back"
     if defined.any():
         assert err[defined].max() <= 1e-5, f"limit normals differ by {err[defined].max():.2e}"
 

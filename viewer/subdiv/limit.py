@@ -23,7 +23,7 @@ import numpy as np
 from . import rules
 from .refine import limit_rules
 from .sectors import Sectors, compute_sectors, fan_positions
-from .tables import Table, from_triplets
+from .tables import RowBlocks, Table, from_triplets
 from .topology import Level
 
 
@@ -65,13 +65,10 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         nbr = edges[e].sum(axis=2) - svert[which][:, None]
         return nbr, fv[nxt[nxt[corners]]]
 
-    def block(rows_list, cols_list, w_list, slot, cols, weights):
-        rows_list.append(np.broadcast_to(slot[:, None], cols.shape).ravel())
-        cols_list.append(cols.ravel())
-        w_list.append(np.broadcast_to(weights[None, :], cols.shape).ravel())
-
-    pr, pc, pw = [], [], []   # position rows (besides the diagonal)
-    t1r, t1c, t1w, t2r, t2c, t2w = [], [], [], [], [], []
+    num_slots = sec.num_slots
+    position = RowBlocks(V, V)
+    tangent1 = RowBlocks(num_slots, V)
+    tangent2 = RowBlocks(num_slots, V)
     smooth_v = ((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces > 2)
     corner_like_v = (rule == rules.CORNER) | (((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces <= 2))
     diag = np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)
@@ -87,10 +84,10 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         sw, ew, fw = rules.smooth_limit_weights(n)
         diag[v] = sw
         cols = np.concatenate([nbr[:, :n], opp], axis=1)
-        block(pr, pc, pw, v, cols, np.concatenate([np.full(n, ew), np.full(n, fw)]))
+        position.add(v, cols, np.concatenate([np.full(n, ew), np.full(n, fw)]))
         tew, tfw = rules.smooth_tangent_weights(n)
-        block(t1r, t1c, t1w, slot, cols, np.concatenate([tew, tfw]))
-        block(t2r, t2c, t2w, slot, cols, np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)]))
+        tangent1.add(slot, cols, np.concatenate([tew, tfw]))
+        tangent2.add(slot, cols, np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)]))
 
     # crease vertices: position from the two sharp neighbours, tangents per sector
     crease_v = rule == rules.CREASE
@@ -98,8 +95,12 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     ends_e = np.repeat(np.arange(lvl.num_edges), 2)
     sharp_end = (lvl.edge_sharpness[ends_e] > 0) & crease_v[ends_v]
     diag = np.where(crease_v, 2.0 / 3.0, diag)
-    pr.append(ends_v[sharp_end]); pc.append(edges[ends_e[sharp_end]].sum(axis=1) - ends_v[sharp_end])
-    pw.append(np.full(int(sharp_end.sum()), 1.0 / 6.0))
+    # the two sharp neighbours of each crease vertex (edge ends grouped by vertex)
+    cv = ends_v[sharp_end]
+    order = np.argsort(cv, kind="stable")
+    cv = cv[order]
+    nb = (edges[ends_e[sharp_end]].sum(axis=1) - ends_v[sharp_end])[order]
+    position.add(cv[0::2], np.stack([nb[0::2], nb[1::2]], axis=1), np.array([1.0, 1.0]) / 6.0)
     crease_s = crease_v[svert]
     for n in np.unique(k[crease_s]):
         n = int(n)
@@ -107,17 +108,13 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         v = svert[which]
         slot = sslot[which]
         nbr, opp = fan(which, n, closing=True)
-        block(t1r, t1c, t1w, slot, nbr[:, [0, n]], np.array([0.5, -0.5]))
+        tangent1.add(slot, nbr[:, [0, n]], np.array([0.5, -0.5]))
         vw, ew, fw = rules.crease_cross_tangent_weights(n)
         cols = np.concatenate([v[:, None], nbr, opp], axis=1)
-        block(t2r, t2c, t2w, slot, cols, np.concatenate([[vw], ew, fw]))
+        tangent2.add(slot, cols, np.concatenate([[vw], ew, fw]))
 
-    pr.append(np.arange(V)); pc.append(np.arange(V)); pw.append(diag)
-    num_slots = sec.num_slots
-    position = from_triplets(np.concatenate(pr), np.concatenate(pc), np.concatenate(pw), V, V)
-    cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt)
-    tangent1 = from_triplets(cat(t1r, np.int64), cat(t1c, np.int64), cat(t1w, float), num_slots, V)
-    tangent2 = from_triplets(cat(t2r, np.int64), cat(t2c, np.int64), cat(t2w, float), num_slots, V)
+    position.add(np.arange(V), np.arange(V)[:, None], diag[:, None])
+    position, tangent1, tangent2 = position.build(), tangent1.build(), tangent2.build()
 
     # corner-normal sums: every face corner of a corner-like sector
     corner_pos = corner_like_v[svert[sec.ring_sector]]

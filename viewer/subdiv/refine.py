@@ -150,8 +150,9 @@ def subdivide(lvl: Level, opts: RefineOptions) -> tuple[Level, Table]:
     child_sharp_end = half_s > 0  # edge-end order == half order
     n_sharp = np.bincount(v_of_end, weights=sharp_end, minlength=V).astype(np.int64)
     n_child_sharp = np.bincount(v_of_end, weights=child_sharp_end, minlength=V).astype(np.int64)
-    p_rule = rules.vertex_rule(lvl.vertex_sharpness, n_sharp)
-    c_rule = rules.vertex_rule(child_vs, n_child_sharp)
+    isolated = lvl.vertex_edge_count == 0          # vertices in no face stay where they are
+    p_rule = np.where(isolated, np.int8(rules.CORNER), rules.vertex_rule(lvl.vertex_sharpness, n_sharp))
+    c_rule = np.where(isolated, np.int8(rules.CORNER), rules.vertex_rule(child_vs, n_child_sharp))
     # transitions: features sharp before this step and smooth after it
     trans_end = sharp_end & ~child_sharp_end
     tsum = np.zeros(V, F32)

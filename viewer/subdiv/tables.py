@@ -98,3 +98,38 @@ def to_sparse(table: Table) -> "sparse.csr_matrix":
 def identity(n: int) -> Table:
     ar = np.arange(n, dtype=np.int64)
     return Table(np.arange(n + 1, dtype=np.int64), ar, np.ones(n), n)
+
+
+class RowBlocks:
+    """Assemble a table from blocks without sorting: each block gives, for a set of distinct rows,
+    the same number of entries per row.  Building is a scatter (linear in the entries), and rows
+    keep their entries in the order the blocks were added."""
+
+    def __init__(self, num_rows: int, num_inputs: int):
+        self.num_rows, self.num_inputs = int(num_rows), int(num_inputs)
+        self.blocks = []
+
+    def add(self, rows: np.ndarray, cols: np.ndarray, weights: np.ndarray) -> None:
+        """rows (m,) distinct; cols (m, n); weights (n,) (the same for every row) or (m, n)."""
+        rows = np.asarray(rows, np.int64)
+        if rows.size == 0:
+            return
+        cols = np.asarray(cols, np.int64).reshape(rows.shape[0], -1)
+        weights = np.broadcast_to(np.asarray(weights, np.float64), cols.shape)
+        self.blocks.append((rows, cols, weights))
+
+    def build(self) -> Table:
+        counts = np.zeros(self.num_rows, np.int64)
+        for rows, cols, _ in self.blocks:
+            counts[rows] += cols.shape[1]
+        offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        fill = offsets[:-1].copy()
+        indices = np.empty(offsets[-1], np.int64)
+        weights = np.empty(offsets[-1], np.float64)
+        for rows, cols, w in self.blocks:
+            n = cols.shape[1]
+            dest = fill[rows][:, None] + np.arange(n)[None, :]
+            indices[dest] = cols
+            weights[dest] = w
+            fill[rows] += n
+        return Table(offsets, indices, weights, self.num_inputs)
