@@ -20,10 +20,19 @@ as a ``viewer.shading.plan.Frame`` for tests and ``refine --backend gpu``.
 
 Precision: the GPU computes in float32 (tables' weights included) where the numpy reference uses
 float64, so the two agree to float32 round-off accumulated over the levels: positions to about
-1e-6 of the model size and unit normals to about 1e-5 (the tests allow 1e-5 and 1e-4).
+1e-6 of the model size and unit normals to about 1e-5 (the tests allow 1e-5 and 1e-4).  To keep
+that true for a model far from the origin, the GPU works on positions relative to ``origin``, the
+bounding-box centre of the control positions: a tangent is a difference of positions (its row sums
+to 0), and in float32 the absolute coordinates' round-off would swamp a small model's tangents.
+Position tables are affine (rows sum to 1; rows of bare vertices may be empty, so ``read_frame``
+adds the origin times each row's propagated sum), tangents (rows sum to 0) and area vectors are
+translation-free, so only ``read_frame`` and the renderer's matrices see the shift.  A plan for which
+that does not hold (checked once, with the tables applied to ones) is evaluated without the shift.
 """
 
 from __future__ import annotations
+
+from functools import partial
 
 import moderngl
 import numpy as np
@@ -65,7 +74,7 @@ class GpuPipeline:
         self.ctx = ctx
         self.plan = plan
         self._check(plan)
-        up = lambda t: GpuTable(ctx, t)  # noqa: E731
+        up = partial(GpuTable, ctx)
         self.vertex_tables = [up(t) for t in plan.vertex_tables]
         self.slot_init = up(plan.slot_init)
         self.normal_tables = [up(t) for t in plan.normal_tables]
@@ -100,6 +109,8 @@ class GpuPipeline:
         self.blend_weights = make_buffer(ctx, nbytes=4 * n_l)
         self._evaluate_weights()
         self._has_positions = False
+        self.origin = np.zeros(3)  # GPU positions are relative to this (see the module docstring)
+        self._shift, self._limit_shift, self._centering = self._translation_response(plan)
 
     # ------------------------------------------------------------------ structure
 
@@ -160,6 +171,19 @@ class GpuPipeline:
         if problems:
             raise SemisharpError("inconsistent plan: " + "; ".join(problems))
 
+    @staticmethod
+    def _translation_response(plan: Plan):
+        """How a translation o of the control points moves each level's points (R_l o) and the limit
+        positions, and whether tangents and face normals ignore it (then centering is exact)."""
+        shift = [np.ones(plan.vertex_tables[0].num_inputs if plan.vertex_tables else plan.limit_position.num_inputs)]
+        for t in plan.vertex_tables:
+            shift.append(t.apply(shift[-1]))
+        r_l = shift[-1]
+        ok = all(np.abs(t.apply(r_l)).max(initial=0.0) < 1e-9 for t in (plan.tangent1, plan.tangent2))
+        for faces, r in ((plan.shading_faces, shift[plan.shading_level]), (plan.level_faces, r_l)):
+            ok = ok and bool(np.all(np.abs(r[np.asarray(faces.indices)] - 1.0) < 1e-9))
+        return shift, plan.limit_position.apply(r_l), ok
+
     @property
     def num_control_vertices(self) -> int:
         return self.level_counts[0]
@@ -167,12 +191,13 @@ class GpuPipeline:
     # ------------------------------------------------------------------ per frame
 
     def set_control_positions(self, control_positions: np.ndarray) -> None:
-        """Upload (n0, 3) control positions (the only per-frame upload)."""
-        p = np.asarray(control_positions, dtype=np.float32)
+        """Upload (n0, 3) control positions (the only per-frame upload), relative to their box centre."""
+        p = np.asarray(control_positions, dtype=np.float64)
         if p.shape != (self.num_control_vertices, 3):
             raise ValueError(f"expected ({self.num_control_vertices}, 3) control positions, got {p.shape}")
         if p.size:
-            self.level_positions[0].write(np.ascontiguousarray(p).tobytes())
+            self.origin = (p.min(0) + p.max(0)) / 2 if self._centering else np.zeros(3)
+            self.level_positions[0].write(np.ascontiguousarray(p - self.origin, dtype=np.float32).tobytes())
         self._has_positions = True
 
     def _evaluate_weights(self) -> None:
@@ -226,11 +251,13 @@ class GpuPipeline:
     def read_frame(self) -> Frame:
         """Read the buffers back as float64 arrays (a viewer.shading.plan.Frame)."""
         self.ctx.finish()
-        levels = [read_floats(b, n, 3) for b, n in zip(self.level_positions, self.level_counts)]
+        o = self.origin
+        levels = [read_floats(b, n, 3) + r[:, None] * o
+                  for b, n, r in zip(self.level_positions, self.level_counts, self._shift)]
         n_l = self.level_counts[-1]
         return Frame(
             positions=levels[-1],
-            limit_positions=read_floats(self.limit_positions, n_l, 3),
+            limit_positions=read_floats(self.limit_positions, n_l, 3) + self._limit_shift[:, None] * o,
             limit_normals=read_floats(self.limit_normals, self.plan.num_slots, 3),
             subdivided_normals=read_floats(self.subdivided_normals, self.plan.num_slots, 3),
             blend_weights=read_floats(self.blend_weights, n_l),

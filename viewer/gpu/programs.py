@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import re
 import weakref
-from pathlib import Path
-
 import moderngl
 
 from ..errors import SemisharpError
@@ -67,38 +65,11 @@ _cache: "weakref.WeakKeyDictionary[moderngl.Context, dict]" = weakref.WeakKeyDic
 
 # ----------------------------------------------------------------------------------------- files
 
-def _fallback_shader_dir() -> Path:
-    import viewer
-
-    pkg = Path(viewer.__file__).resolve().parent
-    for candidate in (pkg / "_shaders", pkg.parent / "shaders"):
-        if candidate.is_dir():
-            return candidate
-    return pkg.parent / "shaders"
-
-
 def shader_text(name: str) -> str:
-    """The text of shader file ``name`` (e.g. ``"stencil.comp"``)."""
-    try:
-        from .. import resources  # written by another part of the project; optional here
-    except ImportError:
-        resources = None
-    if resources is not None and hasattr(resources, "shader_source"):
-        try:
-            text = resources.shader_source(name)
-        except (OSError, LookupError, SemisharpError):
-            text = None
-        if isinstance(text, bytes):
-            text = text.decode("utf-8")
-        if isinstance(text, Path):
-            text = text.read_text(encoding="utf-8")
-        if isinstance(text, str):
-            return text
-    path = _fallback_shader_dir() / name
-    try:
-        return path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SemisharpError(f"cannot read shader: {exc.strerror}", f"shaders/{name}") from None
+    """The text of shader file ``name`` (e.g. ``"stencil.comp"``), found by viewer.resources."""
+    from ..resources import shader_source
+
+    return shader_source(name)
 
 
 def _define_lines(defines: dict) -> list[str]:
@@ -172,7 +143,7 @@ def _compile_error(exc: Exception, files: list[str], what: str) -> SemisharpErro
         return SemisharpError(f"shader program {what} failed to build: {text}")
     fname, lineno, col, msg = errors[0]
     more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
-    return SemisharpError(f"{col}: {msg}{more} (compiling {what})", f"shaders/{fname}", lineno)
+    return SemisharpError(f"shaders/{fname}:{lineno}:{col}: {msg}{more} (compiling {what})")
 
 
 def _describe(names: tuple, defines: dict | None) -> str:

@@ -186,16 +186,19 @@ class Renderer:
         return p.limit_positions if self.options.positions == "limit" else p.positions
 
     def framing_points(self) -> np.ndarray:
-        """What the camera must frame: the drawn positions (and the control points with the cage)."""
+        """What the camera must frame (world space): the drawn positions, and the control points with the cage."""
         p = self.pipeline
         pts = read_floats(self.drawn_positions, p.level_counts[-1], 3)
         if self._cage is not None:
             pts = np.concatenate([pts, read_floats(p.level_positions[0], p.level_counts[0], 3)])
-        return pts
+        return pts + p.origin
 
-    @staticmethod
-    def _matrices(prog: moderngl.Program, camera: Camera) -> None:
-        prog["view"].write(np.asarray(camera.view, np.float32).T.tobytes())
+    def _matrices(self, prog: moderngl.Program, camera: Camera) -> None:
+        # the pipeline's positions are relative to its origin: fold the shift into the view matrix
+        # (in float64, so the float32 shader never sees the large absolute coordinates)
+        model = np.eye(4)
+        model[:3, 3] = self.pipeline.origin
+        prog["view"].write(np.asarray(camera.view @ model, np.float32).T.tobytes())
         prog["projection"].write(np.asarray(camera.projection, np.float32).T.tobytes())
 
     def draw(self, fbo: moderngl.Framebuffer, camera: Camera) -> None:
@@ -251,6 +254,7 @@ def render_with(renderer: Renderer, size=(320, 240), view=(30.0, 20.0)) -> np.nd
     msaa = ctx.framebuffer([color], depth)
     resolved_tex = ctx.texture((w, h), 4)
     resolved = ctx.framebuffer([resolved_tex])
+    previous = ctx.fbo
     try:
         msaa.use()
         msaa.clear(*(c / 255.0 for c in BACKGROUND), 1.0, depth=1.0)
@@ -261,6 +265,9 @@ def render_with(renderer: Renderer, size=(320, 240), view=(30.0, 20.0)) -> np.nd
         pixels = np.frombuffer(resolved.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)
         return np.ascontiguousarray(pixels[::-1])
     finally:
+        # rebind what was bound before: moderngl re-binds its notion of the current framebuffer
+        # when it makes the next one, and a released one there is GL_INVALID_OPERATION
+        (previous if previous is not None else ctx.detect_framebuffer(0)).use()
         for obj in (msaa, resolved, color, depth, resolved_tex):
             obj.release()
 

@@ -56,35 +56,38 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
     if sharp_p.any():
         r_s, p_s, w_s = rows[sharp_p], p[sharp_p], w[sharp_p]
         entry = np.arange(r_s.shape[0])
-        # faces of each slot's region, as source faces
+        # faces of the regions of the slots involved, as source faces, unique per slot
+        needed = np.zeros(nt, bool)
+        needed[r_s] = True
         reg_slot, reg_face = slot_regions(target_sec, target_corner_to_source_face)
-        key = np.unique(reg_slot * np.int64(source.num_faces) + reg_face)
+        sel = needed[reg_slot]
+        key = np.unique(reg_slot[sel] * np.int64(source.num_faces) + reg_face[sel])
         reg_slot, reg_face = key // source.num_faces, key % source.num_faces
-        order = np.argsort(reg_slot, kind="stable")
-        reg_slot, reg_face = reg_slot[order], reg_face[order]
         r_off = np.searchsorted(reg_slot, np.arange(nt + 1))
         # join entries (slot, p) with the region faces of the slot
         cnt = r_off[r_s + 1] - r_off[r_s]
         e_rep = np.repeat(entry, cnt)
         f_rep = reg_face[np.repeat(r_off[r_s], cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))]
-        # is p a vertex of that face? find the corner of f at p
-        V = np.int64(source.num_vertices)
-        ckey = source.corner_face * V + source.face_indices
-        corder = np.argsort(ckey)
-        ckey_sorted = ckey[corder]
-        q = f_rep * V + p_s[e_rep]
-        pos = np.minimum(np.searchsorted(ckey_sorted, q), ckey_sorted.shape[0] - 1)
-        hit = ckey_sorted[pos] == q
+        # is p a vertex of that face?  look for it among the face's corners
+        p_rep = p_s[e_rep]
+        size = source.face_sizes[f_rep]
+        corner = np.full(e_rep.shape[0], -1, np.int64)
+        for k in range(int(source.face_sizes.max())):
+            c = source.face_offsets[f_rep] + k
+            found = (k < size) & (source.face_indices[np.minimum(c, source.num_corners - 1)] == p_rep)
+            corner[found] = c[found]
+        hit = corner >= 0
         e_hit = e_rep[hit]
-        sector = source_sec.corner_sector[corder[pos[hit]]]
+        sector = source_sec.corner_sector[corner[hit]]
         nq = np.bincount(e_hit, minlength=entry.shape[0])
         all_faces = nq == source.vertex_face_count[p_s]
         use_regular = (nq == 0) | all_faces
         out_r.append(r_s[use_regular]); out_c.append(p_s[use_regular]); out_w.append(w_s[use_regular])
         # the distinct sectors touched per entry, weight split evenly
         keep = ~use_regular[e_hit]
-        es = np.unique(e_hit[keep] * np.int64(source_sec.sector_vertex.shape[0]) + sector[keep])
-        e_u, s_u = es // source_sec.sector_vertex.shape[0], es % source_sec.sector_vertex.shape[0]
+        ns = np.int64(source_sec.sector_vertex.shape[0])
+        es = np.unique(e_hit[keep] * ns + sector[keep])
+        e_u, s_u = es // ns, es % ns
         n_sec = np.bincount(e_u, minlength=entry.shape[0])
         out_r.append(r_s[e_u]); out_c.append(source_sec.sector_slot[s_u]); out_w.append(w_s[e_u] / n_sec[e_u])
     return from_triplets(np.concatenate(out_r), np.concatenate(out_c), np.concatenate(out_w),

@@ -1,0 +1,27 @@
+// semisharp: code shared by every shader, included by the loader (viewer/gpu/programs.py).
+//
+// Buffers hold vec3 data as float[3 * n] (no std430 vec3 padding) and ids as int32.
+// The binding points (*_BINDING) are defined by the host from one Python table; compiling
+// a shader any other way would silently use wrong bindings, so refuse.
+#ifndef SEMISHARP_BINDINGS
+#error "common.glsl: buffer bindings are not defined; load shaders through viewer/gpu/programs.py"
+#endif
+
+#define LOAD3(buf, i) vec3(buf[3 * (i)], buf[3 * (i) + 1], buf[3 * (i) + 2])
+#define STORE3(buf, i, v) { vec3 store3_v_ = (v); int store3_i_ = 3 * (i); \
+    buf[store3_i_] = store3_v_.x; buf[store3_i_ + 1] = store3_v_.y; buf[store3_i_ + 2] = store3_v_.z; }
+
+// v / |v|, and the zero vector for the zero vector (as viewer.shading.plan.normalize).
+vec3 safe_normalize(vec3 v)
+{
+    float len = length(v);
+    return len > 0.0 ? v / len : v;
+}
+
+#ifdef LOCAL_SIZE
+// The element of a compute invocation for a 2-D dispatch (programs.dispatch_size).
+int element_index()
+{
+    return int(gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * uint(LOCAL_SIZE));
+}
+#endif

@@ -1,0 +1,30 @@
+#version 430
+// Face-corner normals: for every corner at v of every face, (next - v) x (prev - v), with next and
+// prev the face's vertices after and before v (plan.corner_cross).  One invocation per face;
+// output index = the corner's index in the face CSR.
+#include "common.glsl"
+
+layout(local_size_x = LOCAL_SIZE) in;
+
+layout(std430, binding = FACE_OFFSETS_BINDING) readonly buffer FaceOffsets { int face_offsets[]; };
+layout(std430, binding = FACE_INDICES_BINDING) readonly buffer FaceIndices { int face_indices[]; };
+layout(std430, binding = INPUT_BINDING) readonly buffer Positions { float positions[]; };
+layout(std430, binding = OUTPUT_BINDING) writeonly buffer CornerCross { float corner_cross[]; };
+
+uniform int count;  // number of faces
+
+void main()
+{
+    int face = element_index();
+    if (face >= count)
+        return;
+    int begin = face_offsets[face];
+    int end = face_offsets[face + 1];
+    for (int k = begin; k < end; ++k) {
+        int next = k + 1 == end ? begin : k + 1;
+        int prev = k == begin ? end - 1 : k - 1;
+        vec3 v = LOAD3(positions, face_indices[k]);
+        vec3 n = cross(LOAD3(positions, face_indices[next]) - v, LOAD3(positions, face_indices[prev]) - v);
+        STORE3(corner_cross, k, n);
+    }
+}

@@ -1,0 +1,34 @@
+#version 430
+// Area vector of every face (Newell): sum_k (v_k - v_0) x (v_{k+1} - v_0), twice the area times
+// the unit normal.  Equal to plan.face_area_vectors' sum_k v_k x v_{k+1} for a closed polygon;
+// taken relative to v_0 for float32 accuracy away from the origin.
+#include "common.glsl"
+
+layout(local_size_x = LOCAL_SIZE) in;
+
+layout(std430, binding = FACE_OFFSETS_BINDING) readonly buffer FaceOffsets { int face_offsets[]; };
+layout(std430, binding = FACE_INDICES_BINDING) readonly buffer FaceIndices { int face_indices[]; };
+layout(std430, binding = INPUT_BINDING) readonly buffer Positions { float positions[]; };
+layout(std430, binding = OUTPUT_BINDING) writeonly buffer AreaVectors { float area[]; };
+
+uniform int count;  // number of faces
+
+void main()
+{
+    int face = element_index();
+    if (face >= count)
+        return;
+    int begin = face_offsets[face];
+    int end = face_offsets[face + 1];
+    vec3 sum = vec3(0.0);
+    if (end > begin) {
+        vec3 v0 = LOAD3(positions, face_indices[begin]);
+        vec3 prev = vec3(0.0);
+        for (int k = begin + 1; k < end; ++k) {
+            vec3 d = LOAD3(positions, face_indices[k]) - v0;
+            sum += cross(prev, d);
+            prev = d;
+        }
+    }
+    STORE3(area, face, sum);
+}

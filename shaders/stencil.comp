@@ -1,0 +1,106 @@
+#version 430
+// The one gather kernel (OpenSubdiv's stencil evaluation): for every row i of a CSR table
+//
+//     out[i] = sum_{k = offsets[i]}^{offsets[i+1]-1} weights[k] * in[indices[k]]
+//
+// Defines:
+//   COMPONENTS        1 (scalars: blend weights) or 3 (vec3 stored as float[3n]: positions, normals)
+//   NORMALIZE_OUTPUT  (3 only) write out[i] / |out[i]| (zero stays zero)
+//   CLAMP_OUTPUT      (1 only) write clamp(out[i], 0, 1) (inverse-limit blend weights)
+//   SPHERICAL         (3 only) the weighted spherical average of the unit inputs instead (AB08),
+//                     the fixed-point iteration of viewer/shading/plan.py spherical_apply;
+//   SPHERICAL_ITERATIONS  its iteration count (default 8)
+// One invocation per row, no atomics: rows are independent.  Sums are compensated (Kahan, with
+// `precise` so the compiler keeps the rounding-error term): float32 then loses no accuracy on the
+// long rows of high-valence vertices (a valence-360 pole row has 721 terms).
+#include "common.glsl"
+
+#ifndef COMPONENTS
+#error "stencil.comp: define COMPONENTS as 1 or 3"
+#endif
+#ifndef SPHERICAL_ITERATIONS
+#define SPHERICAL_ITERATIONS 8
+#endif
+
+layout(local_size_x = LOCAL_SIZE) in;
+
+layout(std430, binding = TABLE_OFFSETS_BINDING) readonly buffer TableOffsets { int offsets[]; };
+layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableIndices { int indices[]; };
+layout(std430, binding = TABLE_WEIGHTS_BINDING) readonly buffer TableWeights { float weights[]; };
+layout(std430, binding = INPUT_BINDING) readonly buffer Input { float src[]; };
+layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { float dst[]; };
+
+uniform int count;  // number of rows
+
+#if COMPONENTS == 3 && defined(SPHERICAL)
+// Weighted spherical average of the unit inputs of a row (Buss & Fillmore's iteration, as in
+// spherical_apply): start at the normalized linear average q, then repeatedly average the log maps
+// of the inputs in the tangent plane at q and map the average back with the exp map.
+vec3 spherical_average(int begin, int end)
+{
+    vec3 q = vec3(0.0);
+    for (int k = begin; k < end; ++k)
+        q += weights[k] * safe_normalize(LOAD3(src, indices[k]));
+    q = safe_normalize(q);
+    for (int it = 0; it < SPHERICAL_ITERATIONS; ++it) {
+        vec3 u = vec3(0.0);
+        for (int k = begin; k < end; ++k) {
+            vec3 p = safe_normalize(LOAD3(src, indices[k]));
+            float c = clamp(dot(p, q), -1.0, 1.0);
+            vec3 perp = p - c * q;
+            float s = length(perp);
+            // the angle between p and q: atan(s, c) equals acos(c) for unit vectors and, unlike
+            // acos, stays accurate in float32 when p is close to q
+            float theta = atan(s, c);
+            float scale = s > 1e-12 ? theta / s : 1.0;
+            u += perp * (scale * weights[k]);
+        }
+        float ul = length(u);
+        q = safe_normalize(cos(ul) * q + (ul > 1e-15 ? sin(ul) / ul : 1.0) * u);
+    }
+    return q;
+}
+#endif
+
+void main()
+{
+    int row = element_index();
+    if (row >= count)
+        return;
+    int begin = offsets[row];
+    int end = offsets[row + 1];
+#if COMPONENTS == 1
+    // compensated (Kahan) summation: rows of high-valence vertices have hundreds of small terms
+    precise float acc = 0.0;
+    precise float comp = 0.0;
+    for (int k = begin; k < end; ++k) {
+        precise float y = weights[k] * src[indices[k]] - comp;
+        precise float t = acc + y;
+        comp = (t - acc) - y;
+        acc = t;
+    }
+#ifdef CLAMP_OUTPUT
+    acc = clamp(acc, 0.0, 1.0);
+#endif
+    dst[row] = acc;
+#elif COMPONENTS == 3
+#ifdef SPHERICAL
+    vec3 acc = spherical_average(begin, end);
+#else
+    precise vec3 acc = vec3(0.0);
+    precise vec3 comp = vec3(0.0);
+    for (int k = begin; k < end; ++k) {
+        precise vec3 y = weights[k] * LOAD3(src, indices[k]) - comp;
+        precise vec3 t = acc + y;
+        comp = (t - acc) - y;
+        acc = t;
+    }
+#ifdef NORMALIZE_OUTPUT
+    acc = safe_normalize(acc);
+#endif
+#endif
+    STORE3(dst, row, acc);
+#else
+#error "stencil.comp: COMPONENTS must be 1 or 3"
+#endif
+}

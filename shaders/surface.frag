@@ -1,0 +1,83 @@
+#version 430
+// Per pixel: the blended normal N_B = normalize((1 - b^p) N_L + b^p N_S) (BBK18, SPEC section 5)
+// from the interpolated N_L, N_S and b, then one of the picture modes (SPEC section 6).
+// MODE_* and FIELD_* are defined by the host (viewer/gpu/render.py) from viewer.options.
+#include "common.glsl"
+
+in vec3 v_view_position;
+in vec3 v_limit_normal;
+in vec3 v_subdivided_normal;
+in float v_blend_weight;
+
+uniform mat4 view;
+uniform int mode;                   // MODE_SHADED .. MODE_DIFFERENCE
+uniform int normal_field;           // FIELD_LIMIT, FIELD_SUBDIVIDED, FIELD_BLENDED
+uniform float blend_exponent;       // p
+uniform float isophote_frequency;   // stripes per unit of dot(N, D)
+uniform float difference_range;     // degrees shown as full red in the difference mode
+
+out vec4 frag_color;
+
+// Fixed in view space, so a picture does not depend on the orbit: from the upper left, in front.
+const vec3 LIGHT = normalize(vec3(-0.45, 0.6, 1.0));
+const vec3 ISOPHOTE_DIRECTION = normalize(vec3(-0.45, 0.6, 1.0));
+const vec3 MATERIAL = vec3(0.70, 0.76, 0.86);   // light grey-blue
+
+// blue (0) -> cyan -> green -> yellow -> red (1)
+vec3 heat(float x)
+{
+    x = clamp(x, 0.0, 1.0);
+    const vec3 stops[5] = vec3[5](vec3(0.10, 0.25, 0.90), vec3(0.10, 0.80, 0.95), vec3(0.20, 0.80, 0.20),
+                                  vec3(0.98, 0.90, 0.15), vec3(0.90, 0.12, 0.10));
+    float t = x * 4.0;
+    int i = min(int(t), 3);
+    return mix(stops[i], stops[i + 1], t - float(i));
+}
+
+float diffuse_term(vec3 n)
+{
+    return max(dot(n, LIGHT), 0.0);
+}
+
+vec3 blinn_phong(vec3 n, vec3 to_eye)
+{
+    vec3 h = normalize(LIGHT + to_eye);
+    float spec = pow(max(dot(n, h), 0.0), 48.0);
+    return MATERIAL * (0.16 + 0.78 * diffuse_term(n)) + vec3(0.30 * spec);
+}
+
+void main()
+{
+    vec3 n_l = safe_normalize(v_limit_normal);
+    vec3 n_s = safe_normalize(v_subdivided_normal);
+    float b = max(v_blend_weight, 0.0);
+    float bp = b > 0.0 ? pow(b, blend_exponent) : 0.0;
+    vec3 n_b = safe_normalize((1.0 - bp) * n_l + bp * n_s);
+    vec3 n_world = normal_field == FIELD_LIMIT ? n_l : normal_field == FIELD_SUBDIVIDED ? n_s : n_b;
+
+    // shade both sides: a back face (open meshes) is lit as seen from the front
+    vec3 n = normalize(mat3(view) * n_world);
+    if (!gl_FrontFacing)
+        n = -n;
+    vec3 to_eye = normalize(-v_view_position);
+
+    vec3 color;
+    if (mode == MODE_SHADED) {
+        color = blinn_phong(n, to_eye);
+    } else if (mode == MODE_ISOPHOTES) {
+        // black and white bands of dot(N, D), antialiased over one pixel's change of the value
+        float t = dot(n, ISOPHOTE_DIRECTION) * isophote_frequency;
+        float tri = abs(fract(t) - 0.5) * 2.0;          // 0 .. 1 .. 0 per period
+        float w = max(fwidth(t) * 2.0, 1e-4);
+        float band = smoothstep(0.5 - w, 0.5 + w, tri);
+        color = mix(vec3(0.05), vec3(1.0), band) * (0.55 + 0.45 * diffuse_term(n));
+    } else if (mode == MODE_WEIGHTS) {
+        color = heat(bp) * (0.55 + 0.45 * diffuse_term(n));
+    } else if (mode == MODE_NORMALS) {
+        color = 0.5 + 0.5 * n_world;
+    } else {  // MODE_DIFFERENCE: the angle between N_B and N_L
+        float angle = degrees(atan(length(cross(n_b, n_l)), dot(n_b, n_l)));
+        color = heat(angle / difference_range) * (0.55 + 0.45 * diffuse_term(n));
+    }
+    frag_color = vec4(color, 1.0);
+}
