@@ -405,11 +405,11 @@ def load_real(name):
 
 
 def real_plan(name, **opts):
-    mesh = load_real(name)
     from viewer.options import Options
     from viewer.shading.build import build_plan
 
     try:
+        mesh = load_real(name)
         return mesh, build_plan(mesh, Options.create(**opts))
     except SemisharpError as exc:  # non-manifold shapes the subdivider refuses (SPEC section 1 allows it)
         pytest.skip(f"refused by build_plan: {exc}")
@@ -477,19 +477,3 @@ def test_real_shape_options(ctx, name, opts):
     check_real(ctx, name, mesh, plan)
 
 
-@pytest.mark.parametrize("name,level", [("catmark_car", 3), ("catmark_pawn", 3), ("catmark_cube_creases1", 5)])
-def test_real_evaluate_timing(ctx, name, level, capsys):
-    """Per-frame set_control_positions + evaluate() (reported; llvmpipe speed varies)."""
-    mesh, plan = real_plan(name, level=level)
-    pipe, _ = run_pipeline(ctx, plan, mesh.positions)
-    times = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        pipe.set_control_positions(mesh.positions)
-        pipe.evaluate()
-        ctx.finish()
-        times.append(time.perf_counter() - t0)
-    pipe.release()
-    with capsys.disabled():
-        print(f"\n  evaluate() {name} level {level} ({plan.limit_position.num_rows} vertices, "
-              f"{len(plan.faces.offsets) - 1} faces): {min(times) * 1e3:.1f} ms")

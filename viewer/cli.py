@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import inspect
+import importlib.util
 import math
 import os
 import sys
@@ -55,11 +55,22 @@ def _choices(values) -> str:
     return "{" + ",".join(values) + "}"
 
 
+def _lowest_level() -> int:
+    """The smallest --level Options accepts (options.py owns the range; help text follows it)."""
+    for level in range(opt.MAX_LEVEL + 1):
+        try:
+            opt.Options(level=level, shading_level=0, weights_level=0).validated()
+            return level
+        except SemisharpError:
+            continue
+    return opt.MAX_LEVEL
+
+
 def _add_shared(p: argparse.ArgumentParser, positions_default: str, level_required: bool = False):
     d = opt.Options()
     g = p.add_argument_group("subdivision and shading options (shared by view, render and refine)")
     g.add_argument("--level", type=int, metavar="N", required=level_required, default=None,
-                   help=f"subdivision level L, an integer 0-{opt.MAX_LEVEL} "
+                   help=f"subdivision level L, an integer {_lowest_level()}-{opt.MAX_LEVEL} "
                         + ("(required)" if level_required else f"(default: {d.level})"))
     g.add_argument("--crease-method", metavar=_choices(opt.CREASE_METHODS),
                    help="how semi-sharp creases decay: uniform (s-1 per level) or chaikin "
@@ -131,11 +142,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="OUT.png", help="PNG file to write (required)")
     _add_shared(p, positions_default="limit")
     g = _add_picture(p)
-    g.add_argument("--size", default="1024x768", metavar="WxH",
-                   help="image size in pixels, two integers 1-16384 (default: 1024x768)")
+    g.add_argument("--size", default="640x480", metavar="WxH",
+                   help="image size in pixels, two integers 1-16384 (default: 640x480)")
     g.add_argument("--view", default="30,20", metavar="AZIMUTH,ELEVATION",
-                   help="camera direction in degrees, azimuth any finite number, elevation -90 to 90; "
-                        "the camera frames the whole mesh (default: 30,20)")
+                   help="camera direction in degrees, azimuth any finite number, elevation -90 to 90 "
+                        "(negative values work: --view -45,10); the camera frames the whole mesh "
+                        "(default: 30,20)")
     g.add_argument("--cage", action="store_true",
                    help="draw the control cage, sharp edges coloured by sharpness (default: off)")
     p.set_defaults(handler=_cmd_render)
@@ -193,7 +205,7 @@ def parse_size(text: str) -> tuple[int, int]:
         if not (1 <= w <= 16384 and 1 <= h <= 16384):
             raise ValueError
     except ValueError:
-        raise SemisharpError(f"--size: expected WxH with integers 1-16384, e.g. 1024x768 (got {text!r})") from None
+        raise SemisharpError(f"--size: expected WxH with integers 1-16384, e.g. 640x480 (got {text!r})") from None
     return w, h
 
 
@@ -228,6 +240,13 @@ def _feature(command: str, module: str, attr: str):
     return fn
 
 
+def _module_exists(name: str) -> bool:
+    """Whether the module is part of this build (without importing it)."""
+    if name in sys.modules:
+        return sys.modules[name] is not None
+    return importlib.util.find_spec(name) is not None
+
+
 # --------------------------------------------------------------------------------------------
 # commands
 
@@ -243,18 +262,11 @@ def _cmd_refine(args) -> int:
     options = options_from_args(args)
     mesh = read_obj(args.mesh)
     refine = _feature("refine", "viewer.subdiv.api", "refine")
-    if args.backend == "gpu":
-        if "backend" not in inspect.signature(refine).parameters:
-            raise SemisharpError("refine --backend gpu is not available in this build")
-        result = refine(mesh, options, backend="gpu")
-    else:
-        result = refine(mesh, options)
+    result = refine(mesh, options, normals=args.normals, backend=args.backend)
     positions = result.limit_positions if options.positions == "limit" else result.positions
-    normals = None
-    if args.normals is not None:
-        normals = getattr(result, "corner_normals", None)
-        if normals is None:
-            raise SemisharpError("refine --normals is not available in this build")
+    normals = result.corner_normals if args.normals else None
+    if args.normals and normals is None:
+        raise RuntimeError("refine returned no corner normals")
     header = (f"semisharp {__version__} refine: level {options.level}, {options.positions} positions"
               + (f", {options.normals} normals" if normals is not None else "") + f", from {args.mesh}")
     # Format everything before writing anything, so that an error leaves no output at all.
@@ -284,8 +296,13 @@ def format_limit(positions, normals, sectors, rules) -> str:
 def _cmd_view(args) -> int:
     from .resources import default_model_path
     options = options_from_args(args)
+    path = args.mesh or str(default_model_path())
+    if not _module_exists("viewer.app.window"):
+        # the interactive window is not part of this build yet: build, report and render instead
+        from .app.preview import preview
+        return preview(path, options)
     run_viewer = _feature("view", "viewer.app.window", "run_viewer")
-    rc = run_viewer(args.mesh or str(default_model_path()), options)
+    rc = run_viewer(path, options)
     return rc if isinstance(rc, int) else 0
 
 
@@ -326,6 +343,11 @@ def _one_line(text: str) -> str:
 
 def main(argv=None) -> int:
     """Run the command line; returns the exit status (0 ok, 2 user error, 1 internal error)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # argparse takes "-45,10" for an option; glue such a value to its --view / --size flag
+    for i in range(len(argv) - 1, 0, -1):
+        if argv[i - 1] in ("--view", "--size") and argv[i][:1] == "-" and argv[i][1:2].isdigit():
+            argv[i - 1:i + 1] = [f"{argv[i - 1]}={argv[i]}"]
     try:
         args = build_parser().parse_args(argv)
         return args.handler(args)

@@ -27,10 +27,9 @@ Decisions (SPEC §2 leaves them open):
   (10 or more is infinitely sharp).  Zero sharpness is not stored: a crease of 0 is a smooth edge.
 * Positive face indices may refer to vertices defined later in the file (checked at the end);
   negative ones count back from the vertices read so far.
-* A face needs 3 or more vertex entries.  A face that repeats a vertex is loaded as written, with a
-  warning: OpenSubdiv's non-manifold regression shapes do it on purpose (``f 4 3 5 5``, a
-  degenerate edge; ``f 95 96 95 97``, a face touching itself; ``f 110 110 110 110``), and all of
-  them must load; the subdivider supports or refuses such faces.
+* A face needs 3 or more distinct vertices.  A face that repeats a vertex is refused (file:line):
+  it is degenerate or non-manifold (OpenSubdiv's non-manifold regression shapes do it on purpose,
+  ``f 4 3 5 5``, ``f 95 96 95 97``), and non-manifold meshes are refused as a whole.
 * A ``t crease`` must name an edge of some face (not a degenerate one).
 * An fs/as line whose count of values differs from its face's count of edges is an error, unless
   all its values are 0: then it says nothing and only a warning is printed (the authors' Spot2.obj
@@ -74,6 +73,7 @@ _IGNORED_STATEMENTS = frozenset(
     "shadow_obj trace_obj ctech stech".split())
 _SILENT_TAGS = frozenset({"facevaryinginterpolateboundary", "facevaryingpropagatecorners"})
 _MAX_INDEX = 1 << 40   # an index beyond this cannot be a real vertex count: refuse before numpy
+_FLOAT32_OVERFLOW = 2.0 ** 128 - 2.0 ** 103   # the smallest float64 that rounds to inf in float32
 _BOM = b"\xef\xbb\xbf"
 
 
@@ -88,10 +88,10 @@ def read_obj(path, sharp_sidecar: bool = True) -> Mesh:
     path = Path(path)
     name = str(path)
     parser = _Parser(name)
-    parser.parse(_read_lines(path), sidecar=False)
+    parser.parse(_read_lines(path), name)
     sidecar = path.with_suffix(".sharp")
     if sharp_sidecar and sidecar != path and sidecar.is_file():
-        parser.parse(_read_lines(sidecar), sidecar=True, sidecar_name=str(sidecar))
+        parser.parse(_read_lines(sidecar), str(sidecar), sidecar=True)
     return parser.finish()
 
 
@@ -149,14 +149,14 @@ class _Parser:
         self.holes: list[tuple[int, int]] = []
         self.options: dict[str, str] = {}
         self.warned: set[str] = set()
-        # fs/as records per source: list of (values tuple, line), one per covered face in order
+        # fs/as records per source (file): [(y faces, values, line)] in face order
         self.sharp_sources: list[tuple[str, list]] = []
 
     # ---- statements ------------------------------------------------------------------------
-    def parse(self, lines, sidecar: bool, sidecar_name: str | None = None):
-        where = sidecar_name or self.path
-        covered: list = []
-        self.sharp_sources.append((where, covered))
+    def parse(self, lines, where: str, sidecar: bool = False):
+        """Take the statements of ``lines`` (from file ``where``; a sidecar has only fs/as lines)."""
+        records: list = []
+        self.sharp_sources.append((where, records))
         for line, text in lines:
             tokens = text.split()
             if not tokens:
@@ -171,18 +171,16 @@ class _Parser:
             elif key == "t":
                 self._tag(tokens, line)
             elif key == "fs":
-                values = tuple(self._sharpness(tok, "fs", line, where) for tok in tokens[1:])
-                covered.append((values, line))
+                records.append((1, self._sharpnesses(tokens[1:], "fs", line, where), line))
             elif key == "as":
                 if len(tokens) < 2:
                     raise SemisharpError("as needs a face count y and values", where, line)
-                y = self._int(tokens[1], "as", line, where)
+                y, = self._ints(tokens[1:2], "as", line, where)
                 if y < 1:
                     raise SemisharpError(f"as: face count must be >= 1 (got {y})", where, line)
                 if y > _MAX_INDEX:
                     raise SemisharpError(f"as: face count {y} is absurdly large", where, line)
-                values = tuple(self._sharpness(tok, "as", line, where) for tok in tokens[2:])
-                covered.extend([(values, line)] * y)
+                records.append((y, self._sharpnesses(tokens[2:], "as", line, where), line))
             elif key in _IGNORED_STATEMENTS:
                 continue
             else:
@@ -191,40 +189,45 @@ class _Parser:
     def _vertex(self, tokens, line):
         if len(tokens) < 4:
             raise SemisharpError(f"v needs 3 numbers (got {len(tokens) - 1})", self.path, line)
-        for tok in tokens[1:4]:
-            value = self._float(tok, "v", line)
+        xyz = self._floats(tokens[1:4], "v", line)
+        for tok, value in zip(tokens[1:4], xyz):
             if not math.isfinite(value):
                 raise SemisharpError(f"v: coordinate {tok!r} is not a finite number", self.path, line)
-            self.positions.append(value)
+        self.positions.extend(xyz)
 
     def _face(self, tokens, line):
         if len(tokens) < 4:
             raise SemisharpError(f"face has {len(tokens) - 1} vertices (at least 3 needed)", self.path, line)
-        nv = len(self.positions) // 3
-        face = []
-        for tok in tokens[1:]:
-            k = self._int(tok.split("/", 1)[0], "f", line)
-            if k == 0:
-                raise SemisharpError("face index 0 (OBJ indices start at 1)", self.path, line)
-            if abs(k) > _MAX_INDEX:
-                raise SemisharpError(f"face index {k} is absurdly large", self.path, line)
-            if k < 0:
-                k += nv          # relative: -1 is the last vertex read so far
-                if k < 0:
-                    raise SemisharpError(f"relative face index {tok} reaches before the first vertex", self.path, line)
-            else:
-                k -= 1
-            face.append(k)
-        # OpenSubdiv's non-manifold regression shapes repeat vertices on purpose ("f 4 3 5 5", a
-        # degenerate edge; "f 95 96 95 97", a face touching itself; even "f 110 110 110 110"): load
-        # them as written and let the subdivider support or refuse them.
+        refs = self._ints([tok.split("/", 1)[0] for tok in tokens[1:]], "f", line)
+        if min(refs) > 0 and max(refs) <= _MAX_INDEX:
+            face = [k - 1 for k in refs]
+        else:
+            nv = len(self.positions) // 3
+            face = []
+            for k in refs:
+                if k == 0:
+                    raise SemisharpError("face index 0 (OBJ indices start at 1)", self.path, line)
+                if abs(k) > _MAX_INDEX:
+                    raise SemisharpError(f"face index {k} is absurdly large", self.path, line)
+                if k < 0 and k + nv < 0:
+                    raise SemisharpError(f"relative face index {k} reaches before the first vertex", self.path, line)
+                face.append(k + nv if k < 0 else k - 1)     # relative: -1 is the last vertex read so far
+        # A face that repeats a vertex is degenerate (OpenSubdiv's non-manifold regression shapes do it on
+        # purpose: "f 4 3 5 5", "f 95 96 95 97"); non-manifold input is refused, so it is refused here.
         if len(set(face)) < len(face):
-            self._warn("face repeats a vertex (degenerate or non-manifold); loaded as written", line, "repeat")
+            dup = next(v for v in face if face.count(v) > 1)
+            raise SemisharpError(f"face repeats vertex {dup + 1} (degenerate or non-manifold faces are not supported)",
+                                 self.path, line)
         self.indices.extend(face)
         self.sizes.append(len(face))
         self.face_lines.append(line)
 
     def _tag(self, tokens, line):
+        if len(tokens) == 6 and tokens[1] == "crease" and tokens[2] == "2/1/0":   # by far the most common tag
+            i, j = self._ints(tokens[3:5], "t crease", line)
+            if max(abs(i), abs(j)) <= _MAX_INDEX:
+                self.creases.append((i, j, self._sharpnesses(tokens[5:], "t crease", line)[0], line))
+                return
         if len(tokens) < 3:
             raise SemisharpError("t needs a name and counts ni/nf/ns", self.path, line)
         name, counts = tokens[1], tokens[2].split("/")
@@ -243,8 +246,8 @@ class _Parser:
         if name not in ("crease", "corner", "hole", "interpolateboundary", "creasemethod", "smoothtriangles"):
             self._warn(f"unknown tag 't {name}' ignored", line, "t " + name)
             return
-        ints = [self._int(v, f"t {name}", line) for v in values[:ni]]
-        if any(abs(v) > _MAX_INDEX for v in ints):
+        ints = self._ints(values[:ni], f"t {name}", line)
+        if ints and max(abs(min(ints)), abs(max(ints))) > _MAX_INDEX:
             raise SemisharpError(f"t {name}: index is absurdly large", self.path, line)
         floats_text = values[ni:ni + nf]
         strings = values[ni + nf:]
@@ -255,13 +258,13 @@ class _Parser:
             if pairs and nf not in (1, pairs):
                 raise SemisharpError(f"t crease: needs 1 sharpness or one per pair ({pairs}), got {nf}",
                                      self.path, line)
-            sharp = [self._sharpness(v, "t crease", line) for v in floats_text] * (pairs if nf == 1 else 1)
+            sharp = self._sharpnesses(floats_text, "t crease", line) * (pairs if nf == 1 else 1)
             for p in range(pairs):
                 self.creases.append((ints[2 * p], ints[2 * p + 1], sharp[p], line))
         elif name == "corner":
             if ni and nf not in (1, ni):
                 raise SemisharpError(f"t corner: needs 1 sharpness or one per vertex ({ni}), got {nf}", self.path, line)
-            sharp = [self._sharpness(v, "t corner", line) for v in floats_text] * (ni if nf == 1 else 1)
+            sharp = self._sharpnesses(floats_text, "t corner", line) * (ni if nf == 1 else 1)
             for v, s in zip(ints, sharp):
                 self.corners.append((v, s, line))
         elif name == "hole":
@@ -281,30 +284,33 @@ class _Parser:
             self.options["smooth_triangles"] = strings[0]
 
     # ---- numbers -----------------------------------------------------------------------------
-    def _float(self, tok, what, line, where=None) -> float:
+    # Python's float() and int() also accept "1_000"; OBJ does not, hence the "_" checks.
+    def _floats(self, toks, what, line, where=None) -> list[float]:
         try:
-            if "_" in tok:       # Python accepts 1_000; OBJ does not
+            if "_" in "".join(toks):
                 raise ValueError
-            return float(tok)
+            return [float(t) for t in toks]
         except ValueError:
-            raise SemisharpError(f"{what}: {tok!r} is not a number", where or self.path, line) from None
+            bad = next(t for t in toks if "_" in t or not _parses(float, t))
+            raise SemisharpError(f"{what}: {bad!r} is not a number", where or self.path, line) from None
 
-    def _int(self, tok, what, line, where=None) -> int:
+    def _ints(self, toks, what, line, where=None) -> list[int]:
         try:
-            if "_" in tok:
+            if "_" in "".join(toks):
                 raise ValueError
-            return int(tok)
+            return [int(t) for t in toks]
         except ValueError:
-            raise SemisharpError(f"{what}: {tok!r} is not an integer", where or self.path, line) from None
+            bad = next(t for t in toks if "_" in t or not _parses(int, t))
+            raise SemisharpError(f"{what}: {bad!r} is not an integer", where or self.path, line) from None
 
-    def _sharpness(self, tok, what, line, where=None) -> np.float32:
-        value = self._float(tok, what, line, where)
-        with np.errstate(over="ignore"):
-            s = np.float32(value)
-        if not np.isfinite(s) or s < 0:
-            raise SemisharpError(f"{what}: sharpness {tok!r} must be a finite number >= 0 "
-                                 "(10 or more is infinitely sharp)", where or self.path, line)
-        return s
+    def _sharpnesses(self, toks, what, line, where=None) -> list[float]:
+        """Sharpness values as float64, known to be >= 0 and finite once rounded to float32 (in finish)."""
+        values = self._floats(toks, what, line, where)
+        for tok, value in zip(toks, values):
+            if not 0 <= value < _FLOAT32_OVERFLOW:      # also refuses nan
+                raise SemisharpError(f"{what}: sharpness {tok!r} must be a finite number >= 0 "
+                                     "(10 or more is infinitely sharp)", where or self.path, line)
+        return values
 
     def _warn(self, what, line, key, where=None):
         if key in self.warned:      # once per kind and file is enough
@@ -343,9 +349,9 @@ class _Parser:
             uk, first_in_reversed = np.unique(k[::-1], return_index=True)
             keys.append(uk)
             values.append(cs.astype(np.float32)[::-1][first_in_reversed])
-        for where, covered in self.sharp_sources:
-            if covered:
-                k, v = self._face_sharpness(where, covered, offsets, edge_keys)
+        for where, records in self.sharp_sources:
+            if records:
+                k, v = self._face_sharpness(where, records, offsets, edge_keys)
                 keys.append(k)
                 values.append(v)
         crease_edges = np.zeros((0, 2), np.int64)
@@ -386,39 +392,51 @@ class _Parser:
             raise SemisharpError(f"{what}: vertex {v[bad[0]]} out of range ({nv} vertices, 0-based)", self.path,
                                  int(lines[bad[0]]))
 
-    def _face_sharpness(self, where, covered, offsets, edge_keys):
-        """(edge keys, values) of one source's fs/as records: record r covers face r, its value k
-        the edge from the face's vertex k to vertex k+1.
+    def _face_sharpness(self, where, records, offsets, edge_keys):
+        """(edge keys, values) of one source's fs/as records (y faces, values, line), in face order:
+        value k of a covered face belongs to the edge from its vertex k to vertex k+1.
 
-        A record whose count of values is not its face's count of edges is an error, unless all its
-        values are 0 (it then says nothing; the authors' Spot2.obj has such lines): warning only.
+        A face whose count of values is not its count of edges is an error, unless all the values
+        are 0 (they then say nothing; the authors' Spot2.obj has such lines): a warning only.
         """
         sizes = np.diff(offsets)
         nf = sizes.shape[0]
-        if len(covered) > nf:
-            raise SemisharpError(f"fs/as lines cover more faces ({len(covered)}) than the mesh has ({nf})",
-                                 where, covered[nf][1])
-        misfit = [r for r, (v, _) in enumerate(covered) if len(v) != sizes[r]]
-        for r in misfit:
-            values, line = covered[r]
-            if any(values):
-                raise SemisharpError(f"{len(values)} sharpness values for face {r + 1}, which has {sizes[r]} edges",
-                                     where, line)
-        if misfit:
-            r = misfit[0]
-            self._warn(f"{len(covered[r][0])} sharpness values (all 0) for face {r + 1}, which has {sizes[r]} "
-                       "edges; ignored", covered[r][1], "misfit " + where, where)
-        faces = np.array([r for r, (v, _) in enumerate(covered) if len(v) == sizes[r] and any(v)], dtype=np.int64)
-        if not faces.size:
-            return np.zeros(0, np.int64), np.zeros(0, np.float32)
+        ys = np.array([y for y, _, _ in records], dtype=np.int64)
+        ends = np.cumsum(ys)
+        if ends[-1] > nf:
+            r = int(np.searchsorted(ends, nf, side="right"))
+            raise SemisharpError(f"fs/as lines cover more faces ({int(ends[-1])}) than the mesh has ({nf})",
+                                 where, records[r][2])
+        lengths = np.array([len(v) for _, v, _ in records], dtype=np.int64)
+        nonzero = np.array([any(v) for _, v, _ in records], dtype=bool)
+        record = np.repeat(np.arange(len(records)), ys)           # the record of each covered face
+        fits = lengths[record] == sizes[:record.shape[0]]
+        misfits = np.flatnonzero(~fits)
+        if misfits.size:
+            wrong = misfits[nonzero[record[misfits]]]
+            f = int((wrong if wrong.size else misfits)[0])
+            message = f"{lengths[record[f]]} sharpness values for face {f + 1}, which has {sizes[f]} edges"
+            if wrong.size:
+                raise SemisharpError(message, where, records[record[f]][2])
+            self._warn(f"{message} (all 0, ignored)", records[record[f]][2], "misfit " + where, where)
+        faces = np.flatnonzero(fits & nonzero[record])
         counts = sizes[faces]
-        flat = np.fromiter((s for r in faces.tolist() for s in covered[r][0]), dtype=np.float32,
-                           count=int(counts.sum()))
-        # value k of face r is corner offsets[r] + k, whose edge runs to the next corner
-        corner = np.arange(flat.shape[0]) + np.repeat(offsets[faces] - (np.cumsum(counts) - counts), counts)
-        k = edge_keys[corner]
-        real = k >= 0                 # a degenerate edge (a vertex repeated as neighbour) carries nothing
-        return k[real], flat[real]
+        # value k of face f: entry k of its record's values, at corner offsets[f] + k
+        starts = np.concatenate([[0], np.cumsum(lengths)])
+        within = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        flat = np.array([x for _, v, _ in records for x in v], dtype=np.float64).astype(np.float32)
+        values = flat[np.repeat(starts[record[faces]], counts) + within]
+        keys = edge_keys[np.repeat(offsets[faces], counts) + within]
+        real = keys >= 0                 # a degenerate edge (a vertex repeated as neighbour) carries nothing
+        return keys[real], values[real]
+
+
+def _parses(kind, text) -> bool:
+    try:
+        kind(text)
+        return True
+    except ValueError:
+        return False
 
 
 def _offsets(sizes) -> np.ndarray:

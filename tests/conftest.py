@@ -1,0 +1,35 @@
+"""Shared pytest fixtures: where the repository and the read-only shared material are."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+TEST_DATA = Path(__file__).resolve().parent / "data"
+
+
+def find_shared_dir() -> Path | None:
+    """The shared material (``docs/``, ``data/``) beside the repository (``../shared``), or None.
+
+    SEMISHARP_SHARED overrides the location.
+    """
+    env = os.environ.get("SEMISHARP_SHARED")
+    candidate = Path(env) if env else Path(__file__).resolve().parents[2] / "shared"
+    return candidate if (candidate / "data").is_dir() else None
+
+
+@pytest.fixture(scope="session")
+def shared_dir() -> Path:
+    """../shared (read-only material that is not shipped); skips the test where it is absent."""
+    found = find_shared_dir()
+    if found is None:
+        pytest.skip("the shared material (../shared next to the repository) is not available")
+    return found
+
+
+@pytest.fixture(scope="session")
+def repo_root() -> Path:
+    return REPO

@@ -1,0 +1,342 @@
+"""viewer/cli.py: the semisharp command line (SPEC §7), in a subprocess and in-process with fakes."""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import os
+import subprocess
+import sys
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import REPO, TEST_DATA
+from viewer import __version__, cli
+from viewer.mesh.obj import format_obj, read_obj
+from viewer.options import Options
+from viewer.resources import default_model_path
+
+SHAPES = TEST_DATA / "opensubdiv-shapes"
+
+
+def run(*args, cwd=None):
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    env.pop("SEMISHARP_DEBUG", None)
+    return subprocess.run([sys.executable, "-m", "viewer", *map(str, args)], capture_output=True, text=True,
+                          env=env, cwd=cwd, timeout=60)
+
+
+def assert_user_error(proc, *fragments):
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("semisharp: ") and "Traceback" not in proc.stderr
+    for fragment in fragments:
+        assert str(fragment) in lines[0]
+
+
+# ---------------------------------------------------------------------------------------------
+# subprocess: what a user sees
+
+def test_version():
+    proc = run("--version")
+    assert proc.returncode == 0 and proc.stdout == f"semisharp {__version__}\n"
+
+
+def test_help_names_every_command():
+    proc = run("--help")
+    assert proc.returncode == 0
+    for command in ("view", "render", "refine", "convert", "figures", "bench"):
+        assert command in proc.stdout
+        sub = run(command, "--help")
+        assert sub.returncode == 0 and f"usage: semisharp {command}" in sub.stdout
+
+
+def _subparsers():
+    parser = cli.build_parser()
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return action.choices
+
+
+def test_every_option_help_names_its_values_and_default():
+    for name, sub in _subparsers().items():
+        for action in sub._actions:
+            if isinstance(action, argparse._HelpAction) or not action.option_strings:
+                continue
+            text = action.help or ""
+            assert "default" in text or "(required)" in text, (name, action.option_strings)
+            if action.metavar and str(action.metavar).startswith("{"):
+                for value in str(action.metavar)[1:-1].split(","):
+                    assert value in text, (name, action.option_strings, value)
+
+
+def test_convert_writes_the_same_as_write_obj(tmp_path):
+    src = SHAPES / "catmark_hole_test2.obj"
+    out = tmp_path / "out.obj"
+    proc = run("convert", src, "-o", out)
+    assert proc.returncode == 0 and proc.stderr == ""
+    assert out.read_text() == format_obj(read_obj(src))
+    assert os.listdir(tmp_path) == ["out.obj"]
+
+
+def test_convert_fs_sidecar_to_t_tags(tmp_path):
+    (tmp_path / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
+    (tmp_path / "m.sharp").write_text("fs 2 0 0 0\n")
+    proc = run("convert", tmp_path / "m.obj", "-o", tmp_path / "t.obj")
+    assert proc.returncode == 0
+    assert "t crease 2/1/0 0 1 2\n" in (tmp_path / "t.obj").read_text()
+
+
+def test_convert_paper_model(tmp_path, shared_dir):
+    src = shared_dir / "data" / "paper-models" / "cube2.obj"
+    out = tmp_path / "cube2.obj"
+    assert run("convert", src, "-o", out).returncode == 0
+    assert out.read_text().count("t crease 2/1/0") == 7
+
+
+def test_missing_input(tmp_path):
+    out = tmp_path / "out.obj"
+    proc = run("convert", tmp_path / "nope.obj", "-o", out)
+    assert_user_error(proc, tmp_path / "nope.obj", "no such file")
+    assert not out.exists()
+
+
+def test_parse_error_names_file_and_line_and_leaves_no_output(tmp_path):
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 7\n")
+    out = tmp_path / "out.obj"
+    out.write_text("precious")
+    proc = run("convert", bad, "-o", out)
+    assert_user_error(proc, f"{bad}:4:", "out of range")
+    assert out.read_text() == "precious"
+    assert sorted(os.listdir(tmp_path)) == ["bad.obj", "out.obj"]
+
+
+@pytest.mark.parametrize("args,fragments", [
+    (["refine", "{mesh}", "--level", "2", "-o", "{out}", "--variant", "C"], ["--variant", "A, B"]),
+    (["refine", "{mesh}", "--level", "2", "-o", "{out}", "--shading-level", "3"], ["--shading-level 3", "<= --level 2"]),
+    (["refine", "{mesh}", "--level", "9", "-o", "{out}"], ["--level", "to 8"]),
+    (["refine", "{mesh}", "--level", "two", "-o", "{out}"], ["--level", "invalid int"]),
+    (["refine", "{mesh}", "-o", "{out}"], ["required", "--level"]),
+    (["refine", "{mesh}", "--level", "1", "-o", "{out}", "--backend", "tpu"], ["--backend", "cpu"]),
+    (["refine", "{mesh}", "--level", "1", "-o", "{out}", "--p", "nan"], ["--p"]),
+    (["refine", "{mesh}", "--level", "1", "-o", "{out}", "--weights", "most"], ["--weights", "one-ring"]),
+    (["render", "{mesh}", "-o", "{out}", "--size", "big"], ["--size", "WxH"]),
+    (["render", "{mesh}", "-o", "{out}", "--view", "10,100"], ["--view", "-90 to 90"]),
+    (["render", "{mesh}", "-o", "{out}", "--mode", "x-ray"], ["--mode", "isophotes"]),
+    (["convert", "{mesh}"], ["required", "-o"]),
+    (["frobnicate"], ["invalid choice", "convert"]),
+    ([], ["required", "COMMAND"]),
+    (["convert", "{mesh}", "-o", "{out}", "--levl", "2"], ["unrecognized", "--levl"]),
+])
+def test_bad_arguments_are_one_line(tmp_path, args, fragments):
+    out = tmp_path / "out.file"
+    mesh = SHAPES / "catmark_cube.obj"
+    proc = run(*[a.format(mesh=mesh, out=out) for a in args])
+    assert_user_error(proc, *fragments)
+    assert not out.exists()
+
+
+def test_unwritable_outputs(tmp_path):
+    mesh = SHAPES / "catmark_cube.obj"
+    assert_user_error(run("convert", mesh, "-o", tmp_path / "missing" / "x.obj"), "missing", "cannot write")
+    assert_user_error(run("convert", mesh, "-o", tmp_path), "is a directory")
+    assert os.listdir(tmp_path) == []
+
+
+def test_refine_end_to_end(tmp_path):
+    out, limit = tmp_path / "cube.obj", tmp_path / "cube.txt"
+    proc = run("refine", default_model_path(), "--level", "1", "-o", out, "--limit", limit, "--normals", "blended")
+    assert proc.returncode == 0, proc.stderr
+    lines = out.read_text().splitlines()
+    assert sum(l.startswith("v ") for l in lines) == 26 and sum(l.startswith("f ") for l in lines) == 24
+    assert sum(l.startswith("vn ") for l in lines) == 96 and lines[-1].count("//") == 4
+    rows = [r.split() for r in limit.read_text().splitlines()]
+    assert len(rows) == 26 and all(len(r) == 8 for r in rows)
+    normals = np.array([[float(v) for v in r[3:6]] for r in rows])
+    assert np.allclose(np.linalg.norm(normals, axis=1), 1.0)
+    assert {int(r[7]) for r in rows} <= {0, 1, 2, 3}
+
+
+def test_refine_error_from_the_subdivider_is_one_line(tmp_path):
+    bowtie = tmp_path / "fan.obj"       # a fan with one face given twice: edges with three faces
+    bowtie.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv -1 0 0\nv 0 -1 0\nf 1 2 3\nf 1 4 5\nf 1 3 4\nf 1 5 2\n"
+                      "f 1 2 3\n")
+    out = tmp_path / "out.obj"
+    proc = run("refine", bowtie, "--level", "1", "-o", out)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert str(bowtie) in proc.stderr and not out.exists()
+
+
+# ---------------------------------------------------------------------------------------------
+# in-process, with fakes for the layers other modules provide
+
+def _fake_result(with_normals=True):
+    positions = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.1, 1.0, 0.0]])
+    return types.SimpleNamespace(
+        positions=positions, limit_positions=positions * 0.5,
+        limit_normals=np.tile([0.0, 0.0, 1.0], (4, 1)), sectors=np.array([0, 2, 0, 0]),
+        rules=np.array([0, 2, 3, 1]), face_offsets=np.array([0, 3, 6]), face_indices=np.array([0, 1, 2, 0, 2, 3]),
+        corner_normals=np.tile([0.0, 0.6, 0.8], (6, 1)) if with_normals else None)
+
+
+@pytest.fixture
+def fake_api(monkeypatch):
+    """viewer.subdiv.api replaced by a fake with the same signature: refine(mesh, options, normals, backend)."""
+    calls = []
+
+    def refine(mesh, options, normals=None, backend="cpu"):
+        calls.append((mesh, options, normals, backend))
+        if mesh.num_faces == 1:
+            from viewer.errors import SemisharpError
+            raise SemisharpError("non-manifold edge", mesh.source)
+        return _fake_result(with_normals=normals is not None)
+
+    module = types.ModuleType("viewer.subdiv.api")
+    module.refine = refine
+    monkeypatch.setitem(sys.modules, "viewer.subdiv.api", module)
+    return calls
+
+
+def test_refine_writes_obj_and_limit(tmp_path, fake_api, capsys):
+    out, limit = tmp_path / "r.obj", tmp_path / "r.txt"
+    mesh = SHAPES / "catmark_cube.obj"
+    assert cli.main(["refine", str(mesh), "--level", "2", "-o", str(out), "--limit", str(limit),
+                     "--crease-method", "chaikin", "--shading-level", "2"]) == 0
+    (_, options, normals, backend), = fake_api
+    assert options == Options.create(level=2, crease_method="chaikin", shading_level=2, positions="level")
+    assert (normals, backend) == (None, "cpu")
+    lines = out.read_text().splitlines()
+    assert lines[0].startswith("# semisharp")
+    assert lines[1:] == ["v 0.0 0.0 0.0", "v 1.0 0.0 0.0", "v 1.0 1.0 0.0", "v 0.1 1.0 0.0", "f 1 2 3", "f 1 3 4"]
+    assert limit.read_text().splitlines() == [
+        "0.0 0.0 0.0 0.0 0.0 1.0 0 0", "0.5 0.0 0.0 0.0 0.0 1.0 2 2", "0.5 0.5 0.0 0.0 0.0 1.0 0 3",
+        "0.05 0.5 0.0 0.0 0.0 1.0 0 1"]
+    assert capsys.readouterr().err == ""
+
+
+def test_refine_limit_positions_and_normals(tmp_path, fake_api):
+    out = tmp_path / "r.obj"
+    assert cli.main(["refine", str(SHAPES / "catmark_cube.obj"), "--level", "1", "-o", str(out),
+                     "--positions", "limit", "--normals", "limit"]) == 0
+    lines = out.read_text().splitlines()
+    assert "v 0.05 0.5 0.0" in lines
+    assert lines.count("vn 0.0 0.6 0.8") == 6 and lines[-1] == "f 1//4 3//5 4//6"
+    assert fake_api[0][1].normals == "limit" and fake_api[0][2:] == ("limit", "cpu")
+
+
+def test_refine_gpu_backend_is_passed_on(tmp_path, fake_api):
+    assert cli.main(["refine", str(SHAPES / "catmark_cube.obj"), "--level", "1", "-o", str(tmp_path / "r.obj"),
+                     "--backend", "gpu"]) == 0
+    assert fake_api[0][3] == "gpu"
+
+
+def test_refine_errors_leave_no_output(tmp_path, fake_api, capsys):
+    out, limit = tmp_path / "r.obj", tmp_path / "r.txt"
+    one_face = tmp_path / "tri.obj"
+    one_face.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    assert cli.main(["refine", str(one_face), "--level", "1", "-o", str(out), "--limit", str(limit)]) == 2
+    assert capsys.readouterr().err == f"semisharp: {one_face}: non-manifold edge\n"
+    assert os.listdir(tmp_path) == ["tri.obj"]
+
+
+@pytest.mark.parametrize("command,module", [
+    (["render", str(SHAPES / "catmark_cube.obj"), "-o", "{tmp}/x.png"], "viewer.gpu.render"),
+    (["figures", "-o", "{tmp}/figs"], "viewer.figures"),
+    (["bench"], "viewer.bench"),
+    (["refine", str(SHAPES / "catmark_cube.obj"), "--level", "1", "-o", "{tmp}/x.obj"], "viewer.subdiv.api"),
+])
+def test_commands_not_built_yet_say_so(tmp_path, monkeypatch, capsys, command, module):
+    monkeypatch.setitem(sys.modules, module, None)     # makes the import fail as if the module were absent
+    assert cli.main([a.format(tmp=tmp_path) for a in command]) == 2
+    assert capsys.readouterr().err == f"semisharp: {command[0]} is not available in this build\n"
+    assert os.listdir(tmp_path) == []
+
+
+def test_view_without_the_window_builds_reports_and_renders(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["view", "--level", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "not part of this build" in out and "cube_creases.obj" in out and "level 2" in out
+    from viewer.gpu.png import read_png
+    image = read_png(tmp_path / "out" / "view.png")
+    assert image.shape == (600, 800, 3)
+    assert (image.reshape(-1, 3) != image[0, 0]).any(axis=1).mean() > 0.1   # the model is drawn
+
+
+def test_missing_third_party_module_is_named(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "viewer.figures", None)
+
+    def fail(name):
+        raise ModuleNotFoundError("No module named 'glfw'", name="glfw")
+
+    monkeypatch.setattr(cli.importlib, "import_module", fail)
+    assert cli.main(["figures", "-o", str(tmp_path / "figs")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("semisharp: figures needs the Python module 'glfw'") and err.count("\n") == 1
+
+
+def test_view_dispatch_uses_the_bundled_model_by_default(monkeypatch):
+    calls = []
+    monkeypatch.setitem(sys.modules, "viewer.app.window",
+                        types.SimpleNamespace(run_viewer=lambda path, options: calls.append((path, options))))
+    assert cli.main(["view"]) == 0
+    assert cli.main(["view", "other.obj", "--level", "4", "--mode", "isophotes", "--darts", "sharp"]) == 0
+    assert calls[0] == (str(default_model_path()), Options.create(positions="limit"))
+    assert calls[1] == ("other.obj", Options.create(level=4, mode="isophotes", darts="sharp"))
+
+
+def test_render_dispatch_writes_through_a_temporary_file(tmp_path, monkeypatch):
+    seen = {}
+
+    def render_to_png(mesh, options, out, size, view, cage):
+        seen.update(mesh=mesh, options=options, out=out, size=size, view=view, cage=cage)
+        Path(out).write_bytes(b"\x89PNG fake")
+
+    monkeypatch.setitem(sys.modules, "viewer.gpu.render", types.SimpleNamespace(render_to_png=render_to_png))
+    out = tmp_path / "pic.png"
+    assert cli.main(["render", str(SHAPES / "catmark_cube.obj"), "-o", str(out), "--size", "320x200",
+                     "--view", "-45,30.5", "--cage", "--normals", "limit", "--weights-level", "0"]) == 0
+    assert out.read_bytes() == b"\x89PNG fake" and os.listdir(tmp_path) == ["pic.png"]
+    assert seen["out"] != str(out) and Path(seen["out"]).parent == tmp_path and seen["out"].endswith(".png")
+    assert (seen["size"], seen["view"], seen["cage"]) == ((320, 200), (-45.0, 30.5), True)
+    assert seen["options"] == Options.create(normals="limit", weights_level=0)
+    assert seen["mesh"].num_faces == 6
+
+
+def test_render_failure_leaves_no_file(tmp_path, monkeypatch, capsys):
+    def render_to_png(mesh, options, out, size, view, cage):
+        Path(out).write_bytes(b"half")
+        raise RuntimeError("EGL exploded")
+
+    monkeypatch.setitem(sys.modules, "viewer.gpu.render", types.SimpleNamespace(render_to_png=render_to_png))
+    assert cli.main(["render", str(SHAPES / "catmark_cube.obj"), "-o", str(tmp_path / "p.png")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("semisharp: internal error: RuntimeError: EGL exploded") and err.count("\n") == 1
+    assert os.listdir(tmp_path) == []
+
+
+def test_figures_and_bench_dispatch(tmp_path, monkeypatch):
+    seen = []
+    monkeypatch.setitem(sys.modules, "viewer.figures", types.SimpleNamespace(make_figures=seen.append))
+
+    def run_bench(path):
+        seen.append(path)
+        if path:
+            Path(path).write_text("{}")
+
+    monkeypatch.setitem(sys.modules, "viewer.bench", types.SimpleNamespace(run_bench=run_bench))
+    assert cli.main(["figures", "-o", str(tmp_path / "figs")]) == 0
+    assert cli.main(["bench"]) == 0
+    assert cli.main(["bench", "--json", str(tmp_path / "b.json")]) == 0
+    assert seen[:2] == [str(tmp_path / "figs"), None]
+    assert (tmp_path / "b.json").read_text() == "{}" and os.listdir(tmp_path) == ["b.json"]
+
+
+def test_refine_interface_matches_the_api():
+    """The fake above has the real api's signature."""
+    from viewer.subdiv import api
+    assert list(inspect.signature(api.refine).parameters) == ["mesh", "options", "normals", "backend"]

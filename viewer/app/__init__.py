@@ -1,0 +1,1 @@
+"""The interactive viewer: glfw window, Dear ImGui panel, camera, picking and edits."""
