@@ -31,8 +31,8 @@ def test_without_interior_sharp_edges_slots_are_vertices_and_tables_equal(mesh):
     plan = build_plan(mesh, Options.create(level=3, shading_level=0))
     assert plan.num_slots == plan.limit_position.num_rows
     for nt, vt in zip(plan.normal_tables, plan.vertex_tables):
-        assert np.array_equal(nt.offsets, vt.offsets) and np.array_equal(nt.indices, vt.indices)
-        assert np.allclose(nt.weights, vt.weights, rtol=0, atol=1e-15)
+        assert np.array_equal(np.diff(nt.offsets), np.diff(vt.offsets))     # the same entries per row
+        assert np.allclose(nt.to_dense(), vt.to_dense(), rtol=0, atol=1e-15)
     assert np.allclose(plan.normal_limit.to_dense(), plan.limit_position.to_dense(), atol=1e-15)
 
 

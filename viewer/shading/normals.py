@@ -42,19 +42,22 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
     """
     nt = target_sec.num_slots
     n_target_v = target_sec.vertex_sectors.shape[0]
-    slot_vertex = np.concatenate([np.arange(n_target_v), target_sec.sector_vertex[target_sec.sharp[target_sec.sector_vertex]]])
-    # expand every slot to its vertex's mask row
-    counts = np.diff(mask.offsets)[slot_vertex]
-    rows = np.repeat(np.arange(nt), counts)
-    starts = np.repeat(mask.offsets[slot_vertex], counts)
+    # every slot takes its vertex's mask row: the regular slots are the mask's rows as they are, the
+    # sector slots (few) copies of their vertex's row
+    sector_vertex = target_sec.sector_vertex[target_sec.sharp[target_sec.sector_vertex]]
+    counts = np.diff(mask.offsets)[sector_vertex]
     within = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-    ent = starts + within
-    p = mask.indices[ent]
-    w = mask.weights[ent]
-    sharp_p = source_sec.sharp[p]
-    out_r, out_c, out_w = [rows[~sharp_p]], [p[~sharp_p]], [w[~sharp_p]]
-    if sharp_p.any():
-        r_s, p_s, w_s = rows[sharp_p], p[sharp_p], w[sharp_p]
+    ent = np.repeat(mask.offsets[sector_vertex], counts) + within
+    rows = np.concatenate([mask.row_ids, np.repeat(n_target_v + np.arange(sector_vertex.shape[0]), counts)])
+    p = np.concatenate([mask.indices, mask.indices[ent]])
+    w = np.concatenate([mask.weights, mask.weights[ent]])
+    # entries are in row order; each becomes one output entry, or several where it is split over sectors
+    cols, weights = p, w          # fresh arrays (concatenate copies): safe to modify
+    fanout = np.ones(p.shape[0], np.int64)
+    split_e = split_c = split_w = None
+    sharp_idx = np.nonzero(source_sec.sharp[p])[0]
+    if sharp_idx.size:
+        r_s, p_s, w_s = rows[sharp_idx], p[sharp_idx], w[sharp_idx]
         entry = np.arange(r_s.shape[0])
         # faces of the regions of the slots involved, as source faces, unique per slot
         needed = np.zeros(nt, bool)
@@ -80,18 +83,37 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
         e_hit = e_rep[hit]
         sector = source_sec.corner_sector[corner[hit]]
         nq = np.bincount(e_hit, minlength=entry.shape[0])
-        all_faces = nq == source.vertex_face_count[p_s]
-        use_regular = (nq == 0) | all_faces
-        out_r.append(r_s[use_regular]); out_c.append(p_s[use_regular]); out_w.append(w_s[use_regular])
-        # the distinct sectors touched per entry, weight split evenly
+        use_regular = (nq == 0) | (nq == source.vertex_face_count[p_s])
+        # the distinct sectors touched per entry, the weight split evenly
         keep = ~use_regular[e_hit]
         ns = np.int64(source_sec.sector_vertex.shape[0])
         es = np.unique(e_hit[keep] * ns + sector[keep])
         e_u, s_u = es // ns, es % ns
         n_sec = np.bincount(e_u, minlength=entry.shape[0])
-        out_r.append(r_s[e_u]); out_c.append(source_sec.sector_slot[s_u]); out_w.append(w_s[e_u] / n_sec[e_u])
-    return from_triplets(np.concatenate(out_r), np.concatenate(out_c), np.concatenate(out_w),
-                         nt, source_sec.num_slots)
+        fanout[sharp_idx[~use_regular]] = n_sec[~use_regular]
+        split_e, split_c, split_w = sharp_idx[e_u], source_sec.sector_slot[s_u], w_s[e_u] / n_sec[e_u]
+    if (fanout == 1).all():
+        # nothing is split: the output is the entries themselves, some re-targeted at sector slots
+        out_cols, out_w = cols, weights
+        if split_e is not None:
+            out_cols[split_e] = split_c
+            out_w[split_e] = split_w
+        row_counts = np.bincount(rows, minlength=nt).astype(np.int64)
+        offsets = np.concatenate([[0], np.cumsum(row_counts)]).astype(np.int64)
+        return Table(offsets, out_cols, out_w, source_sec.num_slots)
+    pos = np.cumsum(fanout) - fanout
+    out_cols = np.empty(int(fanout.sum()), np.int64)
+    out_w = np.empty(out_cols.shape[0])
+    single = fanout == 1
+    single[split_e] = False
+    rank = np.arange(split_e.shape[0]) - np.searchsorted(split_e, split_e)   # split_e is sorted
+    out_cols[pos[split_e] + rank] = split_c
+    out_w[pos[split_e] + rank] = split_w
+    out_cols[pos[single]] = cols[single]
+    out_w[pos[single]] = weights[single]
+    row_counts = np.bincount(rows, weights=fanout, minlength=nt).astype(np.int64)
+    offsets = np.concatenate([[0], np.cumsum(row_counts)]).astype(np.int64)
+    return Table(offsets, out_cols, out_w, source_sec.num_slots)
 
 
 def slot_init_table(lvl: Level, sec: Sectors) -> Table:

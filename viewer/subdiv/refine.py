@@ -16,7 +16,7 @@ from ..errors import SemisharpError
 from ..mesh.mesh import Mesh
 from . import rules
 from .rules import F32, INFINITE
-from .tables import Table, from_triplets
+from .tables import RowBlocks, Table, from_triplets
 from .topology import Level, build_level0
 
 
@@ -109,14 +109,7 @@ def subdivide(lvl: Level, opts: RefineOptions) -> tuple[Level, Table]:
     v_of_end, e_of_end, end_of_end = _edge_ends(lvl)
     other_of_end = lvl.edges[e_of_end, 1 - end_of_end]
 
-    rows, cols, wts = [], [], []
-
-    # --- face points: centroids -------------------------------------------------------------
-    rows.append(V + cface)
-    cols.append(fv)
-    wts.append(1.0 / sizes[cface])
-
-    # --- edge points -------------------------------------------------------------------------
+    # --- edge points: vertex weight vw (each end) and weight fw per adjacent face point ----------
     ec = lvl.edge_corners
     boundary = lvl.edge_is_boundary
     f0 = cface[ec[:, 0]]
@@ -131,21 +124,8 @@ def subdivide(lvl: Level, opts: RefineOptions) -> tuple[Level, Table]:
     crease = parent_sharp & child_crease
     vw = np.where(crease, 0.5, np.where(parent_sharp, blend * 0.5 + (1 - blend) * vw_s, vw_s))
     fw = np.where(crease | boundary, 0.0, np.where(parent_sharp, (1 - blend) * fw_s, fw_s))
-    erow = V + F + np.arange(E)
-    rows += [erow, erow]
-    cols += [lvl.edges[:, 0], lvl.edges[:, 1]]
-    wts += [vw, vw]
-    # face-point contributions, expanded to face vertices: for every corner c starting edge e, face(c)'s vertices
-    ce_edge = lvl.corner_edge
-    reps = sizes[cface]
-    rr = np.repeat(ce_edge, reps)
-    f_of = np.repeat(cface, reps)
-    within = np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps)
-    rows.append(V + F + rr)
-    cols.append(fv[fo[f_of] + within])
-    wts.append(np.repeat(fw[ce_edge] / sizes[cface], reps))
 
-    # --- vertex points -----------------------------------------------------------------------
+    # --- vertex points: weights of the smooth (ws), crease (wc) and corner (wk) masks ----------
     sharp_end = s[e_of_end] > 0
     child_sharp_end = half_s > 0  # edge-end order == half order
     n_sharp = np.bincount(v_of_end, weights=sharp_end, minlength=V).astype(np.int64)
@@ -175,24 +155,15 @@ def subdivide(lvl: Level, opts: RefineOptions) -> tuple[Level, Table]:
     # the crease edges: the parent's sharp edges if the parent is a crease, else the child's
     crease_end = np.where((p_rule == rules.CREASE)[v_of_end], sharp_end, child_sharp_end)
 
-    valence = lvl.vertex_edge_count
-    a_self, a_edge, a_face = rules.smooth_vertex_weights(valence)
-    rows.append(np.arange(V))
-    cols.append(np.arange(V))
-    wts.append(ws * a_self + wc * 0.75 + wk)
-    rows.append(v_of_end)
-    cols.append(other_of_end)
-    wts.append(ws[v_of_end] * a_edge[v_of_end] + np.where(crease_end, wc[v_of_end] * 0.125, 0.0))
-    # face points around v: for every corner c at v, face(c)'s vertices with a_face / size
-    vc = fv
-    rows.append(np.repeat(vc, reps))
-    cols.append(fv[fo[f_of] + within])
-    wts.append(np.repeat(ws[vc] * a_face[vc] / sizes[cface], reps))
-
-    table = from_triplets(np.concatenate(rows), np.concatenate(cols), np.concatenate(wts), V + F + E, V)
+    masks = _Masks(vw, fw, ws, wc, wk, crease_end)
+    if (sizes == 4).all():
+        table = _quad_table(lvl, masks)
+    else:
+        table = _general_table(lvl, masks)
 
     # --- child topology ----------------------------------------------------------------------
     prev = lvl.corner_prev
+    ce_edge = lvl.corner_edge
     e_out = ce_edge
     e_in = ce_edge[prev]
     m_out = V + F + e_out
@@ -214,23 +185,128 @@ def subdivide(lvl: Level, opts: RefineOptions) -> tuple[Level, Table]:
     inner_out = 2 * E + np.arange(C)          # m_out -> f'
     inner_in = 2 * E + prev                   # f' -> m_in  (the inner edge of the previous corner)
     child_ce = np.stack([half_out, inner_out, inner_in, half_in], axis=1).ravel()
-    # corners starting each child edge: half_out is started by child corner 4c (v'->m_out);
-    # half_in is started by corner 4c+3 (m_in -> v'); inner_out by 4c+1 (m_out -> f'); inner_in by 4c+2
+    # corners starting each child edge, in closed form: for a parent corner c starting edge e, child
+    # corner 4c starts the half of e at fv[c] and 4 next(c) + 3 starts the half at the other end (in the
+    # same face, so in slot k of edge_corners); inner edge c is started by 4c+1 and 4 next(c) + 2.
     ne2 = 2 * E + C
-    starts = np.concatenate([half_out, inner_out, inner_in, half_in])
-    corners = np.concatenate([4 * np.arange(C), 4 * np.arange(C) + 1, 4 * np.arange(C) + 2, 4 * np.arange(C) + 3])
-    order = np.argsort(starts, kind="stable")
-    starts, corners = starts[order], corners[order]
-    first = np.concatenate([[True], starts[1:] != starts[:-1]])
+    nxt = lvl.corner_next
     child_ec = np.full((ne2, 2), -1, np.int64)
-    child_ec[starts[first], 0] = corners[first]
-    child_ec[starts[~first], 1] = corners[~first]
+    for k in (0, 1):
+        c = ec[:, k]
+        ok = c >= 0
+        e_ok = e_ids[ok]
+        c = c[ok]
+        at_first = fv[c] == lvl.edges[e_ok, 0]
+        child_ec[2 * e_ok + ~at_first, k] = 4 * c
+        child_ec[2 * e_ok + at_first, k] = 4 * nxt[c] + 3
+    child_ec[2 * E:, 0] = 4 * np.arange(C) + 1
+    child_ec[2 * E:, 1] = 4 * nxt + 2
     child_es = np.concatenate([half_s, np.zeros(C, F32)]).astype(F32)
     child = Level(V + F + E, child_fo, child_fv, child_edges, child_ce, child_ec, child_es,
                   np.concatenate([child_vs, np.zeros(F + E, F32)]).astype(F32),
                   lvl.face_holes[cface].copy())
     child._cache["ring"] = _child_ring(lvl)
     return child, table
+
+
+@dataclass(frozen=True)
+class _Masks:
+    """Per-element mask coefficients of one step (see subdivide)."""
+    vw: np.ndarray          # (E,) edge point: weight of each end vertex
+    fw: np.ndarray          # (E,) edge point: weight of each adjacent face point
+    ws: np.ndarray          # (V,) vertex point: weight of the smooth mask
+    wc: np.ndarray          # (V,) ... of the crease mask
+    wk: np.ndarray          # (V,) ... of the corner mask
+    crease_end: np.ndarray  # (2E,) edge end (e, k) is one of the crease mask's two edges at edges[e, k]
+
+
+def _general_table(lvl: Level, m: _Masks) -> Table:
+    """The vertex table of any polygon level, face points expanded to their vertices, merged by sorting."""
+    V, F, E = lvl.num_vertices, lvl.num_faces, lvl.num_edges
+    fv, fo, sizes, cface = lvl.face_indices, lvl.face_offsets, lvl.face_sizes, lvl.corner_face
+    v_of_end, e_of_end, end_of_end = _edge_ends(lvl)
+    other_of_end = lvl.edges[e_of_end, 1 - end_of_end]
+    rows, cols, wts = [V + cface], [fv], [1.0 / sizes[cface]]          # face points
+    erow = V + F + np.arange(E)                                          # edge points
+    rows += [erow, erow]
+    cols += [lvl.edges[:, 0], lvl.edges[:, 1]]
+    wts += [m.vw, m.vw]
+    # for every corner c starting edge e: face(c)'s vertices, fw / size each
+    ce_edge = lvl.corner_edge
+    reps = sizes[cface]
+    f_of = np.repeat(cface, reps)
+    within = np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps)
+    face_verts = fv[fo[f_of] + within]
+    rows.append(V + F + np.repeat(ce_edge, reps))
+    cols.append(face_verts)
+    wts.append(np.repeat(m.fw[ce_edge] / sizes[cface], reps))
+    # vertex points: self, edge neighbours, face points around v expanded to their vertices
+    a_self, a_edge, a_face = rules.smooth_vertex_weights(lvl.vertex_edge_count)
+    rows.append(np.arange(V))
+    cols.append(np.arange(V))
+    wts.append(m.ws * a_self + m.wc * 0.75 + m.wk)
+    rows.append(v_of_end)
+    cols.append(other_of_end)
+    wts.append(m.ws[v_of_end] * a_edge[v_of_end] + np.where(m.crease_end, m.wc[v_of_end] * 0.125, 0.0))
+    rows.append(np.repeat(fv, reps))
+    cols.append(face_verts)
+    wts.append(np.repeat(m.ws[fv] * a_face[fv] / sizes[cface], reps))
+    return from_triplets(np.concatenate(rows), np.concatenate(cols), np.concatenate(wts), V + F + E, V)
+
+
+def _quad_table(lvl: Level, m: _Masks) -> Table:
+    """The vertex table of an all-quad level, each entry once, assembled without sorting.
+
+    Quads make the masks' face points explicit: around a vertex of valence n with ring edges e_i and
+    opposite vertices o_i, the smooth mask is
+        v: (n-2)/n + 1/(4n),   e_i: (1 + 2/4)/n^2 (each in two faces),   o_i: 1/(4 n^2),
+    and an edge point reads its ends and the two other vertices of each adjacent quad.
+    """
+    V, F, E = lvl.num_vertices, lvl.num_faces, lvl.num_edges
+    fv, nxt, prv = lvl.face_indices, lvl.corner_next, lvl.corner_prev
+    out = RowBlocks(V + F + E, V)
+    out.add(V + np.arange(F), fv.reshape(F, 4), np.full(4, 0.25))
+    # edge points
+    ec = lvl.edge_corners
+    a, b = lvl.edges[:, 0], lvl.edges[:, 1]
+    inner = ec[:, 1] >= 0
+    e = np.nonzero(~inner)[0]
+    out.add(V + F + e, np.stack([a[e], b[e]], axis=1), np.stack([m.vw[e], m.vw[e]], axis=1))
+    e = np.nonzero(inner)[0]
+    c0, c1 = ec[e, 0], ec[e, 1]
+    q = 0.25 * m.fw[e]
+    cols = np.stack([a[e], b[e], fv[nxt[nxt[c0]]], fv[prv[c0]], fv[nxt[nxt[c1]]], fv[prv[c1]]], axis=1)
+    wv = m.vw[e] + 2 * q
+    out.add(V + F + e, cols, np.stack([wv, wv, q, q, q, q], axis=1))
+    # vertex points, grouped by ring size and boundary
+    off, ring = lvl.ring
+    k_of = np.diff(off)
+    bnd = lvl.vertex_boundary
+    n_of = lvl.vertex_edge_count.astype(np.float64)
+    end_at = lambda edge, v: 2 * edge + (lvl.edges[edge, 1] == v[:, None])
+    out.add(np.nonzero(k_of == 0)[0], np.nonzero(k_of == 0)[0][:, None], np.ones((int((k_of == 0).sum()), 1)))
+    for k in np.unique(k_of[k_of > 0]):
+        k = int(k)
+        for closed in (True, False):
+            v = np.nonzero((k_of == k) & (bnd != closed))[0]
+            if v.size == 0:
+                continue
+            corners = ring[off[v][:, None] + np.arange(k)[None, :]]
+            edges = lvl.corner_edge[corners]
+            if not closed:
+                edges = np.concatenate([edges, lvl.corner_edge[prv[corners[:, -1]]][:, None]], axis=1)
+            nbr = lvl.edges[edges].sum(axis=2) - v[:, None]
+            opp = fv[nxt[nxt[corners]]]
+            n = n_of[v][:, None]
+            ws, wc, wk = m.ws[v][:, None], m.wc[v][:, None], m.wk[v][:, None]
+            faces_at_edge = np.full(edges.shape[1], 2.0)
+            if not closed:
+                faces_at_edge[[0, -1]] = 1.0
+            w_self = ws * ((n - 2) / n + k / (4 * n * n)) + 0.75 * wc + wk
+            w_edge = ws * (1 + faces_at_edge[None, :] / 4) / (n * n) + np.where(m.crease_end[end_at(edges, v)], 0.125 * wc, 0.0)
+            w_opp = np.broadcast_to(ws / (4 * n * n), opp.shape)
+            out.add(v, np.concatenate([v[:, None], nbr, opp], axis=1), np.concatenate([w_self, w_edge, w_opp], axis=1))
+    return out.build()
 
 
 def _child_ring(lvl: Level):
