@@ -30,10 +30,16 @@ def test_variants_at_sharp_vertices(mesh, W, method):
     b = control_weights(lvl, sec, method, "B", "smooth")
     assert (b[sec.sharp] == 0).all()
     a = control_weights(lvl, sec, method, "A", "smooth")
-    assert (a[sec.sharp & ~ev] == 0).all()
-    assert (a[sec.sharp & ev] == 1).all()
+    # variant A: sharp vertices like any vertex -- 1 at EVs (and, for one-ring, in their one-rings)
+    like_any = ev.copy()
+    if method == "one-ring":
+        ev_face = np.bincount(lvl.corner_face, weights=ev[lvl.face_indices], minlength=lvl.num_faces) > 0
+        like_any |= np.bincount(lvl.face_indices, weights=ev_face[lvl.corner_face], minlength=lvl.num_vertices) > 0
+    assert np.array_equal(a[sec.sharp], like_any[sec.sharp].astype(float))
+    assert (a[sec.sharp & ev] == 1).all() and (a[sec.sharp & ~like_any] == 0).all()
     # away from sharp vertices the variants agree
     assert np.array_equal(a[~sec.sharp], b[~sec.sharp])
+    assert sec.sharp.any()
 
 
 def test_ev_definition():
@@ -44,6 +50,15 @@ def test_ev_definition():
     assert ev[:12].all() and ev[12:].sum() == 20     # the 12 old vertices and the 20 triangle centres
     lvl, _ = weights_level(cube(), 1)
     assert extraordinary(lvl).sum() == 8
+
+
+def test_one_ring_variant_a_limit_weight_is_one_at_every_ev():
+    for mesh in (icosahedron(), ICO_LOOP, cube(), two_crease_cube(10.0)):
+        plan = build_plan(mesh, Options.create(level=3, weights="one-ring", variant="A"))
+        b = evaluate(plan, mesh.positions).blend_weights
+        lvl, _ = weights_level(mesh, 1)
+        ev = np.nonzero(extraordinary(lvl))[0]      # EVs keep their index through refinement
+        assert len(ev) > 0 and np.allclose(b[ev], 1.0, atol=1e-12)
 
 
 @pytest.mark.parametrize("variant", ["A", "B"])

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..subdiv.tables import Table
+from ..subdiv.topology import corner_neighbours
 
 
 @dataclass(frozen=True)
@@ -70,10 +71,8 @@ class Frame:
 def face_area_vectors(positions: np.ndarray, faces: Faces) -> np.ndarray:
     """(F, 3) twice-area-weighted face normals (Newell): sum_k v_k x v_{k+1}."""
     idx = faces.indices
-    nxt = np.arange(idx.shape[0]) + 1
-    ends = faces.offsets[1:]
     sizes = np.diff(faces.offsets)
-    nxt[ends - 1] = faces.offsets[:-1]
+    nxt = corner_neighbours(faces.offsets)[0]
     cr = np.cross(positions[idx], positions[idx[nxt]])
     out = np.zeros((sizes.shape[0], 3))
     np.add.at(out, np.repeat(np.arange(sizes.shape[0]), sizes), cr)
@@ -83,12 +82,7 @@ def face_area_vectors(positions: np.ndarray, faces: Faces) -> np.ndarray:
 def corner_cross(positions: np.ndarray, faces: Faces) -> np.ndarray:
     """(corners, 3) per face corner at v: (next - v) x (prev - v), the face-corner normal."""
     idx = faces.indices
-    n = idx.shape[0]
-    ar = np.arange(n)
-    starts = np.repeat(faces.offsets[:-1], np.diff(faces.offsets))
-    ends = np.repeat(faces.offsets[1:], np.diff(faces.offsets))
-    nxt = np.where(ar + 1 == ends, starts, ar + 1)
-    prv = np.where(ar == starts, ends - 1, ar - 1)
+    nxt, prv = corner_neighbours(faces.offsets)
     v = positions[idx]
     return np.cross(positions[idx[nxt]] - v, positions[idx[prv]] - v)
 

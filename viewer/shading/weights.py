@@ -12,8 +12,8 @@ a corner (a boundary vertex with one face).  Methods:
 
 Sharp vertices (two or more sectors at level W; with darts "sharp" also darts, i.e. vertices with one
 interior edge of s > 0):  variant B sets them to 0 after everything else.  Variant A treats them like
-any vertex as far as being an EV goes, and initialises the regular ones (not EVs) with 0, as the
-paper describes ("initialising regular sharp vertices with 0"), even inside an EV's one-ring.
+any vertex: an extraordinary sharp vertex is an EV (with its one-ring, for one-ring, so that its limit
+weight is 1), a regular one gets 0 unless it lies in an EV's one-ring, as any regular vertex does.
 """
 
 from __future__ import annotations
@@ -61,8 +61,6 @@ def control_weights(lvl: Level, sec: Sectors, method: str, variant: str, dart_mo
         sharp |= darts(lvl)
     if variant == "B":
         b[sharp] = 0.0
-    else:
-        b[sharp & ~ev] = 0.0
     return b
 
 

@@ -41,13 +41,15 @@ def refine(mesh: Mesh, options: Options, normals: str | None = None, backend: st
 
     plan = build_plan(mesh, options)
     if backend == "gpu":
-        from ..gpu.context import create_headless_context
+        from ..gpu.context import shared_headless_context
         from ..gpu.pipeline import GpuPipeline
-        ctx = create_headless_context()
-        pipe = GpuPipeline(ctx, plan)
-        pipe.set_control_positions(mesh.positions)
-        pipe.evaluate()
-        frame = pipe.read_frame()
+        pipe = GpuPipeline(shared_headless_context(), plan)
+        try:
+            pipe.set_control_positions(mesh.positions)
+            pipe.evaluate()
+            frame = pipe.read_frame()
+        finally:
+            pipe.release()
     else:
         frame = evaluate(plan, mesh.positions)
     n = frame.positions.shape[0]

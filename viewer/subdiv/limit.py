@@ -8,8 +8,12 @@ counting as infinitely sharp (as OpenSubdiv does):
                                       tangents: the subdominant eigenvectors (cos-weighted rings)
     crease                            position 2/3 v + 1/6 (a + b); per sector: along the crease
                                       (a - b)/2, across the sector's faces (Biermann et al. 2000)
-    corner, smooth valence 2          position v; normal = normalized sum over the sector's faces of
+    corner                            position v; normal = normalized sum over the sector's faces of
                                       the face-corner normals (e_i - v) x (e_{i+1} - v)
+    smooth valence 2                  position v; normal = normalized sum of the two faces' normals
+                                      (their corner normals at v cancel)
+    crease sector of a single face    normal = that face's normal (no cross tangent where the crease
+                                      runs straight through v)
 
 Every face must be a quad (any level >= 1).  f_i is the vertex of face i opposite the centre.
 """
@@ -102,7 +106,7 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     nb = (edges[ends_e[sharp_end]].sum(axis=1) - ends_v[sharp_end])[order]
     position.add(cv[0::2], np.stack([nb[0::2], nb[1::2]], axis=1), np.array([1.0, 1.0]) / 6.0)
     crease_s = crease_v[svert]
-    for n in np.unique(k[crease_s]):
+    for n in np.unique(k[crease_s & (k > 1)]):
         n = int(n)
         which = np.nonzero(crease_s & (k == n))[0]
         v = svert[which]
@@ -116,10 +120,21 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     position.add(np.arange(V), np.arange(V)[:, None], diag[:, None])
     position, tangent1, tangent2 = position.build(), tangent1.build(), tangent2.build()
 
-    # corner-normal sums: every face corner of a corner-like sector
-    corner_pos = corner_like_v[svert[sec.ring_sector]]
-    cn = from_triplets(sslot[sec.ring_sector[corner_pos]], ring[corner_pos],
-                       np.ones(int(corner_pos.sum())), num_slots, lvl.num_corners)
+    # corner-normal sums: every face corner of a corner-rule sector.  At a smooth vertex with two
+    # faces the two corner normals cancel exactly ((e0 - v) x (e1 - v) + (e1 - v) x (e0 - v) = 0), and
+    # a crease sector of one face has no cross tangent when the crease runs straight through v; there
+    # the sum runs over all corners of the faces: for a quad that is twice its area vector.
+    pos_vertex = svert[sec.ring_sector]
+    corner_pos = (rule == rules.CORNER)[pos_vertex]
+    rows = [sslot[sec.ring_sector[corner_pos]]]
+    cols = [ring[corner_pos]]
+    two = (corner_like_v & (rule != rules.CORNER))[pos_vertex] | (crease_s & (k == 1))[sec.ring_sector]
+    c2 = ring[two]
+    face_corners = lvl.face_offsets[lvl.corner_face[c2]][:, None] + np.arange(4)[None, :]
+    rows.append(np.repeat(sslot[sec.ring_sector[two]], 4))
+    cols.append(face_corners.ravel())
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    cn = from_triplets(rows, cols, np.ones(rows.shape[0]), num_slots, lvl.num_corners)
 
     # regular slot of a sharp vertex: sum of its sector normals; every other slot: itself
     sharp_sec = sec.sharp[svert]

@@ -14,6 +14,15 @@ import numpy as np
 from ..errors import SemisharpError
 
 
+def corner_neighbours(face_offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(next, prev): for every corner of a face CSR, the next and the previous corner of its face."""
+    sizes = np.diff(face_offsets)
+    ar = np.arange(int(face_offsets[-1]))
+    starts = np.repeat(face_offsets[:-1], sizes)
+    ends = np.repeat(face_offsets[1:], sizes)
+    return np.where(ar + 1 == ends, starts, ar + 1), np.where(ar == starts, ends - 1, ar - 1)
+
+
 @dataclass
 class Level:
     num_vertices: int
@@ -57,21 +66,11 @@ class Level:
 
     @property
     def corner_next(self) -> np.ndarray:
-        def f():
-            ar = np.arange(self.num_corners)
-            ends = np.repeat(self.face_offsets[1:], self.face_sizes)
-            starts = np.repeat(self.face_offsets[:-1], self.face_sizes)
-            return np.where(ar + 1 == ends, starts, ar + 1)
-        return self._c("corner_next", f)
+        return self._c("corner_next", lambda: corner_neighbours(self.face_offsets)[0])
 
     @property
     def corner_prev(self) -> np.ndarray:
-        def f():
-            ar = np.arange(self.num_corners)
-            ends = np.repeat(self.face_offsets[1:], self.face_sizes)
-            starts = np.repeat(self.face_offsets[:-1], self.face_sizes)
-            return np.where(ar == starts, ends - 1, ar - 1)
-        return self._c("corner_prev", f)
+        return self._c("corner_prev", lambda: corner_neighbours(self.face_offsets)[1])
 
     @property
     def edge_is_boundary(self) -> np.ndarray:
@@ -152,12 +151,7 @@ def build_level0(num_vertices: int, face_offsets: np.ndarray, face_indices: np.n
     """Edges and corner/edge incidence of a control mesh; refuses non-manifold and non-orientable input."""
     fo = np.asarray(face_offsets, np.int64)
     fv = np.asarray(face_indices, np.int64)
-    sizes = np.diff(fo)
-    nc = fv.shape[0]
-    ar = np.arange(nc)
-    ends = np.repeat(fo[1:], sizes)
-    starts = np.repeat(fo[:-1], sizes)
-    nxt = np.where(ar + 1 == ends, starts, ar + 1)
+    nxt = corner_neighbours(fo)[0]
     a, b = fv, fv[nxt]
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     key = lo * np.int64(num_vertices) + hi
