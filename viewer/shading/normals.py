@@ -48,16 +48,17 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
     counts = np.diff(mask.offsets)[sector_vertex]
     within = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
     ent = np.repeat(mask.offsets[sector_vertex], counts) + within
-    rows = np.concatenate([mask.row_ids, np.repeat(n_target_v + np.arange(sector_vertex.shape[0]), counts)])
+    entry_offsets = np.concatenate([mask.offsets, mask.nnz + np.cumsum(counts)]).astype(np.int64)  # (nt + 1,)
     p = np.concatenate([mask.indices, mask.indices[ent]])
     w = np.concatenate([mask.weights, mask.weights[ent]])
     # entries are in row order; each becomes one output entry, or several where it is split over sectors
     cols, weights = p, w          # fresh arrays (concatenate copies): safe to modify
-    fanout = np.ones(p.shape[0], np.int64)
+    fanout = None
     split_e = split_c = split_w = None
     sharp_idx = np.nonzero(source_sec.sharp[p])[0]
     if sharp_idx.size:
-        r_s, p_s, w_s = rows[sharp_idx], p[sharp_idx], w[sharp_idx]
+        r_s = np.searchsorted(entry_offsets, sharp_idx, side="right") - 1
+        p_s, w_s = p[sharp_idx], w[sharp_idx]
         entry = np.arange(r_s.shape[0])
         # faces of the regions of the slots involved, as source faces, unique per slot
         needed = np.zeros(nt, bool)
@@ -90,17 +91,24 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
         es = np.unique(e_hit[keep] * ns + sector[keep])
         e_u, s_u = es // ns, es % ns
         n_sec = np.bincount(e_u, minlength=entry.shape[0])
-        fanout[sharp_idx[~use_regular]] = n_sec[~use_regular]
+        split = ~use_regular
         split_e, split_c, split_w = sharp_idx[e_u], source_sec.sector_slot[s_u], w_s[e_u] / n_sec[e_u]
-    if (fanout == 1).all():
-        # nothing is split: the output is the entries themselves, some re-targeted at sector slots
-        out_cols, out_w = cols, weights
+        if (n_sec[split] > 1).any():
+            fanout = np.ones(p.shape[0], np.int64)
+            fanout[sharp_idx[split]] = n_sec[split]
+    if fanout is None:
+        # nothing is split in two or more: the output is the entries themselves, some re-targeted
         if split_e is not None:
-            out_cols[split_e] = split_c
-            out_w[split_e] = split_w
-        row_counts = np.bincount(rows, minlength=nt).astype(np.int64)
-        offsets = np.concatenate([[0], np.cumsum(row_counts)]).astype(np.int64)
-        return Table(offsets, out_cols, out_w, source_sec.num_slots)
+            cols[split_e] = split_c
+            weights[split_e] = split_w
+        return Table(entry_offsets, cols, weights, source_sec.num_slots)
+    csum = np.concatenate([[0], np.cumsum(fanout)])
+    out_cols = np.repeat(cols, fanout)
+    out_w = np.repeat(weights, fanout)
+    rank = np.arange(split_e.shape[0]) - np.searchsorted(split_e, split_e)   # split_e is sorted
+    out_cols[csum[split_e] + rank] = split_c
+    out_w[csum[split_e] + rank] = split_w
+    return Table(csum[entry_offsets], out_cols, out_w, source_sec.num_slots)
     pos = np.cumsum(fanout) - fanout
     out_cols = np.empty(int(fanout.sum()), np.int64)
     out_w = np.empty(out_cols.shape[0])
