@@ -33,3 +33,15 @@ def shared_dir() -> Path:
 @pytest.fixture(scope="session")
 def repo_root() -> Path:
     return REPO
+
+
+@pytest.fixture(scope="session")
+def ctx():
+    """The shared headless OpenGL 4.3 context (EGL); skips only where none can be created."""
+    from viewer.errors import SemisharpError
+    from viewer.gpu.context import shared_headless_context
+
+    try:
+        return shared_headless_context()
+    except SemisharpError as exc:
+        pytest.skip(str(exc))

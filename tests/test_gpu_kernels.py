@@ -21,14 +21,6 @@ from viewer.shading.plan import Faces, corner_cross, face_area_vectors, normaliz
 from viewer.subdiv.tables import Table, from_triplets
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    try:
-        return gpu_context.shared_headless_context()
-    except SemisharpError as exc:
-        pytest.skip(str(exc))
-
-
 def random_table(rng, num_rows, num_inputs, nnz, empty_fraction=0.2, unit_rows=False) -> Table:
     """A random CSR table; about ``empty_fraction`` of the rows are empty."""
     live = np.flatnonzero(rng.random(num_rows) >= empty_fraction)

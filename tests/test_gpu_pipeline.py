@@ -292,16 +292,6 @@ def run_pipeline(ctx, plan, p0):
 
 # --------------------------------------------------------------------------- tests
 
-@pytest.fixture(scope="module")
-def ctx():
-    from viewer.gpu.context import shared_headless_context
-
-    try:
-        return shared_headless_context()
-    except SemisharpError as exc:
-        pytest.skip(str(exc))
-
-
 def test_synthetic_plan_is_consistent():
     p, f = stretched_cube()
     plan = smooth_plan(p, f, 2)

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO, TEST_DATA
-from test_gpu_pipeline import NORMAL_TOL, POSITION_TOL, ctx  # noqa: F401  (ctx: skips without OpenGL 4.3)
+from test_gpu_pipeline import NORMAL_TOL, POSITION_TOL
 
 SHAPES = TEST_DATA / "opensubdiv-shapes"
 

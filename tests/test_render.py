@@ -34,16 +34,6 @@ PIXEL_TOLERANCE = 32
 FRACTION_TOLERANCE = 0.01
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    from viewer.gpu.context import shared_headless_context
-
-    try:
-        return shared_headless_context()
-    except SemisharpError as exc:
-        pytest.skip(str(exc))
-
-
 def cube_scene():
     """The stretched cube at level 3 (smooth synthetic plan) with a cage of three creased edges."""
     p, f = stretched_cube()

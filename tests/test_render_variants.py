@@ -31,7 +31,7 @@ import numpy as np
 import pytest
 
 from shapes import cube
-from test_render import check_reference, ctx, non_background  # noqa: F401  (ctx is a fixture)
+from test_render import check_reference, non_background
 from viewer.options import Options
 
 HERE = Path(__file__).parent

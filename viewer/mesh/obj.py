@@ -285,23 +285,21 @@ class _Parser:
 
     # ---- numbers -----------------------------------------------------------------------------
     # Python's float() and int() also accept "1_000"; OBJ does not, hence the "_" checks.
-    def _floats(self, toks, what, line, where=None) -> list[float]:
+    def _numbers(self, kind, toks, what, line, where=None) -> list:
         try:
             if "_" in "".join(toks):
                 raise ValueError
-            return [float(t) for t in toks]
+            return [kind(t) for t in toks]
         except ValueError:
-            bad = next(t for t in toks if "_" in t or not _parses(float, t))
-            raise SemisharpError(f"{what}: {bad!r} is not a number", where or self.path, line) from None
+            bad = next(t for t in toks if "_" in t or not _parses(kind, t))
+            noun = "a number" if kind is float else "an integer"
+            raise SemisharpError(f"{what}: {bad!r} is not {noun}", where or self.path, line) from None
+
+    def _floats(self, toks, what, line, where=None) -> list[float]:
+        return self._numbers(float, toks, what, line, where)
 
     def _ints(self, toks, what, line, where=None) -> list[int]:
-        try:
-            if "_" in "".join(toks):
-                raise ValueError
-            return [int(t) for t in toks]
-        except ValueError:
-            bad = next(t for t in toks if "_" in t or not _parses(int, t))
-            raise SemisharpError(f"{what}: {bad!r} is not an integer", where or self.path, line) from None
+        return self._numbers(int, toks, what, line, where)
 
     def _sharpnesses(self, toks, what, line, where=None) -> list[float]:
         """Sharpness values as float64, known to be >= 0 and finite once rounded to float32 (in finish)."""
