@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from viewer.errors import SemisharpError
-from viewer.shading.plan import Faces, Plan, evaluate, normalize
+from viewer.shading.plan import Faces, Plan, evaluate
 from viewer.subdiv.tables import Table, from_triplets, identity
 
 DATA = Path(__file__).parent / "data"
@@ -196,7 +196,6 @@ def with_fake_sectors(plan: Plan, extra: int = 5, seed: int = 0) -> Plan:
         return from_triplets(np.concatenate(r), np.concatenate(c), np.concatenate(w),
                              table.num_rows + rows_extra, table.num_inputs + in_extra)
 
-    n_s = plan.slot_init.num_rows
     F = plan.slot_init.num_inputs
     faces_of_extra = [rng.choice(F, 2, replace=False) for _ in range(extra)]
     slot_init = extend(plan.slot_init, lambda j: (faces_of_extra[j], np.ones(2)), 0, 0, extra)

@@ -101,11 +101,11 @@ def test_variant_b_stays_closer_to_the_limit_normal_near_sharp_edges(shared_dir)
     ico = icosahedron({(0, 1): 10.0, (1, 5): 10.0, (0, 5): 10.0})
     suzanne = suzanne_with_creases(read_obj(str(shared_dir / "data" / "models" / "suzanne.obj")))
     assert len(suzanne.crease_edges) > 10
-    for mesh, W, S in ((ico, 3, 1), (suzanne, 1, 1)):
+    for mesh, W in ((ico, 3), (suzanne, 1)):
         dev = {}
         for variant in "AB":
             h, plan, frame = level3(mesh, variant=variant, weights_level=W)
-            near = sharp_corners_near(plan, h, W) if variant == "A" else near
+            near = sharp_corners_near(plan, h, W)       # the same corners for both variants
             nb = blended_normals(frame, plan, 1.0)
             dev[variant] = deviation(nb, frame.limit_normals[plan.corner_slot], near)
         assert dev["B"] < dev["A"], (mesh.source, dev)

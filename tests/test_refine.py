@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from shapes import CUBE_F, all_edges, cube, grid, random_affine, sharp_cube, two_crease_cube, icosahedron
+from shapes import cube, grid, random_affine, sharp_cube, two_crease_cube, icosahedron
 from viewer.errors import SemisharpError
 from viewer.mesh.mesh import Mesh
 from viewer.subdiv import rules
 from viewer.subdiv.hierarchy import build_hierarchy, level_counts
-from viewer.subdiv.refine import RefineOptions, control_level, subdivide
+from viewer.subdiv.refine import RefineOptions, control_level
 
 OPTS = [RefineOptions(), RefineOptions(crease_method="chaikin"), RefineOptions(boundary="edge-only"),
         RefineOptions(smooth_triangles="smooth")]

@@ -18,7 +18,6 @@ import numpy as np
 import pytest
 
 from test_gpu_pipeline import load_real, ngon_plan, real_plan, smooth_plan, stretched_cube
-from viewer.errors import SemisharpError
 from viewer.gpu.png import read_png, write_png
 from viewer.mesh import Mesh
 from viewer.options import MODES, Options

@@ -41,7 +41,6 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
     target level's corner c (its parent face for a refinement step; its own face for a limit).
     """
     nt = target_sec.num_slots
-    n_target_v = target_sec.vertex_sectors.shape[0]
     # every slot takes its vertex's mask row: the regular slots are the mask's rows as they are, the
     # sector slots (few) copies of their vertex's row
     sector_vertex = target_sec.sector_vertex[target_sec.sharp[target_sec.sector_vertex]]
@@ -109,19 +108,6 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
     out_cols[csum[split_e] + rank] = split_c
     out_w[csum[split_e] + rank] = split_w
     return Table(csum[entry_offsets], out_cols, out_w, source_sec.num_slots)
-    pos = np.cumsum(fanout) - fanout
-    out_cols = np.empty(int(fanout.sum()), np.int64)
-    out_w = np.empty(out_cols.shape[0])
-    single = fanout == 1
-    single[split_e] = False
-    rank = np.arange(split_e.shape[0]) - np.searchsorted(split_e, split_e)   # split_e is sorted
-    out_cols[pos[split_e] + rank] = split_c
-    out_w[pos[split_e] + rank] = split_w
-    out_cols[pos[single]] = cols[single]
-    out_w[pos[single]] = weights[single]
-    row_counts = np.bincount(rows, weights=fanout, minlength=nt).astype(np.int64)
-    offsets = np.concatenate([[0], np.cumsum(row_counts)]).astype(np.int64)
-    return Table(offsets, out_cols, out_w, source_sec.num_slots)
 
 
 def slot_init_table(lvl: Level, sec: Sectors) -> Table:

@@ -5,12 +5,9 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..errors import SemisharpError
 from ..mesh.mesh import Mesh
 from .refine import RefineOptions, control_level, subdivide
-from .tables import Table
 from .topology import Level
 
 # bytes per level-N vertex for topology and tables, measured loosely (and rounded up)

@@ -53,9 +53,7 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     nxt, prv = lvl.corner_next, lvl.corner_prev
     edges = lvl.edges
     nfaces = np.diff(sec.ring_offsets)
-    S = sec.sector_vertex.shape[0]
     svert = sec.sector_vertex
-    srule = rule[svert]
     sslot = sec.sector_slot
     k = sec.sector_faces
 

@@ -101,13 +101,12 @@ def child_sharpness(lvl: Level, method: str):
 def subdivide(lvl: Level, opts: RefineOptions) -> tuple[Level, Table]:
     """One refinement step: the child level and the table (child vertices <- parent vertices)."""
     V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
-    fv, fo = lvl.face_indices, lvl.face_offsets
+    fv = lvl.face_indices
     sizes = lvl.face_sizes
     cface = lvl.corner_face
     s = lvl.edge_sharpness
     half_s, child_vs = child_sharpness(lvl, opts.crease_method)
-    v_of_end, e_of_end, end_of_end = _edge_ends(lvl)
-    other_of_end = lvl.edges[e_of_end, 1 - end_of_end]
+    v_of_end, e_of_end, _ = _edge_ends(lvl)
 
     # --- edge points: vertex weight vw (each end) and weight fw per adjacent face point ----------
     ec = lvl.edge_corners
