@@ -24,12 +24,13 @@ def refine_options(opts: Options) -> RefineOptions:
 
 
 def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None) -> Plan:
+    """All tables of the plan for `mesh` with `options` (a hierarchy of at least options.level levels,
+    built with the same refinement options, may be passed in to reuse it)."""
     opts = options.resolve_for(mesh).validated()
     L, S, W = opts.level, opts.shading_level, opts.weights_level
-    h = hierarchy or build_hierarchy(mesh, refine_options(opts), max(L, 1))
+    h = hierarchy or build_hierarchy(mesh, refine_options(opts), L)
     levels = h.levels
-    # The limit needs an all-quad level: a level-0 display of a mesh evaluates the limit through level 1.
-    lvl_L = levels[L]
+    lvl_L = levels[L]          # L >= 1 (Options): every face is a quad, as the limit stencils need
     secs = {l: compute_sectors(levels[l]) for l in range(min(S, W), L + 1)}
 
     normal_tables = []
@@ -38,8 +39,6 @@ def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None)
         c2f = parent.corner_face[np.arange(child.num_corners) // 4]
         normal_tables.append(slot_table(h.vertex_tables[l], secs[l + 1], c2f, parent, secs[l]))
 
-    if L == 0:
-        raise ValueError("build_plan needs level >= 1")
     lim = build_limit(lvl_L, secs[L])
     normal_limit = slot_table(lim.position, secs[L], lvl_L.corner_face, lvl_L, secs[L])
 

@@ -71,12 +71,9 @@ class Frame:
 def face_area_vectors(positions: np.ndarray, faces: Faces) -> np.ndarray:
     """(F, 3) twice-area-weighted face normals (Newell): sum_k v_k x v_{k+1}."""
     idx = faces.indices
-    sizes = np.diff(faces.offsets)
     nxt = corner_neighbours(faces.offsets)[0]
     cr = np.cross(positions[idx], positions[idx[nxt]])
-    out = np.zeros((sizes.shape[0], 3))
-    np.add.at(out, np.repeat(np.arange(sizes.shape[0]), sizes), cr)
-    return out
+    return np.add.reduceat(cr, faces.offsets[:-1], axis=0)   # corners are grouped by face, none empty
 
 
 def corner_cross(positions: np.ndarray, faces: Faces) -> np.ndarray:
