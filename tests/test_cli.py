@@ -185,7 +185,7 @@ def _fake_result(with_normals=True):
 
 @pytest.fixture
 def fake_api(monkeypatch):
-    """viewer.subdiv.api replaced by a fake with the same signature: refine(mesh, options, normals, backend)."""
+    """viewer.api replaced by a fake with the same signature: refine(mesh, options, normals, backend)."""
     calls = []
 
     def refine(mesh, options, normals=None, backend="cpu"):
@@ -195,9 +195,9 @@ def fake_api(monkeypatch):
             raise SemisharpError("non-manifold edge", mesh.source)
         return _fake_result(with_normals=normals is not None)
 
-    module = types.ModuleType("viewer.subdiv.api")
+    module = types.ModuleType("viewer.api")
     module.refine = refine
-    monkeypatch.setitem(sys.modules, "viewer.subdiv.api", module)
+    monkeypatch.setitem(sys.modules, "viewer.api", module)
     return calls
 
 
@@ -247,7 +247,7 @@ def test_refine_errors_leave_no_output(tmp_path, fake_api, capsys):
     (["render", str(SHAPES / "catmark_cube.obj"), "-o", "{tmp}/x.png"], "viewer.gpu.render"),
     (["figures", "-o", "{tmp}/figs"], "viewer.figures"),
     (["bench"], "viewer.bench"),
-    (["refine", str(SHAPES / "catmark_cube.obj"), "--level", "1", "-o", "{tmp}/x.obj"], "viewer.subdiv.api"),
+    (["refine", str(SHAPES / "catmark_cube.obj"), "--level", "1", "-o", "{tmp}/x.obj"], "viewer.api"),
 ])
 def test_commands_not_built_yet_say_so(tmp_path, monkeypatch, capsys, command, module):
     monkeypatch.setitem(sys.modules, module, None)     # makes the import fail as if the module were absent
@@ -338,5 +338,5 @@ def test_figures_and_bench_dispatch(tmp_path, monkeypatch):
 
 def test_refine_interface_matches_the_api():
     """The fake above has the real api's signature."""
-    from viewer.subdiv import api
+    from viewer import api
     assert list(inspect.signature(api.refine).parameters) == ["mesh", "options", "normals", "backend"]

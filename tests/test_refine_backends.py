@@ -9,7 +9,7 @@ within 1e-5 of the size, limit normals within 1e-4, k and r identical.  The GPU 
 positions 5e-8 of the size, normals 2e-5), so no case needs test_gpu_pipeline's float32-conditioning
 allowance (normal_sensitivity).
 
-Subprocesses, not cli.main in-process: viewer.subdiv.api.refine(backend="gpu") creates an EGL context
+Subprocesses, not cli.main in-process: viewer.api.refine(backend="gpu") creates an EGL context
 of its own, leaves it current and never releases it, which breaks later drawing with the process's
 shared context (see test_in_process_gpu_refine_keeps_the_shared_context_usable).
 """
@@ -201,7 +201,7 @@ def test_limit_normal_at_interior_valence_2_vertices():
     # their two face-corner normals cancel exactly; the normal there is the sum of the two faces' normals
     from viewer.mesh.obj import read_obj
     from viewer.options import Options
-    from viewer.subdiv.api import refine
+    from viewer.api import refine
 
     mesh = read_obj(SHAPES / "catmark_val2_interior.obj")
     result = refine(mesh, Options.create(level=2, positions="level"), normals="limit", backend="cpu")

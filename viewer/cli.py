@@ -261,7 +261,7 @@ def _cmd_refine(args) -> int:
     from .mesh.obj import format_plain_obj, read_obj
     options = options_from_args(args)
     mesh = read_obj(args.mesh)
-    refine = _feature("refine", "viewer.subdiv.api", "refine")
+    refine = _feature("refine", "viewer.api", "refine")
     result = refine(mesh, options, normals=args.normals, backend=args.backend)
     positions = result.limit_positions if options.positions == "limit" else result.positions
     normals = result.corner_normals if args.normals else None

@@ -1,4 +1,5 @@
-"""One call for the command line: refine a mesh and evaluate everything the output files need."""
+"""One call for the command line: refine a mesh and evaluate everything the output files need
+(on numpy, or with the GPU pipeline)."""
 
 from __future__ import annotations
 
@@ -6,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mesh.mesh import Mesh
-from ..options import Options
+from .mesh.mesh import Mesh
+from .options import Options
 
 
 @dataclass
@@ -23,7 +24,7 @@ class Refined:
 
 
 def corner_normals(frame, plan, field: str, p: float) -> np.ndarray:
-    from ..shading.plan import blended_normals
+    from .shading.plan import blended_normals
     if field == "limit":
         return frame.limit_normals[plan.corner_slot]
     if field == "subdivided":
@@ -36,13 +37,13 @@ def refine(mesh: Mesh, options: Options, normals: str | None = None, backend: st
 
     backend "gpu" evaluates the same plan with the GPU pipeline and reads the buffers back.
     """
-    from ..shading.build import build_plan
-    from ..shading.plan import evaluate
+    from .shading.build import build_plan
+    from .shading.plan import evaluate
 
     plan = build_plan(mesh, options)
     if backend == "gpu":
-        from ..gpu.context import shared_headless_context
-        from ..gpu.pipeline import GpuPipeline
+        from .gpu.context import shared_headless_context
+        from .gpu.pipeline import GpuPipeline
         pipe = GpuPipeline(shared_headless_context(), plan)
         try:
             pipe.set_control_positions(mesh.positions)
