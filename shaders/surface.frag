@@ -56,7 +56,7 @@ void main()
     vec3 n_world = normal_field == FIELD_LIMIT ? n_l : normal_field == FIELD_SUBDIVIDED ? n_s : n_b;
 
     // shade both sides: a back face (open meshes) is lit as seen from the front
-    vec3 n = normalize(mat3(view) * n_world);
+    vec3 n = safe_normalize(mat3(view) * n_world);
     if (!gl_FrontFacing)
         n = -n;
     vec3 to_eye = normalize(-v_view_position);

@@ -340,3 +340,14 @@ def test_refine_interface_matches_the_api():
     """The fake above has the real api's signature."""
     from viewer import api
     assert list(inspect.signature(api.refine).parameters) == ["mesh", "options", "normals", "backend"]
+
+
+def test_refine_failing_on_the_limit_file_leaves_no_obj(tmp_path, capsys):
+    out = tmp_path / "x.obj"
+    assert cli.main(["refine", str(SHAPES / "catmark_cube.obj"), "--level", "1", "-o", str(out),
+                     "--limit", str(tmp_path / "missing" / "l.txt")]) == 2
+    assert "missing" in capsys.readouterr().err
+    assert os.listdir(tmp_path) == []
+    assert cli.main(["refine", str(SHAPES / "catmark_cube.obj"), "--level", "1", "-o", str(out),
+                     "--limit", str(out)]) == 2
+    assert "two outputs" in capsys.readouterr().err and os.listdir(tmp_path) == []

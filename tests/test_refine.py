@@ -141,3 +141,19 @@ def test_memory_budget_refuses_before_allocating(monkeypatch):
 def test_crease_on_a_non_edge_is_refused():
     with pytest.raises(SemisharpError, match="not an edge"):
         build_hierarchy(cube({(0, 6): 1.0}), RefineOptions(), 1)
+
+
+def test_topology_errors_name_the_face_line(tmp_path):
+    from viewer.mesh.obj import read_obj
+    path = tmp_path / "nm.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nf 1 2 3\nf 1 2 4\nf 2 1 5\n")
+    with pytest.raises(SemisharpError, match=rf"^{path}:8: non-manifold edge \(0, 1\) has 3 faces"):
+        build_hierarchy(read_obj(path), RefineOptions(), 1)
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n")
+    with pytest.raises(SemisharpError, match=rf"^{path}:6: faces on both sides of edge \(0, 1\)"):
+        build_hierarchy(read_obj(path), RefineOptions(), 1)
+    # two cones touching at vertex 0 (a bow tie of fans)
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv -1 0 0\nv 0 -1 0\nv -1 -1 0\n"
+                    "f 1 2 4\nf 1 4 3\nf 1 5 7\nf 1 7 6\n")
+    with pytest.raises(SemisharpError, match=rf"^{path}:\d+: non-manifold vertex 0"):
+        build_hierarchy(read_obj(path), RefineOptions(), 1)

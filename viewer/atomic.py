@@ -51,3 +51,19 @@ def write_text_atomic(path, text: str) -> None:
                 f.write(text)
         except OSError as err:
             raise SemisharpError(f"cannot write: {err.strerror}", str(path)) from None
+
+
+def write_texts_atomic(outputs) -> None:
+    """Write several (path, text) files all or none: every temporary file is created and written
+    before any of them is renamed into place, so a failure on any path leaves no output at all."""
+    paths = [Path(p).resolve() for p, _ in outputs]
+    if len(set(paths)) != len(paths):
+        raise SemisharpError("the same file is named for two outputs", str(outputs[0][0]))
+    with contextlib.ExitStack() as stack:
+        temps = [stack.enter_context(atomic_output(p)) for p, _ in outputs]
+        for (path, text), tmp in zip(outputs, temps):
+            try:
+                with open(tmp, "w", encoding="utf-8", newline="\n") as f:
+                    f.write(text)
+            except OSError as err:
+                raise SemisharpError(f"cannot write: {err.strerror}", str(path)) from None

@@ -61,14 +61,13 @@ def bench_model(path: Path, repeat: int = 5) -> dict:
     row["vertices"] = h.final.num_vertices
     row["faces"] = h.final.num_faces
     row["refine_ms"] = best_of(lambda: build_hierarchy(mesh, ropts, LEVEL), repeat)
-    row["limit_ms"] = best_of(lambda: build_limit(build_hierarchy(mesh, ropts, LEVEL).final), repeat) - row["refine_ms"]
+    finals = [build_hierarchy(mesh, ropts, LEVEL).final for _ in range(repeat)]   # fresh: no cached rings
+    row["limit_ms"] = best_of(lambda: build_limit(finals.pop()), repeat)
     row["all_tables_ms"] = best_of(lambda: build_plan(mesh, opts), repeat)
     plan = build_plan(mesh, opts)
     row["numpy_frame_ms"] = best_of(lambda: evaluate(plan, mesh.positions), repeat)
     # per-level tables vs one composed table, positions only (numpy)
-    composed = plan.vertex_tables[0]
-    for t in plan.vertex_tables[1:]:
-        composed = t.compose(composed)
+    composed = _compose(plan.vertex_tables)
     row["compose_ms"] = best_of(lambda: _compose(plan.vertex_tables), repeat)
     row["per_level_nnz"] = int(sum(t.nnz for t in plan.vertex_tables))
     row["composed_nnz"] = composed.nnz
@@ -101,41 +100,48 @@ def _bench_gpu(plan, mesh, composed, repeat) -> dict:
     except Exception as err:  # no GL 4.3: the table says why
         return {"gpu": f"unavailable: {str(err).splitlines()[0]}"}
     out = {"gpu": ctx.info.get("GL_RENDERER", "?")}
-    pipe = GpuPipeline(ctx, plan)
-    t0 = time.perf_counter()
-    pipe.set_control_positions(mesh.positions)
-    ctx.finish()
-    out["gpu_upload_positions_ms"] = (time.perf_counter() - t0) * 1e3
+    made = []
+    try:
+        pipe = GpuPipeline(ctx, plan)
+        made.append(pipe)
 
-    def frame():
-        pipe.evaluate()
-        ctx.finish()
+        def upload():
+            pipe.set_control_positions(mesh.positions)
+            ctx.finish()
 
-    frame()
-    out["gpu_frame_ms"] = best_of(frame, repeat)
-    # per-level vs composed on the GPU, positions only
-    src = ctx.buffer(np.asarray(mesh.positions, np.float32).tobytes())
-    bufs = [ctx.buffer(reserve=max(t.num_rows, 1) * 12) for t in plan.vertex_tables]
-    gts = [GpuTable(ctx, t) for t in plan.vertex_tables]
-    gc = GpuTable(ctx, composed)
-    dst = ctx.buffer(reserve=max(composed.num_rows, 1) * 12)
+        def frame():
+            pipe.evaluate()
+            ctx.finish()
 
-    def per_level():
-        s = src
-        for g, b in zip(gts, bufs):
-            g.apply(s, b, 3)
-            s = b
-        ctx.finish()
+        out["gpu_upload_positions_ms"] = best_of(upload, repeat)
+        frame()
+        out["gpu_frame_ms"] = best_of(frame, repeat)
+        # per-level vs composed on the GPU, positions only
+        src = ctx.buffer(np.asarray(mesh.positions, np.float32).tobytes())
+        bufs = [ctx.buffer(reserve=max(t.num_rows, 1) * 12) for t in plan.vertex_tables]
+        gts = [GpuTable(ctx, t) for t in plan.vertex_tables]
+        gc = GpuTable(ctx, composed)
+        dst = ctx.buffer(reserve=max(composed.num_rows, 1) * 12)
+        made += [src, dst, gc] + bufs + gts
 
-    def comp():
-        gc.apply(src, dst, 3)
-        ctx.finish()
+        def per_level():
+            s = src
+            for g, b in zip(gts, bufs):
+                g.apply(s, b, 3)
+                s = b
+            ctx.finish()
 
-    per_level()
-    comp()
-    out["gpu_positions_per_level_ms"] = best_of(per_level, repeat)
-    out["gpu_positions_composed_ms"] = best_of(comp, repeat)
-    pipe.release()
+        def comp():
+            gc.apply(src, dst, 3)
+            ctx.finish()
+
+        per_level()
+        comp()
+        out["gpu_positions_per_level_ms"] = best_of(per_level, repeat)
+        out["gpu_positions_composed_ms"] = best_of(comp, repeat)
+    finally:
+        for obj in made:
+            obj.release()
     return out
 
 
@@ -157,9 +163,12 @@ def format_table(rows) -> str:
     return "\n".join([line(head)] + [line(b) for b in body])
 
 
+REPEAT = 5
+
+
 def run_bench(json_path: str | None) -> int:
-    rows = [bench_model(p) for p in candidate_models()]
-    print(f"semisharp bench: level {LEVEL}, times in ms (best of 5), {platform.processor() or platform.machine()}")
+    rows = [bench_model(p, REPEAT) for p in candidate_models()]
+    print(f"semisharp bench: level {LEVEL}, times in ms (best of {REPEAT}), {platform.processor() or platform.machine()}")
     print(format_table(rows))
     gpu = {r.get("gpu") for r in rows}
     print("GPU:", ", ".join(sorted(str(g) for g in gpu)))

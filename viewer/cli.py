@@ -55,22 +55,11 @@ def _choices(values) -> str:
     return "{" + ",".join(values) + "}"
 
 
-def _lowest_level() -> int:
-    """The smallest --level Options accepts (options.py owns the range; help text follows it)."""
-    for level in range(opt.MAX_LEVEL + 1):
-        try:
-            opt.Options(level=level, shading_level=0, weights_level=0).validated()
-            return level
-        except SemisharpError:
-            continue
-    return opt.MAX_LEVEL
-
-
 def _add_shared(p: argparse.ArgumentParser, positions_default: str, level_required: bool = False):
     d = opt.Options()
     g = p.add_argument_group("subdivision and shading options (shared by view, render and refine)")
     g.add_argument("--level", type=int, metavar="N", required=level_required, default=None,
-                   help=f"subdivision level L, an integer {_lowest_level()}-{opt.MAX_LEVEL} "
+                   help=f"subdivision level L, an integer {opt.MIN_LEVEL}-{opt.MAX_LEVEL} "
                         + ("(required)" if level_required else f"(default: {d.level})"))
     g.add_argument("--crease-method", metavar=_choices(opt.CREASE_METHODS),
                    help="how semi-sharp creases decay: uniform (s-1 per level) or chaikin "
@@ -159,8 +148,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="OBJ file to write: v and f lines, hole faces left out (required)")
     p.add_argument("--limit", metavar="OUT.txt",
                    help="also write one line 'x y z nx ny nz k r' per vertex of OUT.obj: limit position, "
-                        "unit limit normal, number of sectors (0 unless sharp), limit rule "
-                        "(0 smooth, 1 dart, 2 crease, 3 corner) (default: not written)")
+                        "unit limit normal (0 0 0 for a vertex in no face), number of sectors (0 unless "
+                        "sharp), limit rule (0 smooth, 1 dart, 2 crease, 3 corner) (default: not written)")
     p.add_argument("--normals", metavar=_choices(opt.NORMAL_FIELDS),
                    help="also write a vn per face corner (f v//vn) from this normal field: limit, "
                         "subdivided or blended (default: no normals)")
@@ -257,7 +246,7 @@ def _cmd_convert(args) -> int:
 
 
 def _cmd_refine(args) -> int:
-    from .atomic import write_text_atomic
+    from .atomic import write_texts_atomic
     from .mesh.obj import format_plain_obj, read_obj
     options = options_from_args(args)
     mesh = read_obj(args.mesh)
@@ -265,8 +254,6 @@ def _cmd_refine(args) -> int:
     result = refine(mesh, options, normals=args.normals, backend=args.backend)
     positions = result.limit_positions if options.positions == "limit" else result.positions
     normals = result.corner_normals if args.normals else None
-    if args.normals and normals is None:
-        raise RuntimeError("refine returned no corner normals")
     header = (f"semisharp {__version__} refine: level {options.level}, {options.positions} positions"
               + (f", {options.normals} normals" if normals is not None else "") + f", from {args.mesh}")
     # Format everything before writing anything, so that an error leaves no output at all.
@@ -275,8 +262,7 @@ def _cmd_refine(args) -> int:
     if args.limit:
         outputs.append((args.limit, format_limit(result.limit_positions, result.limit_normals,
                                                  result.sectors, result.rules)))
-    for path, text in outputs:
-        write_text_atomic(path, text)
+    write_texts_atomic(outputs)
     return 0
 
 
@@ -313,6 +299,7 @@ def _cmd_render(args) -> int:
     size, view = parse_size(args.size), parse_view(args.view)
     mesh = read_obj(args.mesh)
     render_to_png = _feature("render", "viewer.gpu.render", "render_to_png")
+    # the output path is checked (and a temporary file made beside it) before the work starts
     with atomic_output(args.output) as tmp:
         render_to_png(mesh, options, str(tmp), size, view, args.cage)
     return 0

@@ -23,6 +23,7 @@ POSITIONS = ("limit", "level")
 MODES = ("shaded", "isophotes", "weights", "normals", "difference")
 NORMAL_FIELDS = ("limit", "subdivided", "blended")
 
+MIN_LEVEL = 1   # limit stencils need an all-quad level
 MAX_LEVEL = 8
 
 
@@ -58,7 +59,7 @@ class Options:
 
     def validated(self, clamp_levels: bool = False) -> "Options":
         """Check every field; with clamp_levels (the viewer) S and W are clamped to L instead of refused."""
-        _int_in("level", self.level, 1, MAX_LEVEL)
+        _int_in("level", self.level, MIN_LEVEL, MAX_LEVEL)
         _int_in("shading-level", self.shading_level, 0, MAX_LEVEL)
         _int_in("weights-level", self.weights_level, 0, MAX_LEVEL)
         _choice("crease-method", self.crease_method, CREASE_METHODS, allow_none=True)

@@ -1,1 +1,2 @@
-"""The interactive viewer: glfw window, Dear ImGui panel, camera, picking and edits."""
+"""The viewer.  This build has the headless preview that `semisharp view` runs (preview.py); the
+interactive glfw window with its ImGui panel is still to come."""

@@ -22,6 +22,7 @@ import moderngl
 import numpy as np
 
 from ..options import MODES, NORMAL_FIELDS, Options
+from ..subdiv.topology import corner_neighbours
 from ..shading.plan import Faces, Plan
 from . import programs
 from .context import check_gl, shared_headless_context
@@ -116,12 +117,7 @@ def cage_arrays(mesh) -> tuple[np.ndarray, np.ndarray]:
     them sharp anyway, and colouring every boundary red would hide the creases the user set.
     """
     off, idx = np.asarray(mesh.face_offsets), np.asarray(mesh.face_indices)
-    sizes = np.diff(off)
-    starts = np.repeat(off[:-1], sizes)
-    ends = np.repeat(off[1:], sizes)
-    ar = np.arange(len(idx))
-    nxt = np.where(ar + 1 == ends, starts, ar + 1)
-    a, b = idx, idx[nxt]
+    a, b = idx, idx[corner_neighbours(off)[0]]
     keep = a != b
     pairs = np.unique(np.sort(np.stack([a[keep], b[keep]], 1), axis=1), axis=0)
     sharp = np.zeros(len(pairs), np.float32)
@@ -138,6 +134,12 @@ def cage_arrays(mesh) -> tuple[np.ndarray, np.ndarray]:
 
 # --------------------------------------------------------------------------- renderer
 
+def made_with(made: list, obj):
+    """Remember a GL object made during a constructor, for releasing it if a later step fails."""
+    made.append(obj)
+    return obj
+
+
 class Renderer:
     """Draws one Plan with the picture options of ``options`` (mode, normals, p, positions, frequency)."""
 
@@ -145,20 +147,27 @@ class Renderer:
         self.ctx = ctx
         self.plan = plan
         self.options = options
+        self._owns_pipeline = pipeline is None
         self.pipeline = pipeline if pipeline is not None else GpuPipeline(ctx, plan)
-        self._corner_vertex = int_buffer(ctx, plan.faces.indices)
-        self._corner_slot = int_buffer(ctx, plan.corner_slot)
-        triangles = fan_triangles(plan.faces)
-        self.num_triangle_corners = len(triangles)
-        self._index = int_buffer(ctx, triangles)
-        self._surface = programs.render_program(ctx, "surface.vert", "surface.frag", SURFACE_DEFINES)
-        self._surface_vao = ctx.vertex_array(self._surface, [], index_buffer=self._index, index_element_size=4)
-        self._cage_program = programs.render_program(ctx, "cage.vert", "cage.frag")
-        self._cage_vao = ctx.vertex_array(self._cage_program, [])
         self._cage = None  # (edges buffer, sharpness buffer, edge count)
-
-    def set_options(self, options: Options) -> None:
-        self.options = options
+        made = []
+        try:
+            self._corner_vertex = made_with(made, int_buffer(ctx, plan.faces.indices))
+            self._corner_slot = made_with(made, int_buffer(ctx, plan.corner_slot))
+            triangles = fan_triangles(plan.faces)
+            self.num_triangle_corners = len(triangles)
+            self._index = made_with(made, int_buffer(ctx, triangles))
+            self._surface = programs.render_program(ctx, "surface.vert", "surface.frag", SURFACE_DEFINES)
+            self._surface_vao = made_with(made, ctx.vertex_array(self._surface, [], index_buffer=self._index,
+                                                                 index_element_size=4))
+            self._cage_program = programs.render_program(ctx, "cage.vert", "cage.frag")
+            self._cage_vao = made_with(made, ctx.vertex_array(self._cage_program, []))
+        except Exception:
+            for obj in made:
+                obj.release()
+            if self._owns_pipeline:
+                self.pipeline.release()
+            raise
 
     def set_cage(self, edges: np.ndarray | None, sharpness: np.ndarray | None = None) -> None:
         """Control-cage edges (E, 2) into the control vertices and their (E,) sharpness; None hides it."""
@@ -235,9 +244,12 @@ class Renderer:
             ctx.enable(moderngl.DEPTH_TEST)
 
     def release(self) -> None:
+        """Release the GL objects; the pipeline too when the renderer made it itself."""
         self.set_cage(None)
         for obj in (self._surface_vao, self._cage_vao, self._index, self._corner_vertex, self._corner_slot):
             obj.release()
+        if self._owns_pipeline:
+            self.pipeline.release()
 
 
 # --------------------------------------------------------------------------- headless images
@@ -288,19 +300,18 @@ def render_image(mesh_positions: np.ndarray, plan: Plan, options: Options, size=
         return render_with(renderer, size, view)
     finally:
         renderer.release()
-        renderer.pipeline.release()
 
 
-def render_to_png(mesh, options: Options, out, size=(640, 480), view=(30.0, 20.0), cage=False) -> np.ndarray:
-    """Build the plan of ``mesh`` with ``options``, render it and write ``out`` (PNG) atomically.
-
-    ``cage``: False, True (the mesh's own edges and crease sharpness) or (edges, sharpness).
-    Returns the image.
+def render_to_png(mesh, options: Options, out, size=(640, 480), view=(30.0, 20.0), cage=False,
+                  plan: Plan | None = None) -> np.ndarray:
+    """Build the plan of ``mesh`` with ``options`` (unless given), render it and write ``out`` (PNG)
+    atomically.  ``cage``: False, True (the mesh's own edges and crease sharpness) or (edges,
+    sharpness).  Returns the image.
     """
-    from ..shading.build import build_plan  # the lead's plan builder
+    from ..shading.build import build_plan
     from .png import write_png
 
-    plan = build_plan(mesh, options)
+    plan = plan if plan is not None else build_plan(mesh, options)
     cage_data = cage_arrays(mesh) if cage is True else (cage or None)
     image = render_image(mesh.positions, plan, options, size=size, view=view, cage=cage_data)
     write_png(out, image)

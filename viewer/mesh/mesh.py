@@ -21,6 +21,7 @@ class Mesh:
     corner_vertices (c,) int64, unique
     corner_values   (c,) float32
     holes           (h,) int64 face indices, sorted unique
+    face_lines      (F,) int or None: the source line of each face (for error messages)
     interpolate_boundary  None (not given) | "none" | "edge-and-corner" | "edge-only"
     crease_method         None | "uniform" | "chaikin"   (the OBJ tag calls uniform "normal")
     smooth_triangles      None | "catmark" | "smooth"
@@ -38,6 +39,11 @@ class Mesh:
     crease_method: str | None = None
     smooth_triangles: str | None = None
     source: str = "<memory>"
+    face_lines: np.ndarray | None = None   # (F,) line of each face in the source file, for error messages
+
+    def face_line(self, face: int) -> int | None:
+        """The source line of a face, or None where the mesh was not read from a file."""
+        return None if self.face_lines is None else int(self.face_lines[face])
 
     @property
     def num_vertices(self) -> int:

@@ -382,7 +382,7 @@ class _Parser:
             holes = np.unique(hf).astype(np.int64)
 
         return Mesh(positions, offsets, indices, crease_edges, crease_values, corner_vertices, corner_values,
-                    holes, source=path, **self.options)
+                    holes, source=path, face_lines=np.asarray(self.face_lines, np.int64), **self.options)
 
     def _check_vertices(self, v, lines, nv, what):
         bad = np.flatnonzero((v < 0) | (v >= nv))

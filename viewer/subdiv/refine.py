@@ -17,7 +17,7 @@ from ..mesh.mesh import Mesh
 from . import rules
 from .rules import F32, INFINITE
 from .tables import RowBlocks, Table, from_triplets
-from .topology import Level, build_level0
+from .topology import Level, TopologyError, build_level0
 
 
 @dataclass(frozen=True)
@@ -29,7 +29,11 @@ class RefineOptions:
 
 def control_level(mesh: Mesh, opts: RefineOptions) -> Level:
     """Level 0 from a control mesh: topology, crease and corner sharpness, boundary handling, holes."""
-    lvl = build_level0(mesh.num_vertices, mesh.face_offsets, mesh.face_indices, mesh.source)
+    try:
+        lvl = build_level0(mesh.num_vertices, mesh.face_offsets, mesh.face_indices)
+        _ = lvl.ring  # refuses vertices whose faces form several fans
+    except TopologyError as err:
+        raise SemisharpError(err.message, mesh.source, mesh.face_line(err.face)) from None
     es = np.zeros(lvl.num_edges, F32)
     if len(mesh.crease_edges):
         nv = np.int64(mesh.num_vertices)
@@ -65,10 +69,6 @@ def control_level(mesh: Mesh, opts: RefineOptions) -> Level:
     lvl.edge_sharpness = es
     lvl.vertex_sharpness = vs
     lvl.face_holes = holes
-    try:
-        _ = lvl.ring  # refuses vertices whose faces form several fans
-    except SemisharpError as err:
-        raise SemisharpError(str(err), mesh.source) from None
     return lvl
 
 

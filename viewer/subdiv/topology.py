@@ -23,6 +23,14 @@ def corner_neighbours(face_offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return np.where(ar + 1 == ends, starts, ar + 1), np.where(ar == starts, ends - 1, ar - 1)
 
 
+class TopologyError(SemisharpError):
+    """A mesh the subdivider does not take; ``face`` is a face where it shows (for the message's line)."""
+
+    def __init__(self, message: str, face: int):
+        super().__init__(message)
+        self.message, self.face = message, int(face)
+
+
 @dataclass
 class Level:
     num_vertices: int
@@ -141,14 +149,15 @@ class Level:
             keep &= ~placed[np.maximum(cur, 0)]
             verts, cur, pos = verts[keep], cur[keep], pos[keep]
         if not placed.all():
-            bad = int(fv[np.nonzero(~placed)[0][0]])
-            raise SemisharpError(f"non-manifold vertex {bad} (its faces form several fans); "
-                                 "non-manifold meshes are not supported")
+            corner = int(np.nonzero(~placed)[0][0])
+            raise TopologyError(f"non-manifold vertex {int(fv[corner])} (its faces form several fans); "
+                                "non-manifold meshes are not supported", self.corner_face[corner])
         return offsets, ring
 
 
-def build_level0(num_vertices: int, face_offsets: np.ndarray, face_indices: np.ndarray, source: str) -> Level:
-    """Edges and corner/edge incidence of a control mesh; refuses non-manifold and non-orientable input."""
+def build_level0(num_vertices: int, face_offsets: np.ndarray, face_indices: np.ndarray) -> Level:
+    """Edges and corner/edge incidence of a control mesh; refuses non-manifold and non-orientable input
+    (TopologyError naming a face where it shows)."""
     fo = np.asarray(face_offsets, np.int64)
     fv = np.asarray(face_indices, np.int64)
     nxt = corner_neighbours(fo)[0]
@@ -158,8 +167,10 @@ def build_level0(num_vertices: int, face_offsets: np.ndarray, face_indices: np.n
     uniq, first, inv, cnt = np.unique(key, return_index=True, return_inverse=True, return_counts=True)
     if (cnt > 2).any():
         e = int(np.nonzero(cnt > 2)[0][0])
-        raise SemisharpError(f"non-manifold edge ({int(uniq[e] // num_vertices)}, {int(uniq[e] % num_vertices)}) "
-                             f"has {int(cnt[e])} faces; non-manifold meshes are not supported", source)
+        third = np.nonzero(inv == e)[0][2]
+        raise TopologyError(f"non-manifold edge ({int(uniq[e] // num_vertices)}, {int(uniq[e] % num_vertices)}) "
+                            f"has {int(cnt[e])} faces; non-manifold meshes are not supported",
+                            np.searchsorted(fo, third, side="right") - 1)
     edges = np.stack([uniq // num_vertices, uniq % num_vertices], axis=1)
     ne = edges.shape[0]
     edge_corners = np.full((ne, 2), -1, np.int64)
@@ -172,8 +183,9 @@ def build_level0(num_vertices: int, face_offsets: np.ndarray, face_indices: np.n
     same_dir = fv[edge_corners[two, 0]] == fv[edge_corners[two, 1]]
     if same_dir.any():
         e = int(np.nonzero(two)[0][np.nonzero(same_dir)[0][0]])
-        raise SemisharpError(f"faces on both sides of edge ({int(edges[e, 0])}, {int(edges[e, 1])}) are oriented "
-                             "inconsistently (non-orientable or flipped faces are not supported)", source)
+        raise TopologyError(f"faces on both sides of edge ({int(edges[e, 0])}, {int(edges[e, 1])}) are oriented "
+                            "inconsistently (non-orientable or flipped faces are not supported)",
+                            np.searchsorted(fo, edge_corners[e, 1], side="right") - 1)
     nf = fo.shape[0] - 1
     return Level(num_vertices, fo, fv, edges, inv.astype(np.int64), edge_corners,
                  np.zeros(ne, np.float32), np.zeros(num_vertices, np.float32), np.zeros(nf, bool))
