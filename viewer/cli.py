@@ -154,7 +154,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write a vn per face corner (f v//vn) from this normal field: limit, "
                         "subdivided or blended (default: no normals)")
     p.add_argument("--backend", default="cpu", choices=("cpu", "gpu"),
-                   help="compute on the CPU (numpy) or with the GPU pipeline (default: cpu)")
+                   help="compute on the CPU (numpy) or with the GPU pipeline, whose buffers (positions, "
+                        "limits, N_L, N_S, blend weights) are read back; the per-corner blend of --normals "
+                        "blended is then formed from them as the fragment shader does (default: cpu)")
     _add_shared(p, positions_default="level", level_required=True)
     p.set_defaults(handler=_cmd_refine)
 

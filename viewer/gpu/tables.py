@@ -100,9 +100,3 @@ class GpuTable:
     def release(self) -> None:
         for b in (self.offsets, self.indices, self.weights):
             b.release()
-
-
-def apply_table(gpu_table: GpuTable, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3,
-                **variant) -> None:
-    """Free-function form of ``GpuTable.apply``."""
-    gpu_table.apply(src, dst, components, **variant)

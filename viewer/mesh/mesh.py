@@ -9,6 +9,20 @@ import numpy as np
 INFINITE_SHARPNESS = np.float32(10.0)
 
 
+def offsets_from_sizes(sizes) -> np.ndarray:
+    """(n + 1,) int64 CSR offsets of consecutive runs of the given sizes."""
+    return np.concatenate([[0], np.cumsum(np.asarray(sizes, dtype=np.int64))]).astype(np.int64)
+
+
+def corner_neighbours(face_offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(next, prev): for every corner of a face CSR, the next and the previous corner of its face."""
+    sizes = np.diff(face_offsets)
+    ar = np.arange(int(face_offsets[-1]))
+    starts = np.repeat(face_offsets[:-1], sizes)
+    ends = np.repeat(face_offsets[1:], sizes)
+    return np.where(ar + 1 == ends, starts, ar + 1), np.where(ar == starts, ends - 1, ar - 1)
+
+
 @dataclass
 class Mesh:
     """A polygon mesh with creases.
@@ -61,8 +75,7 @@ class Mesh:
     def from_faces(positions, faces, creases=None, corners=None, holes=None, **options) -> "Mesh":
         """Convenience constructor: faces as a list of vertex lists, creases as {(i, j): s}, corners as {v: s}."""
         positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
-        sizes = np.array([len(f) for f in faces], dtype=np.int64)
-        offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        offsets = offsets_from_sizes([len(f) for f in faces])
         indices = np.array([i for f in faces for i in f], dtype=np.int64)
         creases = creases or {}
         ce = np.array([sorted(k) for k in creases.keys()], dtype=np.int64).reshape(-1, 2)

@@ -59,13 +59,13 @@ import numpy as np
 
 from ..atomic import write_text_atomic
 from ..errors import SemisharpError
-from .mesh import Mesh
+from ..options import SMOOTH_TRIANGLES
+from .mesh import Mesh, corner_neighbours, offsets_from_sizes
 
 BOUNDARY_FROM_TAG = {0: "none", 1: "edge-and-corner", 2: "edge-only"}
 BOUNDARY_TO_TAG = {name: k for k, name in BOUNDARY_FROM_TAG.items()}
 CREASE_METHOD_FROM_TAG = {"normal": "uniform", "uniform": "uniform", "chaikin": "chaikin"}
 CREASE_METHOD_TO_TAG = {"uniform": "normal", "chaikin": "chaikin"}
-SMOOTH_TRIANGLES = ("catmark", "smooth")
 
 # Statements that carry nothing for subdivision and are skipped without a word.
 _IGNORED_STATEMENTS = frozenset(
@@ -324,7 +324,7 @@ class _Parser:
         positions = np.array(self.positions, dtype=np.float64).reshape(-1, 3)
         nv = positions.shape[0]
         indices = np.array(self.indices, dtype=np.int64)
-        offsets = _offsets(self.sizes)
+        offsets = offsets_from_sizes(self.sizes)
         nf = offsets.shape[0] - 1
         bad = np.flatnonzero(indices >= nv)
         if bad.size:
@@ -437,17 +437,9 @@ def _parses(kind, text) -> bool:
         return False
 
 
-def _offsets(sizes) -> np.ndarray:
-    offsets = np.zeros(len(sizes) + 1, dtype=np.int64)
-    np.cumsum(np.asarray(sizes, dtype=np.int64), out=offsets[1:])
-    return offsets
-
-
 def _edge_keys(indices: np.ndarray, offsets: np.ndarray, nv: int) -> np.ndarray:
     """(corners,) key i * nv + j (i < j) of the edge from each face corner to the next one; -1 where i == j."""
-    nxt = np.arange(1, indices.shape[0] + 1)
-    nxt[offsets[1:] - 1] = offsets[:-1]
-    a, b = indices, indices[nxt]
+    a, b = indices, indices[corner_neighbours(offsets)[0]]
     keys = np.minimum(a, b) * nv + np.maximum(a, b)
     keys[a == b] = -1
     return keys

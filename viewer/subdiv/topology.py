@@ -12,15 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SemisharpError
-
-
-def corner_neighbours(face_offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(next, prev): for every corner of a face CSR, the next and the previous corner of its face."""
-    sizes = np.diff(face_offsets)
-    ar = np.arange(int(face_offsets[-1]))
-    starts = np.repeat(face_offsets[:-1], sizes)
-    ends = np.repeat(face_offsets[1:], sizes)
-    return np.where(ar + 1 == ends, starts, ar + 1), np.where(ar == starts, ends - 1, ar - 1)
+from ..mesh.mesh import corner_neighbours  # noqa: F401  (re-exported for the levels above)
 
 
 class TopologyError(SemisharpError):
