@@ -11,7 +11,6 @@ Tolerances: the GPU computes in float32, the reference in float64 (see viewer/gp
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import time
 from pathlib import Path
 
@@ -369,11 +368,21 @@ def test_evaluate_timing(ctx, capsys):
 
 # --------------------------------------------------------------------------- real plans
 
-def _have_build():
-    return importlib.util.find_spec("viewer.shading.build") is not None
+
+def _accepted(path) -> bool:
+    """Whether the subdivider takes the shape: the non-manifold ones are refused (tests/test_opensubdiv.py
+    checks that refusal); only the accepted ones are compared here."""
+    from viewer.mesh.obj import read_obj
+    from viewer.subdiv.refine import RefineOptions, control_level
+
+    try:
+        control_level(read_obj(path), RefineOptions())
+        return True
+    except SemisharpError:
+        return False
 
 
-ALL_SHAPES = sorted(p.stem for p in SHAPES.glob("*.obj"))
+ALL_SHAPES = sorted(p.stem for p in SHAPES.glob("*.obj") if _accepted(p))
 
 # Shapes whose normals are undefined, so float32 and float64 legitimately disagree on them.
 ILL_POSED_NORMALS = {
@@ -383,25 +392,17 @@ ILL_POSED_NORMALS = {
 
 
 def load_real(name):
-    if not _have_build():
-        pytest.skip("viewer.shading.build not written yet")
-    path = SHAPES / f"{name}.obj"
-    if not path.exists():
-        pytest.skip(f"{path} not present")
     from viewer.mesh.obj import read_obj
 
-    return read_obj(path)
+    return read_obj(SHAPES / f"{name}.obj")
 
 
 def real_plan(name, **opts):
     from viewer.options import Options
     from viewer.shading.build import build_plan
 
-    try:
-        mesh = load_real(name)
-        return mesh, build_plan(mesh, Options.create(**opts))
-    except SemisharpError as exc:  # non-manifold shapes the subdivider refuses (SPEC section 1 allows it)
-        pytest.skip(f"refused by build_plan: {exc}")
+    mesh = load_real(name)
+    return mesh, build_plan(mesh, Options.create(**opts))
 
 
 def normal_sensitivity(plan, p0, ref, size, trials=2, seed=0):

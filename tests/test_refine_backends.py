@@ -111,8 +111,7 @@ def mesh_path(request, where: str, rel: str) -> Path:
         path = request.getfixturevalue("shared_dir") / rel
     else:
         path = SHAPES / rel
-    if not path.exists():
-        pytest.skip(f"{path} not present")
+    assert path.exists(), path
     return path
 
 

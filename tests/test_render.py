@@ -10,7 +10,6 @@ SEMISHARP_REGEN_REFERENCES=1 the references are rewritten from the current rende
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import os
 from pathlib import Path
 
@@ -278,8 +277,6 @@ def test_reference_real(ctx, name):
 
 
 def test_render_to_png(ctx, tmp_path):
-    if importlib.util.find_spec("viewer.shading.build") is None:
-        pytest.skip("viewer.shading.build not written yet")
     from viewer.gpu.render import render_to_png
 
     mesh = load_real("catmark_cube_creases0")
