@@ -118,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
         return sub.add_parser(name, help=help, description=help, epilog=f"example:\n  {example}",
                               formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
 
-    p = command("view", "open the interactive viewer", "semisharp view model.obj --level 4")
+    p = command("view", "the viewer (in this build: builds the tables, reports them and renders out/view.png)", "semisharp view model.obj --level 4")
     p.add_argument("mesh", nargs="?", metavar="MESH",
                    help="OBJ file to open (default: the bundled cube with two sharp edges)")
     _add_shared(p, positions_default="limit")
