@@ -284,3 +284,14 @@ def test_render_to_png(ctx, tmp_path):
     image = render_to_png(mesh, Options.create(level=2), out, size=(120, 90), view=(30, 20), cage=True)
     assert np.array_equal(read_png(out), image)
     assert [p.name for p in tmp_path.iterdir()] == ["cube.png"]
+
+
+def test_drivers_without_vertex_storage_buffers_are_refused(ctx, monkeypatch):
+    from viewer.errors import SemisharpError
+    from viewer.gpu.render import Renderer
+
+    p, f = stretched_cube()
+    plan = smooth_plan(p, f, 1)
+    monkeypatch.setattr(type(ctx), "info", property(lambda self: {"GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS": 0}))
+    with pytest.raises(SemisharpError, match="storage buffers to vertex shaders"):
+        Renderer(ctx, plan, Options())

@@ -62,6 +62,25 @@ def _vec3_buffer(ctx, count: int) -> moderngl.Buffer:
     return make_buffer(ctx, nbytes=12 * count)
 
 
+def largest_buffer_bytes(plan: Plan) -> int:
+    """The size of the largest storage buffer the pipeline makes for a plan (tables and vec3 arrays)."""
+    tables = (plan.vertex_tables + plan.normal_tables + plan.weight_tables +
+              [plan.slot_init, plan.normal_limit, plan.limit_position, plan.tangent1, plan.tangent2,
+               plan.corner_normal, plan.regular_from_sectors, plan.weight_limit])
+    table_bytes = max(4 * max(t.nnz, t.num_rows + 1) for t in tables)
+    vec3_bytes = 12 * max(plan.limit_position.num_rows, plan.num_slots, len(plan.level_faces.indices))
+    return max(table_bytes, vec3_bytes)
+
+
+def check_storage_size(ctx: moderngl.Context, plan: Plan) -> None:
+    """Refuse, before anything is uploaded, a plan whose buffers exceed the driver's storage-block size."""
+    limit = int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 0) or 0)
+    need = largest_buffer_bytes(plan)
+    if limit and need > limit:
+        raise SemisharpError(f"level {plan.level} needs a {need / 2**20:.0f} MiB storage buffer; this OpenGL driver "
+                             f"allows {limit / 2**20:.0f} MiB per buffer: choose a lower level")
+
+
 class GpuPipeline:
     """Plan tables on the GPU and the buffers of one frame.
 
@@ -74,6 +93,7 @@ class GpuPipeline:
         self.ctx = ctx
         self.plan = plan
         self._check(plan)
+        check_storage_size(ctx, plan)
         up = partial(GpuTable, ctx)
         self.vertex_tables = [up(t) for t in plan.vertex_tables]
         self.slot_init = up(plan.slot_init)

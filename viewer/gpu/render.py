@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
+from ..errors import SemisharpError
 from ..options import MODES, NORMAL_FIELDS, Options
 from ..subdiv.topology import corner_neighbours
 from ..shading.plan import Faces, Plan
@@ -134,6 +135,8 @@ def cage_arrays(mesh) -> tuple[np.ndarray, np.ndarray]:
 
 # --------------------------------------------------------------------------- renderer
 
+VERTEX_STORAGE_BLOCKS = 6   # the buffers surface.vert pulls from (OpenGL 4.3 itself guarantees none)
+
 def made_with(made: list, obj):
     """Remember a GL object made during a constructor, for releasing it if a later step fails."""
     made.append(obj)
@@ -147,6 +150,10 @@ class Renderer:
         self.ctx = ctx
         self.plan = plan
         self.options = options
+        blocks = int(ctx.info.get("GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS", 0) or 0)
+        if blocks < VERTEX_STORAGE_BLOCKS:
+            raise SemisharpError(f"this OpenGL driver offers {blocks} storage buffers to vertex shaders; drawing "
+                                 f"needs {VERTEX_STORAGE_BLOCKS} (Mesa and current GPU drivers have 16 or more)")
         self._owns_pipeline = pipeline is None
         self.pipeline = pipeline if pipeline is not None else GpuPipeline(ctx, plan)
         self._cage = None  # (edges buffer, sharpness buffer, edge count)
