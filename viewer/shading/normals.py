@@ -17,18 +17,29 @@ from ..subdiv.tables import Table, from_triplets
 from ..subdiv.topology import Level
 
 
-def slot_regions(sec: Sectors, corner_to_face: np.ndarray):
-    """(slot, face) pairs, unique: for every slot of a level, the faces `corner_to_face[c]` of the
-    corners c in its region (all corners of the vertex for a regular slot, the sector's corners for
-    a sector slot)."""
-    ring = sec.ring_corners
-    vert = np.repeat(np.arange(sec.vertex_sectors.shape[0]), np.diff(sec.ring_offsets))
-    reg_slot = vert
-    faces = corner_to_face[ring]
+def slot_regions(sec: Sectors, corner_to_face: np.ndarray, needed: np.ndarray | None = None):
+    """(slot, face) pairs: for every slot of a level (or only the slots marked in ``needed``), the
+    faces ``corner_to_face[c]`` of the corners c in its region (all corners of the vertex for a
+    regular slot, the sector's corners for a sector slot)."""
+    V = sec.vertex_sectors.shape[0]
+    counts = np.diff(sec.ring_offsets)
+    if needed is None:
+        pos = np.arange(sec.ring_corners.shape[0])
+    else:
+        # ring positions of the vertices that own a needed slot (a regular one or a sector one)
+        wanted = needed[:V].copy()
+        wanted[sec.sector_vertex[needed[sec.sector_slot]]] = True
+        v = np.nonzero(wanted)[0]
+        c = counts[v]
+        pos = np.repeat(sec.ring_offsets[v], c) + (np.arange(c.sum()) - np.repeat(np.cumsum(c) - c, c))
+    vert = np.searchsorted(sec.ring_offsets, pos, side="right") - 1
+    faces = corner_to_face[sec.ring_corners[pos]]
     sharp_pos = sec.sharp[vert]
-    sslot = sec.sector_slot[sec.ring_sector[sharp_pos]]
-    slots = np.concatenate([reg_slot, sslot])
+    slots = np.concatenate([vert, sec.sector_slot[sec.ring_sector[pos[sharp_pos]]]])
     faces = np.concatenate([faces, faces[sharp_pos]])
+    if needed is not None:
+        keep = needed[slots]
+        slots, faces = slots[keep], faces[keep]
     return slots, faces
 
 
@@ -62,9 +73,8 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
         # faces of the regions of the slots involved, as source faces, unique per slot
         needed = np.zeros(nt, bool)
         needed[r_s] = True
-        reg_slot, reg_face = slot_regions(target_sec, target_corner_to_source_face)
-        sel = needed[reg_slot]
-        key = np.unique(reg_slot[sel] * np.int64(source.num_faces) + reg_face[sel])
+        reg_slot, reg_face = slot_regions(target_sec, target_corner_to_source_face, needed)
+        key = np.unique(reg_slot * np.int64(source.num_faces) + reg_face)
         reg_slot, reg_face = key // source.num_faces, key % source.num_faces
         r_off = np.searchsorted(reg_slot, np.arange(nt + 1))
         # join entries (slot, p) with the region faces of the slot
