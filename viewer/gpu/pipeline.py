@@ -62,6 +62,18 @@ def _vec3_buffer(ctx, count: int) -> moderngl.Buffer:
     return make_buffer(ctx, nbytes=12 * count)
 
 
+def _chain(tables, first_inputs: int, count: int, what: str, problems: list) -> int:
+    """Check that `count` tables chain from `first_inputs` inputs; returns the last row count."""
+    if len(tables) != count:
+        problems.append(f"{len(tables)} {what}")
+    n = first_inputs
+    for t in tables:
+        if t.num_inputs != n:
+            problems.append(f"{what}: the tables do not chain")
+        n = t.num_rows
+    return n
+
+
 def largest_buffer_bytes(plan: Plan) -> int:
     """The size of the largest storage buffer the pipeline makes for a plan (tables and vec3 arrays)."""
     tables = (plan.vertex_tables + plan.normal_tables + plan.weight_tables +
@@ -154,13 +166,7 @@ class GpuPipeline:
         if not 0 <= S <= L or not 0 <= W <= L:
             problems.append("S, W must be in 0..L")
         n_l = counts[-1]
-        slots = plan.slot_init.num_rows
-        if len(plan.normal_tables) != L - S:
-            problems.append(f"{len(plan.normal_tables)} normal tables for S={S}, L={L}")
-        for t in plan.normal_tables:
-            if t.num_inputs != slots:
-                problems.append("normal tables do not chain")
-            slots = t.num_rows
+        slots = _chain(plan.normal_tables, plan.slot_init.num_rows, L - S, f"normal tables for S={S}, L={L}", problems)
         if len(plan.shading_faces.offsets) - 1 != plan.slot_init.num_inputs:
             problems.append("slot_init inputs != level-S faces")
         for name in ("normal_limit", "tangent1", "tangent2", "corner_normal", "regular_from_sectors"):
@@ -177,13 +183,7 @@ class GpuPipeline:
             problems.append("corner_normal inputs != level-L face corners")
         if plan.regular_from_sectors.num_inputs != plan.num_slots:
             problems.append("regular_from_sectors inputs != num_slots")
-        w = len(plan.control_weights)
-        if len(plan.weight_tables) != L - W:
-            problems.append(f"{len(plan.weight_tables)} weight tables for W={W}, L={L}")
-        for t in plan.weight_tables:
-            if t.num_inputs != w:
-                problems.append("weight tables do not chain")
-            w = t.num_rows
+        w = _chain(plan.weight_tables, len(plan.control_weights), L - W, f"weight tables for W={W}, L={L}", problems)
         if w != n_l:
             problems.append("weights do not reach level L")
         if len(plan.corner_slot) != len(plan.faces.indices):
