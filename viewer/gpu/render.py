@@ -22,8 +22,8 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
+from ..mesh.mesh import corner_neighbours
 from ..options import MODES, NORMAL_FIELDS, Options
-from ..subdiv.topology import corner_neighbours
 from ..shading.plan import Faces, Plan
 from . import programs
 from .context import check_gl, shared_headless_context

@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..mesh.mesh import corner_neighbours
 from ..subdiv.tables import Table
-from ..subdiv.topology import corner_neighbours
 
 
 @dataclass(frozen=True)

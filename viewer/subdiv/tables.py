@@ -51,7 +51,7 @@ class Table:
         return to_sparse(self).diagonal()
 
     def row_sums(self) -> np.ndarray:
-        return _segment_sum(self.weights, self.offsets, np.zeros(self.num_rows))
+        return np.bincount(self.row_ids, weights=self.weights, minlength=self.num_rows)
 
     def to_dense(self) -> np.ndarray:
         dense = np.zeros((self.num_rows, self.num_inputs))
@@ -65,15 +65,6 @@ class Table:
         m = to_sparse(self) @ to_sparse(first)
         m.sum_duplicates()
         return Table(m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data, first.num_inputs)
-
-
-def _segment_sum(values: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """Row sums of CSR-ordered values (rows may be empty)."""
-    if values.shape[0] == 0:
-        return out
-    csum = np.concatenate([np.zeros((1,) + values.shape[1:]), np.cumsum(values, axis=0)])
-    out[...] = csum[offsets[1:]] - csum[offsets[:-1]]
-    return out
 
 
 def from_triplets(rows, cols, weights, num_rows: int, num_inputs: int, merge: bool = True) -> Table:

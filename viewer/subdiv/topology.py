@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SemisharpError
-from ..mesh.mesh import corner_neighbours  # noqa: F401  (re-exported for the levels above)
+from ..mesh.mesh import corner_neighbours
 
 
 class TopologyError(SemisharpError):
@@ -66,11 +66,11 @@ class Level:
 
     @property
     def corner_next(self) -> np.ndarray:
-        return self._c("corner_next", lambda: corner_neighbours(self.face_offsets)[0])
+        return self._c("corner_neighbours", lambda: corner_neighbours(self.face_offsets))[0]
 
     @property
     def corner_prev(self) -> np.ndarray:
-        return self._c("corner_prev", lambda: corner_neighbours(self.face_offsets)[1])
+        return self._c("corner_neighbours", lambda: corner_neighbours(self.face_offsets))[1]
 
     @property
     def edge_is_boundary(self) -> np.ndarray:
@@ -156,7 +156,7 @@ def build_level0(num_vertices: int, face_offsets: np.ndarray, face_indices: np.n
     a, b = fv, fv[nxt]
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     key = lo * np.int64(num_vertices) + hi
-    uniq, first, inv, cnt = np.unique(key, return_index=True, return_inverse=True, return_counts=True)
+    uniq, inv, cnt = np.unique(key, return_inverse=True, return_counts=True)
     if (cnt > 2).any():
         e = int(np.nonzero(cnt > 2)[0][0])
         third = np.nonzero(inv == e)[0][2]
