@@ -64,7 +64,7 @@ def test_all_opensubdiv_shapes_are_shipped():
 
 # OpenSubdiv's non-manifold shapes whose faces repeat a vertex: refused with the line
 DEGENERATE = {"catmark_nonman_edges", "catmark_nonman_quadpole8", "catmark_nonman_quadpole64",
-              "catmark_nonman_quadpole360"}
+              "catmark_nonman_quadpole360", "loop_nonman_edges"}
 
 
 @pytest.mark.parametrize("path", _obj_files())
