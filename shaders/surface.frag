@@ -18,9 +18,9 @@ uniform float difference_range;     // degrees shown as full red in the differen
 
 out vec4 frag_color;
 
-// Fixed in view space, so a picture does not depend on the orbit: from the upper left, in front.
-const vec3 LIGHT = normalize(vec3(-0.45, 0.6, 1.0));
-const vec3 ISOPHOTE_DIRECTION = normalize(vec3(-0.45, 0.6, 1.0));
+// Light and isophote direction, unit, in view space (so a picture does not depend on the orbit);
+// the host's default comes from the upper left, in front (viewer/gpu/render.py DEFAULT_LIGHT).
+uniform vec3 light_direction;
 const vec3 MATERIAL = vec3(0.70, 0.76, 0.86);   // light grey-blue
 
 // blue (0) -> cyan -> green -> yellow -> red (1)
@@ -36,12 +36,12 @@ vec3 heat(float x)
 
 float diffuse_term(vec3 n)
 {
-    return max(dot(n, LIGHT), 0.0);
+    return max(dot(n, light_direction), 0.0);
 }
 
 vec3 blinn_phong(vec3 n, vec3 to_eye)
 {
-    vec3 h = normalize(LIGHT + to_eye);
+    vec3 h = normalize(light_direction + to_eye);
     float spec = pow(max(dot(n, h), 0.0), 48.0);
     return MATERIAL * (0.16 + 0.78 * diffuse_term(n)) + vec3(0.30 * spec);
 }
@@ -66,7 +66,7 @@ void main()
         color = blinn_phong(n, to_eye);
     } else if (mode == MODE_ISOPHOTES) {
         // black and white bands of dot(N, D), antialiased over one pixel's change of the value
-        float t = dot(n, ISOPHOTE_DIRECTION) * isophote_frequency;
+        float t = dot(n, light_direction) * isophote_frequency;
         float tri = abs(fract(t) - 0.5) * 2.0;          // 0 .. 1 .. 0 per period
         float w = max(fwidth(t) * 2.0, 1e-4);
         float band = smoothstep(0.5 - w, 0.5 + w, tri);

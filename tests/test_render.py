@@ -153,12 +153,12 @@ def test_level_positions_and_ngons(ctx):
 
 
 def test_camera_frames_everything():
-    from viewer.gpu.render import orbit_camera
+    from viewer.gpu.camera import framing_camera
 
     rng = np.random.default_rng(0)
     pts = rng.normal(size=(200, 3)) * [5, 1, 2] + [10, -3, 4]
     for az, el, aspect in ((0, 0, 1.0), (45, 30, 4 / 3), (200, -60, 0.5), (10, 90, 2.0)):
-        cam = orbit_camera(pts, az, el, aspect)
+        cam = framing_camera(pts, az, el, aspect)
         clip = np.c_[pts, np.ones(len(pts))] @ (cam.projection @ cam.view).T
         ndc = clip[:, :3] / clip[:, 3:]
         assert (np.abs(ndc) < 1).all(), (az, el, aspect)

@@ -12,7 +12,7 @@
     artefacts and SEMISHARP_REGEN_REFERENCES=1).
 
 "Near" is measured on the level-L mesh and mapped to pixels: every covered pixel gets the level-L
-vertex whose projection (same camera as the renderer: viewer.gpu.render.orbit_camera on the limit
+vertex whose projection (same camera as the renderer: viewer.gpu.camera.framing_camera on the limit
 positions) is closest among the vertices facing the camera (both shapes are convex), and a pixel is
 near when that vertex is at most NEAR_HOPS edges from a feature vertex (a sharp-edge vertex, a dart).
 NEAR_HOPS follows from the tables: with W = L the control weights differ only at feature vertices
@@ -132,11 +132,11 @@ def pixel_hops(scene: str, which: str, features, view) -> np.ndarray:
     """(h, w) per covered pixel: hops from the level-L vertex it shows (the nearest front-facing projected
     one) to the nearest feature vertex; inf off the surface."""
     from scipy.spatial import cKDTree
-    from viewer.gpu.render import orbit_camera
+    from viewer.gpu.camera import framing_camera
 
     _, plan, frame = plan_and_frame(scene, options_key(scene, which))
     p = frame.limit_positions
-    camera = orbit_camera(p, view[0], view[1], SIZE[0] / SIZE[1])
+    camera = framing_camera(p, view[0], view[1], SIZE[0] / SIZE[1])
     facing = np.sum(frame.limit_normals[:len(p)] * (camera.eye - p), axis=1) > 0
     jj, ii = np.meshgrid(np.arange(SIZE[0]) + 0.5, np.arange(SIZE[1]) + 0.5)
     _, nearest = cKDTree(project(p[facing], camera)).query(np.c_[jj.ravel(), ii.ravel()])
@@ -225,7 +225,7 @@ def test_variants_differ_near_the_sharp_edges(ctx, mode):
 def test_weights_map_blue_at_sharp_vertices_in_variant_b(ctx):
     """Weights mode at the loop's corners (4, 9, 10): B shows b = 0 (blue), A b = 1 (red): variant A
     weights the sharp EVs and their one-rings like any EV, so the limit weight there is 1."""
-    from viewer.gpu.render import orbit_camera
+    from viewer.gpu.camera import framing_camera
 
     _, _, frame_a = plan_and_frame("icosahedron", options_key("icosahedron", "A"))
     _, _, frame_b = plan_and_frame("icosahedron", options_key("icosahedron", "B"))
@@ -233,7 +233,7 @@ def test_weights_map_blue_at_sharp_vertices_in_variant_b(ctx):
     sharp = icosahedron_sharp_vertices()
     assert np.allclose(frame_b.blend_weights[sharp], 0)
     assert np.allclose(frame_a.blend_weights[corners], 1.0)
-    camera = orbit_camera(frame_a.limit_positions, *ICO_VIEW, SIZE[0] / SIZE[1])
+    camera = framing_camera(frame_a.limit_positions, *ICO_VIEW, SIZE[0] / SIZE[1])
     a = image("icosahedron", "A", "weights").astype(int)
     b = image("icosahedron", "B", "weights").astype(int)
     for (x, y), v in zip(np.floor(project(frame_a.limit_positions[corners], camera)).astype(int), corners):

@@ -15,9 +15,6 @@ holding every drawn point (and the cage) fits the vertical and horizontal field 
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import moderngl
 import numpy as np
 
@@ -26,76 +23,20 @@ from ..mesh.mesh import corner_neighbours
 from ..options import MODES, NORMAL_FIELDS, Options
 from ..shading.plan import Faces, Plan
 from . import programs
+from .camera import Camera, framing_camera
 from .context import check_gl, shared_headless_context
 from .pipeline import GpuPipeline
 from .programs import BINDINGS
 from .tables import float_buffer, int_buffer, read_floats
 
 BACKGROUND = (235, 238, 242)
-FIELD_OF_VIEW = 30.0            # vertical, degrees
+DEFAULT_LIGHT = (-0.45, 0.6, 1.0)   # view space: from the upper left, in front (also the isophote direction)
 DIFFERENCE_RANGE_DEGREES = 10.0  # the difference heat map's red
 SAMPLES = 4
 
 # Shared with surface.frag as MODE_* / FIELD_* defines (one table, in viewer.options).
 SURFACE_DEFINES = {**{f"MODE_{m.upper()}": i for i, m in enumerate(MODES)},
                    **{f"FIELD_{f.upper()}": i for i, f in enumerate(NORMAL_FIELDS)}}
-
-
-# --------------------------------------------------------------------------- camera
-
-@dataclass(frozen=True)
-class Camera:
-    """view (4, 4) world -> view and projection (4, 4) view -> clip, column-vector convention."""
-
-    view: np.ndarray
-    projection: np.ndarray
-
-    @property
-    def eye(self) -> np.ndarray:
-        return np.linalg.inv(self.view)[:3, 3]
-
-
-def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
-    eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
-    f = target - eye
-    f /= np.linalg.norm(f)
-    s = np.cross(f, up)
-    if np.linalg.norm(s) < 1e-9:  # looking straight up or down
-        s = np.cross(f, (0.0, 0.0, -1.0) if f[1] > 0 else (0.0, 0.0, 1.0))
-    s /= np.linalg.norm(s)
-    u = np.cross(s, f)
-    m = np.eye(4)
-    m[0, :3], m[1, :3], m[2, :3] = s, u, -f
-    m[:3, 3] = -m[:3, :3] @ eye
-    return m
-
-
-def perspective(fov_y_degrees: float, aspect: float, near: float, far: float) -> np.ndarray:
-    f = 1.0 / math.tan(math.radians(fov_y_degrees) / 2)
-    m = np.zeros((4, 4))
-    m[0, 0], m[1, 1] = f / aspect, f
-    m[2, 2], m[2, 3] = (far + near) / (near - far), 2 * far * near / (near - far)
-    m[3, 2] = -1.0
-    return m
-
-
-def orbit_camera(points: np.ndarray, azimuth: float, elevation: float, aspect: float,
-                 fov_y: float = FIELD_OF_VIEW, margin: float = 1.05) -> Camera:
-    """A camera on the orbit around the bounding-box centre of ``points`` that frames all of them."""
-    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    if points.size == 0:
-        points = np.zeros((1, 3))
-    lo, hi = points.min(0), points.max(0)
-    centre = (lo + hi) / 2
-    radius = float(np.sqrt(((points - centre) ** 2).sum(1).max())) or 1.0
-    half = math.radians(fov_y) / 2
-    half = min(half, math.atan(math.tan(half) * aspect))
-    distance = radius * margin / math.sin(half)
-    az, el = math.radians(azimuth), math.radians(elevation)
-    direction = np.array([math.cos(el) * math.sin(az), math.sin(el), math.cos(el) * math.cos(az)])
-    eye = centre + distance * direction
-    near = max(distance - radius * 1.5, distance * 1e-3)
-    return Camera(look_at(eye, centre), perspective(fov_y, aspect, near, distance + radius * 1.5))
 
 
 # --------------------------------------------------------------------------- geometry helpers
@@ -196,15 +137,16 @@ class Renderer:
         self.pipeline.set_control_positions(control_positions)
         self.pipeline.evaluate()
 
-    @property
-    def drawn_positions(self) -> moderngl.Buffer:
+    def drawn_buffer(self, options: Options | None = None) -> moderngl.Buffer:
+        """The positions drawn: the limit ones or the level-L ones, as ``options.positions`` says."""
         p = self.pipeline
-        return p.limit_positions if self.options.positions == "limit" else p.positions
+        opts = options if options is not None else self.options
+        return p.limit_positions if opts.positions == "limit" else p.positions
 
-    def framing_points(self) -> np.ndarray:
+    def framing_points(self, options: Options | None = None) -> np.ndarray:
         """What the camera must frame (world space): the drawn positions, and the control points with the cage."""
         p = self.pipeline
-        pts = read_floats(self.drawn_positions, p.level_counts[-1], 3)
+        pts = read_floats(self.drawn_buffer(options), p.level_counts[-1], 3)
         if self._cage is not None:
             pts = np.concatenate([pts, read_floats(p.level_positions[0], p.level_counts[0], 3)])
         return pts + p.origin
@@ -217,13 +159,23 @@ class Renderer:
         prog["view"].write(np.asarray(camera.view @ model, np.float32).T.tobytes())
         prog["projection"].write(np.asarray(camera.projection, np.float32).T.tobytes())
 
-    def draw(self, fbo: moderngl.Framebuffer, camera: Camera) -> None:
-        """Draw the surface (and the cage on top) into ``fbo`` with ``camera``; does not clear."""
-        ctx, p, opts = self.ctx, self.pipeline, self.options
+    def draw(self, fbo: moderngl.Framebuffer, camera: Camera, options: Options | None = None,
+             light=DEFAULT_LIGHT, viewport=None) -> None:
+        """Draw the surface (and the cage on top) into ``fbo`` with ``camera``; does not clear.
+
+        ``options`` (default: the renderer's own) supplies what the picture shows: mode, normal
+        field, p, isophote frequency and limit / level positions; none of them needs new tables, so
+        they may change every frame.  ``light``: the light (and isophote) direction in view space.
+        ``viewport``: (x, y, w, h) in the framebuffer, default all of it.
+        """
+        ctx, p = self.ctx, self.pipeline
+        opts = options if options is not None else self.options
         fbo.use()
+        if viewport is not None:
+            ctx.viewport = tuple(int(v) for v in viewport)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
-        self.drawn_positions.bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
+        self.drawn_buffer(opts).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
         p.limit_normals.bind_to_storage_buffer(BINDINGS["LIMIT_NORMALS_BINDING"])
         p.subdivided_normals.bind_to_storage_buffer(BINDINGS["SUBDIVIDED_NORMALS_BINDING"])
         p.blend_weights.bind_to_storage_buffer(BINDINGS["BLEND_WEIGHTS_BINDING"])
@@ -237,6 +189,9 @@ class Renderer:
                             ("difference_range", DIFFERENCE_RANGE_DEGREES)):
             if name in prog:  # a uniform the chosen mode does not use may be optimised away
                 prog[name] = float(value)
+        if "light_direction" in prog:
+            d = np.asarray(light, dtype=np.float64)
+            prog["light_direction"] = tuple(float(v) for v in d / (np.linalg.norm(d) or 1.0))
         if self.num_triangle_corners:
             self._surface_vao.render(moderngl.TRIANGLES, vertices=self.num_triangle_corners)
         check_gl(ctx, "drawing the surface")
@@ -277,7 +232,7 @@ def render_with(renderer: Renderer, size=(320, 240), view=(30.0, 20.0)) -> np.nd
     try:
         msaa.use()
         msaa.clear(*(c / 255.0 for c in BACKGROUND), 1.0, depth=1.0)
-        camera = orbit_camera(renderer.framing_points(), view[0], view[1], w / h)
+        camera = framing_camera(renderer.framing_points(), view[0], view[1], w / h)
         renderer.draw(msaa, camera)
         ctx.copy_framebuffer(resolved, msaa)
         check_gl(ctx, "resolving the multisampled image")
