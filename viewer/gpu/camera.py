@@ -7,15 +7,19 @@ the matrix maths is pyrr's (``pyrr.matrix44`` builds row-vector matrices, transp
 the points, at azimuth / elevation in degrees (azimuth 0, elevation 0 looks along -z), at the
 distance where the smallest sphere around that centre holding every point fits the vertical and
 horizontal field of view.
+
+``OrbitCamera`` is the interactive camera of the window (orbit, pan, zoom towards the cursor,
+presets, orthographic toggle) with the same conventions; ``OrbitCamera.framing`` gives the matrices
+of ``framing_camera``, so the window's first view is the picture ``render`` makes.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-from pyrr import matrix44
+from pyrr import matrix44, quaternion
 
 FIELD_OF_VIEW = 30.0            # vertical, degrees
 
@@ -85,3 +89,181 @@ def framing_camera(points: np.ndarray, azimuth: float, elevation: float, aspect:
     eye = centre + distance * view_direction(azimuth, elevation)
     near = max(distance - radius * 1.5, distance * 1e-3)
     return Camera(look_at(eye, centre), perspective(fov_y, aspect, near, distance + radius * 1.5))
+
+
+# --------------------------------------------------------------------------- the interactive camera
+
+ORBIT_RADIANS_PER_UNIT = math.pi        # a drag across the view's height turns the model half a turn
+ZOOM_LIMITS = (1e-3, 1e3)               # distance, in multiples of the framed radius
+
+# Preset views (as Blender's numpad 1 / 3 / 7 and their Ctrl variants): (azimuth, elevation).
+# Front looks along -z, side (right) along -x, top down the -y axis with -z up on the screen.
+PRESET_VIEWS = {
+    "front": (0.0, 0.0), "back": (180.0, 0.0),
+    "right": (90.0, 0.0), "left": (-90.0, 0.0),
+    "top": (0.0, 90.0), "bottom": (0.0, -90.0),
+}
+HOME_VIEW = (30.0, 20.0)                # the view of `semisharp render` (its --view default)
+
+
+def _rotation_from_view(azimuth: float, elevation: float) -> np.ndarray:
+    """The camera orientation (pyrr quaternion, x y z w) of an orbit at azimuth / elevation in degrees.
+
+    The camera looks along its -z axis, from view_direction(azimuth, elevation); its up vector is
+    the orbit's (world y tilted by the elevation), so at elevation 90 (top) it is -z turned by the
+    azimuth: the model's front at the bottom of the screen, as in Blender's top view.
+    """
+    yaw = quaternion.create_from_y_rotation(math.radians(azimuth))
+    pitch = quaternion.create_from_x_rotation(-math.radians(elevation))
+    return quaternion.normalize(quaternion.cross(yaw, pitch))
+
+
+@dataclass
+class OrbitCamera:
+    """The window's camera: an orbit around ``target`` that never flips.
+
+    State: ``target`` (3,), ``distance`` from the target to the eye, ``rotation`` a unit quaternion
+    (pyrr's x, y, z, w) turning camera axes into world axes (the camera looks along its -z), the
+    vertical field of view, perspective or orthographic projection, and ``radius``, the size of what
+    was framed (near and far planes, zoom limits).  Orbiting turns the camera about the world's up
+    axis (horizontal drags) and about its own right axis (vertical drags), composed as quaternions:
+    going over a pole keeps turning smoothly (the picture goes upside down, nothing jumps), unlike
+    an azimuth / elevation pair that flips at +-90 degrees.
+
+    All interaction is in view units: ``dx``, ``dy`` are fractions of the view's height (a pixel
+    delta divided by the height in pixels), cursor positions are normalised device coordinates
+    (-1..1, y up).  ``camera(aspect)`` gives the matrices; ``home`` is what ``reset`` returns to.
+    """
+
+    target: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    distance: float = 5.0
+    rotation: np.ndarray = field(default_factory=lambda: _rotation_from_view(*HOME_VIEW))
+    fov_y: float = FIELD_OF_VIEW
+    orthographic: bool = False
+    radius: float = 1.0
+    home: "OrbitCamera | None" = field(default=None, repr=False, compare=False)
+
+    # ------------------------------------------------------------------ basis and matrices
+
+    def axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(right, up, back) unit vectors in world space; the eye is at target + distance * back."""
+        q = self.rotation
+        return tuple(np.asarray(quaternion.apply_to_vector(q, np.array(a, np.float64)))
+                     for a in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))
+
+    @property
+    def eye(self) -> np.ndarray:
+        return self.target + self.distance * self.axes()[2]
+
+    def half_height(self) -> float:
+        """Half the visible height at the target's distance (the orthographic view's half height)."""
+        return self.distance * math.tan(math.radians(self.fov_y) / 2)
+
+    def camera(self, aspect: float) -> Camera:
+        """The view and projection matrices for a view of width / height ``aspect``."""
+        right, up, back = self.axes()
+        eye = self.target + self.distance * back
+        view = np.eye(4)
+        view[0, :3], view[1, :3], view[2, :3] = right, up, back
+        view[:3, 3] = -view[:3, :3] @ eye
+        depth = self.radius * 1.5
+        if self.orthographic:
+            proj = orthographic(self.half_height(), aspect, self.distance - depth, self.distance + depth)
+        else:
+            near = max(self.distance - depth, self.distance * 1e-3)
+            proj = perspective(self.fov_y, aspect, near, self.distance + depth)
+        return Camera(view, proj)
+
+    def project(self, point, aspect: float) -> np.ndarray:
+        """Normalised device coordinates (x, y, z) of a world point."""
+        cam = self.camera(aspect)
+        clip = cam.projection @ cam.view @ np.append(np.asarray(point, np.float64), 1.0)
+        return clip[:3] / clip[3]
+
+    def ray(self, ndc, aspect: float) -> tuple[np.ndarray, np.ndarray]:
+        """(origin, unit direction) of the world-space ray through a cursor at ``ndc`` (x, y)."""
+        right, up, back = self.axes()
+        h = self.half_height()
+        offset = right * (ndc[0] * h * aspect) + up * (ndc[1] * h)
+        if self.orthographic:
+            return self.eye + offset, -back
+        d = self.target + offset - self.eye
+        return self.eye, d / np.linalg.norm(d)
+
+    # ------------------------------------------------------------------ interaction
+
+    def orbit(self, dx: float, dy: float) -> None:
+        """Turn about the world's up axis by dx and about the camera's right axis by dy (view heights).
+
+        Dragging right turns the model to the right, dragging down shows more of its top.  Upside
+        down (past a pole) the horizontal turn is mirrored so that the model still follows the hand.
+        """
+        up_world = self.axes()[1][1] >= 0.0
+        yaw = -dx * ORBIT_RADIANS_PER_UNIT * (1.0 if up_world else -1.0)
+        pitch = -dy * ORBIT_RADIANS_PER_UNIT
+        q = quaternion.cross(quaternion.create_from_y_rotation(yaw), self.rotation)
+        q = quaternion.cross(q, quaternion.create_from_x_rotation(pitch))
+        self.rotation = quaternion.normalize(q)
+
+    def pan(self, dx: float, dy: float) -> None:
+        """Move the target with the cursor: a point at the target's depth stays under the cursor."""
+        right, up, _ = self.axes()
+        scale = 2.0 * self.half_height()
+        self.target = self.target - right * (dx * scale) + up * (dy * scale)
+
+    def zoom(self, factor: float, towards=(0.0, 0.0), aspect: float = 1.0) -> None:
+        """Scale the distance by ``factor`` (< 1 moves closer), keeping the point at the target's
+        depth under the cursor ``towards`` (ndc) where it is (perspective and orthographic alike)."""
+        lo, hi = (self.radius * z for z in ZOOM_LIMITS)
+        new_distance = min(max(self.distance * factor, lo), hi)
+        factor = new_distance / self.distance
+        right, up, _ = self.axes()
+        h = self.half_height()
+        under_cursor = right * (towards[0] * h * aspect) + up * (towards[1] * h)
+        self.target = self.target + (1.0 - factor) * under_cursor
+        self.distance = new_distance
+
+    def set_view(self, azimuth: float, elevation: float) -> None:
+        """Look from azimuth / elevation in degrees (as framing_camera), keeping target and distance."""
+        self.rotation = _rotation_from_view(azimuth, elevation)
+
+    def preset(self, name: str) -> None:
+        """One of PRESET_VIEWS: front, back, right, left, top, bottom."""
+        self.set_view(*PRESET_VIEWS[name])
+
+    def toggle_orthographic(self) -> None:
+        """Perspective <-> orthographic; what is at the target's depth keeps its size on screen."""
+        self.orthographic = not self.orthographic
+
+    def frame(self, points, aspect: float, margin: float = 1.05) -> None:
+        """Aim at the bounding-box centre of ``points`` from the current direction, at the distance
+        where all of them fit the view (framing_distance)."""
+        centre, radius = bounding_sphere(points)
+        self.target = centre
+        self.radius = radius
+        self.distance = framing_distance(radius, aspect, self.fov_y, margin)
+
+    def remember_home(self) -> None:
+        """Make the current view the one ``reset`` returns to."""
+        self.home = self.copy()
+
+    def reset(self) -> None:
+        """Back to the remembered home view (the view after the model was framed on loading); the
+        projection (perspective or orthographic) stays the one the user chose."""
+        if self.home is not None:
+            h = self.home
+            self.target, self.distance, self.rotation = h.target.copy(), h.distance, h.rotation.copy()
+            self.radius = h.radius
+
+    def copy(self) -> "OrbitCamera":
+        return OrbitCamera(self.target.copy(), self.distance, self.rotation.copy(), self.fov_y,
+                           self.orthographic, self.radius, self.home)
+
+    @classmethod
+    def framing(cls, points, azimuth: float, elevation: float, aspect: float,
+                fov_y: float = FIELD_OF_VIEW, margin: float = 1.05) -> "OrbitCamera":
+        """The orbit camera of framing_camera(points, azimuth, elevation, aspect): the same matrices."""
+        cam = cls(fov_y=fov_y)
+        cam.set_view(azimuth, elevation)
+        cam.frame(points, aspect, margin)
+        return cam
