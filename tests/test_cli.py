@@ -84,10 +84,10 @@ def test_convert_writes_the_same_as_write_obj(tmp_path):
 
 def test_convert_fs_sidecar_to_t_tags(tmp_path):
     (tmp_path / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
-    (tmp_path / "m.sharp").write_text("fs 2 0 0 0\n")
+    (tmp_path / "m.sharp").write_text("fs 2 0 0 0\n")     # s1 is the edge v(n-2)v(n-1): (2, 3)
     proc = run("convert", tmp_path / "m.obj", "-o", tmp_path / "t.obj")
     assert proc.returncode == 0
-    assert "t crease 2/1/0 0 1 2\n" in (tmp_path / "t.obj").read_text()
+    assert "t crease 2/1/0 2 3 2\n" in (tmp_path / "t.obj").read_text()
 
 
 def test_convert_paper_model(tmp_path, shared_dir):

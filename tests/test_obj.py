@@ -132,27 +132,51 @@ def test_repeated_tags_last_wins_and_zero_is_smooth(tmp_path):
 
 
 def test_fs_edge_order_and_as_and_max_rules(tmp_path):
-    # face 1 = 1 2 5 4 (0-based 0 1 4 3): value k is the edge from vertex k to k+1
+    # face 1 = 1 2 5 4 (0-based v0..v3 = 0 1 4 3): s1 is the edge v2v3, s2 v3v0, s3 v0v1, s4 v1v2;
+    # face 2 = 2 3 6 5 (1 2 5 4): its s1 is (5, 4), its s2 the shared edge (4, 1)
     m = read_obj(write(tmp_path, TWO_QUADS + "fs 1 2 3 4\nfs 6 0 0 0\n"))
-    assert edge_sharpness(m) == {(0, 1): 1.0, (1, 4): 2.0, (3, 4): 3.0, (0, 3): 4.0, (1, 2): 6.0}
-    # face 2 = 2 3 6 5: its last edge is the shared edge (5, 2); the larger value wins
-    m = read_obj(write(tmp_path, TWO_QUADS + "fs 1 2 3 4\nfs 0 0 0 9\n"))
-    assert edge_sharpness(m) == {(0, 1): 1.0, (1, 4): 9.0, (3, 4): 3.0, (0, 3): 4.0}
-    # as y: the same list for the next y faces; the larger value wins on the shared edge (1, 4)
-    m = read_obj(write(tmp_path, TWO_QUADS + "as 2 0 1 0 0\n"))
+    assert edge_sharpness(m) == {(3, 4): 1.0, (0, 3): 2.0, (0, 1): 3.0, (1, 4): 4.0, (4, 5): 6.0}
+    # the larger value wins on the shared edge, from either face
+    m = read_obj(write(tmp_path, TWO_QUADS + "fs 1 2 3 4\nfs 0 9 0 0\n"))
+    assert edge_sharpness(m) == {(3, 4): 1.0, (0, 3): 2.0, (0, 1): 3.0, (1, 4): 9.0}
+    m = read_obj(write(tmp_path, TWO_QUADS + "fs 1 2 3 4\nfs 0 3 0 0\n"))
+    assert edge_sharpness(m) == {(3, 4): 1.0, (0, 3): 2.0, (0, 1): 3.0, (1, 4): 4.0}
+    # as y: the same list for the next y faces
+    m = read_obj(write(tmp_path, TWO_QUADS + "as 2 0 0 0 1\n"))
     assert edge_sharpness(m) == {(1, 4): 1.0, (2, 5): 1.0}
     # between a t crease and fs the larger wins, whatever the order
     m = read_obj(write(tmp_path, TWO_QUADS + "t crease 2/1/0 0 1 7\nt crease 2/1/0 3 4 0.5\nfs 2 0 1 0\n"))
-    assert edge_sharpness(m) == {(0, 1): 7.0, (3, 4): 1.0}
+    assert edge_sharpness(m) == {(0, 1): 7.0, (3, 4): 2.0}
     # fs lines may cover fewer faces than the mesh has
-    assert edge_sharpness(read_obj(write(tmp_path, TWO_QUADS + "fs 0 0 2.5 0\n"))) == {(3, 4): 2.5}
+    assert edge_sharpness(read_obj(write(tmp_path, TWO_QUADS + "fs 0 0 2.5 0\n"))) == {(0, 1): 2.5}
+
+
+def test_fs_order_pins_s1_to_the_edge_before_the_last_vertex(tmp_path):
+    # a quad 0 1 2 3 and a triangle 1 4 2 sharing the edge (1, 2); every value different, so each value
+    # shows which edge it went to: s1 -> v(n-2)v(n-1), s2 -> v(n-1)v0, s3 -> v0v1, s4 -> v1v2
+    text = ("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0.5 0\nf 1 2 3 4\nf 2 5 3\n"
+            "fs 1 2 3 4\nfs 5 6 0.5\n")
+    m = read_obj(write(tmp_path, text))
+    # quad: s1 (2, 3), s2 (3, 0), s3 (0, 1), s4 (1, 2); triangle 1 4 2: s1 (4, 2), s2 (2, 1), s3 (1, 4);
+    # the shared edge (1, 2) gets the larger of the quad's s4 and the triangle's s2
+    assert edge_sharpness(m) == {(2, 3): 1.0, (0, 3): 2.0, (0, 1): 3.0, (1, 2): 6.0, (2, 4): 5.0, (1, 4): 0.5}
+    # the same values from a sidecar go to the same edges, and convert writes them as those t crease tags
+    obj = write(tmp_path, text.split("fs")[0], "side.obj")
+    write(tmp_path, "fs 1 2 3 4\nfs 5 6 0.5\n", "side.sharp")
+    side = read_obj(obj)
+    assert edge_sharpness(side) == edge_sharpness(m)
+    out = tmp_path / "tags.obj"
+    write_obj(side, out)
+    tags = [line.split()[3:] for line in out.read_text().splitlines() if line.startswith("t crease")]
+    assert {(int(i), int(j)): float(s) for i, j, s in tags} == edge_sharpness(m)
+    assert_same_mesh(read_obj(out), side)
 
 
 def test_sharp_sidecar(tmp_path):
     obj = write(tmp_path, TWO_QUADS + "fs 0 0 0 1\n", "model.obj")
     write(tmp_path, "# sharpness\nfs 3 0 0 0\r\nfs 0 0 0 0\n", "model.sharp")
-    assert edge_sharpness(read_obj(obj)) == {(0, 1): 3.0, (0, 3): 1.0}
-    assert edge_sharpness(read_obj(obj, sharp_sidecar=False)) == {(0, 3): 1.0}
+    assert edge_sharpness(read_obj(obj)) == {(3, 4): 3.0, (1, 4): 1.0}
+    assert edge_sharpness(read_obj(obj, sharp_sidecar=False)) == {(1, 4): 1.0}
 
 
 def test_option_tags_and_ignored_tags(tmp_path, capsys):

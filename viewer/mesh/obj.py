@@ -10,9 +10,10 @@ Reading (SPEC §2) accepts, in any mix:
   same edge (or corner) twice, the last one wins.  The face-varying tags
   (``facevaryinginterpolateboundary``, ``facevaryingpropagatecorners``) have no effect on vertex
   data and are ignored silently; any other tag is ignored with a one-line warning on stderr.
-* The paper authors' lines ``fs s1 .. sn`` (the edges of ONE face, in face order: value k is the
-  edge from the face's vertex k to vertex k+1) and ``as y s1 .. sn`` (the same list for the next y
-  faces), after the faces or in a sidecar ``NAME.sharp`` next to ``NAME.obj`` (the same lines).
+* The paper authors' lines ``fs s1 .. sn`` (the edges of ONE face, in face order, in the edge order
+  of the authors' tool: for a face v0 .. v(n-1), s1 is the edge v(n-2)v(n-1), s2 is v(n-1)v0, s3 is
+  v0v1, ...) and ``as y s1 .. sn`` (the same list for the next y faces), after the faces or in a
+  sidecar ``NAME.sharp`` next to ``NAME.obj`` (the same lines).
   Each source (the OBJ, the sidecar) starts at face 0.  Faces not covered give 0; where two faces
   (or the two sources) disagree on an edge the larger value wins, and between a ``t crease`` and
   fs/as the larger value wins.
@@ -35,10 +36,10 @@ Decisions (SPEC §2 leaves them open):
   all its values are 0: then it says nothing and only a warning is printed (the authors' Spot2.obj
   gives "fs 0 0 0 0" for its pentagons and triangles).  fs/as lines for more faces than the mesh
   has are an error.
-* Edge order of fs/as is SPEC §2's: value k belongs to the edge from vertex k to vertex k+1.  (The
-  authors' tool, objfile.cpp + mesh.cpp, starts at its face's last half-edge, so its value k is the
-  edge from vertex k-2 to vertex k-1; the two agree wherever a line's values are all equal, which
-  holds for every paper model except the dart variants, cube2and5 and two Loop-subdivision models.)
+* Edge order of fs/as is SPEC §2's, the one the authors' tool (objfile.cpp + mesh.cpp) reads: value
+  k (0-based) belongs to the edge from the face's vertex k-2 to vertex k-1, indices mod n.  Read as
+  the edge k -> k+1 instead, every line with unequal values would sharpen other edges: cube4Dart's
+  crease chain would land on the mirrored side of the cube.
 
 Every error is a SemisharpError ``"PATH:LINE: message"``; warnings go to stderr as
 ``semisharp: PATH:LINE: warning: ...``, once per kind and file.
@@ -392,7 +393,8 @@ class _Parser:
 
     def _face_sharpness(self, where, records, offsets, edge_keys):
         """(edge keys, values) of one source's fs/as records (y faces, values, line), in face order:
-        value k of a covered face belongs to the edge from its vertex k to vertex k+1.
+        value k (0-based) of a covered face v0 .. v(n-1) belongs to the edge from its vertex k-2 to
+        vertex k-1, indices mod n (s1 is v(n-2)v(n-1), s2 is v(n-1)v0, s3 is v0v1, ...).
 
         A face whose count of values is not its count of edges is an error, unless all the values
         are 0 (they then say nothing; the authors' Spot2.obj has such lines): a warning only.
@@ -424,7 +426,10 @@ class _Parser:
         within = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
         flat = np.array([x for _, v, _ in records for x in v], dtype=np.float64).astype(np.float32)
         values = flat[np.repeat(starts[record[faces]], counts) + within]
-        keys = edge_keys[np.repeat(offsets[faces], counts) + within]
+        # ... and it belongs to the edge from the face's vertex k-2 to vertex k-1 (mod n): edge_keys holds,
+        # at corner c, the edge from c to the next corner, so value k is read at corner (k - 2) mod n
+        turned = (within - 2) % np.repeat(counts, counts)
+        keys = edge_keys[np.repeat(offsets[faces], counts) + turned]
         real = keys >= 0                 # a degenerate edge (a vertex repeated as neighbour) carries nothing
         return keys[real], values[real]
 
