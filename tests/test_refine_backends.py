@@ -216,7 +216,7 @@ def test_limit_normal_at_interior_valence_2_vertices():
 
 def test_in_process_gpu_refine_keeps_the_shared_context_usable(ctx, tmp_path):
     from viewer import cli
-    from viewer.gpu.render import render_to_png
+    from viewer.api import render_to_png
     from viewer.mesh.obj import read_obj
     from viewer.options import Options
 

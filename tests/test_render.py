@@ -42,7 +42,7 @@ def cube_scene():
 
 
 def render(ctx, p, plan, options, view=(30.0, 20.0), cage=None, size=SIZE):
-    from viewer.gpu.render import render_image
+    from viewer.gpu.headless import render_image
 
     return render_image(p, plan, options, size=size, view=view, cage=cage, ctx=ctx)
 
@@ -55,13 +55,13 @@ def non_background(image) -> np.ndarray:
 
 def scene(source):
     """(control positions, plan, cage) of the synthetic cube or of OpenSubdiv's catmark_cube_creases1."""
-    from viewer.gpu.render import cage_arrays
+    from viewer.subdiv.cage import control_cage as control_cage
 
     if source == "synthetic":
         p, plan, mesh = cube_scene()
-        return p, plan, cage_arrays(mesh)
+        return p, plan, tuple(control_cage(mesh))
     mesh, plan = real_plan("catmark_cube_creases1", level=3)
-    return mesh.positions, plan, cage_arrays(mesh)
+    return mesh.positions, plan, tuple(control_cage(mesh))
 
 
 @pytest.mark.parametrize("source", ["synthetic", "osd"])
@@ -128,11 +128,11 @@ def test_difference_zero_without_weights(ctx):
 
 
 def test_cage_on_top(ctx):
-    from viewer.gpu.render import cage_arrays
+    from viewer.subdiv.cage import control_cage as control_cage
 
     p, plan, mesh = cube_scene()
     plain = render(ctx, p, plan, Options())
-    caged = render(ctx, p, plan, Options(), cage=cage_arrays(mesh))
+    caged = render(ctx, p, plan, Options(), cage=tuple(control_cage(mesh)))
     changed = np.abs(plain.astype(int) - caged.astype(int)).max(axis=2) > 30
     assert changed.mean() > 0.005
     c = caged.astype(int)
@@ -143,7 +143,7 @@ def test_cage_on_top(ctx):
 def test_level_positions_and_ngons(ctx):
     """Level-0 n-gons are fan-triangulated; positions 'level' draws the level-L mesh."""
     p, plan = ngon_plan()
-    image = render(ctx, p, plan, Options(level=0, shading_level=0, weights_level=0), view=(20, 50))
+    image = render(ctx, p, plan, Options(), view=(20, 50))
     assert non_background(image).mean() > 0.15
     q, f = stretched_cube()
     cube = smooth_plan(q, f, 1)
@@ -208,16 +208,16 @@ def check_reference(name: str, image: np.ndarray, artifacts: Path = ARTIFACTS) -
 
 
 def _synthetic_scene(name):
-    from viewer.gpu.render import cage_arrays
+    from viewer.subdiv.cage import control_cage as control_cage
 
     p, plan, mesh = cube_scene()
     if name == "cube-shaded-cage":
-        return render(ctx_cached(), p, plan, Options(), cage=cage_arrays(mesh))
+        return render(ctx_cached(), p, plan, Options(), cage=tuple(control_cage(mesh)))
     if name.startswith("cube-"):
         return render(ctx_cached(), p, plan, Options(mode=name[len("cube-"):]), view=(-40, 25))
     if name == "ngon-level0":
         q, ngon = ngon_plan()
-        return render(ctx_cached(), q, ngon, Options(level=0, shading_level=0, weights_level=0), view=(20, 50))
+        return render(ctx_cached(), q, ngon, Options(), view=(20, 50))
     raise KeyError(name)
 
 
@@ -266,18 +266,18 @@ REAL_SCENES = {
 
 @pytest.mark.parametrize("name", sorted(REAL_SCENES))
 def test_reference_real(ctx, name):
-    from viewer.gpu.render import cage_arrays
+    from viewer.subdiv.cage import control_cage as control_cage
 
     shape, opts, view, cage = REAL_SCENES[name]
     mesh, plan = real_plan(shape, **opts)
     options = Options.create(**opts)
-    image = render(ctx, mesh.positions, plan, options, view=view, cage=cage_arrays(mesh) if cage else None)
+    image = render(ctx, mesh.positions, plan, options, view=view, cage=tuple(control_cage(mesh)) if cage else None)
     assert non_background(image).mean() > 0.1
     check_reference(name, image)
 
 
 def test_render_to_png(ctx, tmp_path):
-    from viewer.gpu.render import render_to_png
+    from viewer.api import render_to_png
 
     mesh = load_real("catmark_cube_creases0")
     out = tmp_path / "cube.png"

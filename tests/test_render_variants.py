@@ -87,7 +87,7 @@ def options_key(scene: str, which: str) -> tuple:
 @functools.lru_cache(maxsize=None)
 def image(scene: str, which: str, mode: str) -> np.ndarray:
     from viewer.gpu.context import shared_headless_context
-    from viewer.gpu.render import render_image
+    from viewer.gpu.headless import render_image
 
     key = options_key(scene, which)
     mesh, plan, _ = plan_and_frame(scene, key)

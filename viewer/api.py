@@ -1,5 +1,5 @@
-"""One call for the command line: refine a mesh and evaluate everything the output files need
-(on numpy, or with the GPU pipeline)."""
+"""One call per command-line job: refine a mesh and evaluate everything the output files need (on
+numpy, or with the GPU pipeline); render a mesh to a PNG file."""
 
 from __future__ import annotations
 
@@ -57,3 +57,21 @@ def refine(mesh: Mesh, options: Options, normals: str | None = None, backend: st
     cn = corner_normals(frame, plan, normals, options.p) if normals else None
     return Refined(frame.positions, frame.limit_positions, frame.limit_normals[:n], plan.sectors, plan.rules,
                    plan.faces.offsets, plan.faces.indices, cn)
+
+
+def render_to_png(mesh: Mesh, options: Options, out, size=(640, 480), view=(30.0, 20.0), cage=False,
+                  plan=None) -> np.ndarray:
+    """Build the plan of ``mesh`` with ``options`` (unless given), render it headlessly and write
+    ``out`` (PNG) atomically.  ``cage``: False, True (the mesh's own cage and crease sharpness) or
+    (edges, sharpness).  Returns the (h, w, 3) image.
+    """
+    from .gpu.headless import render_image
+    from .gpu.png import write_png
+    from .shading.build import build_plan
+    from .subdiv.cage import control_cage
+
+    plan = plan if plan is not None else build_plan(mesh, options)
+    cage_data = tuple(control_cage(mesh)) if cage is True else (cage or None)
+    image = render_image(mesh.positions, plan, options, size=size, view=view, cage=cage_data)
+    write_png(out, image)
+    return image

@@ -81,7 +81,59 @@ def bench_model(path: Path, repeat: int = 5) -> dict:
     row["numpy_positions_per_level_ms"] = best_of(per_level, repeat)
     row["numpy_positions_composed_ms"] = best_of(lambda: composed.apply(mesh.positions), repeat)
     row.update(_bench_gpu(plan, mesh, composed, repeat))
+    row.update(_bench_edit(mesh, opts, repeat))
     return row
+
+
+def edited_copy(mesh, sharpness: float, crease: int = 0):
+    """The mesh with the sharpness of one edge (its crease number ``crease``, else its first edge) set
+    to ``sharpness``."""
+    import dataclasses
+
+    if len(mesh.crease_edges):
+        values = np.asarray(mesh.crease_values, np.float32).copy()
+        values[crease] = sharpness
+        return dataclasses.replace(mesh, crease_values=values)
+    f = mesh.face_indices
+    edge = np.sort(np.array([[f[0], f[1]]], np.int64), axis=1)
+    return dataclasses.replace(mesh, crease_edges=edge, crease_values=np.array([sharpness], np.float32))
+
+
+def _bench_edit(mesh, opts, repeat) -> dict:
+    """One edge's sharpness edited: a full rebuild (new plan, pipeline and renderer) against a plan from
+    the cached topology taken into the existing renderer (Renderer.set_plan); both evaluated, on the GPU."""
+    from .shading.build import PlanBuilder, build_plan
+    try:
+        from .gpu.context import shared_headless_context
+        from .gpu.render import Renderer
+        ctx = shared_headless_context()
+    except Exception:
+        return {}
+    edits = [edited_copy(mesh, s) for s in (2.0, 3.0)]
+    builder = PlanBuilder(mesh)
+    out = {}
+    with Renderer(ctx, builder.build(mesh, opts), opts) as renderer:
+        renderer.update(mesh.positions)
+
+        def rebuild():
+            with Renderer(ctx, build_plan(edits[0], opts), opts) as fresh:
+                fresh.update(mesh.positions)
+                ctx.finish()
+
+        state = {"k": 0}
+
+        def swap():
+            state["k"] ^= 1
+            renderer.set_plan(builder.build(edits[state["k"]], opts))
+            ctx.finish()
+
+        out["edit_rebuild_ms"] = best_of(rebuild, repeat)
+        swap()
+        out["edit_ms"] = best_of(swap, repeat)
+        t0 = time.perf_counter()
+        builder.build(edits[0], opts)
+        out["edit_plan_ms"] = (time.perf_counter() - t0) * 1e3
+    return out
 
 
 def _compose(tables):
@@ -152,7 +204,8 @@ COLUMNS = [("model", "model", "{}"), ("vertices", "V(L3)", "{}"), ("refine_ms", 
            ("numpy_positions_composed_ms", "np pos composed", "{:.2f}"),
            ("gpu_positions_per_level_ms", "GPU pos/level", "{:.2f}"),
            ("gpu_positions_composed_ms", "GPU pos composed", "{:.2f}"),
-           ("per_level_nnz", "nnz/level", "{}"), ("composed_nnz", "nnz composed", "{}")]
+           ("per_level_nnz", "nnz/level", "{}"), ("composed_nnz", "nnz composed", "{}"),
+           ("edit_rebuild_ms", "edit: rebuild", "{:.1f}"), ("edit_ms", "edit: set_plan", "{:.1f}")]
 
 
 def format_table(rows) -> str:
@@ -164,11 +217,18 @@ def format_table(rows) -> str:
 
 
 REPEAT = 5
+QUICK_REPEAT = 1
 
 
-def run_bench(json_path: str | None) -> int:
-    rows = [bench_model(p, REPEAT) for p in candidate_models()]
-    print(f"semisharp bench: level {LEVEL}, times in ms (best of {REPEAT}), {platform.processor() or platform.machine()}")
+def run_bench(json_path: str | None, quick: bool = False, against_opensubdiv: bool = False) -> int:
+    """Print the table (and write it as JSON); ``quick``: the bundled model only, one run each."""
+    from .errors import SemisharpError
+    if against_opensubdiv:
+        raise SemisharpError("bench --against-opensubdiv is not in this build yet")
+    repeat = QUICK_REPEAT if quick else REPEAT
+    models = candidate_models()[:1] if quick else candidate_models()
+    rows = [bench_model(p, repeat) for p in models]
+    print(f"semisharp bench: level {LEVEL}, times in ms (best of {repeat}), {platform.processor() or platform.machine()}")
     print(format_table(rows))
     gpu = {r.get("gpu") for r in rows}
     print("GPU:", ", ".join(sorted(str(g) for g in gpu)))

@@ -27,7 +27,7 @@ def preview(mesh_path: str, options: Options, out: str = "out/view.png") -> int:
     print(f"  options          {opts.crease_method}, boundary {opts.boundary}, shading level {plan.shading_level}, "
           f"weights {opts.weights} from level {plan.weights_level}, variant {opts.variant}, darts {opts.darts}")
     print(f"  tables built in  {build_ms:.1f} ms")
-    from ..gpu.render import render_to_png  # writes the PNG atomically
+    from ..api import render_to_png  # writes the PNG atomically
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     render_to_png(mesh, options, out, size=(800, 600), view=(30.0, 20.0), cage=True, plan=plan)
     print(f"  rendered         {out} (800x600, {opts.mode}, {opts.normals} normals)")

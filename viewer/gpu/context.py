@@ -45,6 +45,16 @@ def create_headless_context(require: int = REQUIRED_GL) -> moderngl.Context:
     return ctx
 
 
+def check_capabilities(ctx: moderngl.Context, require: int = REQUIRED_GL) -> None:
+    """Refuse, with one line, any context (EGL or a window's) older than OpenGL ``require`` (4.3):
+    compute shaders and shader storage buffers are what the pipeline is made of."""
+    if ctx.version_code < require:
+        version = ctx.version_code
+        raise SemisharpError(
+            f"this OpenGL context is version {version // 100}.{version % 100 // 10}; semisharp needs "
+            f"OpenGL {require // 100}.{require % 100 // 10} core (compute shaders); {_INSTALL_HINT}")
+
+
 def shared_headless_context() -> moderngl.Context:
     """One headless context per process, created on first use (render_image and the tests share it)."""
     global _shared

@@ -41,21 +41,38 @@ from ..errors import SemisharpError
 from ..shading.plan import Faces, Frame, Plan
 from . import programs
 from .programs import BINDINGS
-from .tables import GpuTable, float_buffer, int_buffer, make_buffer, read_floats
+from .context import check_capabilities
+from .tables import GpuTable, fill_buffer, float_buffer, int_buffer, make_buffer, read_floats
 
 
 class GpuFaces:
-    """A face CSR (offsets, indices) in two int32 buffers."""
+    """A face CSR (offsets, indices) in two int32 buffers, refilled in place by ``set``."""
 
     def __init__(self, ctx: moderngl.Context, faces: Faces):
+        self.offsets = int_buffer(ctx, faces.offsets)
+        try:
+            self.indices = int_buffer(ctx, faces.indices)
+        except Exception:
+            self.offsets.release()
+            raise
+        self._counts(faces)
+
+    def _counts(self, faces: Faces) -> None:
         self.num_faces = int(len(faces.offsets) - 1)
         self.num_corners = int(len(faces.indices))
-        self.offsets = int_buffer(ctx, faces.offsets)
-        self.indices = int_buffer(ctx, faces.indices)
+
+    def set(self, faces: Faces) -> None:
+        fill_buffer(self.offsets, np.asarray(faces.offsets).astype(np.int32))
+        fill_buffer(self.indices, np.asarray(faces.indices).astype(np.int32))
+        self._counts(faces)
 
     def bind(self) -> None:
         self.offsets.bind_to_storage_buffer(BINDINGS["FACE_OFFSETS_BINDING"])
         self.indices.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
+
+    def release(self) -> None:
+        self.offsets.release()
+        self.indices.release()
 
 
 def _vec3_buffer(ctx, count: int) -> moderngl.Buffer:
@@ -99,49 +116,128 @@ class GpuPipeline:
     Buffers (float32; vec3 as [3 n]), for drawing:
       ``level_positions[l]`` (n_l x 3), ``positions`` = level L, ``limit_positions`` (n_L x 3),
       ``limit_normals`` / ``subdivided_normals`` (slots x 3, unit), ``blend_weights`` (n_L).
+
+    ``set_plan(plan)`` takes a new plan into the same GPU objects: programs stay compiled (they are
+    cached per context), a buffer is refilled in place when the new contents fit and re-allocated
+    only when they grow, and a table that is the same as before (the same object, or equal arrays)
+    is not uploaded again.  The control positions are kept when the control mesh has as many
+    vertices as before (a sharpness or option edit); ``evaluate()`` is then due.
+
+    A pipeline owns its buffers: ``release()`` (or leaving a ``with`` block) frees all of them, and
+    a constructor that fails frees what it made.
     """
 
     def __init__(self, ctx: moderngl.Context, plan: Plan):
         self.ctx = ctx
-        self.plan = plan
-        self._check(plan)
-        check_storage_size(ctx, plan)
-        up = partial(GpuTable, ctx)
-        self.vertex_tables = [up(t) for t in plan.vertex_tables]
-        self.slot_init = up(plan.slot_init)
-        self.normal_tables = [up(t) for t in plan.normal_tables]
-        self.normal_limit = up(plan.normal_limit)
-        self.limit_position = up(plan.limit_position)
-        self.tangent1 = up(plan.tangent1)
-        self.tangent2 = up(plan.tangent2)
-        self.corner_normal = up(plan.corner_normal)
-        self.regular_from_sectors = up(plan.regular_from_sectors)
-        self.weight_tables = [up(t) for t in plan.weight_tables]
-        self.weight_limit = up(plan.weight_limit)
-        self.shading_faces = GpuFaces(ctx, plan.shading_faces)
-        self.level_faces = GpuFaces(ctx, plan.level_faces)
-
-        self.level_counts = self._level_counts(plan)
-        n_l = self.level_counts[-1]
-        self.level_positions = [_vec3_buffer(ctx, n) for n in self.level_counts]
-        self.positions = self.level_positions[-1]
-        self.limit_positions = _vec3_buffer(ctx, n_l)
-        self._area = _vec3_buffer(ctx, self.shading_faces.num_faces)
-        slot_counts = [plan.slot_init.num_rows] + [t.num_rows for t in plan.normal_tables]
-        self._slots = [_vec3_buffer(ctx, n) for n in slot_counts]
-        self.subdivided_normals = _vec3_buffer(ctx, plan.num_slots)
-        self._tangent1 = _vec3_buffer(ctx, plan.num_slots)
-        self._tangent2 = _vec3_buffer(ctx, plan.num_slots)
-        self._corner_cross = _vec3_buffer(ctx, self.level_faces.num_corners)
-        self._corner_normal = _vec3_buffer(ctx, plan.num_slots)
-        self._sector_normals = _vec3_buffer(ctx, plan.num_slots)
-        self.limit_normals = _vec3_buffer(ctx, plan.num_slots)
-        w_counts = [len(plan.control_weights)] + [t.num_rows for t in plan.weight_tables]
-        self._weights = [float_buffer(ctx, plan.control_weights)] + [make_buffer(ctx, nbytes=4 * n) for n in w_counts[1:]]
-        self.blend_weights = make_buffer(ctx, nbytes=4 * n_l)
-        self._evaluate_weights()
+        check_capabilities(ctx)
+        self.plan = None
+        self._objects: dict = {}   # name -> GpuTable | GpuFaces | moderngl.Buffer, the one owner of each
+        self._sources: dict = {}   # name -> the Table / Faces / array uploaded under that name
         self._has_positions = False
         self.origin = np.zeros(3)  # GPU positions are relative to this (see the module docstring)
+        try:
+            self.set_plan(plan)
+        except Exception:
+            self.release()
+            raise
+
+    def __enter__(self) -> "GpuPipeline":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+    # ------------------------------------------------------------------ owned objects
+
+    def _table(self, name: str, table) -> GpuTable:
+        """The GPU copy of ``table`` under ``name``: made, refilled in place, or kept as it is."""
+        old = self._objects.get(name)
+        if old is None:
+            old = self._objects[name] = GpuTable(self.ctx, table)
+        elif not _same_table(self._sources.get(name), table):
+            old.set(table)
+        self._sources[name] = table
+        return old
+
+    def _faces(self, name: str, faces: Faces) -> GpuFaces:
+        old = self._objects.get(name)
+        if old is None:
+            old = self._objects[name] = GpuFaces(self.ctx, faces)
+        elif not _same_faces(self._sources.get(name), faces):
+            old.set(faces)
+        self._sources[name] = faces
+        return old
+
+    def _buffer(self, name: str, nbytes: int) -> moderngl.Buffer:
+        """A work buffer of at least ``nbytes`` under ``name`` (re-allocated only when it must grow)."""
+        old = self._objects.get(name)
+        if old is None:
+            old = self._objects[name] = make_buffer(self.ctx, nbytes=nbytes)
+        elif old.size < nbytes:
+            old.orphan(max(int(nbytes), 4))
+        return old
+
+    def _drop(self, prefix: str, keep: int) -> None:
+        """Release the numbered objects ``prefix{k}`` for k >= keep (a plan with fewer levels)."""
+        k = keep
+        while f"{prefix}{k}" in self._objects:
+            self._objects.pop(f"{prefix}{k}").release()
+            self._sources.pop(f"{prefix}{k}", None)
+            k += 1
+
+    def _tables(self, prefix: str, tables) -> list:
+        self._drop(prefix, len(tables))
+        return [self._table(f"{prefix}{k}", t) for k, t in enumerate(tables)]
+
+    def _buffers(self, prefix: str, sizes) -> list:
+        self._drop(prefix, len(sizes))
+        return [self._buffer(f"{prefix}{k}", n) for k, n in enumerate(sizes)]
+
+    # ------------------------------------------------------------------ taking a plan
+
+    def set_plan(self, plan: Plan) -> None:
+        """Take ``plan``'s tables into this pipeline's GPU objects (see the class docstring)."""
+        self._check(plan)
+        check_storage_size(self.ctx, plan)
+        previous_controls = self.level_counts[0] if self.plan is not None else None
+        self.vertex_tables = self._tables("vertex table ", plan.vertex_tables)
+        self.slot_init = self._table("slot init", plan.slot_init)
+        self.normal_tables = self._tables("normal table ", plan.normal_tables)
+        self.normal_limit = self._table("normal limit", plan.normal_limit)
+        self.limit_position = self._table("limit position", plan.limit_position)
+        self.tangent1 = self._table("tangent1", plan.tangent1)
+        self.tangent2 = self._table("tangent2", plan.tangent2)
+        self.corner_normal = self._table("corner normal", plan.corner_normal)
+        self.regular_from_sectors = self._table("regular from sectors", plan.regular_from_sectors)
+        self.weight_tables = self._tables("weight table ", plan.weight_tables)
+        self.weight_limit = self._table("weight limit", plan.weight_limit)
+        self.shading_faces = self._faces("shading faces", plan.shading_faces)
+        self.level_faces = self._faces("level faces", plan.level_faces)
+
+        counts = self._level_counts(plan)
+        n_l = counts[-1]
+        keep_positions = self._has_positions and previous_controls == counts[0]
+        self.level_counts = counts
+        self.level_positions = self._buffers("positions ", [12 * n for n in counts])
+        self.positions = self.level_positions[-1]
+        self.limit_positions = self._buffer("limit positions", 12 * n_l)
+        self._area = self._buffer("area vectors", 12 * self.shading_faces.num_faces)
+        slot_counts = [plan.slot_init.num_rows] + [t.num_rows for t in plan.normal_tables]
+        self._slots = self._buffers("slots ", [12 * n for n in slot_counts])
+        self.subdivided_normals = self._buffer("subdivided normals", 12 * plan.num_slots)
+        self._tangent1 = self._buffer("tangent1 values", 12 * plan.num_slots)
+        self._tangent2 = self._buffer("tangent2 values", 12 * plan.num_slots)
+        self._corner_cross = self._buffer("corner crosses", 12 * self.level_faces.num_corners)
+        self._corner_normal = self._buffer("corner normal values", 12 * plan.num_slots)
+        self._sector_normals = self._buffer("sector normals", 12 * plan.num_slots)
+        self.limit_normals = self._buffer("limit normals", 12 * plan.num_slots)
+        w_counts = [len(plan.control_weights)] + [t.num_rows for t in plan.weight_tables]
+        self._weights = self._buffers("weights ", [4 * n for n in w_counts])
+        fill_buffer(self._weights[0], np.asarray(plan.control_weights, dtype=np.float32))
+        self.blend_weights = self._buffer("blend weights", 4 * n_l)
+        self.plan = plan
+        self._evaluate_weights()
+        self._has_positions = keep_positions
         self._shift, self._limit_shift, self._centering = self._translation_response(plan)
 
     # ------------------------------------------------------------------ structure
@@ -205,6 +301,11 @@ class GpuPipeline:
         return shift, plan.limit_position.apply(r_l), ok
 
     @property
+    def has_positions(self) -> bool:
+        """Whether control positions have been uploaded (for the current control mesh)."""
+        return self._has_positions
+
+    @property
     def num_control_vertices(self) -> int:
         return self.level_counts[0]
 
@@ -233,12 +334,16 @@ class GpuPipeline:
         out.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
         programs.run(self.ctx, prog, faces.num_faces, name)
 
-    def evaluate(self) -> None:
-        """Run every kernel for the current control positions (see the module docstring)."""
+    def evaluate(self, averaging: str | None = None) -> None:
+        """Run every kernel for the current control positions (see the module docstring).
+
+        ``averaging`` ("linear" / "spherical", default: the plan's) only selects kernels, so it can
+        change between frames without a new plan.
+        """
         if not self._has_positions:
             raise RuntimeError("set_control_positions() before evaluate()")
         plan = self.plan
-        spherical = plan.averaging == "spherical"
+        spherical = (averaging or plan.averaging) == "spherical"
         P = self.level_positions
         for l, t in enumerate(self.vertex_tables):
             t.apply(P[l], P[l + 1], step=f"vertex table {l}")
@@ -285,18 +390,25 @@ class GpuPipeline:
         )
 
     def release(self) -> None:
-        """Free every GPU buffer of the pipeline."""
-        buffers = {}
-        for value in vars(self).values():
-            for item in value if isinstance(value, list) else [value]:
-                if isinstance(item, GpuTable):
-                    parts = [item.offsets, item.indices, item.weights]
-                elif isinstance(item, GpuFaces):
-                    parts = [item.offsets, item.indices]
-                elif isinstance(item, moderngl.Buffer):
-                    parts = [item]
-                else:
-                    continue
-                buffers.update((id(b), b) for b in parts)
-        for b in buffers.values():
-            b.release()
+        """Free every GPU object of the pipeline (safe to call twice)."""
+        for obj in self._objects.values():
+            obj.release()
+        self._objects.clear()
+        self._sources.clear()
+
+
+def _same_table(old, new) -> bool:
+    """Whether two Tables hold the same CSR arrays (the same object, or equal arrays)."""
+    if old is new:
+        return True
+    if old is None or old.num_inputs != new.num_inputs:
+        return False
+    return all(a.shape == b.shape and np.array_equal(a, b) for a, b in
+               ((old.offsets, new.offsets), (old.indices, new.indices), (old.weights, new.weights)))
+
+
+def _same_faces(old, new) -> bool:
+    if old is new:
+        return True
+    return old is not None and all(a.shape == b.shape and np.array_equal(a, b) for a, b in
+                                   ((old.offsets, new.offsets), (old.indices, new.indices)))

@@ -1,16 +1,12 @@
-"""Drawing a Plan: the surface (vertex pulling from the pipeline's buffers), the cage, headless images.
+"""Drawing a Plan: the surface (vertex pulling from the pipeline's buffers) and the control cage.
 
 ``Renderer(ctx, plan, options)`` owns a GpuPipeline (or shares one) and draws into any framebuffer
-with ``draw(fbo, camera)``: the surface with the picture mode of ``options`` (SPEC §6, evaluated per
-pixel in shaders/surface.frag) and, when set, the control cage on top.
+with ``draw(fbo, camera, options)``: the surface with the picture mode of ``options`` (SPEC §6,
+evaluated per pixel in shaders/surface.frag) and, when set, the control cage on top.  A new plan
+(an edit, other options) is taken with ``set_plan`` into the same GPU objects.
 
-``render_image`` is the headless path (``semisharp render``, figures, image tests): a 4x MSAA
-framebuffer resolved into a texture and read back; ``render_to_png`` is the glue from a mesh and
-Options to a PNG file.
-
-Camera: an orbit around the centre of the bounding box at azimuth / elevation in degrees (y up;
-azimuth 0, elevation 0 looks along -z), at the distance where the smallest sphere around that centre
-holding every drawn point (and the cage) fits the vertical and horizontal field of view.
+Cameras are viewer.gpu.camera's; headless images (a multisampled offscreen framebuffer read back)
+are viewer.gpu.headless's.
 """
 
 from __future__ import annotations
@@ -19,20 +15,17 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
-from ..mesh.mesh import corner_neighbours
 from ..options import MODES, NORMAL_FIELDS, Options
 from ..shading.plan import Faces, Plan
 from . import programs
-from .camera import Camera, framing_camera
-from .context import check_gl, shared_headless_context
+from .camera import Camera
+from .context import check_capabilities, check_gl
 from .pipeline import GpuPipeline
 from .programs import BINDINGS
-from .tables import float_buffer, int_buffer, read_floats
+from .tables import fill_buffer, float_buffer, int_buffer, read_floats
 
-BACKGROUND = (235, 238, 242)
 DEFAULT_LIGHT = (-0.45, 0.6, 1.0)   # view space: from the upper left, in front (also the isophote direction)
 DIFFERENCE_RANGE_DEGREES = 10.0  # the difference heat map's red
-SAMPLES = 4
 
 # Shared with surface.frag as MODE_* / FIELD_* defines (one table, in viewer.options).
 SURFACE_DEFINES = {**{f"MODE_{m.upper()}": i for i, m in enumerate(MODES)},
@@ -52,70 +45,80 @@ def fan_triangles(faces: Faces) -> np.ndarray:
     return np.stack([first, first + j, first + j + 1], axis=1).ravel().astype(np.int32)
 
 
-def cage_arrays(mesh) -> tuple[np.ndarray, np.ndarray]:
-    """The control cage of a Mesh: (E, 2) unique edges and (E,) float32 sharpness from its creases.
-
-    Boundary edges keep the sharpness their tags give (0 draws them grey): the boundary rule makes
-    them sharp anyway, and colouring every boundary red would hide the creases the user set.
-    """
-    off, idx = np.asarray(mesh.face_offsets), np.asarray(mesh.face_indices)
-    a, b = idx, idx[corner_neighbours(off)[0]]
-    keep = a != b
-    pairs = np.unique(np.sort(np.stack([a[keep], b[keep]], 1), axis=1), axis=0)
-    sharp = np.zeros(len(pairs), np.float32)
-    ce = np.asarray(mesh.crease_edges).reshape(-1, 2)
-    if len(ce) and len(pairs):
-        n = int(max(pairs.max(), ce.max())) + 1
-        keys = pairs[:, 0] * n + pairs[:, 1]
-        ckeys = np.sort(ce, axis=1) @ np.array([n, 1])
-        pos = np.searchsorted(keys, ckeys)
-        ok = (pos < len(keys)) & (keys[np.minimum(pos, len(keys) - 1)] == ckeys)
-        sharp[pos[ok]] = np.asarray(mesh.crease_values, np.float32)[ok]
-    return pairs.astype(np.int64), sharp
-
-
 # --------------------------------------------------------------------------- renderer
 
 VERTEX_STORAGE_BLOCKS = 6   # the buffers surface.vert pulls from (OpenGL 4.3 itself guarantees none)
 
-def made_with(made: list, obj):
-    """Remember a GL object made during a constructor, for releasing it if a later step fails."""
-    made.append(obj)
-    return obj
-
 
 class Renderer:
-    """Draws one Plan with the picture options of ``options`` (mode, normals, p, positions, frequency)."""
+    """Draws one Plan: the surface by vertex pulling from a GpuPipeline's buffers, and the cage.
 
-    def __init__(self, ctx: moderngl.Context, plan: Plan, options: Options, pipeline: GpuPipeline | None = None):
+    Buffers it owns (int32, refilled in place by ``set_plan``): ``corner_vertex`` and
+    ``corner_slot`` (per drawn face corner: its level-L vertex and its normal slot) and
+    ``triangle_index`` (``num_triangle_corners`` face-corner ids, faces fanned into triangles).
+    The pipeline is its own unless one is passed in (then the caller releases it).
+    ``release()`` (or leaving a ``with`` block) frees what it owns; a failed constructor frees
+    what it made.
+    """
+
+    def __init__(self, ctx: moderngl.Context, plan: Plan, options: Options | None = None,
+                 pipeline: GpuPipeline | None = None):
         self.ctx = ctx
-        self.plan = plan
-        self.options = options
+        self.options = options if options is not None else Options()
+        check_capabilities(ctx)
         blocks = int(ctx.info.get("GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS", 0) or 0)
         if blocks < VERTEX_STORAGE_BLOCKS:
             raise SemisharpError(f"this OpenGL driver offers {blocks} storage buffers to vertex shaders; drawing "
                                  f"needs {VERTEX_STORAGE_BLOCKS} (Mesa and current GPU drivers have 16 or more)")
-        self._owns_pipeline = pipeline is None
-        self.pipeline = pipeline if pipeline is not None else GpuPipeline(ctx, plan)
+        self._owned: list = []
         self._cage = None  # (edges buffer, sharpness buffer, edge count)
-        made = []
+        self._owns_pipeline = pipeline is None
+        self.pipeline = pipeline
         try:
-            self._corner_vertex = made_with(made, int_buffer(ctx, plan.faces.indices))
-            self._corner_slot = made_with(made, int_buffer(ctx, plan.corner_slot))
+            if pipeline is None:
+                self.pipeline = GpuPipeline(ctx, plan)
+            self.corner_vertex = self._own(int_buffer(ctx, plan.faces.indices))
+            self.corner_slot = self._own(int_buffer(ctx, plan.corner_slot))
             triangles = fan_triangles(plan.faces)
             self.num_triangle_corners = len(triangles)
-            self._index = made_with(made, int_buffer(ctx, triangles))
+            self.triangle_index = self._own(int_buffer(ctx, triangles))
             self._surface = programs.render_program(ctx, "surface.vert", "surface.frag", SURFACE_DEFINES)
-            self._surface_vao = made_with(made, ctx.vertex_array(self._surface, [], index_buffer=self._index,
-                                                                 index_element_size=4))
+            self._surface_vao = self._own(ctx.vertex_array(self._surface, [], index_buffer=self.triangle_index,
+                                                           index_element_size=4))
             self._cage_program = programs.render_program(ctx, "cage.vert", "cage.frag")
-            self._cage_vao = made_with(made, ctx.vertex_array(self._cage_program, []))
+            self._cage_vao = self._own(ctx.vertex_array(self._cage_program, []))
         except Exception:
-            for obj in made:
-                obj.release()
-            if self._owns_pipeline:
-                self.pipeline.release()
+            self.release()
             raise
+        self.plan = plan
+
+    def _own(self, obj):
+        self._owned.append(obj)
+        return obj
+
+    def __enter__(self) -> "Renderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+    def set_plan(self, plan: Plan, control_positions: np.ndarray | None = None) -> None:
+        """Draw ``plan`` from now on, in the same GPU objects (see GpuPipeline.set_plan).
+
+        The pipeline is evaluated again with ``control_positions``, or with the ones it holds when
+        the control mesh kept its vertex count; the cage stays (it is the caller's to change).
+        """
+        self.pipeline.set_plan(plan)
+        fill_buffer(self.corner_vertex, np.asarray(plan.faces.indices).astype(np.int32))
+        fill_buffer(self.corner_slot, np.asarray(plan.corner_slot).astype(np.int32))
+        triangles = fan_triangles(plan.faces)
+        fill_buffer(self.triangle_index, triangles)
+        self.num_triangle_corners = len(triangles)
+        self.plan = plan
+        if control_positions is not None:
+            self.pipeline.set_control_positions(control_positions)
+        if self.pipeline.has_positions:
+            self.pipeline.evaluate(self.options.averaging)
 
     def set_cage(self, edges: np.ndarray | None, sharpness: np.ndarray | None = None) -> None:
         """Control-cage edges (E, 2) into the control vertices and their (E,) sharpness; None hides it."""
@@ -130,12 +133,17 @@ class Renderer:
             raise ValueError("one sharpness per cage edge")
         if len(edges) and (edges.min() < 0 or edges.max() >= self.pipeline.num_control_vertices):
             raise ValueError("cage edge refers to no control vertex")
-        self._cage = (int_buffer(self.ctx, edges.ravel()), float_buffer(self.ctx, sharpness), len(edges))
+        edge_buffer = int_buffer(self.ctx, edges.ravel())
+        try:
+            self._cage = (edge_buffer, float_buffer(self.ctx, sharpness), len(edges))
+        except Exception:
+            edge_buffer.release()
+            raise
 
-    def update(self, control_positions: np.ndarray) -> None:
-        """Upload new control positions and evaluate the pipeline."""
+    def update(self, control_positions: np.ndarray, averaging: str | None = None) -> None:
+        """Upload new control positions and evaluate the pipeline (``averaging``: default the options')."""
         self.pipeline.set_control_positions(control_positions)
-        self.pipeline.evaluate()
+        self.pipeline.evaluate(averaging or self.options.averaging)
 
     def drawn_buffer(self, options: Options | None = None) -> moderngl.Buffer:
         """The positions drawn: the limit ones or the level-L ones, as ``options.positions`` says."""
@@ -179,8 +187,8 @@ class Renderer:
         p.limit_normals.bind_to_storage_buffer(BINDINGS["LIMIT_NORMALS_BINDING"])
         p.subdivided_normals.bind_to_storage_buffer(BINDINGS["SUBDIVIDED_NORMALS_BINDING"])
         p.blend_weights.bind_to_storage_buffer(BINDINGS["BLEND_WEIGHTS_BINDING"])
-        self._corner_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
-        self._corner_slot.bind_to_storage_buffer(BINDINGS["CORNER_SLOT_BINDING"])
+        self.corner_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
+        self.corner_slot.bind_to_storage_buffer(BINDINGS["CORNER_SLOT_BINDING"])
         prog = self._surface
         self._matrices(prog, camera)
         prog["mode"] = MODES.index(opts.mode)
@@ -206,75 +214,10 @@ class Renderer:
             ctx.enable(moderngl.DEPTH_TEST)
 
     def release(self) -> None:
-        """Release the GL objects; the pipeline too when the renderer made it itself."""
+        """Release the GL objects it owns; the pipeline too when the renderer made it itself."""
         self.set_cage(None)
-        for obj in (self._surface_vao, self._cage_vao, self._index, self._corner_vertex, self._corner_slot):
+        for obj in self._owned:
             obj.release()
-        if self._owns_pipeline:
+        self._owned.clear()
+        if self._owns_pipeline and self.pipeline is not None:
             self.pipeline.release()
-
-
-# --------------------------------------------------------------------------- headless images
-
-def render_with(renderer: Renderer, size=(320, 240), view=(30.0, 20.0)) -> np.ndarray:
-    """Render an evaluated Renderer headlessly: (h, w, 3) uint8, 4x MSAA resolved."""
-    ctx = renderer.ctx
-    w, h = int(size[0]), int(size[1])
-    if w <= 0 or h <= 0:
-        raise ValueError("image size must be positive")
-    samples = min(SAMPLES, ctx.max_samples) if ctx.max_samples > 1 else 0
-    color = ctx.renderbuffer((w, h), 4, samples=samples)
-    depth = ctx.depth_renderbuffer((w, h), samples=samples)
-    msaa = ctx.framebuffer([color], depth)
-    resolved_tex = ctx.texture((w, h), 4)
-    resolved = ctx.framebuffer([resolved_tex])
-    previous = ctx.fbo
-    try:
-        msaa.use()
-        msaa.clear(*(c / 255.0 for c in BACKGROUND), 1.0, depth=1.0)
-        camera = framing_camera(renderer.framing_points(), view[0], view[1], w / h)
-        renderer.draw(msaa, camera)
-        ctx.copy_framebuffer(resolved, msaa)
-        check_gl(ctx, "resolving the multisampled image")
-        pixels = np.frombuffer(resolved.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)
-        return np.ascontiguousarray(pixels[::-1])
-    finally:
-        # rebind what was bound before: moderngl re-binds its notion of the current framebuffer
-        # when it makes the next one, and a released one there is GL_INVALID_OPERATION
-        (previous if previous is not None else ctx.detect_framebuffer(0)).use()
-        for obj in (msaa, resolved, color, depth, resolved_tex):
-            obj.release()
-
-
-def render_image(mesh_positions: np.ndarray, plan: Plan, options: Options, size=(320, 240),
-                 view=(30.0, 20.0), cage=None, ctx: moderngl.Context | None = None) -> np.ndarray:
-    """Render a Plan for control positions ``mesh_positions``: (h, w, 3) uint8 RGB, first row at the top.
-
-    ``size`` = (width, height), ``view`` = (azimuth, elevation) in degrees, ``cage`` = None or
-    (edges (E, 2), sharpness (E,)).  Uses the process's shared headless context unless ``ctx``.
-    """
-    ctx = ctx or shared_headless_context()
-    renderer = Renderer(ctx, plan, options)
-    try:
-        renderer.update(mesh_positions)
-        if cage is not None:
-            renderer.set_cage(*cage)
-        return render_with(renderer, size, view)
-    finally:
-        renderer.release()
-
-
-def render_to_png(mesh, options: Options, out, size=(640, 480), view=(30.0, 20.0), cage=False,
-                  plan: Plan | None = None) -> np.ndarray:
-    """Build the plan of ``mesh`` with ``options`` (unless given), render it and write ``out`` (PNG)
-    atomically.  ``cage``: False, True (the mesh's own edges and crease sharpness) or (edges,
-    sharpness).  Returns the image.
-    """
-    from ..shading.build import build_plan
-    from .png import write_png
-
-    plan = plan if plan is not None else build_plan(mesh, options)
-    cage_data = cage_arrays(mesh) if cage is True else (cage or None)
-    image = render_image(mesh.positions, plan, options, size=size, view=view, cage=cage_data)
-    write_png(out, image)
-    return image

@@ -27,6 +27,16 @@ def make_buffer(ctx: moderngl.Context, data=None, nbytes: int = 0) -> moderngl.B
     return ctx.buffer(reserve=max(int(nbytes), 4))
 
 
+def fill_buffer(buffer: moderngl.Buffer, values: np.ndarray) -> None:
+    """Write ``values`` (already of the buffer's element type) at the start of ``buffer``, growing it
+    (re-allocating) only when they do not fit; what lies beyond them is left as it was."""
+    raw = np.ascontiguousarray(values).tobytes()
+    if len(raw) > buffer.size:
+        buffer.orphan(len(raw))
+    if raw:
+        buffer.write(raw)
+
+
 def float_buffer(ctx: moderngl.Context, values: np.ndarray) -> moderngl.Buffer:
     return make_buffer(ctx, np.asarray(values, dtype=np.float32))
 
@@ -49,17 +59,39 @@ class GpuTable:
     """A Table's CSR arrays in three GPU buffers; ``apply(src, dst)`` runs stencil.comp."""
 
     def __init__(self, ctx: moderngl.Context, table: Table):
+        self._check(table)
+        self.ctx = ctx
+        self._counts(table)
+        made = []
+        try:
+            for name, make, values in (("offsets", int_buffer, table.offsets), ("indices", int_buffer, table.indices),
+                                       ("weights", float_buffer, table.weights)):
+                made.append(make(ctx, values))
+                setattr(self, name, made[-1])
+        except Exception:
+            for b in made:
+                b.release()
+            raise
+
+    @staticmethod
+    def _check(table: Table) -> None:
         if table.nnz > _INT32_MAX:
             raise ValueError("table too large for int32 offsets")
         if table.nnz and (table.indices.min() < 0 or table.indices.max() >= table.num_inputs):
             raise ValueError("table index out of range")
-        self.ctx = ctx
+
+    def _counts(self, table: Table) -> None:
         self.num_rows = table.num_rows
         self.num_inputs = table.num_inputs
         self.nnz = table.nnz
-        self.offsets = int_buffer(ctx, table.offsets)
-        self.indices = int_buffer(ctx, table.indices)
-        self.weights = float_buffer(ctx, table.weights)
+
+    def set(self, table: Table) -> None:
+        """Refill the buffers with another table's arrays (in place where they fit)."""
+        self._check(table)
+        fill_buffer(self.offsets, np.asarray(table.offsets).astype(np.int32))
+        fill_buffer(self.indices, np.asarray(table.indices).astype(np.int32))
+        fill_buffer(self.weights, np.asarray(table.weights).astype(np.float32))
+        self._counts(table)
 
     def apply(self, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3, *,
               normalize_output: bool = False, spherical: bool = False, clamp_output: bool = False,

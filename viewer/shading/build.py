@@ -7,7 +7,7 @@ import numpy as np
 
 from ..mesh.mesh import Mesh
 from ..options import Options
-from ..subdiv.hierarchy import Hierarchy, build_hierarchy
+from ..subdiv.hierarchy import Hierarchy, TopologyCache, build_hierarchy
 from ..subdiv.limit import build_limit
 from ..subdiv.refine import RefineOptions
 from ..subdiv.sectors import compute_sectors
@@ -23,12 +23,28 @@ def refine_options(opts: Options) -> RefineOptions:
                          smooth_triangles=opts.smooth_triangles or "catmark")
 
 
-def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None) -> Plan:
+class PlanBuilder:
+    """Builds the plans of one control mesh as its sharpness and the options change, keeping what
+    such an edit does not touch: the topology of every level (viewer.subdiv.hierarchy.TopologyCache).
+    A mesh with other faces starts a new cache.  Not for use from two threads at once."""
+
+    def __init__(self, mesh: Mesh | None = None):
+        self.topology = TopologyCache(mesh) if mesh is not None else None
+
+    def build(self, mesh: Mesh, options: Options) -> Plan:
+        if self.topology is None or not self.topology.fits(mesh):
+            self.topology = TopologyCache(mesh)
+        return build_plan(mesh, options, topology=self.topology)
+
+
+def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
+               topology: TopologyCache | None = None) -> Plan:
     """All tables of the plan for `mesh` with `options` (a hierarchy of at least options.level levels,
-    built with the same refinement options, may be passed in to reuse it)."""
+    built with the same refinement options, may be passed in to reuse it; or a topology cache made
+    for the mesh's faces)."""
     opts = options.resolve_for(mesh).validated()
     L, S, W = opts.level, opts.shading_level, opts.weights_level
-    h = hierarchy or build_hierarchy(mesh, refine_options(opts), L)
+    h = hierarchy or build_hierarchy(mesh, refine_options(opts), L, topology)
     levels = h.levels
     lvl_L = levels[L]          # L >= 1 (Options): every face is a quad, as the limit stencils need
     secs = {l: compute_sectors(levels[l]) for l in range(min(S, W), L + 1)}

@@ -5,9 +5,11 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import SemisharpError
 from ..mesh.mesh import Mesh
-from .refine import RefineOptions, control_level, subdivide
+from .refine import RefineOptions, child_topology, control_level, control_topology, subdivide
 from .topology import Level
 
 # bytes per level-N vertex for topology and tables, measured loosely (and rounded up)
@@ -47,8 +49,35 @@ class Hierarchy:
         return self.levels[-1]
 
 
-def build_hierarchy(mesh: Mesh, opts: RefineOptions, level: int) -> Hierarchy:
-    lvl = control_level(mesh, opts)
+class TopologyCache:
+    """The sharpness-free topology of every level of one control mesh, made on demand and kept.
+
+    Topology depends on the faces alone; a sharpness edit or other refinement options reuse it
+    (with its derived arrays: rings, corner faces, ...), so only sharpness and tables are rebuilt.
+    """
+
+    def __init__(self, mesh: Mesh):
+        self.levels = [control_topology(mesh)]
+        self._faces = (mesh.num_vertices, mesh.face_offsets, mesh.face_indices)
+
+    def fits(self, mesh: Mesh) -> bool:
+        """Whether ``mesh`` has the faces this cache was made for."""
+        n, off, idx = self._faces
+        return (mesh.num_vertices == n and mesh.face_offsets.shape == off.shape and
+                mesh.face_indices.shape == idx.shape and (mesh.face_offsets is off or np.array_equal(mesh.face_offsets, off))
+                and (mesh.face_indices is idx or np.array_equal(mesh.face_indices, idx)))
+
+    def level(self, l: int) -> Level:
+        while len(self.levels) <= l:
+            self.levels.append(child_topology(self.levels[-1]))
+        return self.levels[l]
+
+
+def build_hierarchy(mesh: Mesh, opts: RefineOptions, level: int, topology: TopologyCache | None = None) -> Hierarchy:
+    """Levels 0..level and their vertex tables (``topology``: a cache made for the same faces)."""
+    if topology is not None and not topology.fits(mesh):
+        raise ValueError("the topology cache was made for other faces")
+    lvl = control_level(mesh, opts, topology.level(0) if topology is not None else None)
     need = memory_estimate(lvl, level)
     if need > memory_budget():
         v, f, _ = level_counts((lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners), level)
@@ -56,8 +85,8 @@ def build_hierarchy(mesh: Mesh, opts: RefineOptions, level: int) -> Hierarchy:
             f"level {level} would need about {need / 2**30:.1f} GiB ({v} vertices, {f} faces), more than the "
             f"budget of {memory_budget() / 2**30:.1f} GiB (SEMISHARP_MEMORY_BUDGET); choose a lower level", mesh.source)
     levels, tables = [lvl], []
-    for _ in range(level):
-        lvl, t = subdivide(lvl, opts)
+    for l in range(level):
+        lvl, t = subdivide(lvl, opts, topology.level(l + 1) if topology is not None else None)
         levels.append(lvl)
         tables.append(t)
     return Hierarchy(opts, levels, tables)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SemisharpError
+from ..indexing import find_edges
 from ..mesh.mesh import Mesh
 from . import rules
 from .rules import F32, INFINITE
@@ -27,23 +28,26 @@ class RefineOptions:
     smooth_triangles: str = "catmark"    # catmark | smooth
 
 
-def control_level(mesh: Mesh, opts: RefineOptions) -> Level:
-    """Level 0 from a control mesh: topology, crease and corner sharpness, boundary handling, holes."""
+def control_topology(mesh: Mesh) -> Level:
+    """Level 0's topology (no sharpness) from a control mesh; refuses what the subdivider does not
+    take with an error naming the file and the face's line."""
     try:
         lvl = build_level0(mesh.num_vertices, mesh.face_offsets, mesh.face_indices)
         _ = lvl.ring  # refuses vertices whose faces form several fans
     except TopologyError as err:
         raise SemisharpError(err.message, mesh.source, mesh.face_line(err.face)) from None
+    return lvl
+
+
+def control_level(mesh: Mesh, opts: RefineOptions, topology: Level | None = None) -> Level:
+    """Level 0 from a control mesh: topology (``topology`` when made before by control_topology for
+    the same faces), crease and corner sharpness, boundary handling, holes."""
+    lvl = control_topology(mesh) if topology is None else topology
     es = np.zeros(lvl.num_edges, F32)
     if len(mesh.crease_edges):
-        nv = np.int64(mesh.num_vertices)
-        ekey = lvl.edges[:, 0] * nv + lvl.edges[:, 1]
-        ce = np.sort(mesh.crease_edges, axis=1)
-        ckey = ce[:, 0] * nv + ce[:, 1]
-        pos = np.searchsorted(ekey, ckey)
-        pos = np.minimum(pos, len(ekey) - 1)
-        ok = ekey[pos] == ckey
+        pos, ok = find_edges(lvl.edges, mesh.crease_edges, mesh.num_vertices)
         if not ok.all():
+            ce = np.sort(mesh.crease_edges, axis=1)
             i = int(np.nonzero(~ok)[0][0])
             raise SemisharpError(f"crease ({int(ce[i, 0])}, {int(ce[i, 1])}) is not an edge of the mesh", mesh.source)
         np.maximum.at(es, pos, np.asarray(mesh.crease_values, F32))
@@ -66,10 +70,7 @@ def control_level(mesh: Mesh, opts: RefineOptions) -> Level:
     if opts.boundary == "edge-and-corner":
         corner = (lvl.vertex_face_count == 1) & (lvl.vertex_edge_count == 2)
         vs[corner] = INFINITE
-    lvl.edge_sharpness = es
-    lvl.vertex_sharpness = vs
-    lvl.face_holes = holes
-    return lvl
+    return lvl.with_sharpness(es, vs, holes)
 
 
 def _edge_ends(lvl: Level):
@@ -98,8 +99,12 @@ def child_sharpness(lvl: Level, method: str):
     return half.astype(F32), rules.decay(lvl.vertex_sharpness)
 
 
-def subdivide(lvl: Level, opts: RefineOptions) -> tuple[Level, Table]:
-    """One refinement step: the child level and the table (child vertices <- parent vertices)."""
+def subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) -> tuple[Level, Table]:
+    """One refinement step: the child level and the table (child vertices <- parent vertices).
+
+    ``topology``: the child's topology from ``child_topology(lvl)`` made earlier (for the same
+    parent topology), so that a sharpness edit does not rebuild it.
+    """
     V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
     fv = lvl.face_indices
     sizes = lvl.face_sizes
@@ -160,7 +165,23 @@ def subdivide(lvl: Level, opts: RefineOptions) -> tuple[Level, Table]:
     else:
         table = _general_table(lvl, masks)
 
-    # --- child topology ----------------------------------------------------------------------
+    child_es = np.concatenate([half_s, np.zeros(C, F32)]).astype(F32)
+    child_vs = np.concatenate([child_vs, np.zeros(F + E, F32)]).astype(F32)
+    topology = child_topology(lvl) if topology is None else topology
+    child = topology.with_sharpness(child_es, child_vs, lvl.face_holes[cface].copy())
+    return child, table
+
+
+def child_topology(lvl: Level) -> Level:
+    """The child level's topology in closed form (no sharpness: all zero), with its rings.
+
+    It depends on the parent's topology alone, so it can be kept across sharpness edits
+    (``Level.with_sharpness`` gives it the sharpness of one refinement).
+    """
+    V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
+    fv = lvl.face_indices
+    cface = lvl.corner_face
+    ec = lvl.edge_corners
     prev = lvl.corner_prev
     ce_edge = lvl.corner_edge
     e_out = ce_edge
@@ -200,12 +221,11 @@ def subdivide(lvl: Level, opts: RefineOptions) -> tuple[Level, Table]:
         child_ec[2 * e_ok + at_first, k] = 4 * nxt[c] + 3
     child_ec[2 * E:, 0] = 4 * np.arange(C) + 1
     child_ec[2 * E:, 1] = 4 * nxt + 2
-    child_es = np.concatenate([half_s, np.zeros(C, F32)]).astype(F32)
-    child = Level(V + F + E, child_fo, child_fv, child_edges, child_ce, child_ec, child_es,
-                  np.concatenate([child_vs, np.zeros(F + E, F32)]).astype(F32),
-                  lvl.face_holes[cface].copy())
+    child = Level(V + F + E, child_fo, child_fv, child_edges, child_ce, child_ec, np.zeros(ne2, F32),
+                  np.zeros(V + F + E, F32), np.zeros(C, bool))
     child._cache["ring"] = _child_ring(lvl)
-    return child, table
+    return child
+
 
 
 @dataclass(frozen=True)

@@ -36,8 +36,17 @@ class Level:
     face_holes: np.ndarray        # (F,) bool
 
     # ---- derived arrays, computed on demand and cached -------------------------------------
+    # Every cached array depends on the topology alone, so levels that share a topology share it.
     def __post_init__(self):
         self._cache = {}
+
+    def with_sharpness(self, edge_sharpness: np.ndarray, vertex_sharpness: np.ndarray,
+                       face_holes: np.ndarray) -> "Level":
+        """The same topology (arrays and derived-array cache shared, not copied) with other sharpness."""
+        other = Level(self.num_vertices, self.face_offsets, self.face_indices, self.edges, self.corner_edge,
+                      self.edge_corners, edge_sharpness, vertex_sharpness, face_holes)
+        other._cache = self._cache
+        return other
 
     def _c(self, key, fn):
         if key not in self._cache:

@@ -1,0 +1,44 @@
+"""Small index helpers for flat CSR arrays, shared by every layer (they know no mesh).
+
+    offsets_from_sizes([2, 3])  -> [0, 2, 5]
+    run_index([2, 3])           -> [0, 1, 0, 1, 2]      position of each element inside its run
+    find_edges(sorted (E, 2) pairs, query (m, 2) pairs, n) -> (edge id of each query, found)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def offsets_from_sizes(sizes) -> np.ndarray:
+    """(n + 1,) int64 CSR offsets of consecutive runs of the given sizes."""
+    return np.concatenate([[0], np.cumsum(np.asarray(sizes, dtype=np.int64))]).astype(np.int64)
+
+
+def run_index(sizes) -> np.ndarray:
+    """(sum,) int64: for runs of the given sizes laid end to end, each element's index in its run."""
+    sizes = np.asarray(sizes, dtype=np.int64)
+    total = int(sizes.sum())
+    return np.arange(total, dtype=np.int64) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+
+
+def edge_keys(pairs: np.ndarray, num_vertices: int) -> np.ndarray:
+    """(m,) int64 keys min * n + max of vertex pairs (orientation-free)."""
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    n = np.int64(max(int(num_vertices), int(pairs.max(initial=-1)) + 1, 1))
+    return np.minimum(pairs[:, 0], pairs[:, 1]) * n + np.maximum(pairs[:, 0], pairs[:, 1])
+
+
+def find_edges(edges: np.ndarray, query: np.ndarray, num_vertices: int) -> tuple[np.ndarray, np.ndarray]:
+    """Ids of ``query`` vertex pairs (any orientation) among ``edges``, rows (i, j) with i < j sorted
+    by (i, j), as a level's edge list is: (m,) ids (0 where not found) and (m,) bool found."""
+    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    query = np.asarray(query, dtype=np.int64).reshape(-1, 2)
+    if len(edges) == 0 or len(query) == 0:
+        return np.zeros(len(query), np.int64), np.zeros(len(query), bool)
+    n = max(int(num_vertices), int(edges.max()) + 1, int(query.max()) + 1)
+    keys = edge_keys(edges, n)
+    wanted = edge_keys(query, n)
+    pos = np.minimum(np.searchsorted(keys, wanted), len(keys) - 1)
+    found = keys[pos] == wanted
+    return np.where(found, pos, 0), found
