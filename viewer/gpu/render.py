@@ -15,6 +15,7 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
+from ..indexing import run_index
 from ..options import MODES, NORMAL_FIELDS, Options
 from ..shading.plan import Faces, Plan
 from . import programs
@@ -40,7 +41,7 @@ def fan_triangles(faces: Faces) -> np.ndarray:
     sizes = np.diff(off)
     tris = np.maximum(sizes - 2, 0)
     face = np.repeat(np.arange(len(sizes)), tris)
-    j = np.arange(tris.sum()) - np.repeat(np.cumsum(tris) - tris, tris) + 1
+    j = run_index(tris) + 1
     first = off[:-1][face]
     return np.stack([first, first + j, first + j + 1], axis=1).ravel().astype(np.int32)
 

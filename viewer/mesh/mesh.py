@@ -6,12 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..indexing import offsets_from_sizes
+
 INFINITE_SHARPNESS = np.float32(10.0)
-
-
-def offsets_from_sizes(sizes) -> np.ndarray:
-    """(n + 1,) int64 CSR offsets of consecutive runs of the given sizes."""
-    return np.concatenate([[0], np.cumsum(np.asarray(sizes, dtype=np.int64))]).astype(np.int64)
 
 
 def corner_neighbours(face_offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

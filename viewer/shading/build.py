@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..indexing import offsets_from_sizes
 from ..mesh.mesh import Mesh
 from ..options import Options
 from ..subdiv.hierarchy import Hierarchy, TopologyCache, build_hierarchy
@@ -77,7 +78,7 @@ def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
 
     draw = ~lvl_L.face_holes[lvl_L.corner_face]
     sizes = lvl_L.face_sizes[~lvl_L.face_holes]
-    faces = Faces(np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64), lvl_L.face_indices[draw])
+    faces = Faces(offsets_from_sizes(sizes), lvl_L.face_indices[draw])
     return Plan(
         level=L, shading_level=S, weights_level=W,
         vertex_tables=list(h.vertex_tables[:L]),

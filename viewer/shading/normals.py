@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..indexing import offsets_from_sizes, run_index
 from ..subdiv.sectors import Sectors
 from ..subdiv.tables import Table, from_triplets
 from ..subdiv.topology import Level
@@ -31,7 +32,7 @@ def slot_regions(sec: Sectors, corner_to_face: np.ndarray, needed: np.ndarray | 
         wanted[sec.sector_vertex[needed[sec.sector_slot]]] = True
         v = np.nonzero(wanted)[0]
         c = counts[v]
-        pos = np.repeat(sec.ring_offsets[v], c) + (np.arange(c.sum()) - np.repeat(np.cumsum(c) - c, c))
+        pos = np.repeat(sec.ring_offsets[v], c) + run_index(c)
     vert = np.searchsorted(sec.ring_offsets, pos, side="right") - 1
     faces = corner_to_face[sec.ring_corners[pos]]
     sharp_pos = sec.sharp[vert]
@@ -56,7 +57,7 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
     # sector slots (few) copies of their vertex's row
     sector_vertex = target_sec.sector_vertex[target_sec.sharp[target_sec.sector_vertex]]
     counts = np.diff(mask.offsets)[sector_vertex]
-    within = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    within = run_index(counts)
     ent = np.repeat(mask.offsets[sector_vertex], counts) + within
     entry_offsets = np.concatenate([mask.offsets, mask.nnz + np.cumsum(counts)]).astype(np.int64)  # (nt + 1,)
     p = np.concatenate([mask.indices, mask.indices[ent]])
@@ -80,7 +81,7 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
         # join entries (slot, p) with the region faces of the slot
         cnt = r_off[r_s + 1] - r_off[r_s]
         e_rep = np.repeat(entry, cnt)
-        f_rep = reg_face[np.repeat(r_off[r_s], cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))]
+        f_rep = reg_face[np.repeat(r_off[r_s], cnt) + run_index(cnt)]
         # is p a vertex of that face?  look for it among the face's corners
         p_rep = p_s[e_rep]
         size = source.face_sizes[f_rep]
@@ -111,7 +112,7 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
             cols[split_e] = split_c
             weights[split_e] = split_w
         return Table(entry_offsets, cols, weights, source_sec.num_slots)
-    csum = np.concatenate([[0], np.cumsum(fanout)])
+    csum = offsets_from_sizes(fanout)
     out_cols = np.repeat(cols, fanout)
     out_w = np.repeat(weights, fanout)
     rank = np.arange(split_e.shape[0]) - np.searchsorted(split_e, split_e)   # split_e is sorted

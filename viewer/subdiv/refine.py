@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import find_edges
+from ..indexing import find_edges, offsets_from_sizes, run_index
 from ..mesh.mesh import Mesh
 from . import rules
 from .rules import F32, INFINITE
@@ -254,7 +254,7 @@ def _general_table(lvl: Level, m: _Masks) -> Table:
     ce_edge = lvl.corner_edge
     reps = sizes[cface]
     f_of = np.repeat(cface, reps)
-    within = np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps)
+    within = run_index(reps)
     face_verts = fv[fo[f_of] + within]
     rows.append(V + F + np.repeat(ce_edge, reps))
     cols.append(face_verts)
@@ -348,7 +348,7 @@ def _child_ring(lvl: Level):
     keep = np.ones_like(quad, dtype=bool)
     keep[b, 2:] = False
     counts = np.concatenate([np.diff(p_off), lvl.face_sizes, np.where(b, 2, 4)])
-    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    offsets = offsets_from_sizes(counts)
     ring = np.concatenate([4 * p_ring, 4 * np.arange(lvl.num_corners) + 2, quad[keep]]).astype(np.int64)
     return offsets, ring
 

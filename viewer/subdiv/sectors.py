@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..indexing import offsets_from_sizes
 from .topology import Level
 
 
@@ -61,7 +62,7 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
     m = np.bincount(vert_of_pos, weights=split, minlength=V).astype(np.int64)
     nsec = np.where(np.diff(offsets) > 0, np.maximum(m, 1), 0)
     local = np.where(local == 0, np.where(m[vert_of_pos] > 0, m[vert_of_pos], 1), local) - 1
-    sec_base = np.concatenate([[0], np.cumsum(nsec)])
+    sec_base = offsets_from_sizes(nsec)
     ring_sector = sec_base[vert_of_pos] + local
     S = int(sec_base[-1])
     sector_vertex = np.repeat(np.arange(V), nsec)

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
+from ..indexing import offsets_from_sizes
+
 
 @dataclass(frozen=True)
 class Table:
@@ -113,7 +115,7 @@ class RowBlocks:
         counts = np.zeros(self.num_rows, np.int64)
         for rows, cols, _ in self.blocks:
             counts[rows] += cols.shape[1]
-        offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        offsets = offsets_from_sizes(counts)
         fill = offsets[:-1].copy()
         indices = np.empty(offsets[-1], np.int64)
         weights = np.empty(offsets[-1], np.float64)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SemisharpError
+from ..indexing import offsets_from_sizes
 from ..mesh.mesh import corner_neighbours
 
 
@@ -130,7 +131,7 @@ class Level:
         nxt = self.corner_twin[inc]
         # start corner per vertex: boundary -> corner whose outgoing edge is a boundary edge
         counts = np.bincount(fv, minlength=nv)
-        offsets = np.concatenate([[0], np.cumsum(counts)])
+        offsets = offsets_from_sizes(counts)
         is_start_b = self.edge_is_boundary[self.corner_edge]
         order = np.lexsort((~is_start_b, fv))       # per vertex: boundary-start corners first
         start = np.full(nv, -1, np.int64)
