@@ -16,7 +16,7 @@ import pytest
 from conftest import REPO, TEST_DATA
 from viewer import __version__, cli
 from viewer.mesh.obj import format_obj, read_obj
-from viewer.options import Options
+from viewer.options import FIELDS, Options
 from viewer.resources import default_model_path
 
 SHAPES = TEST_DATA / "opensubdiv-shapes"
@@ -71,6 +71,75 @@ def test_every_option_help_names_its_values_and_default():
             if action.metavar and str(action.metavar).startswith("{"):
                 for value in str(action.metavar)[1:-1].split(","):
                     assert value in text, (name, action.option_strings, value)
+
+
+def _action(sub, flag):
+    return next(a for a in sub._actions if flag in a.option_strings)
+
+
+@pytest.mark.parametrize("command", ["view", "render", "refine"])
+def test_every_described_option_is_in_the_help_of_its_commands(command):
+    """Flag, metavar, allowed values and default of every field of Options come from its description."""
+    sub = _subparsers()[command]
+    flags = {flag for a in sub._actions for flag in a.option_strings}
+    for f in FIELDS:
+        if not f.takes(command):
+            if f.name != "normals":         # refine's --normals is its own (what it writes)
+                assert f.flag not in flags, (command, f.flag)
+            continue
+        action = _action(sub, f.flag)
+        assert action.dest == f.name and action.default is None
+        assert action.help.startswith(f.help)
+        if f.kind == "choice":
+            assert action.metavar == "{" + ",".join(f.choices) + "}"
+        else:
+            assert f.values_text() in action.help
+        if command in f.required_for:
+            assert action.required and action.help.endswith("(required)")
+        else:
+            assert not action.required and action.help.endswith(f"(default: {f.default_text(command)})")
+
+
+def _flat(text):
+    return " ".join(text.split())
+
+
+@pytest.mark.parametrize("command", ["view", "render", "refine"])
+def test_help_shows_every_option_with_its_values_and_default(command):
+    proc = run(command, "--help")
+    assert proc.returncode == 0
+    text = _flat(proc.stdout)
+    for f in FIELDS:
+        if not f.takes(command):
+            continue
+        if f.kind == "choice":
+            assert f"{f.flag} {{{','.join(f.choices)}}}" in text, f.flag
+            for choice in f.choices:
+                assert choice in f.help
+        else:
+            assert f"{f.flag} {f.cli_metavar()}" in text and f.values_text() in text, f.flag
+        default = "(required)" if command in f.required_for else f"(default: {f.default_text(command)})"
+        assert _flat(f.cli_help(command)) in text and _flat(f.cli_help(command)).endswith(default), f.flag
+
+
+def test_command_dependent_defaults():
+    help_of = {name: sub for name, sub in _subparsers().items()}
+    assert _action(help_of["refine"], "--positions").help.endswith("(default: level)")
+    assert _action(help_of["render"], "--positions").help.endswith("(default: limit)")
+    assert _action(help_of["view"], "--positions").help.endswith("(default: limit)")
+    assert _action(help_of["refine"], "--level").required
+    assert not _action(help_of["view"], "--level").required
+    assert "--mode" not in {flag for a in help_of["refine"]._actions for flag in a.option_strings}
+    args = cli.build_parser().parse_args(["refine", "m.obj", "--level", "2", "-o", "x.obj"])
+    assert cli.options_from_args(args) == Options.create(level=2, positions="level")
+    args = cli.build_parser().parse_args(["render", "m.obj", "-o", "x.png", "--p", "2", "--variant", "A"])
+    assert cli.options_from_args(args) == Options.create(p=2.0, variant="A", positions="limit")
+
+
+def test_help_keeps_hyphenated_values_whole():
+    text = run("refine", "--help").stdout
+    for value in ("ev-bilinear", "inverse-limit", "edge-and-corner", "one-ring"):
+        assert all(not line.rstrip().endswith(value.split("-")[0] + "-") for line in text.splitlines()), value
 
 
 def test_convert_writes_the_same_as_write_obj(tmp_path):
@@ -131,6 +200,14 @@ def test_parse_error_names_file_and_line_and_leaves_no_output(tmp_path):
     (["frobnicate"], ["invalid choice", "convert"]),
     ([], ["required", "COMMAND"]),
     (["convert", "{mesh}", "-o", "{out}", "--levl", "2"], ["unrecognized", "--levl"]),
+    (["render", "{mesh}", "-o", "{out}", "--variant", "b"], ["option variant (--variant): invalid value 'b'; allowed: A, B"]),
+    (["render", "{mesh}", "-o", "{out}", "--level", "3", "--shading-level", "4"],
+     ["option shading_level (--shading-level): --shading-level 4 must be <= --level 3"]),
+    (["render", "{mesh}", "-o", "{out}", "--isophote-frequency", "0"],
+     ["option isophote_frequency (--isophote-frequency): 0.0 is not a finite number > 0"]),
+    (["refine", "{mesh}", "--level", "1", "-o", "{out}", "--boundary", "all"],
+     ["option boundary (--boundary)", "edge-only, edge-and-corner, none"]),
+    (["bench", "--quick=yes"], ["--quick", "ignored explicit argument"]),
 ])
 def test_bad_arguments_are_one_line(tmp_path, args, fragments):
     out = tmp_path / "out.file"
@@ -244,7 +321,7 @@ def test_refine_errors_leave_no_output(tmp_path, fake_api, capsys):
 
 
 @pytest.mark.parametrize("command,module", [
-    (["render", str(SHAPES / "catmark_cube.obj"), "-o", "{tmp}/x.png"], "viewer.gpu.render"),
+    (["render", str(SHAPES / "catmark_cube.obj"), "-o", "{tmp}/x.png"], "viewer.api"),
     (["figures", "-o", "{tmp}/figs"], "viewer.figures"),
     (["bench"], "viewer.bench"),
     (["refine", str(SHAPES / "catmark_cube.obj"), "--level", "1", "-o", "{tmp}/x.obj"], "viewer.api"),
@@ -279,14 +356,92 @@ def test_missing_third_party_module_is_named(tmp_path, monkeypatch, capsys):
     assert err.startswith("semisharp: figures needs the Python module 'glfw'") and err.count("\n") == 1
 
 
-def test_view_dispatch_uses_the_bundled_model_by_default(monkeypatch):
-    calls = []
-    monkeypatch.setitem(sys.modules, "viewer.app.window",
-                        types.SimpleNamespace(run_viewer=lambda path, options: calls.append((path, options))))
+@pytest.fixture
+def fake_window(monkeypatch):
+    """viewer.app.window replaced by a fake run_viewer that records its calls and, when asked, saves
+    a screenshot; ``fake_window.rc`` is what it returns."""
+    record = types.SimpleNamespace(calls=[], rc=0)
+
+    def run_viewer(path, options, size=(1280, 800), frames=None, screenshot=None, cage=False):
+        record.calls.append(dict(path=path, options=options, size=size, frames=frames, screenshot=screenshot,
+                                 cage=cage))
+        if screenshot is not None and record.rc == 0:
+            Path(screenshot).write_bytes(b"\x89PNG window")
+        return record.rc
+
+    monkeypatch.setitem(sys.modules, "viewer.app.window", types.SimpleNamespace(run_viewer=run_viewer))
+    return record
+
+
+def test_view_dispatch_uses_the_bundled_model_by_default(fake_window):
     assert cli.main(["view"]) == 0
     assert cli.main(["view", "other.obj", "--level", "4", "--mode", "isophotes", "--darts", "sharp"]) == 0
-    assert calls[0] == (str(default_model_path()), Options.create(positions="limit"))
-    assert calls[1] == ("other.obj", Options.create(level=4, mode="isophotes", darts="sharp"))
+    first, second = fake_window.calls
+    assert first == dict(path=str(default_model_path()), options=Options.create(positions="limit"),
+                         size=(1280, 800), frames=None, screenshot=None, cage=False)
+    assert second["path"] == "other.obj"
+    assert second["options"] == Options.create(level=4, mode="isophotes", darts="sharp")
+
+
+def test_view_window_arguments_are_passed_on(tmp_path, fake_window):
+    shot = tmp_path / "shot.png"
+    assert cli.main(["view", "--size", "640x360", "--frames", "3", "--screenshot", str(shot), "--cage"]) == 0
+    (call,) = fake_window.calls
+    assert (call["size"], call["frames"], call["cage"]) == ((640, 360), 3, True)
+    # written through a temporary file beside the destination, then renamed
+    assert call["screenshot"] != str(shot) and Path(call["screenshot"]).parent == tmp_path
+    assert call["screenshot"].endswith(".png")
+    assert shot.read_bytes() == b"\x89PNG window" and os.listdir(tmp_path) == ["shot.png"]
+
+
+def test_view_screenshot_is_checked_before_the_window_opens(tmp_path, fake_window, capsys):
+    assert cli.main(["view", "--frames", "1", "--screenshot", str(tmp_path / "missing" / "s.png")]) == 2
+    assert cli.main(["view", "--frames", "1", "--screenshot", str(tmp_path)]) == 2
+    assert cli.main(["view", "--screenshot", str(tmp_path / "s.png")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert "missing" in err[0] and "cannot write" in err[0]
+    assert "is a directory" in err[1]
+    assert err[2] == "semisharp: --screenshot needs --frames N: the picture saved is the last frame's"
+    assert fake_window.calls == [] and os.listdir(tmp_path) == []
+
+
+def test_view_failing_leaves_no_screenshot(tmp_path, fake_window, capsys):
+    shot = tmp_path / "s.png"
+    shot.write_bytes(b"precious")
+    fake_window.rc = 3                    # the viewer failed: its status is returned, nothing replaced
+    assert cli.main(["view", "--frames", "2", "--screenshot", str(shot)]) == 3
+    assert shot.read_bytes() == b"precious" and os.listdir(tmp_path) == ["s.png"]
+    sys.modules["viewer.app.window"].run_viewer = lambda *a, **kw: 0      # succeeds, saves nothing
+    assert cli.main(["view", "--frames", "2", "--screenshot", str(shot)]) == 2
+    assert capsys.readouterr().err == f"semisharp: {shot}: the viewer saved no screenshot\n"
+    assert shot.read_bytes() == b"precious" and os.listdir(tmp_path) == ["s.png"]
+
+
+@pytest.mark.parametrize("args,fragments", [
+    (["--frames", "0"], ["--frames", "positive integer", "'0'"]),
+    (["--frames", "-2"], ["--frames", "positive integer"]),
+    (["--frames", "many"], ["--frames", "positive integer", "'many'"]),
+    (["--size", "1280"], ["--size", "WxH"]),
+    (["--size", "0x10"], ["--size", "1-16384"]),
+    (["--level", "0"], ["option level (--level)", "from 1 to 8"]),
+    (["--level", "2", "--weights-level", "3"], ["option weights_level (--weights-level)", "<= --level 2"]),
+])
+def test_view_bad_arguments(fake_window, capsys, args, fragments):
+    assert cli.main(["view", *args]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("semisharp: ")
+    for fragment in fragments:
+        assert fragment in err
+    assert fake_window.calls == []
+
+
+def test_view_screenshot_without_the_window_is_refused(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "viewer.app.window", None)
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["view", "--frames", "1", "--screenshot", str(tmp_path / "s.png")]) == 2
+    assert capsys.readouterr().err == ("semisharp: --screenshot needs the viewer window, which is not part "
+                                       "of this build\n")
+    assert os.listdir(tmp_path) == []
 
 
 def test_render_dispatch_writes_through_a_temporary_file(tmp_path, monkeypatch):
@@ -296,7 +451,7 @@ def test_render_dispatch_writes_through_a_temporary_file(tmp_path, monkeypatch):
         seen.update(mesh=mesh, options=options, out=out, size=size, view=view, cage=cage)
         Path(out).write_bytes(b"\x89PNG fake")
 
-    monkeypatch.setitem(sys.modules, "viewer.gpu.render", types.SimpleNamespace(render_to_png=render_to_png))
+    monkeypatch.setattr("viewer.api.render_to_png", render_to_png)
     out = tmp_path / "pic.png"
     assert cli.main(["render", str(SHAPES / "catmark_cube.obj"), "-o", str(out), "--size", "320x200",
                      "--view", "-45,30.5", "--cage", "--normals", "limit", "--weights-level", "0"]) == 0
@@ -312,7 +467,7 @@ def test_render_failure_leaves_no_file(tmp_path, monkeypatch, capsys):
         Path(out).write_bytes(b"half")
         raise RuntimeError("EGL exploded")
 
-    monkeypatch.setitem(sys.modules, "viewer.gpu.render", types.SimpleNamespace(render_to_png=render_to_png))
+    monkeypatch.setattr("viewer.api.render_to_png", render_to_png)
     assert cli.main(["render", str(SHAPES / "catmark_cube.obj"), "-o", str(tmp_path / "p.png")]) == 1
     err = capsys.readouterr().err
     assert err.startswith("semisharp: internal error: RuntimeError: EGL exploded") and err.count("\n") == 1
@@ -323,8 +478,8 @@ def test_figures_and_bench_dispatch(tmp_path, monkeypatch):
     seen = []
     monkeypatch.setitem(sys.modules, "viewer.figures", types.SimpleNamespace(make_figures=seen.append))
 
-    def run_bench(path):
-        seen.append(path)
+    def run_bench(path, quick=False, against_opensubdiv=False):
+        seen.append((path, quick, against_opensubdiv))
         if path:
             Path(path).write_text("{}")
 
@@ -332,8 +487,20 @@ def test_figures_and_bench_dispatch(tmp_path, monkeypatch):
     assert cli.main(["figures", "-o", str(tmp_path / "figs")]) == 0
     assert cli.main(["bench"]) == 0
     assert cli.main(["bench", "--json", str(tmp_path / "b.json")]) == 0
-    assert seen[:2] == [str(tmp_path / "figs"), None]
+    assert cli.main(["bench", "--quick", "--against-opensubdiv"]) == 0
+    assert seen[0] == str(tmp_path / "figs")
+    assert seen[1] == (None, False, False) and seen[3] == (None, True, True)
+    assert seen[2][1:] == (False, False) and Path(seen[2][0]).parent == tmp_path
     assert (tmp_path / "b.json").read_text() == "{}" and os.listdir(tmp_path) == ["b.json"]
+
+
+def test_bench_passes_its_flags_as_keywords(monkeypatch):
+    """run_bench is called as run_bench(json_path, quick=..., against_opensubdiv=...)."""
+    seen = []
+    monkeypatch.setitem(sys.modules, "viewer.bench", types.SimpleNamespace(
+        run_bench=lambda path, *, quick, against_opensubdiv: seen.append((path, quick, against_opensubdiv))))
+    assert cli.main(["bench", "--quick"]) == 0
+    assert seen == [(None, True, False)]
 
 
 def test_refine_interface_matches_the_api():

@@ -1,13 +1,16 @@
 """The ``semisharp`` command line (SPEC §7): argument parsing only; every command calls the layers below.
 
-    semisharp view [MESH]                          interactive viewer (no MESH: the bundled model)
+    semisharp view [MESH] [--size WxH] [--frames N [--screenshot OUT.png]] [--cage]
+                                                   interactive viewer (no MESH: the bundled model)
     semisharp render MESH -o OUT.png [options]     headless image
     semisharp refine MESH --level N -o OUT.obj [--limit OUT.txt] [--normals ...] [--backend cpu|gpu]
     semisharp convert MESH -o OUT.obj              rewrite with `t` tags
     semisharp figures -o DIR                       the paper's Figures 1-5
-    semisharp bench [--json FILE]                  performance table
+    semisharp bench [--json FILE] [--quick] [--against-opensubdiv]   performance table
 
-The shared options become one validated :class:`viewer.options.Options`.  Every user error
+The flags of the options, their help and their defaults are generated from the description of
+the fields of :class:`viewer.options.Options` (``viewer.options.FIELDS``); the given flags become
+one validated ``Options``.  Every user error
 (SemisharpError, an OSError on input or output, a bad argument) is one line ``semisharp: ...`` on
 stderr and exit status 2, without a traceback; output files are written to a temporary file and
 renamed, so a failing command leaves no output behind.  An unexpected exception is reported as one
@@ -22,7 +25,7 @@ import importlib.util
 import math
 import os
 import sys
-from dataclasses import fields
+import textwrap
 
 from . import __version__
 from . import options as opt
@@ -48,89 +51,88 @@ class _Parser(argparse.ArgumentParser):
         raise _UsageError(f"{command + ': ' if command else ''}{message} (see '{self.prog} --help')")
 
 
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Help lines are not broken at hyphens, so values like ev-bilinear stay whole."""
+
+    def _split_lines(self, text, width):
+        return textwrap.wrap(" ".join(text.split()), width, break_on_hyphens=False)
+
+
 # --------------------------------------------------------------------------------------------
 # parser
 
-def _choices(values) -> str:
-    return "{" + ",".join(values) + "}"
+_GROUPS = {"shared": "subdivision and shading options (shared by view, render and refine)",
+           "picture": "picture options (view and render)"}
 
 
-def _add_shared(p: argparse.ArgumentParser, positions_default: str, level_required: bool = False):
-    d = opt.Options()
-    g = p.add_argument_group("subdivision and shading options (shared by view, render and refine)")
-    g.add_argument("--level", type=int, metavar="N", required=level_required, default=None,
-                   help=f"subdivision level L, an integer {opt.MIN_LEVEL}-{opt.MAX_LEVEL} "
-                        + ("(required)" if level_required else f"(default: {d.level})"))
-    g.add_argument("--crease-method", metavar=_choices(opt.CREASE_METHODS),
-                   help="how semi-sharp creases decay: uniform (s-1 per level) or chaikin "
-                        "(default: the mesh's 't creasemethod' tag, else uniform)")
-    g.add_argument("--boundary", metavar=_choices(opt.BOUNDARY_MODES),
-                   help="boundary interpolation: edge-only, edge-and-corner or none "
-                        "(default: the mesh's 't interpolateboundary' tag, else edge-and-corner)")
-    g.add_argument("--smooth-triangles", metavar=_choices(opt.SMOOTH_TRIANGLES),
-                   help="edge points next to triangles: catmark (plain Catmull-Clark) or smooth "
-                        "(default: the mesh's 't smoothtriangles' tag, else catmark)")
-    g.add_argument("--shading-level", type=int, metavar="S",
-                   help=f"level S where subdivision shading starts, an integer 0-{opt.MAX_LEVEL}, "
-                        f"at most --level (default: {d.shading_level})")
-    g.add_argument("--weights-level", type=int, metavar="W",
-                   help=f"level W where the blend weights start, an integer 0-{opt.MAX_LEVEL}, "
-                        f"at most --level (default: {d.weights_level})")
-    g.add_argument("--weights", metavar="METHOD",
-                   help=f"blend weight method: {', '.join(opt.WEIGHT_METHODS)} (default: {d.weights})")
-    g.add_argument("--variant", metavar=_choices(opt.VARIANTS),
-                   help=f"sharp vertices: A (weighted by valence like any vertex) or B (weight 0) "
-                        f"(default: {d.variant})")
-    g.add_argument("--darts", metavar=_choices(opt.DART_MODES),
-                   help=f"darts are treated as smooth or as sharp vertices (default: {d.darts})")
-    g.add_argument("--p", type=float, metavar="P",
-                   help=f"exponent p of the blend weight b^p, a finite number > 0 (default: {d.p:g})")
-    g.add_argument("--averaging", metavar=_choices(opt.AVERAGING),
-                   help=f"how normals are averaged: linear or spherical (default: {d.averaging})")
-    g.add_argument("--positions", metavar=_choices(opt.POSITIONS), default=None,
-                   help=f"positions shown or written: limit or level (the level-L ones) "
-                        f"(default: {positions_default})")
-    p.set_defaults(positions_default=positions_default)
+def _with_default(text: str, default: str) -> str:
+    """A help text in the style of the generated ones: the default last."""
+    return f"{text} (default: {default})"
 
 
-def _add_picture(p: argparse.ArgumentParser):
-    d = opt.Options()
-    g = p.add_argument_group("picture options")
-    g.add_argument("--mode", metavar=_choices(opt.MODES),
-                   help=f"what the picture shows: {', '.join(opt.MODES)} (default: {d.mode})")
-    g.add_argument("--normals", metavar=_choices(opt.NORMAL_FIELDS),
-                   help=f"normal field: limit (N_L), subdivided (N_S) or blended (N_B) (default: {d.normals})")
-    g.add_argument("--isophote-frequency", type=float, metavar="F",
-                   help=f"stripes per unit of dot(N, direction) in isophotes mode, a finite number > 0 "
-                        f"(default: {d.isophote_frequency:g})")
-    return g
+def _add_options(p: argparse.ArgumentParser, command: str) -> dict:
+    """The flags of every Options field ``command`` takes, generated from its description
+    (viewer.options.FIELDS), in one argument group per ``commands`` value; returns the groups."""
+    groups = {}
+    for f in opt.fields_for(command):
+        if f.commands not in groups:
+            groups[f.commands] = p.add_argument_group(_GROUPS[f.commands])
+        kw = dict(dest=f.name, default=None, help=f.cli_help(command))
+        if f.kind == "bool":
+            kw["action"] = argparse.BooleanOptionalAction
+        else:
+            # no argparse choices: Options checks the value and names the allowed ones
+            kw.update(metavar=f.cli_metavar(), type={"int": int, "float": float}.get(f.kind, str))
+        if command in f.required_for:
+            kw["required"] = True
+        groups[f.commands].add_argument(f.flag, **kw)
+    return groups
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer (got {text!r})")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="semisharp", description="Semi-sharp subdivision shading: Catmull-Clark "
                      "subdivision with semi-sharp creases, subdivided and blended normals.",
-                     epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
+                     epilog=_EPILOG, formatter_class=_Formatter, allow_abbrev=False)
     parser.add_argument("--version", action="version", version=f"semisharp {__version__}",
                         help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=_Parser)
 
     def command(name, help, example):
         return sub.add_parser(name, help=help, description=help, epilog=f"example:\n  {example}",
-                              formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
+                              formatter_class=_Formatter, allow_abbrev=False)
 
-    p = command("view", "the viewer (in this build: builds the tables, reports them and renders out/view.png)", "semisharp view model.obj --level 4")
+    p = command("view", "the viewer (in this build: builds the tables, reports them and renders out/view.png)",
+                "semisharp view model.obj --level 4")
     p.add_argument("mesh", nargs="?", metavar="MESH",
                    help="OBJ file to open (default: the bundled cube with two sharp edges)")
-    _add_shared(p, positions_default="limit")
-    _add_picture(p)
+    _add_options(p, "view")
+    g = p.add_argument_group("window options")
+    g.add_argument("--size", default="1280x800", metavar="WxH",
+                   help=_with_default("window size in pixels, two integers 1-16384", "1280x800"))
+    g.add_argument("--frames", type=_positive_int, metavar="N",
+                   help=_with_default("draw N frames, then exit; a positive integer", "run until the window is closed"))
+    g.add_argument("--screenshot", metavar="OUT.png",
+                   help=_with_default("save the window's picture of the last frame to OUT.png (needs --frames)",
+                                      "not saved"))
+    g.add_argument("--cage", action="store_true",
+                   help=_with_default("start with the control cage shown, sharp edges coloured by sharpness", "off"))
     p.set_defaults(handler=_cmd_view)
 
     p = command("render", "render an image headlessly (EGL), with the viewer's pipeline",
                 "semisharp render model.obj -o model.png --size 800x600 --mode isophotes --cage")
     p.add_argument("mesh", metavar="MESH", help="OBJ file to render")
     p.add_argument("-o", "--output", required=True, metavar="OUT.png", help="PNG file to write (required)")
-    _add_shared(p, positions_default="limit")
-    g = _add_picture(p)
+    g = _add_options(p, "render")["picture"]
     g.add_argument("--size", default="640x480", metavar="WxH",
                    help="image size in pixels, two integers 1-16384 (default: 640x480)")
     g.add_argument("--view", default="30,20", metavar="AZIMUTH,ELEVATION",
@@ -150,14 +152,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write one line 'x y z nx ny nz k r' per vertex of OUT.obj: limit position, "
                         "unit limit normal (0 0 0 for a vertex in no face), number of sectors (0 unless "
                         "sharp), limit rule (0 smooth, 1 dart, 2 crease, 3 corner) (default: not written)")
-    p.add_argument("--normals", metavar=_choices(opt.NORMAL_FIELDS),
+    p.add_argument("--normals", metavar="{" + ",".join(opt.NORMAL_FIELDS) + "}",
                    help="also write a vn per face corner (f v//vn) from this normal field: limit, "
                         "subdivided or blended (default: no normals)")
     p.add_argument("--backend", default="cpu", choices=("cpu", "gpu"),
                    help="compute on the CPU (numpy) or with the GPU pipeline, whose buffers (positions, "
                         "limits, N_L, N_S, blend weights) are read back; the per-corner blend of --normals "
                         "blended is then formed from them as the fragment shader does (default: cpu)")
-    _add_shared(p, positions_default="level", level_required=True)
+    _add_options(p, "refine")
     p.set_defaults(handler=_cmd_refine)
 
     p = command("convert", "rewrite a mesh with OpenSubdiv 't' tags (e.g. from the fs/as format)",
@@ -171,7 +173,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_cmd_figures)
 
     p = command("bench", "print the performance table", "semisharp bench --json bench.json")
-    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE (default: not written)")
+    p.add_argument("--json", metavar="FILE", help=_with_default("also write the results as JSON to FILE", "not written"))
+    p.add_argument("--quick", action="store_true",
+                   help=_with_default("fewer cases and repeats (what the test suite runs)", "off"))
+    p.add_argument("--against-opensubdiv", action="store_true",
+                   help=_with_default("also time OpenSubdiv on the same models, where it is installed", "off"))
     p.set_defaults(handler=_cmd_bench)
     return parser
 
@@ -180,9 +186,16 @@ def build_parser() -> argparse.ArgumentParser:
 # argument values
 
 def options_from_args(args) -> opt.Options:
-    """The validated Options of the parsed arguments (only the options a command has)."""
-    kw = {f.name: getattr(args, f.name) for f in fields(opt.Options) if getattr(args, f.name, None) is not None}
-    kw.setdefault("positions", getattr(args, "positions_default", opt.Options.positions))
+    """The validated Options of the parsed arguments: the options given, else the defaults of the
+    command (``--positions`` is ``level`` for refine)."""
+    command = getattr(args, "command", None)
+    kw = {}
+    for f in opt.FIELDS:
+        value = getattr(args, f.name, None)
+        if value is None and f.default_for(command) != f.default:
+            value = f.default_for(command)
+        if value is not None:
+            kw[f.name] = value
     return opt.Options.create(**kw)
 
 
@@ -284,14 +297,42 @@ def format_limit(positions, normals, sectors, rules) -> str:
 def _cmd_view(args) -> int:
     from .resources import default_model_path
     options = options_from_args(args)
+    size = parse_size(args.size)
+    if args.screenshot is not None and args.frames is None:
+        raise SemisharpError("--screenshot needs --frames N: the picture saved is the last frame's")
     path = args.mesh or str(default_model_path())
     if not _module_exists("viewer.app.window"):
         # the interactive window is not part of this build yet: build, report and render instead
+        if args.screenshot is not None:
+            raise SemisharpError("--screenshot needs the viewer window, which is not part of this build")
         from .app.preview import preview
         return preview(path, options)
     run_viewer = _feature("view", "viewer.app.window", "run_viewer")
-    rc = run_viewer(path, options)
-    return rc if isinstance(rc, int) else 0
+    if args.screenshot is None:
+        rc = run_viewer(path, options, size=size, frames=args.frames, screenshot=None, cage=args.cage)
+        return rc if isinstance(rc, int) else 0
+    from .atomic import atomic_output
+    # the output path is checked (and a temporary file made beside it) before the window opens;
+    # the screenshot replaces it only when the viewer succeeded and wrote one
+    try:
+        with atomic_output(args.screenshot) as tmp:
+            rc = run_viewer(path, options, size=size, frames=args.frames, screenshot=str(tmp), cage=args.cage)
+            rc = rc if isinstance(rc, int) else 0
+            if rc != 0:
+                raise _Unsaved(rc)
+            if os.path.getsize(tmp) == 0:
+                raise SemisharpError("the viewer saved no screenshot", args.screenshot)
+    except _Unsaved as unsaved:
+        return unsaved.rc
+    return 0
+
+
+class _Unsaved(Exception):
+    """The viewer returned a failure status: its screenshot is not kept."""
+
+    def __init__(self, rc: int):
+        super().__init__(rc)
+        self.rc = rc
 
 
 def _cmd_render(args) -> int:
@@ -300,7 +341,7 @@ def _cmd_render(args) -> int:
     options = options_from_args(args)
     size, view = parse_size(args.size), parse_view(args.view)
     mesh = read_obj(args.mesh)
-    render_to_png = _feature("render", "viewer.gpu.render", "render_to_png")
+    render_to_png = _feature("render", "viewer.api", "render_to_png")
     # the output path is checked (and a temporary file made beside it) before the work starts
     with atomic_output(args.output) as tmp:
         render_to_png(mesh, options, str(tmp), size, view, args.cage)
@@ -316,11 +357,12 @@ def _cmd_figures(args) -> int:
 def _cmd_bench(args) -> int:
     from .atomic import atomic_output
     run_bench = _feature("bench", "viewer.bench", "run_bench")
+    kw = dict(quick=args.quick, against_opensubdiv=args.against_opensubdiv)
     if args.json is None:
-        rc = run_bench(None)
+        rc = run_bench(None, **kw)
     else:
         with atomic_output(args.json) as tmp:
-            rc = run_bench(str(tmp))
+            rc = run_bench(str(tmp), **kw)
     return rc if isinstance(rc, int) else 0
 
 
