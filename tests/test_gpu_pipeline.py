@@ -11,7 +11,6 @@ Tolerances: the GPU computes in float32, the reference in float64 (see viewer/gp
 from __future__ import annotations
 
 import dataclasses
-import time
 from pathlib import Path
 
 import numpy as np
@@ -278,10 +277,21 @@ def model_size(p):
     return float(np.linalg.norm(p.max(0) - p.min(0))) or 1.0
 
 
+_MADE = []   # pipelines made by run_pipeline, released after each test
+
+
+@pytest.fixture(autouse=True)
+def _release_pipelines():
+    yield
+    while _MADE:
+        _MADE.pop().release()
+
+
 def run_pipeline(ctx, plan, p0):
     from viewer.gpu.pipeline import GpuPipeline
 
     pipe = GpuPipeline(ctx, plan)
+    _MADE.append(pipe)
     pipe.set_control_positions(p0)
     pipe.evaluate()
     frame = pipe.read_frame()
@@ -350,20 +360,20 @@ def test_inconsistent_plan_is_refused(ctx):
         GpuPipeline(ctx, dataclasses.replace(plan, num_slots=plan.num_slots + 1))
 
 
-def test_evaluate_timing(ctx, capsys):
-    """Per-frame evaluate() time (reported, not asserted: llvmpipe speed varies)."""
+def test_evaluate_is_repeatable_bit_for_bit(ctx):
+    """Evaluating the same positions again gives the same bits (no atomics, nothing accumulated in
+    place); the per-frame time is a bench case (semisharp bench), not a test."""
     p, f = stretched_cube()
     plan = smooth_plan(p, f, 4)
     pipe, _ = run_pipeline(ctx, plan, p)
-    times = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        pipe.set_control_positions(p)
-        pipe.evaluate()
-        ctx.finish()
-        times.append(time.perf_counter() - t0)
-    with capsys.disabled():
-        print(f"\n  evaluate() cube level 4 ({plan.limit_position.num_rows} vertices): {min(times) * 1e3:.1f} ms")
+    first = pipe.read_frame()
+    pipe.set_control_positions(p * 1.5)
+    pipe.evaluate()
+    pipe.set_control_positions(p)
+    pipe.evaluate()
+    again = pipe.read_frame()
+    for name in ("positions", "limit_positions", "limit_normals", "subdivided_normals", "blend_weights"):
+        assert np.array_equal(getattr(first, name), getattr(again, name)), name
 
 
 # --------------------------------------------------------------------------- real plans
