@@ -126,11 +126,11 @@ def test_convert_writes_the_creases_of_the_authors_edge_order(shared_dir, tmp_pa
 
     # reading the converted file again gives the same creases, and the same mesh as the source
     again = read_obj(out)
-    assert {tuple(e): float(s) for e, s in zip(again.crease_edges.tolist(), again.crease_values)} == expected
+    assert {tuple(e): float(s) for e, s in zip(again.crease_edges.tolist(), again.crease_sharpness)} == expected
     with contextlib.redirect_stderr(io.StringIO()):
         source = read_obj(src)
     assert np.array_equal(again.crease_edges, source.crease_edges)
-    assert again.crease_values.tobytes() == source.crease_values.tobytes()
+    assert again.crease_sharpness.tobytes() == source.crease_sharpness.tobytes()
     assert again.face_indices.tobytes() == source.face_indices.tobytes()
 
     # the test can tell the orders apart exactly where the authors' lines have unequal values
@@ -144,4 +144,4 @@ def test_cube4dart_crease_chain(shared_dir):
     faces, _ = raw_model(shared_dir / "data" / "paper-models" / "cube4Dart.obj")
     v0, v1, v2, v3 = faces[0]
     chain = {tuple(sorted(e)): 4.0 for e in ((v2, v3), (v3, v0), (v0, v1))}
-    assert {tuple(e): float(s) for e, s in zip(mesh.crease_edges.tolist(), mesh.crease_values)} == chain
+    assert {tuple(e): float(s) for e, s in zip(mesh.crease_edges.tolist(), mesh.crease_sharpness)} == chain

@@ -13,8 +13,8 @@ from viewer.errors import SemisharpError
 from viewer.mesh.mesh import Mesh
 from viewer.mesh.obj import format_float32, format_obj, format_plain_obj, read_obj, write_obj
 
-ARRAYS = ("positions", "face_offsets", "face_indices", "crease_edges", "crease_values", "corner_vertices",
-          "corner_values", "holes")
+ARRAYS = ("positions", "face_offsets", "face_indices", "crease_edges", "crease_sharpness", "vertex_sharpness",
+          "holes")
 TAGS = ("interpolate_boundary", "crease_method", "smooth_triangles")
 
 
@@ -47,7 +47,7 @@ def write(tmp_path: Path, text, name="m.obj") -> Path:
 
 
 def edge_sharpness(mesh: Mesh) -> dict:
-    return {tuple(e): float(s) for e, s in zip(mesh.crease_edges.tolist(), mesh.crease_values)}
+    return {tuple(e): float(s) for e, s in zip(mesh.crease_edges.tolist(), mesh.crease_sharpness)}
 
 
 SQUARE = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
@@ -76,7 +76,7 @@ def test_load_save_load_is_exact(path, tmp_path):
     mesh = read_obj(path)
     assert mesh.num_faces > 0 and mesh.source == str(path)
     assert np.all(mesh.crease_edges[:, 0] < mesh.crease_edges[:, 1])
-    assert mesh.crease_values.dtype == np.float32 and np.all(mesh.crease_values > 0)
+    assert mesh.crease_sharpness.dtype == np.float32 and np.all(mesh.crease_sharpness > 0)
     out = tmp_path / "out.obj"
     write_obj(mesh, out)
     again = read_obj(out)
@@ -94,7 +94,7 @@ def test_shape_tags_are_read():
     assert read_obj(shapes / "catmark_smoothtris1.obj").smooth_triangles == "smooth"
     assert read_obj(shapes / "catmark_edgeonly.obj").interpolate_boundary == "edge-only"
     corner = read_obj(shapes / "catmark_cube_corner1.obj")
-    assert corner.corner_vertices.size and corner.corner_values.dtype == np.float32
+    assert corner.sharp_corner_count and corner.vertex_sharpness.dtype == np.float32
 
 
 def test_paper_cube2_first_two_faces_have_all_edges_at_2(shared_dir):
@@ -128,7 +128,7 @@ def test_repeated_tags_last_wins_and_zero_is_smooth(tmp_path):
                        "t crease 2/1/0 1 2 3\nt crease 2/1/0 1 2 0\n"
                        "t corner 1/1/0 3 4\nt corner 1/1/0 3 1\n"))
     assert edge_sharpness(m) == {(0, 1): 2.0}
-    assert m.corner_vertices.tolist() == [3] and m.corner_values.tolist() == [1.0]
+    assert np.flatnonzero(m.vertex_sharpness).tolist() == [3] and m.vertex_sharpness[3] == 1.0
 
 
 def test_fs_edge_order_and_as_and_max_rules(tmp_path):
@@ -196,7 +196,7 @@ def test_option_tags_and_ignored_tags(tmp_path, capsys):
 
 def test_sharpness_is_float32(tmp_path):
     m = read_obj(write(tmp_path, SQUARE + "f 1 2 3 4\nt crease 2/1/0 0 1 0.1\n"))
-    assert m.crease_values[0] == np.float32(0.1) and float(m.crease_values[0]) == 0.10000000149011612
+    assert m.crease_sharpness[0] == np.float32(0.1) and float(m.crease_sharpness[0]) == 0.10000000149011612
 
 
 # ---------------------------------------------------------------------------------------------

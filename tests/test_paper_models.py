@@ -94,7 +94,7 @@ def suzanne_with_creases(mesh, s=2.0, angle=35.0):
     ang = np.degrees(np.arccos(np.clip(np.sum(fn[f0] * fn[f1], axis=1), -1, 1)))
     edges = lvl.edges[two][ang > angle]
     from viewer.mesh.mesh import Mesh
-    return Mesh(**{**mesh.__dict__, "crease_edges": edges, "crease_values": np.full(len(edges), s, np.float32)})
+    return Mesh(**{**mesh.__dict__, "crease_edges": edges, "crease_sharpness": np.full(len(edges), s, np.float32)})
 
 
 def test_variant_b_stays_closer_to_the_limit_normal_near_sharp_edges(shared_dir):

@@ -37,7 +37,7 @@ def cube_scene():
     p, f = stretched_cube()
     plan = smooth_plan(p, f, 3)
     mesh = Mesh(p, f.offsets, f.indices, crease_edges=np.array([[0, 1], [0, 2], [4, 6]]),
-                crease_values=np.array([0.0, 2.5, 10.0], np.float32))
+                crease_sharpness=np.array([0.0, 2.5, 10.0], np.float32))
     return p, plan, mesh
 
 

@@ -187,7 +187,7 @@ def icosahedron_sharp_vertices() -> np.ndarray:
 def test_icosahedron_has_a_loop_of_three_sharp_edges():
     mesh = icosahedron()
     got = sorted(tuple(sorted(map(int, e))) for e, s in zip(np.reshape(mesh.crease_edges, (-1, 2)),
-                                                            mesh.crease_values) if s >= 10)
+                                                            mesh.crease_sharpness) if s >= 10)
     assert got == ICO_LOOP
     # a loop: every loop vertex is on two of the edges (a crease vertex with 2 sectors at every level)
     _, plan, _ = plan_and_frame("icosahedron", options_key("icosahedron", "B"))

@@ -142,13 +142,13 @@ def test_cube_asset():
     assert mesh.num_vertices == 8 and mesh.num_faces == 6 and set(mesh.face_sizes.tolist()) == {4}
     assert sorted(map(tuple, mesh.positions.tolist())) == sorted(itertools.product((-1.0, 1.0), repeat=3))
     _assert_closed_and_outward(mesh)
-    assert mesh.crease_values.tolist() == [2.0, 2.0]
+    assert mesh.crease_sharpness.tolist() == [2.0, 2.0]
     (a, b), (c, d) = mesh.crease_edges.tolist()
     shared = {a, b} & {c, d}
     assert len(shared) == 1
     ends = [mesh.positions[v] for v in (a, b, c, d)]
     assert all(e[1] == 1.0 for e in ends)                           # both on the top face (y up)
-    assert mesh.corner_vertices.size == 0 and mesh.holes.size == 0
+    assert mesh.sharp_corner_count == 0 and mesh.holes.size == 0
 
 
 def test_icosahedron_asset():
@@ -160,6 +160,6 @@ def test_icosahedron_asset():
     assert len(edges) == 30 and np.allclose(lengths, 2.0)
     radii = np.linalg.norm(mesh.positions, axis=1)
     assert np.allclose(radii, radii[0])
-    assert mesh.crease_values.tolist() == [10.0, 10.0, 10.0]
+    assert mesh.crease_sharpness.tolist() == [10.0, 10.0, 10.0]
     loop = {v for e in mesh.crease_edges.tolist() for v in e}
     assert sorted(loop) in [sorted(f) for f in _faces(mesh)]        # the boundary of one face

@@ -91,12 +91,12 @@ def edited_copy(mesh, sharpness: float, crease: int = 0):
     import dataclasses
 
     if len(mesh.crease_edges):
-        values = np.asarray(mesh.crease_values, np.float32).copy()
+        values = np.asarray(mesh.crease_sharpness, np.float32).copy()
         values[crease] = sharpness
-        return dataclasses.replace(mesh, crease_values=values)
+        return dataclasses.replace(mesh, crease_sharpness=values)
     f = mesh.face_indices
     edge = np.sort(np.array([[f[0], f[1]]], np.int64), axis=1)
-    return dataclasses.replace(mesh, crease_edges=edge, crease_values=np.array([sharpness], np.float32))
+    return dataclasses.replace(mesh, crease_edges=edge, crease_sharpness=np.array([sharpness], np.float32))
 
 
 def _bench_edit(mesh, opts, repeat) -> dict:

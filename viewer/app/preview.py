@@ -21,7 +21,7 @@ def preview(mesh_path: str, options: Options, out: str = "out/view.png") -> int:
     opts = options.resolve_for(mesh)
     print("semisharp view: the interactive window is not part of this build yet; rendering instead.")
     print(f"  model            {mesh_path}: {mesh.num_vertices} vertices, {mesh.num_faces} faces, "
-          f"{len(mesh.crease_edges)} crease edges, {len(mesh.corner_vertices)} corners")
+          f"{len(mesh.crease_edges)} crease edges, {mesh.sharp_corner_count} corners")
     print(f"  level {plan.level}          {plan.limit_position.num_rows} vertices, {len(plan.faces.offsets) - 1} faces, "
           f"{plan.num_slots} normal slots, {int((plan.sectors > 0).sum())} sharp vertices")
     print(f"  options          {opts.crease_method}, boundary {opts.boundary}, shading level {plan.shading_level}, "

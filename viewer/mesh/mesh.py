@@ -28,9 +28,8 @@ class Mesh:
     face_offsets    (F + 1,) int64; face f has vertices face_indices[face_offsets[f]:face_offsets[f+1]]
     face_indices    (sum of face sizes,) int64, 0-based
     crease_edges    (m, 2) int64, each row (i, j) with i < j, unique, an edge of the mesh
-    crease_values   (m,) float32 sharpness (>= 10 means infinitely sharp)
-    corner_vertices (c,) int64, unique
-    corner_values   (c,) float32
+    crease_sharpness (m,) float32 sharpness of each crease edge (>= 10 means infinitely sharp)
+    vertex_sharpness (n,) float32 sharpness of each vertex (``t corner``; 0 for most), as a level's
     holes           (h,) int64 face indices, sorted unique
     face_lines      (F,) int or None: the source line of each face (for error messages)
     interpolate_boundary  None (not given) | "none" | "edge-and-corner" | "edge-only"
@@ -42,15 +41,23 @@ class Mesh:
     face_offsets: np.ndarray
     face_indices: np.ndarray
     crease_edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
-    crease_values: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
-    corner_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
-    corner_values: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+    crease_sharpness: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+    vertex_sharpness: np.ndarray | None = None   # None: all zero (filled in when made)
     holes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     interpolate_boundary: str | None = None
     crease_method: str | None = None
     smooth_triangles: str | None = None
     source: str = "<memory>"
     face_lines: np.ndarray | None = None   # (F,) line of each face in the source file, for error messages
+
+    def __post_init__(self):
+        if self.vertex_sharpness is None:
+            self.vertex_sharpness = np.zeros(int(np.shape(self.positions)[0]), np.float32)
+
+    @property
+    def sharp_corner_count(self) -> int:
+        """How many vertices have a vertex sharpness (``t corner``)."""
+        return int(np.count_nonzero(self.vertex_sharpness))
 
     def face_line(self, face: int) -> int | None:
         """The source line of a face, or None where the mesh was not read from a file."""
@@ -80,8 +87,8 @@ class Mesh:
         if len(ce):
             order = np.lexsort((ce[:, 1], ce[:, 0]))
             ce, cv = ce[order], cv[order]
-        corners = corners or {}
-        vv = np.array(sorted(corners.keys()), dtype=np.int64)
-        vs = np.array([corners[k] for k in sorted(corners.keys())], dtype=np.float32)
+        vs = np.zeros(len(positions), np.float32)
+        for v, s in (corners or {}).items():
+            vs[v] = s
         h = np.array(sorted(set(holes or [])), dtype=np.int64)
-        return Mesh(positions, offsets, indices, ce, cv, vv, vs, h, **options)
+        return Mesh(positions, offsets, indices, ce, cv, vs, h, **options)

@@ -354,7 +354,7 @@ class _Parser:
                 keys.append(k)
                 values.append(v)
         crease_edges = np.zeros((0, 2), np.int64)
-        crease_values = np.zeros(0, np.float32)
+        crease_sharpness = np.zeros(0, np.float32)
         if keys:
             uk, inverse = np.unique(np.concatenate(keys), return_inverse=True)
             best = np.zeros(len(uk), np.float32)
@@ -362,16 +362,14 @@ class _Parser:
             keep = best > 0
             uk = uk[keep]
             crease_edges = np.stack([uk // nv, uk % nv], axis=1).astype(np.int64)
-            crease_values = best[keep]
+            crease_sharpness = best[keep]
 
-        corner_vertices = np.zeros(0, np.int64)
-        corner_values = np.zeros(0, np.float32)
+        vertex_sharpness = np.zeros(nv, np.float32)
         if self.corners:
             cv, cs, cl = (np.array(col) for col in zip(*self.corners))
             self._check_vertices(cv, cl, nv, "t corner")
-            uv, first_in_reversed = np.unique(cv[::-1], return_index=True)
-            s = cs.astype(np.float32)[::-1][first_in_reversed]
-            corner_vertices, corner_values = uv[s > 0].astype(np.int64), s[s > 0]
+            uv, first_in_reversed = np.unique(cv[::-1], return_index=True)   # the last tag of a vertex wins
+            vertex_sharpness[uv] = cs.astype(np.float32)[::-1][first_in_reversed]
 
         holes = np.zeros(0, np.int64)
         if self.holes:
@@ -382,8 +380,7 @@ class _Parser:
                                      int(hl[bad[0]]))
             holes = np.unique(hf).astype(np.int64)
 
-        return Mesh(positions, offsets, indices, crease_edges, crease_values, corner_vertices, corner_values,
-                    holes, source=path, face_lines=np.asarray(self.face_lines, np.int64), **self.options)
+        return Mesh(positions, offsets, indices, crease_edges, crease_sharpness, vertex_sharpness, holes, source=path, face_lines=np.asarray(self.face_lines, np.int64), **self.options)
 
     def _check_vertices(self, v, lines, nv, what):
         bad = np.flatnonzero((v < 0) | (v >= nv))
@@ -487,9 +484,10 @@ def format_plain_obj(positions, face_offsets, face_indices, corner_normals=None,
 def format_obj(mesh: Mesh) -> str:
     """The OBJ text of ``mesh`` with its creases, corners, holes and option tags (see module doc)."""
     ce = np.asarray(mesh.crease_edges, dtype=np.int64).reshape(-1, 2)
-    cv = np.asarray(mesh.crease_values, dtype=np.float32)
-    vv = np.asarray(mesh.corner_vertices, dtype=np.int64)
-    vs = np.asarray(mesh.corner_values, dtype=np.float32)
+    cv = np.asarray(mesh.crease_sharpness, dtype=np.float32)
+    vs_all = np.asarray(mesh.vertex_sharpness, dtype=np.float32)
+    vv = np.flatnonzero(vs_all > 0).astype(np.int64)
+    vs = vs_all[vv]
     holes = np.asarray(mesh.holes, dtype=np.int64)
     header = (f"semisharp OBJ: {mesh.num_vertices} vertices, {mesh.num_faces} faces, {len(ce)} crease edges, "
               f"{len(vv)} corners, {len(holes)} holes (t tags: 0-based, OpenSubdiv)")

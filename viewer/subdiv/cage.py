@@ -34,5 +34,5 @@ def control_cage(mesh: Mesh) -> Cage:
     lvl = build_level0(mesh.num_vertices, mesh.face_offsets, mesh.face_indices)
     sharpness = np.zeros(lvl.num_edges, np.float32)
     pos, found = find_edges(lvl.edges, mesh.crease_edges, mesh.num_vertices)
-    np.maximum.at(sharpness, pos[found], np.asarray(mesh.crease_values, np.float32)[found])
+    np.maximum.at(sharpness, pos[found], np.asarray(mesh.crease_sharpness, np.float32)[found])
     return Cage(lvl.edges.astype(np.int64), sharpness)

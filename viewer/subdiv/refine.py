@@ -50,13 +50,11 @@ def control_level(mesh: Mesh, opts: RefineOptions, topology: Level | None = None
             ce = np.sort(mesh.crease_edges, axis=1)
             i = int(np.nonzero(~ok)[0][0])
             raise SemisharpError(f"crease ({int(ce[i, 0])}, {int(ce[i, 1])}) is not an edge of the mesh", mesh.source)
-        np.maximum.at(es, pos, np.asarray(mesh.crease_values, F32))
+        np.maximum.at(es, pos, np.asarray(mesh.crease_sharpness, F32))
     es = np.minimum(es, INFINITE)
     tagged = es.copy()
     es[lvl.edge_is_boundary] = INFINITE
-    vs = np.zeros(lvl.num_vertices, F32)
-    if len(mesh.corner_vertices):
-        np.maximum.at(vs, np.asarray(mesh.corner_vertices), np.asarray(mesh.corner_values, F32))
+    vs = np.maximum(np.asarray(mesh.vertex_sharpness, F32), F32(0))
     vs = np.minimum(vs, INFINITE)
     holes = np.zeros(lvl.num_faces, bool)
     if len(mesh.holes):
