@@ -333,15 +333,14 @@ def test_commands_not_built_yet_say_so(tmp_path, monkeypatch, capsys, command, m
     assert os.listdir(tmp_path) == []
 
 
-def test_view_without_the_window_builds_reports_and_renders(tmp_path, monkeypatch, capsys):
-    monkeypatch.chdir(tmp_path)
-    assert cli.main(["view", "--level", "2"]) == 0
-    out = capsys.readouterr().out
-    assert "not part of this build" in out and "cube_creases.obj" in out and "level 2" in out
-    from viewer.gpu.png import read_png
-    image = read_png(tmp_path / "out" / "view.png")
-    assert image.shape == (600, 800, 3)
-    assert (image.reshape(-1, 3) != image[0, 0]).any(axis=1).mean() > 0.1   # the model is drawn
+def test_view_without_a_display_is_one_line_and_exit_2(monkeypatch, capsys):
+    """The window needs a display; without one view says where to go instead (no window opened)."""
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert cli.main(["view", "--level", "2"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1 and captured.err.startswith("semisharp: ")
+    assert "semisharp render" in captured.err and "xvfb-run" in captured.err
 
 
 def test_missing_third_party_module_is_named(tmp_path, monkeypatch, capsys):

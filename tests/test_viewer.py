@@ -1,0 +1,419 @@
+"""viewer/app: the real viewer window on a virtual X display (Xvfb), driven through its event
+handlers, frames stepped one by one; assertions on its state and on its pixels.
+
+Each test opens its own small window (glfw, an OpenGL 4.3 core context, moderngl, ImGui).  The
+tests skip only where Xvfb is not installed (``./dev test`` installs it).
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import glfw
+import numpy as np
+import pytest
+
+from viewer.gpu.png import read_png
+from viewer.mesh.obj import read_obj
+from viewer.options import Options
+from viewer.resources import asset_path, default_model_path
+
+REPO = Path(__file__).resolve().parents[1]
+SHAPES = Path(__file__).resolve().parent / "data" / "opensubdiv-shapes"
+SIZE = (640, 360)                       # window units; the panel takes the left 310
+
+
+@pytest.fixture(scope="session")
+def display():
+    """A private virtual X display for the session (Xvfb picks a free number: -displayfd)."""
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        pytest.skip("Xvfb is not installed (./dev test installs it: apt-get install xvfb)")
+    read_end, write_end = os.pipe()
+    # -noreset: the server must not reset (refusing connections meanwhile) when a window closes
+    command = [exe, "-displayfd", str(write_end), "-screen", "0", "1280x1024x24", "-nolisten", "tcp", "-noreset"]
+    proc = subprocess.Popen(command, pass_fds=(write_end,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(write_end)
+    number = b""
+    while not number.endswith(b"\n"):
+        ready, _, _ = select.select([read_end], [], [], 20.0)
+        chunk = os.read(read_end, 16) if ready else b""
+        if not chunk:
+            proc.kill()
+            pytest.fail("Xvfb did not start")
+        number += chunk
+    os.close(read_end)
+    saved = {k: os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY")}
+    os.environ["DISPLAY"] = f":{number.decode().strip()}"
+    os.environ.pop("WAYLAND_DISPLAY", None)
+    yield os.environ["DISPLAY"]
+    for key, value in saved.items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
+    proc.terminate()
+    proc.wait(timeout=10)
+
+
+@pytest.fixture
+def open_viewer(display, tmp_path, monkeypatch):
+    """open_viewer(path=None, options=None, **kw) -> a ViewerWindow with its model on screen."""
+    from viewer.app.recent import RecentFiles
+    from viewer.app.window import ViewerWindow
+
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    opened = []
+
+    def make(path=None, options=None, size=SIZE, **kw):
+        viewer = ViewerWindow(str(path or default_model_path()), options or Options(), size=size,
+                              recent=RecentFiles(tmp_path / "recent.txt"), **kw)
+        opened.append(viewer)
+        viewer.wait_until_shown()
+        return viewer
+
+    yield make
+    for viewer in opened:
+        viewer.close()
+
+
+def view_pixels(viewer) -> np.ndarray:
+    """The 3D view's part of the window's last picture (the panel cut off)."""
+    x, y, w, h = (int(round(v)) for v in viewer.state.view_rect)
+    return viewer.pixels()[y:y + h, x:x + w]
+
+
+def model_mask(image: np.ndarray, background) -> np.ndarray:
+    bg = np.round(np.asarray(background) * 255)
+    return np.abs(image.astype(int) - bg).max(axis=2) > 12
+
+
+def bbox(mask: np.ndarray):
+    ys, xs = np.nonzero(mask)
+    return xs.min(), ys.min(), xs.max(), ys.max()
+
+
+def drag(viewer, start, delta, button=glfw.MOUSE_BUTTON_LEFT, mods=0, steps=4):
+    """Press at ``start`` (window units), move by ``delta`` in ``steps`` events, release."""
+    viewer.mouse_move(*start)
+    viewer.step()                       # ImGui sees where the mouse is (hover, capture)
+    viewer.mouse_button(button, glfw.PRESS, mods)
+    for i in range(1, steps + 1):
+        viewer.mouse_move(start[0] + delta[0] * i / steps, start[1] + delta[1] * i / steps)
+    viewer.mouse_button(button, glfw.RELEASE, mods)
+    viewer.step()
+
+
+def view_centre(viewer):
+    x, y, w, h = viewer.state.view_rect
+    return (x + w / 2, y + h / 2)
+
+
+# ----------------------------------------------------------------------------- window and camera
+
+def test_the_model_is_visible_framed_and_the_panel_is_drawn(open_viewer):
+    viewer = open_viewer()
+    state = viewer.state
+    assert viewer.framebuffer_size() == SIZE and viewer.pixels().shape == (SIZE[1], SIZE[0], 3)
+    import glfw as g
+    assert g.get_window_title(viewer.window) == "semisharp - cube_creases.obj"
+    assert state.gpu_name and state.shown["left"] is not None
+    view = view_pixels(viewer)
+    mask = model_mask(view, state.view.background)
+    x0, y0, x1, y1 = bbox(mask)
+    h, w = mask.shape
+    # framed: inside the view with a margin on every side, and filling a good part of it
+    assert x0 > 2 and y0 > 2 and x1 < w - 3 and y1 < h - 3
+    assert (y1 - y0) > 0.5 * h or (x1 - x0) > 0.5 * w
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    assert abs(cx - w / 2) < 0.1 * w and abs(cy - h / 2) < 0.1 * h
+    # shaded: light and dark parts (not one flat colour)
+    lum = view[mask].astype(float).mean(axis=1)
+    assert lum.max() - lum.min() > 60
+    # the panel: ImGui's dark window with light text on the left
+    panel = viewer.pixels()[:, : int(state.view_rect[0])]
+    assert panel.mean() < 90 and (panel.max(axis=2) > 200).mean() > 0.01
+
+
+def test_orbit_pan_zoom_and_keys_change_the_picture(open_viewer):
+    viewer = open_viewer()
+    state, cam = viewer.state, viewer.state.camera
+    before, rotation = view_pixels(viewer), cam.rotation.copy()
+    drag(viewer, view_centre(viewer), (60, 25))
+    assert not np.allclose(cam.rotation, rotation)
+    orbited = view_pixels(viewer)
+    assert (np.abs(orbited.astype(int) - before).max(axis=2) > 30).mean() > 0.02
+
+    # a drag that starts on the panel belongs to the panel: the camera does not move
+    rotation = cam.rotation.copy()
+    drag(viewer, (150, 200), (80, 0))
+    np.testing.assert_array_equal(cam.rotation, rotation)
+
+    # shift + left drag pans: the model moves right with the cursor
+    x0 = bbox(model_mask(view_pixels(viewer), state.view.background))[0]
+    drag(viewer, view_centre(viewer), (40, 0), mods=glfw.MOD_SHIFT)
+    assert bbox(model_mask(view_pixels(viewer), state.view.background))[0] == pytest.approx(x0 + 40, abs=3)
+
+    # the wheel zooms towards the cursor: closer, bigger
+    area = model_mask(view_pixels(viewer), state.view.background).sum()
+    viewer.mouse_move(*view_centre(viewer))
+    viewer.scroll(0.0, 2.0)
+    viewer.step()
+    assert model_mask(view_pixels(viewer), state.view.background).sum() > 1.2 * area
+
+    # F frames all again, 1 looks from the front, O switches to orthographic, Home resets
+    viewer.key(glfw.KEY_F, glfw.PRESS)
+    viewer.step()
+    viewer.key(glfw.KEY_1, glfw.PRESS)
+    viewer.step()
+    np.testing.assert_allclose(cam.axes()[2], [0, 0, 1], atol=1e-12)
+    from viewer.gpu.camera import bounding_sphere
+    centre, _ = bounding_sphere(viewer.scene.renderer("left").framing_points(state.options["left"]))
+    np.testing.assert_allclose(cam.target, centre, atol=1e-9)
+    front = view_pixels(viewer)
+    viewer.key(glfw.KEY_O, glfw.PRESS)
+    viewer.step()
+    assert cam.orthographic and not np.array_equal(view_pixels(viewer), front)
+    viewer.key(glfw.KEY_O, glfw.PRESS)
+    viewer.key(glfw.KEY_HOME, glfw.PRESS)
+    viewer.step()
+    np.testing.assert_array_equal(view_pixels(viewer), before)
+
+
+def test_keys_help_overlay_and_resizing(open_viewer):
+    viewer = open_viewer()
+    before = view_pixels(viewer)
+    viewer.key(glfw.KEY_F1, glfw.PRESS)
+    viewer.step()
+    viewer.step()                       # ImGui sizes a new window in its first frame, shows it in the next
+    assert viewer.state.view.show_help
+    shown = view_pixels(viewer)
+    assert (np.abs(shown.astype(int) - before).max(axis=2) > 40).mean() > 0.1   # a window of text
+    viewer.char(ord("?"))
+    viewer.step()
+    assert not viewer.state.view.show_help
+    np.testing.assert_array_equal(view_pixels(viewer), before)
+
+    glfw.set_window_size(viewer.window, 520, 300)
+    for _ in range(50):
+        viewer.step()
+        if viewer.framebuffer_size() == (520, 300):
+            break
+    viewer.step()
+    assert viewer.pixels().shape == (300, 520, 3)
+    mask = model_mask(view_pixels(viewer), viewer.state.view.background)
+    assert mask.mean() > 0.1 and not mask[0].any() and not mask[-1].any()
+
+
+# ----------------------------------------------------------------------------- options and rebuilds
+
+def near_sharp_vertices(viewer, half="left"):
+    """Window-pixel positions (in the half) of the level-L vertices in the faces around a sharp vertex
+    (the support of a blend weight's limit stencil), and the largest projected length of an edge of
+    the faces around those (where the interpolated weights can differ): what "near" means."""
+    from viewer.gpu.tables import read_floats
+    renderer = viewer.scene.renderer(half)
+    plan, pipeline = renderer.plan, renderer.pipeline
+    pts = read_floats(pipeline.limit_positions, pipeline.level_counts[-1], 3) + pipeline.origin
+    quads = np.asarray(plan.faces.indices).reshape(-1, 4)
+    near = np.asarray(plan.sectors) > 0
+    assert near.any()
+    near[quads[near[quads].any(axis=1)].ravel()] = True
+    rect = dict(viewer.state.half_rects())[half]
+    aspect = rect[2] / rect[3]
+    ndc = np.array([viewer.state.camera.project(p, aspect)[:2] for p in pts])
+    px = np.stack([(ndc[:, 0] + 1) / 2 * rect[2], (1 - ndc[:, 1]) / 2 * rect[3]], axis=1)
+    faces = quads[near[quads].any(axis=1)]
+    edges = np.linalg.norm(px[faces] - px[np.roll(faces, 1, axis=1)], axis=2)
+    return px[near], edges.max()
+
+
+def test_variant_changes_the_weights_picture_near_sharp_vertices_only(open_viewer):
+    # the icosahedron: every vertex extraordinary, the three edges of one face infinitely sharp
+    options = Options(level=3, weights_level=3, mode="weights")
+    viewer = open_viewer(asset_path("icosahedron_creases.obj"), options)
+    state = viewer.state
+    a_image, a_plan = view_pixels(viewer), state.shown["left"].plan
+    kind = state.set_options("left", variant="A")
+    assert kind == "plan" and state.building() == ["left"]
+    viewer.step()                      # the old surface is still drawn while the worker builds
+    viewer.wait_until_shown()
+    assert state.shown["left"].plan is not a_plan
+    b_image = view_pixels(viewer)
+    differs = np.abs(b_image.astype(int) - a_image).max(axis=2) > 8
+    assert differs.sum() > 100
+    # every changed pixel lies near a sharp vertex; most of the model is not near one
+    near, radius = near_sharp_vertices(viewer)
+    ys, xs = np.nonzero(model_mask(a_image, state.view.background))
+    model = np.stack([xs, ys], axis=1)
+    distance = np.sqrt(((model[:, None, :] - near[None, :, :]) ** 2).sum(2)).min(1)
+    far = distance > radius
+    assert far.mean() > 0.5
+    assert not differs[ys[far], xs[far]].any(), "the weights changed far from every sharp vertex"
+
+    # picture options take effect in the next frame, without a rebuild; back to B is cached
+    plan = state.shown["left"].plan
+    state.set_options("left", mode="shaded")
+    assert not state.building()
+    viewer.step()
+    assert state.shown["left"].plan is plan
+    shaded = view_pixels(viewer)
+    assert not np.array_equal(shaded, b_image)
+    state.set_options("left", mode="weights", variant="B")
+    assert not state.building() and state.shown["left"].cached
+    viewer.step()
+    viewer.step()
+    np.testing.assert_array_equal(view_pixels(viewer), a_image)
+
+
+def test_rebuilds_run_beside_the_frames_and_the_newest_wins(open_viewer):
+    viewer = open_viewer(options=Options(level=2))
+    state = viewer.state
+    old_plan = state.shown["left"].plan
+    state.set_options("left", level=5)          # a slow build...
+    state.set_options("left", level=4)          # ...superseded at once
+    frames = 0
+    while state.building():
+        assert viewer.step()
+        frames += 1
+        assert state.shown["left"].plan is old_plan or state.shown["left"].plan.level == 4
+    viewer.step()
+    assert state.shown["left"].plan.level == 4 and frames >= 1
+    assert state.last_latency is not None and state.last_latency > 0
+    # S and W follow L down (the widgets cannot go above L)
+    state.set_options("left", shading_level=4, weights_level=3)
+    state.set_options("left", level=2)
+    assert (state.options["left"].shading_level, state.options["left"].weights_level) == (2, 2)
+
+
+def test_split_view_shows_two_different_halves_and_their_difference(open_viewer):
+    options = Options(level=3, weights_level=3, mode="weights")
+    viewer = open_viewer(asset_path("icosahedron_creases.obj"), options)
+    state = viewer.state
+    viewer.key(glfw.KEY_V, glfw.PRESS)          # one key: variant A | B
+    viewer.wait_until_shown()
+    assert state.view.split and (state.options["left"].variant, state.options["right"].variant) == ("A", "B")
+    (_, left_rect), (_, right_rect) = state.half_rects()
+    image = viewer.pixels()
+    crop = lambda r: image[int(r[1]):int(r[1] + r[3]), int(r[0]) + 3:int(r[0]) + int(r[2]) - 3]   # not the split line
+    left, right = crop(left_rect), crop(right_rect)
+    width = min(left.shape[1], right.shape[1])
+    left, right = left[:, :width], right[:, :width]
+    for half in (left, right):
+        assert model_mask(half, state.view.background).mean() > 0.1
+    # one linked camera: the same silhouette; the weights differ (near the sharp face)
+    np.testing.assert_array_equal(model_mask(left, state.view.background)[40:],
+                                  model_mask(right, state.view.background)[40:])
+    assert (np.abs(left.astype(int) - right).max(axis=2) > 8)[40:].sum() > 30
+    from viewer.app.panel import half_label
+    assert half_label(state, "left") == "variant A" and half_label(state, "right") == "variant B"
+
+    # the difference heat map: blue where both halves' normals agree, warmer where they do not
+    assert state.difference_unavailable() is None
+    state.set_both(normals="blended", mode="shaded")
+    viewer.key(glfw.KEY_D, glfw.PRESS)
+    viewer.step()
+    assert state.difference_shown() and len(state.half_rects()) == 1
+    heat = view_pixels(viewer).astype(int)[:-50]          # not the colour bar at the bottom
+    mask = model_mask(heat, state.view.background)
+    blue = (heat[..., 2] > heat[..., 0] + 30) & mask
+    warm = (heat[..., 0] > heat[..., 2] + 30) & mask
+    assert blue.sum() > 0.5 * mask.sum() and warm.sum() > 10
+    # same options on both sides: no difference anywhere
+    state.set_options("right", variant="A")
+    viewer.wait_until_shown()
+    heat = view_pixels(viewer).astype(int)[:-50]
+    warm = (heat[..., 0] > heat[..., 2] + 30) & model_mask(heat, state.view.background)
+    assert warm.sum() == 0
+    # other levels: other vertices, the toggle is disabled with the reason
+    state.set_options("right", level=2)
+    viewer.wait_until_shown()
+    assert "level" in state.difference_unavailable() and not state.difference_shown()
+    assert len(state.half_rects()) == 2
+
+
+# ----------------------------------------------------------------------------- files and screenshots
+
+def test_a_failed_load_keeps_the_model_and_a_dropped_file_opens(open_viewer, tmp_path):
+    model = tmp_path / "cube.obj"
+    shutil.copy(default_model_path(), model)
+    viewer = open_viewer(model)
+    state = viewer.state
+    mesh, plan, before = state.mesh, state.shown["left"].plan, view_pixels(viewer)
+    bad = tmp_path / "broken.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nf 1 2 7\n")
+    viewer.panel.open_path = str(bad)
+    state.open(str(bad))
+    while state.loading:
+        viewer.step()
+    viewer.step()
+    assert state.error and "broken.obj" in state.error and "\n" not in state.error
+    assert state.mesh is mesh and state.shown["left"].plan is plan and state.path == str(model)
+    np.testing.assert_array_equal(view_pixels(viewer), before)
+    state.open(str(tmp_path / "missing.obj"))
+    while state.loading:
+        viewer.step()
+    assert "missing.obj" in state.error and state.mesh is mesh
+
+    viewer.input.on_drop([str(SHAPES / "catmark_torus_creases0.obj")])
+    viewer.wait_until_shown()
+    assert state.error is None and state.path.endswith("catmark_torus_creases0.obj")
+    assert state.mesh.num_vertices == read_obj(SHAPES / "catmark_torus_creases0.obj").num_vertices
+    assert glfw.get_window_title(viewer.window) == "semisharp - catmark_torus_creases0.obj"
+    assert not np.array_equal(view_pixels(viewer), before)
+    assert state.recent.paths[:2] == [str((SHAPES / "catmark_torus_creases0.obj").resolve()), str(model.resolve())]
+    assert (tmp_path / "recent.txt").read_text().splitlines() == state.recent.paths
+
+
+def test_s_saves_numbered_screenshots_next_to_the_model(open_viewer, tmp_path):
+    model = tmp_path / "model.obj"
+    shutil.copy(SHAPES / "catmark_cube_creases0.obj", model)
+    viewer = open_viewer(model)
+    viewer.key(glfw.KEY_S, glfw.PRESS)
+    viewer.step()
+    viewer.key(glfw.KEY_S, glfw.PRESS)
+    viewer.step()
+    first, second = tmp_path / "model-001.png", tmp_path / "model-002.png"
+    assert first.is_file() and second.is_file()
+    image = read_png(second)
+    assert image.shape == (SIZE[1], SIZE[0], 3)
+    np.testing.assert_array_equal(image, viewer.pixels())
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []   # no temporary left
+    assert viewer.state.message == "saved model-002.png"
+
+
+def run_semisharp(args, env=None, cwd=None):
+    return subprocess.run([sys.executable, "-m", "viewer", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd or REPO, env=env, timeout=120)
+
+
+def test_frames_and_screenshot_write_a_png_of_the_requested_size_with_the_panel(display, tmp_path):
+    out = tmp_path / "shot.png"
+    env = {**os.environ, "XDG_CONFIG_HOME": str(tmp_path / "config")}
+    result = run_semisharp(["view", "--frames", "3", "--screenshot", out, "--size", "480x320", "--mode", "isophotes"],
+                           env=env)
+    assert result.returncode == 0, result.stderr
+    image = read_png(out)
+    assert image.shape == (320, 480, 3)
+    panel, view = image[:, :310], image[:, 310:]
+    assert panel.mean() < 90 and (panel.max(axis=2) > 200).mean() > 0.01        # the panel's text
+    mask = model_mask(view, (235 / 255, 238 / 255, 242 / 255))
+    assert 0.1 < mask.mean() < 0.9
+    stripes = view[mask].astype(float).mean(axis=1)
+    assert (stripes < 60).mean() > 0.1 and (stripes > 180).mean() > 0.1          # isophotes: black and white
+
+
+def test_no_display_is_one_line_and_exit_2(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    for extra in ({}, {"DISPLAY": ":65000"}):            # none named; one that does not exist
+        result = run_semisharp(["view"], env={**env, **extra})
+        assert result.returncode == 2, result.stderr
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("semisharp: ") and "Traceback" not in result.stderr
+        assert "semisharp render" in lines[0] and "xvfb-run" in lines[0]
+        assert result.stdout == ""

@@ -1,0 +1,377 @@
+"""The ImGui panel and the overlays of the view.  Everything here only reads the ViewerState and
+calls its actions; the option controls are generated from viewer.options.FIELDS (label, allowed
+values, help text in the paper's terms, what a change invalidates), so the panel, the command line
+and the renderer share one description of every option.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from imgui_bundle import imgui, implot
+
+from ..options import FIELDS, MAX_LEVEL, option_field
+from .input import KEYS
+from .state import COMPARE_PRESETS, HALVES, ViewerState
+
+PANEL_WIDTH = 310            # window units at scale 1
+ERROR_COLOUR = imgui.ImVec4(0.95, 0.35, 0.3, 1.0)
+NOTE_COLOUR = imgui.ImVec4(0.95, 0.8, 0.35, 1.0)
+DIM_COLOUR = imgui.ImVec4(0.65, 0.68, 0.72, 1.0)
+
+# the panel's sections: which option fields go where (a field not named here joins "Picture")
+SECTIONS = (
+    ("Subdivision", ("level", "crease_method", "boundary", "smooth_triangles", "positions")),
+    ("Shading", ("shading_level", "weights_level", "weights", "variant", "darts", "p", "averaging")),
+    ("Picture", ("mode", "normals", "isophote_frequency")),
+)
+
+EFFECT = {
+    "refinement": "A change rebuilds the subdivision tables and the plan (on a worker thread).",
+    "plan": "A change rebuilds the plan's shading tables (on a worker thread).",
+    "evaluation": "A change keeps the tables and evaluates them with the other kernel.",
+    "picture": "A change only alters the picture (next frame, no rebuild).",
+}
+
+NORMAL_NAMES = {"limit": "limit normals N_L", "subdivided": "subdivided normals N_S",
+                "blended": "blended normals N_B"}
+
+
+def _sections() -> list:
+    named = {n for _, names in SECTIONS for n in names}
+    out = [(title, [option_field(n) for n in names]) for title, names in SECTIONS]
+    out[-1][1].extend(f for f in FIELDS if f.name not in named)
+    return out
+
+
+def tooltip(text: str, width: float = 360.0) -> None:
+    """A wrapped tooltip for the last item, shown for disabled items too."""
+    flags = imgui.HoveredFlags_.for_tooltip | imgui.HoveredFlags_.allow_when_disabled
+    if imgui.is_item_hovered(flags):
+        imgui.begin_tooltip()
+        imgui.push_text_wrap_pos(width * imgui.get_font_size() / 13.0)
+        imgui.text_unformatted(text)
+        imgui.pop_text_wrap_pos()
+        imgui.end_tooltip()
+
+
+def field_tooltip(f) -> str:
+    return (f"{f.help}.\n\n{f.values_text()[0].upper()}{f.values_text()[1:]}; default: {f.default_text('view')}; "
+            f"command line: {f.flag}.\n{EFFECT[f.invalidates]}")
+
+
+def describe(name: str, value) -> str:
+    """A value as the labels of the view say it: 'variant A', 'limit normals N_L', 'level L 3'."""
+    if name == "normals":
+        return NORMAL_NAMES[value]
+    if name == "variant":
+        return f"variant {value}"
+    f = option_field(name)
+    text = f"{value:g}" if isinstance(value, float) else str(value)
+    return f"{f.label.lower()} {text}"
+
+
+def half_label(state: ViewerState, half: str) -> str:
+    """What distinguishes this half: the options that differ from the other half's."""
+    mine, other = state.options[half], state.options[HALVES[1 - HALVES.index(half)]]
+    differ = [describe(f.name, getattr(mine, f.name)) for f in FIELDS
+              if getattr(mine, f.name) != getattr(other, f.name)]
+    return ", ".join(differ) if differ else "same options"
+
+
+# ----------------------------------------------------------------------------- the panel
+
+class Panel:
+    """The panel's own widget state (the path being typed)."""
+
+    def __init__(self, state: ViewerState):
+        self.open_path = state.path
+
+    def draw(self, state: ViewerState, height: float, scale: float, scene_info: dict) -> float:
+        """Draw the panel at the left of the window; returns its width in window units (0 if hidden)."""
+        if not state.view.show_panel:
+            return 0.0
+        width = round(PANEL_WIDTH * scale)
+        imgui.set_next_window_pos(imgui.ImVec2(0, 0))
+        imgui.set_next_window_size(imgui.ImVec2(width, height))
+        flags = (imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
+                 | imgui.WindowFlags_.no_saved_settings)
+        imgui.begin(f"semisharp - {Path(state.path).name}###panel", None, flags)
+        imgui.push_item_width(-round(118 * scale))
+        self._file(state)
+        halves = self._editing(state)
+        for title, fields in _sections():
+            if imgui.collapsing_header(title, imgui.TreeNodeFlags_.default_open):
+                for f in fields:
+                    self._field(state, f, halves)
+                if title == "Picture":
+                    self._picture(state)
+        if imgui.collapsing_header("Compare", imgui.TreeNodeFlags_.default_open):
+            self._compare(state)
+        if imgui.collapsing_header("View", imgui.TreeNodeFlags_.default_open):
+            self._view(state)
+        if imgui.collapsing_header("Status", imgui.TreeNodeFlags_.default_open):
+            self._status(state, scene_info, scale)
+        imgui.pop_item_width()
+        imgui.end()
+        return float(width)
+
+    # ------------------------------------------------------------------ sections
+
+    def _file(self, state: ViewerState) -> None:
+        if state.loading:
+            imgui.text_colored(NOTE_COLOUR, f"reading {Path(state.loading).name}...")
+        if state.error:
+            imgui.push_text_wrap_pos(0.0)
+            imgui.text_colored(ERROR_COLOUR, state.error)
+            imgui.pop_text_wrap_pos()
+        if state.message:
+            imgui.text_colored(DIM_COLOUR, state.message)
+        if not imgui.collapsing_header("File", imgui.TreeNodeFlags_.default_open):
+            return
+        enter = imgui.InputTextFlags_.enter_returns_true
+        submitted, self.open_path = imgui.input_text("##path", self.open_path, enter)
+        tooltip("Path of an OBJ file to open (Enter or Open). Dropping a file on the window opens it too. "
+                "A file that fails to load leaves the current model as it is.")
+        imgui.same_line()
+        if imgui.button("Open") or submitted:
+            state.open(self.open_path.strip())
+        recent = [p for p in state.recent.paths if p != str(Path(state.path).resolve())]
+        if recent and imgui.tree_node("Recent files"):
+            for path in recent:
+                if imgui.selectable(f"{Path(path).name}##{path}", False)[0]:
+                    self.open_path = path
+                    state.open(path)
+                tooltip(path)
+            imgui.tree_pop()
+
+    def _editing(self, state: ViewerState) -> tuple:
+        """Which halves the option controls edit (split view: left, right or both)."""
+        if not state.view.split:
+            return ("left",)
+        imgui.text("Edit:")
+        for name in ("left", "right", "both"):
+            imgui.same_line()
+            if imgui.radio_button(name, state.view.editing == name):
+                state.view.editing = name
+        tooltip("The split view's halves have their own options: the controls below edit the left "
+                "half, the right half or both alike. A control marked * differs between the halves.")
+        return HALVES if state.view.editing == "both" else (state.view.editing,)
+
+    def _field(self, state: ViewerState, f, halves: tuple) -> None:
+        opts = state.options[halves[0]]
+        value = getattr(opts, f.name)
+        differs = state.view.split and getattr(state.options["left"], f.name) != getattr(state.options["right"], f.name)
+        label = f"{f.label}{' *' if differs else ''}##{f.name}"
+        changed, new = False, value
+        if f.kind == "int":
+            top = getattr(opts, f.at_most) if f.at_most else int(f.maximum)   # S <= L, W <= L
+            changed, new = imgui.slider_int(label, value, int(f.minimum), min(top, MAX_LEVEL))
+        elif f.kind == "float":
+            lo, hi = f.panel_range or (f.minimum or 0.0, f.maximum or 1.0)
+            changed, new = imgui.slider_float(label, value, lo, hi, "%.3g", imgui.SliderFlags_.logarithmic)
+            if f.open_minimum and new <= (f.minimum or 0.0):
+                changed = False
+        elif f.kind == "bool":
+            changed, new = imgui.checkbox(label, value)
+        else:
+            items = list(f.choices)
+            if f.unset is not None:
+                resolved = getattr(opts.resolve_for(state.mesh), f.name)
+                items = [f"mesh ({resolved})"] + items
+                index = 0 if value is None else items.index(value)
+            else:
+                index = items.index(value)
+            changed, index = imgui.combo(label, index, items)
+            if changed:
+                new = None if f.unset is not None and index == 0 else items[index]
+        tooltip(field_tooltip(f))
+        if changed:
+            for half in halves:
+                if getattr(state.options[half], f.name) != new:
+                    state.set_options(half, **{f.name: new})
+
+    def _picture(self, state: ViewerState) -> None:
+        view = state.view
+        _, view.cage = imgui.checkbox("Control cage (C)", view.cage)
+        tooltip("Draw the control mesh on top; edges coloured by their crease sharpness s.")
+        light = [view.light_azimuth, view.light_elevation]
+        changed, (az, el) = imgui.slider_float2("Light", light, -89.0, 89.0, "%.0f")
+        if changed:
+            view.light_azimuth, view.light_elevation = az, el
+        tooltip("Direction of the light and of the isophotes' fixed direction, in view space: azimuth "
+                "and elevation in degrees (0, 0: from the eye). It turns with the camera.")
+        changed, colour = imgui.color_edit3("Background", list(view.background), imgui.ColorEditFlags_.no_inputs)
+        if changed:
+            view.background = tuple(colour)
+        tooltip("Colour behind the model (window and screenshots).")
+
+    def _compare(self, state: ViewerState) -> None:
+        view = state.view
+        changed, on = imgui.checkbox("Split view (V)", view.split)
+        if changed:
+            if on:
+                state.apply_preset("variants")
+            else:
+                state.set_split(False)
+        tooltip("Two halves, each with its own options, one linked camera. Turning it on compares "
+                "variant A (left) with variant B (right), as the paper's figures do.")
+        for name, title, left, right in COMPARE_PRESETS:
+            if imgui.button(title):
+                state.apply_preset(name)
+            tooltip("Split the view: left " + ", ".join(describe(k, v) for k, v in left.items()) +
+                    ", right " + ", ".join(describe(k, v) for k, v in right.items()) + "; other options as now.")
+        reason = state.difference_unavailable()
+        imgui.begin_disabled(reason is not None)
+        changed, on = imgui.checkbox("Difference (D)", view.difference and reason is None)
+        if changed:
+            view.difference = on
+        imgui.end_disabled()
+        tooltip("Show the angle between the two halves' normal fields (each as its own options form it) "
+                "as a heat map: blue 0 degrees to red at the range below." +
+                (f"\n\nNot available: {reason}." if reason else ""))
+        changed, rng = imgui.slider_float("Range##difference", view.difference_range, 0.5, 90.0, "%.1f deg",
+                                          imgui.SliderFlags_.logarithmic)
+        if changed:
+            view.difference_range = rng
+        tooltip("The angle shown as full red in the difference heat maps.")
+
+    def _view(self, state: ViewerState) -> None:
+        cam = state.camera
+        if imgui.button("Frame (F)"):
+            state.request_frame()
+        tooltip("Frame all: aim at the model's bounding-box centre from the current direction.")
+        imgui.same_line()
+        if imgui.button("Reset (Home)"):
+            state.reset_view()
+        tooltip("Back to the view the model was opened with.")
+        imgui.same_line()
+        if imgui.button("Perspective (O)" if cam.orthographic else "Orthographic (O)"):
+            cam.toggle_orthographic()
+        tooltip("Switch between perspective and orthographic projection.")
+        for key, name in (("1", "front"), ("3", "right"), ("7", "top")):
+            if imgui.button(f"{name.capitalize()} ({key})"):
+                cam.preset(name)
+            tooltip(f"The {name} view (Blender's numpad {key}); with Ctrl the opposite one.")
+            imgui.same_line()
+        imgui.new_line()
+        if imgui.button("Screenshot (S)"):
+            state.request_screenshot()
+        tooltip("Save the window's picture, panel included, next to the model as NAME-001.png, ... "
+                "(a bundled model: in the current directory).")
+        imgui.same_line()
+        if imgui.button("Keys (?)"):
+            state.view.show_help = not state.view.show_help
+        tooltip("Every shortcut.")
+
+    def _status(self, state: ViewerState, info: dict, scale: float) -> None:
+        s = state.stats
+        rows = [("control mesh", f"{s.vertices} vertices, {s.faces} faces"),
+                ("", f"{s.extraordinary} extraordinary vertices, {s.crease_edges} crease edges")]
+        for half in state.visible_halves():
+            shown = state.shown[half]
+            if shown is None:
+                continue
+            plan = shown.plan
+            name = f"{half} " if state.view.split else ""
+            faces = len(plan.faces.offsets) - 1
+            sharp = int((np.asarray(plan.sectors) > 0).sum()) if plan.sectors is not None else 0
+            rows.append((f"{name}level {plan.level}", f"{faces} faces, {plan.num_slots} normal slots"))
+            rows.append(("", f"{sharp} sharp vertices; tables "
+                             + ("cached" if shown.cached else f"{shown.build_seconds * 1e3:.0f} ms")))
+        if state.last_latency is not None:
+            rows.append(("last rebuild", f"{state.last_latency * 1e3:.0f} ms to the screen"))
+        building = state.building()
+        if building:
+            rows.append(("", "building " + ", ".join(building) + "..."))
+        times = np.asarray(state.frame_times, np.float64) * 1e3
+        if len(times):
+            recent = times[-30:]
+            rows.append(("frame", f"{recent.mean():.1f} ms ({1e3 / max(recent.mean(), 1e-6):.0f} fps)"))
+        rows.append(("GPU", info.get("gpu", "")))
+        for key, value in rows:
+            imgui.text_colored(DIM_COLOUR, f"{key:<13}")
+            imgui.same_line()
+            imgui.text(value)
+        if len(times) > 1:
+            flags = (implot.Flags_.no_title | implot.Flags_.no_legend | implot.Flags_.no_menus
+                     | implot.Flags_.no_box_select | implot.Flags_.no_mouse_text)
+            if implot.begin_plot("##frame times", imgui.ImVec2(-1, round(90 * scale)), flags):
+                implot.setup_axes("", "ms", implot.AxisFlags_.no_tick_labels, implot.AxisFlags_.auto_fit)
+                implot.setup_axis_limits(implot.ImAxis_.x1, 0, len(times) - 1, implot.Cond_.always)
+                implot.plot_line("frame ms", np.ascontiguousarray(times))
+                implot.end_plot()
+            tooltip("Frame time in milliseconds over the last frames: what each option costs to draw.")
+
+
+# ----------------------------------------------------------------------------- overlays
+
+def draw_overlays(state: ViewerState, scale: float) -> None:
+    """Labels of the halves, the split line, notes (building, errors), the heat map's legend and
+    the keys help, drawn over the 3D view."""
+    dl = imgui.get_foreground_draw_list()
+    pad = 6 * scale
+    x, y, w, h = state.view_rect
+
+    def label(px, py, text, colour=0xFFFFFFFF, background=0xB0302A26):
+        size = imgui.calc_text_size(text)
+        dl.add_rect_filled(imgui.ImVec2(px - pad / 2, py - pad / 2),
+                           imgui.ImVec2(px + size.x + pad / 2, py + size.y + pad / 2), background, 3 * scale)
+        dl.add_text(imgui.ImVec2(px, py), colour, text)
+        return size
+
+    rects = state.half_rects()
+    if state.difference_shown():
+        label(x + pad * 2, y + pad * 2, f"angle between the normals: left ({half_label(state, 'left')}) "
+              f"vs right ({half_label(state, 'right')})")
+        _legend(dl, state, scale)
+    elif state.view.split:
+        for half, (rx, ry, rw, rh) in rects:
+            label(rx + pad * 2, ry + pad * 2, f"{half}: {half_label(state, half)}")
+        sx = rects[1][1][0]
+        dl.add_line(imgui.ImVec2(sx, y), imgui.ImVec2(sx, y + h), 0xFF5A5048, max(1.0, 2 * scale))
+    notes = []
+    if state.building():
+        notes.append(("building " + ", ".join(state.building()) + "...", 0xFF60D0F0))
+    if state.error and not state.view.show_panel:
+        notes.append((state.error, 0xFF5050F0))
+    for i, (text, colour) in enumerate(notes):
+        label(x + pad * 2, y + h - (i + 1) * (imgui.get_text_line_height() + pad * 2), text, colour)
+    if state.view.show_help:
+        _keys_help(state, scale)
+
+
+def _legend(dl, state: ViewerState, scale: float) -> None:
+    """The heat map's colour bar, 0 to the range in degrees, at the bottom right of the view."""
+    x, y, w, h = state.view_rect
+    stops = ((0.10, 0.25, 0.90), (0.10, 0.80, 0.95), (0.20, 0.80, 0.20), (0.98, 0.90, 0.15), (0.90, 0.12, 0.10))
+    bw, bh = 160 * scale, 10 * scale
+    bx, by = x + w - bw - 16 * scale, y + h - bh - 28 * scale
+    for i in range(4):
+        a, b = (imgui.get_color_u32(imgui.ImVec4(*stops[k], 1.0)) for k in (i, i + 1))
+        dl.add_rect_filled_multi_color(imgui.ImVec2(bx + i * bw / 4, by), imgui.ImVec2(bx + (i + 1) * bw / 4, by + bh),
+                                       a, b, b, a)
+    text = f"{state.view.difference_range:g} deg"
+    dl.add_text(imgui.ImVec2(bx, by + bh + 2 * scale), 0xFF302A26, "0")
+    dl.add_text(imgui.ImVec2(bx + bw - imgui.calc_text_size(text).x, by + bh + 2 * scale), 0xFF302A26, text)
+
+
+def _keys_help(state: ViewerState, scale: float) -> None:
+    x, y, w, h = state.view_rect
+    imgui.set_next_window_pos(imgui.ImVec2(x + w / 2, y + h / 2), imgui.Cond_.always, imgui.ImVec2(0.5, 0.5))
+    imgui.set_next_window_bg_alpha(0.92)
+    flags = (imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_saved_settings
+             | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.no_move)
+    _, still_open = imgui.begin("Keys###keys", True, flags)
+    if imgui.begin_table("keys", 2):
+        for keys, what in KEYS:
+            imgui.table_next_row()
+            imgui.table_next_column()
+            imgui.text_colored(NOTE_COLOUR, keys)
+            imgui.table_next_column()
+            imgui.text(what)
+        imgui.end_table()
+    imgui.end()
+    if still_open is False:
+        state.view.show_help = False

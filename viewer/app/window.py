@@ -1,0 +1,368 @@
+"""The viewer window: glfw + an OpenGL 4.3 core context + moderngl + ImGui (imgui-bundle's glfw and
+OpenGL 3 backends).  ``run_viewer`` is what ``semisharp view`` calls.
+
+Layers (viewer/app/): this module turns glfw events into calls of ``Input`` (input.py), which acts
+on the ``ViewerState`` (state.py: the document and what derives from it, no GL, no ImGui); the
+``Panel`` (panel.py) edits the same state; the ``Scene`` (scene.py) keeps the GPU objects and draws.
+
+One frame (``ViewerWindow.step``): poll events; take finished work from the worker thread; lay
+out the panel (ImGui); bring the GPU objects up to date (a plan that arrived is swapped in); draw
+the 3D view into a 4x multisampled framebuffer, resolve it into the window-sized picture and draw
+the panel on it; save a requested screenshot from that picture; copy it to the window and swap.
+Rebuilds never block a frame: they run on the worker thread while the old surface is drawn.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import sys
+import time
+from pathlib import Path
+
+from ..errors import SemisharpError
+from ..options import Options
+
+MIN_SIZE = (320, 240)
+FONT_SIZE = 15.0
+
+
+class NoDisplay(SemisharpError):
+    """No window can be opened here (no display server, or glfw cannot make a window)."""
+
+
+def _no_display_message(reason: str) -> str:
+    return (f"view needs a display and {reason}: for a picture without one use "
+            "'semisharp render MESH -o OUT.png', or run the viewer on a virtual display: "
+            "'xvfb-run semisharp view ...'")
+
+
+def _release_current_egl():
+    """Make a current EGL context (e.g. the headless one of viewer.gpu.context) not current, and
+    return what makes it current again (or None where none was).
+
+    libglvnd lets a thread have an EGL or a GLX context current, not both: glXMakeCurrent for the
+    window fails with an X error (which ends the process) while an EGL context is current.
+    """
+    if not sys.platform.startswith("linux"):
+        return None
+    import ctypes.util
+    try:
+        egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
+    except OSError:
+        return None
+    for name in ("eglGetCurrentContext", "eglGetCurrentDisplay", "eglGetCurrentSurface"):
+        getattr(egl, name).restype = ctypes.c_void_p
+    egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+    context = egl.eglGetCurrentContext()
+    if not context:
+        return None
+    display = egl.eglGetCurrentDisplay()
+    draw, read = egl.eglGetCurrentSurface(0x3059), egl.eglGetCurrentSurface(0x305A)   # EGL_DRAW, EGL_READ
+    egl.eglMakeCurrent(display, None, None, None)
+    return lambda: egl.eglMakeCurrent(display, draw, read, context)
+
+
+def check_display() -> None:
+    """Refuse early, with one line, where no display server is named (Linux and the BSDs)."""
+    if sys.platform.startswith(("linux", "freebsd", "openbsd", "netbsd")):
+        if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+            raise NoDisplay(_no_display_message("none is set (no DISPLAY or WAYLAND_DISPLAY)"))
+
+
+class ViewerWindow:
+    """A glfw window showing a ViewerState; ``step()`` draws one frame.  Use as a context manager
+    or call ``close()``.  Only one at a time per process (glfw and ImGui are global)."""
+
+    def __init__(self, path: str, options: Options, size=(1280, 800), cage: bool = False, mesh=None,
+                 worker=None, recent=None):
+        from ..mesh.obj import read_obj
+
+        mesh = mesh if mesh is not None else read_obj(path)
+        check_display()
+        import glfw
+        import moderngl
+        from imgui_bundle import imgui, implot
+
+        from ..gpu.context import check_capabilities
+        from .input import Input
+        from .panel import Panel
+        from .scene import Scene
+        from .state import ViewerState
+
+        self._glfw, self._imgui, self._implot = glfw, imgui, implot
+        self._errors: list[str] = []
+        glfw.set_error_callback(lambda code, text: self._errors.append(
+            text.decode(errors="replace") if isinstance(text, bytes) else str(text)))
+        if not glfw.init():
+            raise NoDisplay(_no_display_message(f"glfw cannot start ({self._last_error()})"))
+        self.window = None
+        self._imgui_ready = False
+        self.state = self.scene = None
+        self._restore_egl = _release_current_egl()
+        try:
+            self._open_window(path, size)
+            self.ctx = moderngl.create_context(require=430)
+            check_capabilities(self.ctx)
+            self._start_imgui()
+            self.state = ViewerState(mesh, path, options, cage=cage, worker=worker, recent=recent)
+            self.state.gpu_name = self.ctx.info.get("GL_RENDERER", "")
+            self.scene = Scene(self.ctx)
+            self.input = Input(self.state)
+            self.panel = Panel(self.state)
+            self._install_callbacks()
+        except BaseException:
+            self.close()
+            raise
+        self._title = None
+        self._last_frame = None
+        self.frames = 0
+        self.last_pixels = None
+
+    # ------------------------------------------------------------------ setup
+
+    def _last_error(self) -> str:
+        return self._errors[-1] if self._errors else "no reason given"
+
+    def _open_window(self, path: str, size) -> None:
+        glfw = self._glfw
+        glfw.default_window_hints()
+        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 4)
+        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+        glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+        glfw.window_hint(glfw.SCALE_TO_MONITOR, True)        # high-DPI: window units follow the monitor
+        glfw.window_hint(glfw.RESIZABLE, True)
+        glfw.window_hint(glfw.DEPTH_BITS, 0)                  # the 3D view draws offscreen (4x MSAA)
+        w, h = (max(int(v), m) for v, m in zip(size, MIN_SIZE))
+        self.window = glfw.create_window(w, h, f"semisharp - {Path(path).name}", None, None)
+        if not self.window:
+            raise NoDisplay(_no_display_message(
+                f"glfw cannot open an OpenGL 4.3 core window ({self._last_error()})"))
+        glfw.set_window_size_limits(self.window, *MIN_SIZE, glfw.DONT_CARE, glfw.DONT_CARE)
+        glfw.make_context_current(self.window)
+        glfw.swap_interval(1)                                 # vsync
+
+    def _start_imgui(self) -> None:
+        imgui, implot, glfw = self._imgui, self._implot, self._glfw
+        imgui.create_context()
+        implot.create_context()
+        io = imgui.get_io()
+        io.set_ini_filename("")                               # no imgui.ini in the user's directory
+        self.ui_scale = self._ui_scale()
+        import imgui_bundle
+        font = Path(imgui_bundle.__file__).parent / "assets" / "fonts" / "DroidSans.ttf"
+        if font.is_file():
+            io.fonts.add_font_from_file_ttf(str(font), FONT_SIZE * self.ui_scale)
+        style = imgui.get_style()
+        imgui.style_colors_dark(style)
+        style.window_rounding = 0.0
+        style.scale_all_sizes(self.ui_scale)
+        address = ctypes.cast(self.window, ctypes.c_void_p).value
+        self._address = address
+        if not imgui.backends.glfw_init_for_opengl(address, False):
+            raise SemisharpError("the ImGui glfw backend could not start")
+        if not imgui.backends.opengl3_init("#version 430"):
+            raise SemisharpError("the ImGui OpenGL 3 backend could not start")
+        self._imgui_ready = True
+
+    def _ui_scale(self) -> float:
+        """Panel scale: the monitor's content scale, less what the framebuffer already scales."""
+        glfw = self._glfw
+        sx, _ = glfw.get_window_content_scale(self.window)
+        fw, _ = glfw.get_framebuffer_size(self.window)
+        ww, _ = glfw.get_window_size(self.window)
+        return max(1.0, float(sx) / (fw / ww if ww and fw else 1.0))
+
+    def _install_callbacks(self) -> None:
+        glfw, backends, a = self._glfw, self._imgui.backends, self._address
+        win = self.window
+        # each event goes to ImGui first, then to the viewer unless ImGui wants it
+        glfw.set_cursor_pos_callback(win, lambda w, x, y: self.mouse_move(x, y))
+        glfw.set_mouse_button_callback(win, lambda w, b, act, mods: self.mouse_button(b, act, mods))
+        glfw.set_scroll_callback(win, lambda w, dx, dy: self.scroll(dx, dy))
+        glfw.set_key_callback(win, lambda w, k, sc, act, mods: self.key(k, act, mods, sc))
+        glfw.set_char_callback(win, lambda w, c: self.char(c))
+        glfw.set_drop_callback(win, lambda w, paths: self.input.on_drop(paths))
+        glfw.set_window_focus_callback(win, lambda w, f: backends.glfw_window_focus_callback(a, int(f)))
+        glfw.set_cursor_enter_callback(win, lambda w, e: backends.glfw_cursor_enter_callback(a, int(e)))
+
+    # ------------------------------------------------------------------ events (what glfw calls; tests too)
+
+    def mouse_move(self, x: float, y: float) -> None:
+        self._imgui.backends.glfw_cursor_pos_callback(self._address, float(x), float(y))
+        self.input.on_cursor(x, y)
+
+    def mouse_button(self, button: int, action: int, mods: int = 0) -> None:
+        self._imgui.backends.glfw_mouse_button_callback(self._address, button, action, mods)
+        self.input.on_mouse_button(button, action, mods)
+
+    def scroll(self, dx: float, dy: float) -> None:
+        self._imgui.backends.glfw_scroll_callback(self._address, float(dx), float(dy))
+        self.input.on_scroll(dx, dy)
+
+    def key(self, key: int, action: int, mods: int = 0, scancode: int = 0) -> None:
+        self._imgui.backends.glfw_key_callback(self._address, key, scancode, action, mods)
+        self.input.on_key(key, action, mods)
+
+    def char(self, codepoint: int) -> None:
+        self._imgui.backends.glfw_char_callback(self._address, codepoint)
+        self.input.on_char(codepoint)
+
+    # ------------------------------------------------------------------ frames
+
+    @property
+    def should_close(self) -> bool:
+        return bool(self._glfw.window_should_close(self.window)) or self.input.quit_requested
+
+    def framebuffer_size(self) -> tuple:
+        return tuple(self._glfw.get_framebuffer_size(self.window))
+
+    def window_size(self) -> tuple:
+        return tuple(self._glfw.get_window_size(self.window))
+
+    def step(self) -> bool:
+        """Draw one frame; False once the window should close."""
+        glfw, imgui = self._glfw, self._imgui
+        glfw.poll_events()
+        if self.should_close:
+            return False
+        state = self.state
+        state.poll()
+        fb, win = self.framebuffer_size(), self.window_size()
+        if fb[0] <= 0 or fb[1] <= 0 or win[0] <= 0 or win[1] <= 0:   # minimised
+            glfw.wait_events_timeout(0.1)
+            return True
+        now = time.perf_counter()
+        if self._last_frame is not None:
+            state.frame_times.append(now - self._last_frame)
+        self._last_frame = now
+        title = f"semisharp - {Path(state.path).name}"
+        if title != self._title:
+            glfw.set_window_title(self.window, title)
+            self._title = title
+
+        imgui.backends.opengl3_new_frame()
+        imgui.backends.glfw_new_frame()
+        imgui.new_frame()
+        panel_width = self.panel.draw(state, win[1], self.ui_scale, {"gpu": state.gpu_name})
+        state.view_rect = (panel_width, 0.0, max(win[0] - panel_width, 1.0), float(win[1]))
+        from .panel import draw_overlays
+        draw_overlays(state, self.ui_scale)
+        imgui.render()
+        io = imgui.get_io()
+        self.input.captured_mouse = io.want_capture_mouse
+        self.input.captured_keyboard = io.want_capture_keyboard
+
+        self.scene.sync(state)
+        drawn = self.scene.draw(state, fb, (fb[0] / win[0], fb[1] / win[1]))
+        imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())   # into the scene's picture
+        if state.screenshot_requests:
+            self._save_screenshots()
+        self.scene.present()
+        glfw.swap_buffers(self.window)
+        for half in drawn:
+            state.plan_drawn(half)
+        self.frames += 1
+        return True
+
+    def pixels(self):
+        """The last frame's picture (panel included): (h, w, 3) uint8, first row at the top."""
+        return self.scene.read_pixels()
+
+    def _save_screenshots(self) -> None:
+        from ..gpu.png import write_png
+        from .state import one_line
+        state = self.state
+        requests, state.screenshot_requests = state.screenshot_requests, []
+        image = self.scene.read_pixels()
+        for path in requests:
+            try:
+                target = Path(path) if path is not None else state.screenshot_path()
+                write_png(target, image)        # a temporary file renamed into place
+                state.message = f"saved {target.name}"
+            except (SemisharpError, OSError) as err:
+                if path is not None:
+                    raise
+                state.error = f"screenshot not saved: {one_line(err)}"
+
+    def wait_until_shown(self, timeout: float = 60.0) -> None:
+        """Step frames until every requested plan is on screen (tests and scripted runs)."""
+        end = time.monotonic() + timeout
+        while True:
+            if not self.step():
+                return
+            state = self.state
+            ready = not state.building() and all(
+                self.scene.halves[h].shown is state.shown[h] and state.shown[h] is not None
+                for h in state.visible_halves())
+            if ready and not state.frame_pending:
+                return
+            if state.shown["left"] is None and state.error:
+                raise SemisharpError(state.error)
+            if time.monotonic() > end:
+                raise SemisharpError("the viewer's tables took too long to build")
+            time.sleep(0.002)
+
+    def run(self, frames: int | None = None, screenshot: str | None = None) -> int:
+        """The event loop until the window closes (0); with ``frames``, draw that many frames once
+        the model is on screen, save the last one to ``screenshot`` (if given) and return 0."""
+        if frames is None:
+            while self.step():
+                pass
+            return 0
+        self.wait_until_shown()
+        for i in range(max(int(frames), 1)):
+            if i == max(int(frames), 1) - 1 and screenshot is not None:
+                self.state.request_screenshot(str(screenshot))
+            if not self.step():
+                break
+        return 0
+
+    def close(self) -> None:
+        """Release the GPU objects, ImGui and the window (glfw is terminated)."""
+        glfw = self._glfw
+        if self.scene is not None:
+            self.scene.release()
+            self.scene = None
+        if self.state is not None:
+            self.state.close()
+        if self._imgui_ready:
+            self._imgui.backends.opengl3_shutdown()
+            self._imgui.backends.glfw_shutdown()
+            self._implot.destroy_context()
+            self._imgui.destroy_context()
+            self._imgui_ready = False
+        if self.window is not None:
+            glfw.destroy_window(self.window)
+            self.window = None
+        glfw.terminate()
+        if self._restore_egl is not None:
+            self._restore_egl()
+            self._restore_egl = None
+
+    def __enter__(self) -> "ViewerWindow":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def run_viewer(path: str, options: Options, size=(1280, 800), frames: int | None = None,
+               screenshot: str | None = None, cage: bool = False) -> int:
+    """Open the viewer on ``path`` (what ``semisharp view`` runs); returns the exit status.
+
+    0 when the window is closed (or after ``frames`` frames, the last one saved to ``screenshot``);
+    2 with one line on stderr when the mesh cannot be read, no window can be opened (no display:
+    it points to ``semisharp render`` and ``xvfb-run``) or the screenshot cannot be written.
+    """
+    from .state import one_line
+    try:
+        with ViewerWindow(path, options, size=size, cage=cage) as viewer:
+            return viewer.run(frames, screenshot)
+    except (SemisharpError, OSError) as err:
+        print(f"semisharp: {one_line(err)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("semisharp: interrupted", file=sys.stderr)
+        return 130

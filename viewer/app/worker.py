@@ -1,0 +1,111 @@
+"""A background thread for the work that must not freeze the window: reading meshes, building plans.
+
+Jobs go into named slots ("load", "left", "right"); in each slot the newest request wins: a job
+that has not started is replaced by a newer one, and the result of a job that was superseded while
+it ran is dropped.  The window's thread collects finished jobs with ``poll()`` once per frame and
+never waits.  Jobs are plain functions with no GL in them (a plan is numpy and scipy only).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any, Callable
+
+
+@dataclass(frozen=True)
+class Done:
+    """A finished job: its slot, its ticket (increasing per worker), the value or the error, the time."""
+
+    slot: str
+    ticket: int
+    value: Any
+    error: BaseException | None
+    seconds: float
+    tag: Any = None
+
+
+class Worker:
+    """One daemon thread running the newest job of each slot, oldest request first."""
+
+    def __init__(self, name: str = "semisharp-worker"):
+        self._lock = threading.Condition()
+        self._pending: dict[str, tuple[int, Callable[[], Any], Any]] = {}
+        self._latest: dict[str, int] = {}      # the newest ticket per slot (pending, running or done)
+        self._running: str | None = None
+        self._done: list[Done] = []
+        self._ticket = 0
+        self._closed = False
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def submit(self, slot: str, job: Callable[[], Any], tag: Any = None) -> int:
+        """Queue ``job`` in ``slot``, superseding what the slot held; returns its ticket."""
+        with self._lock:
+            self._ticket += 1
+            self._pending[slot] = (self._ticket, job, tag)
+            self._latest[slot] = self._ticket
+            self._lock.notify()
+            return self._ticket
+
+    def cancel(self, slot: str) -> None:
+        """Forget the slot's pending job, and drop the result of the one running in it."""
+        with self._lock:
+            self._pending.pop(slot, None)
+            self._ticket += 1
+            self._latest[slot] = self._ticket
+
+    def poll(self) -> list[Done]:
+        """The jobs finished since the last call that are still the newest of their slot."""
+        with self._lock:
+            done, self._done = self._done, []
+            return [d for d in done if self._latest.get(d.slot) == d.ticket]
+
+    def busy(self, slot: str | None = None) -> bool:
+        """Whether a job (of ``slot``, or any) is pending or running."""
+        with self._lock:
+            if slot is None:
+                return bool(self._pending) or self._running is not None
+            return slot in self._pending or self._running == slot
+
+    def wait_idle(self, timeout: float = 60.0) -> bool:
+        """Block until nothing is pending or running (tests and scripted runs); False on timeout."""
+        end = time.monotonic() + timeout
+        with self._lock:
+            while self._pending or self._running is not None:
+                left = end - time.monotonic()
+                if left <= 0:
+                    return False
+                self._lock.wait(left)
+            return True
+
+    def close(self) -> None:
+        """Stop the thread after the job it is running (pending jobs are dropped)."""
+        with self._lock:
+            self._closed = True
+            self._pending.clear()
+            self._lock.notify_all()
+        self._thread.join(timeout=30.0)
+
+    def _run(self) -> None:
+        while True:
+            with self._lock:
+                while not self._pending and not self._closed:
+                    self._lock.wait()
+                if self._closed:
+                    return
+                slot = min(self._pending, key=lambda s: self._pending[s][0])
+                ticket, job, tag = self._pending.pop(slot)
+                self._running = slot
+            start = time.perf_counter()
+            value, error = None, None
+            try:
+                value = job()
+            except BaseException as exc:   # reported to the window's thread, which shows it
+                error = exc
+            seconds = time.perf_counter() - start
+            with self._lock:
+                self._running = None
+                self._done.append(Done(slot, ticket, value, error, seconds, tag))
+                self._lock.notify_all()
