@@ -1,12 +1,28 @@
 #version 430
-// Limit normal N_L of every level-L slot (BBK18, SPEC section 5), exactly as plan.evaluate:
+// Limit normal N_L of every level-L slot (BBK18, SPEC sections 1 and 5), the rule of
+// viewer.subdiv.limit.limit_normals (the numpy reference):
 //
-//     N_L = normalize(normalize(t1 x t2) + normalize(cc))
+//     tc = t1 x t2, turned to the side of cc where they point apart
+//     N_L = normalize(cc)  if |cc| > 0 and |tc| <= FLAT_CREASE (|t1|^2 + |t2|^2)
+//           normalize(tc)  otherwise
 //
-// t1, t2: the slot's limit tangents (zero where the tangent plane is not used), cc: the sum of its
-// face-corner normals (zero where the tangents are used).  The regular slots of sharp vertices are
-// then replaced by the normalized sum of their sectors' normals: the regular_from_sectors table,
-// applied by stencil.comp with NORMALIZE_OUTPUT.
+// t1, t2: the slot's limit tangents, cc: the sum of its face-corner normals.  Smooth slots and
+// crease sectors of two or more faces have tangents only, corner-rule slots (and smooth valence-2
+// vertices) the corner sum only; a crease sector of a single face has both: the crease curve's
+// osculating plane (tc = 3 (e0 - v) x (e1 - v)) and its face's normal, which orients tc and
+// replaces it where the crease runs straight through v and tc vanishes.
+//
+// FLAT_CREASE: the level-L positions carry float32 round-off of about 5e-8 of the model size, so an
+// exactly straight crease's second difference t2 is noise of that size in a random direction and
+// |tc| / (|t1|^2 + |t2|^2) reads about 5e-8 times the model size over the crease's edge length
+// (up to 7e-5 at level 8 on llvmpipe for a model three edges wide): below 1e-3 until the edges are
+// shorter than about 5e-5 of the model size.  A real turn by more than about FLAT_CREASE / 3
+// radians (0.02 degrees) keeps its tangent plane.  Keep equal to FLAT_CREASE in
+// viewer/subdiv/limit.py.
+//
+// The regular slots of sharp vertices are then replaced by the normalized sum of their sectors'
+// normals: the regular_from_sectors table, applied by stencil.comp with NORMALIZE_OUTPUT (except at
+// an interior crease vertex of valence 2, whose regular slot keeps its own corner-sum normal here).
 #include "common.glsl"
 
 layout(local_size_x = LOCAL_SIZE) in;
@@ -18,12 +34,19 @@ layout(std430, binding = OUTPUT_BINDING) writeonly buffer LimitNormals { float l
 
 uniform int count;  // number of slots
 
+const float FLAT_CREASE = 1e-3;
+
 void main()
 {
     int slot = element_index();
     if (slot >= count)
         return;
-    vec3 t = cross(LOAD3(tangent1, slot), LOAD3(tangent2, slot));
-    vec3 n = safe_normalize(safe_normalize(t) + safe_normalize(LOAD3(corner_normal, slot)));
-    STORE3(limit_normals, slot, n);
+    vec3 t1 = LOAD3(tangent1, slot);
+    vec3 t2 = LOAD3(tangent2, slot);
+    vec3 cc = LOAD3(corner_normal, slot);
+    vec3 tc = cross(t1, t2);
+    if (dot(tc, cc) < 0.0)
+        tc = -tc;
+    bool use_cc = length(cc) > 0.0 && length(tc) <= FLAT_CREASE * (dot(t1, t1) + dot(t2, t2));
+    STORE3(limit_normals, slot, safe_normalize(use_cc ? cc : tc));
 }

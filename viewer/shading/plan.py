@@ -129,11 +129,13 @@ def evaluate(plan: Plan, control_positions: np.ndarray) -> Frame:
         n_s = spherical_apply(plan.normal_limit, slots)
     else:
         n_s = normalize(plan.normal_limit.apply(slots))
-    # N_L: from limit tangents (or corner normals where the tangent plane is not defined)
+    # N_L: from limit tangents, or corner normals where the tangent plane is not used (the rule:
+    # viewer.subdiv.limit.limit_normals)
+    from ..subdiv.limit import limit_normals
     t1 = plan.tangent1.apply(p_l)
     t2 = plan.tangent2.apply(p_l)
     cc = plan.corner_normal.apply(corner_cross(p_l, plan.level_faces))
-    n_l = normalize(normalize(np.cross(t1, t2)) + normalize(cc))
+    n_l = limit_normals(t1, t2, cc)
     n_l = normalize(plan.regular_from_sectors.apply(n_l))
     # blend weights
     b = plan.control_weights.astype(np.float64)
