@@ -12,12 +12,14 @@ import select
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import glfw
 import numpy as np
 import pytest
 
+from viewer.app.state import MOTION_SETTLE
 from viewer.gpu.png import read_png
 from viewer.mesh.obj import read_obj
 from viewer.options import Options
@@ -144,8 +146,10 @@ def test_orbit_pan_zoom_and_keys_change_the_picture(open_viewer):
     viewer = open_viewer()
     state, cam = viewer.state, viewer.state.camera
     before, rotation = view_pixels(viewer), cam.rotation.copy()
+    assert viewer.scene.multisampled
     drag(viewer, view_centre(viewer), (60, 25))
     assert not np.allclose(cam.rotation, rotation)
+    assert not viewer.scene.multisampled     # "when still": frames while the camera moves are not multisampled
     orbited = view_pixels(viewer)
     assert (np.abs(orbited.astype(int) - before).max(axis=2) > 30).mean() > 0.02
 
@@ -181,8 +185,17 @@ def test_orbit_pan_zoom_and_keys_change_the_picture(open_viewer):
     assert cam.orthographic and not np.array_equal(view_pixels(viewer), front)
     viewer.key(glfw.KEY_O, glfw.PRESS)
     viewer.key(glfw.KEY_HOME, glfw.PRESS)
+    time.sleep(MOTION_SETTLE)
     viewer.step()
+    assert viewer.scene.multisampled and viewer.idle() is False
     np.testing.assert_array_equal(view_pixels(viewer), before)
+    for _ in range(3):
+        viewer.step()
+    assert viewer.idle()                     # settled: the event loop waits for events, draws nothing
+    frames = viewer.frames
+    assert viewer.run_once() and viewer.frames == frames
+    viewer.mouse_move(*view_centre(viewer))  # an event: the next turn draws
+    assert viewer.run_once() and viewer.frames == frames + 1
 
 
 def test_keys_help_overlay_and_resizing(open_viewer):

@@ -82,6 +82,7 @@ class Input:
             self.state.camera.orbit(dx, dy)
         else:
             self.state.camera.pan(dx, dy)
+        self.state.note_motion()
 
     def on_mouse_button(self, button: int, action: int, mods: int = 0) -> None:
         if action == glfw.RELEASE:
@@ -104,6 +105,7 @@ class Input:
             self.state.camera.zoom(ZOOM_PER_SCROLL_STEP ** dy, ndc, rw / max(rh, 1.0))
         if dx:
             self.state.camera.orbit(-dx * SCROLL_ORBIT, 0.0)
+        self.state.note_motion()
 
     # ------------------------------------------------------------------ keyboard
 

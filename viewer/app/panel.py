@@ -202,6 +202,13 @@ class Panel:
             view.light_azimuth, view.light_elevation = az, el
         tooltip("Direction of the light and of the isophotes' fixed direction, in view space: azimuth "
                 "and elevation in degrees (0, 0: from the eye). It turns with the camera.")
+        from .state import ANTIALIAS
+        changed, index = imgui.combo("Antialiasing", ANTIALIAS.index(view.antialias), list(ANTIALIAS))
+        if changed:
+            view.antialias = ANTIALIAS[index]
+        tooltip("4x multisampling of the 3D view: always, only when the camera is still (while it moves "
+                "frames are drawn without it: a software rasteriser such as llvmpipe takes about four "
+                "times as long with it), or off. Screenshots are taken as shown.")
         changed, colour = imgui.color_edit3("Background", list(view.background), imgui.ColorEditFlags_.no_inputs)
         if changed:
             view.background = tuple(colour)

@@ -5,7 +5,8 @@ once per frame, on the window's thread: a plan that arrived from the worker is s
 half's renderer (``Renderer.set_plan``, which keeps programs and buffers), a change of averaging
 evaluates again, a change of the control positions uploads them, the cage follows the view
 setting, and a pending "frame all" reads the drawn points back.  ``draw(state, size, scale)``
-draws the 3D view into a 4x multisampled framebuffer and resolves it into ``target``, the
+draws the 3D view into a 4x multisampled framebuffer (or, while the camera moves, straight into
+the picture: see ViewSettings.antialias) and resolves it into ``target``, the
 window-sized picture the panel is drawn on, which ``present()`` copies to the window and
 ``read_pixels()`` reads back for screenshots and tests.
 """
@@ -42,6 +43,7 @@ class Scene:
         self.halves = {h: _Half() for h in HALVES}
         self.difference = DifferenceView(ctx)
         self.samples = min(SAMPLES, ctx.max_samples) if ctx.max_samples > 1 else 0
+        self.multisampled = False     # whether the last draw used the multisampled framebuffer
         self._size = None
         self._msaa = self._target = None
         self._owned: list = []
@@ -101,12 +103,19 @@ class Scene:
         for obj in self._owned:
             obj.release()
         ctx, w, h = self.ctx, size[0], size[1]
-        color = ctx.renderbuffer((w, h), 4, samples=self.samples)
-        depth = ctx.depth_renderbuffer((w, h), samples=self.samples)
+        self._owned = []
+        made = self._owned.append
+        if self.samples:
+            color = ctx.renderbuffer((w, h), 4, samples=self.samples)
+            depth = ctx.depth_renderbuffer((w, h), samples=self.samples)
+            made(color), made(depth)
+            self._msaa = ctx.framebuffer([color], depth)
+            made(self._msaa)
         picture = ctx.texture((w, h), 4)
-        self._msaa = ctx.framebuffer([color], depth)
-        self._target = ctx.framebuffer([picture])
-        self._owned = [self._msaa, self._target, color, depth, picture]
+        depth = ctx.depth_renderbuffer((w, h))
+        made(picture), made(depth)
+        self._target = ctx.framebuffer([picture], depth)
+        made(self._target)
         self._size = size
 
     @property
@@ -114,12 +123,15 @@ class Scene:
         """The resolved picture of the last ``draw`` (the panel is drawn into it)."""
         return self._target
 
-    def draw(self, state: ViewerState, size, scale) -> list:
+    def draw(self, state: ViewerState, size, scale, multisample: bool = True) -> list:
         """Draw the view of ``state`` into a framebuffer of ``size`` pixels (``scale`` pixels per
-        window unit); returns the halves that showed a new plan for the first time."""
+        window unit), 4x multisampled unless ``multisample`` is False (or the driver has none);
+        returns the halves that showed a new plan for the first time."""
         size = (max(int(size[0]), 1), max(int(size[1]), 1))
         self._framebuffers(size)
-        ctx, msaa = self.ctx, self._msaa
+        self.multisampled = bool(multisample and self.samples)
+        ctx = self.ctx
+        msaa = self._msaa if self.multisampled else self._target
         msaa.use()
         ctx.viewport = (0, 0, *size)
         msaa.clear(*state.view.background, 1.0, depth=1.0)
@@ -142,7 +154,8 @@ class Scene:
             else:
                 half.renderer.draw(msaa, camera, state.options[name], light=light, viewport=viewport)
                 drawn += self._first_draw(half, name)
-        ctx.copy_framebuffer(self._target, msaa)
+        if self.multisampled:
+            ctx.copy_framebuffer(self._target, msaa)
         self._target.use()
         ctx.viewport = (0, 0, *size)
         return drawn

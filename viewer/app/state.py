@@ -41,6 +41,8 @@ HALVES = ("left", "right")
 PLAN_CACHE_SIZE = 4
 FRAME_HISTORY = 240          # frame times kept for the plot
 ZOOM_PER_SCROLL_STEP = 0.85  # one wheel notch (trackpads send fractions of it)
+ANTIALIAS = ("when still", "always", "off")   # 4x multisampling of the 3D view
+MOTION_SETTLE = 0.2          # seconds after the last camera motion before "when still" multisamples
 
 # what a change of each kind of option needs (viewer.options.INVALIDATIONS)
 TABLE_KINDS = ("refinement", "plan")
@@ -75,11 +77,13 @@ class MeshStats:
 
     vertices: int
     faces: int
-    extraordinary: int      # interior vertices of valence != 4, boundary vertices of valence != 3
+    extraordinary: int      # as the blend weights count them (viewer.shading.weights.extraordinary)
     crease_edges: int
 
     @classmethod
     def of(cls, mesh: Mesh) -> "MeshStats":
+        """Extraordinary: an interior vertex in other than 4 faces, a boundary vertex in other than
+        2 faces that is not a corner (in one face)."""
         idx = np.asarray(mesh.face_indices, np.int64)
         off = np.asarray(mesh.face_offsets, np.int64)
         nxt = np.arange(len(idx)) + 1
@@ -88,11 +92,10 @@ class MeshStats:
         pairs = pairs[pairs[:, 0] != pairs[:, 1]]
         edges, uses = np.unique(pairs, axis=0, return_counts=True)
         n = mesh.num_vertices
-        valence = np.bincount(edges.ravel(), minlength=n)
+        faces = np.bincount(idx, minlength=n)
         boundary = np.zeros(n, bool)
         boundary[edges[uses == 1].ravel()] = True
-        used = valence > 0
-        extraordinary = used & np.where(boundary, valence != 3, valence != 4)
+        extraordinary = np.where(boundary, (faces != 2) & (faces != 1), (faces != 4) & (faces > 0))
         return cls(n, mesh.num_faces, int(extraordinary.sum()), int(len(mesh.crease_edges)))
 
 
@@ -116,6 +119,7 @@ class ViewSettings:
     light_elevation: float = 29.0
     background: tuple = (235 / 255, 238 / 255, 242 / 255)
     cage: bool = False
+    antialias: str = "when still"       # one of ANTIALIAS: software rasterisers draw 4x MSAA ~4x slower
     split: bool = False
     difference: bool = False
     difference_range: float = 10.0      # degrees shown as full red
@@ -161,6 +165,7 @@ class ViewerState:
         self.frame_times = deque(maxlen=FRAME_HISTORY)  # seconds
         self.last_latency: float | None = None  # request -> on screen of the last new plan, seconds
         self.view_rect = (0.0, 0.0, 1.0, 1.0)   # the 3D view in window coordinates (x, y, w, h; y down)
+        self.last_motion = float("-inf")        # time.perf_counter() of the last camera motion
         self.gpu_name = ""
         self.set_mesh(mesh, path)
         self.recent.add(path)
@@ -259,6 +264,17 @@ class ViewerState:
         left = math.floor(w / 2)
         return [("left", (x, y, left, h)), ("right", (x + left, y, w - left, h))]
 
+    def note_motion(self) -> None:
+        """The camera moved (a drag, the wheel, a key): "when still" antialiasing waits for rest."""
+        self.last_motion = time.perf_counter()
+
+    def multisample_now(self) -> bool:
+        """Whether this frame's 3D view is to be multisampled (ViewSettings.antialias)."""
+        mode = self.view.antialias
+        if mode == "when still":
+            return time.perf_counter() - self.last_motion >= MOTION_SETTLE
+        return mode == "always"
+
     def request_frame(self) -> None:
         """Frame all (F): the scene reads the drawn points back and calls ``frame_points``."""
         if self.frame_pending is None:
@@ -351,8 +367,8 @@ class ViewerState:
                     "so their normals cannot be compared point by point")
         a, b = left.plan, right.plan
         if a.num_slots != b.num_slots or not np.array_equal(a.corner_slot, b.corner_slot):
-            return ("the halves have different normal slots (other sharp vertices, e.g. darts smooth "
-                    "vs sharp), so their normals cannot be compared point by point")
+            return ("the halves have different normal slots (other sharp vertices at level L), so their "
+                    "normals cannot be compared point by point")
         return None
 
     def difference_shown(self) -> bool:

@@ -25,6 +25,9 @@ from ..options import Options
 
 MIN_SIZE = (320, 240)
 FONT_SIZE = 15.0
+IDLE_AFTER_FRAMES = 3       # frames drawn after the last input before the loop waits for events
+IDLE_WAIT = 0.25            # seconds the idle loop sleeps at most (it wakes on any event)
+BUILD_POLL = 0.02           # ... while the worker builds, so that its result is shown at once
 
 
 class NoDisplay(SemisharpError):
@@ -115,7 +118,8 @@ class ViewerWindow:
             self.close()
             raise
         self._title = None
-        self._last_frame = None
+        self._events = self._events_seen = 0     # input events so far / at the last frame
+        self._quiet_frames = 0
         self.frames = 0
         self.last_pixels = None
 
@@ -183,29 +187,45 @@ class ViewerWindow:
         glfw.set_scroll_callback(win, lambda w, dx, dy: self.scroll(dx, dy))
         glfw.set_key_callback(win, lambda w, k, sc, act, mods: self.key(k, act, mods, sc))
         glfw.set_char_callback(win, lambda w, c: self.char(c))
-        glfw.set_drop_callback(win, lambda w, paths: self.input.on_drop(paths))
-        glfw.set_window_focus_callback(win, lambda w, f: backends.glfw_window_focus_callback(a, int(f)))
-        glfw.set_cursor_enter_callback(win, lambda w, e: backends.glfw_cursor_enter_callback(a, int(e)))
+        glfw.set_drop_callback(win, lambda w, paths: self.drop(paths))
+        glfw.set_window_focus_callback(win, lambda w, f: self._other_event(backends.glfw_window_focus_callback, int(f)))
+        glfw.set_cursor_enter_callback(win, lambda w, e: self._other_event(backends.glfw_cursor_enter_callback, int(e)))
+        glfw.set_window_refresh_callback(win, lambda w: self._other_event())
+        glfw.set_framebuffer_size_callback(win, lambda w, width, height: self._other_event())
 
     # ------------------------------------------------------------------ events (what glfw calls; tests too)
 
+    def _other_event(self, forward=None, *args) -> None:
+        self._events += 1
+        if forward is not None:
+            forward(self._address, *args)
+
+    def drop(self, paths) -> None:
+        self._events += 1
+        self.input.on_drop(paths)
+
     def mouse_move(self, x: float, y: float) -> None:
+        self._events += 1
         self._imgui.backends.glfw_cursor_pos_callback(self._address, float(x), float(y))
         self.input.on_cursor(x, y)
 
     def mouse_button(self, button: int, action: int, mods: int = 0) -> None:
+        self._events += 1
         self._imgui.backends.glfw_mouse_button_callback(self._address, button, action, mods)
         self.input.on_mouse_button(button, action, mods)
 
     def scroll(self, dx: float, dy: float) -> None:
+        self._events += 1
         self._imgui.backends.glfw_scroll_callback(self._address, float(dx), float(dy))
         self.input.on_scroll(dx, dy)
 
     def key(self, key: int, action: int, mods: int = 0, scancode: int = 0) -> None:
+        self._events += 1
         self._imgui.backends.glfw_key_callback(self._address, key, scancode, action, mods)
         self.input.on_key(key, action, mods)
 
     def char(self, codepoint: int) -> None:
+        self._events += 1
         self._imgui.backends.glfw_char_callback(self._address, codepoint)
         self.input.on_char(codepoint)
 
@@ -233,10 +253,7 @@ class ViewerWindow:
         if fb[0] <= 0 or fb[1] <= 0 or win[0] <= 0 or win[1] <= 0:   # minimised
             glfw.wait_events_timeout(0.1)
             return True
-        now = time.perf_counter()
-        if self._last_frame is not None:
-            state.frame_times.append(now - self._last_frame)
-        self._last_frame = now
+        start = time.perf_counter()
         title = f"semisharp - {Path(state.path).name}"
         if title != self._title:
             glfw.set_window_title(self.window, title)
@@ -255,7 +272,7 @@ class ViewerWindow:
         self.input.captured_keyboard = io.want_capture_keyboard
 
         self.scene.sync(state)
-        drawn = self.scene.draw(state, fb, (fb[0] / win[0], fb[1] / win[1]))
+        drawn = self.scene.draw(state, fb, (fb[0] / win[0], fb[1] / win[1]), state.multisample_now())
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())   # into the scene's picture
         if state.screenshot_requests:
             self._save_screenshots()
@@ -264,7 +281,31 @@ class ViewerWindow:
         for half in drawn:
             state.plan_drawn(half)
         self.frames += 1
+        self._quiet_frames = 0 if self._events != self._events_seen else self._quiet_frames + 1
+        self._events_seen = self._events
+        state.frame_times.append(time.perf_counter() - start)
         return True
+
+    def idle(self) -> bool:
+        """Whether the picture is settled: no input for a few frames (ImGui needs them to settle its
+        hover states), no screenshot due, no new plan to show, multisampled as asked.  A build on
+        the worker does not count: the "building..." note is drawn already, and the window not
+        drawing meanwhile leaves the worker the processor (and Python's interpreter lock)."""
+        state = self.state
+        return (self._quiet_frames >= IDLE_AFTER_FRAMES and not state.screenshot_requests
+                and not state.frame_pending and not any(h.fresh for h in self.scene.halves.values())
+                and (self.scene.multisampled or not state.multisample_now() or not self.scene.samples))
+
+    def run_once(self) -> bool:
+        """One turn of the interactive loop: while idle, sleep until an event (while the worker
+        builds, only briefly, to show its result at once) and draw nothing if none came; otherwise
+        draw a frame.  False once the window is closing."""
+        if self.idle():
+            worker = self.state.worker
+            self._glfw.wait_events_timeout(BUILD_POLL if worker.busy() else IDLE_WAIT)
+            if self._events == self._events_seen and not worker.has_results():
+                return not self.should_close
+        return self.step()
 
     def pixels(self):
         """The last frame's picture (panel included): (h, w, 3) uint8, first row at the top."""
@@ -308,7 +349,7 @@ class ViewerWindow:
         """The event loop until the window closes (0); with ``frames``, draw that many frames once
         the model is on screen, save the last one to ``screenshot`` (if given) and return 0."""
         if frames is None:
-            while self.step():
+            while self.run_once():      # idle: sleeps until an event (no busy redrawing)
                 pass
             return 0
         self.wait_until_shown()

@@ -62,6 +62,11 @@ class Worker:
             done, self._done = self._done, []
             return [d for d in done if self._latest.get(d.slot) == d.ticket]
 
+    def has_results(self) -> bool:
+        """Whether a finished job waits for ``poll()``."""
+        with self._lock:
+            return bool(self._done)
+
     def busy(self, slot: str | None = None) -> bool:
         """Whether a job (of ``slot``, or any) is pending or running."""
         with self._lock:
