@@ -100,6 +100,8 @@ class Panel:
         imgui.begin(f"semisharp - {Path(state.path).name}###panel", None, flags)
         imgui.push_item_width(-round(118 * scale))
         self._file(state)
+        if imgui.collapsing_header("Status", imgui.TreeNodeFlags_.default_open):
+            self._status(state, scene_info, scale)
         halves = self._editing(state)
         for title, fields in _sections():
             if imgui.collapsing_header(title, imgui.TreeNodeFlags_.default_open):
@@ -111,8 +113,6 @@ class Panel:
             self._compare(state)
         if imgui.collapsing_header("View", imgui.TreeNodeFlags_.default_open):
             self._view(state)
-        if imgui.collapsing_header("Status", imgui.TreeNodeFlags_.default_open):
-            self._status(state, scene_info, scale)
         imgui.pop_item_width()
         imgui.end()
         return float(width)
@@ -304,7 +304,7 @@ class Panel:
         if len(times) > 1:
             flags = (implot.Flags_.no_title | implot.Flags_.no_legend | implot.Flags_.no_menus
                      | implot.Flags_.no_box_select | implot.Flags_.no_mouse_text)
-            if implot.begin_plot("##frame times", imgui.ImVec2(-1, round(90 * scale)), flags):
+            if implot.begin_plot("##frame times", imgui.ImVec2(-1, round(70 * scale)), flags):
                 implot.setup_axes("", "ms", implot.AxisFlags_.no_tick_labels, implot.AxisFlags_.auto_fit)
                 implot.setup_axis_limits(implot.ImAxis_.x1, 0, len(times) - 1, implot.Cond_.always)
                 implot.plot_line("frame ms", np.ascontiguousarray(times))

@@ -23,7 +23,10 @@ is immediate after the first build.  The two halves of the split view have their
 from __future__ import annotations
 
 import math
+import os
+import sys
 import time
+import traceback
 from collections import OrderedDict, deque
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -58,11 +61,19 @@ COMPARE_PRESETS = (
 
 
 def one_line(err: BaseException | str) -> str:
-    """An error as the one line the panel shows (as the command line prints it)."""
+    """An error as the one line the panel shows (as the command line prints it); anything but a
+    SemisharpError or an OSError is a bug, said so (SEMISHARP_DEBUG=1 prints its traceback)."""
+    if isinstance(err, str):
+        return " ".join(err.split())
     if isinstance(err, OSError) and not isinstance(err, SemisharpError):
         where = f"{err.filename}: " if err.filename else ""
         return " ".join(f"{where}{err.strerror or err}".split())
-    return " ".join(str(err).split()) or type(err).__name__
+    text = " ".join(str(err).split()) or type(err).__name__
+    if not isinstance(err, SemisharpError):
+        if os.environ.get("SEMISHARP_DEBUG"):
+            traceback.print_exception(err, file=sys.stderr)
+        return f"internal error: {type(err).__name__}: {text} (SEMISHARP_DEBUG=1 shows the traceback)"
+    return text
 
 
 def plan_key(options: Options, mesh: Mesh) -> Options:
@@ -269,10 +280,12 @@ class ViewerState:
         self.last_motion = time.perf_counter()
 
     def multisample_now(self) -> bool:
-        """Whether this frame's 3D view is to be multisampled (ViewSettings.antialias)."""
+        """Whether this frame's 3D view is to be multisampled (ViewSettings.antialias): "when still"
+        leaves it out while the camera moves and while tables are built (cheaper frames leave the
+        worker more of the processor)."""
         mode = self.view.antialias
         if mode == "when still":
-            return time.perf_counter() - self.last_motion >= MOTION_SETTLE
+            return time.perf_counter() - self.last_motion >= MOTION_SETTLE and not self.building()
         return mode == "always"
 
     def request_frame(self) -> None:

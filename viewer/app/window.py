@@ -287,12 +287,14 @@ class ViewerWindow:
         return True
 
     def idle(self) -> bool:
-        """Whether the picture is settled: no input for a few frames (ImGui needs them to settle its
-        hover states), no screenshot due, no new plan to show, multisampled as asked.  A build on
-        the worker does not count: the "building..." note is drawn already, and the window not
-        drawing meanwhile leaves the worker the processor (and Python's interpreter lock)."""
+        """Whether the picture is settled: no input since the last frame and none for a few frames
+        before (ImGui needs them to settle its hover states), no screenshot due, no new plan to
+        show, multisampled as asked.  While the worker builds, the few frames are not waited for:
+        the "building..." note is drawn already, and not drawing leaves the worker the processor
+        (and Python's interpreter lock); they follow when the new plan is shown."""
         state = self.state
-        return (self._quiet_frames >= IDLE_AFTER_FRAMES and not state.screenshot_requests
+        settled = self._quiet_frames >= IDLE_AFTER_FRAMES or state.worker.busy()
+        return (settled and self._events == self._events_seen and not state.screenshot_requests
                 and not state.frame_pending and not any(h.fresh for h in self.scene.halves.values())
                 and (self.scene.multisampled or not state.multisample_now() or not self.scene.samples))
 
