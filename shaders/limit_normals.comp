@@ -1,6 +1,6 @@
 #version 430
 // Limit normal N_L of every level-L slot (BBK18, SPEC sections 1 and 5), the rule of
-// viewer.subdiv.limit.limit_normals (the numpy reference):
+// viewer.shading.limit_normals.limit_normals (the numpy reference):
 //
 //     tc = t1 x t2, turned to the side of cc where they point apart
 //     N_L = normalize(cc)  if |cc| > 0 and |tc| <= FLAT_CREASE (|t1|^2 + |t2|^2)
@@ -18,7 +18,7 @@
 // (up to 7e-5 at level 8 on llvmpipe for a model three edges wide): below 1e-3 until the edges are
 // shorter than about 5e-5 of the model size.  A real turn by more than about FLAT_CREASE / 3
 // radians (0.02 degrees) keeps its tangent plane.  Keep equal to FLAT_CREASE in
-// viewer/subdiv/limit.py.
+// viewer/shading/limit_normals.py.
 //
 // The regular slots of sharp vertices are then replaced by the normalized sum of their sectors'
 // normals: the regular_from_sectors table, applied by stencil.comp with NORMALIZE_OUTPUT (except at

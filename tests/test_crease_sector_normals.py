@@ -25,8 +25,8 @@ from viewer.mesh.mesh import Mesh
 from viewer.mesh.obj import read_obj
 from viewer.options import Options
 from viewer.shading.build import build_plan
-from viewer.shading.plan import evaluate
-from viewer.subdiv import limit
+from viewer.shading.evaluate import evaluate
+from viewer.shading import limit_normals as limit
 
 SHAPES = TEST_DATA / "opensubdiv-shapes"
 PAPER_MODELS = {"Fandisk4": 4, "RockerArm": 18, "cube2and5": 4, "ItaPaperGeom5": 4}   # one-face sectors

@@ -17,7 +17,9 @@ from viewer.gpu import context as gpu_context
 from viewer.gpu import programs
 from viewer.gpu.programs import BINDINGS
 from viewer.gpu.tables import GpuTable, float_buffer, int_buffer, make_buffer, read_floats
-from viewer.shading.plan import Faces, corner_cross, face_area_vectors, normalize, spherical_apply
+from viewer.shading.plan import Faces
+from viewer.shading.evaluate import corner_cross, face_area_vectors, normalize, spherical_apply
+from viewer.shading.limit_normals import limit_normals
 from viewer.subdiv.tables import Table, from_triplets
 
 
@@ -164,7 +166,7 @@ def test_limit_normals_kernel(ctx):
     out = make_buffer(ctx, nbytes=12 * n)
     out.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
     programs.run(ctx, prog, n, "limit normals")
-    ref = normalize(normalize(np.cross(t1, t2)) + normalize(cc))
+    ref = limit_normals(t1, t2, cc)   # the rule of viewer.shading.limit_normals
     np.testing.assert_allclose(read_floats(out, n, 3), ref, rtol=0, atol=1e-5)
 
 

@@ -1,4 +1,4 @@
-"""GpuPipeline.read_frame against the numpy reference viewer.shading.plan.evaluate, array by array.
+"""GpuPipeline.read_frame against the numpy reference viewer.shading.evaluate, array by array.
 
 Plans: hand-built smooth Catmull-Clark plans of closed quad meshes (``smooth_plan``, the
 "synthetic" plans, independent of the project's plan builder), the same with fake sector slots
@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from viewer.errors import SemisharpError
-from viewer.shading.plan import Faces, Plan, evaluate
+from viewer.shading.plan import Faces, Plan
+from viewer.shading.evaluate import evaluate
 from viewer.subdiv.tables import Table, from_triplets, identity
 
 DATA = Path(__file__).parent / "data"

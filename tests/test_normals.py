@@ -8,7 +8,7 @@ from shapes import cube, grid, icosahedron, random_rotation, sharp_cube, two_cre
 from viewer.mesh.mesh import Mesh
 from viewer.options import Options
 from viewer.shading.build import build_plan, refine_options
-from viewer.shading.plan import blended_normals, evaluate, normalize
+from viewer.shading.evaluate import blended_normals, evaluate, normalize
 from viewer.subdiv.hierarchy import build_hierarchy
 from viewer.subdiv.sectors import compute_sectors
 

@@ -18,7 +18,7 @@ from viewer.errors import SemisharpError
 from viewer.mesh.obj import read_obj
 from viewer.options import Options
 from viewer.shading.build import build_plan
-from viewer.shading.plan import evaluate
+from viewer.shading.evaluate import evaluate
 from viewer.subdiv.refine import RefineOptions, control_level
 
 DATA = Path(__file__).resolve().parent / "data"

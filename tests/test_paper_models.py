@@ -10,7 +10,7 @@ from shapes import icosahedron
 from viewer.mesh.obj import read_obj
 from viewer.options import Options
 from viewer.shading.build import build_plan, refine_options
-from viewer.shading.plan import blended_normals, evaluate, normalize
+from viewer.shading.evaluate import blended_normals, evaluate, normalize
 from viewer.shading.quality import deviation, rings_around, roughness
 from viewer.shading.weights import darts, extraordinary
 from viewer.subdiv.hierarchy import build_hierarchy
@@ -86,7 +86,8 @@ def suzanne_with_creases(mesh, s=2.0, angle=35.0):
     lvl = control_level(mesh, RefineOptions())
     x = mesh.positions
     fo, fi = mesh.face_offsets, mesh.face_indices
-    from viewer.shading.plan import Faces, face_area_vectors
+    from viewer.shading.plan import Faces
+    from viewer.shading.evaluate import face_area_vectors
     fn = normalize(face_area_vectors(x, Faces(fo, fi)))
     ec = lvl.edge_corners
     two = ec[:, 1] >= 0

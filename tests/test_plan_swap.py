@@ -10,7 +10,7 @@ from viewer.bench import edited_copy
 from viewer.mesh.obj import read_obj
 from viewer.options import Options
 from viewer.shading.build import PlanBuilder, build_plan
-from viewer.shading.plan import evaluate
+from viewer.shading.evaluate import evaluate
 
 from conftest import TEST_DATA
 
@@ -115,3 +115,30 @@ def test_renderer_and_pipeline_release_what_they_own(ctx):
     renderer.release()
     assert renderer.pipeline._objects == {} and renderer._owned == [] and pipeline_objects
     renderer.release()      # twice is harmless
+
+
+@pytest.mark.parametrize("backend", ["cpu", "gpu"])
+def test_both_evaluators_have_one_interface(backend, request):
+    """CpuEvaluator and GpuPipeline through the same calls: plan, positions, evaluate, a new plan."""
+    from viewer.api import make_evaluator
+
+    if backend == "gpu":
+        request.getfixturevalue("ctx")
+    mesh = read_obj(SHAPES / "catmark_cube_creases1.obj")
+    first = build_plan(mesh, Options.create(level=1))
+    second = build_plan(edited_copy(mesh, 4.0), Options.create(level=2))
+    with make_evaluator(first, backend) as ev:
+        ev.set_control_positions(mesh.positions)
+        ev.evaluate()
+        a = ev.read_frame()
+        ev.set_plan(second)
+        assert ev.has_positions          # the same control mesh: its positions are kept
+        ev.evaluate(averaging="spherical")
+        b = ev.read_frame()
+    ref_a = evaluate(first, mesh.positions)
+    ref_b = evaluate(second, mesh.positions, averaging="spherical")
+    for got, ref in ((a, ref_a), (b, ref_b)):
+        assert got.limit_positions.shape == ref.limit_positions.shape
+        assert np.abs(got.limit_positions - ref.limit_positions).max() < 1e-5
+        assert np.abs(got.subdivided_normals - ref.subdivided_normals).max() < 1e-4
+        assert np.abs(got.limit_normals - ref.limit_normals).max() < 1e-4

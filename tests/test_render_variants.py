@@ -71,7 +71,7 @@ def dart_cube():
 def plan_and_frame(scene: str, key: tuple):
     """(mesh, plan, numpy frame) of a scene for the options in ``key`` (mode-free: plans do not depend on it)."""
     from viewer.shading.build import build_plan
-    from viewer.shading.plan import evaluate
+    from viewer.shading.evaluate import evaluate
 
     mesh = icosahedron() if scene == "icosahedron" else dart_cube()
     plan = build_plan(mesh, Options.create(**dict(key)))

@@ -6,7 +6,7 @@ import pytest
 from shapes import cube, icosahedron, two_crease_cube
 from viewer.options import Options
 from viewer.shading.build import build_plan, refine_options
-from viewer.shading.plan import evaluate
+from viewer.shading.evaluate import evaluate
 from viewer.shading.weights import control_weights, darts, extraordinary
 from viewer.subdiv.hierarchy import build_hierarchy
 from viewer.subdiv.sectors import compute_sectors

@@ -24,12 +24,25 @@ class Refined:
 
 
 def corner_normals(frame, plan, field: str, p: float) -> np.ndarray:
-    from .shading.plan import blended_normals
+    from .shading.evaluate import blended_normals
     if field == "limit":
         return frame.limit_normals[plan.corner_slot]
     if field == "subdivided":
         return frame.subdivided_normals[plan.corner_slot]
     return blended_normals(frame, plan, p)
+
+
+def make_evaluator(plan, backend: str = "cpu"):
+    """An evaluator of ``plan``: numpy ("cpu") or the GPU pipeline on the shared headless context
+    ("gpu"); both have the interface of viewer.shading.evaluate.CpuEvaluator."""
+    if backend == "gpu":
+        from .gpu.context import shared_headless_context
+        from .gpu.pipeline import GpuPipeline
+        return GpuPipeline(shared_headless_context(), plan)
+    if backend != "cpu":
+        raise ValueError(f"unknown backend {backend!r}")
+    from .shading.evaluate import CpuEvaluator
+    return CpuEvaluator(plan)
 
 
 def refine(mesh: Mesh, options: Options, normals: str | None = None, backend: str = "cpu") -> Refined:
@@ -38,21 +51,12 @@ def refine(mesh: Mesh, options: Options, normals: str | None = None, backend: st
     backend "gpu" evaluates the same plan with the GPU pipeline and reads the buffers back.
     """
     from .shading.build import build_plan
-    from .shading.plan import evaluate
 
     plan = build_plan(mesh, options)
-    if backend == "gpu":
-        from .gpu.context import shared_headless_context
-        from .gpu.pipeline import GpuPipeline
-        pipe = GpuPipeline(shared_headless_context(), plan)
-        try:
-            pipe.set_control_positions(mesh.positions)
-            pipe.evaluate()
-            frame = pipe.read_frame()
-        finally:
-            pipe.release()
-    else:
-        frame = evaluate(plan, mesh.positions)
+    with make_evaluator(plan, backend) as evaluator:
+        evaluator.set_control_positions(mesh.positions)
+        evaluator.evaluate(options.averaging)
+        frame = evaluator.read_frame()
     n = frame.positions.shape[0]
     cn = corner_normals(frame, plan, normals, options.p) if normals else None
     return Refined(frame.positions, frame.limit_positions, frame.limit_normals[:n], plan.sectors, plan.rules,

@@ -49,7 +49,7 @@ def best_of(fn, repeat: int) -> float:
 
 def bench_model(path: Path, repeat: int = 5) -> dict:
     from .shading.build import build_plan, refine_options
-    from .shading.plan import evaluate
+    from .shading.evaluate import evaluate
     from .subdiv.hierarchy import build_hierarchy
     from .subdiv.limit import build_limit
 

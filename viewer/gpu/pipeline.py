@@ -1,4 +1,4 @@
-"""The per-frame evaluation of a Plan on the GPU: the same arrays as viewer.shading.plan.evaluate.
+"""The per-frame evaluation of a Plan on the GPU: the same arrays as viewer.shading.evaluate.
 
 ``GpuPipeline(ctx, plan)`` uploads every table of the plan once.  Per frame,
 ``set_control_positions(P0)`` uploads the control positions (the only per-frame upload) and

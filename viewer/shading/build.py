@@ -13,7 +13,9 @@ from ..subdiv.limit import build_limit
 from ..subdiv.refine import RefineOptions
 from ..subdiv.sectors import compute_sectors
 from ..subdiv.tables import identity
+from .limit_normals import slot_limit_tables
 from .normals import slot_init_table, slot_table
+from .slots import number_slots
 from .plan import Faces, Plan
 from .weights import bilinear_table, control_weights
 
@@ -49,15 +51,17 @@ def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
     levels = h.levels
     lvl_L = levels[L]          # L >= 1 (Options): every face is a quad, as the limit stencils need
     secs = {l: compute_sectors(levels[l]) for l in range(min(S, W), L + 1)}
+    slots = {l: number_slots(secs[l]) for l in range(S, L + 1)}
 
     normal_tables = []
     for l in range(S, L):
         parent, child = levels[l], levels[l + 1]
         c2f = parent.corner_face[np.arange(child.num_corners) // 4]
-        normal_tables.append(slot_table(h.vertex_tables[l], secs[l + 1], c2f, parent, secs[l]))
+        normal_tables.append(slot_table(h.vertex_tables[l], slots[l + 1], c2f, parent, slots[l]))
 
     lim = build_limit(lvl_L, secs[L])
-    normal_limit = slot_table(lim.position, secs[L], lvl_L.corner_face, lvl_L, secs[L])
+    normal_limit = slot_table(lim.position, slots[L], lvl_L.corner_face, lvl_L, slots[L])
+    slot_limit = slot_limit_tables(lvl_L, lim, slots[L])
 
     # blend weights
     own = None
@@ -83,21 +87,21 @@ def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
         level=L, shading_level=S, weights_level=W,
         vertex_tables=list(h.vertex_tables[:L]),
         shading_faces=Faces(levels[S].face_offsets, levels[S].face_indices),
-        slot_init=slot_init_table(levels[S], secs[S]),
+        slot_init=slot_init_table(levels[S], slots[S]),
         normal_tables=normal_tables,
         normal_limit=normal_limit,
         limit_position=lim.position,
-        tangent1=lim.tangent1, tangent2=lim.tangent2,
-        corner_normal=lim.corner_normal,
-        regular_from_sectors=lim.regular_from_sectors,
+        tangent1=slot_limit.tangent1, tangent2=slot_limit.tangent2,
+        corner_normal=slot_limit.corner_normal,
+        regular_from_sectors=slot_limit.regular_from_sectors,
         control_weights=b0,
         weight_tables=weight_tables,
         weight_limit=weight_limit,
         clamp_weights=opts.weights == "inverse-limit",
         faces=faces,
-        corner_slot=secs[L].corner_slot[draw],
+        corner_slot=slots[L].corner_slot[draw],
         level_faces=Faces(lvl_L.face_offsets, lvl_L.face_indices),
-        num_slots=secs[L].num_slots,
+        num_slots=slots[L].num_slots,
         averaging=opts.averaging,
         sectors=np.where(secs[L].sharp, secs[L].vertex_sectors, 0),
         rules=lim.rules.astype(np.int64),

@@ -13,15 +13,16 @@ from __future__ import annotations
 import numpy as np
 
 from ..indexing import offsets_from_sizes, run_index
-from ..subdiv.sectors import Sectors
+from .slots import Slots
 from ..subdiv.tables import Table, from_triplets
 from ..subdiv.topology import Level
 
 
-def slot_regions(sec: Sectors, corner_to_face: np.ndarray, needed: np.ndarray | None = None):
+def slot_regions(slots: Slots, corner_to_face: np.ndarray, needed: np.ndarray | None = None):
     """(slot, face) pairs: for every slot of a level (or only the slots marked in ``needed``), the
     faces ``corner_to_face[c]`` of the corners c in its region (all corners of the vertex for a
     regular slot, the sector's corners for a sector slot)."""
+    sec = slots.sectors
     V = sec.vertex_sectors.shape[0]
     counts = np.diff(sec.ring_offsets)
     if needed is None:
@@ -29,30 +30,31 @@ def slot_regions(sec: Sectors, corner_to_face: np.ndarray, needed: np.ndarray | 
     else:
         # ring positions of the vertices that own a needed slot (a regular one or a sector one)
         wanted = needed[:V].copy()
-        wanted[sec.sector_vertex[needed[sec.sector_slot]]] = True
+        wanted[sec.sector_vertex[needed[slots.sector_slot]]] = True
         v = np.nonzero(wanted)[0]
         c = counts[v]
         pos = np.repeat(sec.ring_offsets[v], c) + run_index(c)
     vert = np.searchsorted(sec.ring_offsets, pos, side="right") - 1
     faces = corner_to_face[sec.ring_corners[pos]]
     sharp_pos = sec.sharp[vert]
-    slots = np.concatenate([vert, sec.sector_slot[sec.ring_sector[pos[sharp_pos]]]])
+    slot = np.concatenate([vert, slots.sector_slot[sec.ring_sector[pos[sharp_pos]]]])
     faces = np.concatenate([faces, faces[sharp_pos]])
     if needed is not None:
-        keep = needed[slots]
-        slots, faces = slots[keep], faces[keep]
-    return slots, faces
+        keep = needed[slot]
+        slot, faces = slot[keep], faces[keep]
+    return slot, faces
 
 
-def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: np.ndarray,
-               source: Level, source_sec: Sectors) -> Table:
+def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndarray,
+               source: Level, source_slots: Slots) -> Table:
     """Re-target a vertex mask (target vertices <- source vertices) at normal slots.
 
     Rows: target slots (a target vertex's regular slot and sector slots all use its mask row);
     inputs: source slots.  ``target_corner_to_source_face[c]`` is the source face that holds the
     target level's corner c (its parent face for a refinement step; its own face for a limit).
     """
-    nt = target_sec.num_slots
+    target_sec, source_sec = target.sectors, source_slots.sectors
+    nt = target.num_slots
     # every slot takes its vertex's mask row: the regular slots are the mask's rows as they are, the
     # sector slots (few) copies of their vertex's row
     sector_vertex = target_sec.sector_vertex[target_sec.sharp[target_sec.sector_vertex]]
@@ -74,7 +76,7 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
         # faces of the regions of the slots involved, as source faces, unique per slot
         needed = np.zeros(nt, bool)
         needed[r_s] = True
-        reg_slot, reg_face = slot_regions(target_sec, target_corner_to_source_face, needed)
+        reg_slot, reg_face = slot_regions(target, target_corner_to_source_face, needed)
         key = np.unique(reg_slot * np.int64(source.num_faces) + reg_face)
         reg_slot, reg_face = key // source.num_faces, key % source.num_faces
         r_off = np.searchsorted(reg_slot, np.arange(nt + 1))
@@ -102,7 +104,7 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
         e_u, s_u = es // ns, es % ns
         n_sec = np.bincount(e_u, minlength=entry.shape[0])
         split = ~use_regular
-        split_e, split_c, split_w = sharp_idx[e_u], source_sec.sector_slot[s_u], w_s[e_u] / n_sec[e_u]
+        split_e, split_c, split_w = sharp_idx[e_u], source_slots.sector_slot[s_u], w_s[e_u] / n_sec[e_u]
         if (n_sec[split] > 1).any():
             fanout = np.ones(p.shape[0], np.int64)
             fanout[sharp_idx[split]] = n_sec[split]
@@ -111,18 +113,18 @@ def slot_table(mask: Table, target_sec: Sectors, target_corner_to_source_face: n
         if split_e is not None:
             cols[split_e] = split_c
             weights[split_e] = split_w
-        return Table(entry_offsets, cols, weights, source_sec.num_slots)
+        return Table(entry_offsets, cols, weights, source_slots.num_slots)
     csum = offsets_from_sizes(fanout)
     out_cols = np.repeat(cols, fanout)
     out_w = np.repeat(weights, fanout)
     rank = np.arange(split_e.shape[0]) - np.searchsorted(split_e, split_e)   # split_e is sorted
     out_cols[csum[split_e] + rank] = split_c
     out_w[csum[split_e] + rank] = split_w
-    return Table(csum[entry_offsets], out_cols, out_w, source_sec.num_slots)
+    return Table(csum[entry_offsets], out_cols, out_w, source_slots.num_slots)
 
 
-def slot_init_table(lvl: Level, sec: Sectors) -> Table:
+def slot_init_table(lvl: Level, slots: Slots) -> Table:
     """Rows: the level's slots; inputs: its faces; weight 1: each slot sums the area vectors of the
     faces of its region (all incident faces for a regular slot, hole faces included)."""
-    slots, faces = slot_regions(sec, lvl.corner_face)
-    return from_triplets(slots, faces, np.ones(slots.shape[0]), sec.num_slots, lvl.num_faces)
+    slot, faces = slot_regions(slots, lvl.corner_face)
+    return from_triplets(slot, faces, np.ones(slot.shape[0]), slots.num_slots, lvl.num_faces)

@@ -9,7 +9,8 @@ Slots: at every level the first ``num_vertices`` slots are the vertices' regular
 vertex i's); sector slots of sharp vertices follow.  A mesh without interior sharp edges has one slot
 per vertex.
 
-The numpy ``evaluate`` below is the reference; the GPU pipeline (viewer/gpu) computes the same arrays.
+The numpy evaluator (viewer.shading.evaluate) is the reference; the GPU pipeline (viewer.gpu)
+computes the same arrays through the same interface.
 """
 
 from __future__ import annotations
@@ -18,7 +19,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..mesh.mesh import corner_neighbours
 from ..subdiv.tables import Table
 
 
@@ -66,90 +66,3 @@ class Frame:
     subdivided_normals: np.ndarray  # (slots, 3) N_S, unit
     blend_weights: np.ndarray       # (nL,) b (limit), clamped where the method says so
     level_positions: list           # [P_0 .. P_L]
-
-
-def face_area_vectors(positions: np.ndarray, faces: Faces) -> np.ndarray:
-    """(F, 3) twice-area-weighted face normals (Newell): sum_k v_k x v_{k+1}."""
-    idx = faces.indices
-    nxt = corner_neighbours(faces.offsets)[0]
-    cr = np.cross(positions[idx], positions[idx[nxt]])
-    return np.add.reduceat(cr, faces.offsets[:-1], axis=0)   # corners are grouped by face, none empty
-
-
-def corner_cross(positions: np.ndarray, faces: Faces) -> np.ndarray:
-    """(corners, 3) per face corner at v: (next - v) x (prev - v), the face-corner normal."""
-    idx = faces.indices
-    nxt, prv = corner_neighbours(faces.offsets)
-    v = positions[idx]
-    return np.cross(positions[idx[nxt]] - v, positions[idx[prv]] - v)
-
-
-def normalize(v: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return v / np.where(n > 0, n, 1.0)
-
-
-def spherical_apply(table: Table, normals: np.ndarray, iterations: int = 8) -> np.ndarray:
-    """Weighted spherical average of unit vectors per row (AB08): iterate q <- normalize(sum w_k log_q(n_k)) ...
-
-    Implemented as the fixed-point iteration of Buss & Fillmore: start from the normalized linear
-    average, map the inputs to the tangent plane at q (log map), average, map back (exp map).
-    """
-    n_in = normalize(normals)
-    q = normalize(table.apply(n_in))
-    rows = table.row_ids
-    for _ in range(iterations):
-        p = n_in[table.indices]
-        qq = q[rows]
-        c = np.clip(np.sum(p * qq, axis=1), -1.0, 1.0)
-        theta = np.arccos(c)
-        perp = p - c[:, None] * qq
-        s = np.linalg.norm(perp, axis=1)
-        scale = np.where(s > 1e-12, theta / np.where(s > 1e-12, s, 1.0), 1.0)
-        logv = perp * scale[:, None] * table.weights[:, None]
-        u = np.zeros_like(q)
-        np.add.at(u, rows, logv)
-        ul = np.linalg.norm(u, axis=1)
-        q = normalize(np.cos(ul)[:, None] * q + np.where(ul > 1e-15, np.sin(ul) / np.where(ul > 1e-15, ul, 1), 1.0)[:, None] * u)
-    return q
-
-
-def evaluate(plan: Plan, control_positions: np.ndarray) -> Frame:
-    """The numpy reference evaluation of a plan for one set of control positions."""
-    levels = [np.asarray(control_positions, dtype=np.float64)]
-    for t in plan.vertex_tables:
-        levels.append(t.apply(levels[-1]))
-    p_l = levels[-1]
-    # N_S: slot normals at S, subdivided to L, limit, normalized
-    area = face_area_vectors(levels[plan.shading_level], plan.shading_faces)
-    slots = normalize(plan.slot_init.apply(area))
-    for t in plan.normal_tables:
-        slots = spherical_apply(t, slots) if plan.averaging == "spherical" else t.apply(slots)
-    if plan.averaging == "spherical":
-        n_s = spherical_apply(plan.normal_limit, slots)
-    else:
-        n_s = normalize(plan.normal_limit.apply(slots))
-    # N_L: from limit tangents, or corner normals where the tangent plane is not used (the rule:
-    # viewer.subdiv.limit.limit_normals)
-    from ..subdiv.limit import limit_normals
-    t1 = plan.tangent1.apply(p_l)
-    t2 = plan.tangent2.apply(p_l)
-    cc = plan.corner_normal.apply(corner_cross(p_l, plan.level_faces))
-    n_l = limit_normals(t1, t2, cc)
-    n_l = normalize(plan.regular_from_sectors.apply(n_l))
-    # blend weights
-    b = plan.control_weights.astype(np.float64)
-    for t in plan.weight_tables:
-        b = t.apply(b)
-    b = plan.weight_limit.apply(b)
-    if plan.clamp_weights:
-        b = np.clip(b, 0.0, 1.0)
-    return Frame(p_l, plan.limit_position.apply(p_l), n_l, n_s, b, levels)
-
-
-def blended_normals(frame: Frame, plan: Plan, p: float) -> np.ndarray:
-    """N_B per drawn face corner: normalize((1 - b^p) N_L + b^p N_S)."""
-    slot = plan.corner_slot
-    vert = plan.faces.indices
-    bp = np.power(np.clip(frame.blend_weights[vert], 0.0, None), p)[:, None]
-    return normalize((1 - bp) * frame.limit_normals[slot] + bp * frame.subdivided_normals[slot])

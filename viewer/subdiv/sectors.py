@@ -1,8 +1,9 @@
 """Sectors: the maximal fans of faces around a vertex not separated by an interior edge of s > 0.
 
-A boundary edge only ends a fan.  A vertex with two or more sectors is a *sharp vertex*; it gets one
-normal slot per sector besides its regular slot.  Slots of a level are numbered: the V regular slots
-first (slot v is vertex v's), then the sector slots of the sharp vertices, sector by sector in ring order.
+A boundary edge only ends a fan.  A vertex with two or more sectors is a *sharp vertex*.  Sectors
+are numbered vertex by vertex, in ring order; the limit tangents of a crease are taken per sector
+(viewer.subdiv.limit), and shading gives each sector of a sharp vertex its own normal slot
+(viewer.shading.slots).
 """
 
 from __future__ import annotations
@@ -26,18 +27,12 @@ class Sectors:
     sector_faces: np.ndarray     # (S,) number of faces in the sector
     sector_cyclic: np.ndarray    # (S,) True for the single sector of an interior vertex with no sharp edge
     vertex_sectors: np.ndarray   # (V,) number of sectors (0 for a vertex without faces)
-    sector_slot: np.ndarray      # (S,) slot of the sector: its own for sharp vertices, else the regular slot
-    num_slots: int
 
     @property
     def sharp(self) -> np.ndarray:
         """(V,) True where the vertex has two or more sectors."""
         return self.vertex_sectors >= 2
 
-    @property
-    def corner_slot(self) -> np.ndarray:
-        """(C,) the slot each face corner uses: its sector's slot at sharp vertices, else the regular one."""
-        return self.sector_slot[self.corner_sector]
 
 
 
@@ -77,12 +72,8 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
     sector_cyclic = (~boundary_v[sector_vertex]) & (m[sector_vertex] <= 1)
     corner_sector = np.empty(C, np.int64)
     corner_sector[ring] = ring_sector
-    sharp_v = nsec >= 2
-    sharp_sec = sharp_v[sector_vertex]
-    sector_slot = np.where(sharp_sec, V + np.cumsum(sharp_sec) - 1, sector_vertex)
-    num_slots = V + int(sharp_sec.sum())
     return Sectors(offsets, ring, ring_sector, corner_sector, sector_vertex, sector_start, sector_faces,
-                   sector_cyclic, nsec, sector_slot, num_slots)
+                   sector_cyclic, nsec)
 
 
 def fan_positions(sec: Sectors, which: np.ndarray, j: np.ndarray) -> np.ndarray:

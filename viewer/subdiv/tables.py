@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
-from ..indexing import offsets_from_sizes
+from ..indexing import offsets_from_sizes, run_index
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,24 @@ def from_triplets(rows, cols, weights, num_rows: int, num_inputs: int, merge: bo
     if merge:
         m.sum_duplicates()
     return Table(m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data, int(num_inputs))
+
+
+def relabel_rows(table: Table, row_of: np.ndarray, num_rows: int) -> Table:
+    """The table whose row ``row_of[i]`` is row i of ``table`` (``row_of`` injective; the other rows
+    empty), entries kept in their order."""
+    row_of = np.asarray(row_of, dtype=np.int64)
+    if row_of.shape != (table.num_rows,):
+        raise ValueError("one new row per row")
+    sizes = np.diff(table.offsets)
+    new_sizes = np.zeros(int(num_rows), np.int64)
+    new_sizes[row_of] = sizes
+    offsets = offsets_from_sizes(new_sizes)
+    dest = np.repeat(offsets[:-1][row_of], sizes) + run_index(sizes)
+    indices = np.empty(table.nnz, np.int64)
+    weights = np.empty(table.nnz, np.float64)
+    indices[dest] = table.indices
+    weights[dest] = table.weights
+    return Table(offsets, indices, weights, table.num_inputs)
 
 
 def to_sparse(table: Table) -> "sparse.csr_matrix":
