@@ -12,7 +12,7 @@ in float v_blend_weight[2];
 
 uniform mat4 view;
 uniform int normal_field[2];        // FIELD_LIMIT, FIELD_SUBDIVIDED, FIELD_BLENDED
-uniform float blend_exponent[2];    // p
+uniform float p[2];                // the blend exponent p of b^p per half (Options.p)
 uniform float difference_range;     // degrees shown as full red
 uniform vec3 light_direction;       // unit, view space
 
@@ -33,7 +33,7 @@ vec3 field_normal(int half_index)
     vec3 n_l = safe_normalize(v_limit_normal[half_index]);
     vec3 n_s = safe_normalize(v_subdivided_normal[half_index]);
     float b = max(v_blend_weight[half_index], 0.0);
-    float bp = b > 0.0 ? pow(b, blend_exponent[half_index]) : 0.0;
+    float bp = b > 0.0 ? pow(b, p[half_index]) : 0.0;
     vec3 n_b = safe_normalize((1.0 - bp) * n_l + bp * n_s);
     int f = normal_field[half_index];
     return f == FIELD_LIMIT ? n_l : f == FIELD_SUBDIVIDED ? n_s : n_b;

@@ -12,7 +12,7 @@ in float v_blend_weight;
 uniform mat4 view;
 uniform int mode;                   // MODE_SHADED .. MODE_DIFFERENCE
 uniform int normal_field;           // FIELD_LIMIT, FIELD_SUBDIVIDED, FIELD_BLENDED
-uniform float blend_exponent;       // p
+uniform float p;                   // the blend exponent p of b^p (Options.p)
 uniform float isophote_frequency;   // stripes per unit of dot(N, D)
 uniform float difference_range;     // degrees shown as full red in the difference mode
 
@@ -51,7 +51,7 @@ void main()
     vec3 n_l = safe_normalize(v_limit_normal);
     vec3 n_s = safe_normalize(v_subdivided_normal);
     float b = max(v_blend_weight, 0.0);
-    float bp = b > 0.0 ? pow(b, blend_exponent) : 0.0;
+    float bp = b > 0.0 ? pow(b, p) : 0.0;
     vec3 n_b = safe_normalize((1.0 - bp) * n_l + bp * n_s);
     vec3 n_world = normal_field == FIELD_LIMIT ? n_l : normal_field == FIELD_SUBDIVIDED ? n_s : n_b;
 

@@ -154,7 +154,7 @@ def check_levels(mesh: Mesh, boundary=None, expect_sectors=None):
         assert between <= ANGLE_TOL, f"vertex {v}, face {f}: N_L differs by {between:.2e} rad between levels"
         assert exact <= ANGLE_TOL, f"vertex {v}, face {f}: N_L is {exact:.2e} rad off the crease's plane"
         # --limit: a vertex whose only sector is this face has it as its regular slot
-        if refined[0].sectors[v] == 0:
+        if refined[0].vertex_sectors[v] == 0:
             for r, c in zip(refined, corners):
                 assert np.allclose(r.limit_normals[v], r.corner_normals[c], atol=1e-12)
     return len(sectors), worst_levels, worst_exact
@@ -296,7 +296,7 @@ def test_interior_valence_2_crease_vertex(tmp_path):
     mesh = read_obj(str(SHAPES / "catmark_val2_interior.obj"))
     found = 0
     for r in refine_levels(mesh):
-        for v in np.nonzero((r.rules == 2) & (r.sectors == 2))[0]:
+        for v in np.nonzero((r.rules == 2) & (r.vertex_sectors == 2))[0]:
             corners = np.nonzero(r.face_indices == v)[0]
             if len(corners) != 2:
                 continue

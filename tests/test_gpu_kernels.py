@@ -142,7 +142,7 @@ def test_face_normals_kernel(ctx):
     rng = np.random.default_rng(11)
     p = rng.normal(size=(60, 3)) + 5.0  # away from the origin: the kernel works relative to v0
     faces = _ngon_faces(rng, 60, 200)
-    out = _run_face_kernel(ctx, "face_normals.comp", faces, p, 200)
+    out = _run_face_kernel(ctx, "face_area_vectors.comp", faces, p, 200)
     np.testing.assert_allclose(out, face_area_vectors(p, faces), rtol=0, atol=1e-4)
 
 
@@ -252,7 +252,7 @@ def test_common_refuses_without_bindings(ctx):
 def test_every_shader_compiles(ctx):
     for name, defines in (("stencil.comp", {"COMPONENTS": 1}), ("stencil.comp", {"COMPONENTS": 3, "SPHERICAL": True}),
                           ("stencil.comp", {"COMPONENTS": 1, "CLAMP_OUTPUT": True}),
-                          ("face_normals.comp", None), ("corner_cross.comp", None), ("limit_normals.comp", None)):
+                          ("face_area_vectors.comp", None), ("corner_cross.comp", None), ("limit_normals.comp", None)):
         assert isinstance(programs.compute_program(ctx, name, defines), moderngl.ComputeShader)
     with pytest.raises(SemisharpError, match=r"shaders/stencil\.comp:\d+:.*COMPONENTS"):
         programs.compute_program(ctx, "stencil.comp")

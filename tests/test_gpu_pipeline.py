@@ -149,10 +149,10 @@ def smooth_plan(positions0, faces0: Faces, level: int, shading_level: int = 1, w
         normal_tables=tables[shading_level:], normal_limit=limit, limit_position=limit,
         tangent1=tangent1, tangent2=tangent2, corner_normal=corner_normal,
         regular_from_sectors=identity(n_l),
-        control_weights=(valence_w != 4).astype(np.float64),
-        weight_tables=tables[weights_level:], weight_limit=limit, clamp_weights=False,
+        control_blend_weights=(valence_w != 4).astype(np.float64),
+        blend_weight_tables=tables[weights_level:], blend_weight_limit=limit, clamp_blend_weights=False,
         faces=f_l, corner_slot=f_l.indices.copy(), level_faces=f_l, num_slots=n_l,
-        averaging=averaging, sectors=np.zeros(n_l, np.int64), rules=np.zeros(n_l, np.int64))
+        averaging=averaging, vertex_sectors=np.zeros(n_l, np.int64), rules=np.zeros(n_l, np.int64))
 
 
 def cube():
@@ -251,8 +251,8 @@ def ngon_plan():
     plan = Plan(level=0, shading_level=0, weights_level=0, vertex_tables=[], shading_faces=f,
                 slot_init=slot_init, normal_tables=[], normal_limit=identity(n), limit_position=identity(n),
                 tangent1=empty, tangent2=empty, corner_normal=corner_normal, regular_from_sectors=identity(n),
-                control_weights=np.linspace(0, 1.5, n), weight_tables=[], weight_limit=identity(n),
-                clamp_weights=True, faces=f, corner_slot=f.indices.copy(), level_faces=f, num_slots=n)
+                control_blend_weights=np.linspace(0, 1.5, n), blend_weight_tables=[], blend_weight_limit=identity(n),
+                clamp_blend_weights=True, faces=f, corner_slot=f.indices.copy(), level_faces=f, num_slots=n)
     return p, plan
 
 

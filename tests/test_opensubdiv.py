@@ -125,7 +125,7 @@ def test_matches_opensubdiv(name, level, method):
     # limit normals where OpenSubdiv's are well defined
     n = frame.positions.shape[0]
     rule = g["rule"][j]
-    defined = (plan.sectors == 0) & (g["valence"][j] >= 3) & np.isfinite(g["normals"][j]).all(axis=1)
+    defined = (plan.vertex_sectors == 0) & (g["valence"][j] >= 3) & np.isfinite(g["normals"][j]).all(axis=1)
     defined &= (rule == RULE_SMOOTH) | (rule == RULE_DART) | ((rule == RULE_CREASE) & g["boundary"][j])
     # coincident vertices (val2 shapes) have ambiguous partners: compare those only when unique
     _, counts = np.unique(theirs, return_counts=True)
@@ -163,6 +163,6 @@ def test_matches_opensubdiv_3_6_reference(path):
     d, j = tree.query(frame.positions)
     assert d.max() <= 1e-6 * size
     assert np.linalg.norm(frame.limit_positions - lim[j, :3], axis=1).max() <= 1e-6 * size
-    ok = (plan.sectors == 0) & (plan.rules < 3)
+    ok = (plan.vertex_sectors == 0) & (plan.rules < 3)
     n = frame.positions.shape[0]
     assert np.linalg.norm(frame.limit_normals[:n][ok] - lim[j][ok, 3:], axis=1).max() <= 1e-5

@@ -12,7 +12,7 @@ from viewer.options import Options
 from viewer.shading.build import build_plan, refine_options
 from viewer.shading.evaluate import blended_normals, evaluate, normalize
 from viewer.shading.quality import deviation, rings_around, roughness
-from viewer.shading.weights import darts, extraordinary
+from viewer.shading.blend_weights import darts, extraordinary
 from viewer.subdiv.hierarchy import build_hierarchy
 
 MODELS = ["ItaPaperGeom5", "cube4Dart", "Tetrahedron4Dart", "cube2"]

@@ -18,18 +18,18 @@ SHAPES = TEST_DATA / "opensubdiv-shapes"
 
 
 def same_plan(a, b) -> None:
-    for name in ("vertex_tables", "normal_tables", "weight_tables"):
+    for name in ("vertex_tables", "normal_tables", "blend_weight_tables"):
         ta, tb = getattr(a, name), getattr(b, name)
         assert len(ta) == len(tb)
         for x, y in zip(ta, tb):
             assert np.array_equal(x.offsets, y.offsets) and np.array_equal(x.indices, y.indices)
             assert np.array_equal(x.weights, y.weights)
     for name in ("slot_init", "normal_limit", "limit_position", "tangent1", "tangent2", "corner_normal",
-                 "regular_from_sectors", "weight_limit"):
+                 "regular_from_sectors", "blend_weight_limit"):
         x, y = getattr(a, name), getattr(b, name)
         assert np.array_equal(x.offsets, y.offsets) and np.array_equal(x.indices, y.indices), name
         assert np.array_equal(x.weights, y.weights), name
-    assert np.array_equal(a.corner_slot, b.corner_slot) and np.array_equal(a.control_weights, b.control_weights)
+    assert np.array_equal(a.corner_slot, b.corner_slot) and np.array_equal(a.control_blend_weights, b.control_blend_weights)
 
 
 @pytest.mark.parametrize("options", [dict(level=2), dict(level=3, crease_method="chaikin"),

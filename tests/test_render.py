@@ -100,8 +100,8 @@ def test_isophotes_are_stripes(ctx):
 def test_weights_heat_map(ctx):
     """b = 1 everywhere (method 'all') is red, b = 0 (no EVs) is blue."""
     p, plan, _ = cube_scene()
-    ones = dataclasses.replace(plan, control_weights=np.ones_like(plan.control_weights))
-    zeros = dataclasses.replace(plan, control_weights=np.zeros_like(plan.control_weights))
+    ones = dataclasses.replace(plan, control_blend_weights=np.ones_like(plan.control_blend_weights))
+    zeros = dataclasses.replace(plan, control_blend_weights=np.zeros_like(plan.control_blend_weights))
     red = render(ctx, p, ones, Options(mode="weights")).astype(int)
     blue = render(ctx, p, zeros, Options(mode="weights")).astype(int)
     m = non_background(red)
@@ -115,13 +115,13 @@ def test_normal_fields_differ_where_weights_are_not_zero(ctx):
     a, b, c = (render(ctx, p, plan, Options(mode="normals", normals=n)).astype(int)
                for n in ("limit", "subdivided", "blended"))
     assert np.abs(a - b).max() > 0 and np.abs(a - c).max() > 0
-    zero = dataclasses.replace(plan, control_weights=np.zeros_like(plan.control_weights))
+    zero = dataclasses.replace(plan, control_blend_weights=np.zeros_like(plan.control_blend_weights))
     assert np.array_equal(render(ctx, p, zero, Options(mode="normals", normals="blended")), a)
 
 
 def test_difference_zero_without_weights(ctx):
     p, plan, _ = cube_scene()
-    zero = dataclasses.replace(plan, control_weights=np.zeros_like(plan.control_weights))
+    zero = dataclasses.replace(plan, control_blend_weights=np.zeros_like(plan.control_blend_weights))
     image = render(ctx, p, zero, Options(mode="difference")).astype(int)
     m = non_background(image)
     assert (image[m][:, 2] > image[m][:, 0] + 40).mean() > 0.95  # all blue: angle 0

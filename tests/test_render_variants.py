@@ -181,7 +181,7 @@ def weight_change_spread(scene: str, ab: tuple, features) -> np.ndarray:
 
 def icosahedron_sharp_vertices() -> np.ndarray:
     _, plan, _ = plan_and_frame("icosahedron", options_key("icosahedron", "B"))
-    return np.flatnonzero(plan.sectors > 0)
+    return np.flatnonzero(plan.vertex_sectors > 0)
 
 
 def test_icosahedron_has_a_loop_of_three_sharp_edges():
@@ -192,7 +192,7 @@ def test_icosahedron_has_a_loop_of_three_sharp_edges():
     # a loop: every loop vertex is on two of the edges (a crease vertex with 2 sectors at every level)
     _, plan, _ = plan_and_frame("icosahedron", options_key("icosahedron", "B"))
     sharp = icosahedron_sharp_vertices()
-    assert set(sharp) >= {4, 9, 10} and (plan.sectors[sharp] == 2).all()
+    assert set(sharp) >= {4, 9, 10} and (plan.vertex_sectors[sharp] == 2).all()
     assert len(sharp) == 3 * 8  # level 3: each edge split into 8, 3 * 8 vertices on the closed loop
 
 
@@ -202,11 +202,11 @@ def test_variants_differ_only_at_the_sharp_extraordinary_vertices():
     limit stencil takes that at most SPREAD_HOPS edges from the three EVs."""
     _, a, _ = plan_and_frame("icosahedron", options_key("icosahedron", "A"))
     _, b, _ = plan_and_frame("icosahedron", options_key("icosahedron", "B"))
-    differ = np.flatnonzero(a.control_weights != b.control_weights)
+    differ = np.flatnonzero(a.control_blend_weights != b.control_blend_weights)
     sharp = icosahedron_sharp_vertices()
     assert set(differ) <= set(sharp) and {4, 9, 10} <= set(differ)
     assert len(differ) == 3 + 3 * 2      # the EVs and, on each of the three edges, the next vertex at both ends
-    assert (a.control_weights[differ] == 1).all() and (b.control_weights[sharp] == 0).all()
+    assert (a.control_blend_weights[differ] == 1).all() and (b.control_blend_weights[sharp] == 0).all()
     spread = weight_change_spread("icosahedron", ("A", "B"), [4, 9, 10])
     assert len(spread) and spread.max() <= SPREAD_HOPS + 1
 
@@ -253,10 +253,10 @@ def test_weights_map_blue_at_sharp_vertices_in_variant_b(ctx):
 def test_dart_cube_has_two_darts():
     _, plan, _ = plan_and_frame("darts", options_key("darts", "smooth"))
     assert plan.rules[list(DARTS)].tolist() == [1, 1]           # dart limit rule at level 3 (s = 1 left)
-    assert plan.sectors[list(DARTS)].tolist() == [0, 0]         # one sector: not sharp vertices
-    assert (plan.rules[[5, 6]] == 2).all() and (plan.sectors[[5, 6]] == 2).all()
+    assert plan.vertex_sectors[list(DARTS)].tolist() == [0, 0]         # one sector: not sharp vertices
+    assert (plan.rules[[5, 6]] == 2).all() and (plan.vertex_sectors[[5, 6]] == 2).all()
     _, sharp, _ = plan_and_frame("darts", options_key("darts", "sharp"))
-    assert np.flatnonzero(plan.control_weights != sharp.control_weights).tolist() == list(DARTS)
+    assert np.flatnonzero(plan.control_blend_weights != sharp.control_blend_weights).tolist() == list(DARTS)
     spread = weight_change_spread("darts", ("smooth", "sharp"), list(DARTS))
     assert len(spread) and spread.max() <= SPREAD_HOPS
 

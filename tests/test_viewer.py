@@ -234,7 +234,7 @@ def near_sharp_vertices(viewer, half="left"):
     plan, pipeline = renderer.plan, renderer.pipeline
     pts = read_floats(pipeline.limit_positions, pipeline.level_counts[-1], 3) + pipeline.origin
     quads = np.asarray(plan.faces.indices).reshape(-1, 4)
-    near = np.asarray(plan.sectors) > 0
+    near = np.asarray(plan.vertex_sectors) > 0
     assert near.any()
     near[quads[near[quads].any(axis=1)].ravel()] = True
     rect = dict(viewer.state.half_rects())[half]

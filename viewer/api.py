@@ -16,7 +16,7 @@ class Refined:
     positions: np.ndarray        # (n, 3) level-N positions
     limit_positions: np.ndarray  # (n, 3)
     limit_normals: np.ndarray    # (n, 3) unit limit normal of each vertex's regular slot
-    sectors: np.ndarray          # (n,) number of sectors of sharp vertices, 0 elsewhere
+    vertex_sectors: np.ndarray   # (n,) number of sectors of sharp vertices, 0 elsewhere
     rules: np.ndarray            # (n,) limit rule: 0 smooth, 1 dart, 2 crease, 3 corner
     face_offsets: np.ndarray     # level-N faces without hole faces
     face_indices: np.ndarray
@@ -59,7 +59,7 @@ def refine(mesh: Mesh, options: Options, normals: str | None = None, backend: st
         frame = evaluator.read_frame()
     n = frame.positions.shape[0]
     cn = corner_normals(frame, plan, normals, options.p) if normals else None
-    return Refined(frame.positions, frame.limit_positions, frame.limit_normals[:n], plan.sectors, plan.rules,
+    return Refined(frame.positions, frame.limit_positions, frame.limit_normals[:n], plan.vertex_sectors, plan.rules,
                    plan.faces.offsets, plan.faces.indices, cn)
 
 

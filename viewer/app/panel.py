@@ -283,7 +283,7 @@ class Panel:
             plan = shown.plan
             name = f"{half} " if state.view.split else ""
             faces = len(plan.faces.offsets) - 1
-            sharp = int((np.asarray(plan.sectors) > 0).sum()) if plan.sectors is not None else 0
+            sharp = int((np.asarray(plan.vertex_sectors) > 0).sum()) if plan.vertex_sectors is not None else 0
             rows.append((f"{name}level {plan.level}", f"{faces} faces, {plan.num_slots} normal slots"))
             rows.append(("", f"{sharp} sharp vertices; tables "
                              + ("cached" if shown.cached else f"{shown.build_seconds * 1e3:.0f} ms")))

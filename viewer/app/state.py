@@ -88,7 +88,7 @@ class MeshStats:
 
     vertices: int
     faces: int
-    extraordinary: int      # as the blend weights count them (viewer.shading.weights.extraordinary)
+    extraordinary: int      # as the blend weights count them (viewer.shading.blend_weights.extraordinary)
     crease_edges: int
 
     @classmethod

@@ -78,8 +78,8 @@ class DifferenceView:
         prog["projection"].write(np.asarray(camera.projection, np.float32).T.tobytes())
         prog["normal_field"].value = [NORMAL_FIELDS.index(left_options.normals),
                                       NORMAL_FIELDS.index(right_options.normals)]
-        if "blend_exponent" in prog:
-            prog["blend_exponent"].value = [float(left_options.p), float(right_options.p)]
+        if "p" in prog:
+            prog["p"].value = [float(left_options.p), float(right_options.p)]
         prog["difference_range"] = float(range_degrees)
         d = np.asarray(light, np.float64)
         prog["light_direction"] = tuple(float(v) for v in d / (np.linalg.norm(d) or 1.0))

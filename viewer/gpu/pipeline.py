@@ -5,14 +5,14 @@
 ``evaluate()`` runs the kernels in the order of ``plan.evaluate``:
 
     positions    P_0 --vertex_tables[0]--> P_1 ... --> P_L                      stencil.comp
-    N_S          P_S --face_normals--> area --slot_init, normalize--> slots_S    face_normals.comp, stencil.comp
+    N_S          P_S --face_normals--> area --slot_init, normalize--> slots_S    face_area_vectors.comp, stencil.comp
                  --normal_tables (linear or spherical)--> slots_L
                  --normal_limit, normalize (or spherical)--> N_S                 stencil.comp
     limit        P_L --limit_position--> limit positions                         stencil.comp
     N_L          P_L --tangent1, tangent2--> t1, t2;  P_L --corner_cross--> cx   stencil.comp, corner_cross.comp
                  cx --corner_normal--> cc;  (t1, t2, cc) --> n                    stencil.comp, limit_normals.comp
                  n --regular_from_sectors, normalize--> N_L                       stencil.comp
-    b            control_weights --weight_tables--> --weight_limit (clamp)--> b   stencil.comp
+    b            control_blend_weights --blend_weight_tables--> --blend_weight_limit (clamp)--> b   stencil.comp
 
 The blend weights do not depend on positions, so they are computed once, when the pipeline is made.
 The buffers stay on the GPU for drawing (``viewer.gpu.render``); ``read_frame()`` reads them back
@@ -93,9 +93,9 @@ def _chain(tables, first_inputs: int, count: int, what: str, problems: list) -> 
 
 def largest_buffer_bytes(plan: Plan) -> int:
     """The size of the largest storage buffer the pipeline makes for a plan (tables and vec3 arrays)."""
-    tables = (plan.vertex_tables + plan.normal_tables + plan.weight_tables +
+    tables = (plan.vertex_tables + plan.normal_tables + plan.blend_weight_tables +
               [plan.slot_init, plan.normal_limit, plan.limit_position, plan.tangent1, plan.tangent2,
-               plan.corner_normal, plan.regular_from_sectors, plan.weight_limit])
+               plan.corner_normal, plan.regular_from_sectors, plan.blend_weight_limit])
     table_bytes = max(4 * max(t.nnz, t.num_rows + 1) for t in tables)
     vec3_bytes = 12 * max(plan.limit_position.num_rows, plan.num_slots, len(plan.level_faces.indices))
     return max(table_bytes, vec3_bytes)
@@ -209,8 +209,8 @@ class GpuPipeline:
         self.tangent2 = self._table("tangent2", plan.tangent2)
         self.corner_normal = self._table("corner normal", plan.corner_normal)
         self.regular_from_sectors = self._table("regular from sectors", plan.regular_from_sectors)
-        self.weight_tables = self._tables("weight table ", plan.weight_tables)
-        self.weight_limit = self._table("weight limit", plan.weight_limit)
+        self.blend_weight_tables = self._tables("weight table ", plan.blend_weight_tables)
+        self.blend_weight_limit = self._table("weight limit", plan.blend_weight_limit)
         self.shading_faces = self._faces("shading faces", plan.shading_faces)
         self.level_faces = self._faces("level faces", plan.level_faces)
 
@@ -231,9 +231,9 @@ class GpuPipeline:
         self._corner_normal = self._buffer("corner normal values", 12 * plan.num_slots)
         self._sector_normals = self._buffer("sector normals", 12 * plan.num_slots)
         self.limit_normals = self._buffer("limit normals", 12 * plan.num_slots)
-        w_counts = [len(plan.control_weights)] + [t.num_rows for t in plan.weight_tables]
+        w_counts = [len(plan.control_blend_weights)] + [t.num_rows for t in plan.blend_weight_tables]
         self._weights = self._buffers("weights ", [4 * n for n in w_counts])
-        fill_buffer(self._weights[0], np.asarray(plan.control_weights, dtype=np.float32))
+        fill_buffer(self._weights[0], np.asarray(plan.control_blend_weights, dtype=np.float32))
         self.blend_weights = self._buffer("blend weights", 4 * n_l)
         self.plan = plan
         self._evaluate_weights()
@@ -270,16 +270,16 @@ class GpuPipeline:
                 problems.append(f"{name} rows != num_slots")
         if plan.normal_limit.num_inputs != slots or slots != plan.num_slots:
             problems.append("normal_limit inputs != level-L slots")
-        for name in ("limit_position", "tangent1", "tangent2", "weight_limit"):
+        for name in ("limit_position", "tangent1", "tangent2", "blend_weight_limit"):
             if getattr(plan, name).num_inputs != n_l:
                 problems.append(f"{name} inputs != level-L vertices")
-        if plan.limit_position.num_rows != n_l or plan.weight_limit.num_rows != n_l:
+        if plan.limit_position.num_rows != n_l or plan.blend_weight_limit.num_rows != n_l:
             problems.append("limit rows != level-L vertices")
         if plan.corner_normal.num_inputs != len(plan.level_faces.indices):
             problems.append("corner_normal inputs != level-L face corners")
         if plan.regular_from_sectors.num_inputs != plan.num_slots:
             problems.append("regular_from_sectors inputs != num_slots")
-        w = _chain(plan.weight_tables, len(plan.control_weights), L - W, f"weight tables for W={W}, L={L}", problems)
+        w = _chain(plan.blend_weight_tables, len(plan.control_blend_weights), L - W, f"weight tables for W={W}, L={L}", problems)
         if w != n_l:
             problems.append("weights do not reach level L")
         if len(plan.corner_slot) != len(plan.faces.indices):
@@ -322,10 +322,10 @@ class GpuPipeline:
         self._has_positions = True
 
     def _evaluate_weights(self) -> None:
-        for l, t in enumerate(self.weight_tables):
+        for l, t in enumerate(self.blend_weight_tables):
             t.apply(self._weights[l], self._weights[l + 1], 1, step=f"weight table {self.plan.weights_level + l}")
-        self.weight_limit.apply(self._weights[-1], self.blend_weights, 1,
-                                clamp_output=bool(self.plan.clamp_weights), step="weight limit")
+        self.blend_weight_limit.apply(self._weights[-1], self.blend_weights, 1,
+                                clamp_output=bool(self.plan.clamp_blend_weights), step="weight limit")
 
     def _face_kernel(self, name: str, faces: GpuFaces, positions: moderngl.Buffer, out: moderngl.Buffer) -> None:
         prog = programs.compute_program(self.ctx, name)
@@ -348,7 +348,7 @@ class GpuPipeline:
         for l, t in enumerate(self.vertex_tables):
             t.apply(P[l], P[l + 1], step=f"vertex table {l}")
         # N_S
-        self._face_kernel("face_normals.comp", self.shading_faces, P[plan.shading_level], self._area)
+        self._face_kernel("face_area_vectors.comp", self.shading_faces, P[plan.shading_level], self._area)
         self.slot_init.apply(self._area, self._slots[0], normalize_output=True, step="slot init")
         for l, t in enumerate(self.normal_tables):
             t.apply(self._slots[l], self._slots[l + 1], spherical=spherical,

@@ -38,7 +38,7 @@ BINDINGS = {
     "OUTPUT_BINDING": 4,
     "INPUT2_BINDING": 5,
     "INPUT3_BINDING": 6,
-    # face CSR (face_normals.comp, corner_cross.comp)
+    # face CSR (face_area_vectors.comp, corner_cross.comp)
     "FACE_OFFSETS_BINDING": 7,
     "FACE_INDICES_BINDING": 8,
     # drawing (surface.vert, cage.vert)

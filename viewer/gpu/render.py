@@ -194,7 +194,7 @@ class Renderer:
         self._matrices(prog, camera)
         prog["mode"] = MODES.index(opts.mode)
         prog["normal_field"] = NORMAL_FIELDS.index(opts.normals)
-        for name, value in (("blend_exponent", opts.p), ("isophote_frequency", opts.isophote_frequency),
+        for name, value in (("p", opts.p), ("isophote_frequency", opts.isophote_frequency),
                             ("difference_range", DIFFERENCE_RANGE_DEGREES)):
             if name in prog:  # a uniform the chosen mode does not use may be optimised away
                 prog[name] = float(value)

@@ -17,7 +17,7 @@ from .limit_normals import slot_limit_tables
 from .normals import slot_init_table, slot_table
 from .slots import number_slots
 from .plan import Faces, Plan
-from .weights import bilinear_table, control_weights
+from .blend_weights import bilinear_table, control_blend_weights
 
 
 def refine_options(opts: Options) -> RefineOptions:
@@ -72,13 +72,13 @@ def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
         else:
             composed = build_limit(levels[1]).position.compose(h.vertex_tables[0])
             own = composed.diagonal()[: lvl_W.num_vertices]
-    b0 = control_weights(levels[W], secs[W], opts.weights, opts.variant, opts.darts, own)
+    b0 = control_blend_weights(levels[W], secs[W], opts.weights, opts.variant, opts.darts, own)
     if opts.weights == "ev-bilinear":
-        weight_tables = [bilinear_table(levels[l]) for l in range(W, L)]
-        weight_limit = identity(lvl_L.num_vertices)
+        blend_weight_tables = [bilinear_table(levels[l]) for l in range(W, L)]
+        blend_weight_limit = identity(lvl_L.num_vertices)
     else:
-        weight_tables = list(h.vertex_tables[W:L])
-        weight_limit = lim.position
+        blend_weight_tables = list(h.vertex_tables[W:L])
+        blend_weight_limit = lim.position
 
     draw = ~lvl_L.face_holes[lvl_L.corner_face]
     sizes = lvl_L.face_sizes[~lvl_L.face_holes]
@@ -94,15 +94,15 @@ def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
         tangent1=slot_limit.tangent1, tangent2=slot_limit.tangent2,
         corner_normal=slot_limit.corner_normal,
         regular_from_sectors=slot_limit.regular_from_sectors,
-        control_weights=b0,
-        weight_tables=weight_tables,
-        weight_limit=weight_limit,
-        clamp_weights=opts.weights == "inverse-limit",
+        control_blend_weights=b0,
+        blend_weight_tables=blend_weight_tables,
+        blend_weight_limit=blend_weight_limit,
+        clamp_blend_weights=opts.weights == "inverse-limit",
         faces=faces,
         corner_slot=slots[L].corner_slot[draw],
         level_faces=Faces(lvl_L.face_offsets, lvl_L.face_indices),
         num_slots=slots[L].num_slots,
         averaging=opts.averaging,
-        sectors=np.where(secs[L].sharp, secs[L].vertex_sectors, 0),
+        vertex_sectors=np.where(secs[L].sharp, secs[L].vertex_sectors, 0),
         rules=lim.rules.astype(np.int64),
     )

@@ -142,11 +142,11 @@ def evaluate(plan: Plan, control_positions: np.ndarray, averaging: str | None = 
     n_l = limit_normals(t1, t2, cc)
     n_l = normalize(plan.regular_from_sectors.apply(n_l))
     # blend weights
-    b = plan.control_weights.astype(np.float64)
-    for t in plan.weight_tables:
+    b = plan.control_blend_weights.astype(np.float64)
+    for t in plan.blend_weight_tables:
         b = t.apply(b)
-    b = plan.weight_limit.apply(b)
-    if plan.clamp_weights:
+    b = plan.blend_weight_limit.apply(b)
+    if plan.clamp_blend_weights:
         b = np.clip(b, 0.0, 1.0)
     return Frame(p_l, plan.limit_position.apply(p_l), n_l, n_s, b, levels)
 

@@ -45,16 +45,16 @@ class Plan:
     tangent2: Table                 # rows: level-L slots; inputs: level-L vertices
     corner_normal: Table            # rows: level-L slots; inputs: level-L face corners (see corner_cross)
     regular_from_sectors: Table     # rows: level-L slots; identity except the regular slots of sharp vertices
-    control_weights: np.ndarray     # (num level-W vertices,) blend weights at level W
-    weight_tables: list             # [Table] level l -> l+1, l = W..L-1
-    weight_limit: Table             # level-L vertices -> limit weight
-    clamp_weights: bool             # inverse-limit: clamp b to [0, 1] after the limit
+    control_blend_weights: np.ndarray     # (num level-W vertices,) blend weights at level W
+    blend_weight_tables: list             # [Table] level l -> l+1, l = W..L-1
+    blend_weight_limit: Table             # level-L vertices -> limit weight
+    clamp_blend_weights: bool             # inverse-limit: clamp b to [0, 1] after the limit
     faces: Faces                    # level-L faces to draw (holes excluded); all quads for L >= 1
     corner_slot: np.ndarray         # (len(faces.indices),) the normal slot each drawn face corner uses
     level_faces: Faces              # level-L faces incl. holes (for corner_cross)
     num_slots: int                  # level-L slots
     averaging: str = "linear"
-    sectors: np.ndarray = field(default=None)   # (level-L vertices,) number of sectors of sharp vertices, else 0
+    vertex_sectors: np.ndarray = field(default=None)   # (level-L vertices,) number of sectors of sharp vertices, else 0
     rules: np.ndarray = field(default=None)     # (level-L vertices,) limit rule 0 smooth 1 dart 2 crease 3 corner
 
 

@@ -39,7 +39,7 @@ def darts(lvl: Level) -> np.ndarray:
     return (cnt == 1) & ~lvl.vertex_boundary
 
 
-def control_weights(lvl: Level, sec: Sectors, method: str, variant: str, dart_mode: str,
+def control_blend_weights(lvl: Level, sec: Sectors, method: str, variant: str, dart_mode: str,
                     own_limit_weight: np.ndarray | None = None) -> np.ndarray:
     """(V,) float64 control blend weights at level W."""
     V = lvl.num_vertices

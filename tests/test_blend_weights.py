@@ -7,7 +7,7 @@ from shapes import cube, icosahedron, two_crease_cube
 from viewer.options import Options
 from viewer.shading.build import build_plan, refine_options
 from viewer.shading.evaluate import evaluate
-from viewer.shading.weights import control_weights, darts, extraordinary
+from viewer.shading.blend_weights import control_blend_weights, darts, extraordinary
 from viewer.subdiv.hierarchy import build_hierarchy
 from viewer.subdiv.sectors import compute_sectors
 
@@ -27,9 +27,9 @@ def weights_level(mesh, W=1, **kw):
 def test_variants_at_sharp_vertices(mesh, W, method):
     lvl, sec = weights_level(mesh, W)
     ev = extraordinary(lvl)
-    b = control_weights(lvl, sec, method, "B", "smooth")
+    b = control_blend_weights(lvl, sec, method, "B", "smooth")
     assert (b[sec.sharp] == 0).all()
-    a = control_weights(lvl, sec, method, "A", "smooth")
+    a = control_blend_weights(lvl, sec, method, "A", "smooth")
     # variant A: sharp vertices like any vertex -- 1 at EVs (and, for one-ring, in their one-rings)
     like_any = ev.copy()
     if method == "one-ring":
@@ -67,11 +67,11 @@ def test_one_ring_limit_weight_is_one_at_evs(variant):
         plan = build_plan(mesh, Options.create(level=3, weights="one-ring", variant=variant))
         frame = evaluate(plan, mesh.positions)
         lvl, sec = weights_level(mesh, 1)
-        ev = np.nonzero(extraordinary(lvl) & (plan.control_weights > 0))[0]
+        ev = np.nonzero(extraordinary(lvl) & (plan.control_blend_weights > 0))[0]
         # EVs keep their index through refinement (vertex points come first)
         b = frame.blend_weights
         # an EV whose one-ring at level W is untouched by variant B has limit weight 1
-        untouched = [v for v in ev if _ring_all_one(lvl, plan.control_weights, v)]
+        untouched = [v for v in ev if _ring_all_one(lvl, plan.control_blend_weights, v)]
         assert len(untouched) > 0
         assert np.allclose(b[untouched], 1.0, atol=1e-12)
 
@@ -86,18 +86,18 @@ def test_methods_all_none_and_inverse_limit():
     mesh = icosahedron()
     for method, expect in (("all", 1.0), ("none", 0.0)):
         plan = build_plan(ICO_LOOP, Options.create(level=2, weights=method, variant="B"))
-        assert np.all(plan.control_weights == expect)
+        assert np.all(plan.control_blend_weights == expect)
         assert np.allclose(evaluate(plan, ICO_LOOP.positions).blend_weights, expect)
     plan = build_plan(mesh, Options.create(level=2, weights="inverse-limit", weights_level=1))
     b = evaluate(plan, mesh.positions).blend_weights
     assert b.min() >= 0 and b.max() <= 1
     assert np.allclose(b[:12], 1.0)                   # the limit at an EV is 1 (clamped)
-    assert plan.control_weights.max() > 1             # 1 / own weight > 1 before the limit
+    assert plan.control_blend_weights.max() > 1             # 1 / own weight > 1 before the limit
 
 
 def test_ev_bilinear_has_no_limit_step():
     plan = build_plan(icosahedron(), Options.create(level=2, weights="ev-bilinear"))
-    assert np.allclose(plan.weight_limit.to_dense(), np.eye(plan.weight_limit.num_rows))
+    assert np.allclose(plan.blend_weight_limit.to_dense(), np.eye(plan.blend_weight_limit.num_rows))
 
 
 def test_darts_smooth_and_sharp_differ_only_near_darts():
@@ -107,15 +107,15 @@ def test_darts_smooth_and_sharp_differ_only_near_darts():
     assert d.sum() == 2
     smooth = build_plan(mesh, Options.create(level=3, weights_level=2, darts="smooth"))
     sharp = build_plan(mesh, Options.create(level=3, weights_level=2, darts="sharp"))
-    diff = smooth.control_weights != sharp.control_weights
+    diff = smooth.control_blend_weights != sharp.control_blend_weights
     assert diff.any() and (diff <= d).all()           # only dart vertices change at level W
     bs = evaluate(smooth, mesh.positions).blend_weights
     bh = evaluate(sharp, mesh.positions).blend_weights
     changed = np.abs(bs - bh) > 1e-12
     assert changed.any()
     # the change stays within the support of the darts' level-W weights
-    m = smooth.weight_limit
-    for t in reversed(smooth.weight_tables):
+    m = smooth.blend_weight_limit
+    for t in reversed(smooth.blend_weight_tables):
         m = m.compose(t)
     influenced = (m.to_dense()[:, np.nonzero(d)[0]] != 0).any(axis=1)
     assert (changed <= influenced).all()
