@@ -413,7 +413,10 @@ def test_frames_and_screenshot_write_a_png_of_the_requested_size_with_the_panel(
     assert result.returncode == 0, result.stderr
     image = read_png(out)
     assert image.shape == (320, 480, 3)
-    panel, view = image[:, :310], image[:, 310:]
+    from viewer.app.panel import panel_width
+    split = panel_width(480, 1.0)
+    assert split == 240                                   # half of a narrow window
+    panel, view = image[:, :split], image[:, split:]
     assert panel.mean() < 90 and (panel.max(axis=2) > 200).mean() > 0.01        # the panel's text
     mask = model_mask(view, (235 / 255, 238 / 255, 242 / 255))
     assert 0.1 < mask.mean() < 0.9

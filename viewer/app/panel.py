@@ -15,7 +15,8 @@ from ..options import FIELDS, MAX_LEVEL, option_field
 from .input import KEYS
 from .state import COMPARE_PRESETS, HALVES, ViewerState
 
-PANEL_WIDTH = 310            # window units at scale 1
+PANEL_WIDTH = 310            # window units at scale 1 ...
+PANEL_MIN_WIDTH = 230        # ... narrower in a narrow window, down to this, to leave it half the view
 ERROR_COLOUR = imgui.ImVec4(0.95, 0.35, 0.3, 1.0)
 NOTE_COLOUR = imgui.ImVec4(0.95, 0.8, 0.35, 1.0)
 DIM_COLOUR = imgui.ImVec4(0.65, 0.68, 0.72, 1.0)
@@ -36,6 +37,11 @@ EFFECT = {
 
 NORMAL_NAMES = {"limit": "limit normals N_L", "subdivided": "subdivided normals N_S",
                 "blended": "blended normals N_B"}
+
+
+def panel_width(window_width: float, scale: float) -> int:
+    """The panel's width in window units: PANEL_WIDTH, or half a narrow window (not below the minimum)."""
+    return round(min(PANEL_WIDTH * scale, max(window_width / 2, PANEL_MIN_WIDTH * scale)))
 
 
 def _sections() -> list:
@@ -88,17 +94,17 @@ class Panel:
     def __init__(self, state: ViewerState):
         self.open_path = state.path
 
-    def draw(self, state: ViewerState, height: float, scale: float, scene_info: dict) -> float:
-        """Draw the panel at the left of the window; returns its width in window units (0 if hidden)."""
+    def draw(self, state: ViewerState, size, scale: float, scene_info: dict) -> float:
+        """Draw the panel at the left of a window of ``size`` (window units); returns its width (0 if hidden)."""
         if not state.view.show_panel:
             return 0.0
-        width = round(PANEL_WIDTH * scale)
+        width, height = panel_width(size[0], scale), size[1]
         imgui.set_next_window_pos(imgui.ImVec2(0, 0))
         imgui.set_next_window_size(imgui.ImVec2(width, height))
         flags = (imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
                  | imgui.WindowFlags_.no_saved_settings)
         imgui.begin(f"semisharp - {Path(state.path).name}###panel", None, flags)
-        imgui.push_item_width(-round(118 * scale))
+        imgui.push_item_width(-round(118 * width / PANEL_WIDTH))     # room for the labels
         self._file(state)
         if imgui.collapsing_header("Status", imgui.TreeNodeFlags_.default_open):
             self._status(state, scene_info, scale)
@@ -300,7 +306,7 @@ class Panel:
         for key, value in rows:
             imgui.text_colored(DIM_COLOUR, f"{key:<13}")
             imgui.same_line()
-            imgui.text(value)
+            imgui.text_wrapped(value)
         if len(times) > 1:
             flags = (implot.Flags_.no_title | implot.Flags_.no_legend | implot.Flags_.no_menus
                      | implot.Flags_.no_box_select | implot.Flags_.no_mouse_text)

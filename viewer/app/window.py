@@ -262,7 +262,7 @@ class ViewerWindow:
         imgui.backends.opengl3_new_frame()
         imgui.backends.glfw_new_frame()
         imgui.new_frame()
-        panel_width = self.panel.draw(state, win[1], self.ui_scale, {"gpu": state.gpu_name})
+        panel_width = self.panel.draw(state, win, self.ui_scale, {"gpu": state.gpu_name})
         state.view_rect = (panel_width, 0.0, max(win[0] - panel_width, 1.0), float(win[1]))
         from .panel import draw_overlays
         draw_overlays(state, self.ui_scale)
