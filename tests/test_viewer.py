@@ -343,6 +343,13 @@ def test_split_view_shows_two_different_halves_and_their_difference(open_viewer)
     heat = view_pixels(viewer).astype(int)[:-50]
     warm = (heat[..., 0] > heat[..., 2] + 30) & model_mask(heat, state.view.background)
     assert warm.sum() == 0
+    # each half's own p: b^p differs where 0 < b < 1, so N_B does (shown at a 1 degree range)
+    state.set_options("right", p=4.0)
+    state.view.difference_range = 1.0
+    viewer.step()
+    heat = view_pixels(viewer).astype(int)[:-50]
+    warm = (heat[..., 0] > heat[..., 2] + 30) & model_mask(heat, state.view.background)
+    assert warm.sum() > 30 and not state.building()
     # other levels: other vertices, the toggle is disabled with the reason
     state.set_options("right", level=2)
     viewer.wait_until_shown()
