@@ -97,37 +97,30 @@ def child_sharpness(lvl: Level, method: str):
     return half.astype(F32), rules.decay(lvl.vertex_sharpness)
 
 
-def subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) -> tuple[Level, Table]:
-    """One refinement step: the child level and the table (child vertices <- parent vertices).
-
-    ``topology``: the child's topology from ``child_topology(lvl)`` made earlier (for the same
-    parent topology), so that a sharpness edit does not rebuild it.
-    """
-    V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
-    fv = lvl.face_indices
-    sizes = lvl.face_sizes
-    cface = lvl.corner_face
+def edge_mask_weights(lvl: Level, half_s: np.ndarray, vw_smooth: np.ndarray, fw_smooth: np.ndarray):
+    """(E,) vertex weight vw (each end) and (E,) weight fw per adjacent face (point) of every edge
+    point, from the scheme's smooth edge mask (vw_smooth, fw_smooth): a crease (the parent edge
+    sharp and both child halves sharp) is the midpoint, a smooth edge the smooth mask, a sharp edge
+    whose halves are not both sharp the blend of the two with the parent sharpness s; a boundary
+    edge reads no face."""
     s = lvl.edge_sharpness
-    half_s, child_vs = child_sharpness(lvl, opts.crease_method)
-    v_of_end, e_of_end, _ = _edge_ends(lvl)
-
-    # --- edge points: vertex weight vw (each end) and weight fw per adjacent face point ----------
-    ec = lvl.edge_corners
-    boundary = lvl.edge_is_boundary
-    f0 = cface[ec[:, 0]]
-    f1 = np.where(boundary, -1, cface[np.maximum(ec[:, 1], 0)])
-    tri0 = sizes[f0] == 3
-    tri1 = np.where(boundary, False, sizes[np.maximum(f1, 0)] == 3)
-    vw_s, fw_s = rules.smooth_edge_weights(tri0, tri1, opts.smooth_triangles == "smooth")
     parent_sharp = s > 0
     child_crease = (half_s[0::2] > 0) & (half_s[1::2] > 0)
-    # crease: midpoint; smooth: smooth mask; otherwise blend with the parent sharpness s
     blend = np.where(parent_sharp & ~child_crease, s.astype(np.float64), 0.0)
     crease = parent_sharp & child_crease
-    vw = np.where(crease, 0.5, np.where(parent_sharp, blend * 0.5 + (1 - blend) * vw_s, vw_s))
-    fw = np.where(crease | boundary, 0.0, np.where(parent_sharp, (1 - blend) * fw_s, fw_s))
+    vw = np.where(crease, 0.5, np.where(parent_sharp, blend * 0.5 + (1 - blend) * vw_smooth, vw_smooth))
+    fw = np.where(crease | lvl.edge_is_boundary, 0.0, np.where(parent_sharp, (1 - blend) * fw_smooth, fw_smooth))
+    return vw, fw
 
-    # --- vertex points: weights of the smooth (ws), crease (wc) and corner (wk) masks ----------
+
+def vertex_mask_weights(lvl: Level, half_s: np.ndarray, child_vs: np.ndarray):
+    """The weights (ws, wc, wk), each (V,), of the smooth, crease and corner masks in every vertex
+    point, and (2E,) crease_end: whether edge end (e, k) is one of the crease mask's two edges at
+    edges[e, k].  The rules of parent and child (from their sharpness) blend with the mean
+    sharpness of the features that become smooth in this step; the same for every scheme."""
+    V = lvl.num_vertices
+    s = lvl.edge_sharpness
+    v_of_end, e_of_end, _ = _edge_ends(lvl)
     sharp_end = s[e_of_end] > 0
     child_sharp_end = half_s > 0  # edge-end order == half order
     n_sharp = np.bincount(v_of_end, weights=sharp_end, minlength=V).astype(np.int64)
@@ -156,6 +149,32 @@ def subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) ->
     wk = np.where(~p_smooth & (p_rule == rules.CORNER), w_parent, 0.0)
     # the crease edges: the parent's sharp edges if the parent is a crease, else the child's
     crease_end = np.where((p_rule == rules.CREASE)[v_of_end], sharp_end, child_sharp_end)
+    return ws, wc, wk, crease_end
+
+
+def subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) -> tuple[Level, Table]:
+    """One refinement step: the child level and the table (child vertices <- parent vertices).
+
+    ``topology``: the child's topology from ``child_topology(lvl)`` made earlier (for the same
+    parent topology), so that a sharpness edit does not rebuild it.
+    """
+    V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
+    fv = lvl.face_indices
+    sizes = lvl.face_sizes
+    cface = lvl.corner_face
+    half_s, child_vs = child_sharpness(lvl, opts.crease_method)
+
+    # --- edge points: vertex weight vw (each end) and weight fw per adjacent face point ----------
+    ec = lvl.edge_corners
+    boundary = lvl.edge_is_boundary
+    f0 = cface[ec[:, 0]]
+    f1 = np.where(boundary, -1, cface[np.maximum(ec[:, 1], 0)])
+    tri0 = sizes[f0] == 3
+    tri1 = np.where(boundary, False, sizes[np.maximum(f1, 0)] == 3)
+    vw_s, fw_s = rules.smooth_edge_weights(tri0, tri1, opts.smooth_triangles == "smooth")
+    vw, fw = edge_mask_weights(lvl, half_s, vw_s, fw_s)
+    # --- vertex points: weights of the smooth (ws), crease (wc) and corner (wk) masks ----------
+    ws, wc, wk, crease_end = vertex_mask_weights(lvl, half_s, child_vs)
 
     masks = _Masks(vw, fw, ws, wc, wk, crease_end)
     if (sizes == 4).all():
