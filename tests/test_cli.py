@@ -49,7 +49,7 @@ def test_version():
 def test_help_names_every_command():
     proc = run("--help")
     assert proc.returncode == 0
-    for command in ("view", "render", "refine", "convert", "figures", "bench"):
+    for command in ("view", "render", "refine", "convert", "figures", "metrics", "bench"):
         assert command in proc.stdout
         sub = run(command, "--help")
         assert sub.returncode == 0 and f"usage: semisharp {command}" in sub.stdout
@@ -322,7 +322,6 @@ def test_refine_errors_leave_no_output(tmp_path, fake_api, capsys):
 
 @pytest.mark.parametrize("command,module", [
     (["render", str(SHAPES / "catmark_cube.obj"), "-o", "{tmp}/x.png"], "viewer.api"),
-    (["figures", "-o", "{tmp}/figs"], "viewer.figures"),
     (["bench"], "viewer.bench"),
     (["refine", str(SHAPES / "catmark_cube.obj"), "--level", "1", "-o", "{tmp}/x.obj"], "viewer.api"),
 ])
@@ -475,7 +474,8 @@ def test_render_failure_leaves_no_file(tmp_path, monkeypatch, capsys):
 
 def test_figures_and_bench_dispatch(tmp_path, monkeypatch):
     seen = []
-    monkeypatch.setitem(sys.modules, "viewer.figures", types.SimpleNamespace(make_figures=seen.append))
+    monkeypatch.setitem(sys.modules, "viewer.figures", types.SimpleNamespace(
+        make_figures=lambda out, only=None, size=None: seen.append(out)))
 
     def run_bench(path, quick=False, against_opensubdiv=False):
         seen.append((path, quick, against_opensubdiv))
@@ -517,3 +517,43 @@ def test_refine_failing_on_the_limit_file_leaves_no_obj(tmp_path, capsys):
     assert cli.main(["refine", str(SHAPES / "catmark_cube.obj"), "--level", "1", "-o", str(out),
                      "--limit", str(out)]) == 2
     assert "two outputs" in capsys.readouterr().err and os.listdir(tmp_path) == []
+
+
+def test_figures_flags_reach_make_figures(tmp_path, monkeypatch, capsys):
+    seen = []
+    monkeypatch.setitem(sys.modules, "viewer.figures", types.SimpleNamespace(
+        make_figures=lambda out, only=None, size=None: seen.append((out, only, size))))
+    assert cli.main(["figures", "-o", str(tmp_path), "--only", "3", "--size", "200x150"]) == 0
+    assert cli.main(["figures", "-o", str(tmp_path)]) == 0
+    assert seen == [(str(tmp_path), 3, (200, 150)), (str(tmp_path), None, (400, 300))]
+    for bad, fragment in ((["--only", "6"], "--only: expected a figure number 1-5"),
+                          (["--only", "x"], "--only: expected a figure number 1-5"),
+                          (["--size", "0x10"], "--size: expected WxH")):
+        assert cli.main(["figures", "-o", str(tmp_path), *bad]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and fragment in err, err
+    assert len(seen) == 2
+
+
+def test_metrics_takes_the_shared_options_and_writes_json_atomically(tmp_path, monkeypatch, capsys):
+    seen = []
+
+    def run_metrics(mesh, options, json_path):
+        seen.append((mesh, options, json_path))
+        if json_path:
+            Path(json_path).write_text("{}")
+
+    monkeypatch.setitem(sys.modules, "viewer.metrics", types.SimpleNamespace(run_metrics=run_metrics))
+    mesh = str(SHAPES / "catmark_cube.obj")
+    assert cli.main(["metrics", mesh, "--level", "2", "--variant", "A", "--darts", "sharp"]) == 0
+    assert seen[0][0] == mesh and seen[0][2] is None
+    assert seen[0][1] == Options.create(level=2, variant="A", darts="sharp")
+    assert cli.main(["metrics", mesh, "--json", str(tmp_path / "m.json")]) == 0
+    assert (tmp_path / "m.json").read_text() == "{}" and os.listdir(tmp_path) == ["m.json"]
+    assert cli.main(["metrics", mesh, "--variant", "C"]) == 2
+    assert capsys.readouterr().err == "semisharp: option variant (--variant): invalid value 'C'; allowed: A, B\n"
+    assert cli.main(["metrics", mesh, "--positions", "level"]) == 2   # positions do not change the normals
+    assert len(seen) == 2
+    flags = {a.option_strings[0] for a in _subparsers()["metrics"]._actions if a.option_strings}
+    shared = {f.flag for f in FIELDS if f.commands == "shared" and f.name != "positions"}
+    assert shared <= flags and "--mode" not in flags and "--positions" not in flags

@@ -156,7 +156,8 @@ def suzanne(path: Path = SUZANNE) -> tuple[Mesh, str]:
     meet at more than 70 degrees (the angle between their normals).  Returns the mesh and the
     comment that says which edges these are."""
     from viewer.mesh.obj import read_obj
-    from viewer.shading.plan import Faces, face_area_vectors, normalize
+    from viewer.shading.plan import Faces
+    from viewer.shading.evaluate import face_area_vectors, normalize
     from viewer.subdiv.topology import build_level0
 
     source = read_obj(str(path))

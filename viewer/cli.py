@@ -5,7 +5,8 @@
     semisharp render MESH -o OUT.png [options]     headless image
     semisharp refine MESH --level N -o OUT.obj [--limit OUT.txt] [--normals ...] [--backend cpu|gpu]
     semisharp convert MESH -o OUT.obj              rewrite with `t` tags
-    semisharp figures -o DIR                       the paper's Figures 1-5
+    semisharp figures -o DIR [--only N] [--size WxH]   the paper's Figures 1-5
+    semisharp metrics MESH [options] [--json FILE] measures of the normal fields (roughness, angles)
     semisharp bench [--json FILE] [--quick] [--against-opensubdiv]   performance table
 
 The flags of the options, their help and their defaults are generated from the description of
@@ -37,6 +38,7 @@ _EPILOG = """examples:
   semisharp refine model.obj --level 2 -o refined.obj --limit limit.txt
   semisharp convert paper_model.obj -o tagged.obj
   semisharp figures -o figures/
+  semisharp metrics model.obj --variant A --json metrics.json
   semisharp bench --json bench.json
 """
 
@@ -61,7 +63,7 @@ class _Formatter(argparse.RawDescriptionHelpFormatter):
 # --------------------------------------------------------------------------------------------
 # parser
 
-_GROUPS = {"shared": "subdivision and shading options (shared by view, render and refine)",
+_GROUPS = {"shared": "subdivision and shading options (shared by view, render, refine and metrics)",
            "picture": "picture options (view and render)"}
 
 
@@ -70,11 +72,12 @@ def _with_default(text: str, default: str) -> str:
     return f"{text} (default: {default})"
 
 
-def _add_options(p: argparse.ArgumentParser, command: str) -> dict:
-    """The flags of every Options field ``command`` takes, generated from its description
-    (viewer.options.FIELDS), in one argument group per ``commands`` value; returns the groups."""
+def _add_options(p: argparse.ArgumentParser, command: str, fields=None) -> dict:
+    """The flags of every Options field ``command`` takes (or of ``fields``), generated from its
+    description (viewer.options.FIELDS), in one argument group per ``commands`` value; returns the
+    groups."""
     groups = {}
-    for f in opt.fields_for(command):
+    for f in (opt.fields_for(command) if fields is None else fields):
         if f.commands not in groups:
             groups[f.commands] = p.add_argument_group(_GROUPS[f.commands])
         kw = dict(dest=f.name, default=None, help=f.cli_help(command))
@@ -168,9 +171,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="OUT.obj", help="OBJ file to write (required)")
     p.set_defaults(handler=_cmd_convert)
 
-    p = command("figures", "render the paper's Figures 1-5, one PNG each", "semisharp figures -o figures/")
-    p.add_argument("-o", "--output", required=True, metavar="DIR", help="directory for the PNG files (required)")
+    p = command("figures", "render the paper's Figures 1-5 (figure1.png ... figure5.png), each a composed, "
+                "labelled panel, through the render pipeline", "semisharp figures -o figures/ --only 4 --size 480x360")
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="directory for the PNG files, made if missing (required)")
+    p.add_argument("--only", type=_figure_number, metavar="N",
+                   help=_with_default("write only figure N, an integer 1-5", "all five"))
+    p.add_argument("--size", default="400x300", metavar="WxH",
+                   help=_with_default("size of each rendered panel in pixels, two integers 1-16384", "400x300"))
     p.set_defaults(handler=_cmd_figures)
+
+    p = command("metrics", "measure the normal fields N_L, N_S and N_B at level L near extraordinary points, "
+                "sharp edges and darts: roughness (RMS second difference along the mesh lines, smaller is "
+                "smoother) and the angle between N_B and N_L; one line per measure",
+                "semisharp metrics model.obj --level 4 --weights-level 3 --variant A --json metrics.json")
+    p.add_argument("mesh", metavar="MESH", help="OBJ file to measure")
+    p.add_argument("--json", metavar="FILE", help=_with_default("also write the results as JSON to FILE", "not written"))
+    # the shared options but --positions: the normal fields are measured at the level-L vertices
+    _add_options(p, "metrics", fields=tuple(f for f in opt.FIELDS if f.commands == "shared" and f.name != "positions"))
+    p.set_defaults(handler=_cmd_metrics)
 
     p = command("bench", "print the performance table", "semisharp bench --json bench.json")
     p.add_argument("--json", metavar="FILE", help=_with_default("also write the results as JSON to FILE", "not written"))
@@ -197,6 +216,16 @@ def options_from_args(args) -> opt.Options:
         if value is not None:
             kw[f.name] = value
     return opt.Options.create(**kw)
+
+
+def _figure_number(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if not 1 <= value <= 5:
+        raise argparse.ArgumentTypeError(f"expected a figure number 1-5 (got {text!r})")
+    return value
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -349,8 +378,22 @@ def _cmd_render(args) -> int:
 
 
 def _cmd_figures(args) -> int:
+    size = parse_size(args.size)
     make_figures = _feature("figures", "viewer.figures", "make_figures")
-    rc = make_figures(args.output)
+    rc = make_figures(args.output, only=args.only, size=size)
+    return rc if isinstance(rc, int) else 0
+
+
+def _cmd_metrics(args) -> int:
+    from .atomic import atomic_output
+    options = options_from_args(args)
+    run_metrics = _feature("metrics", "viewer.metrics", "run_metrics")
+    if args.json is None:
+        rc = run_metrics(args.mesh, options, None)
+    else:
+        # the output path is checked (and a temporary file made beside it) before the work starts
+        with atomic_output(args.json) as tmp:
+            rc = run_metrics(args.mesh, options, str(tmp))
     return rc if isinstance(rc, int) else 0
 
 
