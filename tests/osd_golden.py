@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 GOLDEN_DIR = Path(__file__).resolve().parent / "data" / "osd-golden"
+LOOP_GOLDEN_DIR = Path(__file__).resolve().parent / "data" / "osd-golden-loop"   # Sdc::SCHEME_LOOP, same format
 
 # Sdc::Crease::Rule values as written in the "rule" column
 RULE_UNKNOWN = 0
@@ -38,18 +39,19 @@ _FILE_RE = re.compile(r"^(?P<name>.+)\.l(?P<level>\d+)\.(?P<method>uniform|chaik
 _NCOLS = 25
 
 
-def golden_path(name: str, level: int, method: str = "uniform") -> Path:
-    return GOLDEN_DIR / f"{name}.l{int(level)}.{method}.txt.gz"
+def golden_path(name: str, level: int, method: str = "uniform", directory: Path = GOLDEN_DIR) -> Path:
+    return directory / f"{name}.l{int(level)}.{method}.txt.gz"
 
 
-def golden_cases(names=None, levels=None, methods=None) -> list[tuple[str, int, str]]:
-    """Sorted (name, level, method) triples for which a golden file exists.
+def golden_cases(names=None, levels=None, methods=None, directory: Path = GOLDEN_DIR) -> list[tuple[str, int, str]]:
+    """Sorted (name, level, method) triples for which a golden file exists (in ``directory``:
+    GOLDEN_DIR, or LOOP_GOLDEN_DIR for Loop).
 
     Optional filters: iterables of shape names, levels, methods."""
     cases = []
-    if not GOLDEN_DIR.is_dir():
+    if not directory.is_dir():
         return cases
-    for p in GOLDEN_DIR.iterdir():
+    for p in directory.iterdir():
         m = _FILE_RE.match(p.name)
         if not m:
             continue
@@ -122,7 +124,7 @@ def _sections(lines: list[str], path) -> dict:
     return out
 
 
-def load_golden(name: str, level: int, method: str = "uniform") -> dict:
+def load_golden(name: str, level: int, method: str = "uniform", directory: Path = GOLDEN_DIR) -> dict:
     """Load one golden case.  Returns a dict:
 
     header (dict of header facts: level, boundary, crease_method, nonmanifold, ...),
@@ -141,14 +143,14 @@ def load_golden(name: str, level: int, method: str = "uniform") -> dict:
     sharp_edges (k, 2) int, sharp_edge_sharpness (k,) float: every edge of the level with
         sharpness > 0 (10 = infinite; boundary and non-manifold edges are infinitely sharp).
     """
-    path = golden_path(name, level, method)
+    path = golden_path(name, level, method, directory)
     lines = _read_lines(path)
     header_lines = [ln for ln in lines if ln.startswith("#")]
     info = _parse_header(header_lines)
     own = _sections(lines, path)
     if "data_same_as" in info:
         # V and F come from the uniform file, E is this file's own
-        vf = _sections(_read_lines(GOLDEN_DIR / info["data_same_as"]), path)
+        vf = _sections(_read_lines(directory / info["data_same_as"]), path)
         vlines, flines, elines = vf["V"], vf["F"], own["E"]
     else:
         vlines, flines, elines = own["V"], own["F"], own["E"]

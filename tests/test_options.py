@@ -15,7 +15,7 @@ from viewer.options import FIELDS, INVALIDATIONS, OptionField, Options, fields_f
 
 # What a change of each field must rebuild (the viewer relies on this).
 EXPECTED_INVALIDATES = {
-    "level": "refinement", "crease_method": "refinement", "boundary": "refinement",
+    "scheme": "refinement", "level": "refinement", "crease_method": "refinement", "boundary": "refinement",
     "smooth_triangles": "refinement",
     "shading_level": "plan", "weights_level": "plan", "weights": "plan", "variant": "plan", "darts": "plan",
     "averaging": "evaluation",
@@ -24,7 +24,7 @@ EXPECTED_INVALIDATES = {
 }
 PICTURE_ONLY = {"mode", "normals", "isophote_frequency"}      # view and render, not refine
 MODULE_TUPLES = {
-    "crease_method": opt.CREASE_METHODS, "boundary": opt.BOUNDARY_MODES, "smooth_triangles": opt.SMOOTH_TRIANGLES,
+    "scheme": opt.SCHEMES, "crease_method": opt.CREASE_METHODS, "boundary": opt.BOUNDARY_MODES, "smooth_triangles": opt.SMOOTH_TRIANGLES,
     "weights": opt.WEIGHT_METHODS, "variant": opt.VARIANTS, "darts": opt.DART_MODES, "averaging": opt.AVERAGING,
     "positions": opt.POSITIONS, "mode": opt.MODES, "normals": opt.NORMAL_FIELDS,
 }

@@ -7,8 +7,8 @@ panel's tooltip too), a short panel label, the commands that take it (``"shared"
 and refine; ``"picture"``: view and render) and what a change of it invalidates:
 
 =============== ===================================================================================
-``refinement``  the refinement tables (topology and sharpness per level): level, crease_method,
-                boundary, smooth_triangles
+``refinement``  the refinement tables (topology and sharpness per level): scheme, level,
+                crease_method, boundary, smooth_triangles
 ``plan``        the plan's shading tables (normal slots, blend weights): shading_level,
                 weights_level, weights, variant, darts
 ``evaluation``  only which kernel evaluates the kept plan: averaging
@@ -34,6 +34,7 @@ from dataclasses import dataclass, field, fields
 
 from .errors import SemisharpError
 
+SCHEMES = ("catmark", "loop")
 CREASE_METHODS = ("uniform", "chaikin")
 BOUNDARY_MODES = ("edge-only", "edge-and-corner", "none")
 SMOOTH_TRIANGLES = ("catmark", "smooth")
@@ -45,7 +46,7 @@ POSITIONS = ("limit", "level")
 MODES = ("shaded", "isophotes", "weights", "normals", "difference")
 NORMAL_FIELDS = ("limit", "subdivided", "blended")
 
-MIN_LEVEL = 1   # limit stencils need an all-quad level
+MIN_LEVEL = 1   # limit stencils need a level of quads (Catmull-Clark) or triangles (Loop)
 MAX_LEVEL = 8
 
 #: What a change invalidates, from the deepest: each kind implies the ones after it.
@@ -199,10 +200,15 @@ class Options:
     """Subdivision, shading and picture options; every value is checked when the object is made."""
 
     # shared by view, render and refine
+    scheme: str = _describe(
+        "catmark", kind="choice", choices=SCHEMES, label="Scheme",
+        help="subdivision scheme: catmark (Catmull-Clark, any polygons) or loop (Loop, every face a "
+             "triangle); both with OpenSubdiv's rules for (semi-)sharp creases",
+        commands="shared", invalidates="refinement")
     level: int = _describe(
         3, kind="int", minimum=MIN_LEVEL, maximum=MAX_LEVEL, metavar="N", label="Level L",
         help="subdivision level L: the control mesh is refined L times and the level-L mesh is shown "
-             "or written (L >= 1: the limit stencils need an all-quad level)",
+             "or written (L >= 1: the limit stencils need an all-quad level, all-triangle for Loop)",
         commands="shared", invalidates="refinement", required_for=("refine",))
     crease_method: str | None = _describe(
         None, kind="choice", choices=CREASE_METHODS, label="Crease method",

@@ -6,12 +6,15 @@
 // of the last level to a plain text file.  The format is documented in
 // tests/data/osd-golden/README.md, the tool in tools/osd_reference/README.md.
 //
-// Usage:  osd_reference SHAPE.obj LEVEL uniform|chaikin OUT.txt [NAME] [--pad K]
+// Usage:  osd_reference SHAPE.obj LEVEL uniform|chaikin OUT.txt [NAME] [--scheme catmark|loop] [--pad K]
 //
+// --scheme loop refines with Sdc::SCHEME_LOOP instead of Sdc::SCHEME_CATMARK (every face must
+// be a triangle); the output format is the same (there are no face-vertices: the from-faces
+// block is empty).
 // --pad K (testing only) forces the dummy-component padding described at padMesh() with
-// a fan of K quads even where it is not needed; the output must not change.
+// a fan of K quads (triangles for Loop) even where it is not needed; the output must not change.
 //
-// Not part of the product: it only regenerates tests/data/osd-golden/.
+// Not part of the product: it only regenerates tests/data/osd-golden/ and tests/data/osd-golden-loop/.
 
 #include <opensubdiv/far/topologyDescriptor.h>
 #include <opensubdiv/far/topologyRefinerFactory.h>
@@ -37,6 +40,8 @@ using namespace OpenSubdiv;
 namespace {
 
 // ---------------------------------------------------------------- primvar type
+
+Sdc::SchemeType g_scheme = Sdc::SCHEME_CATMARK;
 
 struct Point3 {
     double p[3];
@@ -174,7 +179,7 @@ std::unique_ptr<Far::TopologyRefiner> createRefiner(MeshInput const & m, Sdc::Op
     desc.isLeftHanded = false;
     using Factory = Far::TopologyRefinerFactory<Far::TopologyDescriptor>;
     return std::unique_ptr<Far::TopologyRefiner>(
-        Factory::Create(desc, Factory::Options(Sdc::SCHEME_CATMARK, opts)));
+        Factory::Create(desc, Factory::Options(g_scheme, opts)));
 }
 
 // PrimvarRefinerReal::Limit() sizes its index and weight buffers from the last level's
@@ -189,6 +194,23 @@ std::unique_ptr<Far::TopologyRefiner> createRefiner(MeshInput const & m, Sdc::Op
 // --pad option checks exactly that).
 void padMesh(MeshInput & m, int k) {
     int base = (int)(m.verts.size() / 3);
+    if (g_scheme == Sdc::SCHEME_LOOP) {
+        // Loop: a closed fan of K triangles (centre + K rim vertices)
+        m.verts.push_back(1000.0); m.verts.push_back(0.0); m.verts.push_back(0.0);
+        for (int i = 0; i < k; ++i) {
+            double a = 2.0 * M_PI * i / k;
+            m.verts.push_back(1000.0 + std::cos(a));
+            m.verts.push_back(std::sin(a));
+            m.verts.push_back(0.0);
+        }
+        for (int i = 0; i < k; ++i) {
+            m.faceSizes.push_back(3);
+            m.faceVerts.push_back(base);
+            m.faceVerts.push_back(base + 1 + i);
+            m.faceVerts.push_back(base + 1 + (i + 1) % k);
+        }
+        return;
+    }
     m.verts.push_back(1000.0); m.verts.push_back(0.0); m.verts.push_back(0.0);   // centre
     for (int i = 0; i < 2 * k; ++i) {
         double a = 2.0 * M_PI * i / (2.0 * k), r = (i % 2) ? 1.0 : 0.5;
@@ -209,14 +231,25 @@ void padMesh(MeshInput & m, int k) {
 
 int main(int argc, char ** argv) {
     int forcePad = 0;
-    if (argc >= 3 && std::string(argv[argc - 2]) == "--pad") {
-        forcePad = std::atoi(argv[argc - 1]);
-        argc -= 2;
+    std::string schemeName = "catmark";
+    for (bool more = true; more && argc >= 3;) {
+        more = false;
+        std::string flag = argv[argc - 2];
+        if (flag == "--pad") {
+            forcePad = std::atoi(argv[argc - 1]);
+            argc -= 2;
+            more = true;
+        } else if (flag == "--scheme") {
+            schemeName = argv[argc - 1];
+            argc -= 2;
+            more = true;
+        }
     }
-    if (argc < 5 || argc > 6) {
-        std::cerr << "usage: osd_reference SHAPE.obj LEVEL uniform|chaikin OUT.txt [NAME] [--pad K]\n";
+    if (argc < 5 || argc > 6 || (schemeName != "catmark" && schemeName != "loop")) {
+        std::cerr << "usage: osd_reference SHAPE.obj LEVEL uniform|chaikin OUT.txt [NAME] [--scheme catmark|loop] [--pad K]\n";
         return 1;
     }
+    g_scheme = (schemeName == "loop") ? Sdc::SCHEME_LOOP : Sdc::SCHEME_CATMARK;
     std::string objPath = argv[1];
     int maxLevel = std::atoi(argv[2]);
     std::string method = argv[3];
@@ -400,7 +433,7 @@ int main(int argc, char ** argv) {
             if (vmap[l][v] >= 0) vreal[L.GetVertexChildVertex(v)] = 1;
         for (int f = 0; f < L.GetNumFaces(); ++f) {
             if (fmap[l][f] < 0) continue;
-            vreal[L.GetFaceChildVertex(f)] = 1;
+            if (g_scheme != Sdc::SCHEME_LOOP) vreal[L.GetFaceChildVertex(f)] = 1;   // Loop has no face-vertices
             for (int cf : L.GetFaceChildFaces(f)) freal[cf] = 1;
         }
         for (int e = 0; e < L.GetNumEdges(); ++e) {
@@ -431,7 +464,8 @@ int main(int argc, char ** argv) {
         vBlk[type][1] = std::max(vBlk[type][1], vm[child]);
     };
     for (int v = 0; v < prev.GetNumVertices(); ++v) note(prev.GetVertexChildVertex(v), 0, vmPrev[v], -1);
-    for (int f = 0; f < prev.GetNumFaces(); ++f) note(prev.GetFaceChildVertex(f), 1, fmPrev[f], -1);
+    if (g_scheme != Sdc::SCHEME_LOOP)
+        for (int f = 0; f < prev.GetNumFaces(); ++f) note(prev.GetFaceChildVertex(f), 1, fmPrev[f], -1);
     for (int e = 0; e < prev.GetNumEdges(); ++e) {
         Far::ConstIndexArray ev = prev.GetEdgeVertices(e);
         note(prev.GetEdgeChildVertex(e), 2, vmPrev[ev[0]], vmPrev[ev[1]]);
@@ -460,7 +494,7 @@ int main(int argc, char ** argv) {
     line("# opensubdiv=" + I(OPENSUBDIV_VERSION_MAJOR) + "." + I(OPENSUBDIV_VERSION_MINOR) + "." + I(OPENSUBDIV_VERSION_PATCH) +
          " api=Far::TopologyRefiner::RefineUniform(fullTopologyInLastLevel)+Far::PrimvarRefinerReal<double>::Interpolate+Limit(pos,du,dv)");
     line("# shape=" + name);
-    line("# scheme=catmark level=" + I(maxLevel) + " boundary=" + boundaryDesc +
+    line("# scheme=" + schemeName + " level=" + I(maxLevel) + " boundary=" + boundaryDesc +
          " crease-method=" + method + "(cmdline) creasemethod-tag=" + creaseTag +
          " tri-sub=" + triDesc + " left-handed=0 order=vertices-first");
     line("# control_vertices " + I(nCtrlVerts) + " control_faces " + I(nCtrlFaces) + " control_edges " + I(nCtrlEdges));

@@ -1,7 +1,9 @@
 """Control blend weights at level W (SPEC §5) and the tables that take them to the limit.
 
 EV (at level W): an interior vertex of valence != 4, or a boundary vertex with != 2 faces other than
-a corner (a boundary vertex with one face).  Methods:
+a corner (a boundary vertex with one face).  For Loop (``scheme="loop"``) the regular valences are
+Loop's: an interior vertex of valence (edges) != 6, or a boundary vertex of valence != 4 (3 faces)
+other than a corner (a boundary vertex with one face), as for Catmull-Clark.  Methods:
 
     one-ring       1 at EVs and at every vertex of their incident faces (BBK18)
     ev             1 at EVs (AB08)
@@ -25,9 +27,13 @@ from ..subdiv.tables import Table, from_triplets
 from ..subdiv.topology import Level
 
 
-def extraordinary(lvl: Level) -> np.ndarray:
+def extraordinary(lvl: Level, scheme: str = "catmark") -> np.ndarray:
+    """(V,) the extraordinary vertices (EVs) of a level for ``scheme`` (module docstring)."""
     nf = lvl.vertex_face_count
     boundary = lvl.vertex_boundary
+    if scheme == "loop":
+        ne = lvl.vertex_edge_count
+        return np.where(boundary, (ne != 4) & (nf != 1), (ne != 6) & (nf > 0))
     return np.where(boundary, (nf != 2) & (nf != 1), (nf != 4) & (nf > 0))
 
 
@@ -40,14 +46,14 @@ def darts(lvl: Level) -> np.ndarray:
 
 
 def control_blend_weights(lvl: Level, sec: Sectors, method: str, variant: str, dart_mode: str,
-                    own_limit_weight: np.ndarray | None = None) -> np.ndarray:
-    """(V,) float64 control blend weights at level W."""
+                    own_limit_weight: np.ndarray | None = None, scheme: str = "catmark") -> np.ndarray:
+    """(V,) float64 control blend weights at level W (EVs for ``scheme``)."""
     V = lvl.num_vertices
     if method == "all":
         return np.ones(V)
     if method == "none":
         return np.zeros(V)
-    ev = extraordinary(lvl)
+    ev = extraordinary(lvl, scheme)
     if method == "one-ring":
         ev_face = np.bincount(lvl.corner_face, weights=ev[lvl.face_indices], minlength=lvl.num_faces) > 0
         b = (np.bincount(lvl.face_indices, weights=ev_face[lvl.corner_face], minlength=V) > 0).astype(float)

@@ -8,8 +8,8 @@ import numpy as np
 from ..indexing import offsets_from_sizes
 from ..mesh.mesh import Mesh
 from ..options import Options
-from ..subdiv.hierarchy import Hierarchy, TopologyCache, build_hierarchy
-from ..subdiv.limit import build_limit
+from ..subdiv.hierarchy import Hierarchy, TopologyCache, build_hierarchy, scheme_steps
+from ..subdiv.loop import loop_bilinear_table
 from ..subdiv.refine import RefineOptions
 from ..subdiv.sectors import compute_sectors
 from ..subdiv.tables import identity
@@ -23,7 +23,8 @@ from .blend_weights import bilinear_table, control_blend_weights
 def refine_options(opts: Options) -> RefineOptions:
     return RefineOptions(crease_method=opts.crease_method or "uniform",
                          boundary=opts.boundary or "edge-and-corner",
-                         smooth_triangles=opts.smooth_triangles or "catmark")
+                         smooth_triangles=opts.smooth_triangles or "catmark",
+                         scheme=opts.scheme)
 
 
 class PlanBuilder:
@@ -35,8 +36,8 @@ class PlanBuilder:
         self.topology = TopologyCache(mesh) if mesh is not None else None
 
     def build(self, mesh: Mesh, options: Options) -> Plan:
-        if self.topology is None or not self.topology.fits(mesh):
-            self.topology = TopologyCache(mesh)
+        if self.topology is None or not self.topology.fits(mesh, options.scheme):
+            self.topology = TopologyCache(mesh, options.scheme)
         return build_plan(mesh, options, topology=self.topology)
 
 
@@ -49,14 +50,16 @@ def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
     L, S, W = opts.level, opts.shading_level, opts.weights_level
     h = hierarchy or build_hierarchy(mesh, refine_options(opts), L, topology)
     levels = h.levels
-    lvl_L = levels[L]          # L >= 1 (Options): every face is a quad, as the limit stencils need
+    steps = scheme_steps(opts.scheme)
+    build_limit = steps.build_limit
+    lvl_L = levels[L]          # L >= 1 (Options): every face is a quad (a triangle for Loop), as the limit stencils need
     secs = {l: compute_sectors(levels[l]) for l in range(min(S, W), L + 1)}
     slots = {l: number_slots(secs[l]) for l in range(S, L + 1)}
 
     normal_tables = []
     for l in range(S, L):
         parent, child = levels[l], levels[l + 1]
-        c2f = parent.corner_face[np.arange(child.num_corners) // 4]
+        c2f = steps.child_corner_parent_face(parent, child)
         normal_tables.append(slot_table(h.vertex_tables[l], slots[l + 1], c2f, parent, slots[l]))
 
     lim = build_limit(lvl_L, secs[L])
@@ -72,9 +75,10 @@ def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
         else:
             composed = build_limit(levels[1]).position.compose(h.vertex_tables[0])
             own = composed.diagonal()[: lvl_W.num_vertices]
-    b0 = control_blend_weights(levels[W], secs[W], opts.weights, opts.variant, opts.darts, own)
+    b0 = control_blend_weights(levels[W], secs[W], opts.weights, opts.variant, opts.darts, own, opts.scheme)
     if opts.weights == "ev-bilinear":
-        blend_weight_tables = [bilinear_table(levels[l]) for l in range(W, L)]
+        bilinear = loop_bilinear_table if opts.scheme == "loop" else bilinear_table
+        blend_weight_tables = [bilinear(levels[l]) for l in range(W, L)]
         blend_weight_limit = identity(lvl_L.num_vertices)
     else:
         blend_weight_tables = list(h.vertex_tables[W:L])

@@ -88,9 +88,11 @@ def slot_limit_tables(lvl: Level, limit: LimitTables, slots: Slots) -> SlotLimit
     pocket_v = (limit.rules == rules.CREASE) & (sec.vertex_sectors == 2) & (nfaces == 2)
     pocket = pocket_v[svert[sec.ring_sector]]
     sums = limit.corner_sum
-    rows = np.concatenate([slots.sector_slot[sums.row_ids], np.repeat(svert[sec.ring_sector[pocket]], 4)])
-    cols = np.concatenate([sums.indices, face_corner_ids(lvl, sec.ring_corners[pocket]).ravel()])
-    weights = np.concatenate([sums.weights, np.ones(4 * int(pocket.sum()))])
+    pocket_corners = face_corner_ids(lvl, sec.ring_corners[pocket])
+    rows = np.concatenate([slots.sector_slot[sums.row_ids],
+                           np.repeat(svert[sec.ring_sector[pocket]], pocket_corners.shape[1])])
+    cols = np.concatenate([sums.indices, pocket_corners.ravel()])
+    weights = np.concatenate([sums.weights, np.ones(pocket_corners.size)])
     corner_normal = from_triplets(rows, cols, weights, n, lvl.num_corners)
     # the regular slot of a sharp vertex: the sum of its sector normals; every other slot: itself
     sharp_sector = sec.sharp[svert]

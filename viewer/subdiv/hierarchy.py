@@ -4,17 +4,38 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
 from ..errors import SemisharpError
 from ..mesh.mesh import Mesh
+from . import loop
+from .limit import build_limit
+from .loop_limit import build_loop_limit
 from .refine import RefineOptions, child_topology, control_level, control_topology, subdivide
 from .topology import Level
 
 # bytes per level-N vertex for topology and tables, measured loosely (and rounded up)
 BYTES_PER_VERTEX = 1500
 DEFAULT_BUDGET = 6 * 2**30
+
+
+@dataclass(frozen=True)
+class SchemeSteps:
+    """What differs between the subdivision schemes, as functions of the same signatures:
+    control_topology(mesh), control_level(mesh, opts, topology), child_topology(level),
+    subdivide(level, opts, topology) -> (child, table), level_counts((V, F, E, C), level),
+    child_corner_parent_face(parent, child) -> (child corners,) parent face of each child corner,
+    build_limit(level, sectors) -> LimitTables."""
+    name: str
+    control_topology: Callable
+    control_level: Callable
+    child_topology: Callable
+    subdivide: Callable
+    level_counts: Callable
+    child_corner_parent_face: Callable
+    build_limit: Callable
 
 
 def level_counts(mesh_counts: tuple[int, int, int, int], level: int) -> tuple[int, int, int]:
@@ -26,8 +47,31 @@ def level_counts(mesh_counts: tuple[int, int, int, int], level: int) -> tuple[in
     return v, f, e
 
 
-def memory_estimate(lvl0: Level, level: int) -> int:
-    v, _, _ = level_counts((lvl0.num_vertices, lvl0.num_faces, lvl0.num_edges, lvl0.num_corners), level)
+def _catmark_child_corner_parent_face(parent: Level, child: Level) -> np.ndarray:
+    # child quad q is parent corner q's (viewer.subdiv.refine): 4 child corners per parent corner
+    return parent.corner_face[np.arange(child.num_corners) // 4]
+
+
+SCHEMES = {
+    "catmark": SchemeSteps("catmark", control_topology, control_level, child_topology, subdivide, level_counts,
+                           _catmark_child_corner_parent_face, build_limit),
+    "loop": SchemeSteps("loop", loop.loop_control_topology, loop.loop_control_level, loop.loop_child_topology,
+                        loop.loop_subdivide, loop.loop_level_counts, loop.child_corner_parent_face,
+                        build_loop_limit),
+}
+
+
+def scheme_steps(scheme: str) -> SchemeSteps:
+    """The steps of the scheme ``scheme`` (catmark or loop)."""
+    try:
+        return SCHEMES[scheme]
+    except KeyError:
+        raise ValueError(f"unknown subdivision scheme {scheme!r}") from None
+
+
+def memory_estimate(lvl0: Level, level: int, scheme: str = "catmark") -> int:
+    counts = scheme_steps(scheme).level_counts
+    v, _, _ = counts((lvl0.num_vertices, lvl0.num_faces, lvl0.num_edges, lvl0.num_corners), level)
     return int(v * BYTES_PER_VERTEX)
 
 
@@ -50,43 +94,50 @@ class Hierarchy:
 
 
 class TopologyCache:
-    """The sharpness-free topology of every level of one control mesh, made on demand and kept.
+    """The sharpness-free topology of every level of one control mesh and scheme, made on demand
+    and kept.
 
-    Topology depends on the faces alone; a sharpness edit or other refinement options reuse it
-    (with its derived arrays: rings, corner faces, ...), so only sharpness and tables are rebuilt.
+    Topology depends on the faces (and the scheme) alone; a sharpness edit or other refinement
+    options reuse it (with its derived arrays: rings, corner faces, ...), so only sharpness and
+    tables are rebuilt.
     """
 
-    def __init__(self, mesh: Mesh):
-        self.levels = [control_topology(mesh)]
+    def __init__(self, mesh: Mesh, scheme: str = "catmark"):
+        self.scheme = scheme
+        self._steps = scheme_steps(scheme)
+        self.levels = [self._steps.control_topology(mesh)]
         self._faces = (mesh.num_vertices, mesh.face_offsets, mesh.face_indices)
 
-    def fits(self, mesh: Mesh) -> bool:
-        """Whether ``mesh`` has the faces this cache was made for."""
+    def fits(self, mesh: Mesh, scheme: str | None = None) -> bool:
+        """Whether ``mesh`` has the faces this cache was made for (and ``scheme``, where given, is its scheme)."""
         n, off, idx = self._faces
+        if scheme is not None and scheme != self.scheme:
+            return False
         return (mesh.num_vertices == n and mesh.face_offsets.shape == off.shape and
                 mesh.face_indices.shape == idx.shape and (mesh.face_offsets is off or np.array_equal(mesh.face_offsets, off))
                 and (mesh.face_indices is idx or np.array_equal(mesh.face_indices, idx)))
 
     def level(self, l: int) -> Level:
         while len(self.levels) <= l:
-            self.levels.append(child_topology(self.levels[-1]))
+            self.levels.append(self._steps.child_topology(self.levels[-1]))
         return self.levels[l]
 
 
 def build_hierarchy(mesh: Mesh, opts: RefineOptions, level: int, topology: TopologyCache | None = None) -> Hierarchy:
     """Levels 0..level and their vertex tables (``topology``: a cache made for the same faces)."""
-    if topology is not None and not topology.fits(mesh):
-        raise ValueError("the topology cache was made for other faces")
-    lvl = control_level(mesh, opts, topology.level(0) if topology is not None else None)
-    need = memory_estimate(lvl, level)
+    if topology is not None and not topology.fits(mesh, opts.scheme):
+        raise ValueError("the topology cache was made for other faces or another scheme")
+    steps = scheme_steps(opts.scheme)
+    lvl = steps.control_level(mesh, opts, topology.level(0) if topology is not None else None)
+    need = memory_estimate(lvl, level, opts.scheme)
     if need > memory_budget():
-        v, f, _ = level_counts((lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners), level)
+        v, f, _ = steps.level_counts((lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners), level)
         raise SemisharpError(
             f"level {level} would need about {need / 2**30:.1f} GiB ({v} vertices, {f} faces), more than the "
             f"budget of {memory_budget() / 2**30:.1f} GiB (SEMISHARP_MEMORY_BUDGET); choose a lower level", mesh.source)
     levels, tables = [lvl], []
     for l in range(level):
-        lvl, t = subdivide(lvl, opts, topology.level(l + 1) if topology is not None else None)
+        lvl, t = steps.subdivide(lvl, opts, topology.level(l + 1) if topology is not None else None)
         levels.append(lvl)
         tables.append(t)
     return Hierarchy(opts, levels, tables)

@@ -141,5 +141,7 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
 
 
 def face_corner_ids(lvl: Level, corners: np.ndarray) -> np.ndarray:
-    """(m, 4) the corners of the quads of the given corners (all-quad level)."""
-    return lvl.face_offsets[lvl.corner_face[corners]][:, None] + np.arange(4)[None, :]
+    """(m, n) the corners of the faces of the given corners, at a level whose faces all have n
+    corners (quads after a Catmull-Clark step, triangles after a Loop step)."""
+    n = int(lvl.face_sizes[0]) if lvl.num_faces else 4
+    return lvl.face_offsets[lvl.corner_face[corners]][:, None] + np.arange(n)[None, :]

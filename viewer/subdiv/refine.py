@@ -26,6 +26,7 @@ class RefineOptions:
     crease_method: str = "uniform"       # uniform | chaikin
     boundary: str = "edge-and-corner"    # edge-only | edge-and-corner | none
     smooth_triangles: str = "catmark"    # catmark | smooth
+    scheme: str = "catmark"              # catmark | loop (viewer.subdiv.hierarchy.scheme_steps)
 
 
 def control_topology(mesh: Mesh) -> Level:

@@ -1,0 +1,216 @@
+"""One Loop step with (semi-)sharp creases (OpenSubdiv's Sdc Loop rules): child topology in closed
+form plus the vertex table.  Every face must be a triangle.
+
+Rules (weights of the masks; "opposite" vertices are the third vertices of an edge's triangles):
+
+    smooth vertex     v' = (1 - n beta) v + beta sum(edge neighbours),  n = number of faces,
+                      beta = 1/16 for n = 6, else (5/8 - (3/8 + 1/4 cos(2 pi / n))^2) / n  (Loop 1987)
+    crease vertex     v' = 3/4 v + 1/8 (a + b)            a, b: the two sharp-edge neighbours
+    corner vertex     v' = v
+    smooth edge       e' = 3/8 (v0 + v1) + 1/8 (o0 + o1)  o0, o1: the opposite vertices
+    sharp edge        e' = (v0 + v1) / 2
+    semi-sharp        the transitions of viewer.subdiv.refine (edge_mask_weights,
+                      vertex_mask_weights): the same for both schemes, as in OpenSubdiv
+
+Sharpness decays as for Catmull-Clark (uniform or Chaikin, float32; ``refine.child_sharpness``);
+boundary handling and holes are the control level's (``refine.control_level``).
+
+Numbering of the child level:
+    vertices   [vertex points (V)] [edge points (E)]
+    edges      2e, 2e+1: the halves of parent edge e (at edges[e, 0], then at edges[e, 1]);
+               2E + c: the inner edge of parent corner c, from the edge point of its outgoing edge
+               to that of its incoming edge
+    faces      4f + k, k = 0, 1, 2: the corner triangle of corner 3f + k, (v', m_out, m_in);
+               4f + 3: the middle triangle (m_0, m_1, m_2), m_k the edge point of corner 3f+k's
+               outgoing edge; all keep the parent's orientation
+    corners    3 per child face in face order, so child corner j lies in parent face j // 12
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import SemisharpError
+from ..mesh.mesh import Mesh
+from .refine import RefineOptions, child_sharpness, control_level, control_topology, edge_mask_weights, \
+    vertex_mask_weights
+from .rules import F32
+from .tables import RowBlocks, Table, from_triplets
+from .topology import Level
+
+SMOOTH_EDGE_VERTEX = 0.375     # each end of a smooth edge
+SMOOTH_EDGE_OPPOSITE = 0.125   # each opposite vertex
+
+
+def smooth_vertex_weights(num_faces) -> tuple[np.ndarray, np.ndarray]:
+    """(self, per edge neighbour) of Loop's smooth vertex mask for n faces (float64, as OpenSubdiv)."""
+    n = np.maximum(np.asarray(num_faces, dtype=np.float64), 1.0)
+    beta = 0.25 * np.cos(2.0 * np.pi / n) + 0.375
+    ew = np.where(n == 6, 0.0625, (0.625 - beta * beta) / n)
+    return np.where(n == 6, 0.625, 1.0 - ew * n), ew
+
+
+def check_triangles(mesh: Mesh) -> None:
+    """Refuse a mesh with a face that is not a triangle (Loop's rules are for triangles), naming the
+    file and the line of the first such face."""
+    sizes = np.diff(np.asarray(mesh.face_offsets))
+    bad = np.nonzero(sizes != 3)[0]
+    if bad.size:
+        f = int(bad[0])
+        raise SemisharpError(f"face {f + 1} has {int(sizes[f])} vertices; the Loop scheme (--scheme loop) "
+                             "needs triangles only", mesh.source, mesh.face_line(f))
+
+
+def loop_control_topology(mesh: Mesh) -> Level:
+    """Level 0's topology for Loop: triangles only, then as for Catmull-Clark (manifold, oriented)."""
+    check_triangles(mesh)
+    return control_topology(mesh)
+
+
+def loop_control_level(mesh: Mesh, opts: RefineOptions, topology: Level | None = None) -> Level:
+    """Level 0 for Loop: creases, corners, boundary mode and holes as for Catmull-Clark."""
+    return control_level(mesh, opts, loop_control_topology(mesh) if topology is None else topology)
+
+
+def corner_triangle_corner(c: np.ndarray, j) -> np.ndarray:
+    """The child corner j (0: at the vertex point, 1: at m_out, 2: at m_in) of parent corner c's
+    corner triangle."""
+    return 12 * (c // 3) + 3 * (c % 3) + j
+
+
+def child_corner_parent_face(parent: Level, child: Level) -> np.ndarray:
+    """(child corners,) the parent face that holds each child corner."""
+    return np.arange(child.num_corners) // 12
+
+
+def loop_child_topology(lvl: Level) -> Level:
+    """The child level's topology in closed form (no sharpness: all zero); see the module docstring.
+    Its rings are made on demand (``Level.ring``)."""
+    if (lvl.face_sizes != 3).any():
+        raise ValueError("Loop refinement needs a level of triangles")
+    V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
+    fv = lvl.face_indices
+    corners = np.arange(C)
+    nxt, prv = lvl.corner_next, lvl.corner_prev
+    e_out = lvl.corner_edge
+    e_in = e_out[prv]
+    m_out, m_in = V + e_out, V + e_in
+    fc = corners.reshape(F, 3)
+    child_fv = np.empty((F, 4, 3), np.int64)
+    child_fv[:, :3, 0] = fv.reshape(F, 3)
+    child_fv[:, :3, 1] = m_out.reshape(F, 3)
+    child_fv[:, :3, 2] = m_in.reshape(F, 3)
+    child_fv[:, 3, :] = m_out[fc]
+    child_fv = child_fv.reshape(-1)
+    child_fo = np.arange(4 * F + 1, dtype=np.int64) * 3
+    # edges
+    e_ids = np.arange(E)
+    half_edges = np.empty((2 * E, 2), np.int64)
+    half_edges[0::2, 0] = lvl.edges[:, 0]
+    half_edges[0::2, 1] = V + e_ids
+    half_edges[1::2, 0] = V + e_ids
+    half_edges[1::2, 1] = lvl.edges[:, 1]
+    inner_edges = np.stack([m_out, m_in], axis=1)
+    child_edges = np.concatenate([half_edges, inner_edges])
+    # corner -> edge
+    half_out = 2 * e_out + (lvl.edges[e_out, 1] == fv)
+    half_in = 2 * e_in + (lvl.edges[e_in, 1] == fv)
+    child_ce = np.empty((F, 4, 3), np.int64)
+    child_ce[:, :3, 0] = half_out.reshape(F, 3)
+    child_ce[:, :3, 1] = (2 * E + corners).reshape(F, 3)
+    child_ce[:, :3, 2] = half_in.reshape(F, 3)
+    child_ce[:, 3, :] = 2 * E + nxt[fc]          # middle corner k runs m_k -> m_{k+1}: inner edge of k+1
+    child_ce = child_ce.reshape(-1)
+    # corners starting each child edge: for a parent corner c starting edge e (slot k of
+    # edge_corners), corner 0 of c's corner triangle starts the half at fv[c], and corner 2 of
+    # next(c)'s starts the other half (both in the same face, so in slot k too); inner edge c is
+    # started by corner 1 of c's corner triangle and by the middle corner of prev(c).
+    ec = lvl.edge_corners
+    child_ec = np.full((2 * E + C, 2), -1, np.int64)
+    for k in (0, 1):
+        c = ec[:, k]
+        ok = c >= 0
+        e_ok, c = e_ids[ok], c[ok]
+        at_first = fv[c] == lvl.edges[e_ok, 0]
+        child_ec[2 * e_ok + ~at_first, k] = corner_triangle_corner(c, 0)
+        child_ec[2 * e_ok + at_first, k] = corner_triangle_corner(nxt[c], 2)
+    child_ec[2 * E:, 0] = corner_triangle_corner(corners, 1)
+    child_ec[2 * E:, 1] = 12 * (prv // 3) + 9 + prv % 3
+    ne2 = 2 * E + C
+    return Level(V + E, child_fo, child_fv, child_edges, child_ce, child_ec, np.zeros(ne2, F32),
+                 np.zeros(V + E, F32), np.zeros(4 * F, bool))
+
+
+def loop_subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) -> tuple[Level, Table]:
+    """One Loop step: the child level and the table (child vertices <- parent vertices).
+
+    ``topology``: the child's topology from ``loop_child_topology(lvl)`` made earlier."""
+    V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
+    half_s, child_vs = child_sharpness(lvl, opts.crease_method)
+    vw, fw = edge_mask_weights(lvl, half_s, np.full(E, SMOOTH_EDGE_VERTEX), np.full(E, SMOOTH_EDGE_OPPOSITE))
+    ws, wc, wk, crease_end = vertex_mask_weights(lvl, half_s, child_vs)
+    table = _table(lvl, vw, fw, ws, wc, wk, crease_end)
+    child_es = np.concatenate([half_s, np.zeros(C, F32)]).astype(F32)
+    child_vs = np.concatenate([child_vs, np.zeros(E, F32)]).astype(F32)
+    topology = loop_child_topology(lvl) if topology is None else topology
+    child = topology.with_sharpness(child_es, child_vs, np.repeat(lvl.face_holes, 4))
+    return child, table
+
+
+def _table(lvl: Level, vw, fw, ws, wc, wk, crease_end) -> Table:
+    """The vertex table of a triangle level, each entry once, assembled without sorting."""
+    V, E = lvl.num_vertices, lvl.num_edges
+    fv, prv = lvl.face_indices, lvl.corner_prev
+    out = RowBlocks(V + E, V)
+    # edge points: the two ends, and the opposite vertex of each triangle
+    ec = lvl.edge_corners
+    a, b = lvl.edges[:, 0], lvl.edges[:, 1]
+    inner = ec[:, 1] >= 0
+    e = np.nonzero(~inner)[0]
+    out.add(V + e, np.stack([a[e], b[e]], axis=1), np.stack([vw[e], vw[e]], axis=1))
+    e = np.nonzero(inner)[0]
+    cols = np.stack([a[e], b[e], fv[prv[ec[e, 0]]], fv[prv[ec[e, 1]]]], axis=1)
+    out.add(V + e, cols, np.stack([vw[e], vw[e], fw[e], fw[e]], axis=1))
+    # vertex points, grouped by ring size and boundary
+    off, ring = lvl.ring
+    k_of = np.diff(off)
+    bnd = lvl.vertex_boundary
+    end_at = lambda edge, v: 2 * edge + (lvl.edges[edge, 1] == v[:, None])
+    lone = np.nonzero(k_of == 0)[0]
+    out.add(lone, lone[:, None], np.ones((lone.size, 1)))
+    for k in np.unique(k_of[k_of > 0]):
+        k = int(k)
+        s_self, s_edge = smooth_vertex_weights(k)
+        for closed in (True, False):
+            v = np.nonzero((k_of == k) & (bnd != closed))[0]
+            if v.size == 0:
+                continue
+            corners = ring[off[v][:, None] + np.arange(k)[None, :]]
+            edges = lvl.corner_edge[corners]
+            if not closed:
+                edges = np.concatenate([edges, lvl.corner_edge[prv[corners[:, -1]]][:, None]], axis=1)
+            nbr = lvl.edges[edges].sum(axis=2) - v[:, None]
+            w_s, w_c, w_k = ws[v][:, None], wc[v][:, None], wk[v][:, None]
+            w_self = w_s * s_self + 0.75 * w_c + w_k
+            w_edge = w_s * s_edge + np.where(crease_end[end_at(edges, v)], 0.125 * w_c, 0.0)
+            out.add(v, np.concatenate([v[:, None], nbr], axis=1), np.concatenate([w_self, w_edge], axis=1))
+    return out.build()
+
+
+def loop_bilinear_table(parent: Level) -> Table:
+    """Linear refinement of a triangle level in Loop's numbering: vertex points = v, edge points =
+    midpoints (what ``ev-bilinear`` subdivides blend weights with)."""
+    V, E = parent.num_vertices, parent.num_edges
+    rows = np.concatenate([np.arange(V), V + np.repeat(np.arange(E), 2)])
+    cols = np.concatenate([np.arange(V), parent.edges.ravel()])
+    w = np.concatenate([np.ones(V), np.full(2 * E, 0.5)])
+    return from_triplets(rows, cols, w, V + E, V)
+
+
+def loop_level_counts(mesh_counts: tuple[int, int, int, int], level: int) -> tuple[int, int, int]:
+    """(V, F, E) after `level` Loop steps from (V0, F0, E0, C0), in closed form:
+    V' = V + E,  F' = 4F,  E' = 2E + 3F."""
+    v, f, e, _ = mesh_counts
+    for _ in range(level):
+        v, f, e = v + e, 4 * f, 2 * e + 3 * f
+    return v, f, e

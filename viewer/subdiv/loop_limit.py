@@ -1,0 +1,155 @@
+"""Loop limit stencils at the final level (every face a triangle): limit positions, two limit
+tangents per sector and the face-corner sums used where a tangent plane does not exist.  The same
+tables as viewer.subdiv.limit gives for Catmull-Clark (``LimitTables``), from Loop's limit masks
+(OpenSubdiv's Sdc Loop masks); any sharpness left at the level counts as infinitely sharp.
+
+    smooth / dart, n faces       position (1 - n w) v + w sum e_i,  w = 1 / (n + 3 / (8 gamma)),
+                                 gamma = (5/8 - (3/8 + 1/4 cos(2 pi / n))^2) / n  (1/12 for n = 6);
+                                 tangents sum cos(2 pi i / n) e_i and sum sin(2 pi i / n) e_i
+    crease                       position 2/3 v + 1/6 (a + b); per sector of k faces (edges e_0 .. e_k,
+                                 e_0 and e_k on the crease): along (e_0 - e_k)/2, across, into the
+                                 sector:  k = 1: 3 (e_0 + e_1 - 2 v)     k = 2: 3 (e_1 - v)
+                                 k = 3: sqrt(3) (e_1 + e_2 - v - (e_0 + e_3)/2)
+                                 k > 3: -3 sin(t) (e_0 + e_k) + 6 (1 - cos t) sum sin(i t) e_i, t = pi/k
+    corner                       position v; per sector the sum of its face-corner normals
+    smooth, 2 faces              position from the smooth mask (as OpenSubdiv; no special case for
+                                 Loop); its tangents are parallel, so the normal is the sum over all
+                                 corners of its two faces (their corner normals at v cancel)
+    crease sector of one face    the tangents above for k = 1 (the osculating plane of the crease
+                                 curve, a cubic B-spline as for Catmull-Clark) plus the face's corner sum
+
+The tangent along the crease is taken as (e_0 - e_k)/2 rather than OpenSubdiv's 3 (e_0 - e_k)/2, so
+that a crease sector of one face has exactly the tangents of Catmull-Clark's (the rule that picks
+the corner sum where the crease runs straight, viewer.shading.limit_normals, compares their sizes);
+normals do not depend on the scale.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import rules
+from .limit import LimitTables, face_corner_ids
+from .refine import limit_rules
+from .sectors import Sectors, compute_sectors, fan_positions
+from .tables import RowBlocks, from_triplets
+from .topology import Level
+
+
+def smooth_limit_weights(num_faces) -> tuple[np.ndarray, np.ndarray]:
+    """(self, per edge neighbour) of Loop's smooth limit position mask for n faces."""
+    n = np.maximum(np.asarray(num_faces, dtype=np.float64), 1.0)
+    beta = 0.25 * np.cos(2.0 * np.pi / n) + 0.375
+    gamma = (0.625 - beta * beta) / n
+    ew = np.where(n == 6, 1.0 / 12.0, 1.0 / (n + 3.0 / (8.0 * gamma)))
+    return np.where(n == 6, 0.5, 1.0 - ew * n), ew
+
+
+def smooth_tangent_weights(num_faces: int) -> tuple[np.ndarray, np.ndarray]:
+    """Edge weights (each (n,)) of the two limit tangents of a smooth vertex with n faces."""
+    a = 2.0 * np.pi * np.arange(int(num_faces)) / int(num_faces)
+    return np.cos(a), np.sin(a)
+
+
+def crease_cross_tangent_weights(num_faces: int) -> tuple[float, np.ndarray]:
+    """Tangent across a crease into a span of k faces (edges 0..k, 0 and k on the crease):
+    (self weight, edge weights (k+1,))."""
+    k = int(num_faces)
+    ew = np.zeros(k + 1)
+    if k == 1:
+        ew[:] = 3.0
+        return -6.0, ew
+    if k == 2:
+        ew[1] = 3.0
+        return -3.0, ew
+    if k == 3:
+        r3 = np.sqrt(3.0)
+        ew[:] = [-r3 / 2, r3, r3, -r3 / 2]
+        return -r3, ew
+    t = np.pi / k
+    ew[0] = ew[k] = -3.0 * np.sin(t)
+    ew[1:k] = -6.0 * (np.cos(t) - 1.0) * np.sin(np.arange(1, k) * t)
+    return 0.0, ew
+
+
+def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
+    if (lvl.face_sizes != 3).any():
+        raise ValueError("Loop limit stencils need a level of triangles")
+    sec = compute_sectors(lvl) if sec is None else sec
+    V = lvl.num_vertices
+    rule = limit_rules(lvl)
+    ring = sec.ring_corners
+    prv = lvl.corner_prev
+    edges = lvl.edges
+    nfaces = np.diff(sec.ring_offsets)
+    svert = sec.sector_vertex
+    k = sec.sector_faces
+    num_sectors = len(svert)
+
+    def fan(which, n, closing):
+        """(m, n+1) edge neighbours of the n-face fans `which` (the last one repeats the first
+        unless ``closing``)."""
+        pos = fan_positions(sec, which[:, None], np.arange(n)[None, :])
+        corners = ring[pos]
+        e = lvl.corner_edge[corners]
+        last = lvl.corner_edge[prv[corners[:, -1]]] if closing else e[:, 0]
+        e = np.concatenate([e, last[:, None]], axis=1)
+        return edges[e].sum(axis=2) - svert[which][:, None]
+
+    position = RowBlocks(V, V)
+    tangent1 = RowBlocks(num_sectors, V)
+    tangent2 = RowBlocks(num_sectors, V)
+    smoothish = (rule == rules.SMOOTH) | (rule == rules.DART)
+    diag = np.where((rule == rules.CORNER) | (nfaces == 0), 1.0, 0.0)
+
+    # smooth / dart sectors (one per vertex, cyclic); tangents only where they span a plane
+    smooth_s = smoothish[svert] & (k > 0)
+    for n in np.unique(k[smooth_s]):
+        n = int(n)
+        which = np.nonzero(smooth_s & (k == n))[0]
+        v = svert[which]
+        nbr = fan(which, n, closing=False)[:, :n]
+        sw, ew = smooth_limit_weights(n)
+        diag[v] = sw
+        position.add(v, nbr, np.full(n, float(ew)))
+        if n > 2:
+            t1, t2 = smooth_tangent_weights(n)
+            tangent1.add(which, nbr, t1)
+            tangent2.add(which, nbr, t2)
+
+    # crease vertices: position from the two sharp neighbours, tangents per sector
+    crease_v = rule == rules.CREASE
+    ends_v = edges.ravel()
+    ends_e = np.repeat(np.arange(lvl.num_edges), 2)
+    sharp_end = (lvl.edge_sharpness[ends_e] > 0) & crease_v[ends_v]
+    diag = np.where(crease_v, 2.0 / 3.0, diag)
+    cv = ends_v[sharp_end]
+    order = np.argsort(cv, kind="stable")
+    cv = cv[order]
+    nb = (edges[ends_e[sharp_end]].sum(axis=1) - ends_v[sharp_end])[order]
+    position.add(cv[0::2], np.stack([nb[0::2], nb[1::2]], axis=1), np.array([1.0, 1.0]) / 6.0)
+    crease_s = crease_v[svert]
+    for n in np.unique(k[crease_s & (k > 0)]):
+        n = int(n)
+        which = np.nonzero(crease_s & (k == n))[0]
+        v = svert[which]
+        nbr = fan(which, n, closing=True)
+        tangent1.add(which, nbr[:, [0, n]], np.array([0.5, -0.5]))
+        vw, ew = crease_cross_tangent_weights(n)
+        tangent2.add(which, np.concatenate([v[:, None], nbr], axis=1), np.concatenate([[vw], ew]))
+
+    position.add(np.arange(V), np.arange(V)[:, None], diag[:, None])
+    position, tangent1, tangent2 = position.build(), tangent1.build(), tangent2.build()
+
+    # corner-normal sums: every face corner of a corner-rule sector; all corners of the faces of a
+    # smooth vertex with two faces and of a crease sector of one face (see the module docstring)
+    pos_vertex = svert[sec.ring_sector]
+    corner_pos = (rule == rules.CORNER)[pos_vertex]
+    rows = [sec.ring_sector[corner_pos]]
+    cols = [ring[corner_pos]]
+    two = (smoothish & (nfaces <= 2))[pos_vertex] | (crease_s & (k == 1))[sec.ring_sector]
+    rows.append(np.repeat(sec.ring_sector[two], 3))
+    cols.append(face_corner_ids(lvl, ring[two]).ravel())
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    corner_sum = from_triplets(rows, cols, np.ones(rows.shape[0]), num_sectors, lvl.num_corners)
+    return LimitTables(position, tangent1, tangent2, corner_sum, rule, sec)
