@@ -1,24 +1,52 @@
-"""viewer/bench.py: `semisharp bench --quick` runs once here, end to end, and its JSON says what it measured."""
+"""viewer/bench.py: `semisharp bench --quick` runs once here, end to end, and its JSON has exactly
+the fields it promises; the synthetic mesh is a closed quad mesh with its creases.  No timing is
+asserted (a test machine's load decides those)."""
 
 from __future__ import annotations
 
 import json
 
-from viewer import cli
+import numpy as np
+
+from viewer import bench, cli
+from viewer.subdiv.topology import build_level0
 
 
 def test_bench_quick_writes_its_table_and_json(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert cli.main(["bench", "--quick", "--json", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert "semisharp bench" in printed and "edit: set_plan" in printed
+    assert "semisharp bench" in printed and "edit" in printed and "GPU all" in printed
     data = json.loads(out.read_text())
-    rows = data["rows"]
-    assert len(rows) == 1 and rows[0]["model"].endswith(".obj")
-    row = rows[0]
-    for key in ("refine_ms", "all_tables_ms", "numpy_frame_ms"):
+    assert set(data) == {"machine", "cases"}
+    assert data["machine"]["cpu_count"] >= 1
+    cases = data["cases"]
+    assert len(cases) == 1
+    row = cases[0]
+    assert tuple(row) == bench.FIELDS
+    assert row["model"] == "cube_creases" and row["level"] == 3
+    assert row["control_faces"] == 6 and row["vertices"] > 0
+    for key in ("refine_build_ms", "build_ms", "apply_cpu_ms", "peak_rss_mb"):
         assert row[key] > 0, key
-    assert row["vertices"] > 0 and row["per_level_nnz"] > 0
-    if "unavailable" not in str(row.get("gpu")):
-        for key in ("gpu_frame_ms", "edit_ms", "edit_rebuild_ms"):
-            assert row[key] > 0, key
+    assert row["table_entries"] > 0 and row["table_bytes"] >= 8 * row["table_entries"]
+    for key in ("apply_gpu_ms", "apply_gpu_positions_ms", "frame_ms", "edit_ms"):
+        assert row[key] is None or row[key] > 0, key
+
+
+def test_against_opensubdiv_says_what_to_install(monkeypatch, capsys):
+    monkeypatch.setattr(bench.shutil, "which", lambda name: None)
+    assert bench.run_bench(None, quick=True, against_opensubdiv=True) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "g++" in err[0] and "apt-get install" in err[0]
+
+
+def test_cube_sphere_is_a_closed_quad_mesh_with_two_crease_loops():
+    n = 6
+    mesh = bench.cube_sphere(n)
+    assert mesh.num_faces == 6 * n * n and (mesh.face_sizes == 4).all()
+    lvl = build_level0(mesh.num_vertices, mesh.face_offsets, mesh.face_indices)
+    assert not lvl.edge_is_boundary.any()
+    assert mesh.num_vertices - lvl.num_edges + mesh.num_faces == 2          # a sphere
+    assert np.sort(np.bincount(mesh.face_indices))[:8].tolist() == [3] * 8   # the cube's corners
+    assert len(mesh.crease_edges) == 2 * 4 * n
+    assert sorted(set(mesh.crease_sharpness.tolist())) == [2.0, 10.0]

@@ -1,95 +1,155 @@
-"""`semisharp bench`: the performance table.
+"""`semisharp bench`: how long the tables take to build and to apply, beside OpenSubdiv.
 
-For each model: the time to build the tables (refinement, limit stencils, every shading table), the
-per-frame evaluation on numpy (all tables) and on the GPU (all tables; EGL), and the measured choice of
-SPEC §3 between per-level tables and one composed table (level 0 -> L) for positions.
+Cases (``CASES``): Suzanne at levels 1-4, OpenSubdiv's catmark_car at levels 3 and 4 and
+catmark_pole360 (one vertex of valence 360) at level 3, synthetic cube-spheres (``cube_sphere``:
+six n x n grids of quads on a sphere, eight valence-3 vertices, a semi-sharp and an infinitely
+sharp loop) of growing size at level 2 (the largest ~50k control quads), and the bundled default
+model at level 3.  Cases whose file is missing are left out (and said so).
 
-Models: the bundled default model, ../shared/data/models/suzanne.obj and the OpenSubdiv shape
-catmark_car (tests/data) when they are present; all at level 3.  Times are the best of several runs.
+Per case (the JSON's fields, in this order):
+
+    model, level, control_faces, vertices     file stem, L, control faces, level-L vertices
+    refine_build_ms      the position tables alone (build_hierarchy, from the faces)
+    build_ms             every table of the plan (build_plan, from the faces)
+    table_entries        entries of every table of the plan
+    table_bytes          their size as the GPU holds them (int32 offsets and indices, float32 weights)
+    apply_cpu_ms         numpy, every table (viewer.shading.evaluate)
+    apply_gpu_ms         one frame's compute, every table (GpuPipeline.evaluate + glFinish)
+    apply_gpu_positions_ms   the position tables alone on the GPU
+    frame_ms             control positions uploaded, compute, surface drawn at 1280x720, glFinish
+    edit_ms              one edge's sharpness changed -> plan (PlanBuilder, topology kept) ->
+                         Renderer.set_plan -> next frame drawn -> glFinish
+    peak_rss_mb          peak resident memory of a process that reads the mesh and builds the plan
+    osd_build_ms, osd_eval_ms   (--against-opensubdiv) OpenSubdiv 3.5's Far refiner +
+                         StencilTableFactory, and Osd::CpuEvaluator::EvalStencils on float positions,
+                         for the same mesh and level (tools/osd_reference/osd_timing.cpp), run
+                         right after ours
+
+Times are medians of repeats after one warm-up run; the printed table gives the min-max spread.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from .mesh.obj import read_obj
+from .mesh.mesh import Mesh
+from .mesh.obj import read_obj, write_obj
 from .options import Options
 from .resources import default_model_path
 
-LEVEL = 3
 REPO = Path(__file__).resolve().parents[1]
+SHAPES = REPO / "tests" / "data" / "opensubdiv-shapes"
+SUZANNE = REPO.parent / "shared" / "data" / "models" / "suzanne.obj"
+OSD_TOOL_DIR = REPO / "tools" / "osd_reference"
+OSD_INSTALL = "apt-get update && apt-get install -y libosd-dev g++"
+
+FIELDS = ("model", "level", "control_faces", "vertices", "refine_build_ms", "build_ms", "table_entries",
+          "table_bytes", "apply_cpu_ms", "apply_gpu_ms", "apply_gpu_positions_ms", "frame_ms", "edit_ms",
+          "peak_rss_mb")
+OSD_FIELDS = ("osd_build_ms", "osd_eval_ms")
+FRAME_SIZE = (1280, 720)
+SYNTHETIC_SIZES = (24, 46, 92)       # cube-sphere grids: 3,456, 12,696 and 50,784 control quads
+REPEAT = 5
+QUICK_REPEAT = 1
+MEASURE_BUDGET_S = 6.0               # fewer repeats (at least 3) where one measurement takes long
 
 
-def candidate_models() -> list[Path]:
-    found = [default_model_path()]
-    for p in (REPO.parent / "shared" / "data" / "models" / "suzanne.obj",
-              REPO / "tests" / "data" / "opensubdiv-shapes" / "catmark_car.obj"):
-        if p.exists():
-            found.append(p)
-    extra = os.environ.get("SEMISHARP_BENCH_MODELS")
-    if extra:
-        found += [Path(x) for x in extra.split(os.pathsep) if x]
-    return found
+# ------------------------------------------------------------------------------------ meshes
+
+def cube_sphere(n: int) -> Mesh:
+    """Six n x n grids (n even) of quads on the unit sphere (6 n^2 quads; the cube's eight corners have
+    valence 3), with a semi-sharp loop (sharpness 2) around the equator and an infinitely sharp one
+    through the poles, which cross in four sharp vertices of four sectors."""
+    g = np.linspace(-1.0, 1.0, n + 1)
+    u, v = np.meshgrid(g, g, indexing="ij")
+    one = np.ones_like(u)
+    sides = [(one, u, v), (-one, v, u), (u, one, v), (v, -one, u), (u, v, one), (v, u, -one)]
+    pts = np.concatenate([np.stack(s, axis=-1).reshape(-1, 3) for s in sides])
+    key = np.round(pts * n).astype(np.int64)
+    uniq, inv = np.unique(key, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    positions = uniq / n
+    positions = positions / np.linalg.norm(positions, axis=1, keepdims=True)
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    quads = []
+    for s in range(6):
+        base = s * (n + 1) ** 2
+        at = lambda a, b: base + a * (n + 1) + b
+        quads.append(np.stack([at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)], axis=-1).reshape(-1, 4))
+    faces = inv[np.concatenate(quads)]
+    # orient every face outwards (the six grids do not share one orientation)
+    centre = positions[faces].mean(axis=1)
+    a, b, c = positions[faces[:, 0]], positions[faces[:, 1]], positions[faces[:, 2]]
+    flip = np.einsum("ij,ij->i", np.cross(b - a, c - a), centre) < 0
+    faces[flip] = faces[flip][:, ::-1]
+    edges = np.sort(np.stack([faces, np.roll(faces, -1, axis=1)], axis=-1).reshape(-1, 2), axis=1)
+    edges = np.unique(edges, axis=0)
+    p0, p1 = positions[edges[:, 0]], positions[edges[:, 1]]
+    equator = (np.abs(p0[:, 2]) < 1e-9) & (np.abs(p1[:, 2]) < 1e-9)      # n even: a grid line at z = 0
+    meridian = (np.abs(p0[:, 0]) < 1e-9) & (np.abs(p1[:, 0]) < 1e-9)
+    sharp = equator | meridian
+    ce = edges[sharp]
+    cs = np.where(equator[sharp], 2.0, 10.0).astype(np.float32)
+    return Mesh(positions, np.arange(0, 4 * len(faces) + 1, 4, dtype=np.int64), faces.ravel().astype(np.int64),
+                ce.astype(np.int64), cs, source=f"<cube_sphere {n}>")
 
 
-def best_of(fn, repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
+@dataclasses.dataclass(frozen=True)
+class Case:
+    model: str
+    level: int
+    path: Path | None = None          # an OBJ file, or
+    synthetic: int = 0                # a cube_sphere(n), written to a temporary OBJ for OpenSubdiv
+
+
+def bench_cases(quick: bool = False) -> list[Case]:
+    default = Case(default_model_path().stem, 3, default_model_path())
+    if quick:
+        return [default]
+    cases = [Case("suzanne", l, SUZANNE) for l in (1, 2, 3, 4)]
+    cases += [Case("catmark_car", l, SHAPES / "catmark_car.obj") for l in (3, 4)]
+    cases.append(Case("catmark_pole360", 3, SHAPES / "catmark_pole360.obj"))
+    cases += [Case(f"cube_sphere_{6 * n * n}", 2, synthetic=n) for n in SYNTHETIC_SIZES]
+    cases.append(default)
+    return cases
+
+
+# ------------------------------------------------------------------------------------ timing
+
+def timed(fn, repeat: int, setup=None) -> list[float]:
+    """Milliseconds of ``repeat`` runs of fn() after one warm-up run (at least 3 where repeat >= 3,
+    fewer than ``repeat`` when the runs exceed MEASURE_BUDGET_S); ``setup()`` runs untimed before each."""
+    if setup:
+        setup()
+    fn()
+    out = []
+    start = time.perf_counter()
+    for k in range(repeat):
+        if setup:
+            setup()
         t0 = time.perf_counter()
         fn()
-        best = min(best, time.perf_counter() - t0)
-    return best * 1e3
+        out.append((time.perf_counter() - t0) * 1e3)
+        if k >= 2 and time.perf_counter() - start > MEASURE_BUDGET_S:
+            break
+    return out
 
 
-def bench_model(path: Path, repeat: int = 5) -> dict:
-    from .shading.build import build_plan, refine_options
-    from .shading.evaluate import evaluate
-    from .subdiv.hierarchy import build_hierarchy
-    from .subdiv.limit import build_limit
-
-    mesh = read_obj(str(path))
-    opts = Options.create(level=LEVEL)
-    ropts = refine_options(opts.resolve_for(mesh))
-    row: dict = {"model": path.name, "level": LEVEL}
-    h = build_hierarchy(mesh, ropts, LEVEL)
-    row["vertices"] = h.final.num_vertices
-    row["faces"] = h.final.num_faces
-    row["refine_ms"] = best_of(lambda: build_hierarchy(mesh, ropts, LEVEL), repeat)
-    finals = [build_hierarchy(mesh, ropts, LEVEL).final for _ in range(repeat)]   # fresh: no cached rings
-    row["limit_ms"] = best_of(lambda: build_limit(finals.pop()), repeat)
-    row["all_tables_ms"] = best_of(lambda: build_plan(mesh, opts), repeat)
-    plan = build_plan(mesh, opts)
-    row["numpy_frame_ms"] = best_of(lambda: evaluate(plan, mesh.positions), repeat)
-    # per-level tables vs one composed table, positions only (numpy)
-    composed = _compose(plan.vertex_tables)
-    row["compose_ms"] = best_of(lambda: _compose(plan.vertex_tables), repeat)
-    row["per_level_nnz"] = int(sum(t.nnz for t in plan.vertex_tables))
-    row["composed_nnz"] = composed.nnz
-
-    def per_level():
-        x = mesh.positions
-        for t in plan.vertex_tables:
-            x = t.apply(x)
-        return x
-
-    row["numpy_positions_per_level_ms"] = best_of(per_level, repeat)
-    row["numpy_positions_composed_ms"] = best_of(lambda: composed.apply(mesh.positions), repeat)
-    row.update(_bench_gpu(plan, mesh, composed, repeat))
-    row.update(_bench_edit(mesh, opts, repeat))
-    return row
-
-
-def edited_copy(mesh, sharpness: float, crease: int = 0):
+def edited_copy(mesh: Mesh, sharpness: float, crease: int = 0) -> Mesh:
     """The mesh with the sharpness of one edge (its crease number ``crease``, else its first edge) set
     to ``sharpness``."""
-    import dataclasses
-
     if len(mesh.crease_edges):
         values = np.asarray(mesh.crease_sharpness, np.float32).copy()
         values[crease] = sharpness
@@ -99,139 +159,283 @@ def edited_copy(mesh, sharpness: float, crease: int = 0):
     return dataclasses.replace(mesh, crease_edges=edge, crease_sharpness=np.array([sharpness], np.float32))
 
 
-def _bench_edit(mesh, opts, repeat) -> dict:
-    """One edge's sharpness edited: a full rebuild (new plan, pipeline and renderer) against a plan from
-    the cached topology taken into the existing renderer (Renderer.set_plan); both evaluated, on the GPU."""
-    from .shading.build import PlanBuilder, build_plan
+def plan_tables(plan) -> list:
+    return (list(plan.vertex_tables) + list(plan.normal_tables) + list(plan.blend_weight_tables) +
+            [plan.slot_init, plan.normal_limit, plan.limit_position, plan.tangent1, plan.tangent2,
+             plan.corner_normal, plan.regular_from_sectors, plan.blend_weight_limit])
+
+
+def peak_rss_mb(path: Path, level: int) -> float:
+    """Peak RSS (MiB) of a fresh process that reads the mesh and builds the plan."""
+    # VmHWM, not ru_maxrss: on Linux a child's ru_maxrss starts from its parent's peak (fork)
+    code = ("from viewer.mesh.obj import read_obj\nfrom viewer.options import Options\n"
+            "from viewer.shading.build import build_plan\n"
+            f"build_plan(read_obj({str(path)!r}), Options.create(level={int(level)}))\n"
+            "print([l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')][0])\n")
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+    if out.returncode != 0:
+        raise RuntimeError(f"peak_rss_mb: {out.stderr.strip().splitlines()[-1:]}")
+    return int(out.stdout.split()[-1]) / 1024.0   # kB
+
+
+def bench_case(case: Case, mesh: Mesh, path: Path, repeat: int, spread: dict, osd_tool: Path | None) -> dict:
+    from .shading.build import PlanBuilder, build_plan, refine_options
+    from .shading.evaluate import evaluate
+    from .subdiv.hierarchy import build_hierarchy
+
+    L = case.level
+    opts = Options.create(level=L)
+    ropts = refine_options(opts.resolve_for(mesh))
+    row: dict = {"model": case.model, "level": L, "control_faces": mesh.num_faces}
+    h = build_hierarchy(mesh, ropts, L)
+    row["vertices"] = h.final.num_vertices
+    del h
+
+    def put(name, times):
+        row[name] = statistics.median(times)
+        spread[name] = (min(times), max(times))
+
+    put("refine_build_ms", timed(lambda: build_hierarchy(mesh, ropts, L), repeat))
+    put("build_ms", timed(lambda: build_plan(mesh, opts), repeat))
+    plan = build_plan(mesh, opts)
+    tables = plan_tables(plan)
+    row["table_entries"] = int(sum(t.nnz for t in tables))
+    row["table_bytes"] = int(sum(8 * t.nnz + 4 * (t.num_rows + 1) for t in tables))
+    put("apply_cpu_ms", timed(lambda: evaluate(plan, mesh.positions), repeat))
+    row.update({k: None for k in ("apply_gpu_ms", "apply_gpu_positions_ms", "frame_ms", "edit_ms")})
+    _bench_gpu(row, put, mesh, plan, opts, repeat)
+    row["peak_rss_mb"] = peak_rss_mb(path, L)
+    if osd_tool is not None:
+        row.update(run_osd(osd_tool, path, L, ropts.crease_method, repeat))
+    return row
+
+
+def _bench_gpu(row, put, mesh, plan, opts, repeat) -> None:
+    from .shading.build import PlanBuilder
     try:
         from .gpu.context import shared_headless_context
-        from .gpu.render import Renderer
         ctx = shared_headless_context()
-    except Exception:
-        return {}
-    edits = [edited_copy(mesh, s) for s in (2.0, 3.0)]
-    builder = PlanBuilder(mesh)
-    out = {}
-    with Renderer(ctx, builder.build(mesh, opts), opts) as renderer:
-        renderer.update(mesh.positions)
+    except Exception as err:   # no OpenGL 4.3: the GPU fields stay null, the table says why
+        row["gpu"] = f"unavailable: {str(err).splitlines()[0]}"
+        return
+    from .gpu.camera import framing_camera
+    from .gpu.render import Renderer
 
-        def rebuild():
-            with Renderer(ctx, build_plan(edits[0], opts), opts) as fresh:
-                fresh.update(mesh.positions)
-                ctx.finish()
-
-        state = {"k": 0}
-
-        def swap():
-            state["k"] ^= 1
-            renderer.set_plan(builder.build(edits[state["k"]], opts))
-            ctx.finish()
-
-        out["edit_rebuild_ms"] = best_of(rebuild, repeat)
-        swap()
-        out["edit_ms"] = best_of(swap, repeat)
-        t0 = time.perf_counter()
-        builder.build(edits[0], opts)
-        out["edit_plan_ms"] = (time.perf_counter() - t0) * 1e3
-    return out
-
-
-def _compose(tables):
-    c = tables[0]
-    for t in tables[1:]:
-        c = t.compose(c)
-    return c
-
-
-def _bench_gpu(plan, mesh, composed, repeat) -> dict:
-    try:
-        from .gpu.context import shared_headless_context
-        from .gpu.pipeline import GpuPipeline
-        from .gpu.tables import GpuTable
-        ctx = shared_headless_context()
-    except Exception as err:  # no GL 4.3: the table says why
-        return {"gpu": f"unavailable: {str(err).splitlines()[0]}"}
-    out = {"gpu": ctx.info.get("GL_RENDERER", "?")}
     made = []
     try:
-        pipe = GpuPipeline(ctx, plan)
-        made.append(pipe)
+        renderer = Renderer(ctx, plan, opts)
+        made.append(renderer)
+        pipe = renderer.pipeline
+        renderer.update(mesh.positions)
+        ctx.finish()
 
-        def upload():
-            pipe.set_control_positions(mesh.positions)
-            ctx.finish()
-
-        def frame():
+        def compute():
             pipe.evaluate()
             ctx.finish()
 
-        out["gpu_upload_positions_ms"] = best_of(upload, repeat)
-        frame()
-        out["gpu_frame_ms"] = best_of(frame, repeat)
-        # per-level vs composed on the GPU, positions only
-        src = ctx.buffer(np.asarray(mesh.positions, np.float32).tobytes())
-        bufs = [ctx.buffer(reserve=max(t.num_rows, 1) * 12) for t in plan.vertex_tables]
-        gts = [GpuTable(ctx, t) for t in plan.vertex_tables]
-        gc = GpuTable(ctx, composed)
-        dst = ctx.buffer(reserve=max(composed.num_rows, 1) * 12)
-        made += [src, dst, gc] + bufs + gts
-
-        def per_level():
-            s = src
-            for g, b in zip(gts, bufs):
-                g.apply(s, b, 3)
-                s = b
+        def positions():
+            pipe.evaluate_positions()
             ctx.finish()
 
-        def comp():
-            gc.apply(src, dst, 3)
+        put("apply_gpu_ms", timed(compute, repeat))
+        put("apply_gpu_positions_ms", timed(positions, repeat))
+        color = ctx.renderbuffer(FRAME_SIZE, 4)
+        depth = ctx.depth_renderbuffer(FRAME_SIZE)
+        fbo = ctx.framebuffer([color], depth)
+        made += [fbo, color, depth]
+        camera = framing_camera(renderer.framing_points(), 30.0, 20.0, FRAME_SIZE[0] / FRAME_SIZE[1])
+
+        def draw():
+            fbo.use()
+            fbo.clear(0.9, 0.9, 0.9, 1.0, depth=1.0)
+            renderer.draw(fbo, camera)
+
+        def frame():
+            renderer.update(mesh.positions)
+            draw()
             ctx.finish()
 
-        per_level()
-        comp()
-        out["gpu_positions_per_level_ms"] = best_of(per_level, repeat)
-        out["gpu_positions_composed_ms"] = best_of(comp, repeat)
+        put("frame_ms", timed(frame, repeat))
+        builder = PlanBuilder(mesh)
+        edits = [edited_copy(mesh, s) for s in (2.0, 3.0)]
+        renderer.set_plan(builder.build(edits[1], opts))
+        state = {"k": 1}
+
+        def edit():
+            state["k"] ^= 1
+            renderer.set_plan(builder.build(edits[state["k"]], opts))
+            draw()
+            ctx.finish()
+
+        put("edit_ms", timed(edit, repeat))
+        row["gpu"] = ctx.info.get("GL_RENDERER", "?")
     finally:
+        ctx.detect_framebuffer(0).use()
         for obj in made:
             obj.release()
+
+
+# ------------------------------------------------------------------------------------ OpenSubdiv
+
+def osd_missing() -> str | None:
+    """What is missing to build the OpenSubdiv timing tool, or None."""
+    missing = []
+    if shutil.which("g++") is None:
+        missing.append("g++")
+    if not Path("/usr/include/opensubdiv/far/stencilTableFactory.h").exists():
+        missing.append("libosd-dev")
+    if not (OSD_TOOL_DIR / "osd_timing.cpp").exists():
+        return f"tools/osd_reference/osd_timing.cpp is not in this copy of semisharp (run bench from the repository)"
+    if missing:
+        return f"bench --against-opensubdiv needs {' and '.join(missing)}: {OSD_INSTALL}"
+    return None
+
+
+def build_osd_tool() -> Path:
+    out = OSD_TOOL_DIR / "build" / "osd_timing"
+    src = OSD_TOOL_DIR / "osd_timing.cpp"
+    if not out.exists() or out.stat().st_mtime < src.stat().st_mtime:
+        subprocess.run(["sh", str(OSD_TOOL_DIR / "build.sh"), "--timing", str(out)], check=True,
+                       stdout=subprocess.DEVNULL)
     return out
 
 
-COLUMNS = [("model", "model", "{}"), ("vertices", "V(L3)", "{}"), ("refine_ms", "refine", "{:.1f}"),
-           ("limit_ms", "limit", "{:.1f}"), ("all_tables_ms", "all tables", "{:.1f}"),
-           ("numpy_frame_ms", "numpy frame", "{:.1f}"), ("gpu_frame_ms", "GPU frame", "{:.1f}"),
-           ("numpy_positions_per_level_ms", "np pos/level", "{:.2f}"),
-           ("numpy_positions_composed_ms", "np pos composed", "{:.2f}"),
-           ("gpu_positions_per_level_ms", "GPU pos/level", "{:.2f}"),
-           ("gpu_positions_composed_ms", "GPU pos composed", "{:.2f}"),
-           ("per_level_nnz", "nnz/level", "{}"), ("composed_nnz", "nnz composed", "{}"),
-           ("edit_rebuild_ms", "edit: rebuild", "{:.1f}"), ("edit_ms", "edit: set_plan", "{:.1f}")]
+def run_osd(tool: Path, path: Path, level: int, crease_method: str, repeat: int) -> dict:
+    out = subprocess.run([str(tool), str(path), str(level), crease_method, "--repeat", str(max(repeat, 3))],
+                         capture_output=True, text=True, timeout=900)
+    if out.returncode != 0:
+        return {"osd_build_ms": None, "osd_eval_ms": None, "osd": out.stderr.strip()}
+    data = json.loads(out.stdout)
+    return {"osd_build_ms": data["build_ms"], "osd_eval_ms": data["eval_ms"], "osd": data}
 
 
-def format_table(rows) -> str:
-    head = [c[1] for c in COLUMNS]
-    body = [[(c[2].format(r[c[0]]) if c[0] in r else "-") for c in COLUMNS] for r in rows]
+# ------------------------------------------------------------------------------------ the report
+
+COLUMNS = [("model", "model", "{}"), ("level", "L", "{}"), ("vertices", "V(L)", "{:,}"),
+           ("refine_build_ms", "refine", "{:.1f}"), ("build_ms", "build", "{:.1f}"),
+           ("apply_cpu_ms", "numpy", "{:.1f}"), ("apply_gpu_ms", "GPU all", "{:.2f}"),
+           ("apply_gpu_positions_ms", "GPU pos", "{:.2f}"), ("frame_ms", "frame", "{:.1f}"),
+           ("edit_ms", "edit", "{:.1f}"), ("table_entries", "entries", "{:,}"),
+           ("peak_rss_mb", "RSS MB", "{:.0f}"), ("osd_build_ms", "OSD build", "{:.1f}"),
+           ("osd_eval_ms", "OSD eval", "{:.2f}")]
+
+
+def _cell(row, spread, key, fmt) -> str:
+    value = row.get(key)
+    if value is None:
+        return "-"
+    text = fmt.format(value)
+    if key in spread:
+        lo, hi = spread[key]
+        text += f" ({fmt.format(lo)}-{fmt.format(hi)})" if hi > lo else ""
+    return text
+
+
+def format_table(rows, spreads, columns=COLUMNS) -> str:
+    columns = [c for c in columns if any(r.get(c[0]) is not None for r in rows)]
+    head = [c[1] for c in columns]
+    body = [[_cell(r, s, key, fmt) for key, _, fmt in columns] for r, s in zip(rows, spreads)]
     widths = [max(len(h), *(len(b[i]) for b in body)) for i, h in enumerate(head)]
     line = lambda cells: "  ".join(c.rjust(w) for c, w in zip(cells, widths))
     return "\n".join([line(head)] + [line(b) for b in body])
 
 
-REPEAT = 5
-QUICK_REPEAT = 1
+def ratio_table(rows) -> str:
+    """Ours / OpenSubdiv's per case (< 1: faster than OpenSubdiv)."""
+    lines = ["ratios to OpenSubdiv (same run):  build / OSD build   refine / OSD build   "
+             "GPU all / OSD eval   GPU pos / OSD eval"]
+    for r in rows:
+        if not r.get("osd_build_ms") or not r.get("osd_eval_ms"):
+            continue
+        q = lambda a, b: f"{r[a] / r[b]:.2f}x" if r.get(a) is not None else "-"
+        lines.append(f"  {r['model']:>20} L{r['level']}   {q('build_ms', 'osd_build_ms'):>8}   "
+                     f"{q('refine_build_ms', 'osd_build_ms'):>8}   {q('apply_gpu_ms', 'osd_eval_ms'):>8}   "
+                     f"{q('apply_gpu_positions_ms', 'osd_eval_ms'):>8}")
+    return "\n".join(lines)
+
+
+def per_vertex_table(rows) -> str:
+    """Build and apply time per 1,000 level-L vertices (linear cost: the columns stay level)."""
+    lines = ["per 1,000 level-L vertices (ms):        build   refine    numpy   GPU all"]
+    series = [r for r in rows if r["model"] == "suzanne"] + [r for r in rows if r["model"].startswith("cube_sphere")]
+    for r in series:
+        k = r["vertices"] / 1000.0
+        g = f"{r['apply_gpu_ms'] / k:8.3f}" if r.get("apply_gpu_ms") is not None else "       -"
+        lines.append(f"  {r['model']:>20} L{r['level']} ({r['vertices']:>7,})  {r['build_ms'] / k:7.3f}  "
+                     f"{r['refine_build_ms'] / k:7.3f}  {r['apply_cpu_ms'] / k:7.3f}  {g}")
+    return "\n".join(lines)
+
+
+def machine_info() -> dict:
+    import scipy
+
+    info = {"system": platform.platform(), "processor": platform.processor() or platform.machine(),
+            "cpu_count": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__}
+    try:
+        with open("/proc/cpuinfo") as f:
+            names = [l.split(":", 1)[1].strip() for l in f if l.startswith("model name")]
+        if names:
+            info["cpu"] = names[0]
+    except OSError:
+        pass
+    if hasattr(os, "getloadavg"):
+        info["load_average"] = [round(x, 2) for x in os.getloadavg()]
+    return info
 
 
 def run_bench(json_path: str | None, quick: bool = False, against_opensubdiv: bool = False) -> int:
-    """Print the table (and write it as JSON); ``quick``: the bundled model only, one run each."""
-    from .errors import SemisharpError
+    """Print the table (and write it as JSON); ``quick``: the bundled model only, one run after the
+    warm-up.  ``against_opensubdiv``: OpenSubdiv's timings beside ours, or exit status 2 with one
+    line saying what to install."""
+    tool = None
     if against_opensubdiv:
-        raise SemisharpError("bench --against-opensubdiv is not in this build yet")
+        missing = osd_missing()
+        if missing:
+            print(f"semisharp bench: {missing}", file=sys.stderr)
+            return 2
+        tool = build_osd_tool()
     repeat = QUICK_REPEAT if quick else REPEAT
-    models = candidate_models()[:1] if quick else candidate_models()
-    rows = [bench_model(p, repeat) for p in models]
-    print(f"semisharp bench: level {LEVEL}, times in ms (best of {repeat}), {platform.processor() or platform.machine()}")
-    print(format_table(rows))
-    gpu = {r.get("gpu") for r in rows}
-    print("GPU:", ", ".join(sorted(str(g) for g in gpu)))
+    rows, spreads, skipped = [], [], []
+    machine = machine_info()
+    with tempfile.TemporaryDirectory(prefix="semisharp-bench-") as tmp:
+        meshes = {}
+        for case in bench_cases(quick):
+            if case.synthetic:
+                if case.synthetic not in meshes:
+                    mesh = cube_sphere(case.synthetic)
+                    path = Path(tmp) / f"{case.model}.obj"
+                    write_obj(mesh, path)
+                    meshes[case.synthetic] = (read_obj(str(path)), path)
+                mesh, path = meshes[case.synthetic]
+            else:
+                if not case.path.exists():
+                    skipped.append(f"{case.model} L{case.level} ({case.path} not found)")
+                    continue
+                if case.path not in meshes:
+                    meshes[case.path] = (read_obj(str(case.path)), case.path)
+                mesh, path = meshes[case.path]
+            spread: dict = {}
+            row = bench_case(case, mesh, path, repeat, spread, tool)
+            rows.append(row)
+            spreads.append(spread)
+            print(f"  measured {case.model} L{case.level}", file=sys.stderr, flush=True)
+    machine["gl_renderer"] = sorted({str(r.get("gpu")) for r in rows})
+    if tool is not None:
+        machine["opensubdiv"] = next((r["osd"]["opensubdiv"] for r in rows if isinstance(r.get("osd"), dict)), None)
+    print(f"semisharp bench: times in ms, median of {repeat} after a warm-up (min-max); "
+          f"{machine.get('cpu', machine['processor'])}, {machine['cpu_count']} cores; GPU: "
+          f"{', '.join(machine['gl_renderer'])}")
+    print(format_table(rows, spreads))
+    if skipped:
+        print("left out: " + "; ".join(skipped))
+    if tool is not None:
+        print(ratio_table(rows))
+    if not quick:
+        print(per_vertex_table(rows))
     if json_path:
-        Path(json_path).write_text(json.dumps({"level": LEVEL, "rows": rows}, indent=2) + "\n")
+        keys = FIELDS + (OSD_FIELDS if tool is not None else ())
+        cases = [{k: r.get(k) for k in keys} for r in rows]
+        Path(json_path).write_text(json.dumps({"machine": machine, "cases": cases}, indent=2) + "\n")
     return 0

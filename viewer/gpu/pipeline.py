@@ -334,6 +334,15 @@ class GpuPipeline:
         out.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
         programs.run(self.ctx, prog, faces.num_faces, name)
 
+    def evaluate_positions(self) -> None:
+        """Only the position tables, P_0 -> P_L (what OpenSubdiv's stencil evaluation computes)."""
+        if not self._has_positions:
+            raise RuntimeError("set_control_positions() before evaluate_positions()")
+        P = self.level_positions
+        for l, t in enumerate(self.vertex_tables):
+            t.apply(P[l], P[l + 1], step=f"vertex table {l}")
+        self.ctx.memory_barrier(moderngl.ALL_BARRIER_BITS)
+
     def evaluate(self, averaging: str | None = None) -> None:
         """Run every kernel for the current control positions (see the module docstring).
 
