@@ -127,17 +127,14 @@ def test_figure4_the_highlight_reaches_the_edge_with_b_only():
     assert dev["A"] > 3 * dev["B"], dev
 
 
-def test_figure_panels_show_what_differs(figures):
-    """Figure 1: s = 0 .. 3 are four different surfaces; Figures 2-5: the rows differ."""
-    from viewer.figures.paper import Studio, figure1
+def test_figure1_shows_four_different_surfaces(figures):
+    """Figure 1: the panels s = 0 .. 3 differ from one another (s = 0 and 1 least)."""
     f1 = read_png(figures / "figure1.png")
-    h, w = f1.shape[:2]
-    # five panels side by side, each 160 wide with gaps: compare the middles of the s panels
-    strips = [f1[h // 3: 2 * h // 3, 6 + k * 166 + 40: 6 + k * 166 + 120] for k in range(1, 5)]
-    for i in range(3):
-        assert _panels_differ(strips[i], strips[i + 1]) or i == 0, i
-    assert _panels_differ(strips[0], strips[3])
-    del Studio, figure1
+    h = f1.shape[0]
+    # five panels side by side, 160 wide with 6-pixel gaps: the middle of each s panel
+    middles = [f1[h // 3: 2 * h // 3, 6 + k * 166 + 40: 6 + k * 166 + 120] for k in range(1, 5)]
+    assert _panels_differ(middles[1], middles[2]) and _panels_differ(middles[2], middles[3])
+    assert _panels_differ(middles[0], middles[3])
 
 
 # ------------------------------------------------------------------------------ font and layout
