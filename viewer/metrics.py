@@ -43,15 +43,16 @@ FIELD_NAMES = ("N_L", "N_S", "N_B", "N_B-N_L")
 SMALL_WEIGHT = 1e-3     # b below this turns N_B from N_L by about a thousandth of the angle between N_L and N_S
 
 
-def region_seeds(levels) -> dict:
-    """Seed vertices (level-0 / level-1 ids, the same ids at every finer level) of each region."""
+def region_seeds(levels, scheme: str = "catmark") -> dict:
+    """Seed vertices (level-0 / level-1 ids, the same ids at every finer level) of each region
+    (extraordinary vertices by ``scheme``'s regular valences; for Loop those of the control mesh)."""
     from .shading.blend_weights import darts, extraordinary
 
     lvl0, lvl1 = levels[0], levels[1]
     interior_sharp = (lvl0.edge_sharpness > 0) & ~lvl0.edge_is_boundary
     on_crease = np.zeros(lvl0.num_vertices, bool)
     on_crease[lvl0.edges[interior_sharp].ravel()] = True
-    ev = extraordinary(lvl1)
+    ev = extraordinary(lvl1, scheme)
     ev[: lvl0.num_vertices] &= ~on_crease
     return {"extraordinary": np.nonzero(ev)[0], "sharp": np.nonzero(on_crease)[0],
             "dart": np.nonzero(darts(lvl0))[0]}
@@ -109,12 +110,12 @@ def measure(mesh: Mesh, options: Options, source: str | None = None) -> dict:
               "N_B": blended_slot_normals(frame.limit_normals, frame.subdivided_normals, frame.blend_weights,
                                           slot_vertex, opts.p)}
     fields["N_B-N_L"] = fields["N_B"] - fields["N_L"]      # what the blending adds to the surface's normals
-    lines = normal_lines(lvl, slots)
+    lines = normal_lines(lvl, slots, 6 if opts.scheme == "loop" else 4)
     corner_vertex = plan.faces.indices
     corner_angle = angles(blended_normals(frame, plan, opts.p), frame.limit_normals[plan.corner_slot])
     rings = 2 ** (L - 1)
     regions = {}
-    seeds = region_seeds(h.levels)
+    seeds = region_seeds(h.levels, opts.scheme)
     for name, region in regions_of(lvl, seeds, rings).items():
         entry = {"seeds": int(seeds[name].size), "rings": rings, "vertices": int(region.sum()), "lines": 0,
                  "roughness": {f: None for f in FIELD_NAMES}, "angle_N_B_N_L": {"mean": None, "max": None}}
@@ -132,7 +133,7 @@ def measure(mesh: Mesh, options: Options, source: str | None = None) -> dict:
         "mesh": source or mesh.source,
         "options": {f: getattr(opts, f) for f in ("level", "crease_method", "boundary", "smooth_triangles",
                                                     "shading_level", "weights_level", "weights", "variant",
-                                                    "darts", "p", "averaging")},
+                                                    "darts", "p", "averaging")} | ({"scheme": opts.scheme} if opts.scheme != "catmark" else {}),
         "vertices": int(lvl.num_vertices),
         "slots": int(plan.num_slots),
         "regions": regions,
@@ -149,7 +150,8 @@ def _number(x, digits: int = 4) -> str:
 def format_report(result: dict) -> str:
     """One line per measure (plus a first line saying what was measured)."""
     o = result["options"]
-    lines = [f"semisharp metrics: {result['mesh']}, level {o['level']} ({result['vertices']} vertices, "
+    scheme = "Loop " if o.get("scheme") == "loop" else ""
+    lines = [f"semisharp metrics: {result['mesh']}, {scheme}level {o['level']} ({result['vertices']} vertices, "
              f"{result['slots']} normal slots); variant {o['variant']}, darts {o['darts']}, weights {o['weights']} "
              f"from level {o['weights_level']}, shading from level {o['shading_level']}, p {o['p']:g}, "
              f"{o['averaging']} averaging"]

@@ -14,7 +14,9 @@ Roughness (how far a normal field is from varying linearly)
            b              of the crease on its own.
 
     A side is left out where v's two faces on it lie in different sectors (the line crosses a sharp
-    edge at v: a jump of the normal there is wanted, not roughness).  ``roughness`` is the root mean
+    edge at v: a jump of the normal there is wanted, not roughness).  On a Loop level the lines run
+    through the interior vertices with six faces, through opposite edges e_i and e_{i+3}, with three
+    faces on each side (``valence=6``).  ``roughness`` is the root mean
     square of |d| over the lines whose middle vertex lies in a region (``line_roughness``;
     ``roughness`` is the same for one normal per vertex, without sectors).  It is measured at the level-L
     vertices, so it depends on L: for a smooth field it falls about fourfold per level (d ~ h^2),
@@ -61,22 +63,24 @@ def slot_vertices(slots: Slots) -> np.ndarray:
     return out
 
 
-def normal_lines(lvl: Level, slots: Slots) -> np.ndarray:
+def normal_lines(lvl: Level, slots: Slots, valence: int = 4) -> np.ndarray:
     """(n, 4) int64 rows (slot of a, slot of v, slot of b, v): every side of every mesh line a - v - b
-    through an interior vertex v with four faces, not crossing a sharp edge at v and not touching a
-    hole (see the module docstring)."""
+    through an interior vertex v of the regular valence (4 faces for Catmull-Clark; 6 for Loop,
+    whose lines run through opposite edges i and i+3 with three faces on each side), not crossing a
+    sharp edge at v and not touching a hole (see the module docstring)."""
+    n, half = int(valence), int(valence) // 2
     off, ring = lvl.ring
     count = np.diff(off)
-    v = np.nonzero((count == 4) & ~lvl.vertex_boundary)[0]
+    v = np.nonzero((count == n) & ~lvl.vertex_boundary)[0]
     if v.size == 0:
         return np.zeros((0, 4), np.int64)
-    c = ring[off[v][:, None] + np.arange(4)[None, :]]        # (n, 4) corners c_0 .. c_3 around v
-    c_next = np.roll(c, -1, axis=1)                           # c_{i+1}
+    c = ring[off[v][:, None] + np.arange(n)[None, :]]        # (m, n) corners c_0 .. c_{n-1} around v
+    side = [np.roll(c, -j, axis=1) for j in range(half)]     # c_i .. c_{i+half-1}: the faces of one side
     a = lvl.corner_next[c]                                    # corner at a_i in face f_i
-    b = lvl.corner_prev[c_next]                               # corner at a_{i+2} in face f_{i+1}
+    b = lvl.corner_prev[side[-1]]                             # corner at a_{i+half} in face f_{i+half-1}
     sector = slots.sectors.corner_sector
-    same_side = sector[c] == sector[c_next]
-    holes = lvl.face_holes[lvl.corner_face[c]] | lvl.face_holes[lvl.corner_face[c_next]]
+    same_side = np.logical_and.reduce([sector[s_] == sector[c] for s_ in side])
+    holes = np.logical_or.reduce([lvl.face_holes[lvl.corner_face[s_]] for s_ in side])
     keep = same_side & ~holes
     slot = slots.corner_slot
     rows = np.stack([slot[a], slot[c], slot[b], np.broadcast_to(v[:, None], c.shape)], axis=2)
@@ -117,20 +121,20 @@ def deviation(field: np.ndarray, limit: np.ndarray, mask: np.ndarray) -> float:
     return float(a.mean()) if a.size else 0.0
 
 
-def roughness(lvl: Level, vertex_normals: np.ndarray, region: np.ndarray) -> float:
+def roughness(lvl: Level, vertex_normals: np.ndarray, region: np.ndarray, valence: int = 4) -> float:
     """The same measure for one normal per vertex (no sectors; for fields without sharp edges): the
-    RMS second difference along both mesh lines through the regular interior vertices in ``region``,
-    each line counted once."""
+    RMS second difference along the mesh lines through the regular interior vertices in ``region``
+    (valence 4, two lines; 6 for Loop, three lines), each line counted once."""
+    n, half = int(valence), int(valence) // 2
     off, ring = lvl.ring
-    n = np.diff(off)
-    regular = (n == 4) & ~lvl.vertex_boundary & region
+    count = np.diff(off)
+    regular = (count == n) & ~lvl.vertex_boundary & region
     v = np.nonzero(regular)[0]
     if v.size == 0:
         return 0.0
-    corners = ring[off[v][:, None] + np.arange(4)[None, :]]
+    corners = ring[off[v][:, None] + np.arange(n)[None, :]]
     nbr = lvl.edges[lvl.corner_edge[corners]].sum(axis=2) - v[:, None]
     N = vertex_normals
-    d1 = N[nbr[:, 0]] + N[nbr[:, 2]] - 2 * N[v]
-    d2 = N[nbr[:, 1]] + N[nbr[:, 3]] - 2 * N[v]
-    sq = np.concatenate([np.sum(d1 * d1, axis=1), np.sum(d2 * d2, axis=1)])
+    d = [N[nbr[:, i]] + N[nbr[:, i + half]] - 2 * N[v] for i in range(half)]
+    sq = np.concatenate([np.sum(di * di, axis=1) for di in d])
     return float(np.sqrt(sq.mean()))
