@@ -42,3 +42,21 @@ def find_edges(edges: np.ndarray, query: np.ndarray, num_vertices: int) -> tuple
     pos = np.minimum(np.searchsorted(keys, wanted), len(keys) - 1)
     found = keys[pos] == wanted
     return np.where(found, pos, 0), found
+
+
+def unique_values(values) -> np.ndarray:
+    """The sorted distinct values of an int array, as ``np.unique(values)``, by one sort: numpy 2's
+    ``np.unique`` hashes, which for large int64 arrays is an order of magnitude slower."""
+    s = np.sort(np.asarray(values).ravel())
+    if s.size == 0:
+        return s
+    keep = np.empty(s.shape[0], bool)
+    keep[0] = True
+    np.not_equal(s[1:], s[:-1], out=keep[1:])
+    return s[keep]
+
+
+def small_values(values) -> np.ndarray:
+    """The sorted distinct values of an array of small non-negative ints (valences, sizes)."""
+    values = np.asarray(values).ravel()
+    return np.flatnonzero(np.bincount(values)) if values.size else np.zeros(0, np.int64)

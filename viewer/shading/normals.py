@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import offsets_from_sizes, run_index
+from ..indexing import offsets_from_sizes, run_index, unique_values
 from .slots import Slots
 from ..subdiv.tables import Table, from_triplets
 from ..subdiv.topology import Level
@@ -77,7 +77,7 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
         needed = np.zeros(nt, bool)
         needed[r_s] = True
         reg_slot, reg_face = slot_regions(target, target_corner_to_source_face, needed)
-        key = np.unique(reg_slot * np.int64(source.num_faces) + reg_face)
+        key = unique_values(reg_slot * np.int64(source.num_faces) + reg_face)
         reg_slot, reg_face = key // source.num_faces, key % source.num_faces
         r_off = np.searchsorted(reg_slot, np.arange(nt + 1))
         # join entries (slot, p) with the region faces of the slot
@@ -100,7 +100,7 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
         # the distinct sectors touched per entry, the weight split evenly
         keep = ~use_regular[e_hit]
         ns = np.int64(source_sec.sector_vertex.shape[0])
-        es = np.unique(e_hit[keep] * ns + sector[keep])
+        es = unique_values(e_hit[keep] * ns + sector[keep])
         e_u, s_u = es // ns, es % ns
         n_sec = np.bincount(e_u, minlength=entry.shape[0])
         split = ~use_regular

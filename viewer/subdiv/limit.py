@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..indexing import small_values
 from . import rules
 from .refine import limit_rules
 from .sectors import Sectors, compute_sectors, fan_positions
@@ -80,7 +81,7 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
 
     # smooth / dart sectors (one per vertex, cyclic)
     smooth_s = smooth_v[svert]
-    for n in np.unique(k[smooth_s]):
+    for n in small_values(k[smooth_s]):
         n = int(n)
         which = np.nonzero(smooth_s & (k == n))[0]
         v = svert[which]
@@ -106,7 +107,7 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     nb = (edges[ends_e[sharp_end]].sum(axis=1) - ends_v[sharp_end])[order]
     position.add(cv[0::2], np.stack([nb[0::2], nb[1::2]], axis=1), np.array([1.0, 1.0]) / 6.0)
     crease_s = crease_v[svert]
-    for n in np.unique(k[crease_s & (k > 0)]):
+    for n in small_values(k[crease_s & (k > 0)]):
         n = int(n)
         which = np.nonzero(crease_s & (k == n))[0]
         v = svert[which]

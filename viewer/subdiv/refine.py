@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import find_edges, offsets_from_sizes, run_index
+from ..indexing import find_edges, offsets_from_sizes, run_index, small_values
 from ..mesh.mesh import Mesh
 from . import rules
 from .rules import F32, INFINITE
@@ -322,7 +322,7 @@ def _quad_table(lvl: Level, m: _Masks) -> Table:
     n_of = lvl.vertex_edge_count.astype(np.float64)
     end_at = lambda edge, v: 2 * edge + (lvl.edges[edge, 1] == v[:, None])
     out.add(np.nonzero(k_of == 0)[0], np.nonzero(k_of == 0)[0][:, None], np.ones((int((k_of == 0).sum()), 1)))
-    for k in np.unique(k_of[k_of > 0]):
+    for k in small_values(k_of[k_of > 0]):
         k = int(k)
         for closed in (True, False):
             v = np.nonzero((k_of == k) & (bnd != closed))[0]
