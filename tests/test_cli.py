@@ -255,7 +255,7 @@ def _fake_result(with_normals=True):
     positions = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.1, 1.0, 0.0]])
     return types.SimpleNamespace(
         positions=positions, limit_positions=positions * 0.5,
-        limit_normals=np.tile([0.0, 0.0, 1.0], (4, 1)), sectors=np.array([0, 2, 0, 0]),
+        limit_normals=np.tile([0.0, 0.0, 1.0], (4, 1)), vertex_sectors=np.array([0, 2, 0, 0]),
         rules=np.array([0, 2, 3, 1]), face_offsets=np.array([0, 3, 6]), face_indices=np.array([0, 1, 2, 0, 2, 3]),
         corner_normals=np.tile([0.0, 0.6, 0.8], (6, 1)) if with_normals else None)
 

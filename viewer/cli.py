@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import math
 import os
 import sys
@@ -114,7 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
         return sub.add_parser(name, help=help, description=help, epilog=f"example:\n  {example}",
                               formatter_class=_Formatter, allow_abbrev=False)
 
-    p = command("view", "the viewer (in this build: builds the tables, reports them and renders out/view.png)",
+    p = command("view", "the interactive viewer: a window with the surface and a panel for every option",
                 "semisharp view model.obj --level 4")
     p.add_argument("mesh", nargs="?", metavar="MESH",
                    help="OBJ file to open (default: the bundled cube with two sharp edges)")
@@ -273,13 +272,6 @@ def _feature(command: str, module: str, attr: str):
     return fn
 
 
-def _module_exists(name: str) -> bool:
-    """Whether the module is part of this build (without importing it)."""
-    if name in sys.modules:
-        return sys.modules[name] is not None
-    return importlib.util.find_spec(name) is not None
-
-
 # --------------------------------------------------------------------------------------------
 # commands
 
@@ -305,7 +297,7 @@ def _cmd_refine(args) -> int:
                                               header=header))]
     if args.limit:
         outputs.append((args.limit, format_limit(result.limit_positions, result.limit_normals,
-                                                 result.sectors, result.rules)))
+                                                 result.vertex_sectors, result.rules)))
     write_texts_atomic(outputs)
     return 0
 
@@ -330,12 +322,6 @@ def _cmd_view(args) -> int:
     if args.screenshot is not None and args.frames is None:
         raise SemisharpError("--screenshot needs --frames N: the picture saved is the last frame's")
     path = args.mesh or str(default_model_path())
-    if not _module_exists("viewer.app.window"):
-        # the interactive window is not part of this build yet: build, report and render instead
-        if args.screenshot is not None:
-            raise SemisharpError("--screenshot needs the viewer window, which is not part of this build")
-        from .app.preview import preview
-        return preview(path, options)
     run_viewer = _feature("view", "viewer.app.window", "run_viewer")
     if args.screenshot is None:
         rc = run_viewer(path, options, size=size, frames=args.frames, screenshot=None, cage=args.cage)
