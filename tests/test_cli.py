@@ -433,12 +433,11 @@ def test_view_bad_arguments(fake_window, capsys, args, fragments):
     assert fake_window.calls == []
 
 
-def test_view_screenshot_without_the_window_is_refused(tmp_path, monkeypatch, capsys):
+def test_view_without_the_window_module_says_so_and_writes_nothing(tmp_path, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "viewer.app.window", None)
     monkeypatch.chdir(tmp_path)
     assert cli.main(["view", "--frames", "1", "--screenshot", str(tmp_path / "s.png")]) == 2
-    assert capsys.readouterr().err == ("semisharp: --screenshot needs the viewer window, which is not part "
-                                       "of this build\n")
+    assert capsys.readouterr().err == "semisharp: view is not available in this build\n"
     assert os.listdir(tmp_path) == []
 
 
