@@ -6,6 +6,7 @@ Every stage is built here in code; each mesh read is compared with the equivalen
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,7 @@ from viewer.options import Options  # noqa: E402
 
 ARRAYS = ("positions", "face_offsets", "face_indices", "crease_edges", "crease_sharpness", "vertex_sharpness",
           "holes")
-TAGS = ("interpolate_boundary", "crease_method", "smooth_triangles")
+TAGS = ("interpolate_boundary", "crease_method", "smooth_triangles", "scheme")
 
 # a cube: the 8 corners of [-1, 1]^3 and 6 outward (counter-clockwise, right-handed) quads
 CUBE_POINTS = [(-1, -1, -1), (1, -1, -1), (1, 1, -1), (-1, 1, -1), (-1, -1, 1), (1, -1, 1), (1, 1, 1), (-1, 1, 1)]
@@ -43,9 +44,10 @@ def assert_same_mesh(a, b):
         assert getattr(a, name) == getattr(b, name), name
 
 
-def assert_same_refinement(a, b, level=2):
+def assert_same_refinement(a, b, level=2, options_b=None):
     options = Options(level=level)
-    ra, rb = refine(a, options, normals="blended"), refine(b, options, normals="blended")
+    ra = refine(a, options, normals="blended")
+    rb = refine(b, options_b or options, normals="blended")
     for name in ("positions", "limit_positions", "limit_normals", "vertex_sectors", "rules", "face_offsets",
                  "face_indices", "corner_normals"):
         x, y = getattr(ra, name), getattr(rb, name)
@@ -298,6 +300,7 @@ def test_only_one_mesh_means_no_note(tmp_path):
 
 def _obj_models():
     models = sorted((TEST_DATA / "opensubdiv-shapes").glob("*.obj"))
+    models += sorted((TEST_DATA / "opensubdiv-loop-shapes").glob("*.obj"))
     models += sorted((Path(__file__).resolve().parents[1] / "assets").glob("*.obj"))
     return [pytest.param(p, id=p.name) for p in models]
 
@@ -404,3 +407,61 @@ def test_usdz_packages_are_read(tmp_path):
 def test_format_usd_stage_is_in_memory(tmp_path):
     stage = format_usd_stage(obj(tmp_path, obj_text(CUBE_POINTS, CUBE_FACES)), "cube")
     assert stage.GetRootLayer().anonymous and stage.GetPrimAtPath("/cube").IsA(UsdGeom.Mesh)
+
+
+# ---------------------------------------------------------------------------------------------
+# Loop: the file's scheme is the scheme option's default
+
+LOOP_MODEL = TEST_DATA / "opensubdiv-loop-shapes" / "loop_cubes_semisharp.obj"   # float32 positions
+
+
+def loop_stage(tmp_path, name="loop.usda", scheme="loop"):
+    """loop_cubes_semisharp as a UsdGeomMesh built here: its creases one chain per edge."""
+    m = read_obj(LOOP_MODEL)
+    faces = [m.face_indices[a:b].tolist() for a, b in zip(m.face_offsets[:-1], m.face_offsets[1:])]
+    return save(tmp_path, lambda stage: define_mesh(
+        stage, "/Cubes", points=m.positions.tolist(), faces=faces, subdivisionScheme=scheme,
+        creaseIndices=Vt.IntArray(m.crease_edges.reshape(-1).tolist()),
+        creaseLengths=Vt.IntArray([2] * len(m.crease_edges)),
+        creaseSharpnesses=Vt.FloatArray(m.crease_sharpness.tolist()),
+        cornerIndices=Vt.IntArray(np.flatnonzero(m.vertex_sharpness).tolist()),
+        cornerSharpnesses=Vt.FloatArray(m.vertex_sharpness[m.vertex_sharpness > 0].tolist())), name)
+
+
+def test_a_loop_mesh_is_subdivided_with_loop_unless_the_scheme_is_given(tmp_path):
+    mesh = read_mesh(loop_stage(tmp_path))
+    expected = read_obj(LOOP_MODEL)
+    assert mesh.scheme == "loop" and expected.scheme is None
+    assert_same_mesh(mesh, dataclasses.replace(expected, scheme="loop"))
+    assert Options().resolve_for(mesh).scheme == "loop" and Options().resolve_for(expected).scheme == "catmark"
+    # without --scheme the file's scheme: the OBJ twin needs --scheme loop for the same surface
+    assert_same_refinement(mesh, expected, options_b=Options(level=2, scheme="loop"))
+    # a scheme given wins over the file's
+    ra = refine(mesh, Options(level=2, scheme="catmark"))
+    rb = refine(expected, Options(level=2))
+    assert ra.positions.tobytes() == rb.positions.tobytes()
+    assert ra.positions.shape != refine(mesh, Options(level=2)).positions.shape
+
+
+def test_a_catmull_clark_mesh_authored_as_such_carries_its_scheme(tmp_path):
+    mesh = read_mesh(save(tmp_path, lambda stage: define_mesh(stage, "/Cube", subdivisionScheme="catmullClark")))
+    assert mesh.scheme == "catmark" and Options(scheme="loop").resolve_for(mesh).scheme == "loop"
+
+
+def test_loop_meshes_round_trip_through_usd_and_obj_says_what_it_cannot_keep(tmp_path):
+    mesh = read_mesh(loop_stage(tmp_path))
+    write_mesh(mesh, tmp_path / "again.usdc")
+    back = read_mesh(tmp_path / "again.usdc")
+    assert_same_mesh(back, mesh)
+    notes = []
+    write_mesh(mesh, tmp_path / "loop.obj", notify=notes.append)
+    assert len(notes) == 1 and "--scheme loop" in notes[0] and "loop.obj" in notes[0]
+    assert format_obj(read_obj(tmp_path / "loop.obj")) == format_obj(mesh)
+
+
+def test_the_first_subdividable_mesh_may_be_a_loop_mesh(tmp_path):
+    def build(stage):
+        define_mesh(stage, "/A", subdivisionScheme="bilinear")
+        define_mesh(stage, "/B", points=[(0, 0, 0), (1, 0, 0), (0, 1, 0)], faces=[[0, 1, 2]], subdivisionScheme="loop")
+    mesh, notes = notes_of(save(tmp_path, build))
+    assert mesh.scheme == "loop" and mesh.source.endswith(":/B") and "/A (bilinear)" in notes[0]

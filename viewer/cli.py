@@ -4,10 +4,14 @@
                                                    interactive viewer (no MESH: the bundled model)
     semisharp render MESH -o OUT.png [options]     headless image
     semisharp refine MESH --level N -o OUT.obj [--limit OUT.txt] [--normals ...] [--backend cpu|gpu]
-    semisharp convert MESH -o OUT.obj              rewrite with `t` tags
+    semisharp convert MESH -o OUT.obj|OUT.usda|OUT.usdc   rewrite with `t` tags, or as a UsdGeomMesh
     semisharp figures -o DIR [--only N] [--size WxH]   the paper's Figures 1-5
     semisharp metrics MESH [options] [--json FILE] measures of the normal fields (roughness, angles)
     semisharp bench [--json FILE] [--quick] [--against-opensubdiv]   performance table
+
+MESH is an OBJ file (with `t` tags or fs/as lines) or a USD file (.usd, .usda, .usdc, .usdz; needs
+usd-core, ``pip install semisharp[usd]``); the file options ``--prim PATH`` and ``--time T`` pick a
+USD stage's mesh and the time it is read at.
 
 The flags of the options, their help and their defaults are generated from the description of
 the fields of :class:`viewer.options.Options` (``viewer.options.FIELDS``); the given flags become
@@ -36,6 +40,7 @@ _EPILOG = """examples:
   semisharp render model.obj -o model.png --mode isophotes --view 30,20
   semisharp refine model.obj --level 2 -o refined.obj --limit limit.txt
   semisharp convert paper_model.obj -o tagged.obj
+  semisharp convert asset.usd --prim /World/Body -o body.obj
   semisharp figures -o figures/
   semisharp metrics model.obj --variant A --json metrics.json
   semisharp bench --json bench.json
@@ -91,6 +96,27 @@ def _add_options(p: argparse.ArgumentParser, command: str, fields=None) -> dict:
     return groups
 
 
+def _add_file_options(p: argparse.ArgumentParser) -> None:
+    """--prim and --time: which mesh of a USD file is read, and when (file options, not Options)."""
+    g = p.add_argument_group("file options (USD)")
+    g.add_argument("--prim", metavar="PATH",
+                   help=_with_default("the UsdGeomMesh prim to read from a USD file, an absolute prim path "
+                                      "such as /World/Body", "the first subdividable mesh; the others are named"))
+    g.add_argument("--time", type=_finite_float, metavar="T",
+                   help=_with_default("the time code at which a USD file's points and transforms are read, "
+                                      "a finite number", "the stage's default time"))
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number (got {text!r})")
+    return value
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -116,8 +142,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("view", "the interactive viewer: a window with the surface and a panel for every option",
                 "semisharp view model.obj --level 4")
     p.add_argument("mesh", nargs="?", metavar="MESH",
-                   help="OBJ file to open (default: the bundled cube with two sharp edges)")
+                   help="OBJ or USD file to open (default: the bundled cube with two sharp edges)")
     _add_options(p, "view")
+    _add_file_options(p)
     g = p.add_argument_group("window options")
     g.add_argument("--size", default="1280x800", metavar="WxH",
                    help=_with_default("window size in pixels, two integers 1-16384", "1280x800"))
@@ -132,9 +159,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = command("render", "render an image headlessly (EGL), with the viewer's pipeline",
                 "semisharp render model.obj -o model.png --size 800x600 --mode isophotes --cage")
-    p.add_argument("mesh", metavar="MESH", help="OBJ file to render")
+    p.add_argument("mesh", metavar="MESH", help="OBJ or USD file to render")
     p.add_argument("-o", "--output", required=True, metavar="OUT.png", help="PNG file to write (required)")
     g = _add_options(p, "render")["picture"]
+    _add_file_options(p)
     g.add_argument("--size", default="640x480", metavar="WxH",
                    help="image size in pixels, two integers 1-16384 (default: 640x480)")
     g.add_argument("--view", default="30,20", metavar="AZIMUTH,ELEVATION",
@@ -147,7 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = command("refine", "write the level-N mesh (and its limit positions and normals)",
                 "semisharp refine model.obj --level 2 -o refined.obj --limit limit.txt --normals blended")
-    p.add_argument("mesh", metavar="MESH", help="OBJ file to refine")
+    p.add_argument("mesh", metavar="MESH", help="OBJ or USD file to refine")
     p.add_argument("-o", "--output", required=True, metavar="OUT.obj",
                    help="OBJ file to write: v and f lines, hole faces left out (required)")
     p.add_argument("--limit", metavar="OUT.txt",
@@ -162,12 +190,17 @@ def build_parser() -> argparse.ArgumentParser:
                         "limits, N_L, N_S, blend weights) are read back; the per-corner blend of --normals "
                         "blended is then formed from them as the fragment shader does (default: cpu)")
     _add_options(p, "refine")
+    _add_file_options(p)
     p.set_defaults(handler=_cmd_refine)
 
-    p = command("convert", "rewrite a mesh with OpenSubdiv 't' tags (e.g. from the fs/as format)",
-                "semisharp convert paper_model.obj -o tagged.obj")
-    p.add_argument("mesh", metavar="MESH", help="OBJ file to read (with its NAME.sharp file, if any)")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.obj", help="OBJ file to write (required)")
+    p = command("convert", "rewrite a mesh with OpenSubdiv 't' tags (e.g. from the fs/as format), or convert "
+                "between OBJ and USD", "semisharp convert paper_model.obj -o tagged.obj")
+    p.add_argument("mesh", metavar="MESH",
+                   help="OBJ file (with its NAME.sharp file, if any) or USD file to read")
+    p.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="file to write, its format from its suffix: .usda or .usdc (.usd: crate) one UsdGeomMesh "
+                        "with its creases, corners and holes; anything else OBJ with t tags (required)")
+    _add_file_options(p)
     p.set_defaults(handler=_cmd_convert)
 
     p = command("figures", "render the paper's Figures 1-5 (figure1.png ... figure5.png), each a composed, "
@@ -184,10 +217,11 @@ def build_parser() -> argparse.ArgumentParser:
                 "sharp edges and darts: roughness (RMS second difference along the mesh lines, smaller is "
                 "smoother) and the angle between N_B and N_L; one line per measure",
                 "semisharp metrics model.obj --level 4 --weights-level 3 --variant A --json metrics.json")
-    p.add_argument("mesh", metavar="MESH", help="OBJ file to measure")
+    p.add_argument("mesh", metavar="MESH", help="OBJ or USD file to measure")
     p.add_argument("--json", metavar="FILE", help=_with_default("also write the results as JSON to FILE", "not written"))
     # the shared options but --positions: the normal fields are measured at the level-L vertices
     _add_options(p, "metrics", fields=tuple(f for f in opt.FIELDS if f.commands == "shared" and f.name != "positions"))
+    _add_file_options(p)
     p.set_defaults(handler=_cmd_metrics)
 
     p = command("bench", "print the performance table", "semisharp bench --json bench.json")
@@ -275,17 +309,28 @@ def _feature(command: str, module: str, attr: str):
 # --------------------------------------------------------------------------------------------
 # commands
 
+def read_mesh_of(args, path=None):
+    """The mesh named by the command line: MESH (or ``path``) with its file options --prim and --time."""
+    from .mesh.io import read_mesh
+    return read_mesh(args.mesh if path is None else path, prim=args.prim, time=args.time)
+
+
+def file_options(args) -> dict:
+    """The file options given (--prim, --time) as keywords: {} for a plain file."""
+    return {name: getattr(args, name) for name in ("prim", "time") if getattr(args, name, None) is not None}
+
+
 def _cmd_convert(args) -> int:
-    from .mesh.obj import read_obj, write_obj
-    write_obj(read_obj(args.mesh), args.output)
+    from .mesh.io import write_mesh
+    write_mesh(read_mesh_of(args), args.output)
     return 0
 
 
 def _cmd_refine(args) -> int:
     from .atomic import write_texts_atomic
-    from .mesh.obj import format_plain_obj, read_obj
+    from .mesh.obj import format_plain_obj
     options = options_from_args(args)
-    mesh = read_obj(args.mesh)
+    mesh = read_mesh_of(args)
     refine = _feature("refine", "viewer.api", "refine")
     result = refine(mesh, options, normals=args.normals, backend=args.backend)
     positions = result.limit_positions if options.positions == "limit" else result.positions
@@ -323,15 +368,18 @@ def _cmd_view(args) -> int:
         raise SemisharpError("--screenshot needs --frames N: the picture saved is the last frame's")
     path = args.mesh or str(default_model_path())
     run_viewer = _feature("view", "viewer.app.window", "run_viewer")
+    # a USD file's --prim / --time are not carried by the path: that mesh is read here and handed over
+    kw = {"mesh": read_mesh_of(args, path)} if file_options(args) else {}
     if args.screenshot is None:
-        rc = run_viewer(path, options, size=size, frames=args.frames, screenshot=None, cage=args.cage)
+        rc = run_viewer(path, options, size=size, frames=args.frames, screenshot=None, cage=args.cage, **kw)
         return rc if isinstance(rc, int) else 0
     from .atomic import atomic_output
     # the output path is checked (and a temporary file made beside it) before the window opens;
     # the screenshot replaces it only when the viewer succeeded and wrote one
     try:
         with atomic_output(args.screenshot) as tmp:
-            rc = run_viewer(path, options, size=size, frames=args.frames, screenshot=str(tmp), cage=args.cage)
+            rc = run_viewer(path, options, size=size, frames=args.frames, screenshot=str(tmp), cage=args.cage,
+                            **kw)
             rc = rc if isinstance(rc, int) else 0
             if rc != 0:
                 raise _Unsaved(rc)
@@ -352,10 +400,9 @@ class _Unsaved(Exception):
 
 def _cmd_render(args) -> int:
     from .atomic import atomic_output
-    from .mesh.obj import read_obj
     options = options_from_args(args)
     size, view = parse_size(args.size), parse_view(args.view)
-    mesh = read_obj(args.mesh)
+    mesh = read_mesh_of(args)
     render_to_png = _feature("render", "viewer.api", "render_to_png")
     # the output path is checked (and a temporary file made beside it) before the work starts
     with atomic_output(args.output) as tmp:
@@ -375,11 +422,11 @@ def _cmd_metrics(args) -> int:
     options = options_from_args(args)
     run_metrics = _feature("metrics", "viewer.metrics", "run_metrics")
     if args.json is None:
-        rc = run_metrics(args.mesh, options, None)
+        rc = run_metrics(args.mesh, options, None, **file_options(args))
     else:
         # the output path is checked (and a temporary file made beside it) before the work starts
         with atomic_output(args.json) as tmp:
-            rc = run_metrics(args.mesh, options, str(tmp))
+            rc = run_metrics(args.mesh, options, str(tmp), **file_options(args))
     return rc if isinstance(rc, int) else 0
 
 

@@ -176,12 +176,14 @@ def format_report(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_metrics(mesh_path: str, options: Options, json_path: str | None = None) -> int:
-    """The command: measure, print one line per measure, optionally write the JSON."""
+def run_metrics(mesh_path: str, options: Options, json_path: str | None = None, prim: str | None = None,
+                time: float | None = None) -> int:
+    """The command: measure, print one line per measure, optionally write the JSON.  ``prim`` and
+    ``time`` pick a USD file's mesh (viewer.mesh.io.read_mesh)."""
     from .atomic import write_text_atomic
-    from .mesh.obj import read_obj
+    from .mesh.io import read_mesh
 
-    result = measure(read_obj(mesh_path), options, source=mesh_path)
+    result = measure(read_mesh(mesh_path, prim=prim, time=time), options, source=mesh_path)
     if json_path is not None:
         write_text_atomic(json_path, json.dumps(result, indent=2) + "\n")
     print(format_report(result), end="")

@@ -22,7 +22,7 @@ An ``Options`` is validated when it is made: a bad value raises a ``SemisharpErr
 field and its flag, e.g. ``option variant (--variant): invalid value 'C'; allowed: A, B``.  The
 shading level S and the weights level W must not exceed the level L; the command line refuses
 S > L or W > L, the viewer clamps them instead (``Options.clamped(**kw)``,
-``options.with_(clamp_levels=True, **kw)``).  ``None`` for crease_method, boundary and
+``options.with_(clamp_levels=True, **kw)``).  ``None`` for scheme, crease_method, boundary and
 smooth_triangles means "what the mesh's tags say" (resolved with ``resolve_for(mesh)``).
 """
 
@@ -200,8 +200,9 @@ class Options:
     """Subdivision, shading and picture options; every value is checked when the object is made."""
 
     # shared by view, render and refine
-    scheme: str = _describe(
-        "catmark", kind="choice", choices=SCHEMES, label="Scheme",
+    scheme: str | None = _describe(
+        None, kind="choice", choices=SCHEMES, label="Scheme",
+        unset="the mesh's subdivisionScheme (a USD file's), else catmark",
         help="subdivision scheme: catmark (Catmull-Clark, any polygons) or loop (Loop, every face a "
              "triangle); both with OpenSubdiv's rules for (semi-)sharp creases",
         commands="shared", invalidates="refinement")
@@ -343,8 +344,9 @@ class Options:
         return next((k for k in INVALIDATIONS if k in kinds), None)
 
     def resolve_for(self, mesh) -> "Options":
-        """Fill crease_method / boundary / smooth_triangles from the mesh's tags where not given."""
+        """Fill scheme / crease_method / boundary / smooth_triangles from the mesh's tags where not given."""
         return self.with_(
+            scheme=self.scheme or getattr(mesh, "scheme", None) or "catmark",
             crease_method=self.crease_method or mesh.crease_method or "uniform",
             boundary=self.boundary or mesh.interpolate_boundary or "edge-and-corner",
             smooth_triangles=self.smooth_triangles or mesh.smooth_triangles or "catmark",

@@ -34,7 +34,7 @@ KEYS = (
     ("S", "screenshot next to the model"),
     ("Tab", "hide / show the panel"),
     ("? or F1", "this help (Esc closes it)"),
-    ("drop an OBJ file", "open it"),
+    ("drop an OBJ or USD file", "open it"),
     ("Ctrl+Q, closing the window", "quit"),
 )
 

@@ -138,7 +138,7 @@ class Panel:
             return
         enter = imgui.InputTextFlags_.enter_returns_true
         submitted, self.open_path = imgui.input_text("##path", self.open_path, enter)
-        tooltip("Path of an OBJ file to open (Enter or Open). Dropping a file on the window opens it too. "
+        tooltip("Path of an OBJ or USD file to open (Enter or Open). Dropping a file on the window opens it too. "
                 "A file that fails to load leaves the current model as it is.")
         imgui.same_line()
         if imgui.button("Open") or submitted:

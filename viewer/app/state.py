@@ -212,8 +212,8 @@ class ViewerState:
         path = str(path)
         self.loading = path
         self.error = None
-        from ..mesh.obj import read_obj
-        self.worker.submit("load", lambda: read_obj(path), tag=path)
+        from ..mesh.io import read_mesh
+        self.worker.submit("load", lambda: read_mesh(path), tag=path)
 
     # ------------------------------------------------------------------ options
 

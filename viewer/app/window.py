@@ -79,9 +79,9 @@ class ViewerWindow:
 
     def __init__(self, path: str, options: Options, size=(1280, 800), cage: bool = False, mesh=None,
                  worker=None, recent=None):
-        from ..mesh.obj import read_obj
+        from ..mesh.io import read_mesh
 
-        mesh = mesh if mesh is not None else read_obj(path)
+        mesh = mesh if mesh is not None else read_mesh(path)
         check_display()
         import glfw
         import moderngl
@@ -392,8 +392,9 @@ class ViewerWindow:
 
 
 def run_viewer(path: str, options: Options, size=(1280, 800), frames: int | None = None,
-               screenshot: str | None = None, cage: bool = False) -> int:
-    """Open the viewer on ``path`` (what ``semisharp view`` runs); returns the exit status.
+               screenshot: str | None = None, cage: bool = False, mesh=None) -> int:
+    """Open the viewer on ``path`` (what ``semisharp view`` runs; ``mesh``: already read from it);
+    returns the exit status.
 
     0 when the window is closed (or after ``frames`` frames, the last one saved to ``screenshot``);
     2 with one line on stderr when the mesh cannot be read, no window can be opened (no display:
@@ -401,7 +402,7 @@ def run_viewer(path: str, options: Options, size=(1280, 800), frames: int | None
     """
     from .state import one_line
     try:
-        with ViewerWindow(path, options, size=size, cage=cage) as viewer:
+        with ViewerWindow(path, options, size=size, cage=cage, mesh=mesh) as viewer:
             return viewer.run(frames, screenshot)
     except (SemisharpError, OSError) as err:
         print(f"semisharp: {one_line(err)}", file=sys.stderr)

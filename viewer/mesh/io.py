@@ -37,8 +37,8 @@ def read_mesh(path, prim: str | None = None, time: float | None = None, notify=s
     return read_obj(path)
 
 
-def write_mesh(mesh: Mesh, path) -> None:
-    """Write ``mesh`` in the format of ``path``'s suffix, atomically."""
+def write_mesh(mesh: Mesh, path, notify=stderr_note) -> None:
+    """Write ``mesh`` in the format of ``path``'s suffix, atomically (``notify``: what OBJ cannot keep)."""
     suffix = Path(path).suffix.lower()
     if suffix in WRITE_SUFFIXES:
         write_usd(mesh, path)
@@ -47,3 +47,5 @@ def write_mesh(mesh: Mesh, path) -> None:
                              str(path))
     else:
         write_obj(mesh, path)
+        if mesh.scheme == "loop":     # OBJ has no tag for the scheme
+            notify(f"{path}: warning: OBJ cannot say that this is a Loop mesh: read it with --scheme loop")

@@ -35,6 +35,7 @@ class Mesh:
     interpolate_boundary  None (not given) | "none" | "edge-and-corner" | "edge-only"
     crease_method         None | "uniform" | "chaikin"   (the OBJ tag calls uniform "normal")
     smooth_triangles      None | "catmark" | "smooth"
+    scheme                None | "catmark" | "loop"   (a USD file's subdivisionScheme; OBJ has no such tag)
     """
 
     positions: np.ndarray
@@ -47,6 +48,7 @@ class Mesh:
     interpolate_boundary: str | None = None
     crease_method: str | None = None
     smooth_triangles: str | None = None
+    scheme: str | None = None
     source: str = "<memory>"
     face_lines: np.ndarray | None = None   # (F,) line of each face in the source file, for error messages
 

@@ -7,7 +7,7 @@ Reading (``.usd``, ``.usda``, ``.usdc``, ``.usdz``) opens the stage composed as 
 one UsdGeomMesh prim:
 
 * ``prim``: an absolute prim path; else the first mesh in stage order whose scheme can be
-  subdivided (``catmullClark``).  Where the stage has several meshes, a one-line note says which
+  subdivided (``catmullClark`` or ``loop``).  Where the stage has several meshes, a one-line note says which
   one was read and names the others.
 * ``time``: the time code at which every attribute and transform is read; None is the stage's
   default time (``Usd.TimeCode.Default()``).  A mesh whose points (or topology) have time samples
@@ -32,15 +32,16 @@ one UsdGeomMesh prim:
   (catmullClark, smooth): the mesh's boundary and smooth-triangles tags, where authored (the
   fallbacks are the defaults of the options anyway); ``semisharp:creaseMethod`` (uniform,
   chaikin) the crease method tag, which UsdGeomMesh has no attribute for.
-* ``subdivisionScheme``: ``catmullClark``; ``loop``, ``bilinear`` and ``none`` are refused with
-  one line (this build subdivides Catmull-Clark meshes only).
+* ``subdivisionScheme``: ``catmullClark`` or ``loop``, where authored the mesh's scheme (``catmark``,
+  ``loop``), which the ``scheme`` option follows unless it is given (``Options.resolve_for``);
+  ``bilinear`` and ``none`` meshes are no subdivision surfaces and are refused with one line.
 
 Sharpness is float32 as in the file, and must be finite and >= 0 (10 or more is infinitely sharp).
 Anything that is not a valid mesh is one SemisharpError ``"FILE:PRIM: message"``.
 
 Writing (``.usda``, ``.usdc``, ``.usd`` as usdc) makes a stage with one UsdGeomMesh ``/NAME``
 (NAME: the output file's name; the default prim, Y up): ``points`` (float32) and ``extent``,
-the faces, ``subdivisionScheme = "catmullClark"``, one crease of length 2 per crease edge with its
+the faces, the mesh's ``subdivisionScheme`` where it carries one (else the fallback, catmullClark), one crease of length 2 per crease edge with its
 sharpness, the corners, the holes and the tags the mesh carries, plus ``semisharp:doublePoints``
 where a position is not a float32 value.  So reading what was written gives the same mesh bit for
 bit, and OBJ -> USD -> OBJ gives the same OBJ text.
@@ -65,7 +66,9 @@ WRITE_SUFFIXES = (".usd", ".usda", ".usdc")
 INSTALL_HINT = ("reading or writing USD files needs Pixar's usd-core, which is not installed: "
                 "pip install 'semisharp[usd]' (or: pip install usd-core)")
 
-SUBDIVIDED_SCHEMES = ("catmullClark",)
+SUBDIVIDED_SCHEMES = ("catmullClark", "loop")
+SCHEME_FROM_USD = {"catmullClark": "catmark", "loop": "loop"}
+SCHEME_TO_USD = {v: k for k, v in SCHEME_FROM_USD.items()}
 BOUNDARY_FROM_USD = {"none": "none", "edgeOnly": "edge-only", "edgeAndCorner": "edge-and-corner"}
 BOUNDARY_TO_USD = {v: k for k, v in BOUNDARY_FROM_USD.items()}
 TRIANGLES_FROM_USD = {"catmullClark": "catmark", "smooth": "smooth"}
@@ -243,8 +246,6 @@ def _scheme_refusal(scheme: str) -> str:
     if scheme in ("none", "bilinear"):
         return (f"subdivisionScheme is {scheme}: the mesh is not a subdivision surface "
                 f"(semisharp subdivides {_scheme_words()} meshes)")
-    if scheme == "loop":
-        return f"subdivisionScheme is loop: this build subdivides {_scheme_words()} meshes only"
     return f"unknown subdivisionScheme {scheme!r} (semisharp subdivides {_scheme_words()} meshes)"
 
 
@@ -361,6 +362,9 @@ def _read_prim(prim, time, where, notify, modules) -> Mesh:
 
     # ---- tags
     tags = {}
+    scheme = mesh.GetSubdivisionSchemeAttr()
+    if scheme.HasAuthoredValue():
+        tags["scheme"] = SCHEME_FROM_USD[str(scheme.Get(t))]     # checked by _choose
     boundary = mesh.GetInterpolateBoundaryAttr()
     if boundary.HasAuthoredValue():
         value = str(boundary.Get(t))
@@ -465,7 +469,8 @@ def format_usd_stage(mesh: Mesh, name: str = "Mesh"):
     usd_mesh.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(vt_points))
     usd_mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(_int32(np.diff(mesh.face_offsets))))
     usd_mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(_int32(mesh.face_indices)))
-    usd_mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.catmullClark)
+    if mesh.scheme is not None:
+        usd_mesh.CreateSubdivisionSchemeAttr(SCHEME_TO_USD[mesh.scheme])
     ce = np.asarray(mesh.crease_edges, np.int64).reshape(-1, 2)
     cs = np.asarray(mesh.crease_sharpness, np.float32)
     keep = cs > 0

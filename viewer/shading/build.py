@@ -24,7 +24,7 @@ def refine_options(opts: Options) -> RefineOptions:
     return RefineOptions(crease_method=opts.crease_method or "uniform",
                          boundary=opts.boundary or "edge-and-corner",
                          smooth_triangles=opts.smooth_triangles or "catmark",
-                         scheme=opts.scheme)
+                         scheme=opts.scheme or "catmark")
 
 
 class PlanBuilder:
@@ -36,8 +36,9 @@ class PlanBuilder:
         self.topology = TopologyCache(mesh) if mesh is not None else None
 
     def build(self, mesh: Mesh, options: Options) -> Plan:
-        if self.topology is None or not self.topology.fits(mesh, options.scheme):
-            self.topology = TopologyCache(mesh, options.scheme)
+        scheme = options.resolve_for(mesh).scheme     # the option, else the mesh's own scheme
+        if self.topology is None or not self.topology.fits(mesh, scheme):
+            self.topology = TopologyCache(mesh, scheme)
         return build_plan(mesh, options, topology=self.topology)
 
 
