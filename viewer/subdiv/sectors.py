@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..indexing import offsets_from_sizes
+from ..indexing import offsets_from_sizes, run_index
 from .topology import Level
 
 
@@ -38,37 +38,52 @@ class Sectors:
 
 
 def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
-    """Sectors of every vertex of a level from its (decayed) edge sharpness."""
+    """Sectors of every vertex of a level from its (decayed) edge sharpness.
+
+    A sector starts at every ring position whose edge 0 is an interior edge of s > 0 and at the
+    first position of a boundary vertex's ring (a *split*).  Most vertices have no split: their one
+    sector is their ring, so only the (few) vertices with splits are looked at position by position.
+    """
     s = lvl.edge_sharpness if sharpness is None else sharpness
     offsets, ring = lvl.ring
     V = lvl.num_vertices
     C = ring.shape[0]
-    vert_of_pos = np.repeat(np.arange(V), np.diff(offsets))
-    lead = lvl.corner_edge[ring]                       # edge 0 of the face at this ring position
+    counts = np.diff(offsets)
     interior_sharp = (s > 0) & ~lvl.edge_is_boundary
-    split = interior_sharp[lead]
+    split_pos = np.flatnonzero(interior_sharp[lvl.corner_edge[ring]])   # edge 0 of the face at each position
     boundary_v = lvl.vertex_boundary
-    is_first = np.zeros(C, bool)
-    is_first[offsets[:-1][np.diff(offsets) > 0]] = True
-    split |= is_first & boundary_v[vert_of_pos]
-    cs = np.cumsum(split)
-    base = np.concatenate([[0], cs])[offsets[:-1]]          # splits before each vertex's ring
-    local = cs - base[vert_of_pos]                            # 1-based sector index, 0 before the first split
-    m = np.bincount(vert_of_pos, weights=split, minlength=V).astype(np.int64)
-    nsec = np.where(np.diff(offsets) > 0, np.maximum(m, 1), 0)
-    local = np.where(local == 0, np.where(m[vert_of_pos] > 0, m[vert_of_pos], 1), local) - 1
+    bv = np.flatnonzero(boundary_v & (counts > 0))
+    split_pos = np.union1d(split_pos, offsets[bv]) if bv.size else split_pos   # sorted, distinct
+    split_v = np.searchsorted(offsets, split_pos, side="right") - 1
+    m = np.bincount(split_v, minlength=V).astype(np.int64)                  # splits per vertex
+    nsec = np.where(counts > 0, np.maximum(m, 1), 0)
     sec_base = offsets_from_sizes(nsec)
-    ring_sector = sec_base[vert_of_pos] + local
     S = int(sec_base[-1])
+    ring_sector = np.repeat(sec_base[:-1], counts)        # the first sector of each position's vertex
     sector_vertex = np.repeat(np.arange(V), nsec)
-    sector_faces = np.bincount(ring_sector, minlength=S)
-    # first ring position of each sector: the split position (or the ring start when there is none)
-    sector_start = np.zeros(S, np.int64)
-    pos = np.arange(C)
-    has_split = m[vert_of_pos] > 0
-    sector_start[ring_sector[split]] = pos[split]
-    nosplit_first = is_first & ~has_split
-    sector_start[ring_sector[nosplit_first]] = pos[nosplit_first]
+    sector_start = np.repeat(offsets[:-1], nsec)          # ring start (for vertices without splits)
+    sector_faces = np.repeat(counts, nsec)
+    if split_pos.size:
+        # vertices with splits: the j-th split (from 0) of v starts sector sec_base[v] + j; positions
+        # before v's first split belong to its last sector (the fan wraps around the ring)
+        special = np.flatnonzero(m > 0)
+        c = counts[special]
+        pos = np.repeat(offsets[special], c) + run_index(c)
+        is_split = np.zeros(C, bool)
+        is_split[split_pos] = True
+        cs = np.cumsum(is_split[pos])
+        first = offsets_from_sizes(c)[:-1]
+        before = np.concatenate([[0], cs])[first]                 # splits of earlier special vertices
+        vm = np.repeat(m[special], c)
+        local = cs - np.repeat(before, c)
+        local = np.where(local == 0, vm, local) - 1
+        ring_sector[pos] = np.repeat(sec_base[special], c) + local
+        rank = np.arange(split_pos.shape[0]) - np.searchsorted(split_v, split_v, side="left")
+        split_sector = sec_base[split_v] + rank
+        sector_start[split_sector] = split_pos
+        sf = np.bincount(ring_sector[pos], minlength=S)
+        own = np.repeat(m > 0, nsec)
+        sector_faces = np.where(own, sf, sector_faces)
     sector_cyclic = (~boundary_v[sector_vertex]) & (m[sector_vertex] <= 1)
     corner_sector = np.empty(C, np.int64)
     corner_sector[ring] = ring_sector

@@ -94,7 +94,11 @@ def relabel_rows(table: Table, row_of: np.ndarray, num_rows: int) -> Table:
     new_sizes = np.zeros(int(num_rows), np.int64)
     new_sizes[row_of] = sizes
     offsets = offsets_from_sizes(new_sizes)
-    dest = np.repeat(offsets[:-1][row_of], sizes) + run_index(sizes)
+    if row_of.size == 0 or (row_of[1:] > row_of[:-1]).all():
+        # rows keep their order: the entries too (the arrays are shared, tables are not modified)
+        return Table(offsets, table.indices, table.weights, table.num_inputs)
+    # entry k of old row r goes to new_offsets[row_of[r]] + (k - old_offsets[r])
+    dest = np.repeat(offsets[:-1][row_of] - table.offsets[:-1], sizes) + np.arange(table.nnz)
     indices = np.empty(table.nnz, np.int64)
     weights = np.empty(table.nnz, np.float64)
     indices[dest] = table.indices
