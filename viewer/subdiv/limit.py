@@ -63,21 +63,31 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     num_sectors = len(svert)
 
     def fan(which, n, closing):
-        """(m, n+1) edge neighbours and (m, n) opposite face vertices of the n-face fans `which`."""
-        pos = fan_positions(sec, which[:, None], np.arange(n)[None, :])
+        """(m, n+1) edge neighbours and (m, n) opposite face vertices of the n-face fans `which`.
+
+        The edge neighbour of ring corner c is the next vertex of its face (corner_edge[c] runs
+        from v to it), the opposite vertex the one after that."""
+        start = sec.sector_start[which]
+        v = svert[which]
+        pos = start[:, None] + np.arange(n)[None, :]
+        ring_end = sec.ring_offsets[v + 1]
+        if (start + n > ring_end).any():                     # fans that wrap around the ring
+            pos = np.where(pos >= ring_end[:, None], pos - nfaces[v][:, None], pos)
         corners = ring[pos]
-        e = lvl.corner_edge[corners]
-        last = lvl.corner_edge[prv[corners[:, -1]]] if closing else e[:, 0]
-        e = np.concatenate([e, last[:, None]], axis=1)
-        nbr = edges[e].sum(axis=2) - svert[which][:, None]
-        return nbr, fv[nxt[nxt[corners]]]
+        after = nxt[corners]
+        nbr = np.empty((which.shape[0], n + 1), np.int64)
+        nbr[:, :n] = fv[after]
+        nbr[:, n] = fv[prv[corners[:, -1]]] if closing else nbr[:, 0]
+        return nbr, fv[nxt[after]]
 
     position = RowBlocks(V, V)
     tangent1 = RowBlocks(num_sectors, V)
     tangent2 = RowBlocks(num_sectors, V)
     smooth_v = ((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces > 2)
     corner_like_v = (rule == rules.CORNER) | (((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces <= 2))
-    diag = np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)
+    # every position row is one block, its own vertex first: smooth rows [v, ring, opposite],
+    # crease rows [v, a, b], the others [v] (weight 1, or 0 where no rule applies)
+    plain = np.ones(V, bool)
 
     # smooth / dart sectors (one per vertex, cyclic)
     smooth_s = smooth_v[svert]
@@ -87,25 +97,28 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         v = svert[which]
         nbr, opp = fan(which, n, closing=False)
         sw, ew, fw = rules.smooth_limit_weights(n)
-        diag[v] = sw
-        cols = np.concatenate([nbr[:, :n], opp], axis=1)
-        position.add(v, cols, np.concatenate([np.full(n, ew), np.full(n, fw)]))
+        cols = np.empty((which.shape[0], 2 * n + 1), np.int64)
+        cols[:, 0] = v
+        cols[:, 1:n + 1] = nbr[:, :n]
+        cols[:, n + 1:] = opp
+        plain[v] = False
+        position.add(v, cols, np.concatenate([[sw], np.full(n, ew), np.full(n, fw)]))
         tew, tfw = rules.smooth_tangent_weights(n)
-        tangent1.add(which, cols, np.concatenate([tew, tfw]))
-        tangent2.add(which, cols, np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)]))
+        tangent1.add(which, cols[:, 1:], np.concatenate([tew, tfw]))
+        tangent2.add(which, cols[:, 1:], np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)]))
 
     # crease vertices: position from the two sharp neighbours, tangents per sector
     crease_v = rule == rules.CREASE
     ends_v = edges.ravel()
     ends_e = np.repeat(np.arange(lvl.num_edges), 2)
     sharp_end = (lvl.edge_sharpness[ends_e] > 0) & crease_v[ends_v]
-    diag = np.where(crease_v, 2.0 / 3.0, diag)
     # the two sharp neighbours of each crease vertex (edge ends grouped by vertex)
     cv = ends_v[sharp_end]
     order = np.argsort(cv, kind="stable")
     cv = cv[order]
     nb = (edges[ends_e[sharp_end]].sum(axis=1) - ends_v[sharp_end])[order]
-    position.add(cv[0::2], np.stack([nb[0::2], nb[1::2]], axis=1), np.array([1.0, 1.0]) / 6.0)
+    plain[cv[0::2]] = False
+    position.add(cv[0::2], np.stack([cv[0::2], nb[0::2], nb[1::2]], axis=1), np.array([4.0, 1.0, 1.0]) / 6.0)
     crease_s = crease_v[svert]
     for n in small_values(k[crease_s & (k > 0)]):
         n = int(n)
@@ -122,7 +135,8 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         cols = np.concatenate([v[:, None], nbr, opp], axis=1)
         tangent2.add(which, cols, np.concatenate([[vw], ew, fw]))
 
-    position.add(np.arange(V), np.arange(V)[:, None], diag[:, None])
+    rest = np.flatnonzero(plain)
+    position.add(rest, rest[:, None], np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)[rest][:, None])
     position, tangent1, tangent2 = position.build(), tangent1.build(), tangent2.build()
 
     # corner-normal sums: every face corner of a corner-rule sector.  At a smooth vertex with two
