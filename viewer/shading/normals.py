@@ -66,7 +66,7 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
     w = np.concatenate([mask.weights, mask.weights[ent]])
     # entries are in row order; each becomes one output entry, or several where it is split over sectors
     cols, weights = p, w          # fresh arrays (concatenate copies): safe to modify
-    fanout = None
+    fanout = False
     split_e = split_c = split_w = None
     sharp_idx = np.nonzero(source_sec.sharp[p])[0]
     if sharp_idx.size:
@@ -105,22 +105,24 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
         n_sec = np.bincount(e_u, minlength=entry.shape[0])
         split = ~use_regular
         split_e, split_c, split_w = sharp_idx[e_u], source_slots.sector_slot[s_u], w_s[e_u] / n_sec[e_u]
-        if (n_sec[split] > 1).any():
-            fanout = np.ones(p.shape[0], np.int64)
-            fanout[sharp_idx[split]] = n_sec[split]
-    if fanout is None:
+        fanout = (n_sec[split] > 1).any()
+    if not fanout:
         # nothing is split in two or more: the output is the entries themselves, some re-targeted
         if split_e is not None:
             cols[split_e] = split_c
             weights[split_e] = split_w
         return Table(entry_offsets, cols, weights, source_slots.num_slots)
-    csum = offsets_from_sizes(fanout)
-    out_cols = np.repeat(cols, fanout)
-    out_w = np.repeat(weights, fanout)
+    # an entry split over n sectors: its first sector's slot in place, the other n - 1 inserted right
+    # after it (in the same row), in sector order
     rank = np.arange(split_e.shape[0]) - np.searchsorted(split_e, split_e)   # split_e is sorted
-    out_cols[csum[split_e] + rank] = split_c
-    out_w[csum[split_e] + rank] = split_w
-    return Table(csum[entry_offsets], out_cols, out_w, source_slots.num_slots)
+    first = rank == 0
+    cols[split_e[first]] = split_c[first]
+    weights[split_e[first]] = split_w[first]
+    at = split_e[~first] + 1
+    out_cols = np.insert(cols, at, split_c[~first])
+    out_w = np.insert(weights, at, split_w[~first])
+    offsets = entry_offsets + np.searchsorted(at, entry_offsets, side="right")
+    return Table(offsets, out_cols, out_w, source_slots.num_slots)
 
 
 def slot_init_table(lvl: Level, slots: Slots) -> Table:
