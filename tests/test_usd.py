@@ -465,3 +465,23 @@ def test_the_first_subdividable_mesh_may_be_a_loop_mesh(tmp_path):
         define_mesh(stage, "/B", points=[(0, 0, 0), (1, 0, 0), (0, 1, 0)], faces=[[0, 1, 2]], subdivisionScheme="loop")
     mesh, notes = notes_of(save(tmp_path, build))
     assert mesh.scheme == "loop" and mesh.source.endswith(":/B") and "/A (bilinear)" in notes[0]
+
+
+def test_meshes_inside_instances_are_found_and_placed(tmp_path):
+    def asset(stage):
+        stage.SetDefaultPrim(UsdGeom.Xform.Define(stage, "/Asset").GetPrim())
+        define_mesh(stage, "/Asset/Body", cornerIndices=Vt.IntArray([0]), cornerSharpnesses=Vt.FloatArray([1]))
+    save(tmp_path, asset, "asset.usda")
+
+    def scene(stage):
+        for name, x in (("A", 10.0), ("B", 20.0)):
+            copy = UsdGeom.Xform.Define(stage, f"/World/{name}")
+            copy.GetPrim().GetReferences().AddReference("./asset.usda")
+            copy.GetPrim().SetInstanceable(True)
+            copy.AddTranslateOp().Set(Gf.Vec3d(x, 0, 0))
+    path = save(tmp_path, scene)
+    first, notes = notes_of(path)
+    assert first.source.endswith(":/World/A/Body") and "/World/B/Body" in notes[0]
+    second = read_usd(path, prim="/World/B/Body", notify=None)
+    assert second.positions.tolist() == (np.asarray(CUBE_POINTS, np.float64) + [20, 0, 0]).tolist()
+    assert second.sharp_corner_count == 1
