@@ -11,7 +11,9 @@ measured" and "Open questions" sections.
 Every number is a measure of ``semisharp metrics`` (viewer.metrics.measure) or computed here from the
 same plan and numpy evaluation; docs/claims.json holds each case's full metrics result, so that
 ``semisharp metrics MODEL [options] --json`` can be compared with it (tests/test_metrics.py does).
-Models: the bundled ones (assets/) and OpenSubdiv regression shapes (tests/data/opensubdiv-shapes).
+Models: the bundled ones (assets/) and OpenSubdiv regression shapes (tests/data/opensubdiv-shapes);
+rows marked "Loop" are measured with --scheme loop (bundled triangle models and OpenSubdiv's Loop
+shapes, tests/data/opensubdiv-loop-shapes).
 Takes about a minute on two cores.
 """
 
@@ -34,6 +36,8 @@ from viewer.metrics import measure  # noqa: E402
 from viewer.options import Options  # noqa: E402
 
 SHAPES = "tests/data/opensubdiv-shapes"
+LOOP_SHAPES = "tests/data/opensubdiv-loop-shapes"
+LOOP = {"scheme": "loop"}
 FIG34 = dict(level=4, weights_level=3)          # the settings of Figures 3 and 4 (weights from level 3)
 
 # (label, model, options) per claim; every case is measured with variant and darts as given
@@ -48,6 +52,11 @@ CLAIM_A = [
     ("catmark_bishop", f"{SHAPES}/catmark_bishop.obj", {}),
     ("catmark_rook", f"{SHAPES}/catmark_rook.obj", {}),
     ("catmark_car", f"{SHAPES}/catmark_car.obj", {}),
+    ("icosahedron_creases, Loop", "assets/icosahedron_creases.obj", LOOP),
+    ("icosahedron_creases, Loop, Figure 4 settings", "assets/icosahedron_creases.obj", {**LOOP, **FIG34}),
+    ("loop_pole8, Loop", f"{LOOP_SHAPES}/loop_pole8.obj", LOOP),
+    ("loop_xord_interior, Loop", f"{LOOP_SHAPES}/loop_xord_interior.obj", LOOP),
+    ("loop_toroidal_tet, Loop", f"{LOOP_SHAPES}/loop_toroidal_tet.obj", LOOP),
 ]
 CLAIM_B = [
     ("cube_creases", "assets/cube_creases.obj", {}),
@@ -61,6 +70,12 @@ CLAIM_B = [
     ("catmark_bishop", f"{SHAPES}/catmark_bishop.obj", {}),
     ("catmark_rook", f"{SHAPES}/catmark_rook.obj", {}),
     ("catmark_car", f"{SHAPES}/catmark_car.obj", {}),
+    ("icosahedron_creases, Loop", "assets/icosahedron_creases.obj", LOOP),
+    ("icosahedron_creases, Loop, Figure 4 settings", "assets/icosahedron_creases.obj", {**LOOP, **FIG34}),
+    ("loop_icos_semisharp, Loop", f"{LOOP_SHAPES}/loop_icos_semisharp.obj", LOOP),
+    ("loop_cube_creases1, Loop", f"{LOOP_SHAPES}/loop_cube_creases1.obj", LOOP),
+    ("loop_chaikin0, Loop", f"{LOOP_SHAPES}/loop_chaikin0.obj", LOOP),
+    ("loop_cubes_semisharp, Loop", f"{LOOP_SHAPES}/loop_cubes_semisharp.obj", LOOP),
 ]
 CLAIM_C = [
     ("cube_creases", "assets/cube_creases.obj", {}),
@@ -68,6 +83,8 @@ CLAIM_C = [
     ("catmark_torus_creases1", f"{SHAPES}/catmark_torus_creases1.obj", {}),
     ("catmark_tent_creases0", f"{SHAPES}/catmark_tent_creases0.obj", {}),
     ("catmark_car", f"{SHAPES}/catmark_car.obj", {}),
+    ("loop_icos_infsharp, Loop", f"{LOOP_SHAPES}/loop_icos_infsharp.obj", LOOP),
+    ("loop_cubes_semisharp, Loop", f"{LOOP_SHAPES}/loop_cubes_semisharp.obj", LOOP),
 ]
 BUNDLED = [("cube_creases", "assets/cube_creases.obj", {}),
            ("icosahedron_creases", "assets/icosahedron_creases.obj", {}),
