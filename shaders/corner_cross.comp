@@ -2,19 +2,33 @@
 // Face-corner normals: for every corner at v of every face, (next - v) x (prev - v), with next and
 // prev the face's vertices after and before v (plan.corner_cross).  One invocation per face;
 // output index = the corner's index in the face CSR.
+//
+// CORNER_LIST: only the listed corners instead, given as vertex triples (v, next, prev) in the
+// buffer at FACE_INDICES_BINDING; invocation i writes element i (the pipeline lists the corners
+// that its corner-normal table reads).
 #include "common.glsl"
 
 layout(local_size_x = LOCAL_SIZE) in;
 
+#ifndef CORNER_LIST
 layout(std430, binding = FACE_OFFSETS_BINDING) readonly buffer FaceOffsets { int face_offsets[]; };
+#endif
 layout(std430, binding = FACE_INDICES_BINDING) readonly buffer FaceIndices { int face_indices[]; };
 layout(std430, binding = INPUT_BINDING) readonly buffer Positions { float positions[]; };
 layout(std430, binding = OUTPUT_BINDING) writeonly buffer CornerCross { float corner_cross[]; };
 
-uniform int count;  // number of faces
+uniform int count;  // number of faces (listed corners)
 
 void main()
 {
+#ifdef CORNER_LIST
+    int k = element_index();
+    if (k >= count)
+        return;
+    vec3 v = LOAD3(positions, face_indices[3 * k]);
+    STORE3(corner_cross, k, cross(LOAD3(positions, face_indices[3 * k + 1]) - v,
+                                  LOAD3(positions, face_indices[3 * k + 2]) - v));
+#else
     int face = element_index();
     if (face >= count)
         return;
@@ -27,4 +41,5 @@ void main()
         vec3 n = cross(LOAD3(positions, face_indices[next]) - v, LOAD3(positions, face_indices[prev]) - v);
         STORE3(corner_cross, k, n);
     }
+#endif
 }

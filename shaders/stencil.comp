@@ -10,6 +10,9 @@
 //   SPHERICAL         (3 only) the weighted spherical average of the unit inputs instead (AB08),
 //                     the fixed-point iteration of viewer/shading/plan.py spherical_apply;
 //   SPHERICAL_ITERATIONS  its iteration count (default 8)
+//   ROW_LIST          invocation i computes row i of the table and writes it to element rows[i]
+//                     of the output (a table of a few rows of a larger array: the other
+//                     elements are left as they are)
 // One invocation per row, no atomics: rows are independent.  Sums are compensated (Kahan, with
 // `precise` so the compiler keeps the rounding-error term): float32 then loses no accuracy on the
 // long rows of high-valence vertices (a valence-360 pole row has 721 terms).
@@ -29,6 +32,9 @@ layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableIndices { i
 layout(std430, binding = TABLE_WEIGHTS_BINDING) readonly buffer TableWeights { float weights[]; };
 layout(std430, binding = INPUT_BINDING) readonly buffer Input { float src[]; };
 layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { float dst[]; };
+#ifdef ROW_LIST
+layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer TableRows { int rows[]; };
+#endif
 
 uniform int count;  // number of rows
 
@@ -69,6 +75,11 @@ void main()
         return;
     int begin = offsets[row];
     int end = offsets[row + 1];
+#ifdef ROW_LIST
+    int out_row = rows[row];
+#else
+    int out_row = row;
+#endif
 #if COMPONENTS == 1
     // compensated (Kahan) summation: rows of high-valence vertices have hundreds of small terms
     precise float acc = 0.0;
@@ -82,7 +93,7 @@ void main()
 #ifdef CLAMP_OUTPUT
     acc = clamp(acc, 0.0, 1.0);
 #endif
-    dst[row] = acc;
+    dst[out_row] = acc;
 #elif COMPONENTS == 3
 #ifdef SPHERICAL
     vec3 acc = spherical_average(begin, end);
@@ -99,7 +110,7 @@ void main()
     acc = safe_normalize(acc);
 #endif
 #endif
-    STORE3(dst, row, acc);
+    STORE3(dst, out_row, acc);
 #else
 #error "stencil.comp: COMPONENTS must be 1 or 3"
 #endif

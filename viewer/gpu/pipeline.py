@@ -38,7 +38,9 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
+from ..indexing import offsets_from_sizes, unique_values
 from ..shading.plan import Faces, Frame, Plan
+from ..subdiv.tables import Table
 from . import programs
 from .programs import BINDINGS
 from .context import check_capabilities
@@ -207,8 +209,7 @@ class GpuPipeline:
         self.limit_position = self._table("limit position", plan.limit_position)
         self.tangent1 = self._table("tangent1", plan.tangent1)
         self.tangent2 = self._table("tangent2", plan.tangent2)
-        self.corner_normal = self._table("corner normal", plan.corner_normal)
-        self.regular_from_sectors = self._table("regular from sectors", plan.regular_from_sectors)
+        self._set_limit_normal_tables(plan)
         self.blend_weight_tables = self._tables("weight table ", plan.blend_weight_tables)
         self.blend_weight_limit = self._table("weight limit", plan.blend_weight_limit)
         self.shading_faces = self._faces("shading faces", plan.shading_faces)
@@ -227,9 +228,12 @@ class GpuPipeline:
         self.subdivided_normals = self._buffer("subdivided normals", 12 * plan.num_slots)
         self._tangent1 = self._buffer("tangent1 values", 12 * plan.num_slots)
         self._tangent2 = self._buffer("tangent2 values", 12 * plan.num_slots)
-        self._corner_cross = self._buffer("corner crosses", 12 * self.level_faces.num_corners)
+        self._corner_cross = self._buffer("corner crosses", 12 * max(self._num_listed_corners, 1))
         self._corner_normal = self._buffer("corner normal values", 12 * plan.num_slots)
-        self._sector_normals = self._buffer("sector normals", 12 * plan.num_slots)
+        # rows of the corner-normal table without entries are read as zero: cleared once per plan
+        fill_buffer(self._corner_normal, np.zeros(3 * plan.num_slots, np.float32))
+        if self.regular_from_sectors.rows is None:
+            self._sector_normals = self._buffer("sector normals", 12 * plan.num_slots)
         self.limit_normals = self._buffer("limit normals", 12 * plan.num_slots)
         w_counts = [len(plan.control_blend_weights)] + [t.num_rows for t in plan.blend_weight_tables]
         self._weights = self._buffers("weights ", [4 * n for n in w_counts])
@@ -239,6 +243,76 @@ class GpuPipeline:
         self._evaluate_weights()
         self._has_positions = keep_positions
         self._shift, self._limit_shift, self._centering = self._translation_response(plan)
+
+    def _row_table(self, name: str, table, rows) -> GpuTable:
+        """As _table, for a GpuTable with a row list (stencil.comp's ROW_LIST) or without one."""
+        old = self._objects.get(name)
+        if old is not None and (old.rows is None) != (rows is None):
+            self._objects.pop(name).release()
+            self._sources.pop(name, None)
+            old = None
+        if old is None:
+            old = self._objects[name] = GpuTable(self.ctx, table, rows)
+        else:
+            source = self._sources.get(name)
+            same_rows = (rows is None) or (source is not None and source[1] is not None
+                                           and np.array_equal(source[1], rows))
+            if not (same_rows and _same_table(source[0] if source else None, table)):
+                old.set(table, rows)
+        self._sources[name] = (table, rows)
+        return old
+
+    def _set_limit_normal_tables(self, plan: Plan) -> None:
+        """The corner-normal and regular-from-sectors steps, done only where they change something.
+
+        corner_normal reads few face corners (those of corner-rule sectors, smooth valence-2
+        vertices and one-face crease sectors): only those corners' crosses are computed, listed as
+        vertex triples (corner_cross.comp with CORNER_LIST), and only the rows with entries are
+        written (the others stay zero).  regular_from_sectors is the identity except at the regular
+        slots of sharp vertices: limit_normals.comp then writes N_L straight into ``limit_normals``
+        and only those rows are replaced, in place (they read sector slots, which it does not write).
+        """
+        cn = plan.corner_normal
+        listed = unique_values(cn.indices)
+        faces = plan.level_faces
+        if listed.size:
+            off = np.asarray(faces.offsets)
+            idx = np.asarray(faces.indices)
+            f = np.searchsorted(off, listed, side="right") - 1
+            nxt = np.where(listed + 1 == off[f + 1], off[f], listed + 1)
+            prv = np.where(listed == off[f], off[f + 1] - 1, listed - 1)
+            triples = np.stack([idx[listed], idx[nxt], idx[prv]], axis=1).ravel().astype(np.int32)
+        else:
+            triples = np.zeros(3, np.int32)
+        buf = self._objects.get("listed corners")
+        if buf is None:
+            buf = self._objects["listed corners"] = make_buffer(self.ctx, triples)
+        else:
+            fill_buffer(buf, triples)
+        self._listed_corners = buf
+        self._num_listed_corners = int(listed.size)
+        sizes = np.diff(cn.offsets)
+        cn_rows = np.flatnonzero(sizes > 0)
+        compact = Table(offsets_from_sizes(sizes[cn_rows]), np.searchsorted(listed, cn.indices),
+                        cn.weights, max(int(listed.size), 1))
+        self.corner_normal = self._row_table("corner normal", compact, cn_rows)
+
+        rfs = plan.regular_from_sectors
+        sizes = np.diff(rfs.offsets)
+        n = rfs.num_rows
+        first = np.minimum(rfs.offsets[:-1], max(rfs.nnz - 1, 0))
+        identity = (sizes == 1) & (rfs.indices[first] == np.arange(n)) & (rfs.weights[first] == 1.0) \
+            if rfs.nnz else np.zeros(n, bool)
+        rows = np.flatnonzero(~identity)
+        keep = np.repeat(~identity, sizes)
+        read = rfs.indices[keep]
+        written = np.zeros(n, bool)
+        written[rows] = True
+        if not written[read].any():
+            compact = Table(offsets_from_sizes(sizes[rows]), read, rfs.weights[keep], rfs.num_inputs)
+            self.regular_from_sectors = self._row_table("regular from sectors", compact, rows)
+        else:   # rows that read rows that are replaced too: the whole table, out of place
+            self.regular_from_sectors = self._row_table("regular from sectors", rfs, None)
 
     # ------------------------------------------------------------------ structure
 
@@ -369,15 +443,22 @@ class GpuPipeline:
         self.limit_position.apply(p_l, self.limit_positions, step="limit position")
         self.tangent1.apply(p_l, self._tangent1, step="tangent1")
         self.tangent2.apply(p_l, self._tangent2, step="tangent2")
-        self._face_kernel("corner_cross.comp", self.level_faces, p_l, self._corner_cross)
-        self.corner_normal.apply(self._corner_cross, self._corner_normal, step="corner normal")
+        if self._num_listed_corners:
+            prog = programs.compute_program(self.ctx, "corner_cross.comp", {"CORNER_LIST": True})
+            self._listed_corners.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
+            p_l.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
+            self._corner_cross.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+            programs.run(self.ctx, prog, self._num_listed_corners, "corner_cross.comp (listed corners)")
+            self.corner_normal.apply(self._corner_cross, self._corner_normal, step="corner normal")
+        in_place = self.regular_from_sectors.rows is not None
+        sector_normals = self.limit_normals if in_place else self._sector_normals
         prog = programs.compute_program(self.ctx, "limit_normals.comp")
         self._tangent1.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
         self._tangent2.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
         self._corner_normal.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
-        self._sector_normals.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+        sector_normals.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
         programs.run(self.ctx, prog, self.plan.num_slots, "limit_normals.comp")
-        self.regular_from_sectors.apply(self._sector_normals, self.limit_normals, normalize_output=True,
+        self.regular_from_sectors.apply(sector_normals, self.limit_normals, normalize_output=True,
                                         step="regular from sectors")
         # make the results visible to vertex pulling and to buffer reads
         self.ctx.memory_barrier(moderngl.ALL_BARRIER_BITS)

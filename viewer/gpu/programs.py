@@ -41,6 +41,7 @@ BINDINGS = {
     # face CSR (face_area_vectors.comp, corner_cross.comp)
     "FACE_OFFSETS_BINDING": 7,
     "FACE_INDICES_BINDING": 8,
+    "TABLE_ROWS_BINDING": 9,          # stencil.comp with ROW_LIST
     # drawing (surface.vert, cage.vert)
     "POSITIONS_BINDING": 0,
     "LIMIT_NORMALS_BINDING": 1,

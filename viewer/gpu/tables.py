@@ -56,18 +56,27 @@ def read_floats(buffer: moderngl.Buffer, count: int, components: int = 1) -> np.
 
 
 class GpuTable:
-    """A Table's CSR arrays in three GPU buffers; ``apply(src, dst)`` runs stencil.comp."""
+    """A Table's CSR arrays in three GPU buffers; ``apply(src, dst)`` runs stencil.comp.
 
-    def __init__(self, ctx: moderngl.Context, table: Table):
+    ``rows`` (optional, one output element per table row): row i is written to element rows[i] of
+    the output and the other elements are left as they are (stencil.comp's ROW_LIST), for a table
+    that changes only a few elements of an array.
+    """
+
+    def __init__(self, ctx: moderngl.Context, table: Table, rows: np.ndarray | None = None):
         self._check(table)
         self.ctx = ctx
-        self._counts(table)
+        self._counts(table, rows)
         made = []
         try:
             for name, make, values in (("offsets", int_buffer, table.offsets), ("indices", int_buffer, table.indices),
                                        ("weights", float_buffer, table.weights)):
                 made.append(make(ctx, values))
                 setattr(self, name, made[-1])
+            self.rows = None
+            if rows is not None:
+                made.append(int_buffer(ctx, rows))
+                self.rows = made[-1]
         except Exception:
             for b in made:
                 b.release()
@@ -80,18 +89,26 @@ class GpuTable:
         if table.nnz and (table.indices.min() < 0 or table.indices.max() >= table.num_inputs):
             raise ValueError("table index out of range")
 
-    def _counts(self, table: Table) -> None:
+    def _counts(self, table: Table, rows=None) -> None:
         self.num_rows = table.num_rows
         self.num_inputs = table.num_inputs
         self.nnz = table.nnz
+        if rows is not None and len(rows) != table.num_rows:
+            raise ValueError("one output element per row")
+        self.num_outputs = int(np.max(rows, initial=-1)) + 1 if rows is not None else table.num_rows
 
-    def set(self, table: Table) -> None:
-        """Refill the buffers with another table's arrays (in place where they fit)."""
+    def set(self, table: Table, rows: np.ndarray | None = None) -> None:
+        """Refill the buffers with another table's arrays (in place where they fit); ``rows`` as in
+        the constructor (only for a GpuTable made with rows)."""
         self._check(table)
+        if (rows is None) != (self.rows is None):
+            raise ValueError("a GpuTable keeps having (or not having) a row list")
         fill_buffer(self.offsets, np.asarray(table.offsets).astype(np.int32))
         fill_buffer(self.indices, np.asarray(table.indices).astype(np.int32))
         fill_buffer(self.weights, np.asarray(table.weights).astype(np.float32))
-        self._counts(table)
+        if rows is not None:
+            fill_buffer(self.rows, np.asarray(rows).astype(np.int32))
+        self._counts(table, rows)
 
     def apply(self, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3, *,
               normalize_output: bool = False, spherical: bool = False, clamp_output: bool = False,
@@ -109,9 +126,10 @@ class GpuTable:
             raise ValueError("clamp_output needs 1 component")
         if self.num_rows == 0:
             return
-        if src.glo == dst.glo:
+        if src.glo == dst.glo and self.rows is None:
+            # (with a row list the caller makes sure that no row reads an element a row writes)
             raise ValueError(f"{step}: a table cannot be applied in place")
-        if src.size < 4 * components * self.num_inputs or dst.size < 4 * components * self.num_rows:
+        if src.size < 4 * components * self.num_inputs or dst.size < 4 * components * self.num_outputs:
             raise ValueError(f"{step}: buffer too small for a {self.num_rows} x {self.num_inputs} table")
         defines = {"COMPONENTS": components}
         if spherical:
@@ -121,6 +139,9 @@ class GpuTable:
             defines["NORMALIZE_OUTPUT"] = True
         if clamp_output:
             defines["CLAMP_OUTPUT"] = True
+        if self.rows is not None:
+            defines["ROW_LIST"] = True
+            self.rows.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
         prog = programs.compute_program(self.ctx, "stencil.comp", defines)
         self.offsets.bind_to_storage_buffer(BINDINGS["TABLE_OFFSETS_BINDING"])
         self.indices.bind_to_storage_buffer(BINDINGS["TABLE_INDICES_BINDING"])
@@ -130,5 +151,6 @@ class GpuTable:
         programs.run(self.ctx, prog, self.num_rows, step)
 
     def release(self) -> None:
-        for b in (self.offsets, self.indices, self.weights):
-            b.release()
+        for b in (self.offsets, self.indices, self.weights, self.rows):
+            if b is not None:
+                b.release()
