@@ -460,3 +460,26 @@ def test_cli_render_and_metrics_with_loop(tmp_path):
     proc = run_cli("metrics", REPO / "assets" / "icosahedron_creases.obj", "--scheme", "loop", "--level", "2")
     assert proc.returncode == 0, proc.stderr
     assert "Loop level 2" in proc.stdout.splitlines()[0]
+
+
+def test_cli_view_with_loop(tmp_path):
+    """The viewer window with --scheme loop (on a virtual display): the model is drawn."""
+    import shutil
+
+    if shutil.which("xvfb-run") is None:
+        pytest.skip("xvfb-run is not installed (./dev test installs Xvfb)")
+    from viewer.gpu.png import read_png
+
+    out = tmp_path / "view.png"
+    env = dict(os.environ, PYTHONPATH=str(REPO), XDG_CONFIG_HOME=str(tmp_path / "config"))
+    env.pop("SEMISHARP_DEBUG", None)
+    proc = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", sys.executable, "-m", "viewer", "view",
+                           str(REPO / "assets" / "icosahedron_creases.obj"), "--scheme", "loop", "--level", "3",
+                           "--frames", "2", "--screenshot", str(out), "--size", "480x320"],
+                          capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    image = read_png(out)
+    assert image.shape == (320, 480, 3)
+    view = image[:, 240:].astype(float)
+    covered = np.abs(view - view[2, -3]).sum(axis=2) > 20
+    assert 0.1 < covered.mean() < 0.9
