@@ -104,8 +104,10 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         plain[v] = False
         position.add(v, cols, np.concatenate([[sw], np.full(n, ew), np.full(n, fw)]))
         tew, tfw = rules.smooth_tangent_weights(n)
-        tangent1.add(which, cols[:, 1:], np.concatenate([tew, tfw]))
-        tangent2.add(which, cols[:, 1:], np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)]))
+        for table, w in ((tangent1, np.concatenate([tew, tfw])),
+                         (tangent2, np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)]))):
+            used = np.flatnonzero(w != 0.0)           # valence 4: two edge weights are 0
+            table.add(which, cols[:, 1 + used], w[used])
 
     # crease vertices: position from the two sharp neighbours, tangents per sector
     crease_v = rule == rules.CREASE
