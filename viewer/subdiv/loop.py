@@ -145,7 +145,7 @@ def loop_subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = Non
     """One Loop step: the child level and the table (child vertices <- parent vertices).
 
     ``topology``: the child's topology from ``loop_child_topology(lvl)`` made earlier."""
-    V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
+    E, C = lvl.num_edges, lvl.num_corners
     half_s, child_vs = child_sharpness(lvl, opts.crease_method)
     vw, fw = edge_mask_weights(lvl, half_s, np.full(E, SMOOTH_EDGE_VERTEX), np.full(E, SMOOTH_EDGE_OPPOSITE))
     ws, wc, wk, crease_end = vertex_mask_weights(lvl, half_s, child_vs)
