@@ -2,7 +2,8 @@
 sharpness, limit positions and limit normals.
 
 Golden data: tests/data/osd-golden-loop (OpenSubdiv 3.5.0, Sdc::SCHEME_LOOP, every Loop regression
-shape, levels 1-3, uniform and chaikin; see its README).  Vertex orders differ, so vertices are
+shape and our own tests/data/loop-shapes (holes, semi-sharp creases and corners), levels 1-3,
+uniform and chaikin; see its README).  Vertex orders differ, so vertices are
 matched by position; faces are compared as vertex triples up to rotation.
 """
 
@@ -22,13 +23,15 @@ from viewer.shading.evaluate import evaluate
 from viewer.subdiv.hierarchy import build_hierarchy, scheme_steps
 
 SHAPES = TEST_DATA / "opensubdiv-loop-shapes"
+OWN_SHAPES = TEST_DATA / "loop-shapes"
 OUR_RULE = {RULE_SMOOTH: 0, RULE_DART: 1, RULE_CREASE: 2, RULE_CORNER: 3}
 POSITION_TOL = 1e-6    # times the model size
 NORMAL_TOL = 1e-5
 
 
 def shape(name):
-    return read_obj(str(SHAPES / f"{name}.obj"))
+    path = SHAPES / f"{name}.obj"
+    return read_obj(str(path if path.exists() else OWN_SHAPES / f"{name}.obj"))
 
 
 def accepted(name):
@@ -51,8 +54,9 @@ def osd_nonmanifold(name):
 
 
 def test_golden_data_is_present():
-    assert len(NAMES) == 31 and {p.stem for p in SHAPES.glob("*.obj")} == set(NAMES)
-    assert len(MANIFOLD) == 27 * 6 - 2        # level 3 of loop_pole360 is not kept (size)
+    ours = {p.stem for p in OWN_SHAPES.glob("*.obj")}
+    assert len(NAMES) == 31 + len(ours) and {p.stem for p in SHAPES.glob("*.obj")} | ours == set(NAMES)
+    assert len(MANIFOLD) == (27 + len(ours)) * 6 - 2        # level 3 of loop_pole360 is not kept (size)
 
 
 def test_exactly_the_non_manifold_shapes_are_refused():

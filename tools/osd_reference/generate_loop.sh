@@ -1,20 +1,21 @@
 #!/bin/sh
 # Regenerate tests/data/osd-golden-loop/ from OpenSubdiv's Loop regression shapes.
-#   usage: tools/osd_reference/generate_loop.sh [SHAPES_DIR] [OUT_DIR]
+#   usage: tools/osd_reference/generate_loop.sh ["SHAPES_DIR ..."] [OUT_DIR]
 # Needs libosd-dev (OpenSubdiv 3.5.0 on Debian bookworm), g++, gzip.
-# Writes NAME.lN.METHOD.txt.gz (Sdc::SCHEME_LOOP) for every SHAPES_DIR/*.obj, N = 1..3,
+# Writes NAME.lN.METHOD.txt.gz (Sdc::SCHEME_LOOP) for every */*.obj of the shape directories
+# (default: OpenSubdiv's Loop shapes and our own, tests/data/loop-shapes), N = 1..3,
 # METHOD = uniform, chaikin, except the levels that tools/osd_reference/skip_loop.txt leaves out.
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-shapes=${1:-"$root/tests/data/opensubdiv-loop-shapes"}
+shapes=${1:-"$root/tests/data/opensubdiv-loop-shapes $root/tests/data/loop-shapes"}
 out=${2:-"$root/tests/data/osd-golden-loop"}
 tool="$here/build/osd_reference"
 "$here/build.sh" "$tool" >/dev/null
 mkdir -p "$out"
 rm -f "$out"/*.txt.gz "$out"/*.txt "$out"/*.log
 jobs=${JOBS:-$(nproc 2>/dev/null || echo 4)}
-for obj in "$shapes"/*.obj; do
+for obj in $(for dir in $shapes; do ls "$dir"/*.obj; done); do
   name=$(basename "$obj" .obj)
   # the highest level generated: the second word of the shape's line in skip_loop.txt, else 3
   top=$(awk -v n="$name" '$1 == n {print $2}' "$here/skip_loop.txt")
