@@ -130,21 +130,31 @@ class RowBlocks:
         if rows.size == 0:
             return
         cols = np.asarray(cols, np.int64).reshape(rows.shape[0], -1)
-        weights = np.broadcast_to(np.asarray(weights, np.float64), cols.shape)
+        weights = np.asarray(weights, np.float64)
+        if weights.shape != cols.shape:
+            np.broadcast_shapes(weights.shape, cols.shape)   # refuse what does not broadcast
+            if weights.ndim == 2 and weights.shape[0] != 1:
+                weights = np.broadcast_to(weights, cols.shape)
         self.blocks.append((rows, cols, weights))
 
     def build(self) -> Table:
         counts = np.zeros(self.num_rows, np.int64)
+        blocks_of_row = np.zeros(self.num_rows, np.int64)
         for rows, cols, _ in self.blocks:
             counts[rows] += cols.shape[1]
+            blocks_of_row[rows] += 1
         offsets = offsets_from_sizes(counts)
-        fill = offsets[:-1].copy()
         indices = np.empty(offsets[-1], np.int64)
         weights = np.empty(offsets[-1], np.float64)
+        one_block = not (blocks_of_row > 1).any()     # then a row's entries start at its offset
+        fill = offsets[:-1] if one_block else offsets[:-1].copy()
         for rows, cols, w in self.blocks:
             n = cols.shape[1]
+            if n == 0:
+                continue
             dest = fill[rows][:, None] + np.arange(n)[None, :]
             indices[dest] = cols
-            weights[dest] = w
-            fill[rows] += n
+            weights[dest] = w            # (n,) or (m, n): broadcast by the assignment
+            if not one_block:
+                fill[rows] += n
         return Table(offsets, indices, weights, self.num_inputs)
