@@ -145,3 +145,29 @@ def test_matches_opensubdiv(name, level, method):
         best = np.full(n, np.inf)
         np.minimum.at(best, v, e)
         assert best[interior_crease].max() <= NORMAL_TOL, f"crease sector normals differ by {best[interior_crease].max():.2e}"
+
+
+@pytest.mark.parametrize("name,level,method", [("loop_icos_semisharp", 2, "chaikin"), ("loop_xord_boundary", 3, "uniform")])
+def test_refine_command_matches_opensubdiv(tmp_path, name, level, method):
+    """`semisharp refine MESH --scheme loop --level N --crease-method M -o OUT --limit LIM`: the files
+    hold OpenSubdiv's refined mesh, limit positions and normals."""
+    from viewer import cli
+
+    out, lim = tmp_path / "r.obj", tmp_path / "r.txt"
+    path = SHAPES / f"{name}.obj"
+    assert cli.main(["refine", str(path), "--scheme", "loop", "--level", str(level), "--crease-method", method,
+                     "-o", str(out), "--limit", str(lim)]) == 0
+    g = load_golden(name, level, method, LOOP_GOLDEN_DIR)
+    refined = read_obj(str(out))
+    rows = np.loadtxt(lim)
+    size = float(np.linalg.norm(np.ptp(shape(name).positions, axis=0)))
+    ours, theirs, dmax = match(refined.positions, g["positions"], POSITION_TOL * size)
+    assert dmax <= POSITION_TOL * size and refined.num_vertices == len(g["positions"])
+    assert np.array_equal(canonical_triangles(refined.face_offsets, refined.face_indices, ours),
+                          canonical_triangles(g["face_offsets"], g["face_indices"], theirs))
+    assert np.abs(rows[:, :3] - g["limit"][ours]).max() <= POSITION_TOL * size
+    rule = g["rule"][ours]
+    defined = (rows[:, 6] == 0) & ((rule == RULE_SMOOTH) | (rule == RULE_DART) | ((rule == RULE_CREASE) & g["boundary"][ours]))
+    assert defined.sum() > 0
+    assert np.abs(rows[defined, 3:6] - g["normals"][ours][defined]).max() <= NORMAL_TOL
+    assert np.array_equal(rows[:, 7].astype(int), np.vectorize(OUR_RULE.get)(rule))
