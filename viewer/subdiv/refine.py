@@ -242,6 +242,12 @@ def child_topology(lvl: Level) -> Level:
     child = Level(V + F + E, child_fo, child_fv, child_edges, child_ce, child_ec, np.zeros(ne2, F32),
                   np.zeros(V + F + E, F32), np.zeros(C, bool))
     child._cache["ring"] = _child_ring(lvl)
+    # every child face is a quad: corners 4q .. 4q+3, their neighbours in closed form
+    c = np.arange(4 * C, dtype=np.int64)
+    quad = c & ~np.int64(3)
+    child._cache["corner_neighbours"] = (quad | ((c + 1) & 3), quad | ((c + 3) & 3))
+    child._cache["face_sizes"] = np.full(C, 4, np.int64)
+    child._cache["corner_face"] = c >> 2
     return child
 
 
@@ -373,8 +379,7 @@ def _child_ring(lvl: Level):
 
 def limit_rules(lvl: Level) -> np.ndarray:
     """(V,) limit rule per vertex at this level: any remaining sharpness counts as infinitely sharp."""
-    v_of_end, e_of_end, _ = _edge_ends(lvl)
-    n_sharp = np.bincount(v_of_end, weights=lvl.edge_sharpness[e_of_end] > 0, minlength=lvl.num_vertices)
+    n_sharp = np.bincount(lvl.edges[lvl.edge_sharpness > 0].ravel(), minlength=lvl.num_vertices)
     rule = rules.vertex_rule(lvl.vertex_sharpness, n_sharp.astype(np.int64))
     rule = np.where(lvl.vertex_face_count == 0, np.int8(rules.CORNER), rule)
     return rule.astype(np.int8)
