@@ -70,6 +70,7 @@ def open_viewer(display, tmp_path, monkeypatch):
     from viewer.app.window import ViewerWindow
 
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))      # recovery files of bundled models
     opened = []
 
     def make(path=None, options=None, size=SIZE, **kw):
@@ -440,3 +441,399 @@ def test_no_display_is_one_line_and_exit_2(tmp_path):
         assert len(lines) == 1 and lines[0].startswith("semisharp: ") and "Traceback" not in result.stderr
         assert "semisharp render" in lines[0] and "xvfb-run" in lines[0]
         assert result.stdout == ""
+
+
+# ----------------------------------------------------------------------------- editing: picking, sharpness, moves
+
+def edit_viewer(open_viewer, tmp_path, name="suzanne_creases.obj", level=2, size=(800, 520), **options):
+    """A copy of a bundled model in tmp_path, on screen with its cage (Tab shows it), settled."""
+    model = tmp_path / name
+    shutil.copy(asset_path(name), model)
+    viewer = open_viewer(model, Options(level=level, **options), size=size)
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    settle(viewer)
+    assert viewer.state.view.cage and viewer.state.selection_mode == "edge"
+    return viewer
+
+
+def settle(viewer):
+    """Step until the new tables are on screen and the picture is final (multisampled, idle)."""
+    viewer.wait_until_shown()
+    time.sleep(MOTION_SETTLE)
+    for _ in range(20):
+        viewer.step()
+        if viewer.idle():
+            return
+    raise AssertionError("the picture did not settle")
+
+
+def click(viewer, at, mods=0):
+    viewer.mouse_move(*at)
+    viewer.step()
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, mods)
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, mods)
+    viewer.step()
+
+
+def drawn_surface(viewer):
+    """(triangles (T, 3, 3) world space) of the level-L limit surface the left half draws."""
+    from viewer.gpu.tables import read_floats
+    renderer = viewer.scene.renderer("left")
+    p = renderer.pipeline
+    points = read_floats(p.limit_positions, p.level_counts[-1], 3) + p.origin
+    quads = np.asarray(renderer.plan.faces.indices).reshape(-1, 4)
+    tris = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    return points[tris]
+
+
+def occluded(viewer, points, slack):
+    """For world points (n, 3): whether the drawn surface lies between the eye and the point,
+    nearer than the point by more than ``slack`` (n,) -- a ray cast, independent of the depth buffer."""
+    tris = drawn_surface(viewer)
+    eye = viewer.state.camera.eye
+    a, e1, e2 = tris[:, 0], tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
+    out = []
+    for point, s in zip(np.asarray(points), np.asarray(slack)):
+        d = point - eye
+        length = np.linalg.norm(d)
+        d = d / length
+        pv = np.cross(d, e2)
+        det = (e1 * pv).sum(1)
+        ok = np.abs(det) > 1e-12
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        tv = eye - a
+        u = (tv * pv).sum(1) * inv
+        qv = np.cross(tv, e1)
+        v = (d * qv).sum(1) * inv
+        t = (e2 * qv).sum(1) * inv
+        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0) & (t < length - s)
+        out.append(bool(hit.any()))
+    return np.array(out)
+
+
+def projected(viewer, points):
+    from viewer.app.picking import View
+    rect = dict(viewer.state.half_rects())["left"]
+    cam = viewer.state.camera.camera(rect[2] / rect[3])
+    return View(cam.view, cam.projection, rect).project(points)
+
+
+def segment_distance(points, a, b):
+    d = b - a
+    t = np.clip(((points - a) @ d) / max(d @ d, 1e-12), 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[:, None] * d), axis=1)
+
+
+def lonely_edges(viewer, visible: bool):
+    """Edges (ids) of the cage that are (or are not) visible, long on screen, inside the view, with
+    no other edge (with x-ray: of any kind; else: visible) within 10 units of their midpoint."""
+    state = viewer.state
+    edges, P = state.topology.edges, state.mesh.positions
+    xy, _, _ = projected(viewer, P)
+    mid = (xy[edges[:, 0]] + xy[edges[:, 1]]) / 2
+    length = np.linalg.norm(P[edges[:, 0]] - P[edges[:, 1]], axis=1)
+    hidden = occluded(viewer, (P[edges[:, 0]] + P[edges[:, 1]]) / 2, 0.5 * length)
+    x, y, w, h = state.view_rect
+    inside = (mid[:, 0] > x + 20) & (mid[:, 0] < x + w - 20) & (mid[:, 1] > 20) & (mid[:, 1] < h - 20)
+    screen = np.linalg.norm(xy[edges[:, 0]] - xy[edges[:, 1]], axis=1)
+    want = np.flatnonzero(inside & (screen > 25) & (hidden != visible))
+    out = []
+    for e in want:
+        others = np.flatnonzero(~hidden) if visible else np.arange(len(edges))
+        others = others[others != e]
+        d = [segment_distance(mid[e][None], xy[edges[o, 0]], xy[edges[o, 1]])[0] for o in others]
+        if min(d) > 10:
+            out.append(int(e))
+    return out, mid
+
+
+def test_a_click_selects_the_edge_under_the_cursor_and_only_it(open_viewer, tmp_path):
+    viewer = edit_viewer(open_viewer, tmp_path)
+    state = viewer.state
+    front, mid = lonely_edges(viewer, visible=True)
+    assert len(front) > 3
+    e, f = front[0], front[len(front) // 2]
+    before = view_pixels(viewer)
+    viewer.mouse_move(*mid[e])
+    viewer.step()
+    assert state.hover is not None and (state.hover.kind, state.hover.index) == ("edge", e)
+    hovered = view_pixels(viewer)
+    assert (np.abs(hovered.astype(int) - before).max(axis=2) > 40).sum() > 10      # highlighted
+    click(viewer, mid[e])
+    assert state.selection.tolist() == [e]
+    click(viewer, mid[f], glfw.MOD_SHIFT)                   # shift-click adds ...
+    assert state.selection.tolist() == sorted([e, f])
+    click(viewer, mid[e], glfw.MOD_SHIFT)                   # ... and removes
+    assert state.selection.tolist() == [f]
+    click(viewer, mid[e])                                   # a click replaces the selection
+    assert state.selection.tolist() == [e]
+    # an edge behind the surface is not picked (the click selects nothing) unless x-ray is on
+    back, bmid = lonely_edges(viewer, visible=False)
+    assert back
+    click(viewer, bmid[back[0]])
+    assert state.selection.tolist() == []
+    viewer.key(glfw.KEY_X, glfw.PRESS)
+    click(viewer, bmid[back[0]])
+    assert state.selection.tolist() == [back[0]]
+    viewer.key(glfw.KEY_X, glfw.PRESS)
+    # Alt-click: the edge loop, through interior valence-4 vertices only
+    click(viewer, mid[e], glfw.MOD_ALT)
+    loop = state.selection
+    assert e in loop and np.array_equal(loop, state.topology.edge_loop(e))
+    vertices, uses = np.unique(state.topology.edges[loop].ravel(), return_counts=True)
+    assert np.all(state.topology.valence[vertices[uses == 2]] == 4)
+    viewer.key(glfw.KEY_A, glfw.PRESS, glfw.MOD_CONTROL)
+    assert len(state.selection) == len(state.topology.edges)
+    viewer.key(glfw.KEY_ESCAPE, glfw.PRESS)
+    assert len(state.selection) == 0
+
+
+def two_ring(state, edge):
+    """Control vertices of the faces around the faces around the edge's ends."""
+    topo = state.topology
+    vertices = set(topo.edges[edge].tolist())
+    for _ in range(2):
+        faces = np.flatnonzero(np.isin(topo.face_indices, list(vertices)))
+        faces = np.unique(topo.corner_face[faces])
+        vertices = set(topo.face_indices[np.isin(topo.corner_face, faces)].tolist())
+    return np.array(sorted(vertices))
+
+
+def test_sharpness_3_changes_the_picture_near_the_edge_saves_exactly_and_undo_restores_it(open_viewer, tmp_path):
+    viewer = edit_viewer(open_viewer, tmp_path, mode="isophotes")      # stripes show a change of the normals
+    state = viewer.state
+    front, mid = lonely_edges(viewer, visible=True)
+    e = front[0]
+    click(viewer, mid[e])
+    viewer.mouse_move(*view_centre(viewer))           # nothing under the cursor to highlight
+    settle(viewer)
+    before, plan = view_pixels(viewer), state.shown["left"].plan
+    viewer.key(glfw.KEY_3, glfw.PRESS)
+    assert state.edited.arrays["crease"][e] == np.float32(3.0) and state.dirty
+    settle(viewer)
+    assert state.shown["left"].plan is not plan and state.last_edit is not None
+    assert glfw.get_window_title(viewer.window) == "semisharp - suzanne_creases.obj *"
+    after = view_pixels(viewer)
+    changed = np.abs(after.astype(int) - before).max(axis=2) > 8
+    assert changed.sum() > 30
+    # every changed pixel is near the edge: within the projection of its two rings of faces
+    xy, _, _ = projected(viewer, state.mesh.positions)
+    ox, oy = state.view_rect[:2]
+    a, b = xy[state.topology.edges[e]] - (ox, oy)
+    reach = segment_distance(xy[two_ring(state, e)] - (ox, oy), a, b).max() + 3
+    ys, xs = np.nonzero(changed)
+    assert segment_distance(np.stack([xs, ys], 1).astype(float), a, b).max() <= reach
+    ys, xs = np.nonzero(model_mask(before, state.view.background))
+    far = segment_distance(np.stack([xs, ys], 1).astype(float), a, b) > reach
+    assert far.mean() > 0.5 and not changed[ys[far], xs[far]].any()
+    # Ctrl+S: the file it came from, read back exactly
+    viewer.key(glfw.KEY_S, glfw.PRESS, glfw.MOD_CONTROL)
+    viewer.step()
+    assert not state.dirty and state.message.startswith("saved suzanne_creases.obj")
+    assert glfw.get_window_title(viewer.window) == "semisharp - suzanne_creases.obj"
+    back = read_obj(tmp_path / "suzanne_creases.obj")
+    from viewer.indexing import find_edges
+    pos, found = find_edges(back.crease_edges, state.topology.edges[[e]], back.num_vertices)
+    assert found[0] and back.crease_sharpness[pos[0]].tobytes() == np.float32(3.0).tobytes()
+    assert back.crease_sharpness.tobytes() == state.mesh.crease_sharpness.tobytes()
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []   # no journal, no temporary
+    # undo: the state and the picture as before; redo: as after
+    viewer.key(glfw.KEY_Z, glfw.PRESS, glfw.MOD_CONTROL)
+    assert state.edited.arrays["crease"][e] == 0 and state.dirty
+    settle(viewer)
+    np.testing.assert_array_equal(view_pixels(viewer), before)
+    viewer.key(glfw.KEY_Y, glfw.PRESS, glfw.MOD_CONTROL)
+    settle(viewer)
+    np.testing.assert_array_equal(view_pixels(viewer), after)
+    assert not state.dirty                              # back at the saved step
+
+
+def test_dragging_a_vertex_moves_it_and_the_surface(open_viewer, tmp_path):
+    viewer = edit_viewer(open_viewer, tmp_path)
+    state = viewer.state
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    assert state.selection_mode == "vertex"
+    P = state.mesh.positions.copy()
+    xy, depth, _ = projected(viewer, P)
+    lengths = np.zeros(len(P))
+    edges = state.topology.edges
+    np.add.at(lengths, edges.ravel(), np.repeat(np.linalg.norm(P[edges[:, 0]] - P[edges[:, 1]], axis=1), 2))
+    hidden = occluded(viewer, P, 0.5 * lengths / np.maximum(state.topology.valence, 1))
+    x, y, w, h = state.view_rect
+    ok = ~hidden & (xy[:, 0] > x + 60) & (xy[:, 0] < x + w - 60) & (xy[:, 1] > 60) & (xy[:, 1] < h - 60)
+    spread = np.array([np.sort(np.linalg.norm(xy[~hidden] - xy[v], axis=1))[1] for v in range(len(P))])
+    v = int(np.flatnonzero(ok & (spread > 10))[0])
+    click(viewer, xy[v])
+    assert state.selection.tolist() == [v]
+    viewer.mouse_move(*view_centre(viewer))
+    settle(viewer)
+    before, plan = view_pixels(viewer), state.shown["left"].plan
+    drag(viewer, xy[v], (24, -16))
+    moved = state.mesh.positions
+    assert not np.array_equal(moved[v], P[v]) and np.array_equal(np.delete(moved, v, 0), np.delete(P, v, 0))
+    nxy, ndepth, _ = projected(viewer, moved[[v]])
+    np.testing.assert_allclose(nxy[0], xy[v] + (24, -16), atol=0.05)      # under the cursor
+    assert ndepth[0] == pytest.approx(depth[v], rel=1e-9)                # in the view plane
+    assert [s.label for s in state.history.steps] == ["move 1 vertex"]
+    viewer.mouse_move(*view_centre(viewer))
+    settle(viewer)
+    assert state.shown["left"].plan is plan                             # no new tables
+    assert (np.abs(view_pixels(viewer).astype(int) - before).max(axis=2) > 8).sum() > 30
+    # G moves with the cursor; Esc puts it back (no step)
+    viewer.key(glfw.KEY_G, glfw.PRESS)
+    viewer.mouse_move(view_centre(viewer)[0] + 30, view_centre(viewer)[1])
+    assert not np.array_equal(state.mesh.positions[v], moved[v])
+    viewer.key(glfw.KEY_ESCAPE, glfw.PRESS)
+    np.testing.assert_array_equal(state.mesh.positions, moved)
+    assert len(state.history.steps) == 1
+    viewer.key(glfw.KEY_Z, glfw.PRESS, glfw.MOD_CONTROL)
+    np.testing.assert_array_equal(state.mesh.positions, P)
+    viewer.mouse_move(*view_centre(viewer))
+    settle(viewer)
+    np.testing.assert_array_equal(view_pixels(viewer), before)
+
+
+def test_animate_deforms_the_control_points_with_the_tables_kept(open_viewer, tmp_path):
+    viewer = edit_viewer(open_viewer, tmp_path)
+    state = viewer.state
+    before, plan = view_pixels(viewer), state.shown["left"].plan
+    state.set_animate(True)
+    frames = []
+    for _ in range(3):
+        viewer.step()
+        frames.append(view_pixels(viewer))
+        time.sleep(0.15)
+    assert not viewer.idle() and not state.building() and state.shown["left"].plan is plan
+    assert not np.array_equal(frames[0], frames[-1]) and not np.array_equal(frames[-1], before)
+    assert len(state.animation_frames) == 3
+    state.set_animate(False)
+    settle(viewer)
+    np.testing.assert_array_equal(view_pixels(viewer), before)
+    assert not state.dirty
+
+
+# ----------------------------------------------------------------------------- editing: saving, prompts, recovery
+
+def test_a_save_into_a_read_only_folder_fails_with_a_message_and_leaves_the_file(open_viewer, tmp_path, monkeypatch):
+    from test_viewer_edits import make_read_only, make_writable
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    viewer = edit_viewer(open_viewer, folder, name="cube_creases.obj")
+    state = viewer.state
+    model = folder / "cube_creases.obj"
+    original = model.read_bytes()
+    make_read_only(folder)
+    try:
+        state.select_all()
+        viewer.key(glfw.KEY_5, glfw.PRESS)
+        viewer.key(glfw.KEY_S, glfw.PRESS, glfw.MOD_CONTROL)
+        viewer.step()
+        assert state.dirty and state.error.startswith("not saved: ") and "\n" not in state.error
+        assert "cube_creases.obj" in state.error and "the file on disk is unchanged" in state.error
+        assert model.read_bytes() == original and sorted(p.name for p in folder.iterdir()) == ["cube_creases.obj"]
+        panel = viewer.pixels()[:120, : int(state.view_rect[0])].astype(int)
+        assert ((panel[..., 0] > 200) & (panel[..., 1] < 120)).sum() > 30      # the error, in red
+        # the journal could not go beside the model: it is in the user's cache
+        state.tick(time.perf_counter() + 1.0)
+        assert state.journal.wait() and state.journal.path.parent == tmp_path / "cache" / "semisharp" / "recovery"
+    finally:
+        make_writable(folder)
+
+
+def test_closing_with_unsaved_edits_opens_the_prompt_instead_of_quitting(open_viewer, tmp_path):
+    viewer = edit_viewer(open_viewer, tmp_path, name="cube_creases.obj")
+    state = viewer.state
+    assert state.request_close()                         # nothing unsaved: it may close
+    state.select_all()
+    viewer.key(glfw.KEY_2, glfw.PRESS)
+    settle(viewer)
+    before = view_pixels(viewer)
+    glfw.set_window_should_close(viewer.window, True)    # what the window manager's close button does
+    assert viewer.step() and state.prompt.kind == "unsaved"
+    viewer.step()
+    viewer.step()
+    assert (np.abs(view_pixels(viewer).astype(int) - before).max(axis=2) > 40).mean() > 0.02   # the dialog
+    viewer.key(glfw.KEY_ESCAPE, glfw.PRESS)              # cancel
+    assert state.prompt is None and viewer.step() and state.dirty
+    viewer.key(glfw.KEY_Q, glfw.PRESS, glfw.MOD_CONTROL)
+    assert viewer.step() and state.prompt.kind == "unsaved"
+    state.answer("discard")
+    assert not viewer.step()
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []   # no journal kept
+
+
+CHILD = r"""
+import sys, time, glfw, numpy as np
+from viewer.app.window import ViewerWindow
+from viewer.app.recent import RecentFiles
+from viewer.options import Options
+v = ViewerWindow(sys.argv[1], Options(level=1), size=(480, 320), recent=RecentFiles(None))
+v.wait_until_shown()
+s = v.state
+v.key(glfw.KEY_TAB, glfw.PRESS)
+s.selection = np.array([10])
+v.key(glfw.KEY_3, glfw.PRESS)
+v.key(glfw.KEY_EQUAL, glfw.PRESS)                 # 3.5
+v.key(glfw.KEY_TAB, glfw.PRESS)
+s.selection = np.array([4])
+v.key(glfw.KEY_I, glfw.PRESS)                     # vertex 4 infinitely sharp
+v.key(glfw.KEY_TAB, glfw.PRESS)
+s.selection = np.array([2])
+v.key(glfw.KEY_H, glfw.PRESS)                     # face 2 a hole
+s.move_vertices([7], [s.mesh.positions[7] + [0.125, -0.25, 0.5]])
+end = time.monotonic() + 30
+while s.journal.writes == 0 or s.journal_wait() is not None:
+    v.run_once()
+    assert time.monotonic() < end
+s.journal.wait()
+print("journalled", s.journal.path, flush=True)
+while True:
+    v.run_once()
+"""
+
+
+def test_a_recovery_file_from_a_killed_viewer_is_offered_and_restores_the_edits(open_viewer, tmp_path, display):
+    import signal
+    model = tmp_path / "torus.obj"
+    shutil.copy(SHAPES / "catmark_torus.obj", model)
+    original = read_obj(model)
+    env = {**os.environ, "XDG_CONFIG_HOME": str(tmp_path / "config"), "XDG_CACHE_HOME": str(tmp_path / "cache"),
+           "PYTHONPATH": str(REPO)}
+    child = subprocess.Popen([sys.executable, "-c", CHILD, str(model)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, env=env, cwd=tmp_path)
+    try:
+        line = child.stdout.readline()
+        assert line.startswith("journalled "), child.stderr.read() if child.poll() is not None else line
+    finally:
+        child.send_signal(signal.SIGKILL)
+        child.wait(timeout=30)
+    recovery = Path(line.split(" ", 1)[1].strip())
+    assert recovery == tmp_path / ".torus.obj.recovery" and recovery.is_file()
+    assert model.read_bytes() == (SHAPES / "catmark_torus.obj").read_bytes()     # the model untouched
+
+    viewer = open_viewer(model, Options(level=1))
+    state = viewer.state
+    assert state.prompt.kind == "recover" and str(recovery) in state.prompt.text
+    viewer.step()
+    viewer.step()
+    asking = view_pixels(viewer)
+    assert (asking.max(axis=2) < 40).sum() > 2000                      # the question's dark window
+    viewer.key(glfw.KEY_ENTER, glfw.PRESS)              # Restore
+    viewer.wait_until_shown()
+    assert state.prompt is None and state.dirty
+    edges = state.topology.edges
+    crease = state.edited.arrays["crease"]
+    assert crease[10].tobytes() == np.float32(3.5).tobytes() and np.count_nonzero(crease) == 1
+    assert state.mesh.vertex_sharpness[4] == 10 and np.count_nonzero(state.mesh.vertex_sharpness) == 1
+    assert state.mesh.holes.tolist() == [2]
+    expected = original.positions.copy()
+    expected[7] += [0.125, -0.25, 0.5]
+    np.testing.assert_array_equal(state.mesh.positions, expected)
+    assert edges.shape[0] == len(crease)
+    assert [s.label for s in state.history.steps] == ["restore the unsaved edits"]
+    assert glfw.get_window_title(viewer.window) == "semisharp - torus.obj *"
+    viewer.key(glfw.KEY_S, glfw.PRESS, glfw.MOD_CONTROL)
+    assert not recovery.exists() and not state.dirty
+    saved = read_obj(model)
+    assert saved.holes.tolist() == [2] and saved.crease_sharpness.tolist() == [3.5]

@@ -44,7 +44,8 @@ def wait(state: ViewerState, timeout=30.0):
 
 
 @pytest.fixture
-def state(worker, tmp_path):
+def state(worker, tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     s = ViewerState(read_obj(default_model_path()), str(default_model_path()), Options(level=2),
                     worker=worker, recent=RecentFiles(tmp_path / "recent.txt"))
     wait(s)

@@ -2,6 +2,12 @@
 calls its actions; the option controls are generated from viewer.options.FIELDS (label, allowed
 values, help text in the paper's terms, what a change invalidates), so the panel, the command line
 and the renderer share one description of every option.
+
+The Edit section shows the selection (mode, x-ray, the selected elements and their sharpness),
+the sharpness slider (a drag is one undo step; the surface follows while it moves), the vertex
+sharpness and hole controls, and the history (a row per undo step; clicking one goes back or
+forward to it).  Questions (unsaved edits, a recovery file) and the save-as dialog are modal
+windows over the view.
 """
 
 from __future__ import annotations
@@ -11,8 +17,11 @@ from pathlib import Path
 import numpy as np
 from imgui_bundle import imgui, implot
 
+from ..mesh.mesh import INFINITE_SHARPNESS
 from ..options import FIELDS, MAX_LEVEL, option_field
+from .edits import sharpness_text
 from .input import KEYS
+from .picking import MODES as SELECTION_MODES
 from .state import COMPARE_PRESETS, HALVES, ViewerState
 
 PANEL_WIDTH = 310            # window units at scale 1 ...
@@ -37,6 +46,8 @@ EFFECT = {
 
 NORMAL_NAMES = {"limit": "limit normals N_L", "subdivided": "subdivided normals N_S",
                 "blended": "blended normals N_B"}
+SELECTION_ROWS = 10          # selected elements listed by name (the rest are counted)
+HISTORY_ROWS = 8             # history rows visible without scrolling
 
 
 def panel_width(window_width: float, scale: float) -> int:
@@ -93,6 +104,9 @@ class Panel:
 
     def __init__(self, state: ViewerState):
         self.open_path = state.path
+        self._gestures = 0
+        self._slider_gesture = None
+        self._finite = {"crease": 2.0, "vertex": 2.0}   # the slider's value before "infinitely sharp"
 
     def draw(self, state: ViewerState, size, scale: float, scene_info: dict) -> float:
         """Draw the panel at the left of a window of ``size`` (window units); returns its width (0 if hidden)."""
@@ -108,6 +122,8 @@ class Panel:
         self._file(state)
         if imgui.collapsing_header("Status", imgui.TreeNodeFlags_.default_open):
             self._status(state, scene_info, scale)
+        if imgui.collapsing_header("Edit", imgui.TreeNodeFlags_.default_open):
+            self._edit(state)
         halves = self._editing(state)
         for title, fields in _sections():
             if imgui.collapsing_header(title, imgui.TreeNodeFlags_.default_open):
@@ -143,6 +159,27 @@ class Panel:
         imgui.same_line()
         if imgui.button("Open") or submitted:
             state.open(self.open_path.strip())
+        if imgui.button("Save (Ctrl+S)"):
+            state.save()
+        tooltip("Write the model with its edits to the file it came from, as an extended OBJ: t crease, "
+                "t corner and t hole tags and its option tags (fs / as input is written as t crease tags). "
+                "The file is written to a temporary file and renamed: a failed save leaves it as it was. "
+                "A bundled model or a USD file is saved under a new name.")
+        imgui.same_line()
+        if imgui.button("Save as..."):
+            state.open_save_as()
+        tooltip("Write the model with its edits to another OBJ file, which the model belongs to from then on.")
+        if state.dirty:
+            imgui.same_line()
+            imgui.text_colored(NOTE_COLOUR, "unsaved")
+            journal = state.journal
+            if journal is not None and journal.error:
+                imgui.push_text_wrap_pos(0.0)
+                imgui.text_colored(ERROR_COLOUR, journal.error)
+                imgui.pop_text_wrap_pos()
+            elif journal is not None and journal.path is not None:
+                tooltip(f"Unsaved edits are kept in {journal.path} within a second of each change; "
+                        "opening the model again offers them back.")
         recent = [p for p in state.recent.paths if p != str(Path(state.path).resolve())]
         if recent and imgui.tree_node("Recent files"):
             for path in recent:
@@ -151,6 +188,117 @@ class Panel:
                     state.open(path)
                 tooltip(path)
             imgui.tree_pop()
+
+    def _edit(self, state: ViewerState) -> None:
+        """The selection, its sharpness, holes, and the undo history."""
+        view = state.view
+        imgui.text("Select:")
+        for mode in SELECTION_MODES:
+            imgui.same_line()
+            if imgui.radio_button(f"{mode}s" if mode != "vertex" else "vertices", view.selection_mode == mode):
+                state.set_selection_mode(mode)
+        tooltip("What a click in the view selects (Tab cycles; the cage is shown while editing). "
+                "Click: the element under the cursor; shift-click adds or removes; Alt-click an edge: its edge "
+                "loop; Ctrl+A / Esc: all / none. Hidden elements are picked only with x-ray.")
+        _, view.xray = imgui.checkbox("X-ray (X)", view.xray)
+        tooltip("Pick (and highlight under the cursor) cage elements behind the surface too.")
+        imgui.same_line()
+        changed, cage = imgui.checkbox("Cage (C)##edit", view.cage)
+        if changed:
+            view.cage = cage
+        mode, sel = view.selection_mode, state.selection
+        values = state.selection_values()
+        if not len(sel):
+            imgui.text_colored(DIM_COLOUR, "nothing selected" + ("" if view.cage else " (the cage is hidden: C)"))
+        else:
+            self._selection_list(state, mode, sel, values)
+        if mode in ("edge", "vertex"):
+            self._sharpness(state, mode, values)
+        else:
+            imgui.begin_disabled(not len(sel))
+            holes = bool(len(values)) and bool(values.all())
+            changed, on = imgui.checkbox("Hole (H)", holes)
+            if changed:
+                state.set_holes(on)
+            imgui.end_disabled()
+            tooltip("Selected faces are holes: not drawn, their edges bound the surface (t hole).")
+        imgui.begin_disabled(state.history.index == 0)
+        if imgui.button("Undo (Ctrl+Z)"):
+            state.undo()
+        imgui.end_disabled()
+        imgui.same_line()
+        imgui.begin_disabled(state.history.index == len(state.history.steps))
+        if imgui.button("Redo (Ctrl+Y)"):
+            state.redo()
+        imgui.end_disabled()
+        self._history(state)
+
+    def _selection_list(self, state, mode, sel, values) -> None:
+        noun = {"edge": ("edge", "edges"), "vertex": ("vertex", "vertices"), "face": ("face", "faces")}[mode]
+        imgui.text(f"{len(sel)} {noun[0] if len(sel) == 1 else noun[1]} selected")
+        for i, v in zip(sel[:SELECTION_ROWS].tolist(), values[:SELECTION_ROWS].tolist()):
+            if mode == "edge":
+                a, b = state.topology.edges[i].tolist()
+                text = f"edge {i} ({a}-{b}): sharpness {sharpness_text(v)}"
+            elif mode == "vertex":
+                text = f"vertex {i}: vertex sharpness {sharpness_text(v)}"
+            else:
+                text = f"face {i}" + (": hole" if v else "")
+            imgui.text_colored(DIM_COLOUR, text)
+        if len(sel) > SELECTION_ROWS:
+            imgui.text_colored(DIM_COLOUR, f"... and {len(sel) - SELECTION_ROWS} more")
+
+    def _sharpness(self, state, mode, values) -> None:
+        kind = "crease" if mode == "edge" else "vertex"
+        label = "Sharpness" if mode == "edge" else "Vertex sharpness"
+        imgui.begin_disabled(not len(values))
+        value = float(values[0]) if len(values) else 0.0
+        mixed = len(values) > 1 and not np.all(values == values[0])
+        infinite = bool(len(values)) and bool(np.all(values >= INFINITE_SHARPNESS))
+        fmt = "mixed" if mixed else ("inf" if infinite else "%.2f")
+        changed, new = imgui.slider_float(f"{label}##{kind}", min(value, float(INFINITE_SHARPNESS)), 0.0,
+                                          float(INFINITE_SHARPNESS), fmt)
+        if imgui.is_item_activated():
+            self._gestures += 1
+            self._slider_gesture = ("slider", kind, self._gestures)
+        if changed:
+            state.set_sharpness(new, gesture=self._slider_gesture)
+        if imgui.is_item_deactivated():
+            state.end_gesture()
+            self._slider_gesture = None
+        tooltip(("Crease sharpness s of the selected edges" if mode == "edge" else
+                 "Vertex sharpness of the selected vertices (t corner)") +
+                ", 0 (smooth) to 10 (infinitely sharp), float32 as in the file. The surface follows while the "
+                "slider moves (the newest value wins); one drag is one undo step. Keys: 0-9, I (infinite), "
+                "+ / - (by 0.5).")
+        if len(values) and not infinite:
+            self._finite[kind] = value
+        changed, on = imgui.checkbox(f"infinitely sharp (I)##{kind}", infinite)
+        if changed:
+            state.set_sharpness(INFINITE_SHARPNESS if on else self._finite[kind])
+        imgui.end_disabled()
+        tooltip("Sharpness 10 or more: infinitely sharp at every level (SPEC section 1).")
+
+    def _history(self, state: ViewerState) -> None:
+        history = state.history
+        rows = min(len(history.steps) + 1, HISTORY_ROWS)
+        height = rows * imgui.get_text_line_height_with_spacing() + imgui.get_style().frame_padding.y * 2
+        if imgui.begin_list_box("##history", imgui.ImVec2(-1, height)):
+            for i in range(len(history.steps) + 1):
+                label = f"opened {Path(state.path).name}" if i == 0 else history.steps[i - 1].label
+                if i == history.saved and i:
+                    label += "  (saved)"
+                future = i > history.index
+                if future:
+                    imgui.push_style_color(imgui.Col_.text, DIM_COLOUR)
+                clicked, _ = imgui.selectable(f"{i}. {label}##step{i}", i == history.index)
+                if future:
+                    imgui.pop_style_color()
+                if clicked and i != history.index:
+                    state.goto(i)
+            imgui.end_list_box()
+        tooltip("Every edit as one step (a slider drag or a move is one). Click a row to go back (or forward) "
+                "to the model as it was after that step; a new edit then drops the steps after it.")
 
     def _editing(self, state: ViewerState) -> tuple:
         """Which halves the option controls edit (split view: left, right or both)."""
@@ -269,6 +417,12 @@ class Panel:
             tooltip(f"The {name} view (Blender's numpad {key}); with Ctrl the opposite one.")
             imgui.same_line()
         imgui.new_line()
+        changed, on = imgui.checkbox("Animate", state.view.animate)
+        if changed:
+            state.set_animate(on)
+        tooltip("Deform the control points over time (a wave along the model's longest side): every frame "
+                "uploads the control positions and applies every table on the GPU, with the tables kept. "
+                "The status area shows the frame time.")
         if imgui.button("Screenshot (S)"):
             state.request_screenshot()
         tooltip("Save the window's picture, panel included, next to the model as NAME-001.png, ... "
@@ -295,6 +449,17 @@ class Panel:
                              + ("cached" if shown.cached else f"{shown.build_seconds * 1e3:.0f} ms")))
         if state.last_latency is not None:
             rows.append(("last rebuild", f"{state.last_latency * 1e3:.0f} ms to the screen"))
+        if state.last_edit is not None:
+            seconds, cached = state.last_edit
+            text = f"{seconds * 1e3:.0f} ms to the screen" + (" (tables cached)" if cached else "")
+            lat = np.asarray(state.edit_latencies, np.float64) * 1e3
+            if len(lat) > 1:
+                text += f"; last {len(lat)}: median {np.median(lat):.0f}, {lat.min():.0f}-{lat.max():.0f} ms"
+            rows.append(("edit", text))
+        if state.view.animate and len(state.animation_frames):
+            anim = np.asarray(state.animation_frames, np.float64) * 1e3
+            rows.append(("animation", f"{anim.mean():.1f} ms per frame ({1e3 / max(anim.mean(), 1e-6):.0f} fps): "
+                                      "control points uploaded, every table applied, drawn"))
         building = state.building()
         if building:
             rows.append(("", "building " + ", ".join(building) + "..."))
@@ -353,6 +518,70 @@ def draw_overlays(state: ViewerState, scale: float) -> None:
         label(x + pad * 2, y + h - (i + 1) * (imgui.get_text_line_height() + pad * 2), text, colour)
     if state.view.show_help:
         _keys_help(state, scale)
+    if state.prompt is not None:
+        _prompt(state, scale)
+    elif state.save_as_path is not None:
+        _save_as(state, scale)
+
+
+_MODAL_FLAGS = (imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_saved_settings
+                | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.no_move)
+
+
+def _centre_next(state: ViewerState) -> None:
+    x, y, w, h = state.view_rect
+    imgui.set_next_window_pos(imgui.ImVec2(x + w / 2, y + h / 2), imgui.Cond_.always, imgui.ImVec2(0.5, 0.5))
+
+
+def _prompt(state: ViewerState, scale: float) -> None:
+    """The open question as a modal window: its text and one button per choice (Enter: the first,
+    Esc: the last)."""
+    prompt = state.prompt
+    title = {"unsaved": "Unsaved edits", "recover": "Recover unsaved edits"}[prompt.kind] + "###prompt"
+    if not imgui.is_popup_open("###prompt"):
+        imgui.open_popup("###prompt")
+    _centre_next(state)
+    wrap = max(min(400 * scale, state.view_rect[2] - 40 * scale), 160 * scale)
+    opened, _ = imgui.begin_popup_modal(title, None, _MODAL_FLAGS)
+    if opened:
+        imgui.push_text_wrap_pos(wrap)
+        imgui.text_wrapped(prompt.text)
+        imgui.pop_text_wrap_pos()
+        for i, (key, label) in enumerate(prompt.choices):
+            if i:
+                imgui.same_line()
+            if imgui.button(label):
+                state.answer(key)
+                imgui.close_current_popup()
+        imgui.end_popup()
+
+
+def _save_as(state: ViewerState, scale: float) -> None:
+    """The save-as dialog: a path (an OBJ file), Save or Cancel."""
+    if not imgui.is_popup_open("###saveas"):
+        imgui.open_popup("###saveas")
+    _centre_next(state)
+    opened, _ = imgui.begin_popup_modal("Save as###saveas", None, _MODAL_FLAGS)
+    if opened:
+        imgui.text("Save the model with its edits as (extended OBJ):")
+        if imgui.is_window_appearing():
+            imgui.set_keyboard_focus_here()
+        imgui.push_item_width(380 * scale)
+        enter = imgui.InputTextFlags_.enter_returns_true
+        submitted, state.save_as_path = imgui.input_text("##saveas", state.save_as_path, enter)
+        imgui.pop_item_width()
+        if state.error and state.error.startswith("not saved"):
+            imgui.push_text_wrap_pos(380 * scale)
+            imgui.text_colored(ERROR_COLOUR, state.error)
+            imgui.pop_text_wrap_pos()
+        if imgui.button("Save") or submitted:
+            if state.save_as(state.save_as_path):
+                imgui.close_current_popup()
+        imgui.same_line()
+        if imgui.button("Cancel") or imgui.is_key_pressed(imgui.Key.escape):
+            state.cancel_save_as()
+            imgui.close_current_popup()
+        imgui.end_popup()
 
 
 def _legend(dl, state: ViewerState, scale: float) -> None:

@@ -3,8 +3,11 @@
 ``Scene(ctx)`` keeps one Renderer per half of the view.  ``sync(state)`` brings them up to date
 once per frame, on the window's thread: a plan that arrived from the worker is swapped into the
 half's renderer (``Renderer.set_plan``, which keeps programs and buffers), a change of averaging
-evaluates again, a change of the control positions uploads them, the cage follows the view
-setting, and a pending "frame all" reads the drawn points back.  ``draw(state, size, scale)``
+evaluates again, a change of the control positions (a move, the animation) uploads them, the
+cage follows the view setting and the sharpness edits, the highlighted cage elements follow the
+selection and the element under the cursor, and a pending "frame all" reads the drawn points back.
+After drawing, ``views`` and ``drawn_positions`` say what each half was drawn with, and
+``surface_depth`` reads the depth the surface left, for picking (viewer/app/picking.py).  ``draw(state, size, scale)``
 draws the 3D view into a 4x multisampled framebuffer (or, while the camera moves, straight into
 the picture: see ViewSettings.antialias) and resolves it into ``target``, the
 window-sized picture the panel is drawn on, which ``present()`` copies to the window and
@@ -20,9 +23,19 @@ import numpy as np
 from ..errors import SemisharpError
 from ..gpu.compare import DifferenceView
 from ..gpu.render import Renderer
+from .picking import View
 from .state import HALVES, ViewerState, one_line
 
 SAMPLES = 4
+# highlight colours (r, g, b, a) and sizes in pixels (times the framebuffer's scale)
+SELECTED = (1.0, 0.55, 0.08, 1.0)
+HOVERED = (0.55, 0.95, 1.0, 1.0)
+FACE_SELECTED = (1.0, 0.55, 0.08, 0.38)
+FACE_HOVERED = (0.55, 0.95, 1.0, 0.30)
+VERTEX_DOT = (0.12, 0.12, 0.14, 1.0)
+LINE_WIDTH = 3.0
+POINT_SIZE = 8.0
+DOT_SIZE = 4.0
 
 
 class _Half:
@@ -33,7 +46,9 @@ class _Half:
         self.shown = None               # the state's Shown now in the renderer
         self.averaging = None
         self.positions_version = None
-        self.cage = None                # (mesh generation, on) the cage was last set for
+        self.cage = None                # (cage version, on) the cage was last set for
+        self.highlight = None           # what the highlights were last set for
+        self.document = None            # the document (file) of the plan in the renderer
         self.fresh = False              # a new plan that has not been on screen yet
 
 
@@ -47,10 +62,17 @@ class Scene:
         self._size = None
         self._msaa = self._target = None
         self._owned: list = []
+        self.views: dict = {}           # half -> picking.View of the last frame
+        self._frame_counter = 0
+        self._positions_key = None
+        self.drawn_positions = None     # the control positions the last frame was drawn with
+        self.pixel_scale = (1.0, 1.0)   # framebuffer pixels per window unit of the last frame
 
     # ------------------------------------------------------------------ state -> GPU objects
 
     def sync(self, state: ViewerState) -> None:
+        self._frame_counter += 1
+        self._control_positions(state)
         for name in state.visible_halves():
             half = self.halves[name]
             try:
@@ -61,36 +83,84 @@ class Scene:
         if state.frame_pending:
             left = self.halves["left"]
             ready = left.renderer is not None and left.shown is not None
-            if ready and (state.frame_pending == "frame" or left.shown.generation == state.generation):
+            if ready and (state.frame_pending == "frame" or left.shown.document == state.document):
                 state.frame_points(left.renderer.framing_points(state.options["left"]))
 
     def _sync_half(self, state: ViewerState, name: str, half: _Half) -> None:
-        shown, options, mesh = state.shown[name], state.options[name], state.mesh
+        shown, options = state.shown[name], state.options[name]
         if shown is None:
             return
+        current = shown.document == state.document        # the plan is for the document's faces
+        positions = self.drawn_positions if current else None
         if shown is not half.shown:
             if half.renderer is None:
+                if not current:
+                    return
                 half.renderer = Renderer(self.ctx, shown.plan, options)
-                half.renderer.update(mesh.positions, options.averaging)
+                half.renderer.update(positions, options.averaging)
             else:
                 half.renderer.options = options          # set_plan evaluates with its averaging
-                half.renderer.set_cage(None)             # the cage belongs to the old mesh until reset
-                half.cage = None
-                half.renderer.set_plan(shown.plan, mesh.positions)
-            half.shown, half.fresh = shown, True
-            half.averaging, half.positions_version = options.averaging, state.positions_version
+                if half.document != shown.document:      # cage and highlights belong to the old mesh
+                    half.renderer.set_cage(None)
+                    half.renderer.set_highlights([])
+                    half.cage = half.highlight = None
+                half.renderer.set_plan(shown.plan, positions)
+            half.shown, half.fresh, half.document = shown, True, shown.document
+            half.averaging, half.positions_version = options.averaging, self._positions_key
         renderer = half.renderer
-        if half.positions_version != state.positions_version or half.averaging != options.averaging:
+        if not current:
+            return
+        if half.positions_version != self._positions_key or half.averaging != options.averaging:
             renderer.options = options
-            renderer.update(mesh.positions, options.averaging)
-            half.averaging, half.positions_version = options.averaging, state.positions_version
-        cage = (shown.generation, state.view.cage)
+            renderer.update(positions, options.averaging)
+            half.averaging, half.positions_version = options.averaging, self._positions_key
+        cage = (state.cage_version, state.view.cage)
         if half.cage != cage:
-            if state.view.cage and shown.generation == state.generation:
+            if state.view.cage:
                 renderer.set_cage(*state.cage_edges)
             else:
                 renderer.set_cage(None)
             half.cage = cage
+        highlight = self._highlight_key(state)
+        if half.highlight != highlight:
+            renderer.set_highlights(self._highlight_layers(state) if state.view.cage else [])
+            half.highlight = highlight
+
+    def _control_positions(self, state: ViewerState) -> None:
+        """The control positions to draw this frame: the document's, or the animation's."""
+        if state.view.animate:
+            self.drawn_positions = state.animated_positions()
+            self._positions_key = ("animate", self._frame_counter)
+        else:
+            self.drawn_positions = state.mesh.positions
+            self._positions_key = (state.document, state.positions_version)
+
+    @staticmethod
+    def _highlight_key(state: ViewerState):
+        hover = state.hover
+        return (state.document, state.view.cage, state.view.selection_mode, state.selection.tobytes(),
+                None if hover is None else (hover.kind, hover.index))
+
+    @staticmethod
+    def _highlight_layers(state: ViewerState) -> list:
+        """What the selection and the element under the cursor look like (see the colours above)."""
+        topo, mode, sel, hover = state.topology, state.view.selection_mode, state.selection, state.hover
+        layers = []
+        hovered = None if hover is None or hover.kind != mode else np.array([hover.index])
+        if mode == "edge":
+            layers.append(("segments", topo.edges[sel], SELECTED, LINE_WIDTH))
+            if hovered is not None:
+                layers.append(("segments", topo.edges[hovered], HOVERED, LINE_WIDTH))
+        elif mode == "vertex":
+            layers.append(("points", np.arange(topo.num_vertices), VERTEX_DOT, DOT_SIZE))
+            layers.append(("points", sel, SELECTED, POINT_SIZE))
+            if hovered is not None:
+                layers.append(("points", hovered, HOVERED, POINT_SIZE))
+        else:
+            layers.append(("triangles", topo.fan[np.isin(topo.fan_face, sel)], FACE_SELECTED, 0.0))
+            if hovered is not None:
+                layers.append(("triangles", topo.fan[topo.fan_face == hovered[0]], FACE_HOVERED, 0.0))
+        return layers
 
     def renderer(self, name: str) -> Renderer | None:
         return self.halves[name].renderer
@@ -137,6 +207,8 @@ class Scene:
         msaa.clear(*state.view.background, 1.0, depth=1.0)
         light = state.view.light()
         drawn = []
+        self.views = {}
+        self.pixel_scale = tuple(scale)
         for name, rect in state.half_rects():
             viewport = _pixels(rect, size, scale)
             if viewport[2] <= 0 or viewport[3] <= 0:
@@ -145,6 +217,8 @@ class Scene:
             half = self.halves[name]
             if half.renderer is None:
                 continue
+            if half.document == state.document:
+                self.views[name] = View(camera.view, camera.projection, tuple(rect))
             if state.difference_shown():
                 right = self.halves["right"]
                 self.difference.draw(msaa, half.renderer, right.renderer, camera, state.options["left"],
@@ -166,6 +240,26 @@ class Scene:
             half.fresh = False
             return [name]
         return []
+
+    def surface_depth(self, view: View):
+        """A function of window points (m, 2) -> the view depth the last frame's surface has there
+        (inf where nothing was drawn), read from the picture's depth buffer."""
+        sx, sy = self.pixel_scale
+        w, h = self._size
+
+        def depth(points):
+            pts = np.asarray(points, np.float64).reshape(-1, 2)
+            if not len(pts):
+                return np.zeros(0)
+            px = np.clip(np.floor(pts[:, 0] * sx).astype(int), 0, w - 1)
+            py = np.clip(h - 1 - np.floor(pts[:, 1] * sy).astype(int), 0, h - 1)     # GL rows go up
+            x0, y0 = int(px.min()), int(py.min())
+            bw, bh = int(px.max()) - x0 + 1, int(py.max()) - y0 + 1
+            data = self._target.read(viewport=(x0, y0, bw, bh), attachment=-1, dtype="f4", components=1,
+                                     alignment=1)
+            block = np.frombuffer(data, np.float32).reshape(bh, bw)
+            return view.depth_from_buffer(block[py - y0, px - x0])
+        return depth
 
     def present(self) -> None:
         """Copy the picture (with whatever was drawn on it since) to the window's framebuffer."""

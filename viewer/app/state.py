@@ -18,6 +18,16 @@ Derived data and when it is rebuilt (viewer.options.INVALIDATIONS):
 Plans are cached per mesh and table options (a few), so switching back and forth (variant A / B)
 is immediate after the first build.  The two halves of the split view have their own options;
 "left" is the one a single view shows.
+
+Editing (viewer/app/edits.py): the document is an EditedMesh (the sharpness of every cage edge
+and vertex, the hole flags, the control positions) with a History of undoable steps.  A
+selection (edges, vertices or faces of the cage; viewer/app/picking.py finds them under the
+cursor) is what the sharpness, hole and move actions change.  A sharpness or hole edit asks for
+new plans as an option change does; the plan builder keeps the topology, and a plan is keyed by
+the document's content, so undo finds the plan it had in the cache.  A move only uploads
+control positions.  Unsaved edits are journalled to a recovery file (viewer/app/journal.py);
+saving, closing and opening another file with unsaved edits go through a prompt (``prompt``,
+answered with ``answer``).
 """
 
 from __future__ import annotations
@@ -35,8 +45,12 @@ import numpy as np
 
 from ..errors import SemisharpError
 from ..gpu.camera import HOME_VIEW, OrbitCamera
-from ..mesh.mesh import Mesh
+from ..mesh.mesh import INFINITE_SHARPNESS, Mesh
 from ..options import FIELDS, Options
+from .edits import SHARPNESS_STEP, EditedMesh, History, clamp_sharpness, sharpness_text
+from .journal import Journal, find_recovery, save_document, uses_face_sharpness
+from .picking import MODES as SELECTION_MODES
+from .picking import CageTopology, Hit
 from .recent import RecentFiles
 from .worker import Worker
 
@@ -46,6 +60,11 @@ FRAME_HISTORY = 240          # frame times kept for the plot
 ZOOM_PER_SCROLL_STEP = 0.85  # one wheel notch (trackpads send fractions of it)
 ANTIALIAS = ("when still", "always", "off")   # 4x multisampling of the 3D view
 MOTION_SETTLE = 0.2          # seconds after the last camera motion before "when still" multisamples
+JOURNAL_QUIET = 0.3          # seconds without a change before unsaved edits are journalled ...
+JOURNAL_LATEST = 0.8         # ... but never later than this after the first change not journalled
+EDIT_HISTORY = 30            # edit latencies kept for the status area
+WAVE_PERIOD = 2.0            # seconds per period of the animation's wave
+WAVE_AMPLITUDE = 0.04        # of the model's bounding-box diagonal
 
 # what a change of each kind of option needs (viewer.options.INVALIDATIONS)
 TABLE_KINDS = ("refinement", "plan")
@@ -120,6 +139,19 @@ class Shown:
     build_seconds: float
     requested_at: float         # time.perf_counter() of the request (for the latency to the screen)
     cached: bool = False
+    edit: bool = False          # requested by an edit of the mesh (its latency is the edit latency)
+    document: int = 0           # the document (file opened) it was built for
+
+
+@dataclass
+class Prompt:
+    """A question the panel shows as a modal dialog; ``answer`` takes one of ``choices``' keys."""
+
+    kind: str                   # "unsaved" (before closing or opening another file) or "recover"
+    text: str
+    choices: tuple              # ((key, button label), ...); the first is the default (Enter)
+    action: tuple = ()          # what waits on an "unsaved" prompt: ("close",) or ("open", path)
+    path: str = ""              # the recovery file of a "recover" prompt
 
 
 @dataclass
@@ -137,6 +169,9 @@ class ViewSettings:
     editing: str = "left"               # the half the panel edits
     show_panel: bool = True
     show_help: bool = False
+    selection_mode: str = "edge"        # one of viewer.app.picking.MODES
+    xray: bool = False                  # pick (and highlight) cage elements hidden behind the surface too
+    animate: bool = False               # deform the control points over time (a wave)
 
     def light(self) -> tuple:
         """The unit light (and isophote) direction in view space."""
@@ -168,6 +203,8 @@ class ViewerState:
         self._wanted: dict[str, tuple | None] = {h: None for h in HALVES}
         self._requested_at: dict[str, float] = {}
         self._plans: OrderedDict = OrderedDict()
+        self._edit_request: dict[str, bool] = {}      # whether a half's newest request came from an edit
+        self._generation_document: dict[int, int] = {}
         self.error: str | None = None        # the last failure (load, build, save), one line
         self.message: str | None = None      # the last success worth saying (screenshot saved)
         self.loading: str | None = None      # the path being read
@@ -178,42 +215,467 @@ class ViewerState:
         self.view_rect = (0.0, 0.0, 1.0, 1.0)   # the 3D view in window coordinates (x, y, w, h; y down)
         self.last_motion = float("-inf")        # time.perf_counter() of the last camera motion
         self.gpu_name = ""
+        # the document being edited (set by _new_document)
+        self.document = 0
+        self.edited: EditedMesh | None = None
+        self.history: History | None = None
+        self.topology: CageTopology | None = None
+        self.journal: Journal | None = None
+        self.cage_version = 0                # bumped when the cage's sharpness changes
+        self.selection = np.zeros(0, np.int64)  # ids of the selected elements (of view.selection_mode)
+        self.hover: Hit | None = None        # what a click would pick now
+        self.prompt: Prompt | None = None
+        self.save_as_path: str | None = None  # the save-as dialog is open with this path
+        self.close_confirmed = False         # the window may close (nothing unsaved, or the user said so)
+        self.edit_latencies = deque(maxlen=EDIT_HISTORY)   # seconds, edits whose tables were built
+        self.last_edit: tuple | None = None  # (seconds to the screen, cached) of the last edit
+        self.animation_start = time.perf_counter()
+        self.animation_frames = deque(maxlen=60)           # frame seconds while animating
+        self.face_sharpness_input = False    # the file had fs / as lines (saved as t crease tags)
+        self._said_face_sharpness = False
+        self._generations: dict = {}         # (document, sharpness digest) -> generation
+        self._generation_counter = 0
+        self._journal_first = self._journal_last = None   # unjournalled change times
+        self._after_save: tuple = ()         # the action an unsaved prompt's "save" continues with
+        self._discarded: Journal | None = None  # the journal of edits discarded for a file being opened
+        self._edits_discarded = False        # the user closed the window discarding the edits
         self.set_mesh(mesh, path)
         self.recent.add(path)
 
     # ------------------------------------------------------------------ the document
 
     def set_mesh(self, mesh: Mesh, path: str | None = None, reframe: bool = True) -> None:
-        """Show another control mesh (a file just read, or the current one after an edit of its
-        sharpness): new plans are requested for the shown halves; the old surface stays on screen
-        until they arrive."""
+        """Show another control mesh: a file just read (``path``) starts a new document; the
+        current one with other sharpness, holes or positions (same faces, no path) is one
+        undoable edit of it.  New plans are requested for the shown halves; the old surface stays
+        on screen until they arrive."""
+        if path is None and self.edited is not None and _same_faces(self.mesh, mesh):
+            edges = self.topology.edges
+            items = [("crease", np.arange(len(edges)), _cage_sharpness(mesh, edges)),
+                     ("vertex", np.arange(mesh.num_vertices), mesh.vertex_sharpness),
+                     ("hole", np.arange(mesh.num_faces), _hole_flags(mesh)),
+                     ("move", np.arange(mesh.num_vertices), mesh.positions)]
+            self._edit("set the mesh", items)
+            if reframe:
+                self.frame_pending = "home"
+            return
+        self._new_document(mesh, path, reframe)
+
+    def _new_document(self, mesh: Mesh, path: str | None, reframe: bool) -> None:
         self.mesh = mesh
         if path is not None:
             self.path = str(path)
-        self.generation += 1
+        self.document += 1
+        edges, sharpness = _control_cage(mesh)
+        self.edited = EditedMesh(mesh, edges, sharpness)
+        self.history = History(self.edited)
+        self.topology = CageTopology.of(mesh, edges)
+        self.selection = np.zeros(0, np.int64)
+        self.hover = None
+        self.cage_edges = (edges, np.asarray(sharpness, np.float32).copy())
+        self.cage_version += 1
+        self.journal = Journal(self.path, beside=not self.is_bundled())
+        self.face_sharpness_input = uses_face_sharpness(self.path)
+        self._said_face_sharpness = False
+        self._journal_first = self._journal_last = None
+        self.close_confirmed = False
         self.stats = MeshStats.of(mesh)
-        self.cage_edges = _control_cage(mesh)
+        self._set_generation()
         if reframe:
             self.frame_pending = "home"
         for half in self.visible_halves():
             self._request(half)
+        self._offer_recovery()
+
+    def _set_generation(self) -> None:
+        """The generation of the document's current content: the same sharpness and holes give
+        the same generation (and so the cached plan) again."""
+        key = (self.document, self.edited.sharpness_key())
+        if key not in self._generations:
+            self._generation_counter += 1
+            self._generations[key] = self._generation_counter
+            self._generation_document[self._generation_counter] = self.document
+        self.generation = self._generations[key]
 
     def set_positions(self, positions: np.ndarray) -> None:
-        """New control positions, same topology and sharpness (vertex dragging): no new tables."""
+        """New control positions, same topology and sharpness (an undoable move of every vertex):
+        no new tables, only the control positions are uploaded."""
         positions = np.asarray(positions, np.float64)
         if positions.shape != self.mesh.positions.shape:
             raise ValueError("control positions of another shape")
-        self.mesh = replace(self.mesh, positions=positions)
-        self.positions_version += 1
+        self._edit("move the vertices", [("move", np.arange(len(positions)), positions)])
 
-    def open(self, path: str) -> None:
+    def open(self, path: str, confirmed: bool = False) -> None:
         """Read a mesh file on the worker thread; on success it replaces the model, on failure the
-        model stays exactly as it is and ``error`` says why."""
+        model stays exactly as it is and ``error`` says why.  With unsaved edits it asks first
+        (save / discard / cancel)."""
         path = str(path)
+        if self.dirty and not confirmed:
+            self._ask_unsaved(("open", path), f"open {Path(path).name}")
+            return
         self.loading = path
         self.error = None
         from ..mesh.io import read_mesh
         self.worker.submit("load", lambda: read_mesh(path), tag=path)
+
+    # ------------------------------------------------------------------ selection
+
+    @property
+    def selection_mode(self) -> str:
+        return self.view.selection_mode
+
+    def set_selection_mode(self, mode: str) -> None:
+        """Select edges, vertices or faces; the selection is carried over (the vertices of the
+        edges, the edges between selected vertices, ...)."""
+        if mode not in SELECTION_MODES:
+            raise ValueError(f"unknown selection mode {mode!r} (one of {', '.join(SELECTION_MODES)})")
+        if mode != self.view.selection_mode:
+            self.end_gesture()
+            self.selection = self.topology.convert(self.selection, self.view.selection_mode, mode)
+            self.view.selection_mode = mode
+            self.hover = None
+
+    def cycle_selection_mode(self) -> None:
+        i = SELECTION_MODES.index(self.view.selection_mode)
+        self.set_selection_mode(SELECTION_MODES[(i + 1) % len(SELECTION_MODES)])
+
+    def element_count(self, mode: str | None = None) -> int:
+        mode = mode or self.view.selection_mode
+        t = self.topology
+        return {"edge": len(t.edges), "vertex": t.num_vertices, "face": t.num_faces}[mode]
+
+    def select(self, hit: Hit | None, toggle: bool = False, loop: bool = False) -> None:
+        """A click: ``hit`` alone (nothing: clear), or added / removed with ``toggle``; ``loop``:
+        the edge loop through the hit edge (in vertex mode: its vertices)."""
+        self.end_gesture()
+        if hit is None:
+            if not toggle:
+                self.selection = np.zeros(0, np.int64)
+            return
+        mode = self.view.selection_mode
+        if loop and hit.kind == "edge":
+            ids = self.topology.convert(self.topology.edge_loop(hit.index), "edge", mode)
+        elif hit.kind == mode:
+            ids = np.array([hit.index], np.int64)
+        else:
+            ids = self.topology.convert(np.array([hit.index]), hit.kind, mode)
+        if not toggle:
+            self.selection = np.unique(ids)
+        elif np.isin(ids, self.selection).all():
+            self.selection = np.setdiff1d(self.selection, ids)
+        else:
+            self.selection = np.union1d(self.selection, ids)
+
+    def select_all(self) -> None:
+        self.end_gesture()
+        self.selection = np.arange(self.element_count(), dtype=np.int64)
+
+    def select_none(self) -> None:
+        self.end_gesture()
+        self.selection = np.zeros(0, np.int64)
+
+    def selection_values(self) -> np.ndarray:
+        """The selection's sharpness (edges: crease, vertices: vertex sharpness) or hole flags (faces)."""
+        kind = {"edge": "crease", "vertex": "vertex", "face": "hole"}[self.view.selection_mode]
+        return self.edited.get(kind, self.selection)
+
+    def selected_vertices(self) -> np.ndarray:
+        return self.topology.vertex_ids(self.view.selection_mode, self.selection)
+
+    # ------------------------------------------------------------------ edits
+
+    @property
+    def dirty(self) -> bool:
+        """Whether the document has edits that are not saved."""
+        return self.history is not None and self.history.dirty
+
+    def set_sharpness(self, value, gesture=None) -> bool:
+        """Set the selected edges' crease sharpness (vertex mode: the vertex sharpness) to ``value``
+        (float32, clamped to [0, 10]; 10 is infinitely sharp); one undo step per ``gesture``."""
+        mode = self.view.selection_mode
+        if mode == "face" or not len(self.selection):
+            return False
+        value = clamp_sharpness(value)
+        kind = "crease" if mode == "edge" else "vertex"
+        label = (f"{'sharpness' if kind == 'crease' else 'vertex sharpness'} {sharpness_text(value)} "
+                 f"on {_count(len(self.selection), mode)}")
+        return self._edit(label, [(kind, self.selection, value)], gesture)
+
+    def nudge_sharpness(self, steps: int) -> bool:
+        """Add ``steps`` x 0.5 to each selected element's sharpness (clamped to [0, 10])."""
+        mode = self.view.selection_mode
+        if mode == "face" or not len(self.selection):
+            return False
+        kind = "crease" if mode == "edge" else "vertex"
+        old = self.edited.get(kind, self.selection).astype(np.float64)
+        new = np.clip(old + steps * float(SHARPNESS_STEP), 0.0, float(INFINITE_SHARPNESS)).astype(np.float32)
+        sign = "+" if steps > 0 else "-"
+        label = (f"{'sharpness' if kind == 'crease' else 'vertex sharpness'} {sign}{abs(steps) * 0.5:g} "
+                 f"on {_count(len(self.selection), mode)}")
+        return self._edit(label, [(kind, self.selection, new)])
+
+    def set_holes(self, on: bool | None = None) -> bool:
+        """Make the selected faces holes (``on`` None: toggle: holes unless all are holes already)."""
+        if self.view.selection_mode != "face" or not len(self.selection):
+            return False
+        if on is None:
+            on = not self.edited.get("hole", self.selection).all()
+        label = f"{'hole' if on else 'no hole'} on {_count(len(self.selection), 'face')}"
+        return self._edit(label, [("hole", self.selection, bool(on))])
+
+    def move_vertices(self, ids, positions, gesture=None) -> bool:
+        """Move control vertices ``ids`` to ``positions`` (k, 3); one undo step per ``gesture``."""
+        ids = np.asarray(ids, np.int64)
+        return self._edit(f"move {_count(len(ids), 'vertex')}", [("move", ids, positions)], gesture)
+
+    def end_gesture(self) -> None:
+        """A drag (slider, move) ended: the next change is a new undo step."""
+        if self.history is not None:
+            self.history.end_gesture()
+
+    def undo(self) -> bool:
+        return self._go(self.history.index - 1)
+
+    def redo(self) -> bool:
+        return self._go(self.history.index + 1)
+
+    def goto(self, index: int) -> bool:
+        """Undo or redo to the state after ``index`` steps (the panel's history list)."""
+        return self._go(index)
+
+    def _go(self, index: int) -> bool:
+        self.end_gesture()
+        before = self.history.index
+        kinds = self.history.goto(index)
+        if self.history.index == before:
+            return False
+        self._edited(kinds)
+        return True
+
+    def _edit(self, label: str, items, gesture=None) -> bool:
+        if not self.history.change_many(label, items, gesture):
+            return False
+        self._edited({kind for kind, _, _ in items})
+        return True
+
+    def _edited(self, kinds: set) -> None:
+        """Derive what the changed kinds of edit invalidate: plans (sharpness, holes) or the
+        uploaded control positions (moves); note the change for the journal."""
+        now = time.perf_counter()
+        if kinds & {"crease", "vertex", "hole"}:
+            self.mesh = self.edited.mesh()
+            self.cage_edges = (self.topology.edges, self.edited.arrays["crease"].copy())
+            self.cage_version += 1
+            self.stats = MeshStats.of(self.mesh)
+            self._set_generation()
+            for half in self.visible_halves():
+                self._request(half, edit=True)
+        elif "move" in kinds:
+            self.mesh = replace(self.mesh, positions=self.edited.positions.copy())
+        if "move" in kinds:
+            self.positions_version += 1
+            self.note_motion()                   # frames of a drag are drawn as fast as they can be
+        self.message = None
+        self._journal_first = self._journal_first or now
+        self._journal_last = now
+
+    # ------------------------------------------------------------------ saving, journal, prompts
+
+    def is_bundled(self) -> bool:
+        """Whether the model is one of the package's own (never overwritten: saved as another file)."""
+        from ..resources import resource_dir
+        try:
+            return Path(self.path).resolve().parent == resource_dir("assets").resolve()
+        except (SemisharpError, OSError):
+            return False
+
+    def needs_save_as(self) -> bool:
+        """Saving needs a new name: a bundled model, or a file that is not an OBJ (USD: the edits are
+        written as an extended OBJ next to it)."""
+        return self.is_bundled() or Path(self.path).suffix.lower() != ".obj"
+
+    def suggested_save_path(self) -> str:
+        p = Path(self.path)
+        folder = Path.cwd() if self.is_bundled() else p.parent
+        name = p.stem + ("-edited" if p.suffix.lower() == ".obj" else "") + ".obj"
+        return str(folder / name)
+
+    def save(self) -> bool:
+        """Ctrl-S: write the document to the file it came from (or ask for a name, see needs_save_as)."""
+        if self.needs_save_as():
+            self.open_save_as()
+            return False
+        return self._write(self.path)
+
+    def open_save_as(self) -> None:
+        self.save_as_path = self.suggested_save_path() if self.needs_save_as() else self.path
+
+    def save_as(self, path: str) -> bool:
+        """Write the document to ``path`` (an OBJ) and make it the document's file from now on."""
+        path = str(Path(path).expanduser())
+        if not path.strip():
+            self.error = "not saved: no file name given"
+            return False
+        if Path(path).suffix.lower() != ".obj":
+            path += ".obj"
+        return self._write(path)
+
+    def cancel_save_as(self) -> None:
+        self.save_as_path = None
+        self._after_save = ()
+
+    def _write(self, path: str) -> bool:
+        try:
+            notes = save_document(self.mesh, path)
+        except (SemisharpError, OSError) as err:
+            self.error = f"not saved: {one_line(err)}; the file on disk is unchanged"
+            self.message = None
+            return False
+        old_journal = self.journal
+        if str(Path(path).resolve()) != str(Path(self.path).resolve()):
+            self.path = path
+            self.recent.add(path)
+            self.journal = Journal(path, beside=not self.is_bundled())
+        old_journal.remove()
+        self.journal.remove()
+        self.history.mark_saved()
+        self._journal_first = self._journal_last = None
+        self.error, self.save_as_path = None, None
+        said = [f"saved {Path(path).name}"]
+        if self.face_sharpness_input and not self._said_face_sharpness:
+            said.append("the sharpness read from fs / as lines is written as t crease tags")
+            self._said_face_sharpness = True
+        self.message = "; ".join(said + notes)
+        action, self._after_save = self._after_save, ()
+        if action:
+            self._continue(action)
+        return True
+
+    def tick(self, now: float | None = None) -> None:
+        """Once per frame: journal unsaved edits when due (see journal_wait)."""
+        now = time.perf_counter() if now is None else now
+        wait = self.journal_wait(now)
+        if wait is not None and wait <= 0:
+            self.flush_journal()
+
+    def journal_wait(self, now: float | None = None) -> float | None:
+        """Seconds until the journal is to be written (<= 0: now), None when nothing waits."""
+        if self._journal_first is None:
+            return None
+        now = time.perf_counter() if now is None else now
+        due = min(self._journal_last + JOURNAL_QUIET, self._journal_first + JOURNAL_LATEST)
+        return due - now
+
+    def flush_journal(self) -> None:
+        """Write the recovery file now (or remove it when nothing is unsaved any more)."""
+        self._journal_first = self._journal_last = None
+        if self.dirty:
+            self.journal.write(self.mesh)
+        else:
+            self.journal.remove()
+
+    def request_close(self) -> bool:
+        """The window is asked to close: True when it may; with unsaved edits it asks first."""
+        if self.close_confirmed or not self.dirty:
+            return True
+        self._ask_unsaved(("close",), "close the window")
+        return False
+
+    def _ask_unsaved(self, action: tuple, what: str) -> None:
+        n = self.history.index
+        self.prompt = Prompt("unsaved", f"{Path(self.path).name} has unsaved edits ({n} step{'s' if n != 1 else ''}). "
+                             f"Save them before you {what}?",
+                             (("save", "Save"), ("discard", "Discard the edits"), ("cancel", "Cancel")), action)
+
+    def _offer_recovery(self) -> None:
+        found = find_recovery(self.path)
+        if found is None:
+            return
+        when = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(found.stat().st_mtime))
+        self.prompt = Prompt("recover", f"Unsaved edits of {Path(self.path).name} from {when} were kept in "
+                             f"{found}. Restore them?",
+                             (("restore", "Restore them"), ("discard", "Discard them"), ("keep", "Not now")),
+                             path=str(found))
+
+    def answer(self, choice: str) -> None:
+        """Answer the prompt: unsaved -> save / discard / cancel; recover -> restore / discard / keep."""
+        prompt, self.prompt = self.prompt, None
+        if prompt is None:
+            return
+        if prompt.kind == "unsaved":
+            if choice == "save":
+                self._after_save = prompt.action
+                if self.needs_save_as():
+                    self.open_save_as()
+                elif not self._write(self.path):
+                    self._after_save = ()
+            elif choice == "discard":
+                self._continue(prompt.action, discard=True)
+        elif prompt.kind == "recover":
+            if choice == "restore":
+                self.restore(prompt.path)
+            elif choice == "discard":
+                Path(prompt.path).unlink(missing_ok=True)
+
+    def _continue(self, action: tuple, discard: bool = False) -> None:
+        if action[0] == "close":
+            if discard:
+                self.journal.remove()
+                self._edits_discarded = True
+            self.close_confirmed = True
+        elif action[0] == "open":
+            if discard:
+                self._discarded = self.journal
+            self.open(action[1], confirmed=True)
+
+    def restore(self, recovery: str) -> bool:
+        """Take the edits kept in a recovery file into the document (one undoable step; unsaved)."""
+        from ..mesh.obj import read_obj
+        try:
+            mesh = read_obj(recovery, sharp_sidecar=False)
+        except (SemisharpError, OSError) as err:
+            self.error = f"cannot restore: {one_line(err)}"
+            return False
+        if _same_faces(self.mesh, mesh):
+            edges = self.topology.edges
+            self._edit("restore the unsaved edits", [
+                ("crease", np.arange(len(edges)), _cage_sharpness(mesh, edges)),
+                ("vertex", np.arange(mesh.num_vertices), mesh.vertex_sharpness),
+                ("hole", np.arange(mesh.num_faces), _hole_flags(mesh)),
+                ("move", np.arange(mesh.num_vertices), mesh.positions)])
+        else:                            # the model's faces changed since: the recovered mesh as it is
+            keep = self.path
+            self._new_document(replace(mesh, source=keep), keep, reframe=True)
+            self.prompt = None
+        if not self.history.dirty:
+            self.history.mark_unsaved()
+        self.message = f"restored the unsaved edits from {Path(recovery).name}"
+        self._journal_first = self._journal_last = time.perf_counter()
+        return True
+
+    # ------------------------------------------------------------------ animation
+
+    def animated_positions(self, now: float | None = None) -> np.ndarray:
+        """The control positions as the animation deforms them at ``now``: a wave along the
+        longest side of the bounding box, displacing the points along the next longest."""
+        P = self.mesh.positions
+        now = time.perf_counter() if now is None else now
+        lo, hi = P.min(0), P.max(0)
+        extent = hi - lo
+        along, across = np.argsort(extent)[::-1][:2]
+        amplitude = WAVE_AMPLITUDE * float(np.linalg.norm(extent))
+        phase = 2 * math.pi * ((P[:, along] - lo[along]) / max(extent[along], 1e-12)
+                               - (now - self.animation_start) / WAVE_PERIOD)
+        out = P.copy()
+        out[:, across] += amplitude * np.sin(phase)
+        return out
+
+    def set_animate(self, on: bool) -> None:
+        if bool(on) != self.view.animate:
+            self.view.animate = bool(on)
+            self.animation_start = time.perf_counter()
+            self.animation_frames.clear()
+            self.positions_version += 1          # back to the edited positions when it stops
 
     # ------------------------------------------------------------------ options
 
@@ -285,8 +747,14 @@ class ViewerState:
         worker more of the processor)."""
         mode = self.view.antialias
         if mode == "when still":
-            return time.perf_counter() - self.last_motion >= MOTION_SETTLE and not self.building()
+            return (time.perf_counter() - self.last_motion >= MOTION_SETTLE and not self.building()
+                    and not self.edit_waits_for_screen())
         return mode == "always"
+
+    def edit_waits_for_screen(self) -> bool:
+        """Whether the plan of an edit is ready and not drawn yet: that frame is drawn without
+        multisampling (twice to four times as fast on a software rasteriser), the next one with."""
+        return any(s is not None and s.edit and s.requested_at for s in (self.shown[h] for h in self.visible_halves()))
 
     def request_frame(self) -> None:
         """Frame all (F): the scene reads the drawn points back and calls ``frame_points``."""
@@ -338,9 +806,12 @@ class ViewerState:
         for done in self.worker.poll():
             if done.slot == "load":
                 self.loading = None
+                discarded, self._discarded = self._discarded, None
                 if done.error is not None:
                     self.error = f"cannot open {done.tag}: {one_line(done.error)}"
                 else:
+                    if discarded is not None:
+                        discarded.remove()
                     self.set_mesh(done.value, done.tag)
                     self.recent.add(done.tag)
                     self.error = None
@@ -360,11 +831,16 @@ class ViewerState:
         return out + [h for h in self.visible_halves() if self._wanted[h] is not None]
 
     def plan_drawn(self, half: str) -> None:
-        """The scene drew this half's newest plan for the first time: note the latency."""
+        """The scene drew this half's newest plan for the first time: note the latency (of an
+        edit: the edit latency, from the change to this frame)."""
         shown = self.shown[half]
         if shown is not None and shown.requested_at:
             self.last_latency = time.perf_counter() - shown.requested_at
             shown.requested_at = 0.0
+            if shown.edit and shown.generation == self.generation:
+                self.last_edit = (self.last_latency, shown.cached)
+                if not shown.cached:
+                    self.edit_latencies.append(self.last_latency)
 
     def difference_unavailable(self) -> str | None:
         """Why the difference heat map cannot be shown now, or None when it can."""
@@ -388,12 +864,17 @@ class ViewerState:
         return self.view.split and self.view.difference and self.difference_unavailable() is None
 
     def close(self) -> None:
+        """The viewer ends: unsaved edits not discarded are journalled before it returns."""
+        if self.dirty and not self._edits_discarded:
+            self.journal.write(self.mesh)
+        if self.journal is not None:
+            self.journal.wait()
         if self._owns_worker:
             self.worker.close()
 
     # ------------------------------------------------------------------ plans
 
-    def _request(self, half: str) -> None:
+    def _request(self, half: str, edit: bool = False) -> None:
         key = plan_key(self.options[half], self.mesh)
         wanted = (self.generation, key)
         shown = self.shown[half]
@@ -402,6 +883,7 @@ class ViewerState:
             self.worker.cancel(half)
             return
         now = time.perf_counter()
+        self._edit_request[half] = edit
         cached = self._plans.get(wanted)
         if cached is not None:
             self._plans.move_to_end(wanted)
@@ -433,8 +915,35 @@ class ViewerState:
 
     def _show(self, half, plan, key, generation, seconds, cached, requested_at=None) -> None:
         at = requested_at if requested_at is not None else self._requested_at.get(half, time.perf_counter())
-        self.shown[half] = Shown(plan, key, generation, seconds, at, cached)
+        document = self._generation_document.get(generation, self.document)
+        self.shown[half] = Shown(plan, key, generation, seconds, at, cached,
+                                 edit=self._edit_request.get(half, False), document=document)
         self._wanted[half] = None
+
+
+def _count(n: int, kind: str) -> str:
+    plural = {"vertex": "vertices", "edge": "edges", "face": "faces"}[kind]
+    return f"{n} {kind if n == 1 else plural}"
+
+
+def _same_faces(a: Mesh, b: Mesh) -> bool:
+    return (a.num_vertices == b.num_vertices and np.array_equal(a.face_offsets, b.face_offsets)
+            and np.array_equal(a.face_indices, b.face_indices))
+
+
+def _cage_sharpness(mesh: Mesh, edges: np.ndarray) -> np.ndarray:
+    """(E,) float32 crease sharpness of ``mesh`` on the cage's edges (0 where none)."""
+    from ..indexing import find_edges
+    out = np.zeros(len(edges), np.float32)
+    pos, found = find_edges(edges, mesh.crease_edges, mesh.num_vertices)
+    np.maximum.at(out, pos[found], np.asarray(mesh.crease_sharpness, np.float32)[found])
+    return out
+
+
+def _hole_flags(mesh: Mesh) -> np.ndarray:
+    flags = np.zeros(mesh.num_faces, bool)
+    flags[np.asarray(mesh.holes, np.int64)] = True
+    return flags
 
 
 def _control_cage(mesh: Mesh):

@@ -110,8 +110,10 @@ class ViewerWindow:
             self._start_imgui()
             self.state = ViewerState(mesh, path, options, cage=cage, worker=worker, recent=recent)
             self.state.gpu_name = self.ctx.info.get("GL_RENDERER", "")
+            self.state.worker.on_done = glfw.post_empty_event      # show a finished plan at once
             self.scene = Scene(self.ctx)
             self.input = Input(self.state)
+            self.input.picker = self.pick
             self.panel = Panel(self.state)
             self._install_callbacks()
         except BaseException:
@@ -221,7 +223,9 @@ class ViewerWindow:
 
     def key(self, key: int, action: int, mods: int = 0, scancode: int = 0) -> None:
         self._events += 1
-        self._imgui.backends.glfw_key_callback(self._address, key, scancode, action, mods)
+        # Tab is the selection mode's key: ImGui would move its keyboard focus into the panel
+        if key != self._glfw.KEY_TAB or self._imgui.get_io().want_text_input:
+            self._imgui.backends.glfw_key_callback(self._address, key, scancode, action, mods)
         self.input.on_key(key, action, mods)
 
     def char(self, codepoint: int) -> None:
@@ -233,7 +237,46 @@ class ViewerWindow:
 
     @property
     def should_close(self) -> bool:
-        return bool(self._glfw.window_should_close(self.window)) or self.input.quit_requested
+        """Whether the window is to close now.  Closing it (the window manager's close button,
+        Ctrl+Q) with unsaved edits opens the save / discard / cancel prompt instead."""
+        state = self.state
+        if state.close_confirmed:
+            return True
+        if not (self._glfw.window_should_close(self.window) or self.input.quit_requested):
+            return False
+        self._glfw.set_window_should_close(self.window, False)
+        self.input.quit_requested = False
+        if state.request_close():
+            state.close_confirmed = True
+            return True
+        self._events += 1                       # draw the prompt
+        return False
+
+    def pick(self, x: float, y: float, kind: str | None = None):
+        """The cage element (of ``kind``, default the selection mode) under window point (x, y) as
+        the last frame drew it (viewer/app/picking.py), or None; nothing while the cage is hidden."""
+        from .picking import pick
+        state, scene = self.state, self.scene
+        if not state.view.cage or scene is None or scene.drawn_positions is None:
+            return None
+        for half, view in scene.views.items():
+            rx, ry, rw, rh = view.rect
+            if rx <= x < rx + rw and ry <= y < ry + rh:
+                if len(scene.drawn_positions) != state.topology.num_vertices:
+                    return None
+                depth = None if state.view.xray else scene.surface_depth(view)
+                return pick(kind or state.view.selection_mode, (x, y), scene.drawn_positions, state.topology,
+                            view, depth)
+        return None
+
+    def _update_hover(self) -> None:
+        """What a click would pick now (highlighted): nothing while dragging or off the view."""
+        state, inp = self.state, self.input
+        hover = None
+        if state.view.cage and inp.dragging is None and inp.grab is None and not inp.captured_mouse \
+                and inp.in_view(*inp.cursor) and state.prompt is None:
+            hover = self.pick(*inp.cursor)
+        state.hover = hover
 
     def framebuffer_size(self) -> tuple:
         return tuple(self._glfw.get_framebuffer_size(self.window))
@@ -254,7 +297,8 @@ class ViewerWindow:
             glfw.wait_events_timeout(0.1)
             return True
         start = time.perf_counter()
-        title = f"semisharp - {Path(state.path).name}"
+        state.tick(start)
+        title = f"semisharp - {Path(state.path).name}{' *' if state.dirty else ''}"
         if title != self._title:
             glfw.set_window_title(self.window, title)
             self._title = title
@@ -269,8 +313,11 @@ class ViewerWindow:
         imgui.render()
         io = imgui.get_io()
         self.input.captured_mouse = io.want_capture_mouse
-        self.input.captured_keyboard = io.want_capture_keyboard
+        # the panel takes keys only while text is typed into it (a path, a number): it has no
+        # keyboard navigation, and a modal question the viewer answers keys for itself
+        self.input.captured_keyboard = io.want_text_input
 
+        self._update_hover()
         self.scene.sync(state)
         drawn = self.scene.draw(state, fb, (fb[0] / win[0], fb[1] / win[1]), state.multisample_now())
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())   # into the scene's picture
@@ -284,6 +331,8 @@ class ViewerWindow:
         self._quiet_frames = 0 if self._events != self._events_seen else self._quiet_frames + 1
         self._events_seen = self._events
         state.frame_times.append(time.perf_counter() - start)
+        if state.view.animate:
+            state.animation_frames.append(state.frame_times[-1])
         return True
 
     def idle(self) -> bool:
@@ -294,6 +343,9 @@ class ViewerWindow:
         (and Python's interpreter lock); they follow when the new plan is shown."""
         state = self.state
         settled = self._quiet_frames >= IDLE_AFTER_FRAMES or state.worker.busy()
+        journal = state.journal_wait()
+        if state.view.animate or (journal is not None and journal <= 0):
+            return False
         return (settled and self._events == self._events_seen and not state.screenshot_requests
                 and not state.frame_pending and not any(h.fresh for h in self.scene.halves.values())
                 and (self.scene.multisampled or not state.multisample_now() or not self.scene.samples))
@@ -304,7 +356,13 @@ class ViewerWindow:
         draw a frame.  False once the window is closing."""
         if self.idle():
             worker = self.state.worker
-            self._glfw.wait_events_timeout(BUILD_POLL if worker.busy() else IDLE_WAIT)
+            timeout = BUILD_POLL if worker.busy() else IDLE_WAIT
+            journal = self.state.journal_wait()
+            if journal is not None:
+                timeout = min(timeout, max(journal, 0.0))
+            self._glfw.wait_events_timeout(timeout)
+            if journal is not None and self.state.journal_wait() <= 0:
+                return self.step()
             if self._events == self._events_seen and not worker.has_results():
                 return not self.should_close
         return self.step()

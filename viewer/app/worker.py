@@ -4,6 +4,8 @@ Jobs go into named slots ("load", "left", "right"); in each slot the newest requ
 that has not started is replaced by a newer one, and the result of a job that was superseded while
 it ran is dropped.  The window's thread collects finished jobs with ``poll()`` once per frame and
 never waits.  Jobs are plain functions with no GL in them (a plan is numpy and scipy only).
+``on_done`` (if set) is called on the worker's thread after each job, e.g. to wake the window's
+event loop (glfw.post_empty_event) so that a result is shown at once.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ class Worker:
         self._done: list[Done] = []
         self._ticket = 0
         self._closed = False
+        self.on_done: Callable[[], None] | None = None
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self._thread.start()
 
@@ -114,3 +117,9 @@ class Worker:
                 self._running = None
                 self._done.append(Done(slot, ticket, value, error, seconds, tag))
                 self._lock.notify_all()
+            notify = self.on_done
+            if notify is not None:
+                try:
+                    notify()
+                except Exception:       # waking the window is a courtesy; the frame loop polls anyway
+                    pass

@@ -73,6 +73,7 @@ class Renderer:
                                  f"needs {VERTEX_STORAGE_BLOCKS} (Mesa and current GPU drivers have 16 or more)")
         self._owned: list = []
         self._cage = None  # (edges buffer, sharpness buffer, edge count)
+        self._highlights: list = []  # (primitive, ids buffer, count, rgba, size) drawn over the cage
         self._owns_pipeline = pipeline is None
         self.pipeline = pipeline
         try:
@@ -88,6 +89,8 @@ class Renderer:
                                                            index_element_size=4))
             self._cage_program = programs.render_program(ctx, "cage.vert", "cage.frag")
             self._cage_vao = self._own(ctx.vertex_array(self._cage_program, []))
+            self._highlight_program = programs.render_program(ctx, "highlight.vert", "highlight.frag")
+            self._highlight_vao = self._own(ctx.vertex_array(self._highlight_program, []))
         except Exception:
             self.release()
             raise
@@ -140,6 +143,24 @@ class Renderer:
         except Exception:
             edge_buffer.release()
             raise
+
+    def set_highlights(self, layers) -> None:
+        """Cage elements drawn over the cage, in order: ``layers`` of (primitive, control-vertex ids,
+        (r, g, b, a), size in pixels) with primitive "points" (one id each, a square), "segments"
+        (two ids each, a band) or "triangles" (three ids each, filled); [] draws none."""
+        for layer in self._highlights:
+            layer[1].release()
+        self._highlights = []
+        for primitive, ids, rgba, size in layers:
+            ids = np.asarray(ids, np.int64).ravel()
+            per = {"points": 1, "segments": 2, "triangles": 3}[primitive]
+            if len(ids) == 0:
+                continue
+            if len(ids) % per or ids.min() < 0 or ids.max() >= self.pipeline.num_control_vertices:
+                raise ValueError(f"highlight {primitive}: ids must come in {per}s and name control vertices")
+            vertices = len(ids) if primitive == "triangles" else 6 * (len(ids) // per)
+            self._highlights.append((primitive, int_buffer(self.ctx, ids), vertices,
+                                     tuple(float(c) for c in rgba), float(size)))
 
     def update(self, control_positions: np.ndarray, averaging: str | None = None) -> None:
         """Upload new control positions and evaluate the pipeline (``averaging``: default the options')."""
@@ -213,10 +234,34 @@ class Renderer:
             self._cage_vao.render(moderngl.LINES, vertices=2 * self._cage[2])
             check_gl(ctx, "drawing the cage")
             ctx.enable(moderngl.DEPTH_TEST)
+        if self._highlights:
+            self._draw_highlights(fbo, camera, viewport)
+
+    def _draw_highlights(self, fbo, camera: Camera, viewport) -> None:
+        ctx, p, prog = self.ctx, self.pipeline, self._highlight_program
+        size = tuple(viewport[2:]) if viewport is not None else fbo.size
+        ctx.disable(moderngl.DEPTH_TEST)
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        p.level_positions[0].bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
+        self._matrices(prog, camera)
+        if "viewport_size" in prog:
+            prog["viewport_size"] = (float(size[0]), float(size[1]))
+        for primitive, ids, vertices, rgba, px in self._highlights:
+            ids.bind_to_storage_buffer(BINDINGS["CAGE_EDGES_BINDING"])
+            prog["primitive"] = {"points": 0, "segments": 1, "triangles": 2}[primitive]
+            if "size" in prog:
+                prog["size"] = px
+            prog["color"] = rgba
+            self._highlight_vao.render(moderngl.TRIANGLES, vertices=vertices)
+        check_gl(ctx, "drawing the highlighted cage elements")
+        ctx.disable(moderngl.BLEND)
+        ctx.enable(moderngl.DEPTH_TEST)
 
     def release(self) -> None:
         """Release the GL objects it owns; the pipeline too when the renderer made it itself."""
         self.set_cage(None)
+        self.set_highlights([])
         for obj in self._owned:
             obj.release()
         self._owned.clear()
