@@ -44,7 +44,7 @@ from ..subdiv.tables import Table
 from . import programs
 from .programs import BINDINGS
 from .context import check_capabilities
-from .tables import GpuTable, fill_buffer, float_buffer, int_buffer, make_buffer, read_floats
+from .tables import GpuLimitTable, GpuTable, fill_buffer, float_buffer, int_buffer, make_buffer, read_floats
 
 
 class GpuFaces:
@@ -99,6 +99,8 @@ def largest_buffer_bytes(plan: Plan) -> int:
               [plan.slot_init, plan.normal_limit, plan.limit_position, plan.tangent1, plan.tangent2,
                plan.corner_normal, plan.regular_from_sectors, plan.blend_weight_limit])
     table_bytes = max(4 * max(t.nnz, t.num_rows + 1) for t in tables)
+    if plan.limit_fused is not None:
+        table_bytes = max(table_bytes, 12 * plan.limit_fused.nnz)
     vec3_bytes = 12 * max(plan.limit_position.num_rows, plan.num_slots, len(plan.level_faces.indices))
     return max(table_bytes, vec3_bytes)
 
@@ -206,9 +208,7 @@ class GpuPipeline:
         self.slot_init = self._table("slot init", plan.slot_init)
         self.normal_tables = self._tables("normal table ", plan.normal_tables)
         self.normal_limit = self._table("normal limit", plan.normal_limit)
-        self.limit_position = self._table("limit position", plan.limit_position)
-        self.tangent1 = self._table("tangent1", plan.tangent1)
-        self.tangent2 = self._table("tangent2", plan.tangent2)
+        self._set_limit_tables(plan)
         self._set_limit_normal_tables(plan)
         self.blend_weight_tables = self._tables("weight table ", plan.blend_weight_tables)
         self.blend_weight_limit = self._table("weight limit", plan.blend_weight_limit)
@@ -228,6 +228,11 @@ class GpuPipeline:
         self.subdivided_normals = self._buffer("subdivided normals", 12 * plan.num_slots)
         self._tangent1 = self._buffer("tangent1 values", 12 * plan.num_slots)
         self._tangent2 = self._buffer("tangent2 values", 12 * plan.num_slots)
+        if self.limit_fused is not None:
+            # slots that neither the fused table nor the tangent rows write are read as zero
+            zeros = np.zeros(3 * plan.num_slots, np.float32)
+            fill_buffer(self._tangent1, zeros)
+            fill_buffer(self._tangent2, zeros)
         self._corner_cross = self._buffer("corner crosses", 12 * max(self._num_listed_corners, 1))
         self._corner_normal = self._buffer("corner normal values", 12 * plan.num_slots)
         # rows of the corner-normal table without entries are read as zero: cleared once per plan
@@ -261,6 +266,45 @@ class GpuPipeline:
                 old.set(table, rows)
         self._sources[name] = (table, rows)
         return old
+
+    def _set_limit_tables(self, plan: Plan) -> None:
+        """Limit positions and tangents: from plan.limit_fused where the plan has it (each level-L
+        position read once for the three; the tangent rows it does not hold, those of sector slots,
+        as row-list tables), else from the three tables."""
+        fused = plan.limit_fused
+        n_l = plan.limit_position.num_rows
+        usable = (fused is not None and fused.num_rows == n_l and fused.num_inputs == n_l
+                  and plan.vertex_sectors is not None and len(plan.vertex_sectors) == n_l)
+        if not usable:
+            for name in ("limit fused", "tangent1 rest", "tangent2 rest"):
+                if name in self._objects:
+                    self._objects.pop(name).release()
+                    self._sources.pop(name, None)
+            self.limit_fused = None
+            self.limit_position = self._table("limit position", plan.limit_position)
+            self.tangent1 = self._table("tangent1", plan.tangent1)
+            self.tangent2 = self._table("tangent2", plan.tangent2)
+            return
+        for name in ("limit position", "tangent1", "tangent2"):
+            if name in self._objects:
+                self._objects.pop(name).release()
+                self._sources.pop(name, None)
+        old = self._objects.get("limit fused")
+        if old is None:
+            old = self._objects["limit fused"] = GpuLimitTable(self.ctx, fused)
+        elif self._sources.get("limit fused") is not fused:
+            old.set(fused)
+        self._sources["limit fused"] = fused
+        self.limit_fused = old
+        covered = np.zeros(plan.num_slots, bool)
+        covered[:n_l] = np.asarray(plan.vertex_sectors) == 0
+        for name, table in (("tangent1", plan.tangent1), ("tangent2", plan.tangent2)):
+            sizes = np.diff(table.offsets)
+            rows = np.flatnonzero(~covered & (sizes > 0))
+            s = sizes[rows]
+            ent = np.repeat(table.offsets[:-1][rows] - offsets_from_sizes(s)[:-1], s) + np.arange(int(s.sum()))
+            rest = Table(offsets_from_sizes(s), table.indices[ent], table.weights[ent], table.num_inputs)
+            setattr(self, name, self._row_table(f"{name} rest", rest, rows))
 
     def _set_limit_normal_tables(self, plan: Plan) -> None:
         """The corner-normal and regular-from-sectors steps, done only where they change something.
@@ -440,7 +484,11 @@ class GpuPipeline:
                                 normalize_output=not spherical, step="normal limit")
         # limit positions and N_L
         p_l = self.positions
-        self.limit_position.apply(p_l, self.limit_positions, step="limit position")
+        if self.limit_fused is not None:
+            self.limit_fused.apply(p_l, (self.limit_positions, self._tangent1, self._tangent2),
+                                   step="limit position and tangents")
+        else:
+            self.limit_position.apply(p_l, self.limit_positions, step="limit position")
         self.tangent1.apply(p_l, self._tangent1, step="tangent1")
         self.tangent2.apply(p_l, self._tangent2, step="tangent2")
         if self._num_listed_corners:

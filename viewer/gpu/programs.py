@@ -42,6 +42,8 @@ BINDINGS = {
     "FACE_OFFSETS_BINDING": 7,
     "FACE_INDICES_BINDING": 8,
     "TABLE_ROWS_BINDING": 9,          # stencil.comp with ROW_LIST
+    "OUTPUT2_BINDING": 10,            # limit_stencil.comp
+    "OUTPUT3_BINDING": 11,
     # drawing (surface.vert, cage.vert)
     "POSITIONS_BINDING": 0,
     "LIMIT_NORMALS_BINDING": 1,

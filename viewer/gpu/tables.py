@@ -10,7 +10,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..subdiv.tables import Table
+from ..subdiv.tables import ChannelTable, Table
 from . import programs
 from .programs import BINDINGS
 
@@ -152,5 +152,55 @@ class GpuTable:
 
     def release(self) -> None:
         for b in (self.offsets, self.indices, self.weights, self.rows):
+            if b is not None:
+                b.release()
+
+
+class GpuLimitTable:
+    """A three-channel table (viewer.subdiv.tables.ChannelTable: limit position, tangent1,
+    tangent2 over one set of entries) in three GPU buffers; ``apply`` runs limit_stencil.comp."""
+
+    def __init__(self, ctx: moderngl.Context, table: ChannelTable):
+        GpuTable._check(table)
+        self.ctx = ctx
+        self.offsets = self.indices = self.weights = None
+        try:
+            self.offsets = int_buffer(ctx, table.offsets)
+            self.indices = int_buffer(ctx, table.indices)
+            self.weights = float_buffer(ctx, table.weights.ravel())
+        except Exception:
+            self.release()
+            raise
+        self._counts(table)
+
+    def _counts(self, table: ChannelTable) -> None:
+        if table.weights.shape != (table.nnz, 3):
+            raise ValueError("a limit table has three weights per entry")
+        self.num_rows, self.num_inputs, self.nnz = table.num_rows, table.num_inputs, table.nnz
+
+    def set(self, table: ChannelTable) -> None:
+        GpuTable._check(table)
+        fill_buffer(self.offsets, np.asarray(table.offsets).astype(np.int32))
+        fill_buffer(self.indices, np.asarray(table.indices).astype(np.int32))
+        fill_buffer(self.weights, np.asarray(table.weights, np.float32).ravel())
+        self._counts(table)
+
+    def apply(self, src: moderngl.Buffer, outputs, step: str = "limit stencil") -> None:
+        """outputs: three buffers of num_rows vec3 (limit positions, tangent1, tangent2)."""
+        if self.num_rows == 0:
+            return
+        prog = programs.compute_program(self.ctx, "limit_stencil.comp")
+        self.offsets.bind_to_storage_buffer(BINDINGS["TABLE_OFFSETS_BINDING"])
+        self.indices.bind_to_storage_buffer(BINDINGS["TABLE_INDICES_BINDING"])
+        self.weights.bind_to_storage_buffer(BINDINGS["TABLE_WEIGHTS_BINDING"])
+        src.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
+        for out, name in zip(outputs, ("OUTPUT_BINDING", "OUTPUT2_BINDING", "OUTPUT3_BINDING")):
+            if out.size < 12 * self.num_rows:
+                raise ValueError(f"{step}: output buffer too small")
+            out.bind_to_storage_buffer(BINDINGS[name])
+        programs.run(self.ctx, prog, self.num_rows, step)
+
+    def release(self) -> None:
+        for b in (self.offsets, self.indices, self.weights):
             if b is not None:
                 b.release()

@@ -110,4 +110,5 @@ def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
         averaging=opts.averaging,
         vertex_sectors=np.where(secs[L].sharp, secs[L].vertex_sectors, 0),
         rules=lim.rules.astype(np.int64),
+        limit_fused=lim.fused,
     )

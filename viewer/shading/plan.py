@@ -56,6 +56,11 @@ class Plan:
     averaging: str = "linear"
     vertex_sectors: np.ndarray = field(default=None)   # (level-L vertices,) number of sectors of sharp vertices, else 0
     rules: np.ndarray = field(default=None)     # (level-L vertices,) limit rule 0 smooth 1 dart 2 crease 3 corner
+    # optional, for evaluators that read each level-L position once for three tables: a
+    # viewer.subdiv.tables.ChannelTable, rows level-L vertices, weights (limit_position, tangent1,
+    # tangent2): tangent rows of the regular slots of vertices that are not sharp (vertex_sectors
+    # 0), zero at sharp vertices (their tangents are in their sector slots' rows)
+    limit_fused: object = field(default=None)
 
 
 @dataclass

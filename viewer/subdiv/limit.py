@@ -33,7 +33,7 @@ from ..indexing import small_values
 from . import rules
 from .refine import limit_rules
 from .sectors import Sectors, compute_sectors, fan_positions
-from .tables import RowBlocks, Table, from_triplets
+from .tables import ChannelTable, RowBlocks, Table, from_triplets
 from .topology import Level
 
 
@@ -45,6 +45,10 @@ class LimitTables:
     corner_sum: Table          # sectors <- face corners (sum of corner crosses; empty rows elsewhere)
     rules: np.ndarray          # (V,) int8
     sectors: Sectors
+    # V rows <- V, three weights per entry: the limit position and the tangent1 and tangent2 rows
+    # of the vertex's sector where it has one sector (tangents 0 at the others), so that an
+    # evaluator reads each position once for all three (None: not made)
+    fused: ChannelTable | None = None
 
 
 def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
@@ -83,6 +87,8 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     position = RowBlocks(V, V)
     tangent1 = RowBlocks(num_sectors, V)
     tangent2 = RowBlocks(num_sectors, V)
+    fused = RowBlocks(V, V, channels=3)
+    one_sector = sec.vertex_sectors == 1
     smooth_v = ((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces > 2)
     corner_like_v = (rule == rules.CORNER) | (((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces <= 2))
     # every position row is one block, its own vertex first: smooth rows [v, ring, opposite],
@@ -102,12 +108,15 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         cols[:, 1:n + 1] = nbr[:, :n]
         cols[:, n + 1:] = opp
         plain[v] = False
-        position.add(v, cols, np.concatenate([[sw], np.full(n, ew), np.full(n, fw)]))
+        wp = np.concatenate([[sw], np.full(n, ew), np.full(n, fw)])
+        position.add(v, cols, wp)
         tew, tfw = rules.smooth_tangent_weights(n)
-        for table, w in ((tangent1, np.concatenate([tew, tfw])),
-                         (tangent2, np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)]))):
+        w1 = np.concatenate([tew, tfw])
+        w2 = np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)])
+        for table, w in ((tangent1, w1), (tangent2, w2)):
             used = np.flatnonzero(w != 0.0)           # valence 4: two edge weights are 0
             table.add(which, cols[:, 1 + used], w[used])
+        fused.add(v, cols, np.stack([wp, np.concatenate([[0.0], w1]), np.concatenate([[0.0], w2])], axis=1))
 
     # crease vertices: position from the two sharp neighbours, tangents per sector
     crease_v = rule == rules.CREASE
@@ -120,7 +129,11 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     cv = cv[order]
     nb = (edges[ends_e[sharp_end]].sum(axis=1) - ends_v[sharp_end])[order]
     plain[cv[0::2]] = False
-    position.add(cv[0::2], np.stack([cv[0::2], nb[0::2], nb[1::2]], axis=1), np.array([4.0, 1.0, 1.0]) / 6.0)
+    crease_cols = np.stack([cv[0::2], nb[0::2], nb[1::2]], axis=1)
+    crease_w = np.array([4.0, 1.0, 1.0]) / 6.0
+    position.add(cv[0::2], crease_cols, crease_w)
+    crease_multi = ~one_sector[cv[0::2]]      # their tangents are their sectors' (other slots)
+    fused.add(cv[0::2][crease_multi], crease_cols[crease_multi], np.stack([crease_w, [0] * 3, [0] * 3], axis=1))
     crease_s = crease_v[svert]
     for n in small_values(k[crease_s & (k > 0)]):
         n = int(n)
@@ -132,14 +145,28 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         if n == 1:
             # one face: the crease curve's second difference 3 (e0 + e1 - 2 v); the face's far
             # vertex has weight 0.  t1 x t2 = 3 (e0 - v) x (e1 - v), the face-corner normal at v.
-            tangent2.add(which, np.concatenate([v[:, None], nbr], axis=1), np.concatenate([[vw], ew]))
-            continue
-        cols = np.concatenate([v[:, None], nbr, opp], axis=1)
-        tangent2.add(which, cols, np.concatenate([[vw], ew, fw]))
+            t2_cols, t2_w = np.concatenate([v[:, None], nbr], axis=1), np.concatenate([[vw], ew])
+        else:
+            t2_cols, t2_w = np.concatenate([v[:, None], nbr, opp], axis=1), np.concatenate([[vw], ew, fw])
+        tangent2.add(which, t2_cols, t2_w)
+        # a crease vertex of one sector: [v, a, b | the tangents' columns] in one fused row
+        own = one_sector[v]
+        if own.any():
+            u = v[own]
+            pos_row = position_rows_of_crease(u, cv, nb)
+            cols = np.concatenate([pos_row, nbr[own][:, [0, n]], t2_cols[own]], axis=1)
+            m = t2_cols.shape[1]
+            w = np.zeros((cols.shape[1], 3))
+            w[:3, 0] = crease_w
+            w[3:5, 1] = [0.5, -0.5]
+            w[5:, 2] = t2_w
+            fused.add(u, cols, w)
 
     rest = np.flatnonzero(plain)
-    position.add(rest, rest[:, None], np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)[rest][:, None])
-    position, tangent1, tangent2 = position.build(), tangent1.build(), tangent2.build()
+    rest_w = np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)[rest][:, None]
+    position.add(rest, rest[:, None], rest_w)
+    fused.add(rest, rest[:, None], np.stack([rest_w, np.zeros_like(rest_w), np.zeros_like(rest_w)], axis=2))
+    position, tangent1, tangent2, fused = position.build(), tangent1.build(), tangent2.build(), fused.build()
 
     # corner-normal sums: every face corner of a corner-rule sector.  At a smooth vertex with two
     # faces the two corner normals cancel exactly ((e0 - v) x (e1 - v) + (e1 - v) x (e0 - v) = 0):
@@ -154,7 +181,14 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     cols.append(face_corner_ids(lvl, ring[two]).ravel())
     rows, cols = np.concatenate(rows), np.concatenate(cols)
     corner_sum = from_triplets(rows, cols, np.ones(rows.shape[0]), num_sectors, lvl.num_corners)
-    return LimitTables(position, tangent1, tangent2, corner_sum, rule, sec)
+    return LimitTables(position, tangent1, tangent2, corner_sum, rule, sec, fused)
+
+
+def position_rows_of_crease(u: np.ndarray, cv: np.ndarray, nb: np.ndarray) -> np.ndarray:
+    """(m, 3) [v, a, b] of crease vertices ``u``: cv (sorted, each crease vertex twice) and nb
+    their sharp neighbours, as build_limit groups them."""
+    at = np.searchsorted(cv, u)
+    return np.stack([u, nb[at], nb[at + 1]], axis=1)
 
 
 def face_corner_ids(lvl: Level, corners: np.ndarray) -> np.ndarray:

@@ -115,13 +115,39 @@ def identity(n: int) -> Table:
     return Table(np.arange(n + 1, dtype=np.int64), ar, np.ones(n), n)
 
 
+@dataclass(frozen=True)
+class ChannelTable:
+    """A CSR table with ``k`` weights per entry: k tables over the same entries,
+    ``out_j[i] = sum_k weights[k, j] in[indices[k]]`` (offsets (rows + 1,), indices (nnz,) int64,
+    weights (nnz, k) float64)."""
+
+    offsets: np.ndarray
+    indices: np.ndarray
+    weights: np.ndarray
+    num_inputs: int
+
+    @property
+    def num_rows(self) -> int:
+        return int(self.offsets.shape[0] - 1)
+
+    @property
+    def nnz(self) -> int:
+        return int(self.indices.shape[0])
+
+    def channel(self, j: int) -> Table:
+        """Table j (entries whose weight is 0 included)."""
+        return Table(self.offsets, self.indices, np.ascontiguousarray(self.weights[:, j]), self.num_inputs)
+
+
 class RowBlocks:
     """Assemble a table from blocks without sorting: each block gives, for a set of distinct rows,
     the same number of entries per row.  Building is a scatter (linear in the entries), and rows
-    keep their entries in the order the blocks were added."""
+    keep their entries in the order the blocks were added.  ``channels`` k > 0: every entry has k
+    weights (blocks give weights (n, k) or (m, n, k)) and ``build`` gives a ChannelTable."""
 
-    def __init__(self, num_rows: int, num_inputs: int):
+    def __init__(self, num_rows: int, num_inputs: int, channels: int = 0):
         self.num_rows, self.num_inputs = int(num_rows), int(num_inputs)
+        self.channels = int(channels)
         self.blocks = []
 
     def add(self, rows: np.ndarray, cols: np.ndarray, weights: np.ndarray) -> None:
@@ -131,10 +157,11 @@ class RowBlocks:
             return
         cols = np.asarray(cols, np.int64).reshape(rows.shape[0], -1)
         weights = np.asarray(weights, np.float64)
-        if weights.shape != cols.shape:
-            np.broadcast_shapes(weights.shape, cols.shape)   # refuse what does not broadcast
-            if weights.ndim == 2 and weights.shape[0] != 1:
-                weights = np.broadcast_to(weights, cols.shape)
+        shape = cols.shape + ((self.channels,) if self.channels else ())
+        if weights.shape != shape:
+            np.broadcast_shapes(weights.shape, shape)   # refuse what does not broadcast
+            if weights.ndim == len(shape) and weights.shape[0] != 1:
+                weights = np.broadcast_to(weights, shape)
         self.blocks.append((rows, cols, weights))
 
     def build(self) -> Table:
@@ -145,7 +172,7 @@ class RowBlocks:
             blocks_of_row[rows] += 1
         offsets = offsets_from_sizes(counts)
         indices = np.empty(offsets[-1], np.int64)
-        weights = np.empty(offsets[-1], np.float64)
+        weights = np.empty((offsets[-1], self.channels) if self.channels else offsets[-1], np.float64)
         one_block = not (blocks_of_row > 1).any()     # then a row's entries start at its offset
         fill = offsets[:-1] if one_block else offsets[:-1].copy()
         for rows, cols, w in self.blocks:
@@ -157,4 +184,6 @@ class RowBlocks:
             weights[dest] = w            # (n,) or (m, n): broadcast by the assignment
             if not one_block:
                 fill[rows] += n
+        if self.channels:
+            return ChannelTable(offsets, indices, weights, self.num_inputs)
         return Table(offsets, indices, weights, self.num_inputs)

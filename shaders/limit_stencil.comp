@@ -1,0 +1,69 @@
+#version 430
+// Limit positions and limit tangents in one gather: a CSR table with three weights per entry
+// (plan.limit_fused: the limit position, tangent1 and tangent2 rows of each level-L vertex, over
+// the union of their columns), so that each position is read once for the three sums
+//
+//     out_j[i] = sum_{k = offsets[i]}^{offsets[i+1]-1} weights[3 k + j] * in[indices[k]]
+//
+// written to OUTPUT (j = 0, the limit positions), OUTPUT2 and OUTPUT3 (the tangents of the
+// vertex's regular slot).
+#include "common.glsl"
+
+layout(local_size_x = LOCAL_SIZE) in;
+
+layout(std430, binding = TABLE_OFFSETS_BINDING) readonly buffer TableOffsets { int offsets[]; };
+layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableIndices { int indices[]; };
+layout(std430, binding = TABLE_WEIGHTS_BINDING) readonly buffer TableWeights { float weights[]; };
+layout(std430, binding = INPUT_BINDING) readonly buffer Input { float src[]; };
+layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { float limit_positions[]; };
+layout(std430, binding = OUTPUT2_BINDING) writeonly buffer Output2 { float tangent1[]; };
+layout(std430, binding = OUTPUT3_BINDING) writeonly buffer Output3 { float tangent2[]; };
+
+uniform int count;  // number of rows
+
+// Rows longer than this are summed with compensation (Kahan, `precise` keeping the rounding-error
+// terms): float32 then loses no accuracy on the long rows of high-valence vertices (a valence-360
+// pole row has 721 terms); shorter rows, nearly all, are summed plainly (measured faster).
+const int LONG_ROW = 32;
+
+void main()
+{
+    int row = element_index();
+    if (row >= count)
+        return;
+    int begin = offsets[row];
+    int end = offsets[row + 1];
+    vec3 p = vec3(0.0), a = vec3(0.0), b = vec3(0.0);
+    if (end - begin <= LONG_ROW) {
+        for (int k = begin; k < end; ++k) {
+            vec3 x = LOAD3(src, indices[k]);
+            p += weights[3 * k] * x;
+            a += weights[3 * k + 1] * x;
+            b += weights[3 * k + 2] * x;
+        }
+    } else {
+        precise vec3 sp = vec3(0.0), sa = vec3(0.0), sb = vec3(0.0);
+        precise vec3 cp = vec3(0.0), ca = vec3(0.0), cb = vec3(0.0);
+        for (int k = begin; k < end; ++k) {
+            vec3 x = LOAD3(src, indices[k]);
+            precise vec3 y = weights[3 * k] * x - cp;
+            precise vec3 t = sp + y;
+            cp = (t - sp) - y;
+            sp = t;
+            y = weights[3 * k + 1] * x - ca;
+            t = sa + y;
+            ca = (t - sa) - y;
+            sa = t;
+            y = weights[3 * k + 2] * x - cb;
+            t = sb + y;
+            cb = (t - sb) - y;
+            sb = t;
+        }
+        p = sp;
+        a = sa;
+        b = sb;
+    }
+    STORE3(limit_positions, row, p);
+    STORE3(tangent1, row, a);
+    STORE3(tangent2, row, b);
+}
