@@ -84,15 +84,15 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         nbr[:, n] = fv[prv[corners[:, -1]]] if closing else nbr[:, 0]
         return nbr, fv[nxt[after]]
 
-    position = RowBlocks(V, V)
     tangent1 = RowBlocks(num_sectors, V)
     tangent2 = RowBlocks(num_sectors, V)
     fused = RowBlocks(V, V, channels=3)
     one_sector = sec.vertex_sectors == 1
     smooth_v = ((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces > 2)
     corner_like_v = (rule == rules.CORNER) | (((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces <= 2))
-    # every position row is one block, its own vertex first: smooth rows [v, ring, opposite],
-    # crease rows [v, a, b], the others [v] (weight 1, or 0 where no rule applies)
+    # every row of the fused table is one block, its own vertex first: smooth rows [v, ring,
+    # opposite], crease rows [v, a, b] (then, at a crease vertex of one sector, its tangents'
+    # columns), the others [v] (weight 1, or 0 where no rule applies)
     plain = np.ones(V, bool)
 
     # smooth / dart sectors (one per vertex, cyclic)
@@ -109,7 +109,6 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         cols[:, n + 1:] = opp
         plain[v] = False
         wp = np.concatenate([[sw], np.full(n, ew), np.full(n, fw)])
-        position.add(v, cols, wp)
         tew, tfw = rules.smooth_tangent_weights(n)
         w1 = np.concatenate([tew, tfw])
         w2 = np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)])
@@ -131,7 +130,6 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     plain[cv[0::2]] = False
     crease_cols = np.stack([cv[0::2], nb[0::2], nb[1::2]], axis=1)
     crease_w = np.array([4.0, 1.0, 1.0]) / 6.0
-    position.add(cv[0::2], crease_cols, crease_w)
     crease_multi = ~one_sector[cv[0::2]]      # their tangents are their sectors' (other slots)
     fused.add(cv[0::2][crease_multi], crease_cols[crease_multi], np.stack([crease_w, [0] * 3, [0] * 3], axis=1))
     crease_s = crease_v[svert]
@@ -164,9 +162,11 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
 
     rest = np.flatnonzero(plain)
     rest_w = np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)[rest][:, None]
-    position.add(rest, rest[:, None], rest_w)
     fused.add(rest, rest[:, None], np.stack([rest_w, np.zeros_like(rest_w), np.zeros_like(rest_w)], axis=2))
-    position, tangent1, tangent2, fused = position.build(), tangent1.build(), tangent2.build(), fused.build()
+    tangent1, tangent2, fused = tangent1.build(), tangent2.build(), fused.build()
+    # the limit position table is the fused table's first channel (a crease vertex of one sector
+    # has zero-weight entries there for the columns of its tangents)
+    position = fused.channel(0)
 
     # corner-normal sums: every face corner of a corner-rule sector.  At a smooth vertex with two
     # faces the two corner normals cancel exactly ((e0 - v) x (e1 - v) + (e1 - v) x (e0 - v) = 0):
