@@ -404,3 +404,53 @@ def test_a_slider_drag_is_one_step_and_the_newest_value_wins(state):
     assert state.history.steps[0].changes[0].before.tolist() == [0.0]
     assert built[-1] == values[-1] and len(built) < len(values) / 2      # stale values were never built
     assert state.shown["left"].generation == state.generation
+
+
+def test_save_as_fs_as_input_and_opening_another_file_with_unsaved_edits(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    model = tmp_path / "faces.obj"
+    model.write_text((SHAPES / "catmark_cube.obj").read_text() + "fs 2 2 2 2\n")
+    worker = Worker()
+    try:
+        s = ViewerState(read_obj(model), str(model), Options(level=1), worker=worker,
+                        recent=RecentFiles(tmp_path / "recent.txt"))
+        wait(s)
+        assert s.face_sharpness_input and not s.needs_save_as()
+        s.selection = np.array([0])
+        s.set_sharpness(0.75)
+        assert s.save()
+        assert "fs / as lines is written as t crease tags" in s.message
+        assert "fs " not in model.read_text() and "t crease 2/1/0" in model.read_text()
+        s.set_sharpness(1.25)
+        assert s.save() and s.message == "saved faces.obj"           # said once
+        # save as: the document belongs to the new file from then on
+        s.set_sharpness(4.0)
+        s.open_save_as()
+        assert s.save_as_path == str(model)
+        target = tmp_path / "sub" / "copy"
+        assert not s.save_as(str(target)) and s.error.startswith("not saved: ") and s.dirty   # no such folder
+        target.parent.mkdir()
+        assert s.save_as(str(target)) and s.path == str(target) + ".obj" and not s.dirty
+        assert s.save_as_path is None and control_cage(read_obj(s.path)).sharpness[0] == np.float32(4.0)
+        assert control_cage(read_obj(model)).sharpness[0] == np.float32(1.25)
+        # opening another file with unsaved edits: discard, and the new file opens; its journal goes
+        s.set_sharpness(6.0)
+        s.flush_journal()
+        assert s.journal.wait() and s.journal.path.is_file()
+        old_journal = s.journal.path
+        s.open(str(SHAPES / "catmark_torus.obj"))
+        assert s.prompt.kind == "unsaved" and s.prompt.action[0] == "open"
+        s.answer("discard")
+        wait(s)
+        assert s.path.endswith("catmark_torus.obj") and not s.dirty and not old_journal.exists()
+        # a bundled model is never overwritten: Ctrl+S asks for a name in the current folder
+        monkeypatch.chdir(tmp_path)
+        s.open(str(asset_path("cube_creases.obj")))
+        wait(s)
+        s.selection = np.array([1])
+        s.set_sharpness(9.0)
+        assert not s.save() and s.save_as_path == str(tmp_path / "cube_creases-edited.obj")
+        s._edits_discarded = True
+        s.close()
+    finally:
+        worker.close()

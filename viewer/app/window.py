@@ -28,6 +28,7 @@ FONT_SIZE = 15.0
 IDLE_AFTER_FRAMES = 3       # frames drawn after the last input before the loop waits for events
 IDLE_WAIT = 0.25            # seconds the idle loop sleeps at most (it wakes on any event)
 BUILD_POLL = 0.02           # ... while the worker builds, so that its result is shown at once
+BUILD_FRAME_INTERVAL = 0.1  # seconds between frames drawn for input while the worker builds
 
 
 class NoDisplay(SemisharpError):
@@ -124,6 +125,7 @@ class ViewerWindow:
         self._quiet_frames = 0
         self.frames = 0
         self.last_pixels = None
+        self._last_step = float("-inf")
 
     # ------------------------------------------------------------------ setup
 
@@ -296,7 +298,7 @@ class ViewerWindow:
         if fb[0] <= 0 or fb[1] <= 0 or win[0] <= 0 or win[1] <= 0:   # minimised
             glfw.wait_events_timeout(0.1)
             return True
-        start = time.perf_counter()
+        start = self._last_step = time.perf_counter()
         state.tick(start)
         title = f"semisharp - {Path(state.path).name}{' *' if state.dirty else ''}"
         if title != self._title:
@@ -354,8 +356,14 @@ class ViewerWindow:
         """One turn of the interactive loop: while idle, sleep until an event (while the worker
         builds, only briefly, to show its result at once) and draw nothing if none came; otherwise
         draw a frame.  False once the window is closing."""
+        worker = self.state.worker
+        wait = self._last_step + BUILD_FRAME_INTERVAL - time.perf_counter()
+        if worker.busy() and not worker.has_results() and wait > 0:
+            # input while tables build (a slider dragged): fewer frames leave the worker the
+            # processor, so the newest value reaches the screen sooner; the events wait for the next
+            self._glfw.wait_events_timeout(wait)
+            return not self.should_close
         if self.idle():
-            worker = self.state.worker
             timeout = BUILD_POLL if worker.busy() else IDLE_WAIT
             journal = self.state.journal_wait()
             if journal is not None:
