@@ -470,6 +470,7 @@ class ViewerState:
             self._set_generation()
             for half in self.visible_halves():
                 self._request(half, edit=True)
+            self.note_motion()                   # a slider drag: cheap frames until it rests
         elif "move" in kinds:
             self.mesh = replace(self.mesh, positions=self.edited.positions.copy())
         if "move" in kinds:
