@@ -113,11 +113,16 @@ class Renderer:
         the control mesh kept its vertex count; the cage stays (it is the caller's to change).
         """
         self.pipeline.set_plan(plan)
-        fill_buffer(self.corner_vertex, np.asarray(plan.faces.indices).astype(np.int32))
-        fill_buffer(self.corner_slot, np.asarray(plan.corner_slot).astype(np.int32))
-        triangles = fan_triangles(plan.faces)
-        fill_buffer(self.triangle_index, triangles)
-        self.num_triangle_corners = len(triangles)
+        old = self.plan
+        same_faces = (np.array_equal(old.faces.offsets, plan.faces.offsets)
+                      and np.array_equal(old.faces.indices, plan.faces.indices))
+        if not same_faces:                  # a sharpness edit keeps them: no upload, no fan again
+            fill_buffer(self.corner_vertex, np.asarray(plan.faces.indices).astype(np.int32))
+            triangles = fan_triangles(plan.faces)
+            fill_buffer(self.triangle_index, triangles)
+            self.num_triangle_corners = len(triangles)
+        if not (same_faces and np.array_equal(old.corner_slot, plan.corner_slot)):
+            fill_buffer(self.corner_slot, np.asarray(plan.corner_slot).astype(np.int32))
         self.plan = plan
         if control_positions is not None:
             self.pipeline.set_control_positions(control_positions)
