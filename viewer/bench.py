@@ -171,7 +171,10 @@ def peak_rss_mb(path: Path, level: int) -> float:
     code = ("from viewer.mesh.obj import read_obj\nfrom viewer.options import Options\n"
             "from viewer.shading.build import build_plan\n"
             f"build_plan(read_obj({str(path)!r}), Options.create(level={int(level)}))\n"
-            "print([l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')][0])\n")
+            "import os, resource\n"
+            "hwm = [l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')] "
+            "if os.path.exists('/proc/self/status') else []\n"
+            "print(hwm[0] if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n")
     env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
     if out.returncode != 0:
