@@ -233,3 +233,20 @@ def test_input_handlers_drive_the_camera_and_the_view(state):
     assert state.path.endswith("icosahedron_creases.obj")
     inp.on_key(glfw.KEY_Q, glfw.PRESS, glfw.MOD_CONTROL)
     assert inp.quit_requested
+
+
+def test_status_counts_extraordinary_vertices_for_the_scheme():
+    """The icosahedron's 12 valence-5 vertices are extraordinary for both schemes; in a fan of six
+    triangles the centre (valence 6) is extraordinary for Catmull-Clark only and the rim vertices
+    (boundary, 3 edges, 2 faces) for Loop only."""
+    from viewer.app.state import MeshStats
+    from viewer.mesh.mesh import Mesh
+    from viewer.mesh.obj import read_obj
+    from viewer.resources import asset_path
+
+    ico = read_obj(asset_path("icosahedron_creases.obj"))
+    assert MeshStats.of(ico, "catmark").extraordinary == 12 == MeshStats.of(ico, "loop").extraordinary
+    ring = [(np.cos(a), np.sin(a), 0.0) for a in np.linspace(0, 2 * np.pi, 7)[:-1]]
+    fan = Mesh.from_faces([(0.0, 0.0, 0.0)] + ring, [(0, 1 + k, 1 + (k + 1) % 6) for k in range(6)])
+    assert MeshStats.of(fan, "catmark").extraordinary == 1
+    assert MeshStats.of(fan, "loop").extraordinary == 6

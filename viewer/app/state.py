@@ -111,22 +111,14 @@ class MeshStats:
     crease_edges: int
 
     @classmethod
-    def of(cls, mesh: Mesh) -> "MeshStats":
-        """Extraordinary: an interior vertex in other than 4 faces, a boundary vertex in other than
-        2 faces that is not a corner (in one face)."""
-        idx = np.asarray(mesh.face_indices, np.int64)
-        off = np.asarray(mesh.face_offsets, np.int64)
-        nxt = np.arange(len(idx)) + 1
-        nxt[off[1:] - 1] = off[:-1]            # each face's last corner wraps to its first
-        pairs = np.sort(np.stack([idx, idx[nxt]], 1), axis=1)
-        pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-        edges, uses = np.unique(pairs, axis=0, return_counts=True)
-        n = mesh.num_vertices
-        faces = np.bincount(idx, minlength=n)
-        boundary = np.zeros(n, bool)
-        boundary[edges[uses == 1].ravel()] = True
-        extraordinary = np.where(boundary, (faces != 2) & (faces != 1), (faces != 4) & (faces > 0))
-        return cls(n, mesh.num_faces, int(extraordinary.sum()), int(len(mesh.crease_edges)))
+    def of(cls, mesh: Mesh, scheme: str | None = None) -> "MeshStats":
+        """Extraordinary vertices of the control mesh as the blend weights count them for the scheme
+        (``scheme``, else the mesh's, else Catmull-Clark)."""
+        from ..shading.blend_weights import extraordinary
+        from ..subdiv.topology import build_level0
+        lvl = build_level0(mesh.num_vertices, mesh.face_offsets, mesh.face_indices)
+        ev = extraordinary(lvl, scheme or mesh.scheme or "catmark")
+        return cls(mesh.num_vertices, mesh.num_faces, int(ev.sum()), int(len(mesh.crease_edges)))
 
 
 @dataclass
@@ -279,7 +271,7 @@ class ViewerState:
         self._said_face_sharpness = False
         self._journal_first = self._journal_last = None
         self.close_confirmed = False
-        self.stats = MeshStats.of(mesh)
+        self.stats = MeshStats.of(mesh, self.options["left"].scheme)
         self._set_generation()
         if reframe:
             self.frame_pending = "home"
@@ -466,7 +458,7 @@ class ViewerState:
             self.mesh = self.edited.mesh()
             self.cage_edges = (self.topology.edges, self.edited.arrays["crease"].copy())
             self.cage_version += 1
-            self.stats = MeshStats.of(self.mesh)
+            self.stats = MeshStats.of(self.mesh, self.options["left"].scheme)
             self._set_generation()
             for half in self.visible_halves():
                 self._request(half, edit=True)
@@ -687,6 +679,8 @@ class ViewerState:
         new = old.with_(clamp_levels=True, **changes)
         self.options[half] = new
         kind = new.deepest_change(old)
+        if half == "left" and new.scheme != old.scheme and self.mesh is not None:
+            self.stats = MeshStats.of(self.mesh, new.scheme)     # extraordinary depends on the scheme
         if kind in TABLE_KINDS and half in self.visible_halves():
             self._request(half)
         return kind
