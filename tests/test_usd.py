@@ -16,6 +16,7 @@ pxr = pytest.importorskip("pxr", reason="usd-core is not installed (pip install 
 from pxr import Gf, Sdf, Usd, UsdGeom, Vt  # noqa: E402
 
 from conftest import TEST_DATA  # noqa: E402
+from test_obj import DEGENERATE  # noqa: E402
 from viewer.api import refine  # noqa: E402
 from viewer.errors import SemisharpError  # noqa: E402
 from viewer.mesh.io import read_mesh, write_mesh  # noqa: E402
@@ -299,18 +300,17 @@ def test_only_one_mesh_means_no_note(tmp_path):
 # writing and round trips
 
 def _obj_models():
+    """Every shipped OBJ the reader takes: the shapes whose faces repeat a vertex are refused on
+    purpose (tests/test_obj.py tests that), so they have nothing to round-trip."""
     models = sorted((TEST_DATA / "opensubdiv-shapes").glob("*.obj"))
     models += sorted((TEST_DATA / "opensubdiv-loop-shapes").glob("*.obj"))
     models += sorted((Path(__file__).resolve().parents[1] / "assets").glob("*.obj"))
-    return [pytest.param(p, id=p.name) for p in models]
+    return [pytest.param(p, id=p.name) for p in models if p.stem not in DEGENERATE]
 
 
 @pytest.mark.parametrize("model", _obj_models())
 def test_obj_to_usd_to_obj_is_exact(tmp_path, model, capsys):
-    try:
-        mesh = read_obj(model)
-    except SemisharpError:
-        pytest.skip("a shape the OBJ reader refuses on purpose (non-manifold)")
+    mesh = read_obj(model)
     for suffix in (".usda", ".usdc"):
         out = tmp_path / f"m{suffix}"
         write_mesh(mesh, out)
