@@ -215,7 +215,7 @@ def bench_case(case: Case, mesh: Mesh, path: Path, repeat: int, spread: dict, os
 
 
 def _bench_gpu(row, put, mesh, plan, opts, repeat) -> None:
-    from .shading.build import PlanBuilder
+    from .shading.build import PlanBuilder, build_plan
     try:
         from .gpu.context import shared_headless_context
         ctx = shared_headless_context()
@@ -272,6 +272,17 @@ def _bench_gpu(row, put, mesh, plan, opts, repeat) -> None:
             ctx.finish()
 
         put("edit_ms", timed(edit, repeat))
+
+        def rebuild():       # the same edit without reuse: a new plan, pipeline and renderer
+            state["k"] ^= 1
+            with Renderer(ctx, build_plan(edits[state["k"]], opts), opts) as fresh:
+                fresh.update(mesh.positions)
+                fbo.use()
+                fbo.clear(0.9, 0.9, 0.9, 1.0, depth=1.0)
+                fresh.draw(fbo, camera)
+                ctx.finish()
+
+        put("edit_rebuild_ms", timed(rebuild, repeat))   # printed beside edit_ms, not a JSON field
         row["gpu"] = ctx.info.get("GL_RENDERER", "?")
     finally:
         ctx.detect_framebuffer(0).use()
@@ -319,7 +330,8 @@ COLUMNS = [("model", "model", "{}"), ("level", "L", "{}"), ("vertices", "V(L)", 
            ("refine_build_ms", "refine", "{:.1f}"), ("build_ms", "build", "{:.1f}"),
            ("apply_cpu_ms", "numpy", "{:.1f}"), ("apply_gpu_ms", "GPU all", "{:.2f}"),
            ("apply_gpu_positions_ms", "GPU pos", "{:.2f}"), ("frame_ms", "frame", "{:.1f}"),
-           ("edit_ms", "edit", "{:.1f}"), ("table_entries", "entries", "{:,}"),
+           ("edit_ms", "edit", "{:.1f}"), ("edit_rebuild_ms", "edit, full rebuild", "{:.1f}"),
+           ("table_entries", "entries", "{:,}"),
            ("peak_rss_mb", "RSS MB", "{:.0f}"), ("osd_build_ms", "OSD build", "{:.1f}"),
            ("osd_eval_ms", "OSD eval", "{:.2f}")]
 
