@@ -454,3 +454,35 @@ def test_save_as_fs_as_input_and_opening_another_file_with_unsaved_edits(tmp_pat
         s.close()
     finally:
         worker.close()
+
+
+def test_a_model_opened_from_usd_is_saved_as_usd(tmp_path, monkeypatch):
+    """Saving keeps the format the model came in: a USD stage's edits go to NAME-edited.usda (a new
+    file: the stage may compose more than the one mesh), written as one UsdGeomMesh."""
+    pytest.importorskip("pxr")
+    from viewer.mesh.io import read_mesh, write_mesh
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    stage = tmp_path / "cube.usda"
+    write_mesh(read_obj(SHAPES / "catmark_cube_creases0.obj"), stage)
+    before = stage.read_bytes()
+    worker = Worker()
+    try:
+        s = ViewerState(read_mesh(stage), str(stage), Options(level=1), worker=worker,
+                        recent=RecentFiles(tmp_path / "recent.txt"))
+        wait(s)
+        s.selection = np.array([0])
+        s.set_sharpness(3.5)
+        assert s.needs_save_as() and not s.save()
+        assert s.save_as_path == str(tmp_path / "cube-edited.usda")
+        assert s.save_as(s.save_as_path) and not s.dirty and s.path.endswith("cube-edited.usda")
+        saved = read_mesh(tmp_path / "cube-edited.usda")
+        assert control_cage(saved).sharpness[0] == np.float32(3.5)
+        assert stage.read_bytes() == before                                  # the stage itself untouched
+        s.set_sharpness(1.0)
+        assert s.save_as(str(tmp_path / "other")) and s.path == str(tmp_path / "other.usda")
+        assert "#usda" in (tmp_path / "other.usda").read_text()[:10]
+        s._edits_discarded = True
+        s.close()
+    finally:
+        worker.close()

@@ -28,6 +28,8 @@ from ..errors import SemisharpError
 from ..mesh.mesh import Mesh
 from ..mesh.obj import format_obj
 
+SAVE_USD_SUFFIXES = (".usda", ".usdc", ".usd")   # what save writes as USD (a .usdz package cannot be)
+
 SUFFIX = ".recovery"
 HEADER = "# semisharp recovery file: unsaved edits of "
 _FS_AS = re.compile(rb"^[ \t]*(fs|as)[ \t]", re.MULTILINE)
@@ -170,11 +172,16 @@ def _remove(path: Path) -> None:
 
 
 def save_document(mesh: Mesh, path) -> list[str]:
-    """Write ``mesh`` to ``path`` as the extended OBJ, atomically; returns notes worth saying (a
-    sidecar moved aside).  Raises SemisharpError (naming the path) when it cannot be written."""
+    """Write ``mesh`` to ``path`` atomically: as one UsdGeomMesh for a USD suffix (.usda, .usdc,
+    .usd), else as the extended OBJ; returns notes worth saying (a sidecar moved aside).  Raises
+    SemisharpError (naming the path) when it cannot be written."""
     path = Path(path)
-    write_text_atomic(path, format_obj(mesh))
     notes = []
+    if path.suffix.lower() in SAVE_USD_SUFFIXES:
+        from ..mesh.io import write_mesh
+        write_mesh(mesh, path, notify=notes.append)
+        return notes
+    write_text_atomic(path, format_obj(mesh))
     sidecar = path.with_suffix(".sharp")
     if path.suffix.lower() == ".obj" and sidecar.is_file():
         backup = sidecar.with_name(sidecar.name + ".bak")

@@ -557,13 +557,13 @@ def _prompt(state: ViewerState, scale: float) -> None:
 
 
 def _save_as(state: ViewerState, scale: float) -> None:
-    """The save-as dialog: a path (an OBJ file), Save or Cancel."""
+    """The save-as dialog: a path (an OBJ file, or a USD file for a model opened from USD), Save or Cancel."""
     if not imgui.is_popup_open("###saveas"):
         imgui.open_popup("###saveas")
     _centre_next(state)
     opened, _ = imgui.begin_popup_modal("Save as###saveas", None, _MODAL_FLAGS)
     if opened:
-        imgui.text("Save the model with its edits as (extended OBJ):")
+        imgui.text("Save the model with its edits as (extended OBJ; .usda / .usdc: one UsdGeomMesh):")
         if imgui.is_window_appearing():
             imgui.set_keyboard_focus_here()
         imgui.push_item_width(380 * scale)

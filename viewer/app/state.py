@@ -48,7 +48,7 @@ from ..gpu.camera import HOME_VIEW, OrbitCamera
 from ..mesh.mesh import INFINITE_SHARPNESS, Mesh
 from ..options import FIELDS, Options
 from .edits import SHARPNESS_STEP, EditedMesh, History, clamp_sharpness, sharpness_text
-from .journal import Journal, find_recovery, save_document, uses_face_sharpness
+from .journal import SAVE_USD_SUFFIXES, Journal, find_recovery, save_document, uses_face_sharpness
 from .picking import MODES as SELECTION_MODES
 from .picking import CageTopology, Hit
 from .recent import RecentFiles
@@ -483,14 +483,22 @@ class ViewerState:
             return False
 
     def needs_save_as(self) -> bool:
-        """Saving needs a new name: a bundled model, or a file that is not an OBJ (USD: the edits are
-        written as an extended OBJ next to it)."""
+        """Saving needs a new name: a bundled model, or a USD file (a stage may compose more than the
+        one mesh read from it, which saving would replace, so its edits go to a new file of the same
+        format: ``NAME-edited.usda`` / ``.usdc``)."""
         return self.is_bundled() or Path(self.path).suffix.lower() != ".obj"
+
+    def save_suffix(self) -> str:
+        """The format saving keeps: the opened file's (.obj, .usda; .usdc for .usdc / .usd / .usdz)."""
+        suffix = Path(self.path).suffix.lower()
+        if self.is_bundled() or suffix == ".obj":
+            return ".obj"
+        return ".usda" if suffix == ".usda" else ".usdc"
 
     def suggested_save_path(self) -> str:
         p = Path(self.path)
         folder = Path.cwd() if self.is_bundled() else p.parent
-        name = p.stem + ("-edited" if p.suffix.lower() == ".obj" else "") + ".obj"
+        name = p.stem + "-edited" + self.save_suffix()
         return str(folder / name)
 
     def save(self) -> bool:
@@ -504,13 +512,14 @@ class ViewerState:
         self.save_as_path = self.suggested_save_path() if self.needs_save_as() else self.path
 
     def save_as(self, path: str) -> bool:
-        """Write the document to ``path`` (an OBJ) and make it the document's file from now on."""
+        """Write the document to ``path`` (OBJ, or USD for .usda / .usdc / .usd; another name gets
+        the document's own format's suffix) and make it the document's file from now on."""
         path = str(Path(path).expanduser())
         if not path.strip():
             self.error = "not saved: no file name given"
             return False
-        if Path(path).suffix.lower() != ".obj":
-            path += ".obj"
+        if Path(path).suffix.lower() not in (".obj",) + SAVE_USD_SUFFIXES:
+            path += self.save_suffix()
         return self._write(path)
 
     def cancel_save_as(self) -> None:
