@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import SemisharpError
 from ..mesh.mesh import Mesh
 from .refine import RefineOptions, child_sharpness, control_level, control_topology, edge_mask_weights, \
-    vertex_mask_weights
+    vertex_mask_weights, vertex_rings
 from .rules import F32
 from .tables import RowBlocks, Table, from_triplets
 from .topology import Level
@@ -172,28 +172,12 @@ def _table(lvl: Level, vw, fw, ws, wc, wk, crease_end) -> Table:
     cols = np.stack([a[e], b[e], fv[prv[ec[e, 0]]], fv[prv[ec[e, 1]]]], axis=1)
     out.add(V + e, cols, np.stack([vw[e], vw[e], fw[e], fw[e]], axis=1))
     # vertex points, grouped by ring size and boundary
-    off, ring = lvl.ring
-    k_of = np.diff(off)
-    bnd = lvl.vertex_boundary
-    end_at = lambda edge, v: 2 * edge + (lvl.edges[edge, 1] == v[:, None])
-    lone = np.nonzero(k_of == 0)[0]
-    out.add(lone, lone[:, None], np.ones((lone.size, 1)))
-    for k in np.unique(k_of[k_of > 0]):
-        k = int(k)
+    for v, k, closed, corners, edges, nbr, crease in vertex_rings(lvl, out, crease_end):
         s_self, s_edge = smooth_vertex_weights(k)
-        for closed in (True, False):
-            v = np.nonzero((k_of == k) & (bnd != closed))[0]
-            if v.size == 0:
-                continue
-            corners = ring[off[v][:, None] + np.arange(k)[None, :]]
-            edges = lvl.corner_edge[corners]
-            if not closed:
-                edges = np.concatenate([edges, lvl.corner_edge[prv[corners[:, -1]]][:, None]], axis=1)
-            nbr = lvl.edges[edges].sum(axis=2) - v[:, None]
-            w_s, w_c, w_k = ws[v][:, None], wc[v][:, None], wk[v][:, None]
-            w_self = w_s * s_self + 0.75 * w_c + w_k
-            w_edge = w_s * s_edge + np.where(crease_end[end_at(edges, v)], 0.125 * w_c, 0.0)
-            out.add(v, np.concatenate([v[:, None], nbr], axis=1), np.concatenate([w_self, w_edge], axis=1))
+        w_s, w_c, w_k = ws[v][:, None], wc[v][:, None], wk[v][:, None]
+        w_self = w_s * s_self + 0.75 * w_c + w_k
+        w_edge = w_s * s_edge + np.where(crease, 0.125 * w_c, 0.0)
+        out.add(v, np.concatenate([v[:, None], nbr], axis=1), np.concatenate([w_self, w_edge], axis=1))
     return out.build()
 
 

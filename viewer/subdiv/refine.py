@@ -159,8 +159,7 @@ def subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) ->
     ``topology``: the child's topology from ``child_topology(lvl)`` made earlier (for the same
     parent topology), so that a sharpness edit does not rebuild it.
     """
-    V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
-    fv = lvl.face_indices
+    F, E, C = lvl.num_faces, lvl.num_edges, lvl.num_corners
     sizes = lvl.face_sizes
     cface = lvl.corner_face
     half_s, child_vs = child_sharpness(lvl, opts.crease_method)
@@ -322,12 +321,34 @@ def _quad_table(lvl: Level, m: _Masks) -> Table:
     wv = m.vw[e] + 2 * q
     out.add(V + F + e, cols, np.stack([wv, wv, q, q, q, q], axis=1))
     # vertex points, grouped by ring size and boundary
+    n_of = lvl.vertex_edge_count.astype(np.float64)
+    for v, k, closed, corners, edges, nbr, crease in vertex_rings(lvl, out, m.crease_end):
+        opp = fv[nxt[nxt[corners]]]
+        n = n_of[v][:, None]
+        ws, wc, wk = m.ws[v][:, None], m.wc[v][:, None], m.wk[v][:, None]
+        faces_at_edge = np.full(edges.shape[1], 2.0)
+        if not closed:
+            faces_at_edge[[0, -1]] = 1.0
+        w_self = ws * ((n - 2) / n + k / (4 * n * n)) + 0.75 * wc + wk
+        w_edge = ws * (1 + faces_at_edge[None, :] / 4) / (n * n) + np.where(crease, 0.125 * wc, 0.0)
+        w_opp = np.broadcast_to(ws / (4 * n * n), opp.shape)
+        out.add(v, np.concatenate([v[:, None], nbr, opp], axis=1), np.concatenate([w_self, w_edge, w_opp], axis=1))
+    return out.build()
+
+
+def vertex_rings(lvl: Level, out: RowBlocks, crease_end: np.ndarray):
+    """The vertex-point rows of a level, vertices grouped by ring size k and by closed (interior) or
+    open (boundary) ring: yields, per group, ``(v (m,), k, closed, corners (m, k), edges (m, k or k+1),
+    nbr (m, k or k+1), crease (m, k or k+1))`` with the ring's corners, its edges in ring order (an
+    open ring's closing edge last), the edge neighbours and whether each edge is one of the crease
+    mask's two edges at v (``crease_end`` over edge ends).  Vertices in no face get their identity
+    row in ``out`` here."""
     off, ring = lvl.ring
     k_of = np.diff(off)
     bnd = lvl.vertex_boundary
-    n_of = lvl.vertex_edge_count.astype(np.float64)
-    end_at = lambda edge, v: 2 * edge + (lvl.edges[edge, 1] == v[:, None])
-    out.add(np.nonzero(k_of == 0)[0], np.nonzero(k_of == 0)[0][:, None], np.ones((int((k_of == 0).sum()), 1)))
+    prv = lvl.corner_prev
+    lone = np.nonzero(k_of == 0)[0]
+    out.add(lone, lone[:, None], np.ones((lone.size, 1)))
     for k in small_values(k_of[k_of > 0]):
         k = int(k)
         for closed in (True, False):
@@ -339,17 +360,8 @@ def _quad_table(lvl: Level, m: _Masks) -> Table:
             if not closed:
                 edges = np.concatenate([edges, lvl.corner_edge[prv[corners[:, -1]]][:, None]], axis=1)
             nbr = lvl.edges[edges].sum(axis=2) - v[:, None]
-            opp = fv[nxt[nxt[corners]]]
-            n = n_of[v][:, None]
-            ws, wc, wk = m.ws[v][:, None], m.wc[v][:, None], m.wk[v][:, None]
-            faces_at_edge = np.full(edges.shape[1], 2.0)
-            if not closed:
-                faces_at_edge[[0, -1]] = 1.0
-            w_self = ws * ((n - 2) / n + k / (4 * n * n)) + 0.75 * wc + wk
-            w_edge = ws * (1 + faces_at_edge[None, :] / 4) / (n * n) + np.where(m.crease_end[end_at(edges, v)], 0.125 * wc, 0.0)
-            w_opp = np.broadcast_to(ws / (4 * n * n), opp.shape)
-            out.add(v, np.concatenate([v[:, None], nbr, opp], axis=1), np.concatenate([w_self, w_edge, w_opp], axis=1))
-    return out.build()
+            crease = crease_end[2 * edges + (lvl.edges[edges, 1] == v[:, None])]
+            yield v, k, closed, corners, edges, nbr, crease
 
 
 def _child_ring(lvl: Level):
