@@ -20,8 +20,8 @@ from ..indexing import offsets_from_sizes, run_index
 
 
 @dataclass(frozen=True)
-class Table:
-    """offsets (rows + 1,) int64, indices (nnz,) int64, weights (nnz,) float64, num_inputs int."""
+class _CSR:
+    """The CSR arrays every table has: offsets (rows + 1,) int64, indices (nnz,) int64, weights, num_inputs."""
 
     offsets: np.ndarray
     indices: np.ndarray
@@ -35,6 +35,11 @@ class Table:
     @property
     def nnz(self) -> int:
         return int(self.indices.shape[0])
+
+
+@dataclass(frozen=True)
+class Table(_CSR):
+    """offsets (rows + 1,) int64, indices (nnz,) int64, weights (nnz,) float64, num_inputs int."""
 
     @property
     def row_ids(self) -> np.ndarray:
@@ -116,23 +121,10 @@ def identity(n: int) -> Table:
 
 
 @dataclass(frozen=True)
-class ChannelTable:
+class ChannelTable(_CSR):
     """A CSR table with ``k`` weights per entry: k tables over the same entries,
     ``out_j[i] = sum_k weights[k, j] in[indices[k]]`` (offsets (rows + 1,), indices (nnz,) int64,
     weights (nnz, k) float64)."""
-
-    offsets: np.ndarray
-    indices: np.ndarray
-    weights: np.ndarray
-    num_inputs: int
-
-    @property
-    def num_rows(self) -> int:
-        return int(self.offsets.shape[0] - 1)
-
-    @property
-    def nnz(self) -> int:
-        return int(self.indices.shape[0])
 
     def channel(self, j: int) -> Table:
         """Table j (entries whose weight is 0 included)."""
