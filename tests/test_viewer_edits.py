@@ -30,6 +30,8 @@ from viewer.options import Options
 from viewer.resources import asset_path
 from viewer.subdiv.cage import control_cage
 
+from test_viewer_state import wait
+
 SHAPES = Path(__file__).resolve().parent / "data" / "opensubdiv-shapes"
 
 
@@ -286,16 +288,6 @@ def test_plans_after_random_single_edits_equal_a_full_rebuild(name, tmp_path):
             h.change("h", "hole", [face], not e.arrays["hole"][face])
         m = e.mesh()
         assert plans_equal(builder.build(m, options), build_plan(m, options)) == []
-
-
-def wait(state, timeout=60.0):
-    end = time.monotonic() + timeout
-    while True:
-        assert state.worker.wait_idle(timeout)
-        state.poll()
-        if not state.building():
-            return
-        assert time.monotonic() < end
 
 
 @pytest.fixture

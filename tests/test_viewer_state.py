@@ -32,7 +32,7 @@ def worker():
     w.close()
 
 
-def wait(state: ViewerState, timeout=30.0):
+def wait(state: ViewerState, timeout=60.0):
     """Poll until nothing is pending (what the window does once per frame)."""
     end = time.monotonic() + timeout
     while True:

@@ -82,6 +82,18 @@ _NAMESPACE = re.compile(r"pxrInternal_v\d+_\d+_\d+__pxrReserved__::|\s*\(instant
 _FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
+def _check_runs(sizes: np.ndarray, minimum: int, total: int, sizes_name: str, items_name: str, what: str,
+                where: str) -> None:
+    """Run lengths (face sizes, crease lengths) of at least ``minimum`` that add up to ``total`` items."""
+    small = np.flatnonzero(sizes < minimum)
+    if small.size:
+        k = int(small[0])
+        raise SemisharpError(f"{sizes_name}[{k}] is {int(sizes[k])}: {what} needs at least {minimum} vertices",
+                             where)
+    if int(sizes.sum()) != total:
+        raise SemisharpError(f"{sizes_name} add up to {int(sizes.sum())} but {items_name} has {total} entries",
+                             where)
+
 def is_usd(path) -> bool:
     """Whether ``path`` names a USD file (by its suffix, any case)."""
     return Path(path).suffix.lower() in READ_SUFFIXES
@@ -295,13 +307,7 @@ def _read_prim(prim, time, where, notify, modules) -> Mesh:
     # ---- faces
     if nf == 0:
         raise SemisharpError("no faces (faceVertexCounts is empty)", where)
-    small = np.flatnonzero(counts < 3)
-    if small.size:
-        k = int(small[0])
-        raise SemisharpError(f"faceVertexCounts[{k}] is {int(counts[k])}: a face needs at least 3 vertices", where)
-    if int(counts.sum()) != indices.shape[0]:
-        raise SemisharpError(f"faceVertexCounts add up to {int(counts.sum())} but faceVertexIndices has "
-                             f"{indices.shape[0]} entries", where)
+    _check_runs(counts, 3, indices.shape[0], "faceVertexCounts", "faceVertexIndices", "a face", where)
     bad = np.flatnonzero((indices < 0) | (indices >= nv))
     if bad.size:
         k = int(bad[0])
@@ -411,13 +417,7 @@ def _creases(mesh, t, nv, edge_keys, where):
     empty = np.zeros((0, 2), np.int64), np.zeros(0, np.float32)
     if not (idx.size or lengths.size or sharp.size):
         return empty
-    short = np.flatnonzero(lengths < 2)
-    if short.size:
-        k = int(short[0])
-        raise SemisharpError(f"creaseLengths[{k}] is {int(lengths[k])}: a crease needs at least 2 vertices", where)
-    if int(lengths.sum()) != idx.shape[0]:
-        raise SemisharpError(f"creaseLengths add up to {int(lengths.sum())} but creaseIndices has "
-                             f"{idx.shape[0]} entries", where)
+    _check_runs(lengths, 2, idx.shape[0], "creaseLengths", "creaseIndices", "a crease", where)
     num_edges = int((lengths - 1).sum())
     if sharp.shape[0] not in (lengths.shape[0], num_edges):
         raise SemisharpError(f"creaseSharpnesses has {sharp.shape[0]} values: one per crease "
