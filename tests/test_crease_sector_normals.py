@@ -207,9 +207,7 @@ def test_shader_threshold_is_the_reference_one():
 
 def test_limit_normals_kernel_follows_the_rule(ctx):
     """shaders/limit_normals.comp on every kind of slot, including both branches of one-face sectors."""
-    from viewer.gpu import programs
-    from viewer.gpu.programs import BINDINGS
-    from viewer.gpu.tables import float_buffer, make_buffer, read_floats
+    from test_gpu_kernels import run_limit_normals_kernel
 
     rng = np.random.default_rng(13)
     n = 800
@@ -223,13 +221,7 @@ def test_limit_normals_kernel_follows_the_rule(ctx):
     side /= np.linalg.norm(side, axis=1, keepdims=True)
     t2[300:] = 3 * np.linalg.norm(t1[300:], axis=1, keepdims=True) * np.tan(a)[:, None] * side
     expected = limit.limit_normals(t1, t2, cc)
-    prog = programs.compute_program(ctx, "limit_normals.comp")
-    for name, values in (("INPUT_BINDING", t1), ("INPUT2_BINDING", t2), ("INPUT3_BINDING", cc)):
-        float_buffer(ctx, values).bind_to_storage_buffer(BINDINGS[name])
-    out = make_buffer(ctx, nbytes=12 * n)
-    out.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
-    programs.run(ctx, prog, n, "limit normals")
-    got = read_floats(out, n, 3)
+    got = run_limit_normals_kernel(ctx, t1, t2, cc)
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-5)
     unit_cc = cc[300:500] / np.linalg.norm(cc[300:500], axis=1, keepdims=True)
     np.testing.assert_allclose(got[300:500], unit_cc, rtol=0, atol=1e-5)   # straight or below the threshold

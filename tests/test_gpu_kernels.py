@@ -160,14 +160,23 @@ def test_limit_normals_kernel(ctx):
     t1, t2, cc = (rng.normal(size=(n, 3)) for _ in range(3))
     t1[:100] = 0.0   # corner-rule slots: no tangents
     cc[100:300] = 0.0  # tangent slots: no corner normals
-    prog = programs.compute_program(ctx, "limit_normals.comp")
-    for name, values in (("INPUT_BINDING", t1), ("INPUT2_BINDING", t2), ("INPUT3_BINDING", cc)):
-        float_buffer(ctx, values).bind_to_storage_buffer(BINDINGS[name])
-    out = make_buffer(ctx, nbytes=12 * n)
-    out.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
-    programs.run(ctx, prog, n, "limit normals")
     ref = limit_normals(t1, t2, cc)   # the rule of viewer.shading.limit_normals
-    np.testing.assert_allclose(read_floats(out, n, 3), ref, rtol=0, atol=1e-5)
+    np.testing.assert_allclose(run_limit_normals_kernel(ctx, t1, t2, cc), ref, rtol=0, atol=1e-5)
+
+
+def run_limit_normals_kernel(ctx, t1, t2, cc) -> np.ndarray:
+    """shaders/limit_normals.comp on (n, 3) tangents and corner sums: (n, 3) N_L read back."""
+    n = len(t1)
+    prog = programs.compute_program(ctx, "limit_normals.comp")
+    made = [float_buffer(ctx, values) for values in (t1, t2, cc)] + [make_buffer(ctx, nbytes=12 * n)]
+    try:
+        for name, buffer in zip(("INPUT_BINDING", "INPUT2_BINDING", "INPUT3_BINDING", "OUTPUT_BINDING"), made):
+            buffer.bind_to_storage_buffer(BINDINGS[name])
+        programs.run(ctx, prog, n, "limit normals")
+        return read_floats(made[-1], n, 3)
+    finally:
+        for buffer in made:
+            buffer.release()
 
 
 # --------------------------------------------------------------------------- loader

@@ -16,7 +16,6 @@ from ..options import NORMAL_FIELDS, Options
 from . import programs
 from .camera import Camera
 from .context import check_gl
-from .programs import BINDINGS
 from .render import SURFACE_DEFINES, Renderer
 
 # bindings of the right half's buffers and of the triangle corners, above the drawing ones (0-7)
@@ -61,12 +60,7 @@ class DifferenceView:
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
         lp, rp = left.pipeline, right.pipeline
-        left.drawn_buffer(left_options).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
-        lp.limit_normals.bind_to_storage_buffer(BINDINGS["LIMIT_NORMALS_BINDING"])
-        lp.subdivided_normals.bind_to_storage_buffer(BINDINGS["SUBDIVIDED_NORMALS_BINDING"])
-        lp.blend_weights.bind_to_storage_buffer(BINDINGS["BLEND_WEIGHTS_BINDING"])
-        left.corner_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
-        left.corner_slot.bind_to_storage_buffer(BINDINGS["CORNER_SLOT_BINDING"])
+        left.bind_surface(left_options)
         rp.limit_normals.bind_to_storage_buffer(COMPARE_BINDINGS["RIGHT_LIMIT_NORMALS_BINDING"])
         rp.subdivided_normals.bind_to_storage_buffer(COMPARE_BINDINGS["RIGHT_SUBDIVIDED_NORMALS_BINDING"])
         rp.blend_weights.bind_to_storage_buffer(COMPARE_BINDINGS["RIGHT_BLEND_WEIGHTS_BINDING"])

@@ -186,6 +186,16 @@ class Renderer:
             pts = np.concatenate([pts, read_floats(p.level_positions[0], p.level_counts[0], 3)])
         return pts + p.origin
 
+    def bind_surface(self, options: Options | None = None) -> None:
+        """Bind what surface.vert pulls from: the drawn positions, N_L, N_S, b and the face corners."""
+        p = self.pipeline
+        self.drawn_buffer(options).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
+        p.limit_normals.bind_to_storage_buffer(BINDINGS["LIMIT_NORMALS_BINDING"])
+        p.subdivided_normals.bind_to_storage_buffer(BINDINGS["SUBDIVIDED_NORMALS_BINDING"])
+        p.blend_weights.bind_to_storage_buffer(BINDINGS["BLEND_WEIGHTS_BINDING"])
+        self.corner_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
+        self.corner_slot.bind_to_storage_buffer(BINDINGS["CORNER_SLOT_BINDING"])
+
     def _matrices(self, prog: moderngl.Program, camera: Camera) -> None:
         # the pipeline's positions are relative to its origin: fold the shift into the view matrix
         # (in float64, so the float32 shader never sees the large absolute coordinates)
@@ -210,12 +220,7 @@ class Renderer:
             ctx.viewport = tuple(int(v) for v in viewport)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
-        self.drawn_buffer(opts).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
-        p.limit_normals.bind_to_storage_buffer(BINDINGS["LIMIT_NORMALS_BINDING"])
-        p.subdivided_normals.bind_to_storage_buffer(BINDINGS["SUBDIVIDED_NORMALS_BINDING"])
-        p.blend_weights.bind_to_storage_buffer(BINDINGS["BLEND_WEIGHTS_BINDING"])
-        self.corner_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
-        self.corner_slot.bind_to_storage_buffer(BINDINGS["CORNER_SLOT_BINDING"])
+        self.bind_surface(opts)
         prog = self._surface
         self._matrices(prog, camera)
         prog["mode"] = MODES.index(opts.mode)
