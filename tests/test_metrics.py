@@ -15,8 +15,7 @@ from viewer.mesh.mesh import Mesh
 from viewer.mesh.obj import read_obj
 from viewer.metrics import FIELD_NAMES, REGIONS, format_report, measure, region_seeds
 from viewer.options import Options
-from viewer.shading.build import build_plan, refine_options
-from viewer.shading.evaluate import evaluate
+from viewer.shading.build import refine_options
 from viewer.shading.quality import (angles, blended_slot_normals, line_roughness, normal_lines, rings_around,
                                     slot_vertices)
 from viewer.shading.slots import number_slots

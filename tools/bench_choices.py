@@ -9,7 +9,7 @@ from viewer.mesh.obj import read_obj
 from viewer.options import Options
 from viewer.shading.build import build_plan
 from viewer.shading.evaluate import evaluate
-from viewer.subdiv.tables import Table, to_sparse
+from viewer.subdiv.tables import Table
 from viewer.gpu.context import shared_headless_context
 from viewer.gpu.pipeline import GpuPipeline
 from viewer.gpu.tables import GpuTable, make_buffer

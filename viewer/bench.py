@@ -183,7 +183,7 @@ def peak_rss_mb(path: Path, level: int) -> float:
 
 
 def bench_case(case: Case, mesh: Mesh, path: Path, repeat: int, spread: dict, osd_tool: Path | None) -> dict:
-    from .shading.build import PlanBuilder, build_plan, refine_options
+    from .shading.build import build_plan, refine_options
     from .shading.evaluate import evaluate
     from .subdiv.hierarchy import build_hierarchy
 
@@ -300,7 +300,7 @@ def osd_missing() -> str | None:
     if not Path("/usr/include/opensubdiv/far/stencilTableFactory.h").exists():
         missing.append("libosd-dev")
     if not (OSD_TOOL_DIR / "osd_timing.cpp").exists():
-        return f"tools/osd_reference/osd_timing.cpp is not in this copy of semisharp (run bench from the repository)"
+        return "tools/osd_reference/osd_timing.cpp is not in this copy of semisharp (run bench from the repository)"
     if missing:
         return f"bench --against-opensubdiv needs {' and '.join(missing)}: {OSD_INSTALL}"
     return None

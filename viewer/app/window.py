@@ -152,7 +152,7 @@ class ViewerWindow:
         glfw.swap_interval(1)                                 # vsync
 
     def _start_imgui(self) -> None:
-        imgui, implot, glfw = self._imgui, self._implot, self._glfw
+        imgui, implot = self._imgui, self._implot
         imgui.create_context()
         implot.create_context()
         io = imgui.get_io()
@@ -183,7 +183,7 @@ class ViewerWindow:
         return max(1.0, float(sx) / (fw / ww if ww and fw else 1.0))
 
     def _install_callbacks(self) -> None:
-        glfw, backends, a = self._glfw, self._imgui.backends, self._address
+        glfw, backends = self._glfw, self._imgui.backends
         win = self.window
         # each event goes to ImGui first, then to the viewer unless ImGui wants it
         glfw.set_cursor_pos_callback(win, lambda w, x, y: self.mouse_move(x, y))

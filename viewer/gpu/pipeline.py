@@ -32,8 +32,6 @@ that does not hold (checked once, with the tables applied to ones) is evaluated 
 
 from __future__ import annotations
 
-from functools import partial
-
 import moderngl
 import numpy as np
 
@@ -44,7 +42,7 @@ from ..subdiv.tables import Table
 from . import programs
 from .programs import BINDINGS
 from .context import check_capabilities
-from .tables import GpuLimitTable, GpuTable, fill_buffer, float_buffer, int_buffer, make_buffer, read_floats
+from .tables import GpuLimitTable, GpuTable, fill_buffer, int_buffer, make_buffer, read_floats
 
 
 class GpuFaces:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import offsets_from_sizes, run_index, unique_values
+from ..indexing import run_index, unique_values
 from .slots import Slots
 from ..subdiv.tables import Table, from_triplets
 from ..subdiv.topology import Level

@@ -32,7 +32,7 @@ import numpy as np
 from ..indexing import small_values
 from . import rules
 from .refine import limit_rules
-from .sectors import Sectors, compute_sectors, fan_positions
+from .sectors import Sectors, compute_sectors
 from .tables import ChannelTable, RowBlocks, Table, from_triplets
 from .topology import Level
 
@@ -153,7 +153,6 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
             u = v[own]
             pos_row = position_rows_of_crease(u, cv, nb)
             cols = np.concatenate([pos_row, nbr[own][:, [0, n]], t2_cols[own]], axis=1)
-            m = t2_cols.shape[1]
             w = np.zeros((cols.shape[1], 3))
             w[:3, 0] = crease_w
             w[3:5, 1] = [0.5, -0.5]

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
-from ..indexing import offsets_from_sizes, run_index
+from ..indexing import offsets_from_sizes
 
 
 @dataclass(frozen=True)
