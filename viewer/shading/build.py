@@ -3,6 +3,8 @@ sharpness and options."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..indexing import offsets_from_sizes
@@ -42,11 +44,26 @@ class PlanBuilder:
         return build_plan(mesh, options, topology=self.topology)
 
 
+@dataclass(frozen=True)
+class PlanParts:
+    """What a plan is built from, kept for local rebuilds (viewer.shading.local): the levels 0..L,
+    the sectors of levels min(S, W)..L and the slots of levels S..L (dicts by level)."""
+    levels: list
+    sectors: dict
+    slots: dict
+
+
 def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
                topology: TopologyCache | None = None) -> Plan:
     """All tables of the plan for `mesh` with `options` (a hierarchy of at least options.level levels,
     built with the same refinement options, may be passed in to reuse it; or a topology cache made
     for the mesh's faces)."""
+    return build_plan_parts(mesh, options, hierarchy, topology)[0]
+
+
+def build_plan_parts(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
+                     topology: TopologyCache | None = None) -> tuple[Plan, PlanParts]:
+    """build_plan, and the parts it was built from."""
     opts = options.resolve_for(mesh).validated()
     L, S, W = opts.level, opts.shading_level, opts.weights_level
     h = hierarchy or build_hierarchy(mesh, refine_options(opts), L, topology)
@@ -88,7 +105,7 @@ def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
     draw = ~lvl_L.face_holes[lvl_L.corner_face]
     sizes = lvl_L.face_sizes[~lvl_L.face_holes]
     faces = Faces(offsets_from_sizes(sizes), lvl_L.face_indices[draw])
-    return Plan(
+    plan = Plan(
         level=L, shading_level=S, weights_level=W,
         vertex_tables=list(h.vertex_tables[:L]),
         shading_faces=Faces(levels[S].face_offsets, levels[S].face_indices),
@@ -112,3 +129,4 @@ def build_plan(mesh: Mesh, options: Options, hierarchy: Hierarchy | None = None,
         rules=lim.rules.astype(np.int64),
         limit_fused=lim.fused,
     )
+    return plan, PlanParts(levels, secs, slots)

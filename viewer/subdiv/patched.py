@@ -1,0 +1,143 @@
+"""Patched tables: a table equal to a base table except for a few replaced rows.
+
+A local rebuild (viewer.shading.local) changes only the rows of each table near an edit.  Rather
+than splicing them into new CSR arrays (work linear in the whole table), the new table is the old
+one with those rows replaced:
+
+    PatchedTable(base, rows, patch, num_rows)
+        row r of the table = row k of ``patch``     where rows[k] == r
+                           = row r of ``base``      for every other r < base.num_rows
+                           = empty                  for every other r >= base.num_rows
+
+``rows`` is sorted and distinct; ``patch`` has ``len(rows)`` rows.  A table may grow (more rows,
+more inputs) but never shrinks.  ``base`` is always a plain Table or ChannelTable: patching a
+patched table merges the two patches (the newer rows win), so a GPU that holds ``base`` needs only
+the patch (see viewer.gpu.pipeline).
+
+Everything else reads a patched table as the table it stands for: ``full`` is that table (built on
+first use, linear in its size, and kept), and the CSR fields and methods of Table are ``full``'s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..indexing import offsets_from_sizes
+from .tables import ChannelTable, Table
+
+
+def take_rows(table, rows: np.ndarray):
+    """The table (Table or ChannelTable) of the given rows of ``table``, in that order."""
+    rows = np.asarray(rows, np.int64)
+    sizes = table.offsets[rows + 1] - table.offsets[rows]
+    offsets = offsets_from_sizes(sizes)
+    ent = np.repeat(table.offsets[rows] - offsets[:-1], sizes) + np.arange(int(offsets[-1]), dtype=np.int64)
+    return type(table)(offsets, table.indices[ent], table.weights[ent], table.num_inputs)
+
+
+def _concat(a, b):
+    """Rows of a, then rows of b (the same kind of table; b's num_inputs)."""
+    off = np.concatenate([a.offsets, a.offsets[-1] + b.offsets[1:]])
+    return type(b)(off, np.concatenate([a.indices, b.indices]), np.concatenate([a.weights, b.weights]),
+                   max(a.num_inputs, b.num_inputs))
+
+
+class PatchedTable:
+    """``base`` with the rows ``rows`` replaced by the rows of ``patch`` (module docstring)."""
+
+    def __init__(self, base, rows: np.ndarray, patch, num_rows: int):
+        rows = np.asarray(rows, np.int64)
+        if isinstance(base, PatchedTable):
+            raise TypeError("the base of a patched table is a plain table (use patch_table)")
+        if patch.num_rows != rows.shape[0]:
+            raise ValueError("one patch row per replaced row")
+        if num_rows < base.num_rows or patch.num_inputs < base.num_inputs:
+            raise ValueError("a patched table does not shrink")
+        if rows.size and (rows[0] < 0 or rows[-1] >= num_rows or (rows[1:] <= rows[:-1]).any()):
+            raise ValueError("replaced rows must be sorted, distinct and in range")
+        self.base, self.rows, self.patch = base, rows, patch
+        self._num_rows = int(num_rows)
+        self._full = None
+
+    # ---- what it stands for
+    @property
+    def num_rows(self) -> int:
+        return self._num_rows
+
+    @property
+    def num_inputs(self) -> int:
+        return int(self.patch.num_inputs)
+
+    @property
+    def channels(self) -> bool:
+        return isinstance(self.base, ChannelTable)
+
+    @property
+    def full(self):
+        """The plain table this stands for (made on first use)."""
+        if self._full is None:
+            self._full = self._materialize()
+        return self._full
+
+    def _materialize(self):
+        base, rows, patch = self.base, self.rows, self.patch
+        n = self._num_rows
+        sizes = np.zeros(n, np.int64)
+        sizes[:base.num_rows] = np.diff(base.offsets)
+        sizes[rows] = np.diff(patch.offsets)
+        offsets = offsets_from_sizes(sizes)
+        from_patch = np.zeros(n, bool)
+        from_patch[rows] = True
+        keep = np.flatnonzero(~from_patch[:base.num_rows])
+        # base rows that stay, then patch rows, scattered to their place
+        kept = take_rows(base, keep)
+        src = _concat(kept, patch)
+        order = np.concatenate([keep, rows])
+        dest_start = offsets[:-1][order]
+        s = np.diff(src.offsets)
+        dest = np.repeat(dest_start - src.offsets[:-1], s) + np.arange(src.nnz, dtype=np.int64)
+        indices = np.empty(int(offsets[-1]), np.int64)
+        weights = np.empty((int(offsets[-1]),) + src.weights.shape[1:], np.float64)
+        indices[dest] = src.indices
+        weights[dest] = src.weights
+        return type(base)(offsets, indices, weights, self.num_inputs)
+
+    # ---- the Table interface, through ``full``
+    def __getattr__(self, name):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return getattr(self.full, name)
+
+    def __repr__(self) -> str:
+        return (f"PatchedTable({self._num_rows} rows, {self.rows.shape[0]} replaced, "
+                f"base {self.base.num_rows} rows)")
+
+
+def patch_table(table, rows: np.ndarray, patch, num_rows: int | None = None) -> PatchedTable:
+    """``table`` (plain or patched) with the rows ``rows`` (sorted, distinct) replaced by ``patch``'s;
+    ``num_rows`` (default: the table's) may grow it.  A patched table's patch is merged (newer rows win)."""
+    rows = np.asarray(rows, np.int64)
+    num_rows = table.num_rows if num_rows is None else int(num_rows)
+    if not isinstance(table, PatchedTable):
+        return PatchedTable(table, rows, patch, num_rows)
+    old_rows = table.rows
+    stay = ~np.isin(old_rows, rows, assume_unique=True)
+    keep_rows = old_rows[stay]
+    kept = take_rows(table.patch, np.flatnonzero(stay))
+    merged = _concat(kept, patch)
+    all_rows = np.concatenate([keep_rows, rows])
+    order = np.argsort(all_rows, kind="stable")
+    return PatchedTable(table.base, all_rows[order], take_rows(merged, order), num_rows)
+
+
+def plain(table):
+    """The plain table a (maybe patched) table stands for."""
+    return table.full if isinstance(table, PatchedTable) else table
+
+
+def base_of(table):
+    """The plain table a patched table patches (the table itself when it is plain)."""
+    return table.base if isinstance(table, PatchedTable) else table
+
+
+__all__ = ["PatchedTable", "patch_table", "plain", "base_of", "take_rows", "Table", "ChannelTable"]
