@@ -36,7 +36,7 @@ def same_plan(a, b) -> None:
                                      dict(level=2, boundary="none", weights="inverse-limit")])
 def test_cached_topology_gives_the_same_plan(options):
     mesh = read_obj(SHAPES / "catmark_cube_creases1.obj")
-    builder = PlanBuilder(mesh)
+    builder = PlanBuilder(mesh, local=False)     # every table rebuilt (local rebuilds: tests/test_local_rebuild.py)
     opts = Options.create(**options)
     for edited in (mesh, edited_copy(mesh, 0.5), edited_copy(mesh, 10.0), mesh):
         same_plan(builder.build(edited, opts), build_plan(edited, opts))

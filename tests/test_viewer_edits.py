@@ -270,6 +270,7 @@ def test_plans_after_random_single_edits_equal_a_full_rebuild(name, tmp_path):
     """The viewer's edit path (one PlanBuilder keeping the topology, each edit one EditedMesh change)
     gives the plan a fresh build_plan gives for the edited mesh, table by table."""
     from viewer.shading.build import PlanBuilder, build_plan
+    from viewer.shading.local import canonical_plan
     mesh = read_obj(SHAPES / name)
     e = edited(mesh)
     h = History(e)
@@ -287,7 +288,10 @@ def test_plans_after_random_single_edits_equal_a_full_rebuild(name, tmp_path):
             face = int(rng.integers(mesh.num_faces))
             h.change("h", "hole", [face], not e.arrays["hole"][face])
         m = e.mesh()
-        assert plans_equal(builder.build(m, options), build_plan(m, options)) == []
+        # a local rebuild numbers new sector slots after the others: compare as a full build numbers them
+        plan = builder.build(m, options)
+        slots = builder.state.slot_states if builder.state is not None else None
+        assert plans_equal(canonical_plan(plan, slots), canonical_plan(build_plan(m, options))) == []
 
 
 @pytest.fixture

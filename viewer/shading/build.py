@@ -31,17 +31,38 @@ def refine_options(opts: Options) -> RefineOptions:
 
 class PlanBuilder:
     """Builds the plans of one control mesh as its sharpness and the options change, keeping what
-    such an edit does not touch: the topology of every level (viewer.subdiv.hierarchy.TopologyCache).
-    A mesh with other faces starts a new cache.  Not for use from two threads at once."""
+    such an edit does not touch: the topology of every level (viewer.subdiv.hierarchy.TopologyCache)
+    and, for a change of edge or vertex sharpness, every table row away from the edit
+    (viewer.shading.local: only the rows near the edited elements are rebuilt; ``local=False``
+    rebuilds every table).  ``last_build`` says which the last plan was: "full" or "local" (and
+    ``why_full`` why a plan was not rebuilt locally).  A mesh
+    with other faces starts a new cache.  Not for use from two threads at once."""
 
-    def __init__(self, mesh: Mesh | None = None):
+    def __init__(self, mesh: Mesh | None = None, local: bool = True):
         self.topology = TopologyCache(mesh) if mesh is not None else None
+        self.local = local
+        self.state = None            # viewer.shading.local.LocalState of the last plan (Catmull-Clark)
+        self.last_build = None
+        self.why_full = None
 
     def build(self, mesh: Mesh, options: Options) -> Plan:
+        from . import local
         scheme = options.resolve_for(mesh).scheme     # the option, else the mesh's own scheme
         if self.topology is None or not self.topology.fits(mesh, scheme):
             self.topology = TopologyCache(mesh, scheme)
-        return build_plan(mesh, options, topology=self.topology)
+            self.state = None
+        self.why_full = "the first plan of this mesh" if self.state is None else None
+        if self.local and self.state is not None:
+            plan, state, self.why_full = local.local_rebuild(self.state, mesh, options)
+            if plan is not None:
+                self.state = state
+                self.last_build = "local"
+                return plan
+        plan, parts = build_plan_parts(mesh, options, topology=self.topology)
+        self.state = local.start_state(mesh, options.resolve_for(mesh), plan, parts, self.topology) \
+            if self.local and scheme == "catmark" else None
+        self.last_build = "full"
+        return plan
 
 
 @dataclass(frozen=True)

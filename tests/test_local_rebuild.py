@@ -1,0 +1,191 @@
+"""Local rebuilds (viewer.shading.local): after any sharpness edit, the plan rebuilt near the edit
+equals a full rebuild of the edited mesh, table by table (slots renumbered as a full build numbers
+them), and evaluates to the same frame."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from viewer.mesh.obj import read_obj
+from viewer.options import Options
+from viewer.shading import local
+from viewer.shading.build import PlanBuilder, build_plan
+from viewer.shading.evaluate import evaluate
+from viewer.subdiv.patched import PatchedTable
+
+SHAPES = Path(__file__).resolve().parent / "data" / "opensubdiv-shapes"
+
+
+def set_edges(mesh, edges, value):
+    """The mesh with the sharpness of ``edges`` ((m, 2) vertex pairs) set to ``value``."""
+    ce = np.asarray(mesh.crease_edges, np.int64).reshape(-1, 2)
+    cs = np.asarray(mesh.crease_sharpness, np.float32).copy()
+    for a, b in np.sort(np.asarray(edges, np.int64).reshape(-1, 2), axis=1):
+        hit = np.flatnonzero((ce[:, 0] == a) & (ce[:, 1] == b))
+        if hit.size:
+            cs[hit] = value
+        else:
+            ce = np.concatenate([ce, [[a, b]]])
+            cs = np.concatenate([cs, np.float32([value])])
+    order = np.lexsort((ce[:, 1], ce[:, 0]))
+    return dataclasses.replace(mesh, crease_edges=ce[order], crease_sharpness=cs[order].astype(np.float32))
+
+
+def set_vertices(mesh, vertices, value):
+    vs = np.asarray(mesh.vertex_sharpness, np.float32).copy()
+    vs[np.asarray(vertices)] = value
+    return dataclasses.replace(mesh, vertex_sharpness=vs)
+
+
+def mesh_edges(mesh):
+    from viewer.subdiv.refine import control_topology
+    return control_topology(mesh).edges
+
+
+def check_equal(builder: PlanBuilder, plan, mesh, options):
+    full = build_plan(mesh, options)
+    a = local.canonical_plan(plan, builder.state.slot_states)
+    b = local.canonical_plan(full)
+    assert local.plan_differences(a, b) == []
+
+
+def random_edit(rng, mesh, edges):
+    kind = rng.choice(["edge", "edge", "edge", "edges", "vertex"])
+    if kind == "edge":
+        return set_edges(mesh, edges[[rng.integers(len(edges))]], float(rng.choice([0, 0.3, 1, 1.5, 2, 2.7, 4, 10])))
+    if kind == "edges":   # a few edges at once (a selection), maybe far apart
+        pick = rng.choice(len(edges), size=min(3, len(edges)), replace=False)
+        return set_edges(mesh, edges[pick], float(rng.choice([0, 1, 2.5, 10])))
+    return set_vertices(mesh, [rng.integers(mesh.num_vertices)], float(rng.choice([0, 1, 2.5, 10])))
+
+
+CASES = [
+    ("catmark_car.obj", dict(level=2)),
+    ("catmark_car.obj", dict(level=3, crease_method="chaikin")),
+    ("catmark_cube_creases1.obj", dict(level=3)),
+    ("catmark_dart_edgeonly.obj", dict(level=2, boundary="edge-only", darts="sharp")),
+    ("catmark_hole_test1.obj", dict(level=2, variant="B")),
+    ("catmark_tent.obj", dict(level=2, weights="inverse-limit", weights_level=0)),
+    ("catmark_torus_creases1.obj", dict(level=2, shading_level=0, weights="ev-bilinear")),
+    ("catmark_rook.obj", dict(level=2, shading_level=2, weights_level=2, variant="A", darts="sharp")),
+    ("catmark_pole64.obj", dict(level=2, weights="ev")),
+    ("catmark_val2_interior.obj", dict(level=3, weights="one-ring")),
+    ("catmark_nonquads.obj", dict(level=2, weights_level=0, variant="A")),
+    ("catmark_helmet.obj", dict(level=2, boundary="none", smooth_triangles="smooth", averaging="spherical")),
+]
+
+
+@pytest.mark.parametrize("name,kw", CASES, ids=[f"{n[8:-4]}-{'-'.join(f'{k}={v}' for k, v in kw.items())}" for n, kw in CASES])
+def test_random_edits_equal_a_full_rebuild_table_by_table(name, kw, monkeypatch):
+    # small meshes too: a patch may be the whole mesh here (the builder would rebuild those in full)
+    monkeypatch.setattr(local, "MAX_PATCH_SHARE", 1.0)
+    monkeypatch.setattr(local, "MAX_PATCHED_SHARE", 1.0)
+    path = SHAPES / name
+    if not path.exists():
+        pytest.skip(f"{name} not in tests/data")
+    mesh = read_obj(path)
+    options = Options.create(**kw)
+    edges = mesh_edges(mesh)
+    builder = PlanBuilder(mesh)
+    builder.build(mesh, options)
+    rng = np.random.default_rng(sum(map(ord, name)) + len(kw))
+    kinds = []
+    for _ in range(8):
+        mesh = random_edit(rng, mesh, edges)
+        plan = builder.build(mesh, options)
+        kinds.append(builder.why_full or "local")
+        check_equal(builder, plan, mesh, options)
+    # the edits were rebuilt locally (a patch that does not build, e.g. one whose faces around a vertex
+    # form two fans, is rebuilt in full)
+    assert kinds.count("local") >= 6, kinds
+
+
+
+def test_edits_of_a_large_mesh_are_local_with_the_default_limits():
+    mesh = read_obj(SHAPES / "catmark_car.obj")
+    options = Options.create(level=2)
+    edges = mesh_edges(mesh)
+    builder = PlanBuilder(mesh)
+    builder.build(mesh, options)
+    for e in (10, 700, 1500, 2900):
+        mesh = set_edges(mesh, edges[[e]], 2.5)
+        builder.build(mesh, options)
+        assert builder.last_build == "local"
+
+
+def test_a_local_plan_evaluates_to_the_frame_of_a_full_build():
+    mesh = read_obj(SHAPES / "catmark_car.obj")
+    options = Options.create(level=2)
+    builder = PlanBuilder(mesh)
+    builder.build(mesh, options)
+    edges = mesh_edges(mesh)
+    for value in (3.0, 0.0, 10.0):
+        mesh = set_edges(mesh, edges[[100, 2000]], value)
+        plan = builder.build(mesh, options)
+        assert builder.last_build == "local"
+        assert isinstance(plan.vertex_tables[-1], PatchedTable) and isinstance(plan.normal_limit, PatchedTable)
+        full = build_plan(mesh, options)
+        a, b = evaluate(plan, mesh.positions), evaluate(full, mesh.positions)
+        assert np.allclose(a.positions, b.positions, atol=1e-12)
+        assert np.allclose(a.limit_positions, b.limit_positions, atol=1e-12)
+        assert np.allclose(a.blend_weights, b.blend_weights, atol=1e-12)
+        # normals as the drawn corners read them
+        for field in ("limit_normals", "subdivided_normals"):
+            na = getattr(a, field)[plan.corner_slot]
+            nb = getattr(b, field)[full.corner_slot]
+            assert np.allclose(na, nb, atol=1e-10), field
+
+
+def test_a_local_rebuild_replaces_only_rows_near_the_edit():
+    mesh = read_obj(SHAPES / "catmark_car.obj")
+    options = Options.create(level=3)
+    builder = PlanBuilder(mesh)
+    before = builder.build(mesh, options)
+    edited = set_edges(mesh, mesh_edges(mesh)[[500]], 2.0)
+    plan = builder.build(edited, options)
+    assert builder.last_build == "local"
+    last = plan.vertex_tables[-1]
+    assert last.base is before.vertex_tables[-1]
+    assert 0 < last.rows.size < 0.02 * last.num_rows
+    # the rows it did not replace are the old ones, and the full build agrees with them there
+    full = build_plan(edited, options).vertex_tables[-1]
+    other = np.setdiff1d(np.arange(full.num_rows), last.rows)
+    sizes_full, sizes_old = np.diff(full.offsets), np.diff(before.vertex_tables[-1].offsets)
+    assert np.array_equal(sizes_full[other], sizes_old[other])
+
+
+def test_edits_that_are_not_local_rebuild_in_full():
+    mesh = read_obj(SHAPES / "catmark_car.obj")
+    options = Options.create(level=2)
+    builder = PlanBuilder(mesh)
+    builder.build(mesh, options)
+    holed = dataclasses.replace(mesh, holes=np.array([3], np.int64))
+    builder.build(holed, options)
+    assert builder.last_build == "full"
+    builder.build(holed, options.with_(variant="A"))
+    assert builder.last_build == "full"
+    plan = builder.build(holed, options.with_(variant="A", averaging="spherical"))   # evaluation only
+    assert builder.last_build == "local" and plan.averaging == "spherical"
+    assert PlanBuilder(mesh, local=False).build(mesh, options) is not None
+
+
+def test_repeated_edits_of_one_edge_stay_exact_and_bounded():
+    mesh = read_obj(SHAPES / "catmark_car.obj")
+    options = Options.create(level=2)
+    builder = PlanBuilder(mesh)
+    builder.build(mesh, options)
+    edge = mesh_edges(mesh)[[1234]]
+    kinds = []
+    for value in [0.5, 1.0, 1.5, 2.0, 3.0, 0.0, 10.0, 0.0] * 4:
+        mesh = set_edges(mesh, edge, value)
+        plan = builder.build(mesh, options)
+        kinds.append(builder.last_build)
+        dead = sum(s.num_slots - s.live_slots() for s in builder.state.slot_states.values())
+        total = sum(s.num_slots for s in builder.state.slot_states.values())
+        assert dead <= local.MAX_DEAD_SHARE * total + 64
+    check_equal(builder, plan, mesh, options)
+    assert kinds.count("local") > len(kinds) // 2
