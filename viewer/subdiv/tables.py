@@ -163,19 +163,38 @@ class RowBlocks:
             counts[rows] += cols.shape[1]
             blocks_of_row[rows] += 1
         offsets = offsets_from_sizes(counts)
-        indices = np.empty(offsets[-1], np.int64)
-        weights = np.empty((offsets[-1], self.channels) if self.channels else offsets[-1], np.float64)
+        nnz = int(offsets[-1])
+        k = self.channels
+        indices = np.empty(nnz, np.int64)
         one_block = not (blocks_of_row > 1).any()     # then a row's entries start at its offset
         fill = offsets[:-1] if one_block else offsets[:-1].copy()
+        if k:
+            # weights with k channels: a scatter of rows of k floats is slow in numpy, so each entry's
+            # place in the blocks' weights (staged one after another) is scattered instead, and the
+            # weights are gathered from there (np.take by rows is fast)
+            where = np.empty(nnz, np.int64)
+            staged, base = [], 0
+        else:
+            weights = np.empty(nnz, np.float64)
         for rows, cols, w in self.blocks:
             n = cols.shape[1]
             if n == 0:
                 continue
             dest = fill[rows][:, None] + np.arange(n)[None, :]
             indices[dest] = cols
-            weights[dest] = w            # (n,) or (m, n): broadcast by the assignment
+            if not k:
+                weights[dest] = w            # (n,) or (m, n): broadcast by the assignment
+            elif w.ndim == 3 and w.shape[0] != 1:    # (m, n, k): one set per row
+                staged.append(w.reshape(-1, k))
+                where[dest] = base + np.arange(dest.size).reshape(dest.shape)
+                base += dest.size
+            else:                            # (n, k): the same for every row
+                staged.append(np.broadcast_to(w[0] if w.ndim == 3 else w, (n, k)))
+                where[dest] = base + np.arange(n)[None, :]
+                base += n
             if not one_block:
                 fill[rows] += n
-        if self.channels:
+        if k:
+            weights = np.take(np.concatenate(staged) if staged else np.zeros((0, k)), where, axis=0)
             return ChannelTable(offsets, indices, weights, self.num_inputs)
         return Table(offsets, indices, weights, self.num_inputs)
