@@ -445,8 +445,9 @@ class Panel:
             faces = len(plan.faces.offsets) - 1
             sharp = int((np.asarray(plan.vertex_sectors) > 0).sum()) if plan.vertex_sectors is not None else 0
             rows.append((f"{name}level {plan.level}", f"{faces} faces, {plan.num_slots} normal slots"))
+            built = " (rebuilt near the edit)" if plan.built == "local" else ""
             rows.append(("", f"{sharp} sharp vertices; tables "
-                             + ("cached" if shown.cached else f"{shown.build_seconds * 1e3:.0f} ms")))
+                             + ("cached" if shown.cached else f"{shown.build_seconds * 1e3:.0f} ms{built}")))
         if state.last_latency is not None:
             rows.append(("last rebuild", f"{state.last_latency * 1e3:.0f} ms to the screen"))
         if state.last_edit is not None:

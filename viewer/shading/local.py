@@ -406,7 +406,7 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
         corner_normal=corner_normal, regular_from_sectors=regular, control_blend_weights=b0,
         blend_weight_tables=blend_weight_tables, blend_weight_limit=blend_weight_limit,
         corner_slot=corner_slot, num_slots=n_L, averaging=opts.averaging, vertex_sectors=vertex_sectors,
-        rules=rules, limit_fused=limit_fused)
+        rules=rules, limit_fused=limit_fused, built="local")
     new_state = dataclasses.replace(state, mesh=mesh, options=opts, plan=new_plan, level0=lvl0_new,
                                     slot_states={**state.slot_states, **states}, local_edits=state.local_edits + 1)
     return new_plan, new_state
@@ -462,6 +462,7 @@ def canonical_plan(plan: Plan, slot_states: dict | None = None) -> Plan:
         limit_fused=None if plan.limit_fused is None else relabel(plan.limit_fused),
         corner_slot=canon[L][np.asarray(plan.corner_slot)],
         num_slots=live[L],
+        built="full",
     )
 
 

@@ -61,6 +61,9 @@ class Plan:
     # tangent2): tangent rows of the regular slots of vertices that are not sharp (vertex_sectors
     # 0), zero at sharp vertices (their tangents are in their sector slots' rows)
     limit_fused: object = field(default=None)
+    # how the tables were made: "full" (viewer.shading.build) or "local" (viewer.shading.local: the
+    # rows near a sharpness edit rebuilt, the tables PatchedTables over the previous plan's)
+    built: str = "full"
 
 
 @dataclass
