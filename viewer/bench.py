@@ -17,8 +17,11 @@ Per case (the JSON's fields, in this order):
     apply_gpu_ms         one frame's compute, every table (GpuPipeline.evaluate + glFinish)
     apply_gpu_positions_ms   the position tables alone on the GPU
     frame_ms             control positions uploaded, compute, surface drawn at 1280x720, glFinish
-    edit_ms              one edge's sharpness changed -> plan (PlanBuilder, topology kept) ->
-                         Renderer.set_plan -> next frame drawn -> glFinish
+    edit_ms              one edge's sharpness changed -> plan (PlanBuilder: topology kept, the rows
+                         near the edge rebuilt, viewer.shading.local) -> Renderer.set_plan -> next
+                         frame drawn -> glFinish (the printed table adds its parts: tables, upload,
+                         and whether the tables were rebuilt locally; and the same edit as a
+                         full rebuild into a new renderer)
     peak_rss_mb          peak resident memory of a process that reads the mesh and builds the plan
     osd_build_ms, osd_eval_ms   (--against-opensubdiv) OpenSubdiv 3.5's Far refiner +
                          StencilTableFactory, and Osd::CpuEvaluator::EvalStencils on float positions,
@@ -264,14 +267,24 @@ def _bench_gpu(row, put, mesh, plan, opts, repeat) -> None:
         edits = [edited_copy(mesh, s) for s in (2.0, 3.0)]
         renderer.set_plan(builder.build(edits[1], opts))
         state = {"k": 1}
+        parts = {"tables": [], "upload": []}
 
         def edit():
             state["k"] ^= 1
-            renderer.set_plan(builder.build(edits[state["k"]], opts))
+            t0 = time.perf_counter()
+            plan = builder.build(edits[state["k"]], opts)
+            t1 = time.perf_counter()
+            renderer.set_plan(plan)
+            parts["tables"].append((t1 - t0) * 1e3)
+            parts["upload"].append((time.perf_counter() - t1) * 1e3)
             draw()
             ctx.finish()
 
         put("edit_ms", timed(edit, repeat))
+        # printed beside edit_ms (not JSON fields): its tables and their upload, and how they were made
+        put("edit_tables_ms", parts["tables"][1:])
+        put("edit_upload_ms", parts["upload"][1:])
+        row["edit_built"] = builder.last_build
 
         def rebuild():       # the same edit without reuse: a new plan, pipeline and renderer
             state["k"] ^= 1
@@ -330,7 +343,9 @@ COLUMNS = [("model", "model", "{}"), ("level", "L", "{}"), ("vertices", "V(L)", 
            ("refine_build_ms", "refine", "{:.1f}"), ("build_ms", "build", "{:.1f}"),
            ("apply_cpu_ms", "numpy", "{:.1f}"), ("apply_gpu_ms", "GPU all", "{:.2f}"),
            ("apply_gpu_positions_ms", "GPU pos", "{:.2f}"), ("frame_ms", "frame", "{:.1f}"),
-           ("edit_ms", "edit", "{:.1f}"), ("edit_rebuild_ms", "edit, full rebuild", "{:.1f}"),
+           ("edit_ms", "edit", "{:.1f}"), ("edit_tables_ms", "of it tables", "{:.1f}"),
+           ("edit_upload_ms", "upload", "{:.1f}"), ("edit_built", "built", "{}"),
+           ("edit_rebuild_ms", "edit, full rebuild", "{:.1f}"),
            ("table_entries", "entries", "{:,}"),
            ("peak_rss_mb", "RSS MB", "{:.0f}"), ("osd_build_ms", "OSD build", "{:.1f}"),
            ("osd_eval_ms", "OSD eval", "{:.2f}")]
