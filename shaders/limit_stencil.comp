@@ -7,6 +7,9 @@
 //
 // written to OUTPUT (j = 0, the limit positions), OUTPUT2 and OUTPUT3 (the tangents of the
 // vertex's regular slot).
+//
+// ROW_LIST: invocation i computes row i and writes element rows[i] of the three outputs (-1: skip),
+// as in stencil.comp (a patch of a few rows, viewer/gpu/tables.py).
 #include "common.glsl"
 
 layout(local_size_x = LOCAL_SIZE) in;
@@ -18,6 +21,9 @@ layout(std430, binding = INPUT_BINDING) readonly buffer Input { float src[]; };
 layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { float limit_positions[]; };
 layout(std430, binding = OUTPUT2_BINDING) writeonly buffer Output2 { float tangent1[]; };
 layout(std430, binding = OUTPUT3_BINDING) writeonly buffer Output3 { float tangent2[]; };
+#ifdef ROW_LIST
+layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer TableRows { int rows[]; };
+#endif
 
 uniform int count;  // number of rows
 
@@ -31,6 +37,13 @@ void main()
     int row = element_index();
     if (row >= count)
         return;
+#ifdef ROW_LIST
+    int out_row = rows[row];
+    if (out_row < 0)
+        return;
+#else
+    int out_row = row;
+#endif
     int begin = offsets[row];
     int end = offsets[row + 1];
     vec3 p = vec3(0.0), a = vec3(0.0), b = vec3(0.0);
@@ -63,7 +76,7 @@ void main()
         a = sa;
         b = sb;
     }
-    STORE3(limit_positions, row, p);
-    STORE3(tangent1, row, a);
-    STORE3(tangent2, row, b);
+    STORE3(limit_positions, out_row, p);
+    STORE3(tangent1, out_row, a);
+    STORE3(tangent2, out_row, b);
 }

@@ -12,7 +12,8 @@
 //   SPHERICAL_ITERATIONS  its iteration count (default 8)
 //   ROW_LIST          invocation i computes row i of the table and writes it to element rows[i]
 //                     of the output (a table of a few rows of a larger array: the other
-//                     elements are left as they are)
+//                     elements are left as they are); rows[i] = -1 skips the row (a patch has
+//                     taken it over, viewer/gpu/tables.py)
 // One invocation per row, no atomics: rows are independent.  Sums are compensated (Kahan, with
 // `precise` so the compiler keeps the rounding-error term): float32 then loses no accuracy on the
 // long rows of high-valence vertices (a valence-360 pole row has 721 terms).
@@ -73,13 +74,15 @@ void main()
     int row = element_index();
     if (row >= count)
         return;
-    int begin = offsets[row];
-    int end = offsets[row + 1];
 #ifdef ROW_LIST
     int out_row = rows[row];
+    if (out_row < 0)
+        return;
 #else
     int out_row = row;
 #endif
+    int begin = offsets[row];
+    int end = offsets[row + 1];
 #if COMPONENTS == 1
     // compensated (Kahan) summation: rows of high-valence vertices have hundreds of small terms
     precise float acc = 0.0;

@@ -12,9 +12,11 @@
     N_L          P_L --tangent1, tangent2--> t1, t2;  P_L --corner_cross--> cx   stencil.comp, corner_cross.comp
                  cx --corner_normal--> cc;  (t1, t2, cc) --> n                    stencil.comp, limit_normals.comp
                  n --regular_from_sectors, normalize--> N_L                       stencil.comp
-    b            control_blend_weights --blend_weight_tables--> --blend_weight_limit (clamp)--> b   stencil.comp
+    b            control_blend_weights --blend_weight_tables--> --blend_weight_limit (clamp)--> b   (numpy)
 
-The blend weights do not depend on positions, so they are computed once, when the pipeline is made.
+The blend weights do not depend on positions, so they are computed once per plan, on the CPU in
+float64 (measured faster than uploading their tables and running them once on llvmpipe, and a
+patched plan updates them from the entries that changed), and uploaded.
 The buffers stay on the GPU for drawing (``viewer.gpu.render``); ``read_frame()`` reads them back
 as a ``viewer.shading.plan.Frame`` for tests and ``refine --backend gpu``.
 
@@ -38,7 +40,8 @@ import numpy as np
 from ..errors import SemisharpError
 from ..indexing import offsets_from_sizes, unique_values
 from ..shading.plan import Faces, Frame, Plan
-from ..subdiv.tables import Table
+from ..subdiv.patched import PatchedTable, take_rows
+from ..subdiv.tables import Table, to_sparse
 from . import programs
 from .programs import BINDINGS
 from .context import check_capabilities
@@ -91,14 +94,141 @@ def _chain(tables, first_inputs: int, count: int, what: str, problems: list) -> 
     return n
 
 
+# ------------------------------------------------------------------------------------ patched tables
+
+def _parts(table):
+    """(base, rows, patch, num_rows) of a table: a PatchedTable's parts, or (table, None, None, rows)."""
+    if isinstance(table, PatchedTable):
+        return table.base, table.rows, table.patch, table.num_rows
+    return table, None, None, table.num_rows
+
+
+def _stack(tables, num_inputs: int):
+    """The rows of ``tables`` (of one kind) one after the other, over ``num_inputs`` inputs."""
+    sizes = np.concatenate([np.diff(t.offsets) for t in tables])
+    return type(tables[0])(offsets_from_sizes(sizes), np.concatenate([t.indices for t in tables]),
+                           np.concatenate([t.weights for t in tables]), int(num_inputs))
+
+
+def _empty_rows(like, count: int, num_inputs: int):
+    shape = (0,) + np.shape(like.weights)[1:]
+    return type(like)(np.zeros(count + 1, np.int64), np.zeros(0, np.int64), np.zeros(shape), int(num_inputs))
+
+
+def _grown_patch(base, rows, patch, num_rows: int):
+    """(table, rows) of a patch for the GPU: the patch's rows, then an empty row for every row past
+    the base's that it does not replace (those rows read as empty: zero)."""
+    extra = np.arange(base.num_rows, num_rows, dtype=np.int64)
+    if extra.size:
+        extra = extra[~np.isin(extra, rows, assume_unique=True)]
+    if not extra.size:
+        return patch, rows
+    return (_stack([patch, _empty_rows(patch, extra.size, patch.num_inputs)], patch.num_inputs),
+            np.concatenate([rows, extra]))
+
+
+def _rows_of(table, wanted: np.ndarray):
+    """(table, rows) of the rows ``wanted`` (sorted, distinct) of a maybe-patched table, taken from
+    its patch or its base without materializing it (in some order: for a row-list table)."""
+    base, rows, patch, num_rows = _parts(table)
+    wanted = np.asarray(wanted, np.int64)
+    in_patch = np.zeros(wanted.shape[0], bool)
+    pos = np.zeros(wanted.shape[0], np.int64)
+    if rows is not None and rows.size:
+        pos = np.minimum(np.searchsorted(rows, wanted), rows.size - 1)
+        in_patch = rows[pos] == wanted
+    in_base = ~in_patch & (wanted < base.num_rows)
+    empty = ~in_patch & ~in_base
+    parts = [take_rows(base, wanted[in_base])]
+    if in_patch.any():
+        parts.append(take_rows(patch, pos[in_patch]))
+    if empty.any():
+        parts.append(_empty_rows(base, int(empty.sum()), table.num_inputs))
+    order = np.concatenate([wanted[in_base], wanted[in_patch], wanted[empty]])
+    return _stack(parts, table.num_inputs), order
+
+
+def _unwritten(made: dict, redo: np.ndarray, num_rows: int) -> np.ndarray:
+    """Rows that earlier patches of a derived table wrote (made["patched"]), that this patch
+    (``redo``) does not and its base does not either (made["own"]: the rows the base writes)."""
+    old = made["patched"]
+    if not old.size:
+        return old
+    own = made["own"]
+    gone = old[(old >= own.shape[0]) | ~own[np.minimum(old, own.shape[0] - 1)]] if own.size else old
+    gone = gone[gone < num_rows]
+    return gone[~np.isin(gone, redo)] if redo.size else gone
+
+
+def _union(*arrays) -> np.ndarray:
+    """The sorted distinct values of the given int arrays (None: none)."""
+    parts = [np.asarray(a, np.int64) for a in arrays if a is not None]
+    return unique_values(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
+
+
+def _non_identity(table, row_ids: np.ndarray):
+    """(mask of the rows that are not the identity row of their id, the table of those rows)."""
+    sizes = np.diff(table.offsets)
+    n = sizes.shape[0]
+    if table.nnz:
+        first = np.minimum(table.offsets[:-1], table.nnz - 1)
+        identity = (sizes == 1) & (table.indices[first] == row_ids) & (table.weights[first] == 1.0)
+    else:
+        identity = np.zeros(n, bool)
+    keep = np.repeat(~identity, sizes)
+    return ~identity, Table(offsets_from_sizes(sizes[~identity]), table.indices[keep], table.weights[keep],
+                            table.num_inputs)
+
+
+def _reads_written(read: np.ndarray, written: np.ndarray) -> bool:
+    """Whether any of the elements ``read`` is one of the elements ``written``."""
+    if not read.size or not written.size:
+        return False
+    mask = np.zeros(int(max(read.max(), written.max())) + 1, bool)
+    mask[written] = True
+    return bool(mask[read].any())
+
+
+def _corner_triples(faces: Faces, corners: np.ndarray) -> np.ndarray:
+    """(3 len(corners),) int32: per face corner its vertex, the next and the previous one of its face."""
+    if not corners.size:
+        return np.zeros(3, np.int32)
+    off = np.asarray(faces.offsets)
+    idx = np.asarray(faces.indices)
+    f = np.searchsorted(off, corners, side="right") - 1
+    nxt = np.where(corners + 1 == off[f + 1], off[f], corners + 1)
+    prv = np.where(corners == off[f], off[f + 1] - 1, corners - 1)
+    return np.stack([idx[corners], idx[nxt], idx[prv]], axis=1).ravel().astype(np.int32)
+
+
+def _with_patch(y: np.ndarray, rows, patch, num_rows: int, x: np.ndarray) -> np.ndarray:
+    """A patched table's product from its base's (``y``): the patch's rows over it, rows past the
+    base's zero (``y`` itself for a plain table)."""
+    if rows is None:
+        return y
+    out = np.zeros((num_rows,) + y.shape[1:])
+    out[:y.shape[0]] = y
+    if rows.size:
+        out[rows] = patch.apply(x[:patch.num_inputs])
+    return out
+
+
+def _bounds(table) -> tuple[int, int]:
+    """(most entries, most rows) of one GPU buffer of a maybe-patched table (the base's or the patch's)."""
+    base, rows, patch, num_rows = _parts(table)
+    if rows is None:
+        return base.nnz, base.num_rows
+    return max(base.nnz, patch.nnz), max(base.num_rows, rows.size + num_rows - base.num_rows)
+
+
 def largest_buffer_bytes(plan: Plan) -> int:
     """The size of the largest storage buffer the pipeline makes for a plan (tables and vec3 arrays)."""
-    tables = (plan.vertex_tables + plan.normal_tables + plan.blend_weight_tables +
+    tables = (plan.vertex_tables + plan.normal_tables +
               [plan.slot_init, plan.normal_limit, plan.limit_position, plan.tangent1, plan.tangent2,
-               plan.corner_normal, plan.regular_from_sectors, plan.blend_weight_limit])
-    table_bytes = max(4 * max(t.nnz, t.num_rows + 1) for t in tables)
+               plan.corner_normal, plan.regular_from_sectors])
+    table_bytes = max(4 * max(nnz, rows + 1) for nnz, rows in map(_bounds, tables))
     if plan.limit_fused is not None:
-        table_bytes = max(table_bytes, 12 * plan.limit_fused.nnz)
+        table_bytes = max(table_bytes, 12 * _bounds(plan.limit_fused)[0])
     vec3_bytes = 12 * max(plan.limit_position.num_rows, plan.num_slots, len(plan.level_faces.indices))
     return max(table_bytes, vec3_bytes)
 
@@ -125,6 +255,14 @@ class GpuPipeline:
     is not uploaded again.  The control positions are kept when the control mesh has as many
     vertices as before (a sharpness or option edit); ``evaluate()`` is then due.
 
+    Patched plans (a local rebuild, viewer.shading.local): a table that is a
+    viewer.subdiv.patched.PatchedTable is held as its base and its patch (viewer.gpu.tables): when
+    the base is the table already uploaded under that name, only the patch is uploaded, and what is
+    derived from the table (the tangent rows the fused limit table leaves, the compact corner-normal
+    and regular-from-sectors tables, the response to a translation) is updated from the patch's
+    rows; otherwise the base is uploaded and then the patch.  So an edit costs its patch, a few
+    passes over the slots and vertices, and one run of the blend-weight tables, not the tables.
+
     A pipeline owns its buffers: ``release()`` (or leaving a ``with`` block) frees all of them, and
     a constructor that fails frees what it made.
     """
@@ -134,7 +272,11 @@ class GpuPipeline:
         check_capabilities(ctx)
         self.plan = None
         self._objects: dict = {}   # name -> GpuTable | GpuFaces | moderngl.Buffer, the one owner of each
-        self._sources: dict = {}   # name -> the Table / Faces / array uploaded under that name
+        self._sources: dict = {}   # name -> the Table / Faces / array taken under that name
+        self._bases: dict = {}     # name -> the plain table in that GpuTable's own buffers (a patch's base)
+        self._derived: dict = {}   # name -> what a derived table was made from (see _set_rest and below)
+        self._products: dict = {}  # key -> a base table's product kept (_apply_kept, _apply_exact)
+        self._zeroed: dict = {}    # name -> what wrote the buffer since it was filled with zeros
         self._has_positions = False
         self.origin = np.zeros(3)  # GPU positions are relative to this (see the module docstring)
         try:
@@ -151,13 +293,20 @@ class GpuPipeline:
 
     # ------------------------------------------------------------------ owned objects
 
-    def _table(self, name: str, table) -> GpuTable:
-        """The GPU copy of ``table`` under ``name``: made, refilled in place, or kept as it is."""
+    def _table(self, name: str, table, kind=GpuTable):
+        """The GPU copy of ``table`` (plain or patched) under ``name``: its base made, refilled in
+        place or kept as it is (the same object, or equal arrays), then its patch, if any."""
+        base, rows, patch, num_rows = _parts(table)
         old = self._objects.get(name)
         if old is None:
-            old = self._objects[name] = GpuTable(self.ctx, table)
-        elif not _same_table(self._sources.get(name), table):
-            old.set(table)
+            old = self._objects[name] = kind(self.ctx, base)
+        elif not (self._bases.get(name) is base or (rows is None and _same_table(self._bases.get(name), base))):
+            old.set(base)
+        self._bases[name] = base
+        if rows is None:
+            old.set_patch(None)
+        elif self._sources.get(name) is not table or old.patch is None:
+            old.set_patch(*_grown_patch(base, rows, patch, num_rows), num_rows)
         self._sources[name] = table
         return old
 
@@ -171,20 +320,41 @@ class GpuPipeline:
         return old
 
     def _buffer(self, name: str, nbytes: int) -> moderngl.Buffer:
-        """A work buffer of at least ``nbytes`` under ``name`` (re-allocated only when it must grow)."""
+        """A work buffer of at least ``nbytes`` under ``name``, re-allocated only when it must grow
+        (then by a quarter more at least: slot arrays grow by a few slots per edit)."""
         old = self._objects.get(name)
         if old is None:
             old = self._objects[name] = make_buffer(self.ctx, nbytes=nbytes)
+            self._zeroed.pop(name, None)
         elif old.size < nbytes:
-            old.orphan(max(int(nbytes), 4))
+            old.orphan(max(int(nbytes), old.size + old.size // 4, 4))
+            self._zeroed.pop(name, None)
         return old
+
+    def _zero_filled(self, name: str, nbytes: int, writers) -> moderngl.Buffer:
+        """``_buffer`` for an array whose elements that no kernel writes read as zero: filled with
+        zeros (all of it) when it is new or re-allocated or ``writers`` (what writes it: the derived
+        tables' records) are not those of the last fill; elements a patch wrote since stay written
+        by the patches that follow (``_set_rest``, ``_set_corner_normal``)."""
+        buf = self._buffer(name, nbytes)
+        if self._zeroed.get(name) is not writers:
+            fill_buffer(buf, np.zeros(buf.size // 4, np.float32))
+            self._zeroed[name] = writers
+        return buf
+
+    def _release(self, name: str) -> None:
+        """Free the object under ``name`` and forget what it was made from."""
+        obj = self._objects.pop(name, None)
+        if obj is not None:
+            obj.release()
+        for d in (self._sources, self._bases, self._derived, self._zeroed):
+            d.pop(name, None)
 
     def _drop(self, prefix: str, keep: int) -> None:
         """Release the numbered objects ``prefix{k}`` for k >= keep (a plan with fewer levels)."""
         k = keep
         while f"{prefix}{k}" in self._objects:
-            self._objects.pop(f"{prefix}{k}").release()
-            self._sources.pop(f"{prefix}{k}", None)
+            self._release(f"{prefix}{k}")
             k += 1
 
     def _tables(self, prefix: str, tables) -> list:
@@ -208,8 +378,6 @@ class GpuPipeline:
         self.normal_limit = self._table("normal limit", plan.normal_limit)
         self._set_limit_tables(plan)
         self._set_limit_normal_tables(plan)
-        self.blend_weight_tables = self._tables("weight table ", plan.blend_weight_tables)
-        self.blend_weight_limit = self._table("weight limit", plan.blend_weight_limit)
         self.shading_faces = self._faces("shading faces", plan.shading_faces)
         self.level_faces = self._faces("level faces", plan.level_faces)
 
@@ -228,81 +396,101 @@ class GpuPipeline:
         self._tangent2 = self._buffer("tangent2 values", 12 * plan.num_slots)
         if self.limit_fused is not None:
             # slots that neither the fused table nor the tangent rows write are read as zero
-            zeros = np.zeros(3 * plan.num_slots, np.float32)
-            fill_buffer(self._tangent1, zeros)
-            fill_buffer(self._tangent2, zeros)
+            self._tangent1 = self._zero_filled("tangent1 values", 12 * plan.num_slots,
+                                               self._derived["tangent1 rest"])
+            self._tangent2 = self._zero_filled("tangent2 values", 12 * plan.num_slots,
+                                               self._derived["tangent2 rest"])
         self._corner_cross = self._buffer("corner crosses", 12 * max(self._num_listed_corners, 1))
-        self._corner_normal = self._buffer("corner normal values", 12 * plan.num_slots)
-        # rows of the corner-normal table without entries are read as zero: cleared once per plan
-        fill_buffer(self._corner_normal, np.zeros(3 * plan.num_slots, np.float32))
-        if self.regular_from_sectors.rows is None:
+        # rows of the corner-normal table without entries are read as zero
+        self._corner_normal = self._zero_filled("corner normal values", 12 * plan.num_slots,
+                                                self._derived["corner normal"])
+        if not self._in_place:
             self._sector_normals = self._buffer("sector normals", 12 * plan.num_slots)
         self.limit_normals = self._buffer("limit normals", 12 * plan.num_slots)
-        w_counts = [len(plan.control_blend_weights)] + [t.num_rows for t in plan.blend_weight_tables]
-        self._weights = self._buffers("weights ", [4 * n for n in w_counts])
-        fill_buffer(self._weights[0], np.asarray(plan.control_blend_weights, dtype=np.float32))
         self.blend_weights = self._buffer("blend weights", 4 * n_l)
+        used = set()
+        fill_buffer(self.blend_weights, self._blend_weights(plan, used).astype(np.float32))
         self.plan = plan
-        self._evaluate_weights()
         self._has_positions = keep_positions
-        self._shift, self._limit_shift, self._centering = self._translation_response(plan)
+        self._shift, self._limit_shift, self._centering = self._translation_response(plan, used)
+        for key in set(self._products) - used:     # (what an earlier plan had and this one has not)
+            del self._products[key]
 
-    def _row_table(self, name: str, table, rows) -> GpuTable:
-        """As _table, for a GpuTable with a row list (stencil.comp's ROW_LIST) or without one."""
+    def _row_table(self, name: str, table, rows, kind=GpuTable):
+        """The GPU copy of a derived table with a row list (the kernels' ROW_LIST) or without one
+        under ``name``: made, refilled in place, or kept (equal arrays).  Drops its patch."""
         old = self._objects.get(name)
         if old is not None and (old.rows is None) != (rows is None):
-            self._objects.pop(name).release()
-            self._sources.pop(name, None)
+            self._release(name)
             old = None
         if old is None:
-            old = self._objects[name] = GpuTable(self.ctx, table, rows)
+            old = self._objects[name] = kind(self.ctx, table, rows)
         else:
             source = self._sources.get(name)
             same_rows = (rows is None) or (source is not None and source[1] is not None
                                            and np.array_equal(source[1], rows))
             if not (same_rows and _same_table(source[0] if source else None, table)):
                 old.set(table, rows)
+            elif rows is not None:
+                old.set_row_list(rows)     # (undoes rows a patch had taken over)
+            old.set_patch(None)
         self._sources[name] = (table, rows)
         return old
 
     def _set_limit_tables(self, plan: Plan) -> None:
         """Limit positions and tangents: from plan.limit_fused where the plan has it (each level-L
-        position read once for the three; the tangent rows it does not hold, those of sector slots,
-        as row-list tables), else from the three tables."""
+        position read once for the three; the tangent rows it does not hold, those of sector slots
+        and sharp vertices, as row-list tables: ``_set_rest``), else from the three tables."""
         fused = plan.limit_fused
         n_l = plan.limit_position.num_rows
         usable = (fused is not None and fused.num_rows == n_l and fused.num_inputs == n_l
                   and plan.vertex_sectors is not None and len(plan.vertex_sectors) == n_l)
         if not usable:
             for name in ("limit fused", "tangent1 rest", "tangent2 rest"):
-                if name in self._objects:
-                    self._objects.pop(name).release()
-                    self._sources.pop(name, None)
+                self._release(name)
             self.limit_fused = None
             self.limit_position = self._table("limit position", plan.limit_position)
             self.tangent1 = self._table("tangent1", plan.tangent1)
             self.tangent2 = self._table("tangent2", plan.tangent2)
             return
         for name in ("limit position", "tangent1", "tangent2"):
-            if name in self._objects:
-                self._objects.pop(name).release()
-                self._sources.pop(name, None)
-        old = self._objects.get("limit fused")
-        if old is None:
-            old = self._objects["limit fused"] = GpuLimitTable(self.ctx, fused)
-        elif self._sources.get("limit fused") is not fused:
-            old.set(fused)
-        self._sources["limit fused"] = fused
-        self.limit_fused = old
+            self._release(name)
+        self.limit_fused = self._table("limit fused", fused, GpuLimitTable)
         covered = np.zeros(plan.num_slots, bool)
         covered[:n_l] = np.asarray(plan.vertex_sectors) == 0
-        for name, table in (("tangent1", plan.tangent1), ("tangent2", plan.tangent2)):
-            sizes = np.diff(table.offsets)
-            rows = np.flatnonzero(~covered & (sizes > 0))
-            s = sizes[rows]
-            ent = np.repeat(table.offsets[:-1][rows] - offsets_from_sizes(s)[:-1], s) + np.arange(int(s.sum()))
-            rest = Table(offsets_from_sizes(s), table.indices[ent], table.weights[ent], table.num_inputs)
-            setattr(self, name, self._row_table(f"{name} rest", rest, rows))
+        self.tangent1 = self._set_rest("tangent1 rest", plan.tangent1, covered)
+        self.tangent2 = self._set_rest("tangent2 rest", plan.tangent2, covered)
+
+    def _set_rest(self, name: str, table, covered: np.ndarray) -> GpuTable:
+        """The rows of a tangent table that the fused limit table does not write (``covered``: the
+        slots it writes), as a row-list table.
+
+        It is made from the table's base and the coverage of that time; for a patched table over
+        that base only a patch is made: the rows the patch replaces and those whose coverage
+        changed, each the table's own row (a covered slot's row is what the fused table writes).
+        The values buffer is cleared only when the base changes, so rows that earlier patches wrote
+        and that nothing writes now are patched with empty rows (zero)."""
+        base, rows, patch, num_rows = _parts(table)
+        made = self._derived.get(name)
+        if made is None or made["base"] is not base:
+            cov = covered[:base.num_rows].copy()
+            own = np.flatnonzero(~cov & (np.diff(base.offsets) > 0))
+            self._row_table(name, take_rows(base, own), own)
+            # the rows written without a patch: the fused table's and these
+            made = self._derived[name] = {"base": base, "covered": cov, "own": cov | (np.diff(base.offsets) > 0),
+                                          "patched": np.zeros(0, np.int64)}
+        gpu = self._objects[name]
+        changed = np.flatnonzero(made["covered"] != covered[:base.num_rows])
+        redo = _union(changed, rows)
+        stale = _unwritten(made, redo, num_rows)
+        made["patched"] = _union(made["patched"], redo)
+        if redo.size or stale.size:
+            p_table, p_rows = _rows_of(table, redo)
+            gpu.set_patch(_stack([p_table, _empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs),
+                          np.concatenate([p_rows, stale]), num_rows)
+        else:
+            gpu.set_patch(None)
+        return gpu
 
     def _set_limit_normal_tables(self, plan: Plan) -> None:
         """The corner-normal and regular-from-sectors steps, done only where they change something.
@@ -313,48 +501,121 @@ class GpuPipeline:
         written (the others stay zero).  regular_from_sectors is the identity except at the regular
         slots of sharp vertices: limit_normals.comp then writes N_L straight into ``limit_normals``
         and only those rows are replaced, in place (they read sector slots, which it does not write).
+        Both are made from a table's base; a patch over it adds a patch (``_set_corner_patch``,
+        ``_set_regular_patch``).
         """
-        cn = plan.corner_normal
-        listed = unique_values(cn.indices)
-        faces = plan.level_faces
-        if listed.size:
-            off = np.asarray(faces.offsets)
-            idx = np.asarray(faces.indices)
-            f = np.searchsorted(off, listed, side="right") - 1
-            nxt = np.where(listed + 1 == off[f + 1], off[f], listed + 1)
-            prv = np.where(listed == off[f], off[f + 1] - 1, listed - 1)
-            triples = np.stack([idx[listed], idx[nxt], idx[prv]], axis=1).ravel().astype(np.int32)
-        else:
-            triples = np.zeros(3, np.int32)
-        buf = self._objects.get("listed corners")
-        if buf is None:
-            buf = self._objects["listed corners"] = make_buffer(self.ctx, triples)
-        else:
-            fill_buffer(buf, triples)
-        self._listed_corners = buf
-        self._num_listed_corners = int(listed.size)
-        sizes = np.diff(cn.offsets)
-        cn_rows = np.flatnonzero(sizes > 0)
-        compact = Table(offsets_from_sizes(sizes[cn_rows]), np.searchsorted(listed, cn.indices),
-                        cn.weights, max(int(listed.size), 1))
-        self.corner_normal = self._row_table("corner normal", compact, cn_rows)
+        self._set_corner_normal(plan)
+        self._set_regular_from_sectors(plan)
 
+    def _set_corner_normal(self, plan: Plan) -> None:
+        base, rows, patch, num_rows = _parts(plan.corner_normal)
+        faces = plan.level_faces
+        made = self._derived.get("corner normal")
+        if made is None or made["base"] is not base or not _same_faces(made["faces"], faces):
+            listed = unique_values(base.indices)
+            triples = _corner_triples(faces, listed)
+            buf = self._objects.get("listed corners")
+            if buf is None:
+                self._objects["listed corners"] = make_buffer(self.ctx, triples)
+            else:
+                fill_buffer(buf, triples)
+            sizes = np.diff(base.offsets)
+            cn_rows = np.flatnonzero(sizes > 0)
+            compact = Table(offsets_from_sizes(sizes[cn_rows]), np.searchsorted(listed, base.indices),
+                            base.weights, max(int(listed.size), 1))
+            self._row_table("corner normal", compact, cn_rows)
+            made = self._derived["corner normal"] = {"base": base, "faces": faces, "listed": listed,
+                                                     "triples": triples, "extra": None, "own": sizes > 0,
+                                                     "patched": np.zeros(0, np.int64)}
+        self._listed_corners = self._objects["listed corners"]
+        self.corner_normal = self._objects["corner normal"]
+        listed = made["listed"]
+        self._num_listed_corners = int(listed.size)
+        # the patch's rows, and empty ones for rows that earlier patches wrote and nothing writes now
+        # (the values buffer is cleared only when the base changes)
+        redo = rows if rows is not None else np.zeros(0, np.int64)
+        stale = _unwritten(made, redo, num_rows)
+        made["patched"] = _union(made["patched"], redo)
+        if not redo.size and not stale.size:
+            self.corner_normal.set_patch(None)
+            return
+        p_table, p_rows = _rows_of(plan.corner_normal, redo)
+        p_table = _stack([p_table, _empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs)
+        p_rows = np.concatenate([p_rows, stale])
+        # they read corners of the base's list and maybe others: those are listed after them
+        idx = p_table.indices
+        pos = np.minimum(np.searchsorted(listed, idx), max(listed.size - 1, 0))
+        known = listed[pos] == idx if listed.size else np.zeros(idx.shape[0], bool)
+        extra = unique_values(idx[~known])
+        column = np.where(known, pos, listed.size + np.searchsorted(extra, idx))
+        total = int(listed.size + extra.size)
+        if extra.size and not (made["extra"] is not None and np.array_equal(made["extra"], extra)):
+            more = _corner_triples(faces, extra)
+            buf = self._listed_corners
+            if 12 * total <= buf.size and listed.size:
+                fill_buffer(buf, more, offset=12 * int(listed.size))
+            else:
+                fill_buffer(buf, np.concatenate([made["triples"][:3 * listed.size], more]))
+            made["extra"] = extra
+        self._num_listed_corners = total
+        self.corner_normal.set_patch(Table(p_table.offsets, column, p_table.weights, max(total, 1)), p_rows,
+                                     num_rows)
+
+    def _set_regular_from_sectors(self, plan: Plan) -> None:
+        """regular_from_sectors in place (its rows that are not the identity, over the output of
+        limit_normals.comp) where no such row reads a row that one writes, else the whole table
+        out of place.  A patch over the base: its rows that are not the identity are written in
+        place and the base's rows it replaces are dropped from the row list (-1), or, out of place,
+        it is an ordinary patch."""
         rfs = plan.regular_from_sectors
-        sizes = np.diff(rfs.offsets)
-        n = rfs.num_rows
-        first = np.minimum(rfs.offsets[:-1], max(rfs.nnz - 1, 0))
-        identity = (sizes == 1) & (rfs.indices[first] == np.arange(n)) & (rfs.weights[first] == 1.0) \
-            if rfs.nnz else np.zeros(n, bool)
-        rows = np.flatnonzero(~identity)
-        keep = np.repeat(~identity, sizes)
-        read = rfs.indices[keep]
-        written = np.zeros(n, bool)
-        written[rows] = True
-        if not written[read].any():
-            compact = Table(offsets_from_sizes(sizes[rows]), read, rfs.weights[keep], rfs.num_inputs)
-            self.regular_from_sectors = self._row_table("regular from sectors", compact, rows)
-        else:   # rows that read rows that are replaced too: the whole table, out of place
-            self.regular_from_sectors = self._row_table("regular from sectors", rfs, None)
+        base, rows, patch, num_rows = _parts(rfs)
+        name = "regular from sectors"
+        made = self._derived.get(name)
+        if made is None or made["base"] is not base:
+            mask, compact = _non_identity(base, np.arange(base.num_rows))
+            rows0 = np.flatnonzero(mask)
+            made = self._derived[name] = {"base": base, "rows": rows0, "compact": compact, "gpu_in_place": None,
+                                          "fits": not _reads_written(compact.indices, rows0)}
+        in_place = made["fits"] and (rows is None or self._in_place_patch(made, rfs))
+        if in_place != made["gpu_in_place"]:
+            if in_place:
+                self._row_table(name, made["compact"], made["rows"])
+                made["list"] = made["rows"]
+            else:   # rows that read rows that are replaced too: the whole table, out of place
+                self._row_table(name, base, None)
+            made["gpu_in_place"] = in_place
+        gpu = self.regular_from_sectors = self._objects[name]
+        self._in_place = in_place
+        if not in_place:
+            gpu.set_patch(*_grown_patch(base, rows, patch, num_rows), num_rows) if rows is not None else gpu.set_patch(None)
+            return
+        row_list, p_compact, p_rows = made["patch"] if rows is not None else (made["rows"], None, None)
+        if not np.array_equal(row_list, made["list"]):
+            gpu.set_row_list(row_list)
+            made["list"] = row_list
+        if p_rows is not None and p_rows.size:
+            gpu.set_patch(p_compact, p_rows, num_rows)
+        else:
+            gpu.set_patch(None)
+
+    @staticmethod
+    def _in_place_patch(made: dict, rfs) -> bool:
+        """Whether a patch of the in-place table keeps it in place (no row reads a row that is
+        written); then made["patch"] = (the base's row list with the replaced rows -1, the patch's
+        rows that are not the identity, their output rows)."""
+        base, rows, patch, num_rows = _parts(rfs)
+        p_table, p_rows = _grown_patch(base, rows, patch, num_rows)
+        keep, p_compact = _non_identity(p_table, p_rows)
+        p_rows = p_rows[keep]
+        rows0, compact = made["rows"], made["compact"]
+        replaced = np.zeros(max(base.num_rows, 1), bool)
+        replaced[rows[rows < base.num_rows]] = True
+        active = ~replaced[rows0]
+        read = np.concatenate([compact.indices[np.repeat(active, np.diff(compact.offsets))], p_compact.indices])
+        if _reads_written(read, np.concatenate([rows0[active], p_rows])):
+            return False
+        made["patch"] = (np.where(active, rows0, -1), p_compact, p_rows)
+        return True
 
     # ------------------------------------------------------------------ structure
 
@@ -403,18 +664,70 @@ class GpuPipeline:
         if problems:
             raise SemisharpError("inconsistent plan: " + "; ".join(problems))
 
-    @staticmethod
-    def _translation_response(plan: Plan):
+    def _translation_response(self, plan: Plan, used: set):
         """How a translation o of the control points moves each level's points (R_l o) and the limit
         positions, and whether tangents and face normals ignore it (then centering is exact)."""
         shift = [np.ones(plan.vertex_tables[0].num_inputs if plan.vertex_tables else plan.limit_position.num_inputs)]
-        for t in plan.vertex_tables:
-            shift.append(t.apply(shift[-1]))
+        for l, t in enumerate(plan.vertex_tables):
+            shift.append(self._apply_kept(("vertex table", l), t, shift[-1], used))
         r_l = shift[-1]
-        ok = all(np.abs(t.apply(r_l)).max(initial=0.0) < 1e-9 for t in (plan.tangent1, plan.tangent2))
-        for faces, r in ((plan.shading_faces, shift[plan.shading_level]), (plan.level_faces, r_l)):
-            ok = ok and bool(np.all(np.abs(r[np.asarray(faces.indices)] - 1.0) < 1e-9))
-        return shift, plan.limit_position.apply(r_l), ok
+        ok = all(np.abs(self._apply_kept(name, t, r_l, used)).max(initial=0.0) < 1e-9
+                 for name, t in (("tangent1", plan.tangent1), ("tangent2", plan.tangent2)))
+        for name, faces, r in (("shading faces", plan.shading_faces, shift[plan.shading_level]),
+                               ("level faces", plan.level_faces, r_l)):
+            ok = ok and bool(np.all(np.abs(r[self._face_vertices(name, faces, r.shape[0], used)] - 1.0) < 1e-9))
+        limit = self._apply_kept("limit position", plan.limit_position, r_l, used)
+        return shift, limit, ok
+
+    def _blend_weights(self, plan: Plan, used: set) -> np.ndarray:
+        """b (float64): the control blend weights through the weight tables and the weight limit,
+        clamped where the plan says so.  Each table's base product is kept with its input and the
+        base's transpose; a new input (a patched plan's control weights or an earlier table's new
+        rows) then costs only the columns of the entries that changed (``_apply_exact``)."""
+        x = np.asarray(plan.control_blend_weights, np.float64)
+        for k, t in enumerate(list(plan.blend_weight_tables) + [plan.blend_weight_limit]):
+            x = self._apply_exact(("weights", k), t, x, used)
+        return np.clip(x, 0.0, 1.0) if plan.clamp_blend_weights else x
+
+    def _apply_exact(self, key, table, x: np.ndarray, used: set) -> np.ndarray:
+        """``table.apply(x)`` (plain or patched, not materialized), exactly: the base's product y of
+        the input x it was made for is kept and moved by the columns where x changed."""
+        used.add(key)
+        base, rows, patch, num_rows = _parts(table)
+        xb = x[:base.num_inputs]
+        kept = self._products.get(key)
+        if kept is None or kept["base"] is not base or kept["x"].shape != xb.shape:
+            kept = self._products[key] = {"base": base, "x": xb.copy(), "y": base.apply(xb),
+                                          "columns": to_sparse(base).tocsc()}
+        y = kept["y"]
+        changed = np.flatnonzero(xb != kept["x"])
+        if changed.size:    # (from the product the base was made with: the same input gives the same bits)
+            y = y + kept["columns"][:, changed] @ (xb[changed] - kept["x"][changed])
+        return _with_patch(y, rows, patch, num_rows, x)
+
+    def _apply_kept(self, key, table, x: np.ndarray, used: set) -> np.ndarray:
+        """``table.apply(x)`` for a plain or patched table without materializing it: the base's
+        product is kept (under ``key``) while the base and its input stay the same (to 1e-12, far
+        below what float32 results resolve), and only the patch's rows are computed again."""
+        used.add(key)
+        base, rows, patch, num_rows = _parts(table)
+        xb = x[:base.num_inputs]
+        kept = self._products.get(key)
+        if (kept is None or kept[0] is not base or kept[1].shape != xb.shape
+                or np.abs(kept[1] - xb).max(initial=0.0) > 1e-12):
+            kept = self._products[key] = (base, xb.copy(), base.apply(xb))
+        return _with_patch(kept[2], rows, patch, num_rows, x)
+
+    def _face_vertices(self, name: str, faces: Faces, n: int, used: set) -> np.ndarray:
+        """(n,) bool: the vertices of ``faces`` (kept while the faces stay the same object)."""
+        key = ("vertices of", name)
+        used.add(key)
+        kept = self._products.get(key)
+        if kept is None or kept[0] is not faces or kept[1].shape[0] != n:
+            mask = np.zeros(n, bool)
+            mask[np.asarray(faces.indices)] = True
+            kept = self._products[key] = (faces, mask)
+        return kept[1]
 
     @property
     def has_positions(self) -> bool:
@@ -436,12 +749,6 @@ class GpuPipeline:
             self.origin = (p.min(0) + p.max(0)) / 2 if self._centering else np.zeros(3)
             self.level_positions[0].write(np.ascontiguousarray(p - self.origin, dtype=np.float32).tobytes())
         self._has_positions = True
-
-    def _evaluate_weights(self) -> None:
-        for l, t in enumerate(self.blend_weight_tables):
-            t.apply(self._weights[l], self._weights[l + 1], 1, step=f"weight table {self.plan.weights_level + l}")
-        self.blend_weight_limit.apply(self._weights[-1], self.blend_weights, 1,
-                                clamp_output=bool(self.plan.clamp_blend_weights), step="weight limit")
 
     def _face_kernel(self, name: str, faces: GpuFaces, positions: moderngl.Buffer, out: moderngl.Buffer) -> None:
         prog = programs.compute_program(self.ctx, name)
@@ -496,8 +803,7 @@ class GpuPipeline:
             self._corner_cross.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
             programs.run(self.ctx, prog, self._num_listed_corners, "corner_cross.comp (listed corners)")
             self.corner_normal.apply(self._corner_cross, self._corner_normal, step="corner normal")
-        in_place = self.regular_from_sectors.rows is not None
-        sector_normals = self.limit_normals if in_place else self._sector_normals
+        sector_normals = self.limit_normals if self._in_place else self._sector_normals
         prog = programs.compute_program(self.ctx, "limit_normals.comp")
         self._tangent1.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
         self._tangent2.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
@@ -529,8 +835,8 @@ class GpuPipeline:
         """Free every GPU object of the pipeline (safe to call twice)."""
         for obj in self._objects.values():
             obj.release()
-        self._objects.clear()
-        self._sources.clear()
+        for d in (self._objects, self._sources, self._bases, self._derived, self._products, self._zeroed):
+            d.clear()
 
 
 def _same_table(old, new) -> bool:

@@ -3,6 +3,14 @@
 The GPU copy holds offsets and indices as int32 and weights as float32 (the numpy ``Table`` holds
 int64 / float64); ``apply`` is ``Table.apply`` computed in float32, one invocation per row.
 vec3 data live in buffers as float32[3 n] (no std430 vec3 padding).
+
+Patches (viewer.subdiv.patched): a GPU table may carry a *patch*, a few rows given as a row-list
+table, run after the table's own rows and written over them (``set_patch``).  A patched table on
+the GPU is its base's buffers, uploaded once, and the patch's, so taking a locally rebuilt table
+uploads only the patch.  A row-list table can also drop some of its own rows (``set_row_list`` with
+-1 entries): shaders skip those.
+
+``uploaded_bytes()`` counts the bytes written into buffers by this module (for tests and timings).
 """
 
 from __future__ import annotations
@@ -10,11 +18,16 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..subdiv.tables import ChannelTable, Table
 from . import programs
 from .programs import BINDINGS
 
 _INT32_MAX = np.iinfo(np.int32).max
+_uploaded = [0]
+
+
+def uploaded_bytes() -> int:
+    """Bytes written into GPU buffers by make_buffer and fill_buffer so far (a running count)."""
+    return _uploaded[0]
 
 
 def make_buffer(ctx: moderngl.Context, data=None, nbytes: int = 0) -> moderngl.Buffer:
@@ -22,30 +35,39 @@ def make_buffer(ctx: moderngl.Context, data=None, nbytes: int = 0) -> moderngl.B
     if data is not None:
         raw = np.ascontiguousarray(data).tobytes()
         if raw:
+            _uploaded[0] += len(raw)
             return ctx.buffer(raw)
         nbytes = 0
     return ctx.buffer(reserve=max(int(nbytes), 4))
 
 
-def fill_buffer(buffer: moderngl.Buffer, values: np.ndarray) -> None:
-    """Write ``values`` (already of the buffer's element type) at the start of ``buffer``, growing it
-    (re-allocating) only when they do not fit; what lies beyond them is left as it was."""
+def fill_buffer(buffer: moderngl.Buffer, values: np.ndarray, offset: int = 0) -> None:
+    """Write ``values`` (already of the buffer's element type) at byte ``offset`` of ``buffer``,
+    growing it (re-allocating, which loses what it held) only when they do not fit; what lies
+    beyond them is left as it was."""
     raw = np.ascontiguousarray(values).tobytes()
-    if len(raw) > buffer.size:
+    if offset + len(raw) > buffer.size:
+        if offset:
+            raise ValueError("fill_buffer: values past the end of the buffer")
         buffer.orphan(len(raw))
     if raw:
-        buffer.write(raw)
+        _uploaded[0] += len(raw)
+        buffer.write(raw, offset=offset)
 
 
 def float_buffer(ctx: moderngl.Context, values: np.ndarray) -> moderngl.Buffer:
     return make_buffer(ctx, np.asarray(values, dtype=np.float32))
 
 
-def int_buffer(ctx: moderngl.Context, values: np.ndarray) -> moderngl.Buffer:
+def _int32(values: np.ndarray) -> np.ndarray:
     values = np.asarray(values)
     if values.size and (values.min() < -_INT32_MAX or values.max() > _INT32_MAX):
         raise ValueError("ids do not fit in int32")
-    return make_buffer(ctx, values.astype(np.int32))
+    return values.astype(np.int32)
+
+
+def int_buffer(ctx: moderngl.Context, values: np.ndarray) -> moderngl.Buffer:
+    return make_buffer(ctx, _int32(values))
 
 
 def read_floats(buffer: moderngl.Buffer, count: int, components: int = 1) -> np.ndarray:
@@ -55,60 +77,119 @@ def read_floats(buffer: moderngl.Buffer, count: int, components: int = 1) -> np.
     return data.reshape(count, components) if components > 1 else data
 
 
-class GpuTable:
-    """A Table's CSR arrays in three GPU buffers; ``apply(src, dst)`` runs stencil.comp.
+class _GpuCsr:
+    """CSR arrays in GPU buffers (offsets, indices, weights; a row list or none) and an optional patch.
 
     ``rows`` (optional, one output element per table row): row i is written to element rows[i] of
-    the output and the other elements are left as they are (stencil.comp's ROW_LIST), for a table
-    that changes only a few elements of an array.
+    the output and the other elements are left as they are (the kernels' ROW_LIST), for a table
+    that changes only a few elements of an array; an entry -1 skips its row.
     """
 
-    def __init__(self, ctx: moderngl.Context, table: Table, rows: np.ndarray | None = None):
+    channels = 0     # weights per entry: 0 (a Table) or 3 (a ChannelTable)
+
+    def __init__(self, ctx: moderngl.Context, table, rows: np.ndarray | None = None):
         self._check(table)
         self.ctx = ctx
+        self.offsets = self.indices = self.weights = self.rows = None
+        self.patch = None          # a row-list table of the same kind, run after this one's rows
+        self._spare_patch = None   # a patch no longer in use, kept for its buffers
         self._counts(table, rows)
-        made = []
         try:
-            for name, make, values in (("offsets", int_buffer, table.offsets), ("indices", int_buffer, table.indices),
-                                       ("weights", float_buffer, table.weights)):
-                made.append(make(ctx, values))
-                setattr(self, name, made[-1])
-            self.rows = None
+            self.offsets = int_buffer(ctx, table.offsets)
+            self.indices = int_buffer(ctx, table.indices)
+            self.weights = float_buffer(ctx, self._weight_values(table))
             if rows is not None:
-                made.append(int_buffer(ctx, rows))
-                self.rows = made[-1]
+                self.rows = int_buffer(ctx, rows)
         except Exception:
-            for b in made:
-                b.release()
+            self.release()
             raise
 
-    @staticmethod
-    def _check(table: Table) -> None:
+    def _check(self, table) -> None:
         if table.nnz > _INT32_MAX:
             raise ValueError("table too large for int32 offsets")
         if table.nnz and (table.indices.min() < 0 or table.indices.max() >= table.num_inputs):
             raise ValueError("table index out of range")
+        if self.channels and np.shape(table.weights) != (table.nnz, self.channels):
+            raise ValueError(f"a limit table has {self.channels} weights per entry")
 
-    def _counts(self, table: Table, rows=None) -> None:
+    @staticmethod
+    def _weight_values(table) -> np.ndarray:
+        return np.asarray(table.weights, np.float32).ravel()
+
+    def _counts(self, table, rows=None) -> None:
         self.num_rows = table.num_rows
         self.num_inputs = table.num_inputs
         self.nnz = table.nnz
         if rows is not None and len(rows) != table.num_rows:
             raise ValueError("one output element per row")
         self.num_outputs = int(np.max(rows, initial=-1)) + 1 if rows is not None else table.num_rows
+        self._own_outputs, self._own_inputs = self.num_outputs, self.num_inputs
 
-    def set(self, table: Table, rows: np.ndarray | None = None) -> None:
+    def set(self, table, rows: np.ndarray | None = None) -> None:
         """Refill the buffers with another table's arrays (in place where they fit); ``rows`` as in
-        the constructor (only for a GpuTable made with rows)."""
+        the constructor (only for a table made with rows).  Drops the patch."""
         self._check(table)
         if (rows is None) != (self.rows is None):
             raise ValueError("a GpuTable keeps having (or not having) a row list")
-        fill_buffer(self.offsets, np.asarray(table.offsets).astype(np.int32))
-        fill_buffer(self.indices, np.asarray(table.indices).astype(np.int32))
-        fill_buffer(self.weights, np.asarray(table.weights).astype(np.float32))
+        fill_buffer(self.offsets, _int32(table.offsets))
+        fill_buffer(self.indices, _int32(table.indices))
+        fill_buffer(self.weights, self._weight_values(table))
         if rows is not None:
-            fill_buffer(self.rows, np.asarray(rows).astype(np.int32))
+            fill_buffer(self.rows, _int32(rows))
         self._counts(table, rows)
+        self.set_patch(None)
+
+    def set_row_list(self, rows: np.ndarray) -> None:
+        """A new row list of the same length (entries -1 skip their rows), e.g. to drop rows that a
+        patch takes over."""
+        if self.rows is None or len(rows) != self.num_rows:
+            raise ValueError("set_row_list: a row-list table keeps its number of rows")
+        fill_buffer(self.rows, _int32(rows))
+        self._own_outputs = int(np.max(rows, initial=-1)) + 1
+        self._patched_counts()
+
+    def set_patch(self, table, rows: np.ndarray | None = None, num_outputs: int = 0) -> None:
+        """Rows run after this table's, written over its output: row i of ``table`` to element
+        rows[i] (sorted or not; -1 skips).  ``num_outputs`` (default: what the rows reach) is the
+        number of output elements the whole table writes.  None removes the patch."""
+        if table is None:
+            if self.patch is not None:
+                self._spare_patch, self.patch = self.patch, None
+            self._patched_counts()
+            return
+        rows = np.asarray(rows, np.int64)
+        patch = self.patch or self._spare_patch
+        if patch is None:
+            patch = type(self)(self.ctx, table, rows)
+        else:
+            patch.set(table, rows)
+        self.patch, self._spare_patch = patch, None
+        self._patched_counts(num_outputs)
+
+    def _patched_counts(self, num_outputs: int = 0) -> None:
+        self.num_outputs, self.num_inputs = self._own_outputs, self._own_inputs
+        if self.patch is not None:
+            self.num_outputs = max(self.num_outputs, self.patch.num_outputs, int(num_outputs))
+            self.num_inputs = max(self.num_inputs, self.patch.num_inputs)
+
+    def _bind_table(self, defines: dict) -> None:
+        if self.rows is not None:
+            defines["ROW_LIST"] = True
+            self.rows.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
+        self.offsets.bind_to_storage_buffer(BINDINGS["TABLE_OFFSETS_BINDING"])
+        self.indices.bind_to_storage_buffer(BINDINGS["TABLE_INDICES_BINDING"])
+        self.weights.bind_to_storage_buffer(BINDINGS["TABLE_WEIGHTS_BINDING"])
+
+    def release(self) -> None:
+        for b in (self.offsets, self.indices, self.weights, self.rows, self.patch, self._spare_patch):
+            if b is not None:
+                b.release()
+        self.offsets = self.indices = self.weights = self.rows = self.patch = self._spare_patch = None
+
+
+class GpuTable(_GpuCsr):
+    """A Table's CSR arrays in three GPU buffers; ``apply(src, dst)`` runs stencil.comp (then the
+    patch's rows, if any)."""
 
     def apply(self, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3, *,
               normalize_output: bool = False, spherical: bool = False, clamp_output: bool = False,
@@ -116,7 +197,7 @@ class GpuTable:
         """dst[i] = sum_k w[k] src[idx[k]] over ``components`` floats per element (1 or 3).
 
         normalize_output / spherical (3 components) and clamp_output (1) select stencil.comp's
-        variants; see the shader.  Buffers must hold num_inputs (src) and num_rows (dst) elements.
+        variants; see the shader.  Buffers must hold num_inputs (src) and num_outputs (dst) elements.
         """
         if components not in (1, 3):
             raise ValueError("components must be 1 or 3")
@@ -124,9 +205,7 @@ class GpuTable:
             raise ValueError("normalize_output / spherical need 3 components")
         if clamp_output and components != 1:
             raise ValueError("clamp_output needs 1 component")
-        if self.num_rows == 0:
-            return
-        if src.glo == dst.glo and self.rows is None:
+        if src.glo == dst.glo and self.rows is None and self.num_rows:
             # (with a row list the caller makes sure that no row reads an element a row writes)
             raise ValueError(f"{step}: a table cannot be applied in place")
         if src.size < 4 * components * self.num_inputs or dst.size < 4 * components * self.num_outputs:
@@ -139,68 +218,45 @@ class GpuTable:
             defines["NORMALIZE_OUTPUT"] = True
         if clamp_output:
             defines["CLAMP_OUTPUT"] = True
-        if self.rows is not None:
-            defines["ROW_LIST"] = True
-            self.rows.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
+        self._run(src, dst, defines, step)
+        if self.patch is not None:
+            self.patch._run(src, dst, dict(defines), f"{step} (patch)")
+
+    def _run(self, src, dst, defines: dict, step: str) -> None:
+        if self.num_rows == 0:
+            return
+        self._bind_table(defines)
         prog = programs.compute_program(self.ctx, "stencil.comp", defines)
-        self.offsets.bind_to_storage_buffer(BINDINGS["TABLE_OFFSETS_BINDING"])
-        self.indices.bind_to_storage_buffer(BINDINGS["TABLE_INDICES_BINDING"])
-        self.weights.bind_to_storage_buffer(BINDINGS["TABLE_WEIGHTS_BINDING"])
         src.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
         dst.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
         programs.run(self.ctx, prog, self.num_rows, step)
 
-    def release(self) -> None:
-        for b in (self.offsets, self.indices, self.weights, self.rows):
-            if b is not None:
-                b.release()
 
-
-class GpuLimitTable:
+class GpuLimitTable(_GpuCsr):
     """A three-channel table (viewer.subdiv.tables.ChannelTable: limit position, tangent1,
-    tangent2 over one set of entries) in three GPU buffers; ``apply`` runs limit_stencil.comp."""
+    tangent2 over one set of entries) in three GPU buffers; ``apply`` runs limit_stencil.comp
+    (then the patch's rows, if any)."""
 
-    def __init__(self, ctx: moderngl.Context, table: ChannelTable):
-        GpuTable._check(table)
-        self.ctx = ctx
-        self.offsets = self.indices = self.weights = None
-        try:
-            self.offsets = int_buffer(ctx, table.offsets)
-            self.indices = int_buffer(ctx, table.indices)
-            self.weights = float_buffer(ctx, table.weights.ravel())
-        except Exception:
-            self.release()
-            raise
-        self._counts(table)
-
-    def _counts(self, table: ChannelTable) -> None:
-        if table.weights.shape != (table.nnz, 3):
-            raise ValueError("a limit table has three weights per entry")
-        self.num_rows, self.num_inputs, self.nnz = table.num_rows, table.num_inputs, table.nnz
-
-    def set(self, table: ChannelTable) -> None:
-        GpuTable._check(table)
-        fill_buffer(self.offsets, np.asarray(table.offsets).astype(np.int32))
-        fill_buffer(self.indices, np.asarray(table.indices).astype(np.int32))
-        fill_buffer(self.weights, np.asarray(table.weights, np.float32).ravel())
-        self._counts(table)
+    channels = 3
 
     def apply(self, src: moderngl.Buffer, outputs, step: str = "limit stencil") -> None:
-        """outputs: three buffers of num_rows vec3 (limit positions, tangent1, tangent2)."""
+        """outputs: three buffers of num_outputs vec3 (limit positions, tangent1, tangent2)."""
+        if src.size < 12 * self.num_inputs:
+            raise ValueError(f"{step}: input buffer too small")
+        for out in outputs:
+            if out.size < 12 * self.num_outputs:
+                raise ValueError(f"{step}: output buffer too small")
+        self._run(src, outputs, step)
+        if self.patch is not None:
+            self.patch._run(src, outputs, f"{step} (patch)")
+
+    def _run(self, src, outputs, step: str) -> None:
         if self.num_rows == 0:
             return
-        prog = programs.compute_program(self.ctx, "limit_stencil.comp")
-        self.offsets.bind_to_storage_buffer(BINDINGS["TABLE_OFFSETS_BINDING"])
-        self.indices.bind_to_storage_buffer(BINDINGS["TABLE_INDICES_BINDING"])
-        self.weights.bind_to_storage_buffer(BINDINGS["TABLE_WEIGHTS_BINDING"])
+        defines: dict = {}
+        self._bind_table(defines)
+        prog = programs.compute_program(self.ctx, "limit_stencil.comp", defines or None)
         src.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
         for out, name in zip(outputs, ("OUTPUT_BINDING", "OUTPUT2_BINDING", "OUTPUT3_BINDING")):
-            if out.size < 12 * self.num_rows:
-                raise ValueError(f"{step}: output buffer too small")
             out.bind_to_storage_buffer(BINDINGS[name])
         programs.run(self.ctx, prog, self.num_rows, step)
-
-    def release(self) -> None:
-        for b in (self.offsets, self.indices, self.weights):
-            if b is not None:
-                b.release()
