@@ -1,17 +1,18 @@
 #version 430
 // The difference view of the split comparison: the surface of the left half, by vertex pulling as
 // in surface.vert, carrying the normal fields of both halves.  Both plans have the same level-L
-// vertices, faces and normal slots (the host checks it), so one face-corner id addresses both.
-// The triangle corners are pulled too (the renderer's index buffer bound as a storage buffer:
-// gl_VertexID -> face-corner id), so that the program needs no vertex array per plan.
+// vertices, faces and normal slots (the host checks it), so one draw vertex (a (vertex, slot)
+// pair, viewer/gpu/render.py draw_vertices) addresses both.  The triangle corners are pulled too
+// (the renderer's index buffer bound as a storage buffer: gl_VertexID -> draw vertex), so that the
+// program needs no vertex array per plan.
 #include "common.glsl"
 
 layout(std430, binding = POSITIONS_BINDING) readonly buffer Positions { float positions[]; };
 layout(std430, binding = LIMIT_NORMALS_BINDING) readonly buffer LimitNormals { float limit_normals[]; };
 layout(std430, binding = SUBDIVIDED_NORMALS_BINDING) readonly buffer SubdividedNormals { float subdivided_normals[]; };
 layout(std430, binding = BLEND_WEIGHTS_BINDING) readonly buffer BlendWeights { float blend_weights[]; };
-layout(std430, binding = CORNER_VERTEX_BINDING) readonly buffer CornerVertex { int corner_vertex[]; };
-layout(std430, binding = CORNER_SLOT_BINDING) readonly buffer CornerSlot { int corner_slot[]; };
+layout(std430, binding = CORNER_VERTEX_BINDING) readonly buffer DrawVertex { int draw_vertex[]; };
+layout(std430, binding = CORNER_SLOT_BINDING) readonly buffer DrawSlot { int draw_slot[]; };
 layout(std430, binding = RIGHT_LIMIT_NORMALS_BINDING) readonly buffer RightLimitNormals { float right_limit_normals[]; };
 layout(std430, binding = RIGHT_SUBDIVIDED_NORMALS_BINDING) readonly buffer RightSubdividedNormals { float right_subdivided_normals[]; };
 layout(std430, binding = RIGHT_BLEND_WEIGHTS_BINDING) readonly buffer RightBlendWeights { float right_blend_weights[]; };
@@ -27,9 +28,9 @@ out float v_blend_weight[2];        // b
 
 void main()
 {
-    int corner = triangle_corners[gl_VertexID];
-    int vertex = corner_vertex[corner];
-    int slot = corner_slot[corner];
+    int draw = triangle_corners[gl_VertexID];
+    int vertex = draw_vertex[draw];
+    int slot = draw_slot[draw];
     vec4 view_position = view * vec4(LOAD3(positions, vertex), 1.0);
     v_view_position = view_position.xyz;
     v_limit_normal[0] = LOAD3(limit_normals, slot);

@@ -46,6 +46,43 @@ def fan_triangles(faces: Faces) -> np.ndarray:
     return np.stack([first, first + j, first + j + 1], axis=1).ravel().astype(np.int32)
 
 
+def draw_vertices(faces: Faces, corner_slot: np.ndarray, num_slots: int,
+                  triangles: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What the surface is drawn from: (triangle corners (3 T,) as draw vertices, draw vertex ->
+    level-L vertex (D,), draw vertex -> normal slot (D,)), int32.
+
+    A draw vertex is one distinct (vertex, slot) pair of the face corners.  The corners of a vertex
+    share its position and b, and its normal slot too but at a sharp vertex (one slot per sector),
+    so drawing pairs instead of face corners is exact, and shades each pair once (per window of the
+    vertex cache) instead of once per face corner.  They are numbered in face order (each pair by
+    one of its corners), so that the ids of a run of triangles lie close together (llvmpipe's
+    vertex cache is a small table keyed by the id).  ``triangles``: ``fan_triangles(faces)`` when
+    the caller has it.
+    """
+    corner_vertex = np.asarray(faces.indices, np.int64)
+    slot = np.asarray(corner_slot, np.int64)
+    if triangles is None:
+        triangles = fan_triangles(faces)
+    keys = max(int(num_slots), 1)
+    slot_vertex = np.zeros(keys, np.int64)
+    slot_vertex[slot] = corner_vertex
+    if np.array_equal(slot_vertex[slot], corner_vertex):    # a slot belongs to one vertex (as slots.py numbers them)
+        key = slot
+    else:                                                   # any other corner -> slot map: the pairs themselves
+        uniq, key = np.unique(corner_vertex * keys + slot, return_inverse=True)
+        key, keys = key.ravel(), len(uniq)
+    some_corner = np.full(keys, -1, np.int64)
+    some_corner[key] = np.arange(len(key))                  # one corner of each pair (whichever is written last)
+    chosen = np.zeros(len(key), bool)
+    chosen[some_corner[some_corner >= 0]] = True
+    first = np.flatnonzero(chosen)                          # one corner per pair, in face order
+    draw_id = np.zeros(keys, np.int64)
+    draw_id[key[first]] = np.arange(len(first))
+    corner_draw = np.take(draw_id, key)
+    return (np.take(corner_draw, triangles).astype(np.int32), corner_vertex[first].astype(np.int32),
+            slot[first].astype(np.int32))
+
+
 # --------------------------------------------------------------------------- renderer
 
 VERTEX_STORAGE_BLOCKS = 6   # the buffers surface.vert pulls from (OpenGL 4.3 itself guarantees none)
@@ -54,10 +91,12 @@ VERTEX_STORAGE_BLOCKS = 6   # the buffers surface.vert pulls from (OpenGL 4.3 it
 class Renderer:
     """Draws one Plan: the surface by vertex pulling from a GpuPipeline's buffers, and the cage.
 
-    Buffers it owns (int32, refilled in place by ``set_plan``): ``corner_vertex`` and
-    ``corner_slot`` (per drawn face corner: its level-L vertex and its normal slot) and
-    ``triangle_index`` (``num_triangle_corners`` face-corner ids, faces fanned into triangles).
-    The pipeline is its own unless one is passed in (then the caller releases it).
+    Buffers it owns (int32, refilled in place by ``set_plan``): ``draw_vertex`` and ``draw_slot``
+    (per draw vertex, a distinct (level-L vertex, normal slot) pair of the face corners: see
+    ``draw_vertices``) and ``triangle_index`` (``num_triangle_corners`` draw-vertex ids, faces
+    fanned into triangles).  The surface program is one per picture mode and normal field (the two
+    compiled in as SURFACE_MODE / SURFACE_FIELD), made on first use; a frame binds only the one it
+    draws.  The pipeline is its own unless one is passed in (then the caller releases it).
     ``release()`` (or leaving a ``with`` block) frees what it owns; a failed constructor frees
     what it made.
     """
@@ -75,18 +114,18 @@ class Renderer:
         self._cage = None  # (edges buffer, sharpness buffer, edge count)
         self._highlights: list = []  # (primitive, ids buffer, count, rgba, size) drawn over the cage
         self._owns_pipeline = pipeline is None
+        self._surfaces: dict = {}    # (mode, normal field) -> (program, vertex array), see _surface
         self.pipeline = pipeline
         try:
             if pipeline is None:
                 self.pipeline = GpuPipeline(ctx, plan)
-            self.corner_vertex = self._own(int_buffer(ctx, plan.faces.indices))
-            self.corner_slot = self._own(int_buffer(ctx, plan.corner_slot))
-            triangles = fan_triangles(plan.faces)
+            self._fan = fan_triangles(plan.faces)      # face-corner ids; kept while the faces are
+            triangles, vertex, slot = draw_vertices(plan.faces, plan.corner_slot, plan.num_slots, self._fan)
+            self.draw_vertex = self._own(int_buffer(ctx, vertex))
+            self.draw_slot = self._own(int_buffer(ctx, slot))
             self.num_triangle_corners = len(triangles)
             self.triangle_index = self._own(int_buffer(ctx, triangles))
-            self._surface = programs.render_program(ctx, "surface.vert", "surface.frag", SURFACE_DEFINES)
-            self._surface_vao = self._own(ctx.vertex_array(self._surface, [], index_buffer=self.triangle_index,
-                                                           index_element_size=4))
+            self._surface(self.options.mode, self.options.normals)   # the first picture's, made now
             self._cage_program = programs.render_program(ctx, "cage.vert", "cage.frag")
             self._cage_vao = self._own(ctx.vertex_array(self._cage_program, []))
             self._highlight_program = programs.render_program(ctx, "highlight.vert", "highlight.frag")
@@ -99,6 +138,17 @@ class Renderer:
     def _own(self, obj):
         self._owned.append(obj)
         return obj
+
+    def _surface(self, mode: str, normals: str) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        """The surface program of picture mode ``mode`` with normal field ``normals``, and its vertex
+        array (no attributes: the triangle index only)."""
+        made = self._surfaces.get((mode, normals))
+        if made is None:
+            prog = programs.render_program(self.ctx, "surface.vert", "surface.frag", {
+                **SURFACE_DEFINES, "SURFACE_MODE": f"MODE_{mode.upper()}", "SURFACE_FIELD": f"FIELD_{normals.upper()}"})
+            vao = self._own(self.ctx.vertex_array(prog, [], index_buffer=self.triangle_index, index_element_size=4))
+            made = self._surfaces[(mode, normals)] = (prog, vao)
+        return made
 
     def __enter__(self) -> "Renderer":
         return self
@@ -116,13 +166,14 @@ class Renderer:
         old = self.plan
         same_faces = (np.array_equal(old.faces.offsets, plan.faces.offsets)
                       and np.array_equal(old.faces.indices, plan.faces.indices))
-        if not same_faces:                  # a sharpness edit keeps them: no upload, no fan again
-            fill_buffer(self.corner_vertex, np.asarray(plan.faces.indices).astype(np.int32))
-            triangles = fan_triangles(plan.faces)
+        if not same_faces:                  # a sharpness edit keeps them: no fan again
+            self._fan = fan_triangles(plan.faces)
+        if not (same_faces and old.num_slots == plan.num_slots and np.array_equal(old.corner_slot, plan.corner_slot)):
+            triangles, vertex, slot = draw_vertices(plan.faces, plan.corner_slot, plan.num_slots, self._fan)
+            fill_buffer(self.draw_vertex, vertex)
+            fill_buffer(self.draw_slot, slot)
             fill_buffer(self.triangle_index, triangles)
             self.num_triangle_corners = len(triangles)
-        if not (same_faces and np.array_equal(old.corner_slot, plan.corner_slot)):
-            fill_buffer(self.corner_slot, np.asarray(plan.corner_slot).astype(np.int32))
         self.plan = plan
         if control_positions is not None:
             self.pipeline.set_control_positions(control_positions)
@@ -187,14 +238,14 @@ class Renderer:
         return pts + p.origin
 
     def bind_surface(self, options: Options | None = None) -> None:
-        """Bind what surface.vert pulls from: the drawn positions, N_L, N_S, b and the face corners."""
+        """Bind what surface.vert pulls from: the drawn positions, N_L, N_S, b and the draw vertices."""
         p = self.pipeline
         self.drawn_buffer(options).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
         p.limit_normals.bind_to_storage_buffer(BINDINGS["LIMIT_NORMALS_BINDING"])
         p.subdivided_normals.bind_to_storage_buffer(BINDINGS["SUBDIVIDED_NORMALS_BINDING"])
         p.blend_weights.bind_to_storage_buffer(BINDINGS["BLEND_WEIGHTS_BINDING"])
-        self.corner_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
-        self.corner_slot.bind_to_storage_buffer(BINDINGS["CORNER_SLOT_BINDING"])
+        self.draw_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
+        self.draw_slot.bind_to_storage_buffer(BINDINGS["CORNER_SLOT_BINDING"])
 
     def _matrices(self, prog: moderngl.Program, camera: Camera) -> None:
         # the pipeline's positions are relative to its origin: fold the shift into the view matrix
@@ -221,19 +272,17 @@ class Renderer:
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
         self.bind_surface(opts)
-        prog = self._surface
+        prog, vao = self._surface(opts.mode, opts.normals)
         self._matrices(prog, camera)
-        prog["mode"] = MODES.index(opts.mode)
-        prog["normal_field"] = NORMAL_FIELDS.index(opts.normals)
         for name, value in (("p", opts.p), ("isophote_frequency", opts.isophote_frequency),
                             ("difference_range", DIFFERENCE_RANGE_DEGREES)):
-            if name in prog:  # a uniform the chosen mode does not use may be optimised away
+            if name in prog:  # a uniform the chosen mode does not use is optimised away
                 prog[name] = float(value)
         if "light_direction" in prog:
             d = np.asarray(light, dtype=np.float64)
             prog["light_direction"] = tuple(float(v) for v in d / (np.linalg.norm(d) or 1.0))
         if self.num_triangle_corners:
-            self._surface_vao.render(moderngl.TRIANGLES, vertices=self.num_triangle_corners)
+            vao.render(moderngl.TRIANGLES, vertices=self.num_triangle_corners)
         check_gl(ctx, "drawing the surface")
         if self._cage is not None and self._cage[2]:
             ctx.disable(moderngl.DEPTH_TEST)  # the cage on top
@@ -275,5 +324,6 @@ class Renderer:
         for obj in self._owned:
             obj.release()
         self._owned.clear()
+        self._surfaces.clear()
         if self._owns_pipeline and self.pipeline is not None:
             self.pipeline.release()
