@@ -29,10 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..indexing import small_values
+from ..indexing import run_index, small_values
 from . import rules
 from .refine import limit_rules
-from .sectors import Sectors, compute_sectors
+from .sectors import Sectors, compute_sectors, fan_positions
 from .tables import ChannelTable, RowBlocks, Table, from_triplets
 from .topology import Level
 
@@ -59,37 +59,43 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     rule = limit_rules(lvl)
     fv = lvl.face_indices
     ring = sec.ring_corners
-    nxt, prv = lvl.corner_next, lvl.corner_prev
+    prv = lvl.corner_prev
     edges = lvl.edges
     nfaces = np.diff(sec.ring_offsets)
     svert = sec.sector_vertex
     k = sec.sector_faces
     num_sectors = len(svert)
+    ring_nbr, ring_opp = lvl.ring_fan
+
+    def fan_positions_of(which, n):
+        """(m, n) ring positions of the n faces of the fans `which` (wrapping around the ring)."""
+        start = sec.sector_start[which]
+        pos = start[:, None] + np.arange(n)[None, :]
+        v = svert[which]
+        over = np.flatnonzero(start + n > sec.ring_offsets[v + 1])     # fans that wrap around the ring
+        if over.size:
+            p, u = pos[over], v[over]
+            pos[over] = np.where(p >= sec.ring_offsets[u + 1][:, None], p - nfaces[u][:, None], p)
+        return pos
 
     def fan(which, n, closing):
         """(m, n+1) edge neighbours and (m, n) opposite face vertices of the n-face fans `which`.
 
         The edge neighbour of ring corner c is the next vertex of its face (corner_edge[c] runs
-        from v to it), the opposite vertex the one after that."""
-        start = sec.sector_start[which]
-        v = svert[which]
-        pos = start[:, None] + np.arange(n)[None, :]
-        ring_end = sec.ring_offsets[v + 1]
-        if (start + n > ring_end).any():                     # fans that wrap around the ring
-            pos = np.where(pos >= ring_end[:, None], pos - nfaces[v][:, None], pos)
-        corners = ring[pos]
-        after = nxt[corners]
+        from v to it), the opposite vertex the one after that (Level.ring_fan)."""
+        pos = fan_positions_of(which, n)
         nbr = np.empty((which.shape[0], n + 1), np.int64)
-        nbr[:, :n] = fv[after]
-        nbr[:, n] = fv[prv[corners[:, -1]]] if closing else nbr[:, 0]
-        return nbr, fv[nxt[after]]
+        nbr[:, :n] = np.take(ring_nbr, pos)
+        nbr[:, n] = fv[prv[ring[pos[:, -1]]]] if closing else nbr[:, 0]
+        return nbr, np.take(ring_opp, pos)
 
     tangent1 = RowBlocks(num_sectors, V)
     tangent2 = RowBlocks(num_sectors, V)
     fused = RowBlocks(V, V, channels=3)
     one_sector = sec.vertex_sectors == 1
-    smooth_v = ((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces > 2)
-    corner_like_v = (rule == rules.CORNER) | (((rule == rules.SMOOTH) | (rule == rules.DART)) & (nfaces <= 2))
+    smoothish = (rule == rules.SMOOTH) | (rule == rules.DART)
+    smooth_v = smoothish & (nfaces > 2)
+    corner_like_v = (rule == rules.CORNER) | (smoothish & (nfaces <= 2))
     # every row of the fused table is one block, its own vertex first: smooth rows [v, ring,
     # opposite], crease rows [v, a, b] (then, at a crease vertex of one sector, its tangents'
     # columns), the others [v] (weight 1, or 0 where no rule applies)
@@ -99,14 +105,14 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     smooth_s = smooth_v[svert]
     for n in small_values(k[smooth_s]):
         n = int(n)
-        which = np.nonzero(smooth_s & (k == n))[0]
+        which = np.flatnonzero(smooth_s & (k == n))
         v = svert[which]
-        nbr, opp = fan(which, n, closing=False)
+        pos = fan_positions_of(which, n)
         sw, ew, fw = rules.smooth_limit_weights(n)
         cols = np.empty((which.shape[0], 2 * n + 1), np.int64)
         cols[:, 0] = v
-        cols[:, 1:n + 1] = nbr[:, :n]
-        cols[:, n + 1:] = opp
+        cols[:, 1:n + 1] = np.take(ring_nbr, pos)
+        cols[:, n + 1:] = np.take(ring_opp, pos)
         plain[v] = False
         wp = np.concatenate([[sw], np.full(n, ew), np.full(n, fw)])
         tew, tfw = rules.smooth_tangent_weights(n)
@@ -114,19 +120,21 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         w2 = np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)])
         for table, w in ((tangent1, w1), (tangent2, w2)):
             used = np.flatnonzero(w != 0.0)           # valence 4: two edge weights are 0
-            table.add(which, cols[:, 1 + used], w[used])
+            table.add(which, np.take(cols, 1 + used, axis=1), w[used])
         fused.add(v, cols, np.stack([wp, np.concatenate([[0.0], w1]), np.concatenate([[0.0], w2])], axis=1))
 
     # crease vertices: position from the two sharp neighbours, tangents per sector
     crease_v = rule == rules.CREASE
-    ends_v = edges.ravel()
-    ends_e = np.repeat(np.arange(lvl.num_edges), 2)
-    sharp_end = (lvl.edge_sharpness[ends_e] > 0) & crease_v[ends_v]
-    # the two sharp neighbours of each crease vertex (edge ends grouped by vertex)
-    cv = ends_v[sharp_end]
+    # the two sharp neighbours of each crease vertex: the ends of the sharp edges, edge by edge, at
+    # crease vertices, grouped by vertex (in that order)
+    se = np.flatnonzero(lvl.edge_sharpness > 0)
+    ends = np.take(edges, se, axis=0)
+    ends_v, ends_nb = ends.ravel(), ends[:, ::-1].ravel()
+    at_crease = crease_v[ends_v]
+    cv = ends_v[at_crease]
     order = np.argsort(cv, kind="stable")
     cv = cv[order]
-    nb = (edges[ends_e[sharp_end]].sum(axis=1) - ends_v[sharp_end])[order]
+    nb = ends_nb[at_crease][order]
     plain[cv[0::2]] = False
     crease_cols = np.stack([cv[0::2], nb[0::2], nb[1::2]], axis=1)
     crease_w = np.array([4.0, 1.0, 1.0]) / 6.0
@@ -135,7 +143,7 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     crease_s = crease_v[svert]
     for n in small_values(k[crease_s & (k > 0)]):
         n = int(n)
-        which = np.nonzero(crease_s & (k == n))[0]
+        which = np.flatnonzero(crease_s & (k == n))
         v = svert[which]
         nbr, opp = fan(which, n, closing=True)
         tangent1.add(which, nbr[:, [0, n]], np.array([0.5, -0.5]))
@@ -171,13 +179,19 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     # faces the two corner normals cancel exactly ((e0 - v) x (e1 - v) + (e1 - v) x (e0 - v) = 0):
     # there the sum runs over all corners of the faces, for a quad twice its area vector.  A crease
     # sector of one face gets that sum of its face too, beside its tangents (see the docstring).
-    pos_vertex = svert[sec.ring_sector]
-    corner_pos = (rule == rules.CORNER)[pos_vertex]
-    rows = [sec.ring_sector[corner_pos]]
-    cols = [ring[corner_pos]]
-    two = (corner_like_v & (rule != rules.CORNER))[pos_vertex] | (crease_s & (k == 1))[sec.ring_sector]
-    rows.append(np.repeat(sec.ring_sector[two], 4))
-    cols.append(face_corner_ids(lvl, ring[two]).ravel())
+    # Few sectors have either: their ring positions are listed sector by sector.
+    corner_s = np.flatnonzero((rule == rules.CORNER)[svert] & (k > 0))
+    two_s = np.flatnonzero(((corner_like_v & (rule != rules.CORNER))[svert] | (crease_s & (k == 1))) & (k > 0))
+    rows, cols = [], []
+    for s_ids, whole_face in ((corner_s, False), (two_s, True)):
+        n = k[s_ids]
+        pos = fan_positions(sec, np.repeat(s_ids, n), run_index(n))
+        if whole_face:
+            rows.append(np.repeat(np.repeat(s_ids, n), 4))
+            cols.append(face_corner_ids(lvl, ring[pos]).ravel())
+        else:
+            rows.append(np.repeat(s_ids, n))
+            cols.append(ring[pos])
     rows, cols = np.concatenate(rows), np.concatenate(cols)
     corner_sum = from_triplets(rows, cols, np.ones(rows.shape[0]), num_sectors, lvl.num_corners)
     return LimitTables(position, tangent1, tangent2, corner_sum, rule, sec, fused)

@@ -122,6 +122,18 @@ class Level:
         """
         return self._c("ring", self._build_ring)
 
+    @property
+    def ring_fan(self):
+        """The vertices seen from each ring position (``ring[1]`` order): (C,) the vertex after v in
+        the position's face (the far end of its edge 0) and (C,) the vertex after that (opposite v in a
+        quad, the far end of edge 1 in a triangle)."""
+        def f():
+            ring = self.ring[1]
+            nxt = self.corner_next
+            after = np.take(nxt, ring)
+            return np.take(self.face_indices, after), np.take(self.face_indices, np.take(nxt, after))
+        return self._c("ring_fan", f)
+
     def _build_ring(self):
         nv, nc = self.num_vertices, self.num_corners
         fv = self.face_indices
