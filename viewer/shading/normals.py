@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import run_index, unique_values
+from ..indexing import offsets_from_sizes, run_index, unique_values
 from .slots import Slots
 from ..subdiv.tables import Table, from_triplets
 from ..subdiv.topology import Level
@@ -27,22 +27,46 @@ def slot_regions(slots: Slots, corner_to_face: np.ndarray, needed: np.ndarray | 
     counts = np.diff(sec.ring_offsets)
     if needed is None:
         pos = np.arange(sec.ring_corners.shape[0])
+        vert = np.repeat(np.arange(V), counts)
     else:
         # ring positions of the vertices that own a needed slot (a regular one or a sector one)
         wanted = needed[:V].copy()
         wanted[sec.sector_vertex[needed[slots.sector_slot]]] = True
-        v = np.nonzero(wanted)[0]
+        v = np.flatnonzero(wanted)
         c = counts[v]
         pos = np.repeat(sec.ring_offsets[v], c) + run_index(c)
-    vert = np.searchsorted(sec.ring_offsets, pos, side="right") - 1
-    faces = corner_to_face[sec.ring_corners[pos]]
-    sharp_pos = sec.sharp[vert]
+        vert = np.repeat(v, c)
+    faces = np.take(corner_to_face, np.take(sec.ring_corners, pos))
+    sharp_pos = np.flatnonzero(np.take(sec.sharp, vert))
     slot = np.concatenate([vert, slots.sector_slot[sec.ring_sector[pos[sharp_pos]]]])
     faces = np.concatenate([faces, faces[sharp_pos]])
     if needed is not None:
-        keep = needed[slot]
+        keep = np.flatnonzero(needed[slot])
         slot, faces = slot[keep], faces[keep]
     return slot, faces
+
+
+def _face_corner_of(source: Level, faces: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """(m,) the corner of face ``faces[i]`` at vertex ``vertices[i]`` (the last one where it is there
+    twice), -1 where the face does not have that vertex."""
+    sizes = source.face_sizes
+    n = int(sizes.max()) if sizes.size else 0
+    if sizes.size and int(sizes.min()) == n:
+        # faces of one size (every level after the first step): one look at an (m, n) block
+        if n <= 8:
+            # which of the face's n vertices are the vertex, as a bit pattern; its highest bit
+            at = np.take(source.face_indices.reshape(-1, n), faces, axis=0) == vertices[:, None]
+            bits = at.view(np.uint8) @ (np.uint8(1) << np.arange(n, dtype=np.uint8))
+            last = np.array([max(b.bit_length() - 1, 0) for b in range(1 << n)], np.int64)
+            return np.where(bits > 0, faces * n + last[bits], -1)
+    corner = np.full(faces.shape[0], -1, np.int64)
+    start = np.take(source.face_offsets, faces)
+    size = np.take(sizes, faces)
+    for k in range(n):
+        c = start + k
+        found = (k < size) & (np.take(source.face_indices, np.minimum(c, source.num_corners - 1)) == vertices)
+        np.copyto(corner, c, where=found)
+    return corner
 
 
 def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndarray,
@@ -55,44 +79,45 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
     """
     target_sec, source_sec = target.sectors, source_slots.sectors
     nt = target.num_slots
+    nnz = mask.nnz
     # every slot takes its vertex's mask row: the regular slots are the mask's rows as they are, the
-    # sector slots (few) copies of their vertex's row
+    # sector slots (few) copies of their vertex's row (entries ``ent`` of the mask)
     sector_vertex = target_sec.sector_vertex[target_sec.sharp[target_sec.sector_vertex]]
     counts = np.diff(mask.offsets)[sector_vertex]
     within = run_index(counts)
     ent = np.repeat(mask.offsets[sector_vertex], counts) + within
-    entry_offsets = np.concatenate([mask.offsets, mask.nnz + np.cumsum(counts)]).astype(np.int64)  # (nt + 1,)
-    p = np.concatenate([mask.indices, mask.indices[ent]])
-    w = np.concatenate([mask.weights, mask.weights[ent]])
-    # entries are in row order; each becomes one output entry, or several where it is split over sectors
-    cols, weights = p, w          # fresh arrays (concatenate copies): safe to modify
-    fanout = False
+    entry_offsets = np.concatenate([mask.offsets, nnz + np.cumsum(counts)]).astype(np.int64)  # (nt + 1,)
+    # entries are in row order (the mask's, then the copies); each becomes one output entry, or
+    # several where it is split over sectors.  Only entries that read a sharp source vertex can be
+    # re-targeted: they are found in the mask, and their copies among the copied entries.
+    source_sharp = source_sec.sharp
+    sharp_base = np.flatnonzero(np.take(source_sharp, mask.indices))
+    sharp_copy = np.flatnonzero(np.take(source_sharp, np.take(mask.indices, ent)))
+    sharp_idx = np.concatenate([sharp_base, nnz + sharp_copy])
     split_e = split_c = split_w = None
-    sharp_idx = np.nonzero(source_sec.sharp[p])[0]
+    fanout = False
     if sharp_idx.size:
-        r_s = np.searchsorted(entry_offsets, sharp_idx, side="right") - 1
-        p_s, w_s = p[sharp_idx], w[sharp_idx]
+        src_entry = np.concatenate([sharp_base, ent[sharp_copy]])      # the mask entry each one reads
+        p_s, w_s = mask.indices[src_entry], mask.weights[src_entry]
+        copy_row = np.repeat(np.arange(sector_vertex.shape[0]), counts)[sharp_copy] if sharp_copy.size else sharp_copy
+        r_s = np.concatenate([np.searchsorted(mask.offsets, sharp_base, side="right") - 1,
+                              mask.num_rows + copy_row])
         entry = np.arange(r_s.shape[0])
         # faces of the regions of the slots involved, as source faces, unique per slot
         needed = np.zeros(nt, bool)
         needed[r_s] = True
         reg_slot, reg_face = slot_regions(target, target_corner_to_source_face, needed)
-        key = unique_values(reg_slot * np.int64(source.num_faces) + reg_face)
-        reg_slot, reg_face = key // source.num_faces, key % source.num_faces
-        r_off = np.searchsorted(reg_slot, np.arange(nt + 1))
+        nf = np.int64(max(source.num_faces, 1))
+        key = unique_values(reg_slot * nf + reg_face)
+        reg_slot, reg_face = key // nf, key % nf
+        r_off = offsets_from_sizes(np.bincount(reg_slot, minlength=nt))
         # join entries (slot, p) with the region faces of the slot
         cnt = r_off[r_s + 1] - r_off[r_s]
         e_rep = np.repeat(entry, cnt)
         f_rep = reg_face[np.repeat(r_off[r_s], cnt) + run_index(cnt)]
         # is p a vertex of that face?  look for it among the face's corners
-        p_rep = p_s[e_rep]
-        size = source.face_sizes[f_rep]
-        corner = np.full(e_rep.shape[0], -1, np.int64)
-        for k in range(int(source.face_sizes.max())):
-            c = source.face_offsets[f_rep] + k
-            found = (k < size) & (source.face_indices[np.minimum(c, source.num_corners - 1)] == p_rep)
-            corner[found] = c[found]
-        hit = corner >= 0
+        corner = _face_corner_of(source, f_rep, p_s[e_rep])
+        hit = np.flatnonzero(corner >= 0)
         e_hit = e_rep[hit]
         sector = source_sec.corner_sector[corner[hit]]
         nq = np.bincount(e_hit, minlength=entry.shape[0])
@@ -103,24 +128,45 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
         es = unique_values(e_hit[keep] * ns + sector[keep])
         e_u, s_u = es // ns, es % ns
         n_sec = np.bincount(e_u, minlength=entry.shape[0])
-        split = ~use_regular
         split_e, split_c, split_w = sharp_idx[e_u], source_slots.sector_slot[s_u], w_s[e_u] / n_sec[e_u]
-        fanout = (n_sec[split] > 1).any()
+        fanout = (n_sec[~use_regular] > 1).any()
     if not fanout:
         # nothing is split in two or more: the output is the entries themselves, some re-targeted
+        cols = np.concatenate([mask.indices, np.take(mask.indices, ent)])
+        weights = np.concatenate([mask.weights, np.take(mask.weights, ent)])
         if split_e is not None:
             cols[split_e] = split_c
             weights[split_e] = split_w
         return Table(entry_offsets, cols, weights, source_slots.num_slots)
-    # an entry split over n sectors: its first sector's slot in place, the other n - 1 inserted right
-    # after it (in the same row), in sector order
-    rank = np.arange(split_e.shape[0]) - np.searchsorted(split_e, split_e)   # split_e is sorted
-    first = rank == 0
-    cols[split_e[first]] = split_c[first]
-    weights[split_e[first]] = split_w[first]
-    at = split_e[~first] + 1
-    out_cols = np.insert(cols, at, split_c[~first])
-    out_w = np.insert(weights, at, split_w[~first])
+    # an entry split over n sectors: its first sector's slot in place, the other n - 1 right after it
+    # (in the same row), in sector order.  The output is the entries in order with those inserted:
+    # each output position reads entry (position - insertions before it), the inserted ones are then
+    # written over.
+    first = np.ones(split_e.shape[0], bool)
+    first[1:] = split_e[1:] != split_e[:-1]                # split_e is sorted
+    later = np.flatnonzero(~first)
+    at = split_e[later] + 1                                # inserted before entry `at`
+    K = at.shape[0]
+    total = int(entry_offsets[-1])
+    seg = np.empty(2 * K + 1, np.int64)                    # entries between insertions, then one inserted
+    seg[0:-1:2] = np.diff(at, prepend=0)
+    seg[1::2] = 1
+    seg[-1] = total - (at[-1] if K else 0)
+    src = np.arange(total + K, dtype=np.int64)
+    src -= np.repeat(np.arange(2 * K + 1) // 2 + np.arange(2 * K + 1) % 2, seg)
+    # positions up to ``base_end`` read the mask's own entries, the rest the copies (entries nnz + j
+    # read mask entry ent[j])
+    base_end = nnz + int(np.count_nonzero(at <= nnz))
+    src[base_end:] = np.take(ent, src[base_end:] - nnz, mode="clip")
+    out_cols = np.take(mask.indices, src, mode="clip")
+    out_w = np.take(mask.weights, src, mode="clip")
+    # re-targeted entries (each one's first sector) and the inserted ones
+    new_pos = split_e + np.searchsorted(at, split_e, side="right")
+    out_cols[new_pos[first]] = split_c[first]
+    out_w[new_pos[first]] = split_w[first]
+    ins = at + np.arange(K)
+    out_cols[ins] = split_c[later]
+    out_w[ins] = split_w[later]
     offsets = entry_offsets + np.searchsorted(at, entry_offsets, side="right")
     return Table(offsets, out_cols, out_w, source_slots.num_slots)
 
