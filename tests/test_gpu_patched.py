@@ -257,7 +257,7 @@ def test_gpu_limit_table_patch(ctx):
 
 # --------------------------------------------------------------------------- pipelines
 
-def test_patched_plan_equals_numpy_and_the_plain_plan_and_uploads_only_the_patch(ctx, cube_plans):
+def test_patched_plan_equals_numpy_and_the_plain_plan_and_uploads_only_the_patch(ctx, cube_plans, monkeypatch):
     from viewer.gpu.pipeline import GpuPipeline
     from viewer.gpu.tables import uploaded_bytes
 
@@ -270,7 +270,9 @@ def test_patched_plan_equals_numpy_and_the_plain_plan_and_uploads_only_the_patch
         check_frame(frame_of(pipe, mesh.positions), a, mesh.positions)
         before = gpu_tables(pipe)
         u0 = uploaded_bytes()
-        pipe.set_plan(pb)
+        with monkeypatch.context() as m:     # the patched tables are never made whole
+            m.setattr(PatchedTable, "_materialize", lambda self: pytest.fail("a patched table was materialized"))
+            pipe.set_plan(pb)
         patch_bytes = uploaded_bytes() - u0
         after = gpu_tables(pipe)
         # the base tables are the same GPU objects with the same buffers, each with a patch now

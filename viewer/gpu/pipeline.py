@@ -120,7 +120,7 @@ def _grown_patch(base, rows, patch, num_rows: int):
     the base's that it does not replace (those rows read as empty: zero)."""
     extra = np.arange(base.num_rows, num_rows, dtype=np.int64)
     if extra.size:
-        extra = extra[~np.isin(extra, rows, assume_unique=True)]
+        extra = extra[~_member(extra, rows)]
     if not extra.size:
         return patch, rows
     return (_stack([patch, _empty_rows(patch, extra.size, patch.num_inputs)], patch.num_inputs),
@@ -157,7 +157,16 @@ def _unwritten(made: dict, redo: np.ndarray, num_rows: int) -> np.ndarray:
     own = made["own"]
     gone = old[(old >= own.shape[0]) | ~own[np.minimum(old, own.shape[0] - 1)]] if own.size else old
     gone = gone[gone < num_rows]
-    return gone[~np.isin(gone, redo)] if redo.size else gone
+    return gone[~_member(gone, redo)] if redo.size else gone
+
+
+def _member(values: np.ndarray, sorted_set: np.ndarray) -> np.ndarray:
+    """(len(values),) bool: whether each value is in ``sorted_set`` (sorted; a binary search, not
+    numpy's hashing, slow for these sizes)."""
+    if not sorted_set.size:
+        return np.zeros(values.shape[0], bool)
+    pos = np.minimum(np.searchsorted(sorted_set, values), sorted_set.size - 1)
+    return sorted_set[pos] == values
 
 
 def _union(*arrays) -> np.ndarray:
@@ -209,8 +218,15 @@ def _with_patch(y: np.ndarray, rows, patch, num_rows: int, x: np.ndarray) -> np.
     out = np.zeros((num_rows,) + y.shape[1:])
     out[:y.shape[0]] = y
     if rows.size:
-        out[rows] = patch.apply(x[:patch.num_inputs])
+        out[rows] = _small_apply(patch, x) if x.ndim == 1 else patch.apply(x[:patch.num_inputs])
     return out
+
+
+def _small_apply(table, x: np.ndarray) -> np.ndarray:
+    """``table.apply(x[:table.num_inputs])`` for a 1-D x, without scipy (whose set-up is most of the
+    cost for a small table)."""
+    rows = np.repeat(np.arange(table.num_rows), np.diff(table.offsets))
+    return np.bincount(rows, weights=table.weights * x[table.indices], minlength=table.num_rows)
 
 
 def _bounds(table) -> tuple[int, int]:
@@ -276,6 +292,7 @@ class GpuPipeline:
         self._bases: dict = {}     # name -> the plain table in that GpuTable's own buffers (a patch's base)
         self._derived: dict = {}   # name -> what a derived table was made from (see _set_rest and below)
         self._products: dict = {}  # key -> a base table's product kept (_apply_kept, _apply_exact)
+        self._response = None      # _translation_response of the plan, made when first needed
         self._zeroed: dict = {}    # name -> what wrote the buffer since it was filled with zeros
         self._has_positions = False
         self.origin = np.zeros(3)  # GPU positions are relative to this (see the module docstring)
@@ -408,13 +425,10 @@ class GpuPipeline:
             self._sector_normals = self._buffer("sector normals", 12 * plan.num_slots)
         self.limit_normals = self._buffer("limit normals", 12 * plan.num_slots)
         self.blend_weights = self._buffer("blend weights", 4 * n_l)
-        used = set()
-        fill_buffer(self.blend_weights, self._blend_weights(plan, used).astype(np.float32))
+        fill_buffer(self.blend_weights, self._blend_weights(plan).astype(np.float32))
         self.plan = plan
         self._has_positions = keep_positions
-        self._shift, self._limit_shift, self._centering = self._translation_response(plan, used)
-        for key in set(self._products) - used:     # (what an earlier plan had and this one has not)
-            del self._products[key]
+        self._response = None
 
     def _row_table(self, name: str, table, rows, kind=GpuTable):
         """The GPU copy of a derived table with a row list (the kernels' ROW_LIST) or without one
@@ -664,29 +678,46 @@ class GpuPipeline:
         if problems:
             raise SemisharpError("inconsistent plan: " + "; ".join(problems))
 
-    def _translation_response(self, plan: Plan, used: set):
+    @property
+    def _translation(self):
+        """(shift, limit shift, centering) of the plan: ``_translation_response``, made when first
+        needed (reading a frame back, new control positions), not per set_plan."""
+        if self._response is None:
+            self._response = self._translation_response(self.plan)
+        return self._response
+
+    def _translation_response(self, plan: Plan):
         """How a translation o of the control points moves each level's points (R_l o) and the limit
         positions, and whether tangents and face normals ignore it (then centering is exact)."""
+        used = set()
         shift = [np.ones(plan.vertex_tables[0].num_inputs if plan.vertex_tables else plan.limit_position.num_inputs)]
         for l, t in enumerate(plan.vertex_tables):
-            shift.append(self._apply_kept(("vertex table", l), t, shift[-1], used))
+            shift.append(self._apply_kept(("shift", "vertex table", l), t, shift[-1], used))
         r_l = shift[-1]
-        ok = all(np.abs(self._apply_kept(name, t, r_l, used)).max(initial=0.0) < 1e-9
+        ok = all(np.abs(self._apply_kept(("shift", name), t, r_l, used)).max(initial=0.0) < 1e-9
                  for name, t in (("tangent1", plan.tangent1), ("tangent2", plan.tangent2)))
         for name, faces, r in (("shading faces", plan.shading_faces, shift[plan.shading_level]),
                                ("level faces", plan.level_faces, r_l)):
             ok = ok and bool(np.all(np.abs(r[self._face_vertices(name, faces, r.shape[0], used)] - 1.0) < 1e-9))
-        limit = self._apply_kept("limit position", plan.limit_position, r_l, used)
+        limit = self._apply_kept(("shift", "limit position"), plan.limit_position, r_l, used)
+        self._forget("shift", used)
         return shift, limit, ok
 
-    def _blend_weights(self, plan: Plan, used: set) -> np.ndarray:
+    def _forget(self, group: str, used: set) -> None:
+        """Drop the kept products of ``group`` that the plan did not use (an earlier plan's)."""
+        for key in [k for k in self._products if k[0] == group and k not in used]:
+            del self._products[key]
+
+    def _blend_weights(self, plan: Plan) -> np.ndarray:
         """b (float64): the control blend weights through the weight tables and the weight limit,
         clamped where the plan says so.  Each table's base product is kept with its input and the
         base's transpose; a new input (a patched plan's control weights or an earlier table's new
         rows) then costs only the columns of the entries that changed (``_apply_exact``)."""
         x = np.asarray(plan.control_blend_weights, np.float64)
+        used = set()
         for k, t in enumerate(list(plan.blend_weight_tables) + [plan.blend_weight_limit]):
             x = self._apply_exact(("weights", k), t, x, used)
+        self._forget("weights", used)
         return np.clip(x, 0.0, 1.0) if plan.clamp_blend_weights else x
 
     def _apply_exact(self, key, table, x: np.ndarray, used: set) -> np.ndarray:
@@ -720,7 +751,7 @@ class GpuPipeline:
 
     def _face_vertices(self, name: str, faces: Faces, n: int, used: set) -> np.ndarray:
         """(n,) bool: the vertices of ``faces`` (kept while the faces stay the same object)."""
-        key = ("vertices of", name)
+        key = ("shift", "vertices of", name)
         used.add(key)
         kept = self._products.get(key)
         if kept is None or kept[0] is not faces or kept[1].shape[0] != n:
@@ -746,7 +777,7 @@ class GpuPipeline:
         if p.shape != (self.num_control_vertices, 3):
             raise ValueError(f"expected ({self.num_control_vertices}, 3) control positions, got {p.shape}")
         if p.size:
-            self.origin = (p.min(0) + p.max(0)) / 2 if self._centering else np.zeros(3)
+            self.origin = (p.min(0) + p.max(0)) / 2 if self._translation[2] else np.zeros(3)
             self.level_positions[0].write(np.ascontiguousarray(p - self.origin, dtype=np.float32).tobytes())
         self._has_positions = True
 
@@ -820,11 +851,11 @@ class GpuPipeline:
         self.ctx.finish()
         o = self.origin
         levels = [read_floats(b, n, 3) + r[:, None] * o
-                  for b, n, r in zip(self.level_positions, self.level_counts, self._shift)]
+                  for b, n, r in zip(self.level_positions, self.level_counts, self._translation[0])]
         n_l = self.level_counts[-1]
         return Frame(
             positions=levels[-1],
-            limit_positions=read_floats(self.limit_positions, n_l, 3) + self._limit_shift[:, None] * o,
+            limit_positions=read_floats(self.limit_positions, n_l, 3) + self._translation[1][:, None] * o,
             limit_normals=read_floats(self.limit_normals, self.plan.num_slots, 3),
             subdivided_normals=read_floats(self.subdivided_normals, self.plan.num_slots, 3),
             blend_weights=read_floats(self.blend_weights, n_l),
