@@ -96,3 +96,17 @@ def test_unused_uniforms_and_programs_per_mode(ctx):
         assert "p" not in shaded_limit and "p" in weights
         assert renderer._surface("shaded", "limit")[0] is shaded_limit      # made once
         assert "mode" not in shaded_limit and "normal_field" not in shaded_limit
+
+
+def test_frame_memory_is_kept_on_a_software_rasteriser(ctx):
+    """llvmpipe under glibc: the heap keeps a frame's memory (set once per process, by any Renderer)."""
+    import platform
+
+    from viewer.gpu.render import Renderer, keep_frame_memory
+
+    p, cube = plans()["cube"]
+    with Renderer(ctx, cube, Options()):
+        pass
+    software = "llvmpipe" in str(ctx.info.get("GL_RENDERER", "")).lower()
+    expected = software and platform.libc_ver()[0] == "glibc"
+    assert keep_frame_memory(ctx) is expected and keep_frame_memory(ctx) is expected

@@ -7,9 +7,15 @@ evaluated per pixel in shaders/surface.frag) and, when set, the control cage on 
 
 Cameras are viewer.gpu.camera's; headless images (a multisampled offscreen framebuffer read back)
 are viewer.gpu.headless's.
+
+On a software rasteriser (llvmpipe) under glibc, the first Renderer of a process sets glibc's heap
+to keep a frame's memory for the next (``keep_frame_memory``), a setting of the whole process.
 """
 
 from __future__ import annotations
+
+import ctypes
+import platform
 
 import moderngl
 import numpy as np
@@ -83,6 +89,41 @@ def draw_vertices(faces: Faces, corner_slot: np.ndarray, num_slots: int,
             slot[first].astype(np.int32))
 
 
+# --------------------------------------------------------------------------- frame memory (llvmpipe)
+
+# llvmpipe (Mesa's software rasteriser) bins each frame's triangles into memory it allocates with
+# malloc and frees when the frame is drawn: a few hundred bytes a triangle that covers a pixel,
+# 13 MB a frame for Suzanne at level 3.  glibc returns the top of its heap to the system once more
+# than its trim threshold lies free there, and that threshold adapts only to the largest block it
+# has unmapped so far: where that was smaller than a frame, every frame faults its memory in again
+# (3,300 page faults a frame, a third of that draw).  So, on a software rasteriser, the heap is set
+# once to where glibc's own adaptation ends (its maximum mmap threshold, 32 MiB, and twice that to
+# trim): a frame's memory then stays mapped for the next.
+HEAP_MMAP_THRESHOLD = 32 << 20
+HEAP_TRIM_THRESHOLD = 2 * HEAP_MMAP_THRESHOLD
+SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast")
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3      # glibc's mallopt parameters (malloc.h)
+_heap_kept: list = []                              # [True] once set in this process
+
+
+def keep_frame_memory(ctx: moderngl.Context) -> bool:
+    """Keep a frame's memory between frames where ``ctx`` is a software rasteriser and the C library
+    is glibc (see HEAP_MMAP_THRESHOLD; once per process).  Whether the heap is set so now."""
+    if _heap_kept:
+        return True
+    renderer = str(ctx.info.get("GL_RENDERER", "")).lower()
+    if not any(name in renderer for name in SOFTWARE_RENDERERS) or platform.libc_ver()[0] != "glibc":
+        return False
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
+        return False
+    mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
+    if mallopt(_M_MMAP_THRESHOLD, HEAP_MMAP_THRESHOLD) and mallopt(_M_TRIM_THRESHOLD, HEAP_TRIM_THRESHOLD):
+        _heap_kept.append(True)
+    return bool(_heap_kept)
+
+
 # --------------------------------------------------------------------------- renderer
 
 VERTEX_STORAGE_BLOCKS = 6   # the buffers surface.vert pulls from (OpenGL 4.3 itself guarantees none)
@@ -106,6 +147,7 @@ class Renderer:
         self.ctx = ctx
         self.options = options if options is not None else Options()
         check_capabilities(ctx)
+        keep_frame_memory(ctx)
         blocks = int(ctx.info.get("GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS", 0) or 0)
         if blocks < VERTEX_STORAGE_BLOCKS:
             raise SemisharpError(f"this OpenGL driver offers {blocks} storage buffers to vertex shaders; drawing "
