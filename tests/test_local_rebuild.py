@@ -151,6 +151,14 @@ def test_a_local_rebuild_replaces_only_rows_near_the_edit():
     last = plan.vertex_tables[-1]
     assert last.base is before.vertex_tables[-1]
     assert 0 < last.rows.size < 0.02 * last.num_rows
+    # the plan says what it was rebuilt from and which rows this edit replaced
+    assert plan.edit_of == before.serial and plan.serial != before.serial and before.edit_of is None
+    assert np.array_equal(plan.edited_rows["vertex_tables.2"], last.rows)
+    assert set(plan.edited_rows) >= {"vertex_tables.0", "normal_tables.1", "normal_limit", "limit_fused", "slot_init"}
+    again = builder.build(set_edges(edited, mesh_edges(mesh)[[900]], 1.0), options)
+    assert again.edit_of == plan.serial and again.vertex_tables[-1].base is before.vertex_tables[-1]
+    assert np.isin(plan.edited_rows["vertex_tables.2"], again.vertex_tables[-1].rows).all()
+    assert not np.array_equal(again.edited_rows["vertex_tables.2"], again.vertex_tables[-1].rows)
     # the rows it did not replace are the old ones, and the full build agrees with them there
     full = build_plan(edited, options).vertex_tables[-1]
     other = np.setdiff1d(np.arange(full.num_rows), last.rows)

@@ -249,7 +249,7 @@ def plans_equal(a, b) -> list:
     differ = []
     for f in dataclasses.fields(a):
         x, y = getattr(a, f.name), getattr(b, f.name)
-        if not _same(x, y):
+        if f.compare and not _same(x, y):
             differ.append(f.name)
     return differ
 

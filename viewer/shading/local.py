@@ -53,6 +53,12 @@ MAX_DEAD_SHARE = 0.25     # more dead slots than this share of the slots: full r
 MAX_PATCHED_SHARE = 0.1   # more replaced rows than this share of a table's: full rebuild (compaction)
 
 
+# the Plan fields that hold tables (lists of tables for the first three)
+TABLE_FIELDS = ("vertex_tables", "normal_tables", "blend_weight_tables", "slot_init", "normal_limit",
+                "limit_position", "tangent1", "tangent2", "corner_normal", "regular_from_sectors",
+                "blend_weight_limit", "limit_fused")
+
+
 # ------------------------------------------------------------------------------------ slot state
 
 @dataclass
@@ -193,9 +199,10 @@ class _NotLocal(Exception):
 # ------------------------------------------------------------------------------------ carrying rows
 
 def _carry(old, new_rows: np.ndarray, patch_table_rows, patch_rows: np.ndarray, col_map: np.ndarray,
-           num_rows: int, num_inputs: int):
+           num_rows: int, num_inputs: int, replaced: dict):
     """``old`` with rows ``new_rows`` (whole-mesh ids) replaced by the rows ``patch_rows`` of the patch's
-    table, their columns mapped by ``col_map`` (patch input -> whole-mesh input, -1 unknown)."""
+    table, their columns mapped by ``col_map`` (patch input -> whole-mesh input, -1 unknown); the
+    rows replaced are noted in ``replaced`` under the new table's id."""
     order = np.argsort(new_rows, kind="stable")
     rows = new_rows[order]
     taken = take_rows(patch_table_rows, patch_rows[order])
@@ -203,7 +210,9 @@ def _carry(old, new_rows: np.ndarray, patch_table_rows, patch_rows: np.ndarray, 
     if cols.size and cols.min() < 0:
         raise _NotLocal("a carried row reads an element outside the exact part of the patch")
     part = type(taken)(taken.offsets, cols, taken.weights, int(num_inputs))
-    return patch_table(old, rows, part, num_rows)
+    new = patch_table(old, rows, part, num_rows)
+    replaced[id(new)] = rows
+    return new
 
 
 def _slot_map(patch_slots, state: SlotState, vmap: np.ndarray) -> np.ndarray:
@@ -338,13 +347,17 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
         ps = np.concatenate([pv, p_sector_slots])
         core_slots[l] = ps
 
+    replaced = {}   # id(new table) -> the rows this edit replaced in it
+
     def vertex_rows(table_old, p_table, l_rows: int, col_map):
         pr = core_verts[l_rows]
-        return _carry(table_old, maps.v[l_rows][pr], p_table, pr, col_map, table_old.num_rows, table_old.num_inputs)
+        return _carry(table_old, maps.v[l_rows][pr], p_table, pr, col_map, table_old.num_rows,
+                      table_old.num_inputs, replaced)
 
     def slot_rows(table_old, p_table, l_rows: int, col_map, num_inputs):
         pr = core_slots[l_rows]
-        return _carry(table_old, slot_maps[l_rows][pr], p_table, pr, col_map, states[l_rows].num_slots, num_inputs)
+        return _carry(table_old, slot_maps[l_rows][pr], p_table, pr, col_map, states[l_rows].num_slots,
+                      num_inputs, replaced)
 
     made = {}       # id(old table) -> new table: tables shared in the old plan stay shared
 
@@ -406,7 +419,15 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
         corner_normal=corner_normal, regular_from_sectors=regular, control_blend_weights=b0,
         blend_weight_tables=blend_weight_tables, blend_weight_limit=blend_weight_limit,
         corner_slot=corner_slot, num_slots=n_L, averaging=opts.averaging, vertex_sectors=vertex_sectors,
-        rules=rules, limit_fused=limit_fused, built="local")
+        rules=rules, limit_fused=limit_fused, built="local", edit_of=plan.serial, edited_rows=None)
+    rows_of = {}
+    for f in TABLE_FIELDS:
+        value = getattr(new_plan, f)
+        items = [(f"{f}.{k}", t) for k, t in enumerate(value)] if isinstance(value, list) else [(f, value)]
+        for name, t in items:
+            if t is not None and id(t) in replaced:
+                rows_of[name] = replaced[id(t)]
+    object.__setattr__(new_plan, "edited_rows", rows_of)
     new_state = dataclasses.replace(state, mesh=mesh, options=opts, plan=new_plan, level0=lvl0_new,
                                     slot_states={**state.slot_states, **states}, local_edits=state.local_edits + 1)
     return new_plan, new_state
@@ -462,7 +483,7 @@ def canonical_plan(plan: Plan, slot_states: dict | None = None) -> Plan:
         limit_fused=None if plan.limit_fused is None else relabel(plan.limit_fused),
         corner_slot=canon[L][np.asarray(plan.corner_slot)],
         num_slots=live[L],
-        built="full",
+        built="full", edit_of=None, edited_rows=None,
     )
 
 
@@ -485,7 +506,7 @@ def plan_differences(a: Plan, b: Plan, atol: float = 1e-12) -> list[str]:
         return x == y
 
     for f in dataclasses.fields(a):
-        if not same(getattr(a, f.name), getattr(b, f.name)):
+        if f.compare and not same(getattr(a, f.name), getattr(b, f.name)):
             out.append(f.name)
     return out
 

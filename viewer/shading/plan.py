@@ -15,6 +15,7 @@ computes the same arrays through the same interface.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +29,9 @@ class Faces:
 
     offsets: np.ndarray
     indices: np.ndarray
+
+
+_SERIALS = itertools.count(1)
 
 
 @dataclass(frozen=True)
@@ -64,6 +68,13 @@ class Plan:
     # how the tables were made: "full" (viewer.shading.build) or "local" (viewer.shading.local: the
     # rows near a sharpness edit rebuilt, the tables PatchedTables over the previous plan's)
     built: str = "full"
+    # a local rebuild: the serial of the plan it was rebuilt from, and the rows it replaced in that
+    # plan's tables, by field name ("vertex_tables.2" for an item of a list field); every other row
+    # of every table is that plan's (an evaluator holding that plan's frame for the same control
+    # positions may re-evaluate only what these rows reach)
+    edit_of: int | None = None
+    edited_rows: dict | None = None
+    serial: int = field(init=False, default_factory=lambda: next(_SERIALS), compare=False)
 
 
 @dataclass
