@@ -8,6 +8,7 @@
 // written to OUTPUT (j = 0, the limit positions), OUTPUT2 and OUTPUT3 (the tangents of the
 // vertex's regular slot).
 //
+// PACKED_ENTRIES: each entry's three weights and its index's bits as one vec4 at TABLE_INDICES_BINDING.
 // ROW_LIST: invocation i computes row i and writes element rows[i] of the three outputs (-1: skip),
 // as in stencil.comp (a patch of a few rows, viewer/gpu/tables.py).
 #include "common.glsl"
@@ -15,8 +16,15 @@
 layout(local_size_x = LOCAL_SIZE) in;
 
 layout(std430, binding = TABLE_OFFSETS_BINDING) readonly buffer TableOffsets { int offsets[]; };
+#ifdef PACKED_ENTRIES
+// each entry as (its three weights, its input index's bits): one load per entry
+layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableEntries { vec4 entries[]; };
+#define ENTRY(k, i, w) vec4 entry_ = entries[k]; int i = floatBitsToInt(entry_.w); vec3 w = entry_.xyz;
+#else
 layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableIndices { int indices[]; };
 layout(std430, binding = TABLE_WEIGHTS_BINDING) readonly buffer TableWeights { float weights[]; };
+#define ENTRY(k, i, w) int i = indices[k]; vec3 w = vec3(weights[3 * k], weights[3 * k + 1], weights[3 * k + 2]);
+#endif
 layout(std430, binding = INPUT_BINDING) readonly buffer Input { float src[]; };
 layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { float limit_positions[]; };
 layout(std430, binding = OUTPUT2_BINDING) writeonly buffer Output2 { float tangent1[]; };
@@ -49,25 +57,27 @@ void main()
     vec3 p = vec3(0.0), a = vec3(0.0), b = vec3(0.0);
     if (end - begin <= LONG_ROW) {
         for (int k = begin; k < end; ++k) {
-            vec3 x = LOAD3(src, indices[k]);
-            p += weights[3 * k] * x;
-            a += weights[3 * k + 1] * x;
-            b += weights[3 * k + 2] * x;
+            ENTRY(k, i, w)
+            vec3 x = LOAD3(src, i);
+            p += w.x * x;
+            a += w.y * x;
+            b += w.z * x;
         }
     } else {
         precise vec3 sp = vec3(0.0), sa = vec3(0.0), sb = vec3(0.0);
         precise vec3 cp = vec3(0.0), ca = vec3(0.0), cb = vec3(0.0);
         for (int k = begin; k < end; ++k) {
-            vec3 x = LOAD3(src, indices[k]);
-            precise vec3 y = weights[3 * k] * x - cp;
+            ENTRY(k, i, w)
+            vec3 x = LOAD3(src, i);
+            precise vec3 y = w.x * x - cp;
             precise vec3 t = sp + y;
             cp = (t - sp) - y;
             sp = t;
-            y = weights[3 * k + 1] * x - ca;
+            y = w.y * x - ca;
             t = sa + y;
             ca = (t - sa) - y;
             sa = t;
-            y = weights[3 * k + 2] * x - cb;
+            y = w.z * x - cb;
             t = sb + y;
             cb = (t - sb) - y;
             sb = t;

@@ -10,6 +10,8 @@
 //   SPHERICAL         (3 only) the weighted spherical average of the unit inputs instead (AB08),
 //                     the fixed-point iteration of viewer/shading/plan.py spherical_apply;
 //   SPHERICAL_ITERATIONS  its iteration count (default 8)
+//   PACKED_ENTRIES    the table's indices and weights as one array of (index, weight bits) pairs
+//                     at TABLE_INDICES_BINDING (viewer/gpu/tables.py)
 //   ROW_LIST          invocation i computes row i of the table and writes it to element rows[i]
 //                     of the output (a table of a few rows of a larger array: the other
 //                     elements are left as they are); rows[i] = -1 skips the row (a patch has
@@ -29,8 +31,15 @@
 layout(local_size_x = LOCAL_SIZE) in;
 
 layout(std430, binding = TABLE_OFFSETS_BINDING) readonly buffer TableOffsets { int offsets[]; };
+#ifdef PACKED_ENTRIES
+// each entry's input index and weight side by side (one load per entry)
+layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableEntries { ivec2 entries[]; };
+#define ENTRY(k, i, w) ivec2 entry_ = entries[k]; int i = entry_.x; float w = intBitsToFloat(entry_.y);
+#else
 layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableIndices { int indices[]; };
 layout(std430, binding = TABLE_WEIGHTS_BINDING) readonly buffer TableWeights { float weights[]; };
+#define ENTRY(k, i, w) int i = indices[k]; float w = weights[k];
+#endif
 layout(std430, binding = INPUT_BINDING) readonly buffer Input { float src[]; };
 layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { float dst[]; };
 #ifdef ROW_LIST
@@ -46,13 +55,16 @@ uniform int count;  // number of rows
 vec3 spherical_average(int begin, int end)
 {
     vec3 q = vec3(0.0);
-    for (int k = begin; k < end; ++k)
-        q += weights[k] * safe_normalize(LOAD3(src, indices[k]));
+    for (int k = begin; k < end; ++k) {
+        ENTRY(k, i, w)
+        q += w * safe_normalize(LOAD3(src, i));
+    }
     q = safe_normalize(q);
     for (int it = 0; it < SPHERICAL_ITERATIONS; ++it) {
         vec3 u = vec3(0.0);
         for (int k = begin; k < end; ++k) {
-            vec3 p = safe_normalize(LOAD3(src, indices[k]));
+            ENTRY(k, i, w)
+            vec3 p = safe_normalize(LOAD3(src, i));
             float c = clamp(dot(p, q), -1.0, 1.0);
             vec3 perp = p - c * q;
             float s = length(perp);
@@ -60,7 +72,7 @@ vec3 spherical_average(int begin, int end)
             // acos, stays accurate in float32 when p is close to q
             float theta = atan(s, c);
             float scale = s > 1e-12 ? theta / s : 1.0;
-            u += perp * (scale * weights[k]);
+            u += perp * (scale * w);
         }
         float ul = length(u);
         q = safe_normalize(cos(ul) * q + (ul > 1e-15 ? sin(ul) / ul : 1.0) * u);
@@ -88,7 +100,8 @@ void main()
     precise float acc = 0.0;
     precise float comp = 0.0;
     for (int k = begin; k < end; ++k) {
-        precise float y = weights[k] * src[indices[k]] - comp;
+        ENTRY(k, i, w)
+        precise float y = w * src[i] - comp;
         precise float t = acc + y;
         comp = (t - acc) - y;
         acc = t;
@@ -104,7 +117,8 @@ void main()
     precise vec3 acc = vec3(0.0);
     precise vec3 comp = vec3(0.0);
     for (int k = begin; k < end; ++k) {
-        precise vec3 y = weights[k] * LOAD3(src, indices[k]) - comp;
+        ENTRY(k, i, w)
+        precise vec3 y = w * LOAD3(src, i) - comp;
         precise vec3 t = acc + y;
         comp = (t - acc) - y;
         acc = t;

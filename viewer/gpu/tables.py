@@ -23,6 +23,7 @@ from .programs import BINDINGS
 
 _INT32_MAX = np.iinfo(np.int32).max
 _uploaded = [0]
+PACKED = True    # tables made from now on hold (index, weight) pairs in one buffer (the kernels' PACKED_ENTRIES)
 
 
 def uploaded_bytes() -> int:
@@ -90,14 +91,18 @@ class _GpuCsr:
     def __init__(self, ctx: moderngl.Context, table, rows: np.ndarray | None = None):
         self._check(table)
         self.ctx = ctx
+        self.packed = PACKED
         self.offsets = self.indices = self.weights = self.rows = None
         self.patch = None          # a row-list table of the same kind, run after this one's rows
         self._spare_patch = None   # a patch no longer in use, kept for its buffers
         self._counts(table, rows)
         try:
             self.offsets = int_buffer(ctx, table.offsets)
-            self.indices = int_buffer(ctx, table.indices)
-            self.weights = float_buffer(ctx, self._weight_values(table))
+            if self.packed:     # (indices holds the pairs)
+                self.indices = make_buffer(ctx, self._entries(table))
+            else:
+                self.indices = int_buffer(ctx, table.indices)
+                self.weights = float_buffer(ctx, self._weight_values(table))
             if rows is not None:
                 self.rows = int_buffer(ctx, rows)
         except Exception:
@@ -116,6 +121,20 @@ class _GpuCsr:
     def _weight_values(table) -> np.ndarray:
         return np.asarray(table.weights, np.float32).ravel()
 
+    def _entries(self, table) -> np.ndarray:
+        """The packed entries: (index, weight bits) int32 pairs, or for three weights per entry
+        (weights, index bits) float32 quadruples."""
+        idx = _int32(table.indices)
+        if self.channels:
+            out = np.empty((table.nnz, self.channels + 1), np.float32)
+            out[:, :self.channels] = table.weights
+            out[:, self.channels] = idx.view(np.float32)
+        else:
+            out = np.empty((table.nnz, 2), np.int32)
+            out[:, 0] = idx
+            out[:, 1] = np.asarray(table.weights, np.float32).view(np.int32)
+        return out
+
     def _counts(self, table, rows=None) -> None:
         self.num_rows = table.num_rows
         self.num_inputs = table.num_inputs
@@ -132,8 +151,11 @@ class _GpuCsr:
         if (rows is None) != (self.rows is None):
             raise ValueError("a GpuTable keeps having (or not having) a row list")
         fill_buffer(self.offsets, _int32(table.offsets))
-        fill_buffer(self.indices, _int32(table.indices))
-        fill_buffer(self.weights, self._weight_values(table))
+        if self.packed:
+            fill_buffer(self.indices, self._entries(table))
+        else:
+            fill_buffer(self.indices, _int32(table.indices))
+            fill_buffer(self.weights, self._weight_values(table))
         if rows is not None:
             fill_buffer(self.rows, _int32(rows))
         self._counts(table, rows)
@@ -178,7 +200,10 @@ class _GpuCsr:
             self.rows.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
         self.offsets.bind_to_storage_buffer(BINDINGS["TABLE_OFFSETS_BINDING"])
         self.indices.bind_to_storage_buffer(BINDINGS["TABLE_INDICES_BINDING"])
-        self.weights.bind_to_storage_buffer(BINDINGS["TABLE_WEIGHTS_BINDING"])
+        if self.packed:
+            defines["PACKED_ENTRIES"] = True
+        else:
+            self.weights.bind_to_storage_buffer(BINDINGS["TABLE_WEIGHTS_BINDING"])
 
     def release(self) -> None:
         for b in (self.offsets, self.indices, self.weights, self.rows, self.patch, self._spare_patch):
