@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..indexing import offsets_from_sizes, run_index
+from ..indexing import offsets_from_sizes, run_index, unique_values
 from .topology import Level
 
 
@@ -49,12 +49,14 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
     V = lvl.num_vertices
     C = ring.shape[0]
     counts = np.diff(offsets)
-    interior_sharp = (s > 0) & ~lvl.edge_is_boundary
-    split_pos = np.flatnonzero(interior_sharp[lvl.corner_edge[ring]])   # edge 0 of the face at each position
+    # the positions whose edge 0 is an interior edge of s > 0: the ring positions of the two corners
+    # that start each such edge
+    interior_sharp = np.flatnonzero((s > 0) & ~lvl.edge_is_boundary)
+    split_pos = np.take(lvl.ring_position, np.take(lvl.edge_corners, interior_sharp, axis=0).reshape(-1))
     boundary_v = lvl.vertex_boundary
     bv = np.flatnonzero(boundary_v & (counts > 0))
-    split_pos = np.union1d(split_pos, offsets[bv]) if bv.size else split_pos   # sorted, distinct
-    split_v = np.searchsorted(offsets, split_pos, side="right") - 1
+    split_pos = unique_values(np.concatenate([split_pos, offsets[bv]]))   # sorted, distinct
+    split_v = np.take(lvl.face_indices, np.take(ring, split_pos))          # the vertex of each position
     m = np.bincount(split_v, minlength=V).astype(np.int64)                  # splits per vertex
     nsec = np.where(counts > 0, np.maximum(m, 1), 0)
     sec_base = offsets_from_sizes(nsec)
@@ -85,8 +87,7 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
         own = np.repeat(m > 0, nsec)
         sector_faces = np.where(own, sf, sector_faces)
     sector_cyclic = (~boundary_v[sector_vertex]) & (m[sector_vertex] <= 1)
-    corner_sector = np.empty(C, np.int64)
-    corner_sector[ring] = ring_sector
+    corner_sector = np.take(ring_sector, lvl.ring_position)
     return Sectors(offsets, ring, ring_sector, corner_sector, sector_vertex, sector_start, sector_faces,
                    sector_cyclic, nsec)
 

@@ -123,6 +123,16 @@ class Level:
         return self._c("ring", self._build_ring)
 
     @property
+    def ring_position(self):
+        """(C,) the ring position of every corner: ``ring[1][ring_position[c]] == c``."""
+        def f():
+            ring = self.ring[1]
+            pos = np.empty(ring.shape[0], np.int64)
+            pos[ring] = np.arange(ring.shape[0], dtype=np.int64)
+            return pos
+        return self._c("ring_position", f)
+
+    @property
     def ring_fan(self):
         """The vertices seen from each ring position (``ring[1]`` order): (C,) the vertex after v in
         the position's face (the far end of its edge 0) and (C,) the vertex after that (opposite v in a
