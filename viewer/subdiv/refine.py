@@ -83,18 +83,18 @@ def _edge_ends(lvl: Level):
 def child_sharpness(lvl: Level, method: str):
     """(2E,) float32 sharpness of the child half-edges (half 2e+k at vertex edges[e, k]) and (V,) child vertex sharpness."""
     s = lvl.edge_sharpness
-    v_of_end, e_of_end, _ = _edge_ends(lvl)
-    s_end = s[e_of_end]
+    half = np.repeat(rules.decay(s), 2)           # both halves of an edge decay alike, but with Chaikin
     if method == "chaikin":
-        semi = rules.is_semisharp(s_end)
+        # a semi-sharp edge end's decay reads the other semi-sharp edges at its vertex (the others'
+        # is the uniform one: 0 stays 0, infinite stays infinite)
+        semi = np.flatnonzero(np.repeat(rules.is_semisharp(s), 2))         # edge ends, edge-major
+        v = lvl.edges.reshape(-1)[semi]
+        s_end = s[semi // 2]
         ssum = np.zeros(lvl.num_vertices, F32)
-        np.add.at(ssum, v_of_end, np.where(semi, s_end, F32(0)).astype(F32))
-        scnt = np.bincount(v_of_end, weights=semi, minlength=lvl.num_vertices).astype(np.int64)
-        other_sum = (ssum[v_of_end] - np.where(semi, s_end, F32(0))).astype(F32)
-        other_cnt = scnt[v_of_end] - semi
-        half = rules.chaikin_decay(s_end, other_sum, other_cnt)
-    else:
-        half = rules.decay(s_end)
+        np.add.at(ssum, v, s_end)
+        scnt = np.bincount(v, minlength=lvl.num_vertices).astype(np.int64)
+        other_sum = (ssum[v] - s_end).astype(F32)
+        half[semi] = rules.chaikin_decay(s_end, other_sum, scnt[v] - 1)
     return half.astype(F32), rules.decay(lvl.vertex_sharpness)
 
 
@@ -121,19 +121,22 @@ def vertex_mask_weights(lvl: Level, half_s: np.ndarray, child_vs: np.ndarray):
     sharpness of the features that become smooth in this step; the same for every scheme."""
     V = lvl.num_vertices
     s = lvl.edge_sharpness
-    v_of_end, e_of_end, _ = _edge_ends(lvl)
-    sharp_end = s[e_of_end] > 0
-    child_sharp_end = half_s > 0  # edge-end order == half order
-    n_sharp = np.bincount(v_of_end, weights=sharp_end, minlength=V).astype(np.int64)
-    n_child_sharp = np.bincount(v_of_end, weights=child_sharp_end, minlength=V).astype(np.int64)
+    # only the (few) edge ends sharp in the parent or the child take part; edge-end order == half order
+    ends = np.flatnonzero(np.repeat(s > 0, 2) | (half_s > 0))
+    v_of_end = lvl.edges.reshape(-1)[ends]
+    s_end = s[ends // 2]
+    sharp_end = s_end > 0
+    child_sharp_end = half_s[ends] > 0
+    n_sharp = np.bincount(v_of_end[sharp_end], minlength=V).astype(np.int64)
+    n_child_sharp = np.bincount(v_of_end[child_sharp_end], minlength=V).astype(np.int64)
     isolated = lvl.vertex_edge_count == 0          # vertices in no face stay where they are
     p_rule = np.where(isolated, np.int8(rules.CORNER), rules.vertex_rule(lvl.vertex_sharpness, n_sharp))
     c_rule = np.where(isolated, np.int8(rules.CORNER), rules.vertex_rule(child_vs, n_child_sharp))
     # transitions: features sharp before this step and smooth after it
     trans_end = sharp_end & ~child_sharp_end
     tsum = np.zeros(V, F32)
-    np.add.at(tsum, v_of_end, np.where(trans_end, s[e_of_end], F32(0)).astype(F32))
-    tcnt = np.bincount(v_of_end, weights=trans_end, minlength=V).astype(np.int64)
+    np.add.at(tsum, v_of_end[trans_end], s_end[trans_end])
+    tcnt = np.bincount(v_of_end[trans_end], minlength=V).astype(np.int64)
     vtrans = (lvl.vertex_sharpness > 0) & (child_vs <= 0)
     tsum = np.where(vtrans, (tsum + lvl.vertex_sharpness).astype(F32), tsum)
     tcnt = tcnt + vtrans
@@ -149,7 +152,8 @@ def vertex_mask_weights(lvl: Level, half_s: np.ndarray, child_vs: np.ndarray):
         np.where(~same & (c_rule == rules.CREASE), w_child, 0.0)
     wk = np.where(~p_smooth & (p_rule == rules.CORNER), w_parent, 0.0)
     # the crease edges: the parent's sharp edges if the parent is a crease, else the child's
-    crease_end = np.where((p_rule == rules.CREASE)[v_of_end], sharp_end, child_sharp_end)
+    crease_end = np.zeros(half_s.shape[0], bool)
+    crease_end[ends] = np.where((p_rule == rules.CREASE)[v_of_end], sharp_end, child_sharp_end)
     return ws, wc, wk, crease_end
 
 
@@ -196,57 +200,63 @@ def child_topology(lvl: Level) -> Level:
     (``Level.with_sharpness`` gives it the sharpness of one refinement).
     """
     V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
+    VF = V + F
     fv = lvl.face_indices
     cface = lvl.corner_face
     ec = lvl.edge_corners
     prev = lvl.corner_prev
-    ce_edge = lvl.corner_edge
-    e_out = ce_edge
-    e_in = ce_edge[prev]
-    m_out = V + F + e_out
-    m_in = V + F + e_in
-    child_fv = np.stack([fv, m_out, V + cface, m_in], axis=1).ravel()
-    child_fo = np.arange(C + 1, dtype=np.int64) * 4
-    # child edges
-    e_ids = np.arange(E)
-    half_edges = np.empty((2 * E, 2), np.int64)
-    half_edges[0::2, 0] = lvl.edges[:, 0]
-    half_edges[0::2, 1] = V + F + e_ids
-    half_edges[1::2, 0] = V + F + e_ids
-    half_edges[1::2, 1] = lvl.edges[:, 1]
-    inner_edges = np.stack([V + F + e_out, V + cface], axis=1)
-    child_edges = np.concatenate([half_edges, inner_edges])
+    nxt = lvl.corner_next
+    e_out = lvl.corner_edge
+    e_in = np.take(e_out, prev)
+    # child faces: one quad (v', m_out, f', m_in) per parent corner
+    child_fv = np.empty((C, 4), np.int64)
+    child_fv[:, 0] = fv
+    np.add(e_out, VF, out=child_fv[:, 1])
+    np.add(cface, V, out=child_fv[:, 2])
+    np.add(e_in, VF, out=child_fv[:, 3])
+    child_fo = np.arange(0, 4 * C + 1, 4, dtype=np.int64)
+    # child edges: the halves (edges[e, 0], m_e), (m_e, edges[e, 1]), then the inner edges (m_out, f')
+    child_edges = np.empty((2 * E + C, 2), np.int64)
+    halves = child_edges[:2 * E].reshape(E, 4)
+    halves[:, 0] = lvl.edges[:, 0]
+    halves[:, 1] = np.arange(VF, VF + E, dtype=np.int64)
+    halves[:, 2] = halves[:, 1]
+    halves[:, 3] = lvl.edges[:, 1]
+    child_edges[2 * E:] = child_fv[:, 1:3]
     # which half of e lies at vertex fv[c]: end index of fv[c] in edges[e]
-    half_out = 2 * e_out + (lvl.edges[e_out, 1] == fv)
-    half_in = 2 * e_in + (lvl.edges[e_in, 1] == fv)
-    inner_out = 2 * E + np.arange(C)          # m_out -> f'
-    inner_in = 2 * E + prev                   # f' -> m_in  (the inner edge of the previous corner)
-    child_ce = np.stack([half_out, inner_out, inner_in, half_in], axis=1).ravel()
+    end1 = lvl.edges[:, 1]
+    child_ce = np.empty((C, 4), np.int64)
+    child_ce[:, 0] = 2 * e_out + (np.take(end1, e_out) == fv)        # m_out's half at v
+    child_ce[:, 1] = np.arange(2 * E, 2 * E + C, dtype=np.int64)      # m_out -> f'
+    np.add(prev, 2 * E, out=child_ce[:, 2])                           # f' -> m_in: the previous corner's inner edge
+    child_ce[:, 3] = 2 * e_in + (np.take(end1, e_in) == fv)          # m_in's half at v
     # corners starting each child edge, in closed form: for a parent corner c starting edge e, child
     # corner 4c starts the half of e at fv[c] and 4 next(c) + 3 starts the half at the other end (in the
     # same face, so in slot k of edge_corners); inner edge c is started by 4c+1 and 4 next(c) + 2.
-    ne2 = 2 * E + C
-    nxt = lvl.corner_next
-    child_ec = np.full((ne2, 2), -1, np.int64)
+    child_ec = np.empty((2 * E + C, 2), np.int64)
+    by_half = child_ec[:2 * E].reshape(E, 2, 2)      # [e, half, k]
+    inner = ec[:, 1] >= 0
     for k in (0, 1):
-        c = ec[:, k]
-        ok = c >= 0
-        e_ok = e_ids[ok]
-        c = c[ok]
-        at_first = fv[c] == lvl.edges[e_ok, 0]
-        child_ec[2 * e_ok + ~at_first, k] = 4 * c
-        child_ec[2 * e_ok + at_first, k] = 4 * nxt[c] + 3
-    child_ec[2 * E:, 0] = 4 * np.arange(C) + 1
-    child_ec[2 * E:, 1] = 4 * nxt + 2
-    child = Level(V + F + E, child_fo, child_fv, child_edges, child_ce, child_ec, np.zeros(ne2, F32),
-                  np.zeros(V + F + E, F32), np.zeros(C, bool))
+        c = ec[:, k] if k == 0 else np.where(inner, ec[:, 1], 0)
+        at_first = np.take(fv, c) == lvl.edges[:, 0]
+        own, other = 4 * c, 4 * np.take(nxt, c) + 3
+        h0, h1 = np.where(at_first, own, other), np.where(at_first, other, own)
+        if k == 1:
+            h0[~inner] = -1
+            h1[~inner] = -1
+        by_half[:, 0, k] = h0
+        by_half[:, 1, k] = h1
+    child_ec[2 * E:, 0] = np.arange(1, 4 * C, 4, dtype=np.int64)
+    np.add(4 * nxt, 2, out=child_ec[2 * E:, 1])
+    child = Level(V + F + E, child_fo, child_fv.reshape(-1), child_edges, child_ce.reshape(-1), child_ec,
+                  np.zeros(2 * E + C, F32), np.zeros(V + F + E, F32), np.zeros(C, bool))
     child._cache["ring"] = _child_ring(lvl)
     # every child face is a quad: corners 4q .. 4q+3, their neighbours in closed form
-    c = np.arange(4 * C, dtype=np.int64)
-    quad = c & ~np.int64(3)
-    child._cache["corner_neighbours"] = (quad | ((c + 1) & 3), quad | ((c + 3) & 3))
+    quads = np.arange(4 * C, dtype=np.int64).reshape(C, 4)
+    child._cache["corner_neighbours"] = ((quads + np.array([1, 1, 1, -3])).reshape(-1),
+                                         (quads + np.array([3, -1, -1, -1])).reshape(-1))
     child._cache["face_sizes"] = np.full(C, 4, np.int64)
-    child._cache["corner_face"] = c >> 2
+    child._cache["corner_face"] = np.repeat(np.arange(C, dtype=np.int64), 4)
     return child
 
 
@@ -305,25 +315,32 @@ def _quad_table(lvl: Level, m: _Masks) -> Table:
     and an edge point reads its ends and the two other vertices of each adjacent quad.
     """
     V, F, E = lvl.num_vertices, lvl.num_faces, lvl.num_edges
-    fv, nxt, prv = lvl.face_indices, lvl.corner_next, lvl.corner_prev
+    fv = lvl.face_indices
     out = RowBlocks(V + F + E, V)
     out.add(V + np.arange(F), fv.reshape(F, 4), np.full(4, 0.25))
-    # edge points
+    # edge points.  Corner c of an all-quad level is corner c & 3 of quad c >> 2: the corner opposite
+    # it is c ^ 2, the previous one (c & ~3) | ((c + 3) & 3).
     ec = lvl.edge_corners
     a, b = lvl.edges[:, 0], lvl.edges[:, 1]
     inner = ec[:, 1] >= 0
-    e = np.nonzero(~inner)[0]
+    e = np.flatnonzero(~inner)
     out.add(V + F + e, np.stack([a[e], b[e]], axis=1), np.stack([m.vw[e], m.vw[e]], axis=1))
-    e = np.nonzero(inner)[0]
-    c0, c1 = ec[e, 0], ec[e, 1]
+    e = np.flatnonzero(inner)
+    c01 = np.take(ec, e, axis=0)
     q = 0.25 * m.fw[e]
-    cols = np.stack([a[e], b[e], fv[nxt[nxt[c0]]], fv[prv[c0]], fv[nxt[nxt[c1]]], fv[prv[c1]]], axis=1)
+    cols = np.empty((e.shape[0], 6), np.int64)
+    cols[:, 0] = a[e]
+    cols[:, 1] = b[e]
+    for j in (0, 1):
+        c = c01[:, j]
+        cols[:, 2 + 2 * j] = np.take(fv, c ^ 2)
+        cols[:, 3 + 2 * j] = np.take(fv, (c & ~np.int64(3)) | ((c + 3) & 3))
     wv = m.vw[e] + 2 * q
     out.add(V + F + e, cols, np.stack([wv, wv, q, q, q, q], axis=1))
     # vertex points, grouped by ring size and boundary
     n_of = lvl.vertex_edge_count.astype(np.float64)
     for v, k, closed, corners, edges, nbr, crease in vertex_rings(lvl, out, m.crease_end):
-        opp = fv[nxt[nxt[corners]]]
+        opp = np.take(fv, corners ^ 2)
         n = n_of[v][:, None]
         ws, wc, wk = m.ws[v][:, None], m.wc[v][:, None], m.wk[v][:, None]
         faces_at_edge = np.full(edges.shape[1], 2.0)
@@ -347,20 +364,25 @@ def vertex_rings(lvl: Level, out: RowBlocks, crease_end: np.ndarray):
     k_of = np.diff(off)
     bnd = lvl.vertex_boundary
     prv = lvl.corner_prev
-    lone = np.nonzero(k_of == 0)[0]
+    ring_nbr = lvl.ring_fan[0]          # the far end of each ring position's edge 0
+    end1 = lvl.edges[:, 1]
+    lone = np.flatnonzero(k_of == 0)
     out.add(lone, lone[:, None], np.ones((lone.size, 1)))
     for k in small_values(k_of[k_of > 0]):
         k = int(k)
         for closed in (True, False):
-            v = np.nonzero((k_of == k) & (bnd != closed))[0]
+            v = np.flatnonzero((k_of == k) & (bnd != closed))
             if v.size == 0:
                 continue
-            corners = ring[off[v][:, None] + np.arange(k)[None, :]]
-            edges = lvl.corner_edge[corners]
+            pos = off[v][:, None] + np.arange(k)[None, :]
+            corners = np.take(ring, pos)
+            edges = np.take(lvl.corner_edge, corners)
+            nbr = np.take(ring_nbr, pos)
             if not closed:
-                edges = np.concatenate([edges, lvl.corner_edge[prv[corners[:, -1]]][:, None]], axis=1)
-            nbr = lvl.edges[edges].sum(axis=2) - v[:, None]
-            crease = crease_end[2 * edges + (lvl.edges[edges, 1] == v[:, None])]
+                last = np.take(prv, corners[:, -1])      # its edge runs from the closing neighbour to v
+                edges = np.concatenate([edges, np.take(lvl.corner_edge, last)[:, None]], axis=1)
+                nbr = np.concatenate([nbr, np.take(lvl.face_indices, last)[:, None]], axis=1)
+            crease = np.take(crease_end, 2 * edges + (end1[edges] == v[:, None]))
             yield v, k, closed, corners, edges, nbr, crease
 
 
@@ -373,25 +395,41 @@ def _child_ring(lvl: Level):
                         c, d being the corners that start e.
     """
     p_off, p_ring = lvl.ring
+    C, E = lvl.num_corners, lvl.num_edges
     nxt = lvl.corner_next
     c = lvl.edge_corners[:, 0]
     d = lvl.edge_corners[:, 1]
     b = d < 0
-    dd = np.maximum(d, 0)
-    quad = np.stack([4 * c + 1, 4 * nxt[dd] + 3, 4 * dd + 1, 4 * nxt[c] + 3], axis=1)
-    quad[b, 0] = 4 * nxt[c[b]] + 3
-    quad[b, 1] = 4 * c[b] + 1
-    keep = np.ones_like(quad, dtype=bool)
-    keep[b, 2:] = False
-    counts = np.concatenate([np.diff(p_off), lvl.face_sizes, np.where(b, 2, 4)])
-    offsets = offsets_from_sizes(counts)
-    ring = np.concatenate([4 * p_ring, 4 * np.arange(lvl.num_corners) + 2, quad[keep]]).astype(np.int64)
+    ring = np.empty(4 * C, np.int64)
+    np.multiply(p_ring, 4, out=ring[:C])
+    ring[C:2 * C] = np.arange(2, 4 * C, 4, dtype=np.int64)
+    if b.any():
+        dd = np.maximum(d, 0)
+        quad = np.empty((E, 4), np.int64)
+        quad[:, 0] = np.where(b, 4 * np.take(nxt, c) + 3, 4 * c + 1)
+        quad[:, 1] = np.where(b, 4 * c + 1, 4 * np.take(nxt, dd) + 3)
+        quad[:, 2] = 4 * dd + 1
+        quad[:, 3] = 4 * np.take(nxt, c) + 3
+        keep = np.ones((E, 4), bool)
+        keep[b, 2:] = False
+        ring[2 * C:] = np.compress(keep.reshape(-1), quad.reshape(-1))
+        edge_offsets = offsets_from_sizes(np.where(b, 2, 4))
+    else:
+        quad = ring[2 * C:].reshape(E, 4)
+        np.add(4 * c, 1, out=quad[:, 0])
+        np.add(4 * np.take(nxt, d), 3, out=quad[:, 1])
+        np.add(4 * d, 1, out=quad[:, 2])
+        np.add(4 * np.take(nxt, c), 3, out=quad[:, 3])
+        edge_offsets = np.arange(0, 4 * E + 1, 4, dtype=np.int64)
+    # ring sizes: the parent's ring sizes, face sizes, then 2 or 4 per edge
+    offsets = np.concatenate([p_off[:-1], C + lvl.face_offsets[:-1], 2 * C + edge_offsets])
     return offsets, ring
 
 
 def limit_rules(lvl: Level) -> np.ndarray:
     """(V,) limit rule per vertex at this level: any remaining sharpness counts as infinitely sharp."""
-    n_sharp = np.bincount(lvl.edges[lvl.edge_sharpness > 0].ravel(), minlength=lvl.num_vertices)
+    n_sharp = np.bincount(np.take(lvl.edges, np.flatnonzero(lvl.edge_sharpness > 0), axis=0).reshape(-1),
+                          minlength=lvl.num_vertices)
     rule = rules.vertex_rule(lvl.vertex_sharpness, n_sharp.astype(np.int64))
     rule = np.where(lvl.vertex_face_count == 0, np.int8(rules.CORNER), rule)
     return rule.astype(np.int8)
