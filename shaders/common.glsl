@@ -11,6 +11,11 @@
 #define STORE3(buf, i, v) { vec3 store3_v_ = (v); int store3_i_ = 3 * (i); \
     buf[store3_i_] = store3_v_.x; buf[store3_i_ + 1] = store3_v_.y; buf[store3_i_ + 2] = store3_v_.z; }
 
+// The pipeline's own vec3 arrays (those no draw reads) may be vec4[n] instead (one load or store
+// per element; w unused): a kernel's *_VEC4 define says which of its buffers are.
+#define LOAD4(buf, i) buf[i].xyz
+#define STORE4(buf, i, v) buf[i] = vec4((v), 0.0)
+
 // v / |v|, and the zero vector for the zero vector (as viewer.shading.plan.normalize).
 vec3 safe_normalize(vec3 v)
 {

@@ -5,7 +5,7 @@
 //
 // CORNER_LIST: only the listed corners instead, given as vertex triples (v, next, prev) in the
 // buffer at FACE_INDICES_BINDING; invocation i writes element i (the pipeline lists the corners
-// that its corner-normal table reads).
+// that its corner-normal table reads).  SRC_VEC4 / DST_VEC4: positions / crosses as vec4[n].
 #include "common.glsl"
 
 layout(local_size_x = LOCAL_SIZE) in;
@@ -14,8 +14,20 @@ layout(local_size_x = LOCAL_SIZE) in;
 layout(std430, binding = FACE_OFFSETS_BINDING) readonly buffer FaceOffsets { int face_offsets[]; };
 #endif
 layout(std430, binding = FACE_INDICES_BINDING) readonly buffer FaceIndices { int face_indices[]; };
+#ifdef SRC_VEC4
+layout(std430, binding = INPUT_BINDING) readonly buffer Positions { vec4 positions[]; };
+#define LOAD_POSITION(i) LOAD4(positions, i)
+#else
 layout(std430, binding = INPUT_BINDING) readonly buffer Positions { float positions[]; };
+#define LOAD_POSITION(i) LOAD3(positions, i)
+#endif
+#ifdef DST_VEC4
+layout(std430, binding = OUTPUT_BINDING) writeonly buffer CornerCross { vec4 corner_cross[]; };
+#define STORE_CROSS(i, v) STORE4(corner_cross, i, v)
+#else
 layout(std430, binding = OUTPUT_BINDING) writeonly buffer CornerCross { float corner_cross[]; };
+#define STORE_CROSS(i, v) STORE3(corner_cross, i, v)
+#endif
 
 uniform int count;  // number of faces (listed corners)
 
@@ -25,9 +37,8 @@ void main()
     int k = element_index();
     if (k >= count)
         return;
-    vec3 v = LOAD3(positions, face_indices[3 * k]);
-    STORE3(corner_cross, k, cross(LOAD3(positions, face_indices[3 * k + 1]) - v,
-                                  LOAD3(positions, face_indices[3 * k + 2]) - v));
+    vec3 v = LOAD_POSITION(face_indices[3 * k]);
+    STORE_CROSS(k, cross(LOAD_POSITION(face_indices[3 * k + 1]) - v, LOAD_POSITION(face_indices[3 * k + 2]) - v));
 #else
     int face = element_index();
     if (face >= count)
@@ -37,9 +48,9 @@ void main()
     for (int k = begin; k < end; ++k) {
         int next = k + 1 == end ? begin : k + 1;
         int prev = k == begin ? end - 1 : k - 1;
-        vec3 v = LOAD3(positions, face_indices[k]);
-        vec3 n = cross(LOAD3(positions, face_indices[next]) - v, LOAD3(positions, face_indices[prev]) - v);
-        STORE3(corner_cross, k, n);
+        vec3 v = LOAD_POSITION(face_indices[k]);
+        vec3 n = cross(LOAD_POSITION(face_indices[next]) - v, LOAD_POSITION(face_indices[prev]) - v);
+        STORE_CROSS(k, n);
     }
 #endif
 }

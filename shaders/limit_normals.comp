@@ -23,14 +23,30 @@
 // The regular slots of sharp vertices are then replaced by the normalized sum of their sectors'
 // normals: the regular_from_sectors table, applied by stencil.comp with NORMALIZE_OUTPUT (except at
 // an interior crease vertex of valence 2, whose regular slot keeps its own corner-sum normal here).
+//
+// SRC_VEC4: t1, t2, cc as vec4[n]; DST_VEC4: the normals written as vec4[n] (else float[3n]).
 #include "common.glsl"
 
 layout(local_size_x = LOCAL_SIZE) in;
 
+#ifdef SRC_VEC4
+layout(std430, binding = INPUT_BINDING) readonly buffer Tangent1 { vec4 tangent1[]; };
+layout(std430, binding = INPUT2_BINDING) readonly buffer Tangent2 { vec4 tangent2[]; };
+layout(std430, binding = INPUT3_BINDING) readonly buffer CornerNormal { vec4 corner_normal[]; };
+#define LOAD_INPUT(buf, i) LOAD4(buf, i)
+#else
 layout(std430, binding = INPUT_BINDING) readonly buffer Tangent1 { float tangent1[]; };
 layout(std430, binding = INPUT2_BINDING) readonly buffer Tangent2 { float tangent2[]; };
 layout(std430, binding = INPUT3_BINDING) readonly buffer CornerNormal { float corner_normal[]; };
+#define LOAD_INPUT(buf, i) LOAD3(buf, i)
+#endif
+#ifdef DST_VEC4
+layout(std430, binding = OUTPUT_BINDING) writeonly buffer LimitNormals { vec4 limit_normals[]; };
+#define STORE_NORMAL(i, v) STORE4(limit_normals, i, v)
+#else
 layout(std430, binding = OUTPUT_BINDING) writeonly buffer LimitNormals { float limit_normals[]; };
+#define STORE_NORMAL(i, v) STORE3(limit_normals, i, v)
+#endif
 
 uniform int count;  // number of slots
 
@@ -41,12 +57,12 @@ void main()
     int slot = element_index();
     if (slot >= count)
         return;
-    vec3 t1 = LOAD3(tangent1, slot);
-    vec3 t2 = LOAD3(tangent2, slot);
-    vec3 cc = LOAD3(corner_normal, slot);
+    vec3 t1 = LOAD_INPUT(tangent1, slot);
+    vec3 t2 = LOAD_INPUT(tangent2, slot);
+    vec3 cc = LOAD_INPUT(corner_normal, slot);
     vec3 tc = cross(t1, t2);
     if (dot(tc, cc) < 0.0)
         tc = -tc;
     bool use_cc = length(cc) > 0.0 && length(tc) <= FLAT_CREASE * (dot(t1, t1) + dot(t2, t2));
-    STORE3(limit_normals, slot, safe_normalize(use_cc ? cc : tc));
+    STORE_NORMAL(slot, safe_normalize(use_cc ? cc : tc));
 }

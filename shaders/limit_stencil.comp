@@ -8,6 +8,7 @@
 // written to OUTPUT (j = 0, the limit positions), OUTPUT2 and OUTPUT3 (the tangents of the
 // vertex's regular slot).
 //
+// SRC_VEC4, TANGENTS_VEC4: the positions read, the tangents written as vec4[n] (not float[3n]).
 // PACKED_ENTRIES: each entry's three weights and its index's bits as one vec4 at TABLE_INDICES_BINDING.
 // ROW_LIST: invocation i computes row i and writes element rows[i] of the three outputs (-1: skip),
 // as in stencil.comp (a patch of a few rows, viewer/gpu/tables.py).
@@ -25,10 +26,23 @@ layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableIndices { i
 layout(std430, binding = TABLE_WEIGHTS_BINDING) readonly buffer TableWeights { float weights[]; };
 #define ENTRY(k, i, w) int i = indices[k]; vec3 w = vec3(weights[3 * k], weights[3 * k + 1], weights[3 * k + 2]);
 #endif
+#ifdef SRC_VEC4
+layout(std430, binding = INPUT_BINDING) readonly buffer Input { vec4 src[]; };
+#define LOAD_SRC(i) LOAD4(src, i)
+#else
 layout(std430, binding = INPUT_BINDING) readonly buffer Input { float src[]; };
+#define LOAD_SRC(i) LOAD3(src, i)
+#endif
 layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { float limit_positions[]; };
+#ifdef TANGENTS_VEC4
+layout(std430, binding = OUTPUT2_BINDING) writeonly buffer Output2 { vec4 tangent1[]; };
+layout(std430, binding = OUTPUT3_BINDING) writeonly buffer Output3 { vec4 tangent2[]; };
+#define STORE_TANGENT(buf, i, v) STORE4(buf, i, v)
+#else
 layout(std430, binding = OUTPUT2_BINDING) writeonly buffer Output2 { float tangent1[]; };
 layout(std430, binding = OUTPUT3_BINDING) writeonly buffer Output3 { float tangent2[]; };
+#define STORE_TANGENT(buf, i, v) STORE3(buf, i, v)
+#endif
 #ifdef ROW_LIST
 layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer TableRows { int rows[]; };
 #endif
@@ -58,7 +72,7 @@ void main()
     if (end - begin <= LONG_ROW) {
         for (int k = begin; k < end; ++k) {
             ENTRY(k, i, w)
-            vec3 x = LOAD3(src, i);
+            vec3 x = LOAD_SRC(i);
             p += w.x * x;
             a += w.y * x;
             b += w.z * x;
@@ -68,7 +82,7 @@ void main()
         precise vec3 cp = vec3(0.0), ca = vec3(0.0), cb = vec3(0.0);
         for (int k = begin; k < end; ++k) {
             ENTRY(k, i, w)
-            vec3 x = LOAD3(src, i);
+            vec3 x = LOAD_SRC(i);
             precise vec3 y = w.x * x - cp;
             precise vec3 t = sp + y;
             cp = (t - sp) - y;
@@ -87,6 +101,6 @@ void main()
         b = sb;
     }
     STORE3(limit_positions, out_row, p);
-    STORE3(tangent1, out_row, a);
-    STORE3(tangent2, out_row, b);
+    STORE_TANGENT(tangent1, out_row, a);
+    STORE_TANGENT(tangent2, out_row, b);
 }

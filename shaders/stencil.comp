@@ -12,6 +12,7 @@
 //   SPHERICAL_ITERATIONS  its iteration count (default 8)
 //   PACKED_ENTRIES    the table's indices and weights as one array of (index, weight bits) pairs
 //                     at TABLE_INDICES_BINDING (viewer/gpu/tables.py)
+//   SRC_VEC4, DST_VEC4  (3 only) the input / output as vec4[n] instead of float[3n]
 //   ROW_LIST          invocation i computes row i of the table and writes it to element rows[i]
 //                     of the output (a table of a few rows of a larger array: the other
 //                     elements are left as they are); rows[i] = -1 skips the row (a patch has
@@ -40,8 +41,20 @@ layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableIndices { i
 layout(std430, binding = TABLE_WEIGHTS_BINDING) readonly buffer TableWeights { float weights[]; };
 #define ENTRY(k, i, w) int i = indices[k]; float w = weights[k];
 #endif
+#if COMPONENTS == 3 && defined(SRC_VEC4)
+layout(std430, binding = INPUT_BINDING) readonly buffer Input { vec4 src[]; };
+#define LOAD_SRC(i) LOAD4(src, i)
+#else
 layout(std430, binding = INPUT_BINDING) readonly buffer Input { float src[]; };
+#define LOAD_SRC(i) LOAD3(src, i)
+#endif
+#if COMPONENTS == 3 && defined(DST_VEC4)
+layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { vec4 dst[]; };
+#define STORE_DST(i, v) STORE4(dst, i, v)
+#else
 layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { float dst[]; };
+#define STORE_DST(i, v) STORE3(dst, i, v)
+#endif
 #ifdef ROW_LIST
 layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer TableRows { int rows[]; };
 #endif
@@ -57,14 +70,14 @@ vec3 spherical_average(int begin, int end)
     vec3 q = vec3(0.0);
     for (int k = begin; k < end; ++k) {
         ENTRY(k, i, w)
-        q += w * safe_normalize(LOAD3(src, i));
+        q += w * safe_normalize(LOAD_SRC(i));
     }
     q = safe_normalize(q);
     for (int it = 0; it < SPHERICAL_ITERATIONS; ++it) {
         vec3 u = vec3(0.0);
         for (int k = begin; k < end; ++k) {
             ENTRY(k, i, w)
-            vec3 p = safe_normalize(LOAD3(src, i));
+            vec3 p = safe_normalize(LOAD_SRC(i));
             float c = clamp(dot(p, q), -1.0, 1.0);
             vec3 perp = p - c * q;
             float s = length(perp);
@@ -118,7 +131,7 @@ void main()
     precise vec3 comp = vec3(0.0);
     for (int k = begin; k < end; ++k) {
         ENTRY(k, i, w)
-        precise vec3 y = w * LOAD3(src, i) - comp;
+        precise vec3 y = w * LOAD_SRC(i) - comp;
         precise vec3 t = acc + y;
         comp = (t - acc) - y;
         acc = t;
@@ -127,7 +140,7 @@ void main()
     acc = safe_normalize(acc);
 #endif
 #endif
-    STORE3(dst, out_row, acc);
+    STORE_DST(out_row, acc);
 #else
 #error "stencil.comp: COMPONENTS must be 1 or 3"
 #endif

@@ -78,8 +78,7 @@ class GpuFaces:
         self.indices.release()
 
 
-def _vec3_buffer(ctx, count: int) -> moderngl.Buffer:
-    return make_buffer(ctx, nbytes=12 * count)
+VEC4 = True   # pipelines made from now on keep their own vec3 arrays as vec4[n] (see GpuPipeline)
 
 
 def _chain(tables, first_inputs: int, count: int, what: str, problems: list) -> int:
@@ -296,6 +295,8 @@ class GpuPipeline:
         self._zeroed: dict = {}    # name -> what wrote the buffer since it was filled with zeros
         self._has_positions = False
         self.origin = np.zeros(3)  # GPU positions are relative to this (see the module docstring)
+        self._v4 = VEC4            # the arrays no draw reads are vec4[n] (one load per element)
+        self._stride = 16 if VEC4 else 12
         try:
             self.set_plan(plan)
         except Exception:
@@ -402,27 +403,31 @@ class GpuPipeline:
         n_l = counts[-1]
         keep_positions = self._has_positions and previous_controls == counts[0]
         self.level_counts = counts
-        self.level_positions = self._buffers("positions ", [12 * n for n in counts])
+        # levels 1..L-1 are the pipeline's own (vec4 where _v4); the control points (the cage) and
+        # level L are drawn: float[3n]
+        self.level_positions = self._buffers("positions ", [12 * n if l in (0, len(counts) - 1) else self._stride * n
+                                                            for l, n in enumerate(counts)])
         self.positions = self.level_positions[-1]
         self.limit_positions = self._buffer("limit positions", 12 * n_l)
-        self._area = self._buffer("area vectors", 12 * self.shading_faces.num_faces)
+        e = self._stride
+        self._area = self._buffer("area vectors", e * self.shading_faces.num_faces)
         slot_counts = [plan.slot_init.num_rows] + [t.num_rows for t in plan.normal_tables]
-        self._slots = self._buffers("slots ", [12 * n for n in slot_counts])
+        self._slots = self._buffers("slots ", [e * n for n in slot_counts])
         self.subdivided_normals = self._buffer("subdivided normals", 12 * plan.num_slots)
-        self._tangent1 = self._buffer("tangent1 values", 12 * plan.num_slots)
-        self._tangent2 = self._buffer("tangent2 values", 12 * plan.num_slots)
+        self._tangent1 = self._buffer("tangent1 values", e * plan.num_slots)
+        self._tangent2 = self._buffer("tangent2 values", e * plan.num_slots)
         if self.limit_fused is not None:
             # slots that neither the fused table nor the tangent rows write are read as zero
-            self._tangent1 = self._zero_filled("tangent1 values", 12 * plan.num_slots,
+            self._tangent1 = self._zero_filled("tangent1 values", e * plan.num_slots,
                                                self._derived["tangent1 rest"])
-            self._tangent2 = self._zero_filled("tangent2 values", 12 * plan.num_slots,
+            self._tangent2 = self._zero_filled("tangent2 values", e * plan.num_slots,
                                                self._derived["tangent2 rest"])
-        self._corner_cross = self._buffer("corner crosses", 12 * max(self._num_listed_corners, 1))
+        self._corner_cross = self._buffer("corner crosses", e * max(self._num_listed_corners, 1))
         # rows of the corner-normal table without entries are read as zero
-        self._corner_normal = self._zero_filled("corner normal values", 12 * plan.num_slots,
+        self._corner_normal = self._zero_filled("corner normal values", e * plan.num_slots,
                                                 self._derived["corner normal"])
         if not self._in_place:
-            self._sector_normals = self._buffer("sector normals", 12 * plan.num_slots)
+            self._sector_normals = self._buffer("sector normals", e * plan.num_slots)
         self.limit_normals = self._buffer("limit normals", 12 * plan.num_slots)
         self.blend_weights = self._buffer("blend weights", 4 * n_l)
         fill_buffer(self.blend_weights, self._blend_weights(plan).astype(np.float32))
@@ -781,8 +786,13 @@ class GpuPipeline:
             self.level_positions[0].write(np.ascontiguousarray(p - self.origin, dtype=np.float32).tobytes())
         self._has_positions = True
 
-    def _face_kernel(self, name: str, faces: GpuFaces, positions: moderngl.Buffer, out: moderngl.Buffer) -> None:
-        prog = programs.compute_program(self.ctx, name)
+    def _own_vec4(self, level: int) -> bool:
+        """Whether the level's positions are vec4[n] (levels 1..L-1, where _v4)."""
+        return self._v4 and 0 < level < len(self.vertex_tables)
+
+    def _face_kernel(self, name: str, faces: GpuFaces, positions: moderngl.Buffer, out: moderngl.Buffer,
+                     level: int) -> None:
+        prog = programs.compute_program(self.ctx, name, {"SRC_VEC4": self._own_vec4(level), "DST_VEC4": self._v4})
         faces.bind()
         positions.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
         out.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
@@ -792,10 +802,14 @@ class GpuPipeline:
         """Only the position tables, P_0 -> P_L (what OpenSubdiv's stencil evaluation computes)."""
         if not self._has_positions:
             raise RuntimeError("set_control_positions() before evaluate_positions()")
+        self._positions()
+        self.ctx.memory_barrier(moderngl.ALL_BARRIER_BITS)
+
+    def _positions(self) -> None:
         P = self.level_positions
         for l, t in enumerate(self.vertex_tables):
-            t.apply(P[l], P[l + 1], step=f"vertex table {l}")
-        self.ctx.memory_barrier(moderngl.ALL_BARRIER_BITS)
+            t.apply(P[l], P[l + 1], src_vec4=self._own_vec4(l), dst_vec4=self._own_vec4(l + 1),
+                    step=f"vertex table {l}")
 
     def evaluate(self, averaging: str | None = None) -> None:
         """Run every kernel for the current control positions (see the module docstring).
@@ -807,42 +821,46 @@ class GpuPipeline:
             raise RuntimeError("set_control_positions() before evaluate()")
         plan = self.plan
         spherical = (averaging or plan.averaging) == "spherical"
+        v4 = self._v4           # the pipeline's own arrays: vec4[n]; drawn ones float[3n]
         P = self.level_positions
-        for l, t in enumerate(self.vertex_tables):
-            t.apply(P[l], P[l + 1], step=f"vertex table {l}")
+        self._positions()
         # N_S
-        self._face_kernel("face_area_vectors.comp", self.shading_faces, P[plan.shading_level], self._area)
-        self.slot_init.apply(self._area, self._slots[0], normalize_output=True, step="slot init")
+        self._face_kernel("face_area_vectors.comp", self.shading_faces, P[plan.shading_level], self._area,
+                          plan.shading_level)
+        self.slot_init.apply(self._area, self._slots[0], normalize_output=True, src_vec4=v4, dst_vec4=v4,
+                             step="slot init")
         for l, t in enumerate(self.normal_tables):
-            t.apply(self._slots[l], self._slots[l + 1], spherical=spherical,
+            t.apply(self._slots[l], self._slots[l + 1], spherical=spherical, src_vec4=v4, dst_vec4=v4,
                     step=f"normal table {plan.shading_level + l}")
         self.normal_limit.apply(self._slots[-1], self.subdivided_normals, spherical=spherical,
-                                normalize_output=not spherical, step="normal limit")
+                                normalize_output=not spherical, src_vec4=v4, step="normal limit")
         # limit positions and N_L
         p_l = self.positions
         if self.limit_fused is not None:
             self.limit_fused.apply(p_l, (self.limit_positions, self._tangent1, self._tangent2),
-                                   step="limit position and tangents")
+                                   step="limit position and tangents", tangents_vec4=v4)
         else:
             self.limit_position.apply(p_l, self.limit_positions, step="limit position")
-        self.tangent1.apply(p_l, self._tangent1, step="tangent1")
-        self.tangent2.apply(p_l, self._tangent2, step="tangent2")
+        self.tangent1.apply(p_l, self._tangent1, dst_vec4=v4, step="tangent1")
+        self.tangent2.apply(p_l, self._tangent2, dst_vec4=v4, step="tangent2")
         if self._num_listed_corners:
-            prog = programs.compute_program(self.ctx, "corner_cross.comp", {"CORNER_LIST": True})
+            prog = programs.compute_program(self.ctx, "corner_cross.comp", {"CORNER_LIST": True, "DST_VEC4": v4})
             self._listed_corners.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
             p_l.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
             self._corner_cross.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
             programs.run(self.ctx, prog, self._num_listed_corners, "corner_cross.comp (listed corners)")
-            self.corner_normal.apply(self._corner_cross, self._corner_normal, step="corner normal")
+            self.corner_normal.apply(self._corner_cross, self._corner_normal, src_vec4=v4, dst_vec4=v4,
+                                     step="corner normal")
         sector_normals = self.limit_normals if self._in_place else self._sector_normals
-        prog = programs.compute_program(self.ctx, "limit_normals.comp")
+        prog = programs.compute_program(self.ctx, "limit_normals.comp",
+                                        {"SRC_VEC4": v4, "DST_VEC4": v4 and not self._in_place})
         self._tangent1.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
         self._tangent2.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
         self._corner_normal.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
         sector_normals.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
         programs.run(self.ctx, prog, self.plan.num_slots, "limit_normals.comp")
         self.regular_from_sectors.apply(sector_normals, self.limit_normals, normalize_output=True,
-                                        step="regular from sectors")
+                                        src_vec4=v4 and not self._in_place, step="regular from sectors")
         # make the results visible to vertex pulling and to buffer reads
         self.ctx.memory_barrier(moderngl.ALL_BARRIER_BITS)
 
@@ -850,8 +868,8 @@ class GpuPipeline:
         """Read the buffers back as float64 arrays (a viewer.shading.plan.Frame)."""
         self.ctx.finish()
         o = self.origin
-        levels = [read_floats(b, n, 3) + r[:, None] * o
-                  for b, n, r in zip(self.level_positions, self.level_counts, self._translation[0])]
+        levels = [(read_floats(b, n, 4)[:, :3] if self._own_vec4(l) else read_floats(b, n, 3)) + r[:, None] * o
+                  for l, (b, n, r) in enumerate(zip(self.level_positions, self.level_counts, self._translation[0]))]
         n_l = self.level_counts[-1]
         return Frame(
             positions=levels[-1],

@@ -218,11 +218,13 @@ class GpuTable(_GpuCsr):
 
     def apply(self, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3, *,
               normalize_output: bool = False, spherical: bool = False, clamp_output: bool = False,
-              iterations: int = 8, step: str = "stencil") -> None:
+              iterations: int = 8, src_vec4: bool = False, dst_vec4: bool = False,
+              step: str = "stencil") -> None:
         """dst[i] = sum_k w[k] src[idx[k]] over ``components`` floats per element (1 or 3).
 
         normalize_output / spherical (3 components) and clamp_output (1) select stencil.comp's
-        variants; see the shader.  Buffers must hold num_inputs (src) and num_outputs (dst) elements.
+        variants; see the shader.  src_vec4 / dst_vec4 (3 components): that buffer holds vec4[n],
+        not float[3n].  Buffers must hold num_inputs (src) and num_outputs (dst) elements.
         """
         if components not in (1, 3):
             raise ValueError("components must be 1 or 3")
@@ -233,9 +235,16 @@ class GpuTable(_GpuCsr):
         if src.glo == dst.glo and self.rows is None and self.num_rows:
             # (with a row list the caller makes sure that no row reads an element a row writes)
             raise ValueError(f"{step}: a table cannot be applied in place")
-        if src.size < 4 * components * self.num_inputs or dst.size < 4 * components * self.num_outputs:
+        if (src_vec4 or dst_vec4) and components != 3:
+            raise ValueError("vec4 buffers need 3 components")
+        if (src.size < 4 * (4 if src_vec4 else components) * self.num_inputs
+                or dst.size < 4 * (4 if dst_vec4 else components) * self.num_outputs):
             raise ValueError(f"{step}: buffer too small for a {self.num_rows} x {self.num_inputs} table")
         defines = {"COMPONENTS": components}
+        if src_vec4:
+            defines["SRC_VEC4"] = True
+        if dst_vec4:
+            defines["DST_VEC4"] = True
         if spherical:
             defines["SPHERICAL"] = True
             defines["SPHERICAL_ITERATIONS"] = int(iterations)
@@ -264,23 +273,25 @@ class GpuLimitTable(_GpuCsr):
 
     channels = 3
 
-    def apply(self, src: moderngl.Buffer, outputs, step: str = "limit stencil") -> None:
-        """outputs: three buffers of num_outputs vec3 (limit positions, tangent1, tangent2)."""
-        if src.size < 12 * self.num_inputs:
+    def apply(self, src: moderngl.Buffer, outputs, step: str = "limit stencil", *, src_vec4: bool = False,
+              tangents_vec4: bool = False) -> None:
+        """outputs: three buffers of num_outputs vec3 (limit positions, tangent1, tangent2); src_vec4
+        / tangents_vec4: the positions read / the tangents written are vec4[n], not float[3n]."""
+        if src.size < (16 if src_vec4 else 12) * self.num_inputs:
             raise ValueError(f"{step}: input buffer too small")
-        for out in outputs:
-            if out.size < 12 * self.num_outputs:
+        for k, out in enumerate(outputs):
+            if out.size < (16 if tangents_vec4 and k else 12) * self.num_outputs:
                 raise ValueError(f"{step}: output buffer too small")
-        self._run(src, outputs, step)
+        defines = {"SRC_VEC4": src_vec4, "TANGENTS_VEC4": tangents_vec4}
+        self._run(src, outputs, dict(defines), step)
         if self.patch is not None:
-            self.patch._run(src, outputs, f"{step} (patch)")
+            self.patch._run(src, outputs, dict(defines), f"{step} (patch)")
 
-    def _run(self, src, outputs, step: str) -> None:
+    def _run(self, src, outputs, defines: dict, step: str) -> None:
         if self.num_rows == 0:
             return
-        defines: dict = {}
         self._bind_table(defines)
-        prog = programs.compute_program(self.ctx, "limit_stencil.comp", defines or None)
+        prog = programs.compute_program(self.ctx, "limit_stencil.comp", defines)
         src.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
         for out, name in zip(outputs, ("OUTPUT_BINDING", "OUTPUT2_BINDING", "OUTPUT3_BINDING")):
             out.bind_to_storage_buffer(BINDINGS[name])
