@@ -41,7 +41,7 @@ def darts(lvl: Level) -> np.ndarray:
     """(V,) interior vertices with exactly one incident interior edge of s > 0."""
     s = lvl.edge_sharpness
     sharp_int = (s > 0) & ~lvl.edge_is_boundary
-    cnt = np.bincount(lvl.edges[sharp_int].ravel(), minlength=lvl.num_vertices)
+    cnt = np.bincount(np.take(lvl.edges, np.flatnonzero(sharp_int), axis=0).reshape(-1), minlength=lvl.num_vertices)
     return (cnt == 1) & ~lvl.vertex_boundary
 
 

@@ -32,7 +32,7 @@ import numpy as np
 from ..indexing import run_index, small_values
 from . import rules
 from .refine import limit_rules
-from .sectors import Sectors, compute_sectors, fan_positions
+from .sectors import Sectors, compute_sectors, fan_block, fan_positions
 from .tables import ChannelTable, RowBlocks, Table, from_triplets
 from .topology import Level
 
@@ -67,23 +67,12 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     num_sectors = len(svert)
     ring_nbr, ring_opp = lvl.ring_fan
 
-    def fan_positions_of(which, n):
-        """(m, n) ring positions of the n faces of the fans `which` (wrapping around the ring)."""
-        start = sec.sector_start[which]
-        pos = start[:, None] + np.arange(n)[None, :]
-        v = svert[which]
-        over = np.flatnonzero(start + n > sec.ring_offsets[v + 1])     # fans that wrap around the ring
-        if over.size:
-            p, u = pos[over], v[over]
-            pos[over] = np.where(p >= sec.ring_offsets[u + 1][:, None], p - nfaces[u][:, None], p)
-        return pos
-
     def fan(which, n, closing):
         """(m, n+1) edge neighbours and (m, n) opposite face vertices of the n-face fans `which`.
 
         The edge neighbour of ring corner c is the next vertex of its face (corner_edge[c] runs
         from v to it), the opposite vertex the one after that (Level.ring_fan)."""
-        pos = fan_positions_of(which, n)
+        pos = fan_block(sec, which, n)
         nbr = np.empty((which.shape[0], n + 1), np.int64)
         nbr[:, :n] = np.take(ring_nbr, pos)
         nbr[:, n] = fv[prv[ring[pos[:, -1]]]] if closing else nbr[:, 0]
@@ -107,7 +96,7 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         n = int(n)
         which = np.flatnonzero(smooth_s & (k == n))
         v = svert[which]
-        pos = fan_positions_of(which, n)
+        pos = fan_block(sec, which, n)
         sw, ew, fw = rules.smooth_limit_weights(n)
         cols = np.empty((which.shape[0], 2 * n + 1), np.int64)
         cols[:, 0] = v
@@ -179,22 +168,30 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     # faces the two corner normals cancel exactly ((e0 - v) x (e1 - v) + (e1 - v) x (e0 - v) = 0):
     # there the sum runs over all corners of the faces, for a quad twice its area vector.  A crease
     # sector of one face gets that sum of its face too, beside its tangents (see the docstring).
-    # Few sectors have either: their ring positions are listed sector by sector.
-    corner_s = np.flatnonzero((rule == rules.CORNER)[svert] & (k > 0))
-    two_s = np.flatnonzero(((corner_like_v & (rule != rules.CORNER))[svert] | (crease_s & (k == 1))) & (k > 0))
-    rows, cols = [], []
-    for s_ids, whole_face in ((corner_s, False), (two_s, True)):
-        n = k[s_ids]
-        pos = fan_positions(sec, np.repeat(s_ids, n), run_index(n))
-        if whole_face:
-            rows.append(np.repeat(np.repeat(s_ids, n), 4))
-            cols.append(face_corner_ids(lvl, ring[pos]).ravel())
-        else:
-            rows.append(np.repeat(s_ids, n))
-            cols.append(ring[pos])
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    corner_sum = from_triplets(rows, cols, np.ones(rows.shape[0]), num_sectors, lvl.num_corners)
+    corner_s = np.flatnonzero((rule == rules.CORNER)[svert])
+    two_s = np.flatnonzero((corner_like_v & (rule != rules.CORNER))[svert] | (crease_s & (k == 1)))
+    corner_sum = corner_sum_table(lvl, sec, corner_s, two_s)
     return LimitTables(position, tangent1, tangent2, corner_sum, rule, sec, fused)
+
+
+def corner_sum_table(lvl: Level, sec: Sectors, corner_sectors: np.ndarray, face_sectors: np.ndarray) -> Table:
+    """Rows: sectors; inputs: face corners; weight 1: the sum of the face-corner crosses of every
+    corner of the sectors ``corner_sectors``, and of every corner of the faces of the sectors
+    ``face_sectors`` (few sectors: their ring positions are listed sector by sector)."""
+    rows, cols = [], []
+    for s_ids, whole_face in ((corner_sectors, False), (face_sectors, True)):
+        n = sec.sector_faces[s_ids]
+        s_of = np.repeat(s_ids, n)
+        corners = sec.ring_corners[fan_positions(sec, s_of, run_index(n))]
+        if whole_face:
+            ids = face_corner_ids(lvl, corners)
+            rows.append(np.repeat(s_of, ids.shape[1]))
+            cols.append(ids.ravel())
+        else:
+            rows.append(s_of)
+            cols.append(corners)
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    return from_triplets(rows, cols, np.ones(rows.shape[0]), sec.sector_vertex.shape[0], lvl.num_corners)
 
 
 def position_rows_of_crease(u: np.ndarray, cv: np.ndarray, nb: np.ndarray) -> np.ndarray:

@@ -29,10 +29,10 @@ from __future__ import annotations
 import numpy as np
 
 from . import rules
-from .limit import LimitTables, face_corner_ids
+from .limit import LimitTables, corner_sum_table
 from .refine import limit_rules
-from .sectors import Sectors, compute_sectors, fan_positions
-from .tables import RowBlocks, from_triplets
+from .sectors import Sectors, compute_sectors, fan_block
+from .tables import RowBlocks
 from .topology import Level
 
 
@@ -80,6 +80,8 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     rule = limit_rules(lvl)
     ring = sec.ring_corners
     prv = lvl.corner_prev
+    fv = lvl.face_indices
+    ring_nbr = lvl.ring_fan[0]
     edges = lvl.edges
     nfaces = np.diff(sec.ring_offsets)
     svert = sec.sector_vertex
@@ -89,12 +91,11 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     def fan(which, n, closing):
         """(m, n+1) edge neighbours of the n-face fans `which` (the last one repeats the first
         unless ``closing``)."""
-        pos = fan_positions(sec, which[:, None], np.arange(n)[None, :])
-        corners = ring[pos]
-        e = lvl.corner_edge[corners]
-        last = lvl.corner_edge[prv[corners[:, -1]]] if closing else e[:, 0]
-        e = np.concatenate([e, last[:, None]], axis=1)
-        return edges[e].sum(axis=2) - svert[which][:, None]
+        pos = fan_block(sec, which, n)
+        nbr = np.empty((which.shape[0], n + 1), np.int64)
+        nbr[:, :n] = np.take(ring_nbr, pos)          # the far ends of the positions' edges 0
+        nbr[:, n] = fv[prv[ring[pos[:, -1]]]] if closing else nbr[:, 0]
+        return nbr
 
     position = RowBlocks(V, V)
     tangent1 = RowBlocks(num_sectors, V)
@@ -119,14 +120,16 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
 
     # crease vertices: position from the two sharp neighbours, tangents per sector
     crease_v = rule == rules.CREASE
-    ends_v = edges.ravel()
-    ends_e = np.repeat(np.arange(lvl.num_edges), 2)
-    sharp_end = (lvl.edge_sharpness[ends_e] > 0) & crease_v[ends_v]
+    # the two sharp neighbours of each crease vertex: the ends of the sharp edges, edge by edge, at
+    # crease vertices, grouped by vertex (in that order)
+    ends = np.take(edges, np.flatnonzero(lvl.edge_sharpness > 0), axis=0)
+    ends_v, ends_nb = ends.ravel(), ends[:, ::-1].ravel()
+    at_crease = crease_v[ends_v]
     diag = np.where(crease_v, 2.0 / 3.0, diag)
-    cv = ends_v[sharp_end]
+    cv = ends_v[at_crease]
     order = np.argsort(cv, kind="stable")
     cv = cv[order]
-    nb = (edges[ends_e[sharp_end]].sum(axis=1) - ends_v[sharp_end])[order]
+    nb = ends_nb[at_crease][order]
     position.add(cv[0::2], np.stack([nb[0::2], nb[1::2]], axis=1), np.array([1.0, 1.0]) / 6.0)
     crease_s = crease_v[svert]
     for n in np.unique(k[crease_s & (k > 0)]):
@@ -143,13 +146,7 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
 
     # corner-normal sums: every face corner of a corner-rule sector; all corners of the faces of a
     # smooth vertex with two faces and of a crease sector of one face (see the module docstring)
-    pos_vertex = svert[sec.ring_sector]
-    corner_pos = (rule == rules.CORNER)[pos_vertex]
-    rows = [sec.ring_sector[corner_pos]]
-    cols = [ring[corner_pos]]
-    two = (smoothish & (nfaces <= 2))[pos_vertex] | (crease_s & (k == 1))[sec.ring_sector]
-    rows.append(np.repeat(sec.ring_sector[two], 3))
-    cols.append(face_corner_ids(lvl, ring[two]).ravel())
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    corner_sum = from_triplets(rows, cols, np.ones(rows.shape[0]), num_sectors, lvl.num_corners)
+    corner_s = np.flatnonzero((rule == rules.CORNER)[svert])
+    two_s = np.flatnonzero((smoothish & (nfaces <= 2))[svert] | (crease_s & (k == 1)))
+    corner_sum = corner_sum_table(lvl, sec, corner_s, two_s)
     return LimitTables(position, tangent1, tangent2, corner_sum, rule, sec)

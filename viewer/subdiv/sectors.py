@@ -98,3 +98,17 @@ def fan_positions(sec: Sectors, which: np.ndarray, j: np.ndarray) -> np.ndarray:
     start = sec.ring_offsets[v]
     n = sec.ring_offsets[v + 1] - start
     return start + (sec.sector_start[which] - start + j) % n
+
+
+def fan_block(sec: Sectors, which: np.ndarray, n: int) -> np.ndarray:
+    """(m, n) absolute ring positions of faces 0..n-1 of the sectors `which` (as fan_positions with
+    j = 0..n-1; only the fans that wrap around their ring are wrapped)."""
+    start = sec.sector_start[which]
+    pos = start[:, None] + np.arange(n)[None, :]
+    v = sec.sector_vertex[which]
+    over = np.flatnonzero(start + n > sec.ring_offsets[v + 1])
+    if over.size:
+        p, u = pos[over], v[over]
+        end = sec.ring_offsets[u + 1][:, None]
+        pos[over] = np.where(p >= end, p - (end - sec.ring_offsets[u][:, None]), p)
+    return pos

@@ -98,7 +98,7 @@ class Level:
     def vertex_boundary(self) -> np.ndarray:
         def f():
             b = np.zeros(self.num_vertices, bool)
-            b[self.edges[self.edge_is_boundary].ravel()] = True
+            b[np.take(self.edges, np.flatnonzero(self.edge_is_boundary), axis=0).reshape(-1)] = True
             return b
         return self._c("vb", f)
 
