@@ -3,13 +3,14 @@
 // (plan.limit_fused: the limit position, tangent1 and tangent2 rows of each level-L vertex, over
 // the union of their columns), so that each position is read once for the three sums
 //
-//     out_j[i] = sum_{k = offsets[i]}^{offsets[i+1]-1} weights[3 k + j] * in[indices[k]]
+//     out_j[i] = sum_{k = offsets[i]}^{offsets[i+1]-1} weight_j[k] * in[index[k]]
 //
 // written to OUTPUT (j = 0, the limit positions), OUTPUT2 and OUTPUT3 (the tangents of the
 // vertex's regular slot).
 //
+// NORMAL_LIMIT: the first weights also applied to the slot normals at INPUT2 (NORMALS_VEC4: vec4[n]),
+// normalized and written to OUTPUT4: the normal-limit rows that are the limit-position rows.
 // SRC_VEC4, TANGENTS_VEC4: the positions read, the tangents written as vec4[n] (not float[3n]).
-// PACKED_ENTRIES: each entry's three weights and its index's bits as one vec4 at TABLE_INDICES_BINDING.
 // ROW_LIST: invocation i computes row i and writes element rows[i] of the three outputs (-1: skip),
 // as in stencil.comp (a patch of a few rows, viewer/gpu/tables.py).
 #include "common.glsl"
@@ -17,15 +18,9 @@
 layout(local_size_x = LOCAL_SIZE) in;
 
 layout(std430, binding = TABLE_OFFSETS_BINDING) readonly buffer TableOffsets { int offsets[]; };
-#ifdef PACKED_ENTRIES
 // each entry as (its three weights, its input index's bits): one load per entry
-layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableEntries { vec4 entries[]; };
+layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { vec4 entries[]; };
 #define ENTRY(k, i, w) vec4 entry_ = entries[k]; int i = floatBitsToInt(entry_.w); vec3 w = entry_.xyz;
-#else
-layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableIndices { int indices[]; };
-layout(std430, binding = TABLE_WEIGHTS_BINDING) readonly buffer TableWeights { float weights[]; };
-#define ENTRY(k, i, w) int i = indices[k]; vec3 w = vec3(weights[3 * k], weights[3 * k + 1], weights[3 * k + 2]);
-#endif
 #ifdef SRC_VEC4
 layout(std430, binding = INPUT_BINDING) readonly buffer Input { vec4 src[]; };
 #define LOAD_SRC(i) LOAD4(src, i)
@@ -45,6 +40,19 @@ layout(std430, binding = OUTPUT3_BINDING) writeonly buffer Output3 { float tange
 #endif
 #ifdef ROW_LIST
 layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer TableRows { int rows[]; };
+#endif
+#ifdef NORMAL_LIMIT
+#ifdef ROW_LIST
+#error "limit_stencil.comp: NORMAL_LIMIT is for a whole table"
+#endif
+#ifdef NORMALS_VEC4
+layout(std430, binding = INPUT2_BINDING) readonly buffer Normals { vec4 normals[]; };
+#define LOAD_NORMAL(i) LOAD4(normals, i)
+#else
+layout(std430, binding = INPUT2_BINDING) readonly buffer Normals { float normals[]; };
+#define LOAD_NORMAL(i) LOAD3(normals, i)
+#endif
+layout(std430, binding = OUTPUT4_BINDING) writeonly buffer Output4 { float normal_limit[]; };
 #endif
 
 uniform int count;  // number of rows
@@ -69,6 +77,16 @@ void main()
     int begin = offsets[row];
     int end = offsets[row + 1];
     vec3 p = vec3(0.0), a = vec3(0.0), b = vec3(0.0);
+#ifdef NORMAL_LIMIT
+    // the first weights applied to the slot normals too, summed as stencil.comp sums (the same
+    // bits as the normal-limit rows that these rows are), then normalized
+    precise vec3 n = vec3(0.0);
+    precise vec3 cn = vec3(0.0);
+#define NORMAL_STEP(i, w) { precise vec3 ny = (w) * LOAD_NORMAL(i) - cn; precise vec3 nt = n + ny; \
+                            cn = (nt - n) - ny; n = nt; }
+#else
+#define NORMAL_STEP(i, w)
+#endif
     if (end - begin <= LONG_ROW) {
         for (int k = begin; k < end; ++k) {
             ENTRY(k, i, w)
@@ -76,6 +94,7 @@ void main()
             p += w.x * x;
             a += w.y * x;
             b += w.z * x;
+            NORMAL_STEP(i, w.x)
         }
     } else {
         precise vec3 sp = vec3(0.0), sa = vec3(0.0), sb = vec3(0.0);
@@ -83,6 +102,7 @@ void main()
         for (int k = begin; k < end; ++k) {
             ENTRY(k, i, w)
             vec3 x = LOAD_SRC(i);
+            NORMAL_STEP(i, w.x)
             precise vec3 y = w.x * x - cp;
             precise vec3 t = sp + y;
             cp = (t - sp) - y;
@@ -103,4 +123,7 @@ void main()
     STORE3(limit_positions, out_row, p);
     STORE_TANGENT(tangent1, out_row, a);
     STORE_TANGENT(tangent2, out_row, b);
+#ifdef NORMAL_LIMIT
+    STORE3(normal_limit, row, safe_normalize(n));
+#endif
 }

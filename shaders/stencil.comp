@@ -1,7 +1,7 @@
 #version 430
 // The one gather kernel (OpenSubdiv's stencil evaluation): for every row i of a CSR table
 //
-//     out[i] = sum_{k = offsets[i]}^{offsets[i+1]-1} weights[k] * in[indices[k]]
+//     out[i] = sum_{k = offsets[i]}^{offsets[i+1]-1} weight[k] * in[index[k]]
 //
 // Defines:
 //   COMPONENTS        1 (scalars: blend weights) or 3 (vec3 stored as float[3n]: positions, normals)
@@ -10,9 +10,15 @@
 //   SPHERICAL         (3 only) the weighted spherical average of the unit inputs instead (AB08),
 //                     the fixed-point iteration of viewer/shading/plan.py spherical_apply;
 //   SPHERICAL_ITERATIONS  its iteration count (default 8)
-//   PACKED_ENTRIES    the table's indices and weights as one array of (index, weight bits) pairs
-//                     at TABLE_INDICES_BINDING (viewer/gpu/tables.py)
+// The table: offsets, and its entries as (index, weight bits) pairs (one load per entry,
+// viewer/gpu/tables.py).
+//   CHANNEL_ENTRIES   the entries of a three-channel table (vec4: weights,
+//                     index bits; limit_stencil.comp's), summed with their first weights
 //   SRC_VEC4, DST_VEC4  (3 only) the input / output as vec4[n] instead of float[3n]
+//   SECOND            (3, plain sums, whole tables) the same entries applied to a second input at
+//                     INPUT2 written to OUTPUT2 as well (SECOND_SRC_VEC4, SECOND_DST_VEC4): a table
+//                     whose rows are another's (a level's normal rows are mostly its position rows)
+//                     read once for both
 //   ROW_LIST          invocation i computes row i of the table and writes it to element rows[i]
 //                     of the output (a table of a few rows of a larger array: the other
 //                     elements are left as they are); rows[i] = -1 skips the row (a patch has
@@ -32,14 +38,14 @@
 layout(local_size_x = LOCAL_SIZE) in;
 
 layout(std430, binding = TABLE_OFFSETS_BINDING) readonly buffer TableOffsets { int offsets[]; };
-#ifdef PACKED_ENTRIES
-// each entry's input index and weight side by side (one load per entry)
-layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableEntries { ivec2 entries[]; };
-#define ENTRY(k, i, w) ivec2 entry_ = entries[k]; int i = entry_.x; float w = intBitsToFloat(entry_.y);
+#ifdef CHANNEL_ENTRIES
+// the entries of a three-channel table (limit_stencil.comp's), with their first weights
+layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { vec4 entries[]; };
+#define ENTRY(k, i, w) vec4 entry_ = entries[k]; int i = floatBitsToInt(entry_.w); float w = entry_.x;
 #else
-layout(std430, binding = TABLE_INDICES_BINDING) readonly buffer TableIndices { int indices[]; };
-layout(std430, binding = TABLE_WEIGHTS_BINDING) readonly buffer TableWeights { float weights[]; };
-#define ENTRY(k, i, w) int i = indices[k]; float w = weights[k];
+// each entry's input index and weight side by side (one load per entry)
+layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { ivec2 entries[]; };
+#define ENTRY(k, i, w) ivec2 entry_ = entries[k]; int i = entry_.x; float w = intBitsToFloat(entry_.y);
 #endif
 #if COMPONENTS == 3 && defined(SRC_VEC4)
 layout(std430, binding = INPUT_BINDING) readonly buffer Input { vec4 src[]; };
@@ -54,6 +60,25 @@ layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { vec4 dst[]; }
 #else
 layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { float dst[]; };
 #define STORE_DST(i, v) STORE3(dst, i, v)
+#endif
+#ifdef SECOND
+#if COMPONENTS != 3 || defined(SPHERICAL) || defined(NORMALIZE_OUTPUT) || defined(ROW_LIST)
+#error "stencil.comp: SECOND is for the plain sums of 3 components of a whole table"
+#endif
+#ifdef SECOND_SRC_VEC4
+layout(std430, binding = INPUT2_BINDING) readonly buffer Input2 { vec4 src2[]; };
+#define LOAD_SRC2(i) LOAD4(src2, i)
+#else
+layout(std430, binding = INPUT2_BINDING) readonly buffer Input2 { float src2[]; };
+#define LOAD_SRC2(i) LOAD3(src2, i)
+#endif
+#ifdef SECOND_DST_VEC4
+layout(std430, binding = OUTPUT2_BINDING) writeonly buffer Output2 { vec4 dst2[]; };
+#define STORE_DST2(i, v) STORE4(dst2, i, v)
+#else
+layout(std430, binding = OUTPUT2_BINDING) writeonly buffer Output2 { float dst2[]; };
+#define STORE_DST2(i, v) STORE3(dst2, i, v)
+#endif
 #endif
 #ifdef ROW_LIST
 layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer TableRows { int rows[]; };
@@ -129,13 +154,26 @@ void main()
 #else
     precise vec3 acc = vec3(0.0);
     precise vec3 comp = vec3(0.0);
+#ifdef SECOND
+    precise vec3 acc2 = vec3(0.0);
+    precise vec3 comp2 = vec3(0.0);
+#endif
     for (int k = begin; k < end; ++k) {
         ENTRY(k, i, w)
         precise vec3 y = w * LOAD_SRC(i) - comp;
         precise vec3 t = acc + y;
         comp = (t - acc) - y;
         acc = t;
+#ifdef SECOND
+        y = w * LOAD_SRC2(i) - comp2;
+        t = acc2 + y;
+        comp2 = (t - acc2) - y;
+        acc2 = t;
+#endif
     }
+#ifdef SECOND
+    STORE_DST2(row, acc2);
+#endif
 #ifdef NORMALIZE_OUTPUT
     acc = safe_normalize(acc);
 #endif

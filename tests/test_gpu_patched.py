@@ -167,7 +167,7 @@ def gpu_tables(pipe) -> dict:
     """name -> (GpuTable, its buffers' GL names) of every table the pipeline holds."""
     from viewer.gpu.tables import _GpuCsr
 
-    return {name: (obj, tuple(b.glo for b in (obj.offsets, obj.indices, obj.weights) if b is not None))
+    return {name: (obj, tuple(b.glo for b in (obj.offsets, obj.entries, obj.rows) if b is not None))
             for name, obj in pipe._objects.items() if isinstance(obj, _GpuCsr)}
 
 

@@ -78,6 +78,7 @@ class GpuFaces:
         self.indices.release()
 
 
+PAIR = True   # (A/B switch) normal tables computed with the position tables where their rows are equal
 VEC4 = True   # pipelines made from now on keep their own vec3 arrays as vec4[n] (see GpuPipeline)
 
 
@@ -166,6 +167,27 @@ def _member(values: np.ndarray, sorted_set: np.ndarray) -> np.ndarray:
         return np.zeros(values.shape[0], bool)
     pos = np.minimum(np.searchsorted(sorted_set, values), sorted_set.size - 1)
     return sorted_set[pos] == values
+
+
+def _equal_rows(first, table) -> np.ndarray:
+    """(table.num_rows,) bool: the rows of ``table`` that are the rows of ``first`` with the same
+    numbers (the same entries in the same order, the same weights; for a three-channel ``first``
+    its first weights); rows past ``first``'s are not."""
+    n = min(first.num_rows, table.num_rows)
+    fw = first.weights if first.weights.ndim == 1 else first.weights[:, 0]
+    sf, st = np.diff(first.offsets)[:n], np.diff(table.offsets)[:n]
+    out = np.zeros(table.num_rows, bool)
+    cand = np.flatnonzero(sf == st)
+    s = sf[cand]
+    within = np.arange(int(s.sum()), dtype=np.int64) - np.repeat(offsets_from_sizes(s)[:-1], s)
+    ef = np.repeat(first.offsets[cand], s) + within
+    et = np.repeat(table.offsets[cand], s) + within
+    differ = (first.indices[ef] != table.indices[et]) | (fw[ef] != table.weights[et])
+    bad = np.zeros(cand.size, bool)
+    if differ.any():
+        bad[np.repeat(np.arange(cand.size), s)[differ]] = True
+    out[cand[~bad]] = True
+    return out
 
 
 def _union(*arrays) -> np.ndarray:
@@ -368,12 +390,12 @@ class GpuPipeline:
         for d in (self._sources, self._bases, self._derived, self._zeroed):
             d.pop(name, None)
 
-    def _drop(self, prefix: str, keep: int) -> None:
-        """Release the numbered objects ``prefix{k}`` for k >= keep (a plan with fewer levels)."""
-        k = keep
-        while f"{prefix}{k}" in self._objects:
-            self._release(f"{prefix}{k}")
-            k += 1
+    def _drop(self, prefix: str, keep: int, suffix: str = "") -> None:
+        """Release the numbered objects ``prefix{k}{suffix}`` for k >= keep (a plan with fewer levels)."""
+        for name in list(self._objects):
+            number = name[len(prefix):len(name) - len(suffix)] if name.endswith(suffix) else ""
+            if name.startswith(prefix) and number.isdigit() and int(number) >= keep:
+                self._release(name)
 
     def _tables(self, prefix: str, tables) -> list:
         self._drop(prefix, len(tables))
@@ -392,9 +414,20 @@ class GpuPipeline:
         previous_controls = self.level_counts[0] if self.plan is not None else None
         self.vertex_tables = self._tables("vertex table ", plan.vertex_tables)
         self.slot_init = self._table("slot init", plan.slot_init)
-        self.normal_tables = self._tables("normal table ", plan.normal_tables)
-        self.normal_limit = self._table("normal limit", plan.normal_limit)
+        S = plan.shading_level
+        self._drop("normal table ", len(plan.normal_tables))
+        self._drop("normal table ", len(plan.normal_tables), " rest")
+        self._normal_pairs = [self._pair(f"normal table {k}", t, plan.vertex_tables[S + k])
+                              for k, t in enumerate(plan.normal_tables)]
+        self.normal_tables = [pair if pair is not None else self._table(f"normal table {k}", t)
+                              for k, (pair, t) in enumerate(zip(self._normal_pairs, plan.normal_tables))]
         self._set_limit_tables(plan)
+        if self.limit_fused is not None:
+            self._limit_pair = self._pair("normal limit", plan.normal_limit, plan.limit_fused)
+        else:
+            self._limit_pair = None
+            self._release("normal limit rest")
+        self.normal_limit = self._limit_pair or self._table("normal limit", plan.normal_limit)
         self._set_limit_normal_tables(plan)
         self.shading_faces = self._faces("shading faces", plan.shading_faces)
         self.level_faces = self._faces("level faces", plan.level_faces)
@@ -455,6 +488,40 @@ class GpuPipeline:
             old.set_patch(None)
         self._sources[name] = (table, rows)
         return old
+
+    def _pair(self, name: str, table, first) -> GpuTable | None:
+        """``table`` computed mostly by the GPU table of ``first`` (a level's vertex table, or the
+        fused limit table) in the same pass: where their bases' rows are equal (the same entries,
+        the same weights; a normal table's rows are its level's position rows at slots of vertices
+        that are not sharp), ``first``'s rows applied to a second input give them
+        (stencil.comp's SECOND, limit_stencil.comp's NORMAL_LIMIT), and only the other rows are
+        a table here ("NAME rest", a row-list table run after, with ``table``'s patch).  None
+        (``table`` to be uploaded whole) where fewer than half of the rows are shared."""
+        if not PAIR:
+            self._release(f"{name} rest")
+            return None
+        base, rows, patch, num_rows = _parts(table)
+        first_base = _parts(first)[0]
+        made = self._derived.get(f"{name} rest")
+        if made is None or made["first"] is not first_base or made["base"] is not base:
+            shared = _equal_rows(first_base, base)
+            paired = bool(shared.size) and shared.mean() >= 0.5
+            if paired:
+                own = np.flatnonzero(~shared)
+                self._release(name)
+                self._row_table(f"{name} rest", take_rows(base, own), own)
+            else:
+                self._release(f"{name} rest")
+            made = self._derived[f"{name} rest"] = {"first": first_base, "base": base, "paired": paired}
+        if not made["paired"]:
+            return None
+        rest = self._objects[f"{name} rest"]
+        if rows is None:
+            rest.set_patch(None)
+        elif self._sources.get(f"{name} rest patch") is not table or rest.patch is None:
+            rest.set_patch(*_grown_patch(base, rows, patch, num_rows), num_rows)
+        self._sources[f"{name} rest patch"] = table
+        return rest
 
     def _set_limit_tables(self, plan: Plan) -> None:
         """Limit positions and tangents: from plan.limit_fused where the plan has it (each level-L
@@ -786,6 +853,14 @@ class GpuPipeline:
             self.level_positions[0].write(np.ascontiguousarray(p - self.origin, dtype=np.float32).tobytes())
         self._has_positions = True
 
+    def _slot_init(self) -> None:
+        """The level-S slot normals: the faces' area vectors summed into their slots, normalized."""
+        v4 = self._v4
+        S = self.plan.shading_level
+        self._face_kernel("face_area_vectors.comp", self.shading_faces, self.level_positions[S], self._area, S)
+        self.slot_init.apply(self._area, self._slots[0], normalize_output=True, src_vec4=v4, dst_vec4=v4,
+                             step="slot init")
+
     def _own_vec4(self, level: int) -> bool:
         """Whether the level's positions are vec4[n] (levels 1..L-1, where _v4)."""
         return self._v4 and 0 < level < len(self.vertex_tables)
@@ -823,22 +898,46 @@ class GpuPipeline:
         spherical = (averaging or plan.averaging) == "spherical"
         v4 = self._v4           # the pipeline's own arrays: vec4[n]; drawn ones float[3n]
         P = self.level_positions
-        self._positions()
-        # N_S
-        self._face_kernel("face_area_vectors.comp", self.shading_faces, P[plan.shading_level], self._area,
-                          plan.shading_level)
-        self.slot_init.apply(self._area, self._slots[0], normalize_output=True, src_vec4=v4, dst_vec4=v4,
-                             step="slot init")
-        for l, t in enumerate(self.normal_tables):
-            t.apply(self._slots[l], self._slots[l + 1], spherical=spherical, src_vec4=v4, dst_vec4=v4,
-                    step=f"normal table {plan.shading_level + l}")
-        self.normal_limit.apply(self._slots[-1], self.subdivided_normals, spherical=spherical,
-                                normalize_output=not spherical, src_vec4=v4, step="normal limit")
+        S = plan.shading_level
+        slots = self._slots
+        for l, t in enumerate(self.vertex_tables):
+            if l == S:
+                self._slot_init()
+            k = l - S
+            pair = self._normal_pairs[k] if k >= 0 else None
+            if pair is not None and not spherical:   # the normal rows that are position rows, in the same pass
+                t.apply(P[l], P[l + 1], src_vec4=self._own_vec4(l), dst_vec4=self._own_vec4(l + 1),
+                        second=(slots[k], slots[k + 1], v4, v4), step=f"vertex and normal table {l}")
+                pair.apply(slots[k], slots[k + 1], src_vec4=v4, dst_vec4=v4, step=f"normal table {l} (rest)")
+                continue
+            t.apply(P[l], P[l + 1], src_vec4=self._own_vec4(l), dst_vec4=self._own_vec4(l + 1),
+                    step=f"vertex table {l}")
+            if k >= 0:
+                if pair is not None:     # spherical: those rows from the vertex table's entries
+                    t.apply(slots[k], slots[k + 1], spherical=True, src_vec4=v4, dst_vec4=v4, patch=False,
+                            step=f"normal table {l} (vertex rows)")
+                self.normal_tables[k].apply(slots[k], slots[k + 1], spherical=spherical, src_vec4=v4, dst_vec4=v4,
+                                            step=f"normal table {l}")
+        if S == len(self.vertex_tables):
+            self._slot_init()
+        # N_S: the normal limit (with the limit positions and tangents where it is paired, below)
+        nl_pair = self._limit_pair
+        if nl_pair is None:
+            self.normal_limit.apply(slots[-1], self.subdivided_normals, spherical=spherical,
+                                    normalize_output=not spherical, src_vec4=v4, step="normal limit")
+        elif spherical:
+            self.limit_fused.apply_first_channel(slots[-1], self.subdivided_normals, spherical=True, src_vec4=v4,
+                                                 step="normal limit (limit rows)")
         # limit positions and N_L
         p_l = self.positions
         if self.limit_fused is not None:
             self.limit_fused.apply(p_l, (self.limit_positions, self._tangent1, self._tangent2),
-                                   step="limit position and tangents", tangents_vec4=v4)
+                                   step="limit position and tangents", tangents_vec4=v4,
+                                   normals=(slots[-1], self.subdivided_normals, v4)
+                                   if nl_pair is not None and not spherical else None)
+            if nl_pair is not None:
+                nl_pair.apply(slots[-1], self.subdivided_normals, spherical=spherical, normalize_output=not spherical,
+                              src_vec4=v4, step="normal limit (rest)")
         else:
             self.limit_position.apply(p_l, self.limit_positions, step="limit position")
         self.tangent1.apply(p_l, self._tangent1, dst_vec4=v4, step="tangent1")

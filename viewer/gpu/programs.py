@@ -31,8 +31,7 @@ from ..errors import SemisharpError
 BINDINGS = {
     # stencil tables (stencil.comp)
     "TABLE_OFFSETS_BINDING": 0,
-    "TABLE_INDICES_BINDING": 1,
-    "TABLE_WEIGHTS_BINDING": 2,
+    "TABLE_ENTRIES_BINDING": 1,       # (index, weight) pairs; (three weights, index) for limit_stencil.comp
     # generic kernel inputs / output
     "INPUT_BINDING": 3,
     "OUTPUT_BINDING": 4,
@@ -42,8 +41,9 @@ BINDINGS = {
     "FACE_OFFSETS_BINDING": 7,
     "FACE_INDICES_BINDING": 8,
     "TABLE_ROWS_BINDING": 9,          # stencil.comp with ROW_LIST
-    "OUTPUT2_BINDING": 10,            # limit_stencil.comp
+    "OUTPUT2_BINDING": 10,            # limit_stencil.comp, stencil.comp with SECOND
     "OUTPUT3_BINDING": 11,
+    "OUTPUT4_BINDING": 12,            # limit_stencil.comp with NORMAL_LIMIT
     # drawing (surface.vert, cage.vert)
     "POSITIONS_BINDING": 0,
     "LIMIT_NORMALS_BINDING": 1,

@@ -23,7 +23,6 @@ from .programs import BINDINGS
 
 _INT32_MAX = np.iinfo(np.int32).max
 _uploaded = [0]
-PACKED = True    # tables made from now on hold (index, weight) pairs in one buffer (the kernels' PACKED_ENTRIES)
 
 
 def uploaded_bytes() -> int:
@@ -79,7 +78,10 @@ def read_floats(buffer: moderngl.Buffer, count: int, components: int = 1) -> np.
 
 
 class _GpuCsr:
-    """CSR arrays in GPU buffers (offsets, indices, weights; a row list or none) and an optional patch.
+    """CSR arrays in GPU buffers and an optional patch: ``offsets`` (int32), ``entries`` (each
+    entry's index and weight side by side, one load per entry: (index, weight bits) int32 pairs, or
+    for three weights per entry (weights, index bits) float32 quadruples), ``rows`` (a row list or
+    None).
 
     ``rows`` (optional, one output element per table row): row i is written to element rows[i] of
     the output and the other elements are left as they are (the kernels' ROW_LIST), for a table
@@ -91,18 +93,13 @@ class _GpuCsr:
     def __init__(self, ctx: moderngl.Context, table, rows: np.ndarray | None = None):
         self._check(table)
         self.ctx = ctx
-        self.packed = PACKED
-        self.offsets = self.indices = self.weights = self.rows = None
+        self.offsets = self.entries = self.rows = None
         self.patch = None          # a row-list table of the same kind, run after this one's rows
         self._spare_patch = None   # a patch no longer in use, kept for its buffers
         self._counts(table, rows)
         try:
             self.offsets = int_buffer(ctx, table.offsets)
-            if self.packed:     # (indices holds the pairs)
-                self.indices = make_buffer(ctx, self._entries(table))
-            else:
-                self.indices = int_buffer(ctx, table.indices)
-                self.weights = float_buffer(ctx, self._weight_values(table))
+            self.entries = make_buffer(ctx, self._entries(table))
             if rows is not None:
                 self.rows = int_buffer(ctx, rows)
         except Exception:
@@ -117,13 +114,7 @@ class _GpuCsr:
         if self.channels and np.shape(table.weights) != (table.nnz, self.channels):
             raise ValueError(f"a limit table has {self.channels} weights per entry")
 
-    @staticmethod
-    def _weight_values(table) -> np.ndarray:
-        return np.asarray(table.weights, np.float32).ravel()
-
     def _entries(self, table) -> np.ndarray:
-        """The packed entries: (index, weight bits) int32 pairs, or for three weights per entry
-        (weights, index bits) float32 quadruples."""
         idx = _int32(table.indices)
         if self.channels:
             out = np.empty((table.nnz, self.channels + 1), np.float32)
@@ -151,11 +142,7 @@ class _GpuCsr:
         if (rows is None) != (self.rows is None):
             raise ValueError("a GpuTable keeps having (or not having) a row list")
         fill_buffer(self.offsets, _int32(table.offsets))
-        if self.packed:
-            fill_buffer(self.indices, self._entries(table))
-        else:
-            fill_buffer(self.indices, _int32(table.indices))
-            fill_buffer(self.weights, self._weight_values(table))
+        fill_buffer(self.entries, self._entries(table))
         if rows is not None:
             fill_buffer(self.rows, _int32(rows))
         self._counts(table, rows)
@@ -199,33 +186,12 @@ class _GpuCsr:
             defines["ROW_LIST"] = True
             self.rows.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
         self.offsets.bind_to_storage_buffer(BINDINGS["TABLE_OFFSETS_BINDING"])
-        self.indices.bind_to_storage_buffer(BINDINGS["TABLE_INDICES_BINDING"])
-        if self.packed:
-            defines["PACKED_ENTRIES"] = True
-        else:
-            self.weights.bind_to_storage_buffer(BINDINGS["TABLE_WEIGHTS_BINDING"])
+        self.entries.bind_to_storage_buffer(BINDINGS["TABLE_ENTRIES_BINDING"])
 
-    def release(self) -> None:
-        for b in (self.offsets, self.indices, self.weights, self.rows, self.patch, self._spare_patch):
-            if b is not None:
-                b.release()
-        self.offsets = self.indices = self.weights = self.rows = self.patch = self._spare_patch = None
-
-
-class GpuTable(_GpuCsr):
-    """A Table's CSR arrays in three GPU buffers; ``apply(src, dst)`` runs stencil.comp (then the
-    patch's rows, if any)."""
-
-    def apply(self, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3, *,
-              normalize_output: bool = False, spherical: bool = False, clamp_output: bool = False,
-              iterations: int = 8, src_vec4: bool = False, dst_vec4: bool = False,
-              step: str = "stencil") -> None:
-        """dst[i] = sum_k w[k] src[idx[k]] over ``components`` floats per element (1 or 3).
-
-        normalize_output / spherical (3 components) and clamp_output (1) select stencil.comp's
-        variants; see the shader.  src_vec4 / dst_vec4 (3 components): that buffer holds vec4[n],
-        not float[3n].  Buffers must hold num_inputs (src) and num_outputs (dst) elements.
-        """
+    def _stencil(self, src, dst, components: int, normalize_output: bool, spherical: bool,
+                 clamp_output: bool, iterations: int, src_vec4: bool, dst_vec4: bool, second, step: str,
+                 extra: dict | None = None) -> None:
+        """Check and run stencil.comp over these entries (see GpuTable.apply)."""
         if components not in (1, 3):
             raise ValueError("components must be 1 or 3")
         if (normalize_output or spherical) and components != 3:
@@ -240,7 +206,7 @@ class GpuTable(_GpuCsr):
         if (src.size < 4 * (4 if src_vec4 else components) * self.num_inputs
                 or dst.size < 4 * (4 if dst_vec4 else components) * self.num_outputs):
             raise ValueError(f"{step}: buffer too small for a {self.num_rows} x {self.num_inputs} table")
-        defines = {"COMPONENTS": components}
+        defines = {"COMPONENTS": components, **(extra or {})}
         if src_vec4:
             defines["SRC_VEC4"] = True
         if dst_vec4:
@@ -252,11 +218,16 @@ class GpuTable(_GpuCsr):
             defines["NORMALIZE_OUTPUT"] = True
         if clamp_output:
             defines["CLAMP_OUTPUT"] = True
-        self._run(src, dst, defines, step)
-        if self.patch is not None:
-            self.patch._run(src, dst, dict(defines), f"{step} (patch)")
-
-    def _run(self, src, dst, defines: dict, step: str) -> None:
+        if second is not None:
+            src2, dst2, src2_vec4, dst2_vec4 = second
+            if spherical or normalize_output or components != 3 or self.rows is not None:
+                raise ValueError(f"{step}: a second input needs plain sums of a whole table")
+            if src2.size < (16 if src2_vec4 else 12) * self.num_inputs or \
+                    dst2.size < (16 if dst2_vec4 else 12) * self.num_rows:
+                raise ValueError(f"{step}: second buffers too small")
+            defines.update(SECOND=True, SECOND_SRC_VEC4=bool(src2_vec4), SECOND_DST_VEC4=bool(dst2_vec4))
+            src2.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
+            dst2.bind_to_storage_buffer(BINDINGS["OUTPUT2_BINDING"])
         if self.num_rows == 0:
             return
         self._bind_table(defines)
@@ -265,27 +236,76 @@ class GpuTable(_GpuCsr):
         dst.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
         programs.run(self.ctx, prog, self.num_rows, step)
 
+    def release(self) -> None:
+        for b in (self.offsets, self.entries, self.rows, self.patch, self._spare_patch):
+            if b is not None:
+                b.release()
+        self.offsets = self.entries = self.rows = self.patch = self._spare_patch = None
+
+
+class GpuTable(_GpuCsr):
+    """A Table's CSR arrays in GPU buffers; ``apply(src, dst)`` runs stencil.comp (then the
+    patch's rows, if any)."""
+
+    def apply(self, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3, *,
+              normalize_output: bool = False, spherical: bool = False, clamp_output: bool = False,
+              iterations: int = 8, src_vec4: bool = False, dst_vec4: bool = False, second=None,
+              patch: bool = True, step: str = "stencil") -> None:
+        """dst[i] = sum_k w[k] src[idx[k]] over ``components`` floats per element (1 or 3).
+
+        normalize_output / spherical (3 components) and clamp_output (1) select stencil.comp's
+        variants; see the shader.  src_vec4 / dst_vec4 (3 components): that buffer holds vec4[n],
+        not float[3n].  Buffers must hold num_inputs (src) and num_outputs (dst) elements.
+        ``second`` = (src2, dst2, src2_vec4, dst2_vec4): the table's own rows (not the patch's)
+        applied to src2 as well, written to dst2 in the same pass (plain sums only).
+        ``patch=False``: the table's own rows only.
+        """
+        self._stencil(src, dst, components, normalize_output, spherical, clamp_output, iterations,
+                      src_vec4, dst_vec4, second, step)
+        if patch and self.patch is not None:
+            self.patch._stencil(src, dst, components, normalize_output, spherical, clamp_output, iterations,
+                                src_vec4, dst_vec4, None, f"{step} (patch)")
+
 
 class GpuLimitTable(_GpuCsr):
     """A three-channel table (viewer.subdiv.tables.ChannelTable: limit position, tangent1,
-    tangent2 over one set of entries) in three GPU buffers; ``apply`` runs limit_stencil.comp
-    (then the patch's rows, if any)."""
+    tangent2 over one set of entries) in GPU buffers; ``apply`` runs limit_stencil.comp (then the
+    patch's rows, if any)."""
 
     channels = 3
 
     def apply(self, src: moderngl.Buffer, outputs, step: str = "limit stencil", *, src_vec4: bool = False,
-              tangents_vec4: bool = False) -> None:
+              tangents_vec4: bool = False, normals=None) -> None:
         """outputs: three buffers of num_outputs vec3 (limit positions, tangent1, tangent2); src_vec4
-        / tangents_vec4: the positions read / the tangents written are vec4[n], not float[3n]."""
+        / tangents_vec4: the positions read / the tangents written are vec4[n], not float[3n].
+        ``normals`` = (slot normals, output, slot normals are vec4): the table's own rows' first
+        weights applied to the slot normals too, normalized (plan.normal_limit's rows that are
+        the limit-position rows), float[3n]."""
         if src.size < (16 if src_vec4 else 12) * self.num_inputs:
             raise ValueError(f"{step}: input buffer too small")
         for k, out in enumerate(outputs):
             if out.size < (16 if tangents_vec4 and k else 12) * self.num_outputs:
                 raise ValueError(f"{step}: output buffer too small")
         defines = {"SRC_VEC4": src_vec4, "TANGENTS_VEC4": tangents_vec4}
-        self._run(src, outputs, dict(defines), step)
+        own = dict(defines)
+        if normals is not None:
+            n_src, n_dst, n_vec4 = normals
+            if n_src.size < (16 if n_vec4 else 12) * self.num_inputs or n_dst.size < 12 * self.num_rows:
+                raise ValueError(f"{step}: normal buffers too small")
+            own.update(NORMAL_LIMIT=True, NORMALS_VEC4=bool(n_vec4))
+            n_src.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
+            n_dst.bind_to_storage_buffer(BINDINGS["OUTPUT4_BINDING"])
+        self._run(src, outputs, own, step)
         if self.patch is not None:
             self.patch._run(src, outputs, dict(defines), f"{step} (patch)")
+
+    def apply_first_channel(self, src: moderngl.Buffer, dst: moderngl.Buffer, *, spherical: bool = False,
+                            normalize_output: bool = False, src_vec4: bool = False, step: str = "first channel"):
+        """The table's own rows' first weights alone, by stencil.comp (its variants as in
+        GpuTable.apply, 3 components): e.g. the normal-limit rows that are limit-position rows,
+        spherically averaged."""
+        self._stencil(src, dst, 3, normalize_output, spherical, False, 8, src_vec4, False, None, step,
+                      {"CHANNEL_ENTRIES": True})
 
     def _run(self, src, outputs, defines: dict, step: str) -> None:
         if self.num_rows == 0:
