@@ -427,6 +427,7 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
         for name, t in items:
             if t is not None and id(t) in replaced:
                 rows_of[name] = replaced[id(t)]
+    rows_of["control_blend_weights"] = np.sort(maps.v[W][pv_W])
     object.__setattr__(new_plan, "edited_rows", rows_of)
     new_state = dataclasses.replace(state, mesh=mesh, options=opts, plan=new_plan, level0=lvl0_new,
                                     slot_states={**state.slot_states, **states}, local_edits=state.local_edits + 1)
