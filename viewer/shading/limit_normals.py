@@ -20,7 +20,7 @@ import numpy as np
 
 from ..subdiv import rules
 from ..subdiv.limit import LimitTables, face_corner_ids
-from ..subdiv.tables import Table, from_triplets, relabel_rows
+from ..subdiv.tables import Table, from_triplets
 from ..subdiv.topology import Level
 from .slots import Slots
 
@@ -81,8 +81,7 @@ def slot_limit_tables(lvl: Level, limit: LimitTables, slots: Slots) -> SlotLimit
     sec = slots.sectors
     n = slots.num_slots
     svert = sec.sector_vertex
-    tangent1 = relabel_rows(limit.tangent1, slots.sector_slot, n)
-    tangent2 = relabel_rows(limit.tangent2, slots.sector_slot, n)
+    tangent1, tangent2 = limit.tangents_over(slots.sector_slot, n)
     # interior crease vertices of valence 2: the regular slot sums all corners of the two faces
     nfaces = np.diff(sec.ring_offsets)
     pocket_v = (limit.rules == rules.CREASE) & (sec.vertex_sectors == 2) & (nfaces == 2)

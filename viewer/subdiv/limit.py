@@ -25,30 +25,57 @@ its limit normal, and which normal slot shows it, is shading (viewer.shading.lim
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..indexing import run_index, small_values
 from . import rules
 from .refine import limit_rules
 from .sectors import Sectors, compute_sectors, fan_block, fan_positions
-from .tables import ChannelTable, RowBlocks, Table, from_triplets
+from .tables import ChannelTable, RowBlocks, Table, from_triplets, relabel_rows
 from .topology import Level
 
 
-@dataclass(frozen=True)
 class LimitTables:
-    position: Table            # V rows <- V
-    tangent1: Table            # sectors <- V (empty rows where no tangent plane is used)
-    tangent2: Table            # sectors <- V
-    corner_sum: Table          # sectors <- face corners (sum of corner crosses; empty rows elsewhere)
-    rules: np.ndarray          # (V,) int8
-    sectors: Sectors
-    # V rows <- V, three weights per entry: the limit position and the tangent1 and tangent2 rows
-    # of the vertex's sector where it has one sector (tangents 0 at the others), so that an
-    # evaluator reads each position once for all three (None: not made)
-    fused: ChannelTable | None = None
+    """The limit tables of one level:
+
+    position     Table, V rows <- V
+    tangent1     Table, sectors <- V (empty rows where no tangent plane is used)
+    tangent2     Table, sectors <- V
+    corner_sum   Table, sectors <- face corners (sum of corner crosses; empty rows elsewhere)
+    rules        (V,) int8
+    sectors      Sectors
+    fused        ChannelTable or None: V rows <- V, three weights per entry: the limit position and
+                 the tangent1 and tangent2 rows of the vertex's sector where it has one sector
+                 (tangents 0 at the others), so that an evaluator reads each position once for all
+                 three (None: not made)
+
+    The tangent tables may be given as RowBlocks: they are built on first use, or with other rows
+    by ``tangents_over`` (how shading gets them over its normal slots without building them twice).
+    """
+
+    def __init__(self, position: Table, tangent1, tangent2, corner_sum: Table, rules: np.ndarray,
+                 sectors: Sectors, fused: ChannelTable | None = None):
+        self.position, self.corner_sum, self.rules, self.sectors, self.fused = position, corner_sum, rules, sectors, fused
+        self._tangents = [tangent1, tangent2]
+
+    def _tangent(self, i: int) -> Table:
+        if isinstance(self._tangents[i], RowBlocks):
+            self._tangents[i] = self._tangents[i].build()
+        return self._tangents[i]
+
+    @property
+    def tangent1(self) -> Table:
+        return self._tangent(0)
+
+    @property
+    def tangent2(self) -> Table:
+        return self._tangent(1)
+
+    def tangents_over(self, row_of: np.ndarray, num_rows: int) -> tuple[Table, Table]:
+        """tangent1 and tangent2 with sector s's row as row ``row_of[s]`` of ``num_rows``
+        (``relabel_rows`` of them)."""
+        return tuple(t.build(row_of, num_rows) if isinstance(t, RowBlocks) else relabel_rows(t, row_of, num_rows)
+                     for t in self._tangents)
 
 
 def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
@@ -159,7 +186,7 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     rest = np.flatnonzero(plain)
     rest_w = np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)[rest][:, None]
     fused.add(rest, rest[:, None], np.stack([rest_w, np.zeros_like(rest_w), np.zeros_like(rest_w)], axis=2))
-    tangent1, tangent2, fused = tangent1.build(), tangent2.build(), fused.build()
+    fused = fused.build()       # the tangent tables are built when used (LimitTables.tangents_over)
     # the limit position table is the fused table's first channel (a crease vertex of one sector
     # has zero-weight entries there for the columns of its tangents)
     position = fused.channel(0)

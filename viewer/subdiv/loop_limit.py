@@ -142,7 +142,7 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         tangent2.add(which, np.concatenate([v[:, None], nbr], axis=1), np.concatenate([[vw], ew]))
 
     position.add(np.arange(V), np.arange(V)[:, None], diag[:, None])
-    position, tangent1, tangent2 = position.build(), tangent1.build(), tangent2.build()
+    position = position.build()      # the tangent tables are built when used (LimitTables.tangents_over)
 
     # corner-normal sums: every face corner of a corner-rule sector; all corners of the faces of a
     # smooth vertex with two faces and of a crease sector of one face (see the module docstring)

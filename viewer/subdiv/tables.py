@@ -156,10 +156,18 @@ class RowBlocks:
                 weights = np.broadcast_to(weights, shape)
         self.blocks.append((rows, cols, weights))
 
-    def build(self) -> Table:
-        counts = np.zeros(self.num_rows, np.int64)
-        blocks_of_row = np.zeros(self.num_rows, np.int64)
-        for rows, cols, _ in self.blocks:
+    def build(self, row_of: np.ndarray | None = None, num_rows: int | None = None) -> Table:
+        """The table; with ``row_of`` (one new row per row, injective) and ``num_rows``, the table
+        whose row ``row_of[i]`` is row i (``relabel_rows`` of the table, without building it first)."""
+        blocks = self.blocks
+        R = self.num_rows
+        if row_of is not None:
+            row_of = np.asarray(row_of, np.int64)
+            blocks = [(row_of[rows], cols, w) for rows, cols, w in blocks]
+            R = int(num_rows)
+        counts = np.zeros(R, np.int64)
+        blocks_of_row = np.zeros(R, np.int64)
+        for rows, cols, _ in blocks:
             counts[rows] += cols.shape[1]
             blocks_of_row[rows] += 1
         offsets = offsets_from_sizes(counts)
@@ -176,7 +184,7 @@ class RowBlocks:
             staged, base = [], 0
         else:
             weights = np.empty(nnz, np.float64)
-        for rows, cols, w in self.blocks:
+        for rows, cols, w in blocks:
             n = cols.shape[1]
             if n == 0:
                 continue
