@@ -86,10 +86,11 @@ def readers(table, changed: np.ndarray) -> np.ndarray:
 
 
 def _member(values: np.ndarray, sorted_set: np.ndarray) -> np.ndarray:
-    if not sorted_set.size:
+    if not sorted_set.size or not values.size:
         return np.zeros(values.shape, bool)
-    pos = np.minimum(np.searchsorted(sorted_set, values), sorted_set.size - 1)
-    return sorted_set[pos] == values
+    mark = np.zeros(int(max(values.max(), sorted_set[-1])) + 1, bool)
+    mark[sorted_set] = True
+    return mark[values]
 
 
 def _union(*arrays) -> np.ndarray:
@@ -135,25 +136,33 @@ class Affected:
         return int(sum(p.size for p in parts))
 
 
+class _FaceTable:
+    """A Faces CSR seen as a table (rows: faces, inputs: vertices), for readers()."""
+
+    def __init__(self, faces, num_vertices: int):
+        self.offsets, self.indices = np.asarray(faces.offsets), np.asarray(faces.indices)
+        self.num_rows, self.num_inputs = len(self.offsets) - 1, int(num_vertices)
+        self.nnz = len(self.indices)
+
+
+_FACE_TABLES: dict = {}
+
+
 def _faces_of_vertices(faces, vertices: np.ndarray, num_vertices: int) -> np.ndarray:
-    """Sorted faces (CSR ``faces``) with a corner at one of ``vertices``."""
-    mark = np.zeros(num_vertices, bool)
-    mark[vertices] = True
-    hit = mark[np.asarray(faces.indices)]
-    sizes = np.diff(np.asarray(faces.offsets))
-    return np.flatnonzero(np.add.reduceat(hit, np.asarray(faces.offsets)[:-1]) > 0) if hit.size and (sizes > 0).all() \
-        else np.flatnonzero(np.bincount(np.repeat(np.arange(len(sizes)), sizes), weights=hit, minlength=len(sizes)) > 0)
+    """Sorted faces (a Faces CSR) with a corner at one of ``vertices``."""
+    key = id(faces)
+    t = _FACE_TABLES.get(key)
+    if t is None:
+        t = _FACE_TABLES[key] = _FaceTable(faces, num_vertices)
+        weakref.finalize(faces, _FACE_TABLES.pop, key, None)
+    return readers(t, vertices)
 
 
-def _corners_of_vertices(faces, vertices: np.ndarray, num_vertices: int) -> np.ndarray:
-    """Sorted face corners whose vertex, next or previous vertex is one of ``vertices``."""
-    mark = np.zeros(num_vertices, bool)
-    mark[vertices] = True
+def _corners_of_faces(faces, face_ids: np.ndarray) -> np.ndarray:
     off = np.asarray(faces.offsets)
-    idx = np.asarray(faces.indices)
-    from ..mesh.mesh import corner_neighbours
-    nxt, prv = corner_neighbours(off)
-    return np.flatnonzero(mark[idx] | mark[idx[nxt]] | mark[idx[prv]])
+    s = off[face_ids + 1] - off[face_ids]
+    start = np.repeat(off[face_ids] - np.concatenate([[0], np.cumsum(s)[:-1]]), s)
+    return start + np.arange(int(s.sum()), dtype=np.int64)
 
 
 def affected(plan: Plan) -> Affected | None:
@@ -176,7 +185,9 @@ def affected(plan: Plan) -> Affected | None:
     p_l = positions[-1]
     tangents = _union(e.get("tangent1"), e.get("tangent2"), readers(plan.tangent1, p_l), readers(plan.tangent2, p_l))
     n_l = plan.limit_position.num_rows
-    corners = _corners_of_vertices(plan.level_faces, p_l, n_l) if p_l.size else none
+    # the crosses of the corners of every face at a changed vertex (a superset of the corners whose
+    # vertex or neighbours changed)
+    corners = _corners_of_faces(plan.level_faces, _faces_of_vertices(plan.level_faces, p_l, n_l)) if p_l.size else none
     corner_sums = _union(e.get("corner_normal"), readers(plan.corner_normal, corners))
     sector_normals = _union(tangents, corner_sums)
     limit_normals_ = _union(e.get("regular_from_sectors"), readers(plan.regular_from_sectors, sector_normals))
