@@ -25,6 +25,8 @@
 // an interior crease vertex of valence 2, whose regular slot keeps its own corner-sum normal here).
 //
 // SRC_VEC4: t1, t2, cc as vec4[n]; DST_VEC4: the normals written as vec4[n] (else float[3n]).
+// ROW_LIST: only the slots listed at TABLE_ROWS_BINDING (limit_stencil.comp with LIMIT_NORMALS has
+// done the others).  The rule itself is limit_normal() in common.glsl.
 #include "common.glsl"
 
 layout(local_size_x = LOCAL_SIZE) in;
@@ -48,21 +50,20 @@ layout(std430, binding = OUTPUT_BINDING) writeonly buffer LimitNormals { float l
 #define STORE_NORMAL(i, v) STORE3(limit_normals, i, v)
 #endif
 
-uniform int count;  // number of slots
+#ifdef ROW_LIST
+layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer Slots { int slots[]; };
+#endif
 
-const float FLAT_CREASE = 1e-3;
+uniform int count;  // number of slots (listed slots)
 
 void main()
 {
     int slot = element_index();
     if (slot >= count)
         return;
-    vec3 t1 = LOAD_INPUT(tangent1, slot);
-    vec3 t2 = LOAD_INPUT(tangent2, slot);
-    vec3 cc = LOAD_INPUT(corner_normal, slot);
-    vec3 tc = cross(t1, t2);
-    if (dot(tc, cc) < 0.0)
-        tc = -tc;
-    bool use_cc = length(cc) > 0.0 && length(tc) <= FLAT_CREASE * (dot(t1, t1) + dot(t2, t2));
-    STORE_NORMAL(slot, safe_normalize(use_cc ? cc : tc));
+#ifdef ROW_LIST
+    slot = slots[slot];
+#endif
+    STORE_NORMAL(slot, limit_normal(LOAD_INPUT(tangent1, slot), LOAD_INPUT(tangent2, slot),
+                                    LOAD_INPUT(corner_normal, slot)));
 }

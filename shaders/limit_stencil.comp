@@ -10,7 +10,10 @@
 //
 // NORMAL_LIMIT: the first weights also applied to the slot normals at INPUT2 (NORMALS_VEC4: vec4[n]),
 // normalized and written to OUTPUT4: the normal-limit rows that are the limit-position rows.
-// SRC_VEC4, TANGENTS_VEC4: the positions read, the tangents written as vec4[n] (not float[3n]).
+// LIMIT_NORMALS: N_L of the row's (regular) slot as well, from the two tangents and the corner sum
+// at INPUT3 (limit_normals.comp's rule), written to OUTPUT5 (LIMIT_NORMALS_VEC4: vec4[n]).
+// NO_TANGENTS (with LIMIT_NORMALS): the tangents are not written (nothing else reads them).
+// SRC_VEC4, TANGENTS_VEC4 (the corner sums too): the positions read, the tangents written as vec4[n] (not float[3n]).
 // ROW_LIST: invocation i computes row i and writes element rows[i] of the three outputs (-1: skip),
 // as in stencil.comp (a patch of a few rows, viewer/gpu/tables.py).
 #include "common.glsl"
@@ -53,6 +56,22 @@ layout(std430, binding = INPUT2_BINDING) readonly buffer Normals { float normals
 #define LOAD_NORMAL(i) LOAD3(normals, i)
 #endif
 layout(std430, binding = OUTPUT4_BINDING) writeonly buffer Output4 { float normal_limit[]; };
+#endif
+#ifdef LIMIT_NORMALS
+#ifdef TANGENTS_VEC4
+layout(std430, binding = INPUT3_BINDING) readonly buffer CornerNormal { vec4 corner_normal[]; };
+#define LOAD_CORNER(i) LOAD4(corner_normal, i)
+#else
+layout(std430, binding = INPUT3_BINDING) readonly buffer CornerNormal { float corner_normal[]; };
+#define LOAD_CORNER(i) LOAD3(corner_normal, i)
+#endif
+#ifdef LIMIT_NORMALS_VEC4
+layout(std430, binding = OUTPUT5_BINDING) writeonly buffer LimitNormals { vec4 limit_normals[]; };
+#define STORE_LIMIT_NORMAL(i, v) STORE4(limit_normals, i, v)
+#else
+layout(std430, binding = OUTPUT5_BINDING) writeonly buffer LimitNormals { float limit_normals[]; };
+#define STORE_LIMIT_NORMAL(i, v) STORE3(limit_normals, i, v)
+#endif
 #endif
 
 uniform int count;  // number of rows
@@ -121,8 +140,15 @@ void main()
         b = sb;
     }
     STORE3(limit_positions, out_row, p);
+#ifndef NO_TANGENTS
     STORE_TANGENT(tangent1, out_row, a);
     STORE_TANGENT(tangent2, out_row, b);
+#endif
+#ifdef LIMIT_NORMALS
+    // the slot's N_L from these tangents and its corner sum (limit_normals.comp's rule; the slots
+    // whose tangents other tables write are done again there)
+    STORE_LIMIT_NORMAL(out_row, limit_normal(a, b, LOAD_CORNER(out_row)));
+#endif
 #ifdef NORMAL_LIMIT
     STORE3(normal_limit, row, safe_normalize(n));
 #endif

@@ -12,6 +12,7 @@
 //   SPHERICAL_ITERATIONS  its iteration count (default 8)
 // The table: offsets, and its entries as (index, weight bits) pairs (one load per entry,
 // viewer/gpu/tables.py).
+//   COPY_VEC4         (3 only) the output written again to OUTPUT3 as vec4[n]
 //   CHANNEL_ENTRIES   the entries of a three-channel table (vec4: weights,
 //                     index bits; limit_stencil.comp's), summed with their first weights
 //   SRC_VEC4, DST_VEC4  (3 only) the input / output as vec4[n] instead of float[3n]
@@ -79,6 +80,10 @@ layout(std430, binding = OUTPUT2_BINDING) writeonly buffer Output2 { vec4 dst2[]
 layout(std430, binding = OUTPUT2_BINDING) writeonly buffer Output2 { float dst2[]; };
 #define STORE_DST2(i, v) STORE3(dst2, i, v)
 #endif
+#endif
+#ifdef COPY_VEC4
+// the output once more, as vec4[n] (for the kernels that read it: one load per element)
+layout(std430, binding = OUTPUT3_BINDING) writeonly buffer Copy { vec4 copy[]; };
 #endif
 #ifdef ROW_LIST
 layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer TableRows { int rows[]; };
@@ -179,6 +184,9 @@ void main()
 #endif
 #endif
     STORE_DST(out_row, acc);
+#ifdef COPY_VEC4
+    STORE4(copy, out_row, acc);
+#endif
 #else
 #error "stencil.comp: COMPONENTS must be 1 or 3"
 #endif

@@ -78,6 +78,8 @@ class GpuFaces:
         self.indices.release()
 
 
+COPY = True   # (A/B switch) level L written again as vec4 for the limit kernels
+INLINE = True  # (A/B switch) N_L of the fused table's slots in its pass
 PAIR = True   # (A/B switch) normal tables computed with the position tables where their rows are equal
 VEC4 = True   # pipelines made from now on keep their own vec3 arrays as vec4[n] (see GpuPipeline)
 
@@ -442,6 +444,9 @@ class GpuPipeline:
                                                             for l, n in enumerate(counts)])
         self.positions = self.level_positions[-1]
         self.limit_positions = self._buffer("limit positions", 12 * n_l)
+        # level L once more as vec4[n], for the kernels that gather from it (the draws read float[3n])
+        self._positions4 = (self._buffer("positions vec4", 16 * n_l) if COPY and self._v4 and plan.vertex_tables
+                            else None)
         e = self._stride
         self._area = self._buffer("area vectors", e * self.shading_faces.num_faces)
         slot_counts = [plan.slot_init.num_rows] + [t.num_rows for t in plan.normal_tables]
@@ -532,7 +537,7 @@ class GpuPipeline:
         usable = (fused is not None and fused.num_rows == n_l and fused.num_inputs == n_l
                   and plan.vertex_sectors is not None and len(plan.vertex_sectors) == n_l)
         if not usable:
-            for name in ("limit fused", "tangent1 rest", "tangent2 rest"):
+            for name in ("limit fused", "tangent1 rest", "tangent2 rest", "limit normal slots"):
                 self._release(name)
             self.limit_fused = None
             self.limit_position = self._table("limit position", plan.limit_position)
@@ -546,6 +551,17 @@ class GpuPipeline:
         covered[:n_l] = np.asarray(plan.vertex_sectors) == 0
         self.tangent1 = self._set_rest("tangent1 rest", plan.tangent1, covered)
         self.tangent2 = self._set_rest("tangent2 rest", plan.tangent2, covered)
+        # the slots whose N_L the fused pass cannot give: those it does not cover, and those whose
+        # tangents the rest tables' patches write (after it)
+        again = _union(np.flatnonzero(~covered), *(gpu.patch_rows for gpu in (self.tangent1, self.tangent2)))
+        buf = self._objects.get("limit normal slots")
+        if buf is None:
+            buf = self._objects["limit normal slots"] = int_buffer(self.ctx, again)
+        elif self._sources.get("limit normal slots") is None or \
+                not np.array_equal(self._sources["limit normal slots"], again):
+            fill_buffer(buf, again.astype(np.int32))
+        self._sources["limit normal slots"] = again
+        self._limit_normal_slots, self._num_limit_normal_slots = buf, int(again.size)
 
     def _set_rest(self, name: str, table, covered: np.ndarray) -> GpuTable:
         """The rows of a tangent table that the fused limit table does not write (``covered``: the
@@ -881,10 +897,14 @@ class GpuPipeline:
         self.ctx.memory_barrier(moderngl.ALL_BARRIER_BITS)
 
     def _positions(self) -> None:
-        P = self.level_positions
         for l, t in enumerate(self.vertex_tables):
-            t.apply(P[l], P[l + 1], src_vec4=self._own_vec4(l), dst_vec4=self._own_vec4(l + 1),
-                    step=f"vertex table {l}")
+            self._vertex_table(l, t)
+
+    def _vertex_table(self, l: int, t: GpuTable, **kw) -> None:
+        P = self.level_positions
+        last = l + 1 == len(self.vertex_tables)
+        t.apply(P[l], P[l + 1], src_vec4=self._own_vec4(l), dst_vec4=self._own_vec4(l + 1),
+                copy=self._positions4 if last else None, step=kw.pop("step", f"vertex table {l}"), **kw)
 
     def evaluate(self, averaging: str | None = None) -> None:
         """Run every kernel for the current control positions (see the module docstring).
@@ -897,7 +917,6 @@ class GpuPipeline:
         plan = self.plan
         spherical = (averaging or plan.averaging) == "spherical"
         v4 = self._v4           # the pipeline's own arrays: vec4[n]; drawn ones float[3n]
-        P = self.level_positions
         S = plan.shading_level
         slots = self._slots
         for l, t in enumerate(self.vertex_tables):
@@ -906,12 +925,10 @@ class GpuPipeline:
             k = l - S
             pair = self._normal_pairs[k] if k >= 0 else None
             if pair is not None and not spherical:   # the normal rows that are position rows, in the same pass
-                t.apply(P[l], P[l + 1], src_vec4=self._own_vec4(l), dst_vec4=self._own_vec4(l + 1),
-                        second=(slots[k], slots[k + 1], v4, v4), step=f"vertex and normal table {l}")
+                self._vertex_table(l, t, second=(slots[k], slots[k + 1], v4, v4), step=f"vertex and normal table {l}")
                 pair.apply(slots[k], slots[k + 1], src_vec4=v4, dst_vec4=v4, step=f"normal table {l} (rest)")
                 continue
-            t.apply(P[l], P[l + 1], src_vec4=self._own_vec4(l), dst_vec4=self._own_vec4(l + 1),
-                    step=f"vertex table {l}")
+            self._vertex_table(l, t)
             if k >= 0:
                 if pair is not None:     # spherical: those rows from the vertex table's entries
                     t.apply(slots[k], slots[k + 1], spherical=True, src_vec4=v4, dst_vec4=v4, patch=False,
@@ -928,22 +945,11 @@ class GpuPipeline:
         elif spherical:
             self.limit_fused.apply_first_channel(slots[-1], self.subdivided_normals, spherical=True, src_vec4=v4,
                                                  step="normal limit (limit rows)")
-        # limit positions and N_L
-        p_l = self.positions
-        if self.limit_fused is not None:
-            self.limit_fused.apply(p_l, (self.limit_positions, self._tangent1, self._tangent2),
-                                   step="limit position and tangents", tangents_vec4=v4,
-                                   normals=(slots[-1], self.subdivided_normals, v4)
-                                   if nl_pair is not None and not spherical else None)
-            if nl_pair is not None:
-                nl_pair.apply(slots[-1], self.subdivided_normals, spherical=spherical, normalize_output=not spherical,
-                              src_vec4=v4, step="normal limit (rest)")
-        else:
-            self.limit_position.apply(p_l, self.limit_positions, step="limit position")
-        self.tangent1.apply(p_l, self._tangent1, dst_vec4=v4, step="tangent1")
-        self.tangent2.apply(p_l, self._tangent2, dst_vec4=v4, step="tangent2")
+        # limit positions and N_L: the corner sums first (the fused pass reads them)
+        p_l, p4 = (self._positions4, True) if self._positions4 is not None else (self.positions, False)
         if self._num_listed_corners:
-            prog = programs.compute_program(self.ctx, "corner_cross.comp", {"CORNER_LIST": True, "DST_VEC4": v4})
+            prog = programs.compute_program(self.ctx, "corner_cross.comp",
+                                            {"CORNER_LIST": True, "SRC_VEC4": p4, "DST_VEC4": v4})
             self._listed_corners.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
             p_l.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
             self._corner_cross.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
@@ -951,13 +957,32 @@ class GpuPipeline:
             self.corner_normal.apply(self._corner_cross, self._corner_normal, src_vec4=v4, dst_vec4=v4,
                                      step="corner normal")
         sector_normals = self.limit_normals if self._in_place else self._sector_normals
+        out_vec4 = v4 and not self._in_place
+        inline = self.limit_fused is not None and INLINE
+        if self.limit_fused is not None:
+            self.limit_fused.apply(p_l, (self.limit_positions, self._tangent1, self._tangent2),
+                                   step="limit position and tangents", src_vec4=p4, tangents_vec4=v4,
+                                   normals=(slots[-1], self.subdivided_normals, v4)
+                                   if nl_pair is not None and not spherical else None,
+                                   limit_normals=(self._corner_normal, sector_normals, out_vec4) if inline else None)
+            if nl_pair is not None:
+                nl_pair.apply(slots[-1], self.subdivided_normals, spherical=spherical, normalize_output=not spherical,
+                              src_vec4=v4, step="normal limit (rest)")
+        else:
+            self.limit_position.apply(p_l, self.limit_positions, src_vec4=p4, step="limit position")
+        self.tangent1.apply(p_l, self._tangent1, src_vec4=p4, dst_vec4=v4, step="tangent1")
+        self.tangent2.apply(p_l, self._tangent2, src_vec4=p4, dst_vec4=v4, step="tangent2")
+        # N_L of the slots the fused pass did not do (all of them without it)
         prog = programs.compute_program(self.ctx, "limit_normals.comp",
-                                        {"SRC_VEC4": v4, "DST_VEC4": v4 and not self._in_place})
+                                        {"SRC_VEC4": v4, "DST_VEC4": out_vec4, "ROW_LIST": inline})
+        if inline:
+            self._limit_normal_slots.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
         self._tangent1.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
         self._tangent2.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
         self._corner_normal.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
         sector_normals.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
-        programs.run(self.ctx, prog, self.plan.num_slots, "limit_normals.comp")
+        programs.run(self.ctx, prog, self._num_limit_normal_slots if inline else self.plan.num_slots,
+                     "limit_normals.comp")
         self.regular_from_sectors.apply(sector_normals, self.limit_normals, normalize_output=True,
                                         src_vec4=v4 and not self._in_place, step="regular from sectors")
         # make the results visible to vertex pulling and to buffer reads

@@ -44,6 +44,7 @@ BINDINGS = {
     "OUTPUT2_BINDING": 10,            # limit_stencil.comp, stencil.comp with SECOND
     "OUTPUT3_BINDING": 11,
     "OUTPUT4_BINDING": 12,            # limit_stencil.comp with NORMAL_LIMIT
+    "OUTPUT5_BINDING": 13,            # limit_stencil.comp with LIMIT_NORMALS
     # drawing (surface.vert, cage.vert)
     "POSITIONS_BINDING": 0,
     "LIMIT_NORMALS_BINDING": 1,

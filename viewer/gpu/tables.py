@@ -25,6 +25,9 @@ _INT32_MAX = np.iinfo(np.int32).max
 _uploaded = [0]
 
 
+NO_TANGENTS = True   # (A/B switch)
+
+
 def uploaded_bytes() -> int:
     """Bytes written into GPU buffers by make_buffer and fill_buffer so far (a running count)."""
     return _uploaded[0]
@@ -95,6 +98,7 @@ class _GpuCsr:
         self.ctx = ctx
         self.offsets = self.entries = self.rows = None
         self.patch = None          # a row-list table of the same kind, run after this one's rows
+        self.patch_rows = None     # (np) the elements the patch writes
         self._spare_patch = None   # a patch no longer in use, kept for its buffers
         self._counts(table, rows)
         try:
@@ -164,9 +168,11 @@ class _GpuCsr:
         if table is None:
             if self.patch is not None:
                 self._spare_patch, self.patch = self.patch, None
+            self.patch_rows = None
             self._patched_counts()
             return
         rows = np.asarray(rows, np.int64)
+        self.patch_rows = rows
         patch = self.patch or self._spare_patch
         if patch is None:
             patch = type(self)(self.ctx, table, rows)
@@ -190,7 +196,7 @@ class _GpuCsr:
 
     def _stencil(self, src, dst, components: int, normalize_output: bool, spherical: bool,
                  clamp_output: bool, iterations: int, src_vec4: bool, dst_vec4: bool, second, step: str,
-                 extra: dict | None = None) -> None:
+                 extra: dict | None = None, copy=None) -> None:
         """Check and run stencil.comp over these entries (see GpuTable.apply)."""
         if components not in (1, 3):
             raise ValueError("components must be 1 or 3")
@@ -228,6 +234,11 @@ class _GpuCsr:
             defines.update(SECOND=True, SECOND_SRC_VEC4=bool(src2_vec4), SECOND_DST_VEC4=bool(dst2_vec4))
             src2.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
             dst2.bind_to_storage_buffer(BINDINGS["OUTPUT2_BINDING"])
+        if copy is not None:
+            if components != 3 or copy.size < 16 * self.num_outputs:
+                raise ValueError(f"{step}: copy buffer too small")
+            defines["COPY_VEC4"] = True
+            copy.bind_to_storage_buffer(BINDINGS["OUTPUT3_BINDING"])
         if self.num_rows == 0:
             return
         self._bind_table(defines)
@@ -250,7 +261,7 @@ class GpuTable(_GpuCsr):
     def apply(self, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3, *,
               normalize_output: bool = False, spherical: bool = False, clamp_output: bool = False,
               iterations: int = 8, src_vec4: bool = False, dst_vec4: bool = False, second=None,
-              patch: bool = True, step: str = "stencil") -> None:
+              copy=None, patch: bool = True, step: str = "stencil") -> None:
         """dst[i] = sum_k w[k] src[idx[k]] over ``components`` floats per element (1 or 3).
 
         normalize_output / spherical (3 components) and clamp_output (1) select stencil.comp's
@@ -258,13 +269,14 @@ class GpuTable(_GpuCsr):
         not float[3n].  Buffers must hold num_inputs (src) and num_outputs (dst) elements.
         ``second`` = (src2, dst2, src2_vec4, dst2_vec4): the table's own rows (not the patch's)
         applied to src2 as well, written to dst2 in the same pass (plain sums only).
-        ``patch=False``: the table's own rows only.
+        ``copy``: a buffer the output is written to as well, as vec4[n].  ``patch=False``: the
+        table's own rows only.
         """
         self._stencil(src, dst, components, normalize_output, spherical, clamp_output, iterations,
-                      src_vec4, dst_vec4, second, step)
+                      src_vec4, dst_vec4, second, step, copy=copy)
         if patch and self.patch is not None:
             self.patch._stencil(src, dst, components, normalize_output, spherical, clamp_output, iterations,
-                                src_vec4, dst_vec4, None, f"{step} (patch)")
+                                src_vec4, dst_vec4, None, f"{step} (patch)", copy=copy)
 
 
 class GpuLimitTable(_GpuCsr):
@@ -275,18 +287,28 @@ class GpuLimitTable(_GpuCsr):
     channels = 3
 
     def apply(self, src: moderngl.Buffer, outputs, step: str = "limit stencil", *, src_vec4: bool = False,
-              tangents_vec4: bool = False, normals=None) -> None:
+              tangents_vec4: bool = False, normals=None, limit_normals=None) -> None:
         """outputs: three buffers of num_outputs vec3 (limit positions, tangent1, tangent2); src_vec4
         / tangents_vec4: the positions read / the tangents written are vec4[n], not float[3n].
         ``normals`` = (slot normals, output, slot normals are vec4): the table's own rows' first
         weights applied to the slot normals too, normalized (plan.normal_limit's rows that are
-        the limit-position rows), float[3n]."""
+        the limit-position rows), float[3n].  ``limit_normals`` = (corner sums, output, output is
+        vec4): each row's slot's N_L from its tangents and corner sum (as limit_normals.comp),
+        for the table's rows and the patch's; the corner sums as the tangents (tangents_vec4)."""
         if src.size < (16 if src_vec4 else 12) * self.num_inputs:
             raise ValueError(f"{step}: input buffer too small")
         for k, out in enumerate(outputs):
             if out.size < (16 if tangents_vec4 and k else 12) * self.num_outputs:
                 raise ValueError(f"{step}: output buffer too small")
         defines = {"SRC_VEC4": src_vec4, "TANGENTS_VEC4": tangents_vec4}
+        if limit_normals is not None:
+            corners, out, out_vec4 = limit_normals
+            if corners.size < (16 if tangents_vec4 else 12) * self.num_outputs or \
+                    out.size < (16 if out_vec4 else 12) * self.num_outputs:
+                raise ValueError(f"{step}: limit-normal buffers too small")
+            defines.update(LIMIT_NORMALS=True, LIMIT_NORMALS_VEC4=bool(out_vec4), NO_TANGENTS=NO_TANGENTS)
+            corners.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
+            out.bind_to_storage_buffer(BINDINGS["OUTPUT5_BINDING"])
         own = dict(defines)
         if normals is not None:
             n_src, n_dst, n_vec4 = normals
