@@ -110,3 +110,41 @@ def test_frame_memory_is_kept_on_a_software_rasteriser(ctx):
     software = "llvmpipe" in str(ctx.info.get("GL_RENDERER", "")).lower()
     expected = software and platform.libc_ver()[0] == "glibc"
     assert keep_frame_memory(ctx) is expected and keep_frame_memory(ctx) is expected
+
+
+def test_the_difference_view_reads_the_draw_vertices(ctx, monkeypatch):
+    """compare.vert pulls the left renderer's draw vertices: the same heat map as from face corners."""
+    from viewer.gpu import render as render_module
+    from viewer.gpu.camera import framing_camera
+    from viewer.gpu.compare import DifferenceView
+    from viewer.gpu.render import DEFAULT_LIGHT, Renderer
+
+    p, plan = plans()["creases"]
+    left_options, right_options = Options(normals="limit"), Options(normals="blended", p=2.0)
+    view = DifferenceView(ctx)
+    if not view.available:
+        pytest.skip("the driver offers too few vertex storage buffers for the difference view")
+    previous = ctx.fbo
+    color, depth = ctx.renderbuffer(SIZE, 4), ctx.depth_renderbuffer(SIZE)
+    fbo = ctx.framebuffer([color], depth)
+
+    def heat_map():
+        with Renderer(ctx, plan, left_options) as left, Renderer(ctx, plan, right_options) as right:
+            left.update(p), right.update(p)
+            camera = framing_camera(left.framing_points(), 30.0, 20.0, SIZE[0] / SIZE[1])
+            fbo.use()
+            fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
+            view.draw(fbo, left, right, camera, left_options, right_options, DEFAULT_LIGHT, 10.0)
+            return np.frombuffer(fbo.read(components=3), np.uint8).copy()
+
+    try:
+        shared = heat_map()
+        with monkeypatch.context() as m:
+            m.setattr(render_module, "draw_vertices", corner_draw_vertices)
+            per_corner = heat_map()
+    finally:
+        view.release()
+        (previous if previous is not None else ctx.detect_framebuffer(0)).use()   # as headless.render_with
+        for obj in (fbo, color, depth):
+            obj.release()
+    assert (shared != 255).any() and np.array_equal(shared, per_corner)
