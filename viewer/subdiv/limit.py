@@ -86,7 +86,6 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     rule = limit_rules(lvl)
     fv = lvl.face_indices
     ring = sec.ring_corners
-    prv = lvl.corner_prev
     edges = lvl.edges
     nfaces = np.diff(sec.ring_offsets)
     svert = sec.sector_vertex
@@ -102,7 +101,7 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         pos = fan_block(sec, which, n)
         nbr = np.empty((which.shape[0], n + 1), np.int64)
         nbr[:, :n] = np.take(ring_nbr, pos)
-        nbr[:, n] = fv[prv[ring[pos[:, -1]]]] if closing else nbr[:, 0]
+        nbr[:, n] = fv[lvl.prev_corner(ring[pos[:, -1]])] if closing else nbr[:, 0]
         return nbr, np.take(ring_opp, pos)
 
     tangent1 = RowBlocks(num_sectors, V)

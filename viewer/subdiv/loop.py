@@ -137,8 +137,10 @@ def loop_child_topology(lvl: Level) -> Level:
     child_ec[2 * E:, 0] = corner_triangle_corner(corners, 1)
     child_ec[2 * E:, 1] = 12 * (prv // 3) + 9 + prv % 3
     ne2 = 2 * E + C
-    return Level(V + E, child_fo, child_fv, child_edges, child_ce, child_ec, np.zeros(ne2, F32),
-                 np.zeros(V + E, F32), np.zeros(4 * F, bool))
+    child = Level(V + E, child_fo, child_fv, child_edges, child_ce, child_ec, np.zeros(ne2, F32),
+                  np.zeros(V + E, F32), np.zeros(4 * F, bool))
+    child._cache["face_size"] = 3      # face sizes, corner faces and neighbours in closed form, when used
+    return child
 
 
 def loop_subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) -> tuple[Level, Table]:

@@ -251,12 +251,9 @@ def child_topology(lvl: Level) -> Level:
     child = Level(V + F + E, child_fo, child_fv.reshape(-1), child_edges, child_ce.reshape(-1), child_ec,
                   np.zeros(2 * E + C, F32), np.zeros(V + F + E, F32), np.zeros(C, bool))
     child._cache["ring"] = _child_ring(lvl)
-    # every child face is a quad: corners 4q .. 4q+3, their neighbours in closed form
-    quads = np.arange(4 * C, dtype=np.int64).reshape(C, 4)
-    child._cache["corner_neighbours"] = ((quads + np.array([1, 1, 1, -3])).reshape(-1),
-                                         (quads + np.array([3, -1, -1, -1])).reshape(-1))
-    child._cache["face_sizes"] = np.full(C, 4, np.int64)
-    child._cache["corner_face"] = np.repeat(np.arange(C, dtype=np.int64), 4)
+    # every child face is a quad (corners 4q .. 4q+3): face sizes, corner faces and neighbours in
+    # closed form, made when used
+    child._cache["face_size"] = 4
     return child
 
 
@@ -363,7 +360,6 @@ def vertex_rings(lvl: Level, out: RowBlocks, crease_end: np.ndarray):
     off, ring = lvl.ring
     k_of = np.diff(off)
     bnd = lvl.vertex_boundary
-    prv = lvl.corner_prev
     ring_nbr = lvl.ring_fan[0]          # the far end of each ring position's edge 0
     end1 = lvl.edges[:, 1]
     lone = np.flatnonzero(k_of == 0)
@@ -379,7 +375,7 @@ def vertex_rings(lvl: Level, out: RowBlocks, crease_end: np.ndarray):
             edges = np.take(lvl.corner_edge, corners)
             nbr = np.take(ring_nbr, pos)
             if not closed:
-                last = np.take(prv, corners[:, -1])      # its edge runs from the closing neighbour to v
+                last = lvl.prev_corner(corners[:, -1])   # its edge runs from the closing neighbour to v
                 edges = np.concatenate([edges, np.take(lvl.corner_edge, last)[:, None]], axis=1)
                 nbr = np.concatenate([nbr, np.take(lvl.face_indices, last)[:, None]], axis=1)
             crease = np.take(crease_end, 2 * edges + (end1[edges] == v[:, None]))
@@ -396,7 +392,6 @@ def _child_ring(lvl: Level):
     """
     p_off, p_ring = lvl.ring
     C, E = lvl.num_corners, lvl.num_edges
-    nxt = lvl.corner_next
     c = lvl.edge_corners[:, 0]
     d = lvl.edge_corners[:, 1]
     b = d < 0
@@ -406,10 +401,11 @@ def _child_ring(lvl: Level):
     if b.any():
         dd = np.maximum(d, 0)
         quad = np.empty((E, 4), np.int64)
-        quad[:, 0] = np.where(b, 4 * np.take(nxt, c) + 3, 4 * c + 1)
-        quad[:, 1] = np.where(b, 4 * c + 1, 4 * np.take(nxt, dd) + 3)
+        nc = 4 * lvl.next_corner(c) + 3
+        quad[:, 0] = np.where(b, nc, 4 * c + 1)
+        quad[:, 1] = np.where(b, 4 * c + 1, 4 * lvl.next_corner(dd) + 3)
         quad[:, 2] = 4 * dd + 1
-        quad[:, 3] = 4 * np.take(nxt, c) + 3
+        quad[:, 3] = nc
         keep = np.ones((E, 4), bool)
         keep[b, 2:] = False
         ring[2 * C:] = np.compress(keep.reshape(-1), quad.reshape(-1))
@@ -417,9 +413,9 @@ def _child_ring(lvl: Level):
     else:
         quad = ring[2 * C:].reshape(E, 4)
         np.add(4 * c, 1, out=quad[:, 0])
-        np.add(4 * np.take(nxt, d), 3, out=quad[:, 1])
+        np.add(4 * lvl.next_corner(d), 3, out=quad[:, 1])
         np.add(4 * d, 1, out=quad[:, 2])
-        np.add(4 * np.take(nxt, c), 3, out=quad[:, 3])
+        np.add(4 * lvl.next_corner(c), 3, out=quad[:, 3])
         edge_offsets = np.arange(0, 4 * E + 1, 4, dtype=np.int64)
     # ring sizes: the parent's ring sizes, face sizes, then 2 or 4 per edge
     offsets = np.concatenate([p_off[:-1], C + lvl.face_offsets[:-1], 2 * C + edge_offsets])

@@ -67,20 +67,57 @@ class Level:
         return int(self.face_indices.shape[0])
 
     @property
+    def face_size(self) -> int:
+        """The number of corners of every face where all faces have the same number (every level
+        after a refinement step), else 0."""
+        def f():
+            s = self.face_sizes
+            return int(s[0]) if s.size and (s == s[0]).all() else 0
+        return self._c("face_size", f)
+
+    def _made_uniform(self) -> int:
+        # the face size of a level made with faces of one size (refinement steps say so in the cache)
+        return self._cache.get("face_size", 0)
+
+    @property
     def face_sizes(self) -> np.ndarray:
-        return self._c("face_sizes", lambda: np.diff(self.face_offsets))
+        n = self._made_uniform()
+        return self._c("face_sizes", lambda: np.full(self.num_faces, n, np.int64) if n else np.diff(self.face_offsets))
 
     @property
     def corner_face(self) -> np.ndarray:
-        return self._c("corner_face", lambda: np.repeat(np.arange(self.num_faces), self.face_sizes))
+        n = self._made_uniform()
+        return self._c("corner_face", lambda: np.repeat(np.arange(self.num_faces, dtype=np.int64), n) if n else
+                       np.repeat(np.arange(self.num_faces), self.face_sizes))
+
+    def _neighbours(self):
+        n = self._made_uniform()
+        if not n:
+            return corner_neighbours(self.face_offsets)
+        corners = np.arange(self.num_corners, dtype=np.int64).reshape(-1, n)
+        step = np.ones(n, np.int64)
+        step[-1] = 1 - n
+        return (corners + step).reshape(-1), (corners - np.roll(step, 1)).reshape(-1)
 
     @property
     def corner_next(self) -> np.ndarray:
-        return self._c("corner_neighbours", lambda: corner_neighbours(self.face_offsets))[0]
+        return self._c("corner_neighbours", self._neighbours)[0]
 
     @property
     def corner_prev(self) -> np.ndarray:
-        return self._c("corner_neighbours", lambda: corner_neighbours(self.face_offsets))[1]
+        return self._c("corner_neighbours", self._neighbours)[1]
+
+    def next_corner(self, c: np.ndarray) -> np.ndarray:
+        """``corner_next[c]`` (in closed form at a level of quads, without making corner_next)."""
+        if self.face_size == 4:
+            return (c & ~np.int64(3)) | ((c + 1) & 3)
+        return np.take(self.corner_next, c)
+
+    def prev_corner(self, c: np.ndarray) -> np.ndarray:
+        """``corner_prev[c]`` (in closed form at a level of quads, without making corner_prev)."""
+        if self.face_size == 4:
+            return (c & ~np.int64(3)) | ((c + 3) & 3)
+        return np.take(self.corner_prev, c)
 
     @property
     def edge_is_boundary(self) -> np.ndarray:
@@ -138,10 +175,8 @@ class Level:
         the position's face (the far end of its edge 0) and (C,) the vertex after that (opposite v in a
         quad, the far end of edge 1 in a triangle)."""
         def f():
-            ring = self.ring[1]
-            nxt = self.corner_next
-            after = np.take(nxt, ring)
-            return np.take(self.face_indices, after), np.take(self.face_indices, np.take(nxt, after))
+            after = self.next_corner(self.ring[1])
+            return np.take(self.face_indices, after), np.take(self.face_indices, self.next_corner(after))
         return self._c("ring_fan", f)
 
     def _build_ring(self):
