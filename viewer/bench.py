@@ -397,6 +397,15 @@ def per_vertex_table(rows) -> str:
     return "\n".join(lines)
 
 
+def _keep_frame_memory() -> bool:
+    try:
+        from .gpu.context import shared_headless_context
+        from .gpu.render import keep_frame_memory
+        return keep_frame_memory(shared_headless_context())
+    except Exception:      # no OpenGL: the GPU fields stay null and say why
+        return False
+
+
 def machine_info() -> dict:
     import scipy
 
@@ -429,6 +438,10 @@ def run_bench(json_path: str | None, quick: bool = False, against_opensubdiv: bo
     repeat = QUICK_REPEAT if quick else REPEAT
     rows, spreads, skipped = [], [], []
     machine = machine_info()
+    # the renderer keeps a frame's memory between frames on a software rasteriser (a setting of
+    # the whole process, viewer.gpu.render.keep_frame_memory): set it before the first case, so
+    # that every number of the run is measured under the same heap settings
+    machine["heap_kept_between_frames"] = _keep_frame_memory()
     with tempfile.TemporaryDirectory(prefix="semisharp-bench-") as tmp:
         meshes = {}
         for case in bench_cases(quick):
