@@ -16,6 +16,11 @@
 #define LOAD4(buf, i) buf[i].xyz
 #define STORE4(buf, i, v) buf[i] = vec4((v), 0.0)
 
+// A vec4[n] array a kernel gathers from may be read through an rgba32f imageBuffer over the same
+// buffer instead (viewer.gpu.tables.GpuArray): llvmpipe loads image texels faster than
+// storage-buffer elements.  Its *_IMAGE define says so.
+#define LOAD_IMAGE(image, i) imageLoad(image, i).xyz
+
 // v / |v|, and the zero vector for the zero vector (as viewer.shading.plan.normalize).
 vec3 safe_normalize(vec3 v)
 {

@@ -5,7 +5,7 @@
 //
 // CORNER_LIST: only the listed corners instead, given as vertex triples (v, next, prev) in the
 // buffer at FACE_INDICES_BINDING; invocation i writes element i (the pipeline lists the corners
-// that its corner-normal table reads).  SRC_VEC4 / DST_VEC4: positions / crosses as vec4[n].
+// that its corner-normal table reads).  SRC_VEC4 / DST_VEC4: positions / crosses as vec4[n]; SRC_IMAGE: positions (vec4[n]) through an imageBuffer.
 #include "common.glsl"
 
 layout(local_size_x = LOCAL_SIZE) in;
@@ -14,7 +14,10 @@ layout(local_size_x = LOCAL_SIZE) in;
 layout(std430, binding = FACE_OFFSETS_BINDING) readonly buffer FaceOffsets { int face_offsets[]; };
 #endif
 layout(std430, binding = FACE_INDICES_BINDING) readonly buffer FaceIndices { int face_indices[]; };
-#ifdef SRC_VEC4
+#if defined(SRC_IMAGE)
+layout(rgba32f, binding = SRC_IMAGE_UNIT) readonly uniform imageBuffer positions_image;
+#define LOAD_POSITION(i) LOAD_IMAGE(positions_image, i)
+#elif defined(SRC_VEC4)
 layout(std430, binding = INPUT_BINDING) readonly buffer Positions { vec4 positions[]; };
 #define LOAD_POSITION(i) LOAD4(positions, i)
 #else

@@ -13,6 +13,7 @@
 // LIMIT_NORMALS: N_L of the row's (regular) slot as well, from the two tangents and the corner sum
 // at INPUT3 (limit_normals.comp's rule), written to OUTPUT5 (LIMIT_NORMALS_VEC4: vec4[n]).
 // NO_TANGENTS (with LIMIT_NORMALS): the tangents are not written (nothing else reads them).
+// SRC_IMAGE, NORMALS_IMAGE: the positions / slot normals (vec4[n]) read through imageBuffers (common.glsl).
 // SRC_VEC4, TANGENTS_VEC4 (the corner sums too): the positions read, the tangents written as vec4[n] (not float[3n]).
 // ROW_LIST: invocation i computes row i and writes element rows[i] of the three outputs (-1: skip),
 // as in stencil.comp (a patch of a few rows, viewer/gpu/tables.py).
@@ -24,7 +25,10 @@ layout(std430, binding = TABLE_OFFSETS_BINDING) readonly buffer TableOffsets { i
 // each entry as (its three weights, its input index's bits): one load per entry
 layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { vec4 entries[]; };
 #define ENTRY(k, i, w) vec4 entry_ = entries[k]; int i = floatBitsToInt(entry_.w); vec3 w = entry_.xyz;
-#ifdef SRC_VEC4
+#if defined(SRC_IMAGE)
+layout(rgba32f, binding = SRC_IMAGE_UNIT) readonly uniform imageBuffer src_image;
+#define LOAD_SRC(i) LOAD_IMAGE(src_image, i)
+#elif defined(SRC_VEC4)
 layout(std430, binding = INPUT_BINDING) readonly buffer Input { vec4 src[]; };
 #define LOAD_SRC(i) LOAD4(src, i)
 #else
@@ -48,7 +52,10 @@ layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer TableRows { int row
 #ifdef ROW_LIST
 #error "limit_stencil.comp: NORMAL_LIMIT is for a whole table"
 #endif
-#ifdef NORMALS_VEC4
+#if defined(NORMALS_IMAGE)
+layout(rgba32f, binding = SRC2_IMAGE_UNIT) readonly uniform imageBuffer normals_image;
+#define LOAD_NORMAL(i) LOAD_IMAGE(normals_image, i)
+#elif defined(NORMALS_VEC4)
 layout(std430, binding = INPUT2_BINDING) readonly buffer Normals { vec4 normals[]; };
 #define LOAD_NORMAL(i) LOAD4(normals, i)
 #else

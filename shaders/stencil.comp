@@ -13,6 +13,8 @@
 // The table: offsets, and its entries as (index, weight bits) pairs (one load per entry,
 // viewer/gpu/tables.py).
 //   COPY_VEC4         (3 only) the output written again to OUTPUT3 as vec4[n]
+//   SRC_IMAGE, SECOND_SRC_IMAGE  (3 only) that input (vec4[n]) read through an imageBuffer at its
+//                     *_IMAGE_UNIT (common.glsl)
 //   CHANNEL_ENTRIES   the entries of a three-channel table (vec4: weights,
 //                     index bits; limit_stencil.comp's), summed with their first weights
 //   SRC_VEC4, DST_VEC4  (3 only) the input / output as vec4[n] instead of float[3n]
@@ -48,7 +50,10 @@ layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { v
 layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { ivec2 entries[]; };
 #define ENTRY(k, i, w) ivec2 entry_ = entries[k]; int i = entry_.x; float w = intBitsToFloat(entry_.y);
 #endif
-#if COMPONENTS == 3 && defined(SRC_VEC4)
+#if COMPONENTS == 3 && defined(SRC_IMAGE)
+layout(rgba32f, binding = SRC_IMAGE_UNIT) readonly uniform imageBuffer src_image;
+#define LOAD_SRC(i) LOAD_IMAGE(src_image, i)
+#elif COMPONENTS == 3 && defined(SRC_VEC4)
 layout(std430, binding = INPUT_BINDING) readonly buffer Input { vec4 src[]; };
 #define LOAD_SRC(i) LOAD4(src, i)
 #else
@@ -66,14 +71,17 @@ layout(std430, binding = OUTPUT_BINDING) writeonly buffer Output { float dst[]; 
 #if COMPONENTS != 3 || defined(SPHERICAL) || defined(NORMALIZE_OUTPUT) || defined(ROW_LIST)
 #error "stencil.comp: SECOND is for the plain sums of 3 components of a whole table"
 #endif
-#ifdef SECOND_SRC_VEC4
+#if defined(SECOND_SRC_IMAGE)
+layout(rgba32f, binding = SRC2_IMAGE_UNIT) readonly uniform imageBuffer src2_image;
+#define LOAD_SRC2(i) LOAD_IMAGE(src2_image, i)
+#elif defined(SECOND_SRC_VEC4)
 layout(std430, binding = INPUT2_BINDING) readonly buffer Input2 { vec4 src2[]; };
 #define LOAD_SRC2(i) LOAD4(src2, i)
 #else
 layout(std430, binding = INPUT2_BINDING) readonly buffer Input2 { float src2[]; };
 #define LOAD_SRC2(i) LOAD3(src2, i)
 #endif
-#ifdef SECOND_DST_VEC4
+#if defined(SECOND_DST_VEC4)
 layout(std430, binding = OUTPUT2_BINDING) writeonly buffer Output2 { vec4 dst2[]; };
 #define STORE_DST2(i, v) STORE4(dst2, i, v)
 #else
@@ -81,9 +89,10 @@ layout(std430, binding = OUTPUT2_BINDING) writeonly buffer Output2 { float dst2[
 #define STORE_DST2(i, v) STORE3(dst2, i, v)
 #endif
 #endif
-#ifdef COPY_VEC4
+#if defined(COPY_VEC4)
 // the output once more, as vec4[n] (for the kernels that read it: one load per element)
 layout(std430, binding = OUTPUT3_BINDING) writeonly buffer Copy { vec4 copy[]; };
+#define STORE_COPY(i, v) STORE4(copy, i, v)
 #endif
 #ifdef ROW_LIST
 layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer TableRows { int rows[]; };
@@ -184,8 +193,8 @@ void main()
 #endif
 #endif
     STORE_DST(out_row, acc);
-#ifdef COPY_VEC4
-    STORE4(copy, out_row, acc);
+#if defined(COPY_VEC4)
+    STORE_COPY(out_row, acc);
 #endif
 #else
 #error "stencil.comp: COMPONENTS must be 1 or 3"

@@ -377,6 +377,22 @@ def test_evaluate_is_repeatable_bit_for_bit(ctx):
         assert np.array_equal(getattr(first, name), getattr(again, name)), name
 
 
+@pytest.mark.parametrize("views", [True, False])
+def test_arrays_read_through_buffer_textures_or_as_buffers(ctx, monkeypatch, views):
+    """The pipeline's own arrays are read through imageBuffers where GL gives buffer textures, as
+    storage buffers where it does not (no GL library to call): the same frame either way."""
+    from viewer.gpu import tables
+
+    if not views:
+        monkeypatch.setattr(tables._BufferTextures, "functions", classmethod(lambda cls: None))
+    mesh, plan = real_plan("catmark_cube_creases1", level=3)
+    pipe, frame = run_pipeline(ctx, plan, mesh.positions)
+    arrays = [obj for obj in pipe._objects.values() if isinstance(obj, tables.GpuArray)]
+    assert arrays and all((a.view is not None) == views for a in arrays)
+    check_real(ctx, "catmark_cube_creases1", mesh, plan)
+    assert_frames_close(frame, evaluate(plan, mesh.positions), model_size(mesh.positions))
+
+
 # --------------------------------------------------------------------------- real plans
 
 

@@ -45,7 +45,7 @@ from ..subdiv.tables import Table, to_sparse
 from . import programs
 from .programs import BINDINGS
 from .context import check_capabilities
-from .tables import GpuLimitTable, GpuTable, fill_buffer, int_buffer, make_buffer, read_floats
+from .tables import GpuArray, GpuLimitTable, GpuTable, bind_array, fill_buffer, int_buffer, make_buffer, read_floats
 
 
 class GpuFaces:
@@ -365,6 +365,9 @@ class GpuPipeline:
         """A work buffer of at least ``nbytes`` under ``name``, re-allocated only when it must grow
         (then by a quarter more at least: slot arrays grow by a few slots per edit)."""
         old = self._objects.get(name)
+        if isinstance(old, GpuArray):      # (an array under that name before)
+            self._release(name)
+            old = None
         if old is None:
             old = self._objects[name] = make_buffer(self.ctx, nbytes=nbytes)
             self._zeroed.pop(name, None)
@@ -372,6 +375,23 @@ class GpuPipeline:
             old.orphan(max(int(nbytes), old.size + old.size // 4, 4))
             self._zeroed.pop(name, None)
         return old
+
+    def _array(self, name: str, count: int):
+        """A vec3 array of the pipeline's own that kernels gather from, under ``name``: a GpuArray
+        (vec4[n], read through an imageBuffer), or where _v4 is off a float[3n] buffer."""
+        old = self._objects.get(name)
+        if self._v4:
+            if old is not None and not isinstance(old, GpuArray):
+                self._release(name)
+                old = None
+            if old is None:
+                old = self._objects[name] = GpuArray(self.ctx, count)
+            else:
+                old.ensure(count)
+            return old
+        if isinstance(old, GpuArray):
+            self._release(name)
+        return self._buffer(name, self._stride * count)
 
     def _zero_filled(self, name: str, nbytes: int, writers) -> moderngl.Buffer:
         """``_buffer`` for an array whose elements that no kernel writes read as zero: filled with
@@ -438,19 +458,20 @@ class GpuPipeline:
         n_l = counts[-1]
         keep_positions = self._has_positions and previous_controls == counts[0]
         self.level_counts = counts
-        # levels 1..L-1 are the pipeline's own (vec4 where _v4); the control points (the cage) and
-        # level L are drawn: float[3n]
-        self.level_positions = self._buffers("positions ", [12 * n if l in (0, len(counts) - 1) else self._stride * n
-                                                            for l, n in enumerate(counts)])
+        # levels 1..L-1 are the pipeline's own (images, or vec4 where _v4); the control points
+        # (the cage) and level L are drawn: float[3n]
+        self._drop("positions ", len(counts))
+        self.level_positions = [self._buffer(f"positions {l}", 12 * n) if l in (0, len(counts) - 1)
+                                else self._array(f"positions {l}", n) for l, n in enumerate(counts)]
         self.positions = self.level_positions[-1]
         self.limit_positions = self._buffer("limit positions", 12 * n_l)
-        # level L once more as vec4[n], for the kernels that gather from it (the draws read float[3n])
-        self._positions4 = (self._buffer("positions vec4", 16 * n_l) if COPY and self._v4 and plan.vertex_tables
-                            else None)
+        # level L once more (an image or vec4[n]) for the kernels that gather from it
+        self._positions4 = self._array("positions L", n_l) if COPY and self._v4 and plan.vertex_tables else None
         e = self._stride
-        self._area = self._buffer("area vectors", e * self.shading_faces.num_faces)
+        self._area = self._array("area vectors", self.shading_faces.num_faces)
         slot_counts = [plan.slot_init.num_rows] + [t.num_rows for t in plan.normal_tables]
-        self._slots = self._buffers("slots ", [e * n for n in slot_counts])
+        self._drop("slots ", len(slot_counts))
+        self._slots = [self._array(f"slots {k}", n) for k, n in enumerate(slot_counts)]
         self.subdivided_normals = self._buffer("subdivided normals", 12 * plan.num_slots)
         self._tangent1 = self._buffer("tangent1 values", e * plan.num_slots)
         self._tangent2 = self._buffer("tangent2 values", e * plan.num_slots)
@@ -881,12 +902,12 @@ class GpuPipeline:
         """Whether the level's positions are vec4[n] (levels 1..L-1, where _v4)."""
         return self._v4 and 0 < level < len(self.vertex_tables)
 
-    def _face_kernel(self, name: str, faces: GpuFaces, positions: moderngl.Buffer, out: moderngl.Buffer,
-                     level: int) -> None:
-        prog = programs.compute_program(self.ctx, name, {"SRC_VEC4": self._own_vec4(level), "DST_VEC4": self._v4})
+    def _face_kernel(self, name: str, faces: GpuFaces, positions, out, level: int) -> None:
+        defines: dict = {}
+        bind_array(positions, self._own_vec4(level), "INPUT_BINDING", "SRC_IMAGE_UNIT", False, defines, "SRC")
+        bind_array(out, self._v4, "OUTPUT_BINDING", "DST_IMAGE_UNIT", True, defines, "DST")
+        prog = programs.compute_program(self.ctx, name, defines)
         faces.bind()
-        positions.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
-        out.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
         programs.run(self.ctx, prog, faces.num_faces, name)
 
     def evaluate_positions(self) -> None:
@@ -948,10 +969,10 @@ class GpuPipeline:
         # limit positions and N_L: the corner sums first (the fused pass reads them)
         p_l, p4 = (self._positions4, True) if self._positions4 is not None else (self.positions, False)
         if self._num_listed_corners:
-            prog = programs.compute_program(self.ctx, "corner_cross.comp",
-                                            {"CORNER_LIST": True, "SRC_VEC4": p4, "DST_VEC4": v4})
+            defines = {"CORNER_LIST": True, "DST_VEC4": v4}
+            bind_array(p_l, p4, "INPUT_BINDING", "SRC_IMAGE_UNIT", False, defines, "SRC")
+            prog = programs.compute_program(self.ctx, "corner_cross.comp", defines)
             self._listed_corners.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
-            p_l.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
             self._corner_cross.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
             programs.run(self.ctx, prog, self._num_listed_corners, "corner_cross.comp (listed corners)")
             self.corner_normal.apply(self._corner_cross, self._corner_normal, src_vec4=v4, dst_vec4=v4,
@@ -992,7 +1013,8 @@ class GpuPipeline:
         """Read the buffers back as float64 arrays (a viewer.shading.plan.Frame)."""
         self.ctx.finish()
         o = self.origin
-        levels = [(read_floats(b, n, 4)[:, :3] if self._own_vec4(l) else read_floats(b, n, 3)) + r[:, None] * o
+        levels = [(b.read(n) if isinstance(b, GpuArray) else
+                   read_floats(b, n, 4)[:, :3] if self._own_vec4(l) else read_floats(b, n, 3)) + r[:, None] * o
                   for l, (b, n, r) in enumerate(zip(self.level_positions, self.level_counts, self._translation[0]))]
         n_l = self.level_counts[-1]
         return Frame(

@@ -45,6 +45,9 @@ BINDINGS = {
     "OUTPUT3_BINDING": 11,
     "OUTPUT4_BINDING": 12,            # limit_stencil.comp with NORMAL_LIMIT
     "OUTPUT5_BINDING": 13,            # limit_stencil.comp with LIMIT_NORMALS
+    # image units of the arrays read through imageBuffers (viewer.gpu.tables.GpuArray)
+    "SRC_IMAGE_UNIT": 0,
+    "SRC2_IMAGE_UNIT": 1,
     # drawing (surface.vert, cage.vert)
     "POSITIONS_BINDING": 0,
     "LIMIT_NORMALS_BINDING": 1,
@@ -217,5 +220,5 @@ def run(ctx: moderngl.Context, program: moderngl.ComputeShader, count: int, step
     program["count"] = int(count)
     gx, gy = dispatch_size(count)
     program.run(gx, gy, 1)
-    ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+    ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
     check_gl(ctx, step)

@@ -15,6 +15,8 @@ uploads only the patch.  A row-list table can also drop some of its own rows (``
 
 from __future__ import annotations
 
+import ctypes
+
 import moderngl
 import numpy as np
 
@@ -78,6 +80,117 @@ def read_floats(buffer: moderngl.Buffer, count: int, components: int = 1) -> np.
     n = count * components
     data = np.frombuffer(buffer.read(size=4 * n), dtype=np.float32).astype(np.float64) if n else np.zeros(0)
     return data.reshape(count, components) if components > 1 else data
+
+
+def _same_array(a, b) -> bool:
+    a, b = (x.buffer if isinstance(x, GpuArray) else x for x in (a, b))
+    return a.glo == b.glo
+
+
+class _BufferTextures:
+    """Buffer textures (moderngl makes none): the few GL calls, from the GL library that dispatches
+    to the current context (libOpenGL, else libGL).  ``functions()`` is None where there is none."""
+
+    _loaded = None
+
+    @classmethod
+    def functions(cls):
+        if cls._loaded is None:
+            cls._loaded = False
+            for name in ("libOpenGL.so.0", "libGL.so.1"):
+                try:
+                    lib = ctypes.CDLL(name)
+                    fns = {f: getattr(lib, f) for f in ("glGenTextures", "glDeleteTextures", "glBindTexture",
+                                                        "glTexBuffer", "glBindImageTexture", "glGetIntegerv")}
+                except (OSError, AttributeError):
+                    continue
+                cls._loaded = fns
+                break
+        return cls._loaded or None
+
+
+_GL_TEXTURE_BUFFER, _GL_RGBA32F, _GL_READ_ONLY, _GL_MAX_TEXTURE_BUFFER_SIZE = 0x8C2A, 0x8814, 0x88B8, 0x8C2B
+IMAGE_VIEWS = True     # (A/B switch) arrays made from now on are read through imageBuffers where they can be
+
+
+class GpuArray:
+    """vec3 elements as vec4[n] (w unused) in a storage buffer, which kernels write, and an rgba32f
+    buffer texture over it, through which kernels that gather from it read (an imageBuffer: llvmpipe
+    loads image texels faster than storage-buffer elements, measured a third faster on the car's last
+    vertex table at level 3; writes stay storage-buffer stores, which are cheaper than image stores).
+    Where buffer textures cannot be made (no GL library to call, a driver limit) it is read as the
+    buffer (``view`` None).  ``ensure(n)`` makes room for n elements (re-allocating by a quarter more
+    at least when it must grow: what it held is lost)."""
+
+    def __init__(self, ctx: moderngl.Context, count: int):
+        self.ctx = ctx
+        self.buffer = make_buffer(ctx, nbytes=16 * max(int(count), 1))
+        self.view = None
+        self._fns = _BufferTextures.functions() if IMAGE_VIEWS else None
+        self._attach()
+
+    def _attach(self) -> None:
+        fns = self._fns
+        if fns is None:
+            return
+        limit = ctypes.c_int(0)
+        fns["glGetIntegerv"](_GL_MAX_TEXTURE_BUFFER_SIZE, ctypes.byref(limit))
+        if self.buffer.size // 16 > limit.value:
+            self._detach()
+            return
+        if self.view is None:
+            name = ctypes.c_uint(0)
+            fns["glGenTextures"](1, ctypes.byref(name))
+            self.view = name.value
+        fns["glBindTexture"](_GL_TEXTURE_BUFFER, self.view)
+        fns["glTexBuffer"](_GL_TEXTURE_BUFFER, _GL_RGBA32F, self.buffer.glo)
+        fns["glBindTexture"](_GL_TEXTURE_BUFFER, 0)
+
+    def _detach(self) -> None:
+        if self.view is not None:
+            self._fns["glDeleteTextures"](1, ctypes.byref(ctypes.c_uint(self.view)))
+        self.view = None
+
+    @property
+    def capacity(self) -> int:
+        return self.buffer.size // 16
+
+    def ensure(self, count: int) -> bool:
+        """Room for ``count`` elements; True when the buffer was re-allocated."""
+        if count <= self.capacity:
+            return False
+        self.buffer.orphan(max(16 * int(count), self.buffer.size + self.buffer.size // 4))
+        self._attach()
+        return True
+
+    def read(self, count: int) -> np.ndarray:
+        """The first ``count`` elements as (count, 3) float64."""
+        return read_floats(self.buffer, count, 4)[:, :3] if count else np.zeros((0, 3))
+
+    def bind_view(self, unit: int) -> None:
+        self._fns["glBindImageTexture"](unit, self.view, 0, 0, 0, _GL_READ_ONLY, _GL_RGBA32F)
+
+    def release(self) -> None:
+        self._detach()
+        if self.buffer is not None:
+            self.buffer.release()
+            self.buffer = None
+
+
+def bind_array(obj, vec4: bool, binding: str, unit: str, write: bool, defines: dict, name: str) -> int:
+    """Bind a kernel's array (a storage buffer, float[3n] or with ``vec4`` vec4[n], or a GpuArray:
+    read through its view where it has one) and note its layout in ``defines`` (NAME_IMAGE /
+    NAME_VEC4); returns how many elements it holds."""
+    if isinstance(obj, GpuArray):
+        if not write and obj.view is not None:
+            defines[f"{name}_IMAGE"] = True
+            obj.bind_view(BINDINGS[unit])
+            return obj.capacity
+        obj, vec4 = obj.buffer, True
+    if vec4:
+        defines[f"{name}_VEC4"] = True
+    obj.bind_to_storage_buffer(BINDINGS[binding])
+    return obj.size // (16 if vec4 else 12)
 
 
 class _GpuCsr:
@@ -204,19 +317,21 @@ class _GpuCsr:
             raise ValueError("normalize_output / spherical need 3 components")
         if clamp_output and components != 1:
             raise ValueError("clamp_output needs 1 component")
-        if src.glo == dst.glo and self.rows is None and self.num_rows:
+        if _same_array(src, dst) and self.rows is None and self.num_rows:
             # (with a row list the caller makes sure that no row reads an element a row writes)
             raise ValueError(f"{step}: a table cannot be applied in place")
-        if (src_vec4 or dst_vec4) and components != 3:
-            raise ValueError("vec4 buffers need 3 components")
-        if (src.size < 4 * (4 if src_vec4 else components) * self.num_inputs
-                or dst.size < 4 * (4 if dst_vec4 else components) * self.num_outputs):
-            raise ValueError(f"{step}: buffer too small for a {self.num_rows} x {self.num_inputs} table")
+        if components != 3 and (src_vec4 or dst_vec4 or isinstance(src, GpuArray) or isinstance(dst, GpuArray)):
+            raise ValueError("vec4 buffers and images need 3 components")
         defines = {"COMPONENTS": components, **(extra or {})}
-        if src_vec4:
-            defines["SRC_VEC4"] = True
-        if dst_vec4:
-            defines["DST_VEC4"] = True
+        if components == 1:
+            src.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
+            dst.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+            room = (src.size // 4, dst.size // 4)
+        else:
+            room = (bind_array(src, src_vec4, "INPUT_BINDING", "SRC_IMAGE_UNIT", False, defines, "SRC"),
+                    bind_array(dst, dst_vec4, "OUTPUT_BINDING", "DST_IMAGE_UNIT", True, defines, "DST"))
+        if room[0] < self.num_inputs or room[1] < self.num_outputs:
+            raise ValueError(f"{step}: buffer too small for a {self.num_rows} x {self.num_inputs} table")
         if spherical:
             defines["SPHERICAL"] = True
             defines["SPHERICAL_ITERATIONS"] = int(iterations)
@@ -228,23 +343,20 @@ class _GpuCsr:
             src2, dst2, src2_vec4, dst2_vec4 = second
             if spherical or normalize_output or components != 3 or self.rows is not None:
                 raise ValueError(f"{step}: a second input needs plain sums of a whole table")
-            if src2.size < (16 if src2_vec4 else 12) * self.num_inputs or \
-                    dst2.size < (16 if dst2_vec4 else 12) * self.num_rows:
+            defines["SECOND"] = True
+            if (bind_array(src2, src2_vec4, "INPUT2_BINDING", "SRC2_IMAGE_UNIT", False, defines, "SECOND_SRC")
+                    < self.num_inputs or
+                    bind_array(dst2, dst2_vec4, "OUTPUT2_BINDING", "DST2_IMAGE_UNIT", True, defines, "SECOND_DST")
+                    < self.num_rows):
                 raise ValueError(f"{step}: second buffers too small")
-            defines.update(SECOND=True, SECOND_SRC_VEC4=bool(src2_vec4), SECOND_DST_VEC4=bool(dst2_vec4))
-            src2.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
-            dst2.bind_to_storage_buffer(BINDINGS["OUTPUT2_BINDING"])
         if copy is not None:
-            if components != 3 or copy.size < 16 * self.num_outputs:
+            if components != 3 or bind_array(copy, True, "OUTPUT3_BINDING", "COPY_IMAGE_UNIT", True, defines,
+                                              "COPY") < self.num_outputs:
                 raise ValueError(f"{step}: copy buffer too small")
-            defines["COPY_VEC4"] = True
-            copy.bind_to_storage_buffer(BINDINGS["OUTPUT3_BINDING"])
         if self.num_rows == 0:
             return
         self._bind_table(defines)
         prog = programs.compute_program(self.ctx, "stencil.comp", defines)
-        src.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
-        dst.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
         programs.run(self.ctx, prog, self.num_rows, step)
 
     def release(self) -> None:
@@ -295,12 +407,12 @@ class GpuLimitTable(_GpuCsr):
         the limit-position rows), float[3n].  ``limit_normals`` = (corner sums, output, output is
         vec4): each row's slot's N_L from its tangents and corner sum (as limit_normals.comp),
         for the table's rows and the patch's; the corner sums as the tangents (tangents_vec4)."""
-        if src.size < (16 if src_vec4 else 12) * self.num_inputs:
-            raise ValueError(f"{step}: input buffer too small")
         for k, out in enumerate(outputs):
             if out.size < (16 if tangents_vec4 and k else 12) * self.num_outputs:
                 raise ValueError(f"{step}: output buffer too small")
-        defines = {"SRC_VEC4": src_vec4, "TANGENTS_VEC4": tangents_vec4}
+        defines = {"TANGENTS_VEC4": tangents_vec4}
+        if bind_array(src, src_vec4, "INPUT_BINDING", "SRC_IMAGE_UNIT", False, defines, "SRC") < self.num_inputs:
+            raise ValueError(f"{step}: input buffer too small")
         if limit_normals is not None:
             corners, out, out_vec4 = limit_normals
             if corners.size < (16 if tangents_vec4 else 12) * self.num_outputs or \
@@ -312,10 +424,10 @@ class GpuLimitTable(_GpuCsr):
         own = dict(defines)
         if normals is not None:
             n_src, n_dst, n_vec4 = normals
-            if n_src.size < (16 if n_vec4 else 12) * self.num_inputs or n_dst.size < 12 * self.num_rows:
+            own["NORMAL_LIMIT"] = True
+            if (bind_array(n_src, n_vec4, "INPUT2_BINDING", "SRC2_IMAGE_UNIT", False, own, "NORMALS") < self.num_inputs
+                    or n_dst.size < 12 * self.num_rows):
                 raise ValueError(f"{step}: normal buffers too small")
-            own.update(NORMAL_LIMIT=True, NORMALS_VEC4=bool(n_vec4))
-            n_src.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
             n_dst.bind_to_storage_buffer(BINDINGS["OUTPUT4_BINDING"])
         self._run(src, outputs, own, step)
         if self.patch is not None:
@@ -334,7 +446,6 @@ class GpuLimitTable(_GpuCsr):
             return
         self._bind_table(defines)
         prog = programs.compute_program(self.ctx, "limit_stencil.comp", defines)
-        src.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
         for out, name in zip(outputs, ("OUTPUT_BINDING", "OUTPUT2_BINDING", "OUTPUT3_BINDING")):
             out.bind_to_storage_buffer(BINDINGS[name])
         programs.run(self.ctx, prog, self.num_rows, step)
