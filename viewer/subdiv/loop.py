@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import SemisharpError
 from ..mesh.mesh import Mesh
 from .refine import RefineOptions, child_sharpness, control_level, control_topology, edge_mask_weights, \
-    vertex_mask_weights, vertex_rings
+    ring_groups, vertex_mask_weights
 from .rules import F32
 from .tables import RowBlocks, Table, from_triplets
 from .topology import Level
@@ -159,28 +159,68 @@ def loop_subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = Non
     return child, table
 
 
+class _TriLayout:
+    """The topology part of a triangle level's vertex table, kept with the level's topology: the
+    table's layout (every entry is there whatever the sharpness) and what the weights of each block
+    read.  Blocks: edge points of boundary edges, then of interior edges; vertices in no face;
+    vertex points grouped by ring size and boundary."""
+
+    def __init__(self, lvl: Level):
+        V, E = lvl.num_vertices, lvl.num_edges
+        fv = lvl.face_indices
+        out = RowBlocks(V + E, V)
+        self.kinds = []
+
+        def add(kind, rows, cols):
+            if len(rows):
+                out.add(rows, cols)
+                self.kinds.append(kind)
+
+        # edge points: the two ends, and the opposite vertex of each triangle
+        ec = lvl.edge_corners
+        a, b = lvl.edges[:, 0], lvl.edges[:, 1]
+        inner = ec[:, 1] >= 0
+        e = self.boundary = np.flatnonzero(~inner)
+        add("boundary", V + e, np.stack([a[e], b[e]], axis=1))
+        e = self.inner = np.flatnonzero(inner)
+        c01 = np.take(ec, e, axis=0)
+        cols = np.stack([a[e], b[e], fv[lvl.prev_corner(c01[:, 0])], fv[lvl.prev_corner(c01[:, 1])]], axis=1)
+        add("inner", V + e, cols)
+        # vertex points, grouped by ring size and boundary
+        self.groups = []            # (v, k, crease_at: the edge end of each ring edge at v)
+        for group in ring_groups(lvl):
+            if group[1] == 0:
+                add("lone", group[0], group[0][:, None])
+                continue
+            v, k, closed, corners, edges, nbr, crease_at = group
+            add(("ring", len(self.groups)), v, np.concatenate([v[:, None], nbr], axis=1))
+            self.groups.append((v, k, crease_at))
+        self.layout = out.layout()
+
+
 def _table(lvl: Level, vw, fw, ws, wc, wk, crease_end) -> Table:
-    """The vertex table of a triangle level, each entry once, assembled without sorting."""
-    V, E = lvl.num_vertices, lvl.num_edges
-    fv, prv = lvl.face_indices, lvl.corner_prev
-    out = RowBlocks(V + E, V)
-    # edge points: the two ends, and the opposite vertex of each triangle
-    ec = lvl.edge_corners
-    a, b = lvl.edges[:, 0], lvl.edges[:, 1]
-    inner = ec[:, 1] >= 0
-    e = np.nonzero(~inner)[0]
-    out.add(V + e, np.stack([a[e], b[e]], axis=1), np.stack([vw[e], vw[e]], axis=1))
-    e = np.nonzero(inner)[0]
-    cols = np.stack([a[e], b[e], fv[prv[ec[e, 0]]], fv[prv[ec[e, 1]]]], axis=1)
-    out.add(V + e, cols, np.stack([vw[e], vw[e], fw[e], fw[e]], axis=1))
-    # vertex points, grouped by ring size and boundary
-    for v, k, closed, corners, edges, nbr, crease in vertex_rings(lvl, out, crease_end):
-        s_self, s_edge = smooth_vertex_weights(k)
-        w_s, w_c, w_k = ws[v][:, None], wc[v][:, None], wk[v][:, None]
-        w_self = w_s * s_self + 0.75 * w_c + w_k
-        w_edge = w_s * s_edge + np.where(crease, 0.125 * w_c, 0.0)
-        out.add(v, np.concatenate([v[:, None], nbr], axis=1), np.concatenate([w_self, w_edge], axis=1))
-    return out.build()
+    """The vertex table of a triangle level, each entry once, assembled without sorting (its layout
+    kept with the level's topology: a sharpness edit makes only the weights)."""
+    lay = lvl._c("tri_table_layout", lambda: _TriLayout(lvl))
+    weights = []
+    for kind in lay.kinds:
+        if kind == "boundary":
+            e = lay.boundary
+            weights.append(np.stack([vw[e], vw[e]], axis=1))
+        elif kind == "inner":
+            e = lay.inner
+            weights.append(np.stack([vw[e], vw[e], fw[e], fw[e]], axis=1))
+        elif kind == "lone":
+            weights.append(np.ones(1))
+        else:
+            v, k, crease_at = lay.groups[kind[1]]
+            crease = np.take(crease_end, crease_at)
+            s_self, s_edge = smooth_vertex_weights(k)
+            w_s, w_c, w_k = ws[v][:, None], wc[v][:, None], wk[v][:, None]
+            w_self = w_s * s_self + 0.75 * w_c + w_k
+            w_edge = w_s * s_edge + np.where(crease, 0.125 * w_c, 0.0)
+            weights.append(np.concatenate([w_self, w_edge], axis=1))
+    return lay.layout.table(weights)
 
 
 def loop_bilinear_table(parent: Level) -> Table:

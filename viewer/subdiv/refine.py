@@ -303,67 +303,107 @@ def _general_table(lvl: Level, m: _Masks) -> Table:
     return from_triplets(np.concatenate(rows), np.concatenate(cols), np.concatenate(wts), V + F + E, V)
 
 
+class _QuadLayout:
+    """The topology part of an all-quad level's vertex table, kept with the level's topology: the
+    table's layout (every entry is there whatever the sharpness, some with weight 0) and what the
+    weights of each block read.  Blocks: face points; edge points of boundary edges, then of
+    interior edges; vertices in no face; vertex points grouped by ring size and boundary."""
+
+    def __init__(self, lvl: Level):
+        V, F, E = lvl.num_vertices, lvl.num_faces, lvl.num_edges
+        fv = lvl.face_indices
+        out = RowBlocks(V + F + E, V)
+        self.kinds = []             # per block: "face", "boundary", "inner", "lone" or ("ring", group)
+
+        def add(kind, rows, cols):
+            if len(rows):
+                out.add(rows, cols)
+                self.kinds.append(kind)
+
+        add("face", V + np.arange(F), fv.reshape(F, 4))
+        # edge points.  Corner c of an all-quad level is corner c & 3 of quad c >> 2: the corner
+        # opposite it is c ^ 2, the previous one (c & ~3) | ((c + 3) & 3).
+        ec = lvl.edge_corners
+        a, b = lvl.edges[:, 0], lvl.edges[:, 1]
+        inner = ec[:, 1] >= 0
+        e = self.boundary = np.flatnonzero(~inner)
+        add("boundary", V + F + e, np.stack([a[e], b[e]], axis=1))
+        e = self.inner = np.flatnonzero(inner)
+        c01 = np.take(ec, e, axis=0)
+        cols = np.empty((e.shape[0], 6), np.int64)
+        cols[:, 0] = a[e]
+        cols[:, 1] = b[e]
+        for j in (0, 1):
+            c = c01[:, j]
+            cols[:, 2 + 2 * j] = np.take(fv, c ^ 2)
+            cols[:, 3 + 2 * j] = np.take(fv, (c & ~np.int64(3)) | ((c + 3) & 3))
+        add("inner", V + F + e, cols)
+        # vertex points, grouped by ring size and boundary
+        self.groups = []            # (v, k, closed, crease_at: the edge end of each ring edge at v)
+        lone = None
+        for group in ring_groups(lvl):
+            if group[1] == 0:
+                lone = group[0]
+                add("lone", lone, lone[:, None])
+                continue
+            v, k, closed, corners, edges, nbr, crease_at = group
+            add(("ring", len(self.groups)), v, np.concatenate([v[:, None], nbr, np.take(fv, corners ^ 2)], axis=1))
+            self.groups.append((v, k, closed, crease_at))
+        self.layout = out.layout()
+        self.n_of = lvl.vertex_edge_count.astype(np.float64)
+
+
 def _quad_table(lvl: Level, m: _Masks) -> Table:
-    """The vertex table of an all-quad level, each entry once, assembled without sorting.
+    """The vertex table of an all-quad level, each entry once, assembled without sorting (its layout
+    kept with the level's topology: a sharpness edit makes only the weights).
 
     Quads make the masks' face points explicit: around a vertex of valence n with ring edges e_i and
     opposite vertices o_i, the smooth mask is
         v: (n-2)/n + 1/(4n),   e_i: (1 + 2/4)/n^2 (each in two faces),   o_i: 1/(4 n^2),
     and an edge point reads its ends and the two other vertices of each adjacent quad.
     """
-    V, F, E = lvl.num_vertices, lvl.num_faces, lvl.num_edges
-    fv = lvl.face_indices
-    out = RowBlocks(V + F + E, V)
-    out.add(V + np.arange(F), fv.reshape(F, 4), np.full(4, 0.25))
-    # edge points.  Corner c of an all-quad level is corner c & 3 of quad c >> 2: the corner opposite
-    # it is c ^ 2, the previous one (c & ~3) | ((c + 3) & 3).
-    ec = lvl.edge_corners
-    a, b = lvl.edges[:, 0], lvl.edges[:, 1]
-    inner = ec[:, 1] >= 0
-    e = np.flatnonzero(~inner)
-    out.add(V + F + e, np.stack([a[e], b[e]], axis=1), np.stack([m.vw[e], m.vw[e]], axis=1))
-    e = np.flatnonzero(inner)
-    c01 = np.take(ec, e, axis=0)
-    q = 0.25 * m.fw[e]
-    cols = np.empty((e.shape[0], 6), np.int64)
-    cols[:, 0] = a[e]
-    cols[:, 1] = b[e]
-    for j in (0, 1):
-        c = c01[:, j]
-        cols[:, 2 + 2 * j] = np.take(fv, c ^ 2)
-        cols[:, 3 + 2 * j] = np.take(fv, (c & ~np.int64(3)) | ((c + 3) & 3))
-    wv = m.vw[e] + 2 * q
-    out.add(V + F + e, cols, np.stack([wv, wv, q, q, q, q], axis=1))
-    # vertex points, grouped by ring size and boundary
-    n_of = lvl.vertex_edge_count.astype(np.float64)
-    for v, k, closed, corners, edges, nbr, crease in vertex_rings(lvl, out, m.crease_end):
-        opp = np.take(fv, corners ^ 2)
-        n = n_of[v][:, None]
-        ws, wc, wk = m.ws[v][:, None], m.wc[v][:, None], m.wk[v][:, None]
-        faces_at_edge = np.full(edges.shape[1], 2.0)
-        if not closed:
-            faces_at_edge[[0, -1]] = 1.0
-        w_self = ws * ((n - 2) / n + k / (4 * n * n)) + 0.75 * wc + wk
-        w_edge = ws * (1 + faces_at_edge[None, :] / 4) / (n * n) + np.where(crease, 0.125 * wc, 0.0)
-        w_opp = np.broadcast_to(ws / (4 * n * n), opp.shape)
-        out.add(v, np.concatenate([v[:, None], nbr, opp], axis=1), np.concatenate([w_self, w_edge, w_opp], axis=1))
-    return out.build()
+    lay = lvl._c("quad_table_layout", lambda: _QuadLayout(lvl))
+    weights = []
+    for kind in lay.kinds:
+        if kind == "face":
+            weights.append(np.full(4, 0.25))
+        elif kind == "boundary":
+            e = lay.boundary
+            weights.append(np.stack([m.vw[e], m.vw[e]], axis=1))
+        elif kind == "inner":
+            e = lay.inner
+            q = 0.25 * m.fw[e]
+            wv = m.vw[e] + 2 * q
+            weights.append(np.stack([wv, wv, q, q, q, q], axis=1))
+        elif kind == "lone":
+            weights.append(np.ones(1))
+        else:
+            v, k, closed, crease_at = lay.groups[kind[1]]
+            crease = np.take(m.crease_end, crease_at)
+            n = lay.n_of[v][:, None]
+            ws, wc, wk = m.ws[v][:, None], m.wc[v][:, None], m.wk[v][:, None]
+            faces_at_edge = np.full(crease_at.shape[1], 2.0)
+            if not closed:
+                faces_at_edge[[0, -1]] = 1.0
+            w_self = ws * ((n - 2) / n + k / (4 * n * n)) + 0.75 * wc + wk
+            w_edge = ws * (1 + faces_at_edge[None, :] / 4) / (n * n) + np.where(crease, 0.125 * wc, 0.0)
+            w_opp = np.broadcast_to(ws / (4 * n * n), (v.shape[0], k))
+            weights.append(np.concatenate([w_self, w_edge, w_opp], axis=1))
+    return lay.layout.table(weights)
 
 
-def vertex_rings(lvl: Level, out: RowBlocks, crease_end: np.ndarray):
-    """The vertex-point rows of a level, vertices grouped by ring size k and by closed (interior) or
-    open (boundary) ring: yields, per group, ``(v (m,), k, closed, corners (m, k), edges (m, k or k+1),
-    nbr (m, k or k+1), crease (m, k or k+1))`` with the ring's corners, its edges in ring order (an
-    open ring's closing edge last), the edge neighbours and whether each edge is one of the crease
-    mask's two edges at v (``crease_end`` over edge ends).  Vertices in no face get their identity
-    row in ``out`` here."""
+def ring_groups(lvl: Level):
+    """The vertices grouped by ring size k and by closed (interior) or open (boundary) ring: first
+    ``(vertices in no face, 0)``, then per group ``(v (m,), k, closed, corners (m, k), edges (m, k or
+    k+1), nbr (m, k or k+1), crease_at (m, k or k+1))``: the ring's corners, its edges in ring order
+    (an open ring's closing edge last), the edge neighbours and the edge end (2e + end) of each edge
+    at v.  Topology alone."""
     off, ring = lvl.ring
     k_of = np.diff(off)
     bnd = lvl.vertex_boundary
     ring_nbr = lvl.ring_fan[0]          # the far end of each ring position's edge 0
     end1 = lvl.edges[:, 1]
-    lone = np.flatnonzero(k_of == 0)
-    out.add(lone, lone[:, None], np.ones((lone.size, 1)))
+    yield np.flatnonzero(k_of == 0), 0
     for k in small_values(k_of[k_of > 0]):
         k = int(k)
         for closed in (True, False):
@@ -378,8 +418,23 @@ def vertex_rings(lvl: Level, out: RowBlocks, crease_end: np.ndarray):
                 last = lvl.prev_corner(corners[:, -1])   # its edge runs from the closing neighbour to v
                 edges = np.concatenate([edges, np.take(lvl.corner_edge, last)[:, None]], axis=1)
                 nbr = np.concatenate([nbr, np.take(lvl.face_indices, last)[:, None]], axis=1)
-            crease = np.take(crease_end, 2 * edges + (end1[edges] == v[:, None]))
-            yield v, k, closed, corners, edges, nbr, crease
+            yield v, k, closed, corners, edges, nbr, 2 * edges + (end1[edges] == v[:, None])
+
+
+def vertex_rings(lvl: Level, out: RowBlocks, crease_end: np.ndarray):
+    """The vertex-point rows of a level, vertices grouped by ring size k and by closed (interior) or
+    open (boundary) ring: yields, per group, ``(v (m,), k, closed, corners (m, k), edges (m, k or k+1),
+    nbr (m, k or k+1), crease (m, k or k+1))`` with the ring's corners, its edges in ring order (an
+    open ring's closing edge last), the edge neighbours and whether each edge is one of the crease
+    mask's two edges at v (``crease_end`` over edge ends).  Vertices in no face get their identity
+    row in ``out`` here."""
+    for group in ring_groups(lvl):
+        if group[1] == 0:
+            lone = group[0]
+            out.add(lone, lone[:, None], np.ones((lone.size, 1)))
+            continue
+        *head, crease_at = group
+        yield (*head, np.take(crease_end, crease_at))
 
 
 def _child_ring(lvl: Level):

@@ -142,19 +142,45 @@ class RowBlocks:
         self.channels = int(channels)
         self.blocks = []
 
-    def add(self, rows: np.ndarray, cols: np.ndarray, weights: np.ndarray) -> None:
-        """rows (m,) distinct; cols (m, n); weights (n,) (the same for every row) or (m, n)."""
+    def add(self, rows: np.ndarray, cols: np.ndarray, weights: np.ndarray | None = None) -> None:
+        """rows (m,) distinct; cols (m, n); weights (n,) (the same for every row) or (m, n); None
+        for a block of a layout (``layout``), weighted when its tables are made.  A block without
+        rows is left out."""
         rows = np.asarray(rows, np.int64)
         if rows.size == 0:
             return
         cols = np.asarray(cols, np.int64).reshape(rows.shape[0], -1)
-        weights = np.asarray(weights, np.float64)
-        shape = cols.shape + ((self.channels,) if self.channels else ())
-        if weights.shape != shape:
-            np.broadcast_shapes(weights.shape, shape)   # refuse what does not broadcast
-            if weights.ndim == len(shape) and weights.shape[0] != 1:
-                weights = np.broadcast_to(weights, shape)
+        if weights is not None:
+            weights = np.asarray(weights, np.float64)
+            shape = cols.shape + ((self.channels,) if self.channels else ())
+            if weights.shape != shape:
+                np.broadcast_shapes(weights.shape, shape)   # refuse what does not broadcast
+                if weights.ndim == len(shape) and weights.shape[0] != 1:
+                    weights = np.broadcast_to(weights, shape)
         self.blocks.append((rows, cols, weights))
+
+    def layout(self) -> "TableLayout":
+        """The table without its weights (one weight per entry): offsets, indices and where each
+        block's entries went, so that tables of the same blocks with other weights are one scatter
+        of weights each (TableLayout.table)."""
+        counts = np.zeros(self.num_rows, np.int64)
+        blocks_of_row = np.zeros(self.num_rows, np.int64)
+        for rows, cols, _ in self.blocks:
+            counts[rows] += cols.shape[1]
+            blocks_of_row[rows] += 1
+        offsets = offsets_from_sizes(counts)
+        indices = np.empty(int(offsets[-1]), np.int64)
+        one_block = not (blocks_of_row > 1).any()
+        fill = offsets[:-1] if one_block else offsets[:-1].copy()
+        dests = []
+        for rows, cols, _ in self.blocks:
+            n = cols.shape[1]
+            dest = fill[rows][:, None] + np.arange(n)[None, :]
+            indices[dest] = cols
+            dests.append(dest)
+            if not one_block:
+                fill[rows] += n
+        return TableLayout(offsets, indices, dests, self.num_inputs)
 
     def build(self, row_of: np.ndarray | None = None, num_rows: int | None = None) -> Table:
         """The table; with ``row_of`` (one new row per row, injective) and ``num_rows``, the table
@@ -206,3 +232,25 @@ class RowBlocks:
             weights = np.take(np.concatenate(staged) if staged else np.zeros((0, k)), where, axis=0)
             return ChannelTable(offsets, indices, weights, self.num_inputs)
         return Table(offsets, indices, weights, self.num_inputs)
+
+
+class TableLayout:
+    """A table's offsets and indices and where the entries of each of its blocks are
+    (RowBlocks.layout): the tables of the same blocks with other weights share them."""
+
+    def __init__(self, offsets: np.ndarray, indices: np.ndarray, dests: list, num_inputs: int):
+        self.offsets, self.indices, self.dests, self.num_inputs = offsets, indices, dests, int(num_inputs)
+
+    @property
+    def num_blocks(self) -> int:
+        return len(self.dests)
+
+    def table(self, weights: list) -> Table:
+        """The table whose block j has the weights ``weights[j]``, (n,) or (m, n) as RowBlocks.add
+        takes them (the offsets and indices arrays are this layout's, shared)."""
+        if len(weights) != len(self.dests):
+            raise ValueError("one set of weights per block")
+        out = np.empty(self.indices.shape[0], np.float64)
+        for dest, w in zip(self.dests, weights):
+            out[dest] = w
+        return Table(self.offsets, self.indices, out, self.num_inputs)
