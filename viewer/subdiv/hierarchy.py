@@ -49,7 +49,8 @@ def level_counts(mesh_counts: tuple[int, int, int, int], level: int) -> tuple[in
 
 def _catmark_child_corner_parent_face(parent: Level, child: Level) -> np.ndarray:
     # child quad q is parent corner q's (viewer.subdiv.refine): 4 child corners per parent corner
-    return np.repeat(parent.corner_face, 4)
+    # (topology alone: kept with the child's topology)
+    return child._c("parent_corner_face", lambda: np.repeat(parent.corner_face, 4))
 
 
 SCHEMES = {

@@ -80,7 +80,7 @@ def corner_triangle_corner(c: np.ndarray, j) -> np.ndarray:
 
 def child_corner_parent_face(parent: Level, child: Level) -> np.ndarray:
     """(child corners,) the parent face that holds each child corner."""
-    return np.repeat(np.arange(child.num_corners // 12, dtype=np.int64), 12)
+    return child._c("parent_corner_face", lambda: np.repeat(np.arange(child.num_corners // 12, dtype=np.int64), 12))
 
 
 def loop_child_topology(lvl: Level) -> Level:
