@@ -21,10 +21,19 @@
 
 layout(local_size_x = LOCAL_SIZE) in;
 
+// each entry as (its three weights, its input index's bits): one load per entry; TABLE_IMAGES: the
+// offsets and entries read through imageBuffers over their buffers (common.glsl)
+#ifdef TABLE_IMAGES
+layout(r32i, binding = OFFSETS_IMAGE_UNIT) readonly uniform iimageBuffer offsets_image;
+#define OFFSET(r) imageLoad(offsets_image, r).x
+layout(rgba32f, binding = ENTRIES_IMAGE_UNIT) readonly uniform imageBuffer entries_image;
+#define ENTRY(k, i, w) vec4 entry_ = imageLoad(entries_image, k); int i = floatBitsToInt(entry_.w); vec3 w = entry_.xyz;
+#else
 layout(std430, binding = TABLE_OFFSETS_BINDING) readonly buffer TableOffsets { int offsets[]; };
-// each entry as (its three weights, its input index's bits): one load per entry
+#define OFFSET(r) offsets[r]
 layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { vec4 entries[]; };
 #define ENTRY(k, i, w) vec4 entry_ = entries[k]; int i = floatBitsToInt(entry_.w); vec3 w = entry_.xyz;
+#endif
 #if defined(SRC_IMAGE)
 layout(rgba32f, binding = SRC_IMAGE_UNIT) readonly uniform imageBuffer src_image;
 #define LOAD_SRC(i) LOAD_IMAGE(src_image, i)
@@ -100,8 +109,8 @@ void main()
 #else
     int out_row = row;
 #endif
-    int begin = offsets[row];
-    int end = offsets[row + 1];
+    int begin = OFFSET(row);
+    int end = OFFSET(row + 1);
     vec3 p = vec3(0.0), a = vec3(0.0), b = vec3(0.0);
 #ifdef NORMAL_LIMIT
     // the first weights applied to the slot normals too, summed as stencil.comp sums (the same

@@ -40,7 +40,20 @@
 
 layout(local_size_x = LOCAL_SIZE) in;
 
+#ifdef TABLE_IMAGES
+// the table read through imageBuffers over its buffers (common.glsl)
+layout(r32i, binding = OFFSETS_IMAGE_UNIT) readonly uniform iimageBuffer offsets_image;
+#define OFFSET(r) imageLoad(offsets_image, r).x
+#ifdef CHANNEL_ENTRIES
+layout(rgba32f, binding = ENTRIES_IMAGE_UNIT) readonly uniform imageBuffer entries_image;
+#define ENTRY(k, i, w) vec4 entry_ = imageLoad(entries_image, k); int i = floatBitsToInt(entry_.w); float w = entry_.x;
+#else
+layout(rg32i, binding = ENTRIES_IMAGE_UNIT) readonly uniform iimageBuffer entries_image;
+#define ENTRY(k, i, w) ivec2 entry_ = imageLoad(entries_image, k).xy; int i = entry_.x; float w = intBitsToFloat(entry_.y);
+#endif
+#else
 layout(std430, binding = TABLE_OFFSETS_BINDING) readonly buffer TableOffsets { int offsets[]; };
+#define OFFSET(r) offsets[r]
 #ifdef CHANNEL_ENTRIES
 // the entries of a three-channel table (limit_stencil.comp's), with their first weights
 layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { vec4 entries[]; };
@@ -49,6 +62,7 @@ layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { v
 // each entry's input index and weight side by side (one load per entry)
 layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { ivec2 entries[]; };
 #define ENTRY(k, i, w) ivec2 entry_ = entries[k]; int i = entry_.x; float w = intBitsToFloat(entry_.y);
+#endif
 #endif
 #if COMPONENTS == 3 && defined(SRC_IMAGE)
 layout(rgba32f, binding = SRC_IMAGE_UNIT) readonly uniform imageBuffer src_image;
@@ -145,8 +159,8 @@ void main()
 #else
     int out_row = row;
 #endif
-    int begin = offsets[row];
-    int end = offsets[row + 1];
+    int begin = OFFSET(row);
+    int end = OFFSET(row + 1);
 #if COMPONENTS == 1
     // compensated (Kahan) summation: rows of high-valence vertices have hundreds of small terms
     precise float acc = 0.0;

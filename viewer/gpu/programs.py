@@ -48,6 +48,8 @@ BINDINGS = {
     # image units of the arrays read through imageBuffers (viewer.gpu.tables.GpuArray)
     "SRC_IMAGE_UNIT": 0,
     "SRC2_IMAGE_UNIT": 1,
+    "OFFSETS_IMAGE_UNIT": 2,          # a table's offsets and entries (TABLE_IMAGES)
+    "ENTRIES_IMAGE_UNIT": 3,
     # drawing (surface.vert, cage.vert)
     "POSITIONS_BINDING": 0,
     "LIMIT_NORMALS_BINDING": 1,

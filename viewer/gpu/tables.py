@@ -109,8 +109,49 @@ class _BufferTextures:
         return cls._loaded or None
 
 
-_GL_TEXTURE_BUFFER, _GL_RGBA32F, _GL_READ_ONLY, _GL_MAX_TEXTURE_BUFFER_SIZE = 0x8C2A, 0x8814, 0x88B8, 0x8C2B
-IMAGE_VIEWS = True     # (A/B switch) arrays made from now on are read through imageBuffers where they can be
+_GL_TEXTURE_BUFFER, _GL_READ_ONLY, _GL_MAX_TEXTURE_BUFFER_SIZE = 0x8C2A, 0x88B8, 0x8C2B
+_GL_FORMATS = {"rgba32f": (0x8814, 16), "rg32i": (0x823B, 8), "r32i": (0x8235, 4)}
+IMAGE_VIEWS = True     # (A/B switch) buffers made from now on are read through imageBuffers where they can be
+TABLE_VIEWS = True     # (A/B switch) tables' offsets and entries too
+
+
+class _BufferView:
+    """An image view (a buffer texture of ``fmt``) over a storage buffer, for kernels that read it
+    through an imageBuffer: llvmpipe loads image texels faster than storage-buffer elements.
+    ``name`` is None where buffer textures cannot be made (no GL library to call, a driver limit);
+    ``attach()`` again after the buffer is re-allocated."""
+
+    def __init__(self, buffer: moderngl.Buffer, fmt: str):
+        self.buffer, self.format = buffer, fmt
+        self.name = None
+        self._fns = _BufferTextures.functions() if IMAGE_VIEWS else None
+        self.attach()
+
+    def attach(self) -> None:
+        fns = self._fns
+        if fns is None:
+            return
+        gl_format, texel = _GL_FORMATS[self.format]
+        limit = ctypes.c_int(0)
+        fns["glGetIntegerv"](_GL_MAX_TEXTURE_BUFFER_SIZE, ctypes.byref(limit))
+        if self.buffer.size // texel > limit.value:
+            self.release()
+            return
+        if self.name is None:
+            name = ctypes.c_uint(0)
+            fns["glGenTextures"](1, ctypes.byref(name))
+            self.name = name.value
+        fns["glBindTexture"](_GL_TEXTURE_BUFFER, self.name)
+        fns["glTexBuffer"](_GL_TEXTURE_BUFFER, gl_format, self.buffer.glo)
+        fns["glBindTexture"](_GL_TEXTURE_BUFFER, 0)
+
+    def bind(self, unit: int) -> None:
+        self._fns["glBindImageTexture"](unit, self.name, 0, 0, 0, _GL_READ_ONLY, _GL_FORMATS[self.format][0])
+
+    def release(self) -> None:
+        if self.name is not None:
+            self._fns["glDeleteTextures"](1, ctypes.byref(ctypes.c_uint(self.name)))
+        self.name = None
 
 
 class GpuArray:
@@ -118,38 +159,18 @@ class GpuArray:
     buffer texture over it, through which kernels that gather from it read (an imageBuffer: llvmpipe
     loads image texels faster than storage-buffer elements, measured a third faster on the car's last
     vertex table at level 3; writes stay storage-buffer stores, which are cheaper than image stores).
-    Where buffer textures cannot be made (no GL library to call, a driver limit) it is read as the
-    buffer (``view`` None).  ``ensure(n)`` makes room for n elements (re-allocating by a quarter more
-    at least when it must grow: what it held is lost)."""
+    Where buffer textures cannot be made it is read as the buffer (``view`` None).  ``ensure(n)``
+    makes room for n elements (re-allocating by a quarter more at least when it must grow: what it
+    held is lost)."""
 
     def __init__(self, ctx: moderngl.Context, count: int):
         self.ctx = ctx
         self.buffer = make_buffer(ctx, nbytes=16 * max(int(count), 1))
-        self.view = None
-        self._fns = _BufferTextures.functions() if IMAGE_VIEWS else None
-        self._attach()
+        self._view = _BufferView(self.buffer, "rgba32f")
 
-    def _attach(self) -> None:
-        fns = self._fns
-        if fns is None:
-            return
-        limit = ctypes.c_int(0)
-        fns["glGetIntegerv"](_GL_MAX_TEXTURE_BUFFER_SIZE, ctypes.byref(limit))
-        if self.buffer.size // 16 > limit.value:
-            self._detach()
-            return
-        if self.view is None:
-            name = ctypes.c_uint(0)
-            fns["glGenTextures"](1, ctypes.byref(name))
-            self.view = name.value
-        fns["glBindTexture"](_GL_TEXTURE_BUFFER, self.view)
-        fns["glTexBuffer"](_GL_TEXTURE_BUFFER, _GL_RGBA32F, self.buffer.glo)
-        fns["glBindTexture"](_GL_TEXTURE_BUFFER, 0)
-
-    def _detach(self) -> None:
-        if self.view is not None:
-            self._fns["glDeleteTextures"](1, ctypes.byref(ctypes.c_uint(self.view)))
-        self.view = None
+    @property
+    def view(self):
+        return self._view.name
 
     @property
     def capacity(self) -> int:
@@ -160,7 +181,7 @@ class GpuArray:
         if count <= self.capacity:
             return False
         self.buffer.orphan(max(16 * int(count), self.buffer.size + self.buffer.size // 4))
-        self._attach()
+        self._view.attach()
         return True
 
     def read(self, count: int) -> np.ndarray:
@@ -168,10 +189,10 @@ class GpuArray:
         return read_floats(self.buffer, count, 4)[:, :3] if count else np.zeros((0, 3))
 
     def bind_view(self, unit: int) -> None:
-        self._fns["glBindImageTexture"](unit, self.view, 0, 0, 0, _GL_READ_ONLY, _GL_RGBA32F)
+        self._view.bind(unit)
 
     def release(self) -> None:
-        self._detach()
+        self._view.release()
         if self.buffer is not None:
             self.buffer.release()
             self.buffer = None
@@ -210,6 +231,7 @@ class _GpuCsr:
         self._check(table)
         self.ctx = ctx
         self.offsets = self.entries = self.rows = None
+        self._views = ()
         self.patch = None          # a row-list table of the same kind, run after this one's rows
         self.patch_rows = None     # (np) the elements the patch writes
         self._spare_patch = None   # a patch no longer in use, kept for its buffers
@@ -219,6 +241,9 @@ class _GpuCsr:
             self.entries = make_buffer(ctx, self._entries(table))
             if rows is not None:
                 self.rows = int_buffer(ctx, rows)
+            if TABLE_VIEWS:
+                self._views = (_BufferView(self.offsets, "r32i"),
+                               _BufferView(self.entries, "rgba32f" if self.channels else "rg32i"))
         except Exception:
             self.release()
             raise
@@ -262,6 +287,8 @@ class _GpuCsr:
         fill_buffer(self.entries, self._entries(table))
         if rows is not None:
             fill_buffer(self.rows, _int32(rows))
+        for view in self._views:       # (the buffers may have been re-allocated)
+            view.attach()
         self._counts(table, rows)
         self.set_patch(None)
 
@@ -304,6 +331,11 @@ class _GpuCsr:
         if self.rows is not None:
             defines["ROW_LIST"] = True
             self.rows.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
+        if self._views and all(v.name is not None for v in self._views):
+            defines["TABLE_IMAGES"] = True
+            self._views[0].bind(BINDINGS["OFFSETS_IMAGE_UNIT"])
+            self._views[1].bind(BINDINGS["ENTRIES_IMAGE_UNIT"])
+            return
         self.offsets.bind_to_storage_buffer(BINDINGS["TABLE_OFFSETS_BINDING"])
         self.entries.bind_to_storage_buffer(BINDINGS["TABLE_ENTRIES_BINDING"])
 
@@ -360,6 +392,9 @@ class _GpuCsr:
         programs.run(self.ctx, prog, self.num_rows, step)
 
     def release(self) -> None:
+        for v in self._views:
+            v.release()
+        self._views = ()
         for b in (self.offsets, self.entries, self.rows, self.patch, self._spare_patch):
             if b is not None:
                 b.release()
