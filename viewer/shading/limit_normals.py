@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..indexing import offsets_from_sizes, run_index
 from ..subdiv import rules
 from ..subdiv.limit import LimitTables, face_corner_ids
 from ..subdiv.tables import Table, from_triplets
@@ -80,24 +81,28 @@ def slot_limit_tables(lvl: Level, limit: LimitTables, slots: Slots) -> SlotLimit
     """The limit tables of ``limit`` (one level, per sector) as tables over ``slots`` (module docstring)."""
     sec = slots.sectors
     n = slots.num_slots
-    svert = sec.sector_vertex
     tangent1, tangent2 = limit.tangents_over(slots.sector_slot, n)
     # interior crease vertices of valence 2: the regular slot sums all corners of the two faces
     nfaces = np.diff(sec.ring_offsets)
     pocket_v = (limit.rules == rules.CREASE) & (sec.vertex_sectors == 2) & (nfaces == 2)
-    pocket = pocket_v[svert[sec.ring_sector]]
+    pv = np.flatnonzero(pocket_v)                    # few: their ring positions, vertex by vertex
+    pocket = np.repeat(sec.ring_offsets[pv], nfaces[pv]) + run_index(nfaces[pv])
     sums = limit.corner_sum
     pocket_corners = face_corner_ids(lvl, sec.ring_corners[pocket])
     rows = np.concatenate([slots.sector_slot[sums.row_ids],
-                           np.repeat(svert[sec.ring_sector[pocket]], pocket_corners.shape[1])])
+                           np.repeat(np.repeat(pv, nfaces[pv]), pocket_corners.shape[1])])
     cols = np.concatenate([sums.indices, pocket_corners.ravel()])
     weights = np.concatenate([sums.weights, np.ones(pocket_corners.size)])
     corner_normal = from_triplets(rows, cols, weights, n, lvl.num_corners)
     # the regular slot of a sharp vertex: the sum of its sector normals; every other slot: itself
-    sharp_sector = sec.sharp[svert]
-    summed = sharp_sector & ~pocket_v[svert]
-    own = np.nonzero(~sec.sharp | pocket_v)[0]
-    rows = np.concatenate([own, slots.sector_slot[sharp_sector], svert[summed]])
-    cols = np.concatenate([own, slots.sector_slot[sharp_sector], slots.sector_slot[summed]])
-    regular = from_triplets(rows, cols, np.ones(rows.shape[0]), n, n)
+    # (rows of one entry but those of the summed vertices, whose sector slots are consecutive)
+    summed = np.flatnonzero(sec.sharp & ~pocket_v)
+    k = sec.vertex_sectors[summed]
+    sizes = np.ones(n, np.int64)
+    sizes[summed] = k
+    offsets = offsets_from_sizes(sizes)
+    indices = np.repeat(np.arange(n, dtype=np.int64), sizes)
+    first_slot = slots.sector_slot[(np.cumsum(sec.vertex_sectors) - sec.vertex_sectors)[summed]]
+    indices[np.repeat(offsets[summed], k) + run_index(k)] = np.repeat(first_slot, k) + run_index(k)
+    regular = Table(offsets, indices, np.ones(indices.shape[0]), n)
     return SlotLimitTables(tangent1, tangent2, corner_normal, regular)
