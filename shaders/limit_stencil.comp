@@ -117,10 +117,16 @@ void main()
     // bits as the normal-limit rows that these rows are), then normalized
     precise vec3 n = vec3(0.0);
     precise vec3 cn = vec3(0.0);
-#define NORMAL_STEP(i, w) { precise vec3 ny = (w) * LOAD_NORMAL(i) - cn; precise vec3 nt = n + ny; \
-                            cn = (nt - n) - ny; n = nt; }
+#define NORMAL_STEP_KAHAN(i, w) { precise vec3 nx = (w) * LOAD_NORMAL(i); precise vec3 ny = nx - cn; \
+                                  precise vec3 nt = n + ny; cn = (nt - n) - ny; n = nt; }
+#ifdef NORMALS_PLAIN_SUMS    // (as stencil.comp's PLAIN_SUMS: plainly in the rows of up to LONG_ROW terms)
+#define NORMAL_STEP(i, w) { precise vec3 nx = (w) * LOAD_NORMAL(i); n += nx; }
+#else
+#define NORMAL_STEP(i, w) NORMAL_STEP_KAHAN(i, w)
+#endif
 #else
 #define NORMAL_STEP(i, w)
+#define NORMAL_STEP_KAHAN(i, w)
 #endif
     if (end - begin <= LONG_ROW) {
         for (int k = begin; k < end; ++k) {
@@ -137,7 +143,7 @@ void main()
         for (int k = begin; k < end; ++k) {
             ENTRY(k, i, w)
             vec3 x = LOAD_SRC(i);
-            NORMAL_STEP(i, w.x)
+            NORMAL_STEP_KAHAN(i, w.x)
             precise vec3 y = w.x * x - cp;
             precise vec3 t = sp + y;
             cp = (t - sp) - y;

@@ -28,7 +28,10 @@
 //                     taken it over, viewer/gpu/tables.py)
 // One invocation per row, no atomics: rows are independent.  Sums are compensated (Kahan, with
 // `precise` so the compiler keeps the rounding-error term): float32 then loses no accuracy on the
-// long rows of high-valence vertices (a valence-360 pole row has 721 terms).
+// long rows of high-valence vertices (a valence-360 pole row has 721 terms).  PLAIN_SUMS (and
+// SECOND_PLAIN_SUMS for the second output) sum rows of up to LONG_ROW terms plainly: for normals,
+// which are normalized after (their error did not change, measured); positions stay compensated
+// (their float32 error feeds the tangents, whose differences magnify it).
 #include "common.glsl"
 
 #ifndef COMPONENTS
@@ -114,6 +117,19 @@ layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer TableRows { int row
 
 uniform int count;  // number of rows
 
+// Rows of more terms than this are always summed with compensation (see the top).
+const int LONG_ROW = 32;
+#ifdef PLAIN_SUMS
+const bool PLAIN_FIRST = true;
+#else
+const bool PLAIN_FIRST = false;
+#endif
+#ifdef SECOND_PLAIN_SUMS
+const bool PLAIN_SECOND = true;
+#else
+const bool PLAIN_SECOND = false;
+#endif
+
 #if COMPONENTS == 3 && defined(SPHERICAL)
 // Weighted spherical average of the unit inputs of a row (Buss & Fillmore's iteration, as in
 // spherical_apply): start at the normalized linear average q, then repeatedly average the log maps
@@ -180,23 +196,38 @@ void main()
 #ifdef SPHERICAL
     vec3 acc = spherical_average(begin, end);
 #else
+    // PLAIN_SUMS / SECOND_PLAIN_SUMS: rows of up to LONG_ROW terms summed plainly (the others
+    // compensated all the same)
+    bool short_row = end - begin <= LONG_ROW;
+    bool plain = PLAIN_FIRST && short_row;
     precise vec3 acc = vec3(0.0);
     precise vec3 comp = vec3(0.0);
 #ifdef SECOND
+    bool plain2 = PLAIN_SECOND && short_row;
     precise vec3 acc2 = vec3(0.0);
     precise vec3 comp2 = vec3(0.0);
 #endif
     for (int k = begin; k < end; ++k) {
         ENTRY(k, i, w)
-        precise vec3 y = w * LOAD_SRC(i) - comp;
-        precise vec3 t = acc + y;
-        comp = (t - acc) - y;
-        acc = t;
+        precise vec3 x = w * LOAD_SRC(i);
+        if (plain) {
+            acc += x;
+        } else {
+            precise vec3 y = x - comp;
+            precise vec3 t = acc + y;
+            comp = (t - acc) - y;
+            acc = t;
+        }
 #ifdef SECOND
-        y = w * LOAD_SRC2(i) - comp2;
-        t = acc2 + y;
-        comp2 = (t - acc2) - y;
-        acc2 = t;
+        precise vec3 x2 = w * LOAD_SRC2(i);
+        if (plain2) {
+            acc2 += x2;
+        } else {
+            precise vec3 y2 = x2 - comp2;
+            precise vec3 t2 = acc2 + y2;
+            comp2 = (t2 - acc2) - y2;
+            acc2 = t2;
+        }
 #endif
     }
 #ifdef SECOND

@@ -42,7 +42,7 @@ from ..indexing import offsets_from_sizes, unique_values
 from ..shading.plan import Faces, Frame, Plan
 from ..subdiv.patched import PatchedTable, take_rows
 from ..subdiv.tables import Table, to_sparse
-from . import programs
+from . import programs, tables
 from .programs import BINDINGS
 from .context import check_capabilities
 from .tables import GpuArray, GpuLimitTable, GpuTable, bind_array, fill_buffer, int_buffer, make_buffer, read_floats
@@ -947,7 +947,8 @@ class GpuPipeline:
             pair = self._normal_pairs[k] if k >= 0 else None
             if pair is not None and not spherical:   # the normal rows that are position rows, in the same pass
                 self._vertex_table(l, t, second=(slots[k], slots[k + 1], v4, v4), step=f"vertex and normal table {l}")
-                pair.apply(slots[k], slots[k + 1], src_vec4=v4, dst_vec4=v4, step=f"normal table {l} (rest)")
+                pair.apply(slots[k], slots[k + 1], src_vec4=v4, dst_vec4=v4, plain_sums=tables.NORMAL_PLAIN,
+                           step=f"normal table {l} (rest)")
                 continue
             self._vertex_table(l, t)
             if k >= 0:
@@ -955,14 +956,15 @@ class GpuPipeline:
                     t.apply(slots[k], slots[k + 1], spherical=True, src_vec4=v4, dst_vec4=v4, patch=False,
                             step=f"normal table {l} (vertex rows)")
                 self.normal_tables[k].apply(slots[k], slots[k + 1], spherical=spherical, src_vec4=v4, dst_vec4=v4,
-                                            step=f"normal table {l}")
+                                            plain_sums=tables.NORMAL_PLAIN, step=f"normal table {l}")
         if S == len(self.vertex_tables):
             self._slot_init()
         # N_S: the normal limit (with the limit positions and tangents where it is paired, below)
         nl_pair = self._limit_pair
         if nl_pair is None:
             self.normal_limit.apply(slots[-1], self.subdivided_normals, spherical=spherical,
-                                    normalize_output=not spherical, src_vec4=v4, step="normal limit")
+                                    normalize_output=not spherical, src_vec4=v4, plain_sums=tables.NORMAL_PLAIN,
+                                    step="normal limit")
         elif spherical:
             self.limit_fused.apply_first_channel(slots[-1], self.subdivided_normals, spherical=True, src_vec4=v4,
                                                  step="normal limit (limit rows)")
@@ -988,7 +990,7 @@ class GpuPipeline:
                                    limit_normals=(self._corner_normal, sector_normals, out_vec4) if inline else None)
             if nl_pair is not None:
                 nl_pair.apply(slots[-1], self.subdivided_normals, spherical=spherical, normalize_output=not spherical,
-                              src_vec4=v4, step="normal limit (rest)")
+                              src_vec4=v4, plain_sums=tables.NORMAL_PLAIN, step="normal limit (rest)")
         else:
             self.limit_position.apply(p_l, self.limit_positions, src_vec4=p4, step="limit position")
         self.tangent1.apply(p_l, self._tangent1, src_vec4=p4, dst_vec4=v4, step="tangent1")

@@ -113,6 +113,7 @@ _GL_TEXTURE_BUFFER, _GL_READ_ONLY, _GL_MAX_TEXTURE_BUFFER_SIZE = 0x8C2A, 0x88B8,
 _GL_FORMATS = {"rgba32f": (0x8814, 16), "rg32i": (0x823B, 8), "r32i": (0x8235, 4)}
 IMAGE_VIEWS = True     # (A/B switch) buffers made from now on are read through imageBuffers where they can be
 TABLE_VIEWS = True     # (A/B switch) tables' offsets and entries too
+NORMAL_PLAIN = True    # (A/B switch) normals summed plainly (second outputs, normal limit)
 
 
 class _BufferView:
@@ -341,7 +342,7 @@ class _GpuCsr:
 
     def _stencil(self, src, dst, components: int, normalize_output: bool, spherical: bool,
                  clamp_output: bool, iterations: int, src_vec4: bool, dst_vec4: bool, second, step: str,
-                 extra: dict | None = None, copy=None) -> None:
+                 extra: dict | None = None, copy=None, plain_sums: bool = False) -> None:
         """Check and run stencil.comp over these entries (see GpuTable.apply)."""
         if components not in (1, 3):
             raise ValueError("components must be 1 or 3")
@@ -355,6 +356,8 @@ class _GpuCsr:
         if components != 3 and (src_vec4 or dst_vec4 or isinstance(src, GpuArray) or isinstance(dst, GpuArray)):
             raise ValueError("vec4 buffers and images need 3 components")
         defines = {"COMPONENTS": components, **(extra or {})}
+        if plain_sums and components == 3 and not spherical:
+            defines["PLAIN_SUMS"] = True
         if components == 1:
             src.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
             dst.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
@@ -376,6 +379,7 @@ class _GpuCsr:
             if spherical or normalize_output or components != 3 or self.rows is not None:
                 raise ValueError(f"{step}: a second input needs plain sums of a whole table")
             defines["SECOND"] = True
+            defines["SECOND_PLAIN_SUMS"] = NORMAL_PLAIN
             if (bind_array(src2, src2_vec4, "INPUT2_BINDING", "SRC2_IMAGE_UNIT", False, defines, "SECOND_SRC")
                     < self.num_inputs or
                     bind_array(dst2, dst2_vec4, "OUTPUT2_BINDING", "DST2_IMAGE_UNIT", True, defines, "SECOND_DST")
@@ -408,7 +412,7 @@ class GpuTable(_GpuCsr):
     def apply(self, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3, *,
               normalize_output: bool = False, spherical: bool = False, clamp_output: bool = False,
               iterations: int = 8, src_vec4: bool = False, dst_vec4: bool = False, second=None,
-              copy=None, patch: bool = True, step: str = "stencil") -> None:
+              copy=None, plain_sums: bool = False, patch: bool = True, step: str = "stencil") -> None:
         """dst[i] = sum_k w[k] src[idx[k]] over ``components`` floats per element (1 or 3).
 
         normalize_output / spherical (3 components) and clamp_output (1) select stencil.comp's
@@ -416,14 +420,14 @@ class GpuTable(_GpuCsr):
         not float[3n].  Buffers must hold num_inputs (src) and num_outputs (dst) elements.
         ``second`` = (src2, dst2, src2_vec4, dst2_vec4): the table's own rows (not the patch's)
         applied to src2 as well, written to dst2 in the same pass (plain sums only).
-        ``copy``: a buffer the output is written to as well, as vec4[n].  ``patch=False``: the
-        table's own rows only.
+        ``copy``: a buffer the output is written to as well, as vec4[n].  ``plain_sums``: summed
+        without compensation (3 components, not spherical).  ``patch=False``: the table's own rows only.
         """
         self._stencil(src, dst, components, normalize_output, spherical, clamp_output, iterations,
-                      src_vec4, dst_vec4, second, step, copy=copy)
+                      src_vec4, dst_vec4, second, step, copy=copy, plain_sums=plain_sums)
         if patch and self.patch is not None:
             self.patch._stencil(src, dst, components, normalize_output, spherical, clamp_output, iterations,
-                                src_vec4, dst_vec4, None, f"{step} (patch)", copy=copy)
+                                src_vec4, dst_vec4, None, f"{step} (patch)", copy=copy, plain_sums=plain_sums)
 
 
 class GpuLimitTable(_GpuCsr):
@@ -460,6 +464,7 @@ class GpuLimitTable(_GpuCsr):
         if normals is not None:
             n_src, n_dst, n_vec4 = normals
             own["NORMAL_LIMIT"] = True
+            own["NORMALS_PLAIN_SUMS"] = NORMAL_PLAIN
             if (bind_array(n_src, n_vec4, "INPUT2_BINDING", "SRC2_IMAGE_UNIT", False, own, "NORMALS") < self.num_inputs
                     or n_dst.size < 12 * self.num_rows):
                 raise ValueError(f"{step}: normal buffers too small")
