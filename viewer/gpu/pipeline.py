@@ -2,7 +2,7 @@
 
 ``GpuPipeline(ctx, plan)`` uploads every table of the plan once.  Per frame,
 ``set_control_positions(P0)`` uploads the control positions (the only per-frame upload) and
-``evaluate()`` runs the kernels in the order of ``plan.evaluate``:
+``evaluate()`` computes, as ``plan.evaluate`` does:
 
     positions    P_0 --vertex_tables[0]--> P_1 ... --> P_L                      stencil.comp
     N_S          P_S --face_normals--> area --slot_init, normalize--> slots_S    face_area_vectors.comp, stencil.comp
@@ -13,6 +13,17 @@
                  cx --corner_normal--> cc;  (t1, t2, cc) --> n                    stencil.comp, limit_normals.comp
                  n --regular_from_sectors, normalize--> N_L                       stencil.comp
     b            control_blend_weights --blend_weight_tables--> --blend_weight_limit (clamp)--> b   (numpy)
+
+in fewer passes (each one measured on llvmpipe, where a frame's time is gathers and per-row
+overhead): a level's normal rows that are its position rows are summed in the position table's
+pass (stencil.comp SECOND; ``_pair``), and so are the normal-limit rows that are limit-position
+rows in the pass of plan.limit_fused (the limit positions and tangents over one set of entries),
+which also forms N_L of the slots it covers (limit_stencil.comp NORMAL_LIMIT, LIMIT_NORMALS;
+limit_normals.comp then does the listed other slots).  Only the rows that differ are tables of
+their own, row lists run after.  The pipeline's own arrays (levels 1..L-1, a copy of level L, area
+vectors, slot normals) are vec4[n] storage buffers read through imageBuffers
+(viewer.gpu.tables.GpuArray); tangents, corner sums and sector normals are vec4[n]; the arrays
+drawn (level 0 for the cage, level L, limit positions, N_L, N_S, b) are float[3n].
 
 The blend weights do not depend on positions, so they are computed once per plan, on the CPU in
 float64 (measured faster than uploading their tables and running them once on llvmpipe, and a
@@ -42,7 +53,7 @@ from ..indexing import offsets_from_sizes, unique_values
 from ..shading.plan import Faces, Frame, Plan
 from ..subdiv.patched import PatchedTable, take_rows
 from ..subdiv.tables import Table, to_sparse
-from . import programs, tables
+from . import programs
 from .programs import BINDINGS
 from .context import check_capabilities
 from .tables import GpuArray, GpuLimitTable, GpuTable, bind_array, fill_buffer, int_buffer, make_buffer, read_floats
@@ -78,10 +89,6 @@ class GpuFaces:
         self.indices.release()
 
 
-COPY = True   # (A/B switch) level L written again as vec4 for the limit kernels
-INLINE = True  # (A/B switch) N_L of the fused table's slots in its pass
-PAIR = True   # (A/B switch) normal tables computed with the position tables where their rows are equal
-VEC4 = True   # pipelines made from now on keep their own vec3 arrays as vec4[n] (see GpuPipeline)
 
 
 def _chain(tables, first_inputs: int, count: int, what: str, problems: list) -> int:
@@ -319,8 +326,6 @@ class GpuPipeline:
         self._zeroed: dict = {}    # name -> what wrote the buffer since it was filled with zeros
         self._has_positions = False
         self.origin = np.zeros(3)  # GPU positions are relative to this (see the module docstring)
-        self._v4 = VEC4            # the arrays no draw reads are vec4[n] (one load per element)
-        self._stride = 16 if VEC4 else 12
         try:
             self.set_plan(plan)
         except Exception:
@@ -378,20 +383,16 @@ class GpuPipeline:
 
     def _array(self, name: str, count: int):
         """A vec3 array of the pipeline's own that kernels gather from, under ``name``: a GpuArray
-        (vec4[n], read through an imageBuffer), or where _v4 is off a float[3n] buffer."""
+        (vec4[n], read through an imageBuffer)."""
         old = self._objects.get(name)
-        if self._v4:
-            if old is not None and not isinstance(old, GpuArray):
-                self._release(name)
-                old = None
-            if old is None:
-                old = self._objects[name] = GpuArray(self.ctx, count)
-            else:
-                old.ensure(count)
-            return old
-        if isinstance(old, GpuArray):
+        if old is not None and not isinstance(old, GpuArray):
             self._release(name)
-        return self._buffer(name, self._stride * count)
+            old = None
+        if old is None:
+            old = self._objects[name] = GpuArray(self.ctx, count)
+        else:
+            old.ensure(count)
+        return old
 
     def _zero_filled(self, name: str, nbytes: int, writers) -> moderngl.Buffer:
         """``_buffer`` for an array whose elements that no kernel writes read as zero: filled with
@@ -458,16 +459,16 @@ class GpuPipeline:
         n_l = counts[-1]
         keep_positions = self._has_positions and previous_controls == counts[0]
         self.level_counts = counts
-        # levels 1..L-1 are the pipeline's own (images, or vec4 where _v4); the control points
-        # (the cage) and level L are drawn: float[3n]
+        # levels 1..L-1 are the pipeline's own (GpuArrays); the control points (the cage) and level
+        # L are drawn: float[3n]
         self._drop("positions ", len(counts))
         self.level_positions = [self._buffer(f"positions {l}", 12 * n) if l in (0, len(counts) - 1)
                                 else self._array(f"positions {l}", n) for l, n in enumerate(counts)]
         self.positions = self.level_positions[-1]
         self.limit_positions = self._buffer("limit positions", 12 * n_l)
         # level L once more (an image or vec4[n]) for the kernels that gather from it
-        self._positions4 = self._array("positions L", n_l) if COPY and self._v4 and plan.vertex_tables else None
-        e = self._stride
+        self._positions4 = self._array("positions L", n_l) if plan.vertex_tables else None
+        e = 16    # the pipeline's own SSBO arrays (tangents, corner sums, sector normals): vec4[n]
         self._area = self._array("area vectors", self.shading_faces.num_faces)
         slot_counts = [plan.slot_init.num_rows] + [t.num_rows for t in plan.normal_tables]
         self._drop("slots ", len(slot_counts))
@@ -523,9 +524,6 @@ class GpuPipeline:
         (stencil.comp's SECOND, limit_stencil.comp's NORMAL_LIMIT), and only the other rows are
         a table here ("NAME rest", a row-list table run after, with ``table``'s patch).  None
         (``table`` to be uploaded whole) where fewer than half of the rows are shared."""
-        if not PAIR:
-            self._release(f"{name} rest")
-            return None
         base, rows, patch, num_rows = _parts(table)
         first_base = _parts(first)[0]
         made = self._derived.get(f"{name} rest")
@@ -892,20 +890,14 @@ class GpuPipeline:
 
     def _slot_init(self) -> None:
         """The level-S slot normals: the faces' area vectors summed into their slots, normalized."""
-        v4 = self._v4
         S = self.plan.shading_level
         self._face_kernel("face_area_vectors.comp", self.shading_faces, self.level_positions[S], self._area, S)
-        self.slot_init.apply(self._area, self._slots[0], normalize_output=True, src_vec4=v4, dst_vec4=v4,
-                             step="slot init")
-
-    def _own_vec4(self, level: int) -> bool:
-        """Whether the level's positions are vec4[n] (levels 1..L-1, where _v4)."""
-        return self._v4 and 0 < level < len(self.vertex_tables)
+        self.slot_init.apply(self._area, self._slots[0], normalize_output=True, step="slot init")
 
     def _face_kernel(self, name: str, faces: GpuFaces, positions, out, level: int) -> None:
         defines: dict = {}
-        bind_array(positions, self._own_vec4(level), "INPUT_BINDING", "SRC_IMAGE_UNIT", False, defines, "SRC")
-        bind_array(out, self._v4, "OUTPUT_BINDING", "DST_IMAGE_UNIT", True, defines, "DST")
+        bind_array(positions, False, "INPUT_BINDING", "SRC_IMAGE_UNIT", False, defines, "SRC")
+        bind_array(out, True, "OUTPUT_BINDING", "DST_IMAGE_UNIT", True, defines, "DST")
         prog = programs.compute_program(self.ctx, name, defines)
         faces.bind()
         programs.run(self.ctx, prog, faces.num_faces, name)
@@ -924,7 +916,7 @@ class GpuPipeline:
     def _vertex_table(self, l: int, t: GpuTable, **kw) -> None:
         P = self.level_positions
         last = l + 1 == len(self.vertex_tables)
-        t.apply(P[l], P[l + 1], src_vec4=self._own_vec4(l), dst_vec4=self._own_vec4(l + 1),
+        t.apply(P[l], P[l + 1],
                 copy=self._positions4 if last else None, step=kw.pop("step", f"vertex table {l}"), **kw)
 
     def evaluate(self, averaging: str | None = None) -> None:
@@ -937,7 +929,8 @@ class GpuPipeline:
             raise RuntimeError("set_control_positions() before evaluate()")
         plan = self.plan
         spherical = (averaging or plan.averaging) == "spherical"
-        v4 = self._v4           # the pipeline's own arrays: vec4[n]; drawn ones float[3n]
+        v4 = True   # the pipeline's own arrays are vec4[n] (GpuArrays read through imageBuffers, and the
+        # tangents, corner sums and sector normals); the drawn ones float[3n]
         S = plan.shading_level
         slots = self._slots
         for l, t in enumerate(self.vertex_tables):
@@ -947,7 +940,7 @@ class GpuPipeline:
             pair = self._normal_pairs[k] if k >= 0 else None
             if pair is not None and not spherical:   # the normal rows that are position rows, in the same pass
                 self._vertex_table(l, t, second=(slots[k], slots[k + 1], v4, v4), step=f"vertex and normal table {l}")
-                pair.apply(slots[k], slots[k + 1], src_vec4=v4, dst_vec4=v4, plain_sums=tables.NORMAL_PLAIN,
+                pair.apply(slots[k], slots[k + 1], src_vec4=v4, dst_vec4=v4, plain_sums=True,
                            step=f"normal table {l} (rest)")
                 continue
             self._vertex_table(l, t)
@@ -956,14 +949,14 @@ class GpuPipeline:
                     t.apply(slots[k], slots[k + 1], spherical=True, src_vec4=v4, dst_vec4=v4, patch=False,
                             step=f"normal table {l} (vertex rows)")
                 self.normal_tables[k].apply(slots[k], slots[k + 1], spherical=spherical, src_vec4=v4, dst_vec4=v4,
-                                            plain_sums=tables.NORMAL_PLAIN, step=f"normal table {l}")
+                                            plain_sums=True, step=f"normal table {l}")
         if S == len(self.vertex_tables):
             self._slot_init()
         # N_S: the normal limit (with the limit positions and tangents where it is paired, below)
         nl_pair = self._limit_pair
         if nl_pair is None:
             self.normal_limit.apply(slots[-1], self.subdivided_normals, spherical=spherical,
-                                    normalize_output=not spherical, src_vec4=v4, plain_sums=tables.NORMAL_PLAIN,
+                                    normalize_output=not spherical, src_vec4=v4, plain_sums=True,
                                     step="normal limit")
         elif spherical:
             self.limit_fused.apply_first_channel(slots[-1], self.subdivided_normals, spherical=True, src_vec4=v4,
@@ -981,7 +974,7 @@ class GpuPipeline:
                                      step="corner normal")
         sector_normals = self.limit_normals if self._in_place else self._sector_normals
         out_vec4 = v4 and not self._in_place
-        inline = self.limit_fused is not None and INLINE
+        inline = self.limit_fused is not None
         if self.limit_fused is not None:
             self.limit_fused.apply(p_l, (self.limit_positions, self._tangent1, self._tangent2),
                                    step="limit position and tangents", src_vec4=p4, tangents_vec4=v4,
@@ -990,7 +983,7 @@ class GpuPipeline:
                                    limit_normals=(self._corner_normal, sector_normals, out_vec4) if inline else None)
             if nl_pair is not None:
                 nl_pair.apply(slots[-1], self.subdivided_normals, spherical=spherical, normalize_output=not spherical,
-                              src_vec4=v4, plain_sums=tables.NORMAL_PLAIN, step="normal limit (rest)")
+                              src_vec4=v4, plain_sums=True, step="normal limit (rest)")
         else:
             self.limit_position.apply(p_l, self.limit_positions, src_vec4=p4, step="limit position")
         self.tangent1.apply(p_l, self._tangent1, src_vec4=p4, dst_vec4=v4, step="tangent1")
@@ -1016,7 +1009,7 @@ class GpuPipeline:
         self.ctx.finish()
         o = self.origin
         levels = [(b.read(n) if isinstance(b, GpuArray) else
-                   read_floats(b, n, 4)[:, :3] if self._own_vec4(l) else read_floats(b, n, 3)) + r[:, None] * o
+                   read_floats(b, n, 3)) + r[:, None] * o
                   for l, (b, n, r) in enumerate(zip(self.level_positions, self.level_counts, self._translation[0]))]
         n_l = self.level_counts[-1]
         return Frame(

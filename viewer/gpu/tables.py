@@ -1,8 +1,11 @@
 """CSR tables on the GPU: upload a viewer.subdiv.tables.Table once, apply it with shaders/stencil.comp.
 
-The GPU copy holds offsets and indices as int32 and weights as float32 (the numpy ``Table`` holds
-int64 / float64); ``apply`` is ``Table.apply`` computed in float32, one invocation per row.
-vec3 data live in buffers as float32[3 n] (no std430 vec3 padding).
+The GPU copy holds offsets as int32 and each entry's index and weight side by side (int32 and
+float32 bits; the numpy ``Table`` holds int64 / float64), one load per entry, read through
+imageBuffers over those buffers where GL gives buffer textures (llvmpipe loads image texels faster
+than storage-buffer elements); ``apply`` is ``Table.apply`` computed in float32, one invocation per
+row.  vec3 data live in buffers as float32[3 n] (no std430 vec3 padding), or as vec4[n]
+(``GpuArray``, the pipeline's own arrays).
 
 Patches (viewer.subdiv.patched): a GPU table may carry a *patch*, a few rows given as a row-list
 table, run after the table's own rows and written over them (``set_patch``).  A patched table on
@@ -25,9 +28,6 @@ from .programs import BINDINGS
 
 _INT32_MAX = np.iinfo(np.int32).max
 _uploaded = [0]
-
-
-NO_TANGENTS = True   # (A/B switch)
 
 
 def uploaded_bytes() -> int:
@@ -111,9 +111,6 @@ class _BufferTextures:
 
 _GL_TEXTURE_BUFFER, _GL_READ_ONLY, _GL_MAX_TEXTURE_BUFFER_SIZE = 0x8C2A, 0x88B8, 0x8C2B
 _GL_FORMATS = {"rgba32f": (0x8814, 16), "rg32i": (0x823B, 8), "r32i": (0x8235, 4)}
-IMAGE_VIEWS = True     # (A/B switch) buffers made from now on are read through imageBuffers where they can be
-TABLE_VIEWS = True     # (A/B switch) tables' offsets and entries too
-NORMAL_PLAIN = True    # (A/B switch) normals summed plainly (second outputs, normal limit)
 
 
 class _BufferView:
@@ -125,7 +122,7 @@ class _BufferView:
     def __init__(self, buffer: moderngl.Buffer, fmt: str):
         self.buffer, self.format = buffer, fmt
         self.name = None
-        self._fns = _BufferTextures.functions() if IMAGE_VIEWS else None
+        self._fns = _BufferTextures.functions()
         self.attach()
 
     def attach(self) -> None:
@@ -242,9 +239,8 @@ class _GpuCsr:
             self.entries = make_buffer(ctx, self._entries(table))
             if rows is not None:
                 self.rows = int_buffer(ctx, rows)
-            if TABLE_VIEWS:
-                self._views = (_BufferView(self.offsets, "r32i"),
-                               _BufferView(self.entries, "rgba32f" if self.channels else "rg32i"))
+            self._views = (_BufferView(self.offsets, "r32i"),
+                           _BufferView(self.entries, "rgba32f" if self.channels else "rg32i"))
         except Exception:
             self.release()
             raise
@@ -379,7 +375,7 @@ class _GpuCsr:
             if spherical or normalize_output or components != 3 or self.rows is not None:
                 raise ValueError(f"{step}: a second input needs plain sums of a whole table")
             defines["SECOND"] = True
-            defines["SECOND_PLAIN_SUMS"] = NORMAL_PLAIN
+            defines["SECOND_PLAIN_SUMS"] = True      # (the second outputs are normals)
             if (bind_array(src2, src2_vec4, "INPUT2_BINDING", "SRC2_IMAGE_UNIT", False, defines, "SECOND_SRC")
                     < self.num_inputs or
                     bind_array(dst2, dst2_vec4, "OUTPUT2_BINDING", "DST2_IMAGE_UNIT", True, defines, "SECOND_DST")
@@ -457,14 +453,15 @@ class GpuLimitTable(_GpuCsr):
             if corners.size < (16 if tangents_vec4 else 12) * self.num_outputs or \
                     out.size < (16 if out_vec4 else 12) * self.num_outputs:
                 raise ValueError(f"{step}: limit-normal buffers too small")
-            defines.update(LIMIT_NORMALS=True, LIMIT_NORMALS_VEC4=bool(out_vec4), NO_TANGENTS=NO_TANGENTS)
+            # (the tangents are then not written: only N_L reads them)
+            defines.update(LIMIT_NORMALS=True, LIMIT_NORMALS_VEC4=bool(out_vec4), NO_TANGENTS=True)
             corners.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
             out.bind_to_storage_buffer(BINDINGS["OUTPUT5_BINDING"])
         own = dict(defines)
         if normals is not None:
             n_src, n_dst, n_vec4 = normals
             own["NORMAL_LIMIT"] = True
-            own["NORMALS_PLAIN_SUMS"] = NORMAL_PLAIN
+            own["NORMALS_PLAIN_SUMS"] = True
             if (bind_array(n_src, n_vec4, "INPUT2_BINDING", "SRC2_IMAGE_UNIT", False, own, "NORMALS") < self.num_inputs
                     or n_dst.size < 12 * self.num_rows):
                 raise ValueError(f"{step}: normal buffers too small")
