@@ -204,9 +204,12 @@ class RowBlocks:
         fill = offsets[:-1] if one_block else offsets[:-1].copy()
         if k:
             # weights with k channels: a scatter of rows of k floats is slow in numpy, so each entry's
-            # place in the blocks' weights (staged one after another) is scattered instead, and the
-            # weights are gathered from there (np.take by rows is fast)
-            where = np.empty(nnz, np.int64)
+            # place in the blocks' weights (staged one after another) is found instead, and the
+            # weights are gathered from there (np.take by rows is fast).  Where every row is in one
+            # block, that place is the row's first one in the staged weights plus the entry's
+            # position in the row.
+            where = None if one_block else np.empty(nnz, np.int64)
+            row_base = np.zeros(R, np.int64) if one_block else None
             staged, base = [], 0
         else:
             weights = np.empty(nnz, np.float64)
@@ -220,15 +223,24 @@ class RowBlocks:
                 weights[dest] = w            # (n,) or (m, n): broadcast by the assignment
             elif w.ndim == 3 and w.shape[0] != 1:    # (m, n, k): one set per row
                 staged.append(w.reshape(-1, k))
-                where[dest] = base + np.arange(dest.size).reshape(dest.shape)
+                if one_block:
+                    row_base[rows] = base + np.arange(0, dest.size, n)
+                else:
+                    where[dest] = base + np.arange(dest.size).reshape(dest.shape)
                 base += dest.size
             else:                            # (n, k): the same for every row
                 staged.append(np.broadcast_to(w[0] if w.ndim == 3 else w, (n, k)))
-                where[dest] = base + np.arange(n)[None, :]
+                if one_block:
+                    row_base[rows] = base
+                else:
+                    where[dest] = base + np.arange(n)[None, :]
                 base += n
             if not one_block:
                 fill[rows] += n
         if k:
+            if one_block:
+                where = np.repeat(row_base - offsets[:-1], counts)
+                where += np.arange(nnz, dtype=np.int64)
             weights = np.take(np.concatenate(staged) if staged else np.zeros((0, k)), where, axis=0)
             return ChannelTable(offsets, indices, weights, self.num_inputs)
         return Table(offsets, indices, weights, self.num_inputs)
