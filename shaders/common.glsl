@@ -28,10 +28,9 @@ vec3 safe_normalize(vec3 v)
     return len > 0.0 ? v / len : v;
 }
 
-// The limit normal N_L of a slot from its limit tangents and its corner sum (the rule and FLAT_CREASE
-// are explained in limit_normals.comp; keep FLAT_CREASE equal to viewer/shading/limit_normals.py's).
-const float FLAT_CREASE = 1e-3;
-
+#ifdef LIMIT_NORMAL_RULE
+// The limit normal N_L of a slot from its limit tangents and its corner sum (the rule, and
+// FLAT_CREASE, which the including shader declares, are explained in limit_normals.comp).
 vec3 limit_normal(vec3 t1, vec3 t2, vec3 cc)
 {
     vec3 tc = cross(t1, t2);
@@ -40,6 +39,7 @@ vec3 limit_normal(vec3 t1, vec3 t2, vec3 cc)
     bool use_cc = length(cc) > 0.0 && length(tc) <= FLAT_CREASE * (dot(t1, t1) + dot(t2, t2));
     return safe_normalize(use_cc ? cc : tc);
 }
+#endif
 
 #ifdef LOCAL_SIZE
 // The element of a compute invocation for a 2-D dispatch (programs.dispatch_size).

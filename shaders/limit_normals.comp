@@ -27,6 +27,8 @@
 // SRC_VEC4: t1, t2, cc as vec4[n]; DST_VEC4: the normals written as vec4[n] (else float[3n]).
 // ROW_LIST: only the slots listed at TABLE_ROWS_BINDING (limit_stencil.comp with LIMIT_NORMALS has
 // done the others).  The rule itself is limit_normal() in common.glsl.
+const float FLAT_CREASE = 1e-3;    // (limit_stencil.comp's too)
+#define LIMIT_NORMAL_RULE
 #include "common.glsl"
 
 layout(local_size_x = LOCAL_SIZE) in;

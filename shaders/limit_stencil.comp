@@ -17,6 +17,8 @@
 // SRC_VEC4, TANGENTS_VEC4 (the corner sums too): the positions read, the tangents written as vec4[n] (not float[3n]).
 // ROW_LIST: invocation i computes row i and writes element rows[i] of the three outputs (-1: skip),
 // as in stencil.comp (a patch of a few rows, viewer/gpu/tables.py).
+const float FLAT_CREASE = 1e-3;    // limit_normals.comp's (LIMIT_NORMALS applies its rule)
+#define LIMIT_NORMAL_RULE
 #include "common.glsl"
 
 layout(local_size_x = LOCAL_SIZE) in;

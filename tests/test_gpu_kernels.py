@@ -271,6 +271,16 @@ def test_every_shader_compiles(ctx):
     programs.render_program(ctx, "cage.vert", "cage.frag")
 
 
+def test_limit_kernels_share_the_flat_crease_threshold():
+    """limit_stencil.comp applies limit_normals.comp's rule (LIMIT_NORMALS): the same FLAT_CREASE,
+    the reference's."""
+    from viewer.shading.limit_normals import FLAT_CREASE
+
+    for name in ("limit_normals.comp", "limit_stencil.comp"):
+        found = re.findall(r"const\s+float\s+FLAT_CREASE\s*=\s*([0-9.eE+-]+)\s*;", programs.shader_text(name))
+        assert found and float(found[0]) == FLAT_CREASE, name
+
+
 # --------------------------------------------------------------------------- context
 
 def test_context_failure_message(monkeypatch):
