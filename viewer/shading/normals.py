@@ -91,8 +91,11 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
     # several where it is split over sectors.  Only entries that read a sharp source vertex can be
     # re-targeted: they are found in the mask, and their copies among the copied entries.
     source_sharp = source_sec.sharp
-    sharp_base = np.flatnonzero(np.take(source_sharp, mask.indices))
-    sharp_copy = np.flatnonzero(np.take(source_sharp, np.take(mask.indices, ent)))
+    if source_sharp.any():
+        sharp_base = np.flatnonzero(np.take(source_sharp, mask.indices))
+        sharp_copy = np.flatnonzero(np.take(source_sharp, np.take(mask.indices, ent)))
+    else:
+        sharp_base = sharp_copy = np.zeros(0, np.int64)
     sharp_idx = np.concatenate([sharp_base, nnz + sharp_copy])
     split_e = split_c = split_w = None
     fanout = False
@@ -132,6 +135,9 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
         fanout = (n_sec[~use_regular] > 1).any()
     if not fanout:
         # nothing is split in two or more: the output is the entries themselves, some re-targeted
+        if split_e is None and ent.size == 0:
+            # none re-targeted and no sector slots: the mask itself (its arrays shared)
+            return Table(mask.offsets, mask.indices, mask.weights, source_slots.num_slots)
         cols = np.concatenate([mask.indices, np.take(mask.indices, ent)])
         weights = np.concatenate([mask.weights, np.take(mask.weights, ent)])
         if split_e is not None:
