@@ -52,7 +52,7 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
     # the positions whose edge 0 is an interior edge of s > 0: the ring positions of the two corners
     # that start each such edge
     interior_sharp = np.flatnonzero((s > 0) & ~lvl.edge_is_boundary)
-    split_pos = np.take(lvl.ring_position, np.take(lvl.edge_corners, interior_sharp, axis=0).reshape(-1))
+    split_pos = ring_positions(lvl, np.take(lvl.edge_corners, interior_sharp, axis=0).reshape(-1))
     boundary_v = lvl.vertex_boundary
     bv = np.flatnonzero(boundary_v & (counts > 0))
     split_pos = unique_values(np.concatenate([split_pos, offsets[bv]]))   # sorted, distinct
@@ -87,9 +87,29 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
         own = np.repeat(m > 0, nsec)
         sector_faces = np.where(own, sf, sector_faces)
     sector_cyclic = (~boundary_v[sector_vertex]) & (m[sector_vertex] <= 1)
-    corner_sector = np.take(ring_sector, lvl.ring_position)
+    # a corner's sector: its vertex's one sector, but at vertices with splits
+    corner_sector = np.take(sec_base[:-1], lvl.face_indices)
+    if split_pos.size:
+        corner_sector[np.take(ring, pos)] = ring_sector[pos]
     return Sectors(offsets, ring, ring_sector, corner_sector, sector_vertex, sector_start, sector_faces,
                    sector_cyclic, nsec)
+
+
+def ring_positions(lvl: Level, corners: np.ndarray) -> np.ndarray:
+    """The ring positions of a few corners (``Level.ring_position`` where the level has made it;
+    else each is looked for in its vertex's ring)."""
+    corners = np.asarray(corners, np.int64)
+    made = lvl._cache.get("ring_position")
+    if made is not None:
+        return np.take(made, corners)
+    offsets, ring = lvl.ring
+    v = np.take(lvl.face_indices, corners)
+    start, n = offsets[v], offsets[v + 1] - offsets[v]
+    pos = np.zeros(corners.shape[0], np.int64)
+    for j in range(int(n.max()) if n.size else 0):
+        at = np.minimum(start + j, ring.shape[0] - 1)
+        np.copyto(pos, at, where=(j < n) & (np.take(ring, at) == corners))
+    return pos
 
 
 def fan_positions(sec: Sectors, which: np.ndarray, j: np.ndarray) -> np.ndarray:
