@@ -184,18 +184,23 @@ def _equal_rows(first, table) -> np.ndarray:
     its first weights); rows past ``first``'s are not."""
     n = min(first.num_rows, table.num_rows)
     fw = first.weights if first.weights.ndim == 1 else first.weights[:, 0]
-    sf, st = np.diff(first.offsets)[:n], np.diff(table.offsets)[:n]
     out = np.zeros(table.num_rows, bool)
-    cand = np.flatnonzero(sf == st)
-    s = sf[cand]
-    within = np.arange(int(s.sum()), dtype=np.int64) - np.repeat(offsets_from_sizes(s)[:-1], s)
-    ef = np.repeat(first.offsets[cand], s) + within
-    et = np.repeat(table.offsets[cand], s) + within
-    differ = (first.indices[ef] != table.indices[et]) | (fw[ef] != table.weights[et])
-    bad = np.zeros(cand.size, bool)
-    if differ.any():
-        bad[np.repeat(np.arange(cand.size), s)[differ]] = True
-    out[cand[~bad]] = True
+    fo, to = first.offsets[:n + 1], table.offsets[:n + 1]
+    m = int(fo[-1])
+    if np.array_equal(fo, to):      # the same row sizes (then the same entry positions), entry by entry
+        same = (first.indices[:m] == table.indices[:m]) & (fw[:m] == table.weights[:m])
+    else:                           # each of first's entries against table's at the same place in its row
+        sizes = np.diff(fo)
+        shift = np.repeat(to[:-1] - fo[:-1], sizes)
+        e = np.minimum(np.arange(m, dtype=np.int64) + shift, max(table.nnz - 1, 0))
+        same = (first.indices[:m] == table.indices[e]) & (fw[:m] == table.weights[e]) if table.nnz else \
+            np.zeros(m, bool)
+    sizes = np.diff(fo)
+    ok = sizes == np.diff(to)
+    nonempty = np.flatnonzero(sizes > 0)
+    if nonempty.size:
+        ok[nonempty] &= np.logical_and.reduceat(same, fo[nonempty])
+    out[:n] = ok
     return out
 
 
