@@ -197,3 +197,27 @@ def test_repeated_edits_of_one_edge_stay_exact_and_bounded():
         assert dead <= local.MAX_DEAD_SHARE * total + 64
     check_equal(builder, plan, mesh, options)
     assert kinds.count("local") > len(kinds) // 2
+
+
+def test_a_patch_that_is_not_manifold_is_rebuilt_in_full():
+    """Cutting faces out of the car can leave a patch vertex whose faces form two fans: such an edit
+    is built in full (found by a sequence of random edits)."""
+    mesh = read_obj(SHAPES / "catmark_car.obj")
+    options = Options.create(level=2)
+    builder = PlanBuilder(mesh)
+    builder.build(mesh, options)
+    edges = mesh_edges(mesh)
+    rng = np.random.default_rng(0)
+    reasons = []
+    for _ in range(21):
+        kind = rng.integers(3)
+        if kind == 0:
+            mesh = set_edges(mesh, edges[[rng.integers(len(edges))]], float(rng.choice([0, 0.5, 1.5, 3, 10])))
+        elif kind == 1:
+            mesh = set_vertices(mesh, [rng.integers(mesh.num_vertices)], float(rng.choice([0, 1, 3])))
+        else:
+            mesh = set_edges(mesh, edges[rng.choice(len(edges), 3)], float(rng.choice([0, 2, 10])))
+        builder.build(mesh, options)
+        reasons.append(builder.why_full)
+    assert any(r and "does not build" in r for r in reasons), reasons
+    check_equal(builder, builder.build(mesh, options), mesh, options)

@@ -140,7 +140,9 @@ def _patch_mesh(mesh: Mesh, lvl0, faces: np.ndarray):
     ce_p = np.searchsorted(vmap, ce[keep]) if len(ce) else np.zeros((0, 2), np.int64)
     cs_p = np.asarray(mesh.crease_sharpness, np.float32)[keep] if len(ce) else np.zeros(0, np.float32)
     # creases between two patch vertices that are no edge of the patch (its outline's chords) are dropped
-    pe = np.unique(np.sort(np.stack([indices, indices[_next_corner(offsets_from_sizes(s))]], axis=1), axis=1), axis=0)
+    ends = np.sort(np.stack([indices, indices[_next_corner(offsets_from_sizes(s))]], axis=1), axis=1)
+    pe = unique_values(ends[:, 0] * np.int64(len(vmap)) + ends[:, 1])
+    pe = np.stack([pe // len(vmap), pe % len(vmap)], axis=1)
     _, found = find_edges(pe, ce_p, len(vmap))
     ce_p, cs_p = ce_p[found], cs_p[found]
     hole_face = np.zeros(mesh.num_faces, bool)
@@ -291,13 +293,13 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
         raise _NotLocal("the patch is not small beside the mesh")
     patch, vmap0, fmap0 = _patch_mesh(mesh, topo0, patch_faces)
     key = patch_faces.tobytes()
-    cache = state.patch_topologies.get(key)
-    if cache is None or not cache.fits(patch, "catmark"):
-        cache = TopologyCache(patch, "catmark")
-        if len(state.patch_topologies) >= 8:
-            state.patch_topologies.pop(next(iter(state.patch_topologies)))
-        state.patch_topologies[key] = cache
     try:
+        cache = state.patch_topologies.get(key)
+        if cache is None or not cache.fits(patch, "catmark"):
+            cache = TopologyCache(patch, "catmark")
+            if len(state.patch_topologies) >= 8:
+                state.patch_topologies.pop(next(iter(state.patch_topologies)))
+            state.patch_topologies[key] = cache
         p_plan, parts = build_plan_parts(patch, opts, topology=cache)
     except SemisharpError as err:      # e.g. a vertex whose patch faces form two fans
         raise _NotLocal(f"the patch does not build: {err}") from None

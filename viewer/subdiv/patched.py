@@ -121,7 +121,11 @@ def patch_table(table, rows: np.ndarray, patch, num_rows: int | None = None) -> 
     if not isinstance(table, PatchedTable):
         return PatchedTable(table, rows, patch, num_rows)
     old_rows = table.rows
-    stay = ~np.isin(old_rows, rows, assume_unique=True)
+    if old_rows.shape == rows.shape and np.array_equal(old_rows, rows):   # the same rows again
+        return PatchedTable(table.base, rows, patch, num_rows)
+    mark = np.zeros(max(num_rows, table.num_rows), bool)
+    mark[rows] = True
+    stay = ~mark[old_rows]
     keep_rows = old_rows[stay]
     kept = take_rows(table.patch, np.flatnonzero(stay))
     merged = _concat(kept, patch)
