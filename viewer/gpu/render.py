@@ -206,8 +206,8 @@ class Renderer:
         """
         self.pipeline.set_plan(plan)
         old = self.plan
-        same_faces = (np.array_equal(old.faces.offsets, plan.faces.offsets)
-                      and np.array_equal(old.faces.indices, plan.faces.indices))
+        same_faces = old.faces is plan.faces or (np.array_equal(old.faces.offsets, plan.faces.offsets)
+                                                 and np.array_equal(old.faces.indices, plan.faces.indices))
         if not same_faces:                  # a sharpness edit keeps them: no fan again
             self._fan = fan_triangles(plan.faces)
         if not (same_faces and old.num_slots == plan.num_slots and np.array_equal(old.corner_slot, plan.corner_slot)):
