@@ -250,3 +250,25 @@ def test_status_counts_extraordinary_vertices_for_the_scheme():
     fan = Mesh.from_faces([(0.0, 0.0, 0.0)] + ring, [(0, 1 + k, 1 + (k + 1) % 6) for k in range(6)])
     assert MeshStats.of(fan, "catmark").extraordinary == 1
     assert MeshStats.of(fan, "loop").extraordinary == 6
+
+
+def test_status_says_how_the_tables_were_made():
+    import dataclasses as dc
+    from pathlib import Path
+    from viewer.app.panel import tables_note
+    from viewer.mesh.obj import read_obj
+    from viewer.options import Options
+    from viewer.shading.build import PlanBuilder
+
+    mesh = read_obj(Path(__file__).parent / "data" / "opensubdiv-shapes" / "catmark_car.obj")
+    builder = PlanBuilder(mesh)
+    options = Options.create(level=2)
+    full = builder.build(mesh, options)
+    assert tables_note(full, False, 0.25) == "250 ms" and tables_note(full, True, 0.25) == "cached"
+    sharp = np.asarray(mesh.crease_sharpness, np.float32).copy()
+    sharp[0] = 3.0
+    plan = builder.build(dc.replace(mesh, crease_sharpness=sharp), options)
+    note = tables_note(plan, False, 0.012)
+    rows = len(plan.edited_rows["vertex_tables.1"])
+    assert note == f"12 ms (rebuilt near the edit: {rows:,} of {plan.vertex_tables[-1].num_rows:,} level-L rows)"
+    assert 0 < rows < plan.vertex_tables[-1].num_rows // 10

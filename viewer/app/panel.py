@@ -99,6 +99,20 @@ def half_label(state: ViewerState, half: str) -> str:
 
 # ----------------------------------------------------------------------------- the panel
 
+
+def tables_note(plan, cached: bool, build_seconds: float) -> str:
+    """How the shown tables were made, for the status area: cached, or the build time (and, for a
+    local rebuild, how many of the level-L rows it made)."""
+    if cached:
+        return "cached"
+    text = f"{build_seconds * 1e3:.0f} ms"
+    if plan.built == "local":
+        rows = (plan.edited_rows or {}).get(f"vertex_tables.{plan.level - 1}")
+        if rows is not None and plan.vertex_tables:
+            return text + f" (rebuilt near the edit: {len(rows):,} of {plan.vertex_tables[-1].num_rows:,} level-L rows)"
+        return text + " (rebuilt near the edit)"
+    return text
+
 class Panel:
     """The panel's own widget state (the path being typed)."""
 
@@ -445,9 +459,7 @@ class Panel:
             faces = len(plan.faces.offsets) - 1
             sharp = int((np.asarray(plan.vertex_sectors) > 0).sum()) if plan.vertex_sectors is not None else 0
             rows.append((f"{name}level {plan.level}", f"{faces} faces, {plan.num_slots} normal slots"))
-            built = " (rebuilt near the edit)" if plan.built == "local" else ""
-            rows.append(("", f"{sharp} sharp vertices; tables "
-                             + ("cached" if shown.cached else f"{shown.build_seconds * 1e3:.0f} ms{built}")))
+            rows.append(("", f"{sharp} sharp vertices; tables " + tables_note(plan, shown.cached, shown.build_seconds)))
         if state.last_latency is not None:
             rows.append(("last rebuild", f"{state.last_latency * 1e3:.0f} ms to the screen"))
         if state.last_edit is not None:

@@ -69,9 +69,8 @@ class Plan:
     # rows near a sharpness edit rebuilt, the tables PatchedTables over the previous plan's)
     built: str = "full"
     # a local rebuild: the serial of the plan it was rebuilt from, and the rows it replaced in that
-    # plan's tables, by field name ("vertex_tables.2" for an item of a list field); every other row
-    # of every table is that plan's (an evaluator holding that plan's frame for the same control
-    # positions may re-evaluate only what these rows reach)
+    # plan's tables, by field name ("vertex_tables.2" for an item of a list field; and the level-W
+    # vertices of control_blend_weights); every other row of every table is that plan's
     edit_of: int | None = None
     edited_rows: dict | None = None
     serial: int = field(init=False, default_factory=lambda: next(_SERIALS), compare=False)
