@@ -109,7 +109,9 @@ def build_plan_parts(mesh: Mesh, options: Options, hierarchy: Hierarchy | None =
     own = None
     if opts.weights == "inverse-limit":
         lvl_W = levels[W]
-        if W >= 1:
+        if W == L:
+            own = lim.position.diagonal()          # the display level's limit stencils, made above
+        elif W >= 1:
             own = build_limit(lvl_W, secs[W]).position.diagonal()
         else:
             composed = build_limit(levels[1]).position.compose(h.vertex_tables[0])
@@ -123,9 +125,14 @@ def build_plan_parts(mesh: Mesh, options: Options, hierarchy: Hierarchy | None =
         blend_weight_tables = list(h.vertex_tables[W:L])
         blend_weight_limit = lim.position
 
-    draw = ~lvl_L.face_holes[lvl_L.corner_face]
-    sizes = lvl_L.face_sizes[~lvl_L.face_holes]
-    faces = Faces(offsets_from_sizes(sizes), lvl_L.face_indices[draw])
+    level_faces = Faces(lvl_L.face_offsets, lvl_L.face_indices)
+    if lvl_L.face_holes.any():
+        draw = ~lvl_L.face_holes[lvl_L.corner_face]
+        sizes = lvl_L.face_sizes[~lvl_L.face_holes]
+        faces = Faces(offsets_from_sizes(sizes), lvl_L.face_indices[draw])
+        corner_slot = slots[L].corner_slot[draw]
+    else:                                          # every face is drawn: the level's own arrays
+        faces, corner_slot = level_faces, slots[L].corner_slot
     plan = Plan(
         level=L, shading_level=S, weights_level=W,
         vertex_tables=list(h.vertex_tables[:L]),
@@ -142,8 +149,8 @@ def build_plan_parts(mesh: Mesh, options: Options, hierarchy: Hierarchy | None =
         blend_weight_limit=blend_weight_limit,
         clamp_blend_weights=opts.weights == "inverse-limit",
         faces=faces,
-        corner_slot=slots[L].corner_slot[draw],
-        level_faces=Faces(lvl_L.face_offsets, lvl_L.face_indices),
+        corner_slot=corner_slot,
+        level_faces=level_faces,
         num_slots=slots[L].num_slots,
         averaging=opts.averaging,
         vertex_sectors=np.where(secs[L].sharp, secs[L].vertex_sectors, 0),
