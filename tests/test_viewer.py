@@ -837,3 +837,23 @@ def test_a_recovery_file_from_a_killed_viewer_is_offered_and_restores_the_edits(
     assert not recovery.exists() and not state.dirty
     saved = read_obj(model)
     assert saved.holes.tolist() == [2] and saved.crease_sharpness.tolist() == [3.5]
+
+
+def test_new_tables_go_on_screen_in_the_next_turn_of_the_loop_without_waiting(open_viewer, monkeypatch):
+    """When the worker has finished tables, the loop draws them at once: it does not sleep waiting
+    for an event (the worker's wake-up event may have been spent by an earlier wait)."""
+    viewer = open_viewer(options=Options(level=1))
+    settle(viewer)
+    state = viewer.state
+    old = state.shown["left"].plan
+    state.set_options("left", level=2)
+    deadline = time.monotonic() + 60
+    while not state.worker.has_results():
+        assert time.monotonic() < deadline
+        time.sleep(0.005)
+    waits = []
+    real_wait = viewer._glfw.wait_events_timeout
+    monkeypatch.setattr(viewer._glfw, "wait_events_timeout", lambda t: (waits.append(t), real_wait(t)))
+    viewer.run_once()
+    assert waits == []
+    assert state.shown["left"].plan is not old and state.shown["left"].plan.level == 2

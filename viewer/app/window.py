@@ -357,8 +357,10 @@ class ViewerWindow:
         builds, only briefly, to show its result at once) and draw nothing if none came; otherwise
         draw a frame.  False once the window is closing."""
         worker = self.state.worker
+        if worker.has_results():
+            return self.step()         # new tables: on screen now (their wake-up event may be spent)
         wait = self._last_step + BUILD_FRAME_INTERVAL - time.perf_counter()
-        if worker.busy() and not worker.has_results() and wait > 0:
+        if worker.busy() and wait > 0:
             # input while tables build (a slider dragged): fewer frames leave the worker the
             # processor, so the newest value reaches the screen sooner; the events wait for the next
             self._glfw.wait_events_timeout(wait)
