@@ -48,3 +48,13 @@ int element_index()
     return int(gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * uint(LOCAL_SIZE));
 }
 #endif
+
+// ACTIVE_ROWS (compute kernels): invocation i does the kernel's element active_rows[active_base + i]
+// instead of element i (an incremental evaluation: only the rows an edit can change).
+#ifdef ACTIVE_ROWS
+layout(std430, binding = ACTIVE_ROWS_BINDING) readonly buffer ActiveRows { int active_rows[]; };
+uniform int active_base;
+#define ACTIVE(i) active_rows[active_base + (i)]
+#else
+#define ACTIVE(i) (i)
+#endif

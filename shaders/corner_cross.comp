@@ -40,12 +40,14 @@ void main()
     int k = element_index();
     if (k >= count)
         return;
+    k = ACTIVE(k);
     vec3 v = LOAD_POSITION(face_indices[3 * k]);
     STORE_CROSS(k, cross(LOAD_POSITION(face_indices[3 * k + 1]) - v, LOAD_POSITION(face_indices[3 * k + 2]) - v));
 #else
     int face = element_index();
     if (face >= count)
         return;
+    face = ACTIVE(face);
     int begin = face_offsets[face];
     int end = face_offsets[face + 1];
     for (int k = begin; k < end; ++k) {

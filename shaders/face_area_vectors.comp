@@ -34,6 +34,7 @@ void main()
     int face = element_index();
     if (face >= count)
         return;
+    face = ACTIVE(face);
     int begin = face_offsets[face];
     int end = face_offsets[face + 1];
     vec3 sum = vec3(0.0);

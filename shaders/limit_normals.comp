@@ -63,6 +63,7 @@ void main()
     int slot = element_index();
     if (slot >= count)
         return;
+    slot = ACTIVE(slot);
 #ifdef ROW_LIST
     slot = slots[slot];
 #endif

@@ -168,6 +168,7 @@ void main()
     int row = element_index();
     if (row >= count)
         return;
+    row = ACTIVE(row);
 #ifdef ROW_LIST
     int out_row = rows[row];
     if (out_row < 0)

@@ -25,6 +25,14 @@ vectors, slot normals) are vec4[n] storage buffers read through imageBuffers
 (viewer.gpu.tables.GpuArray); tangents, corner sums and sector normals are vec4[n]; the arrays
 drawn (level 0 for the cage, level L, limit positions, N_L, N_S, b) are float[3n].
 
+Incremental evaluation: after ``set_plan`` of a local rebuild (``plan.edit_of``) of the plan whose
+evaluation the buffers hold, for the same control positions and averaging, ``evaluate()`` runs
+every pass above over only the rows the edit can change (viewer.shading.incremental; every kernel
+has an ACTIVE_ROWS mode: the elements to do, listed), in the same order, which gives the full
+evaluation's bits.  New control positions, another averaging, a plan that is no rebuild of the one
+evaluated, or a buffer that set_plan had to re-allocate or clear, evaluate in full.  The tables'
+transposes that the analysis reads are made when a full plan is set.
+
 The blend weights do not depend on positions, so they are computed once per plan, on the CPU in
 float64 (measured faster than uploading their tables and running them once on llvmpipe, and a
 patched plan updates them from the entries that changed), and uploaded.
@@ -50,13 +58,15 @@ import numpy as np
 
 from ..errors import SemisharpError
 from ..indexing import offsets_from_sizes, unique_values
+from ..shading import incremental
 from ..shading.plan import Faces, Frame, Plan
 from ..subdiv.patched import PatchedTable, take_rows
 from ..subdiv.tables import Table, to_sparse
 from . import programs
 from .programs import BINDINGS
 from .context import check_capabilities
-from .tables import GpuArray, GpuLimitTable, GpuTable, bind_array, fill_buffer, int_buffer, make_buffer, read_floats
+from .tables import (ActiveRows, GpuArray, GpuLimitTable, GpuTable, bind_array, fill_buffer, int_buffer, make_buffer,
+                     read_floats)
 
 
 class GpuFaces:
@@ -331,6 +341,14 @@ class GpuPipeline:
         self._zeroed: dict = {}    # name -> what wrote the buffer since it was filled with zeros
         self._has_positions = False
         self.origin = np.zeros(3)  # GPU positions are relative to this (see the module docstring)
+        # incremental evaluation: (serial, spherical, structure) of the plan whose evaluation the
+        # buffers hold for the current control positions (None: none), and whether a buffer lost
+        # or changed its contents since (re-allocated, cleared, released)
+        self._evaluated = None
+        self._lost = True
+        self._active = None
+        self.last_evaluation = None      # "full" / "incremental": what the last evaluate() ran
+        self.last_rows = 0               # invocations it dispatched
         try:
             self.set_plan(plan)
         except Exception:
@@ -381,9 +399,11 @@ class GpuPipeline:
         if old is None:
             old = self._objects[name] = make_buffer(self.ctx, nbytes=nbytes)
             self._zeroed.pop(name, None)
+            self._lost = True
         elif old.size < nbytes:
             old.orphan(max(int(nbytes), old.size + old.size // 4, 4))
             self._zeroed.pop(name, None)
+            self._lost = True
         return old
 
     def _array(self, name: str, count: int):
@@ -395,8 +415,9 @@ class GpuPipeline:
             old = None
         if old is None:
             old = self._objects[name] = GpuArray(self.ctx, count)
-        else:
-            old.ensure(count)
+            self._lost = True
+        elif old.ensure(count):
+            self._lost = True
         return old
 
     def _zero_filled(self, name: str, nbytes: int, writers) -> moderngl.Buffer:
@@ -408,6 +429,7 @@ class GpuPipeline:
         if self._zeroed.get(name) is not writers:
             fill_buffer(buf, np.zeros(buf.size // 4, np.float32))
             self._zeroed[name] = writers
+            self._lost = True
         return buf
 
     def _release(self, name: str) -> None:
@@ -415,6 +437,7 @@ class GpuPipeline:
         obj = self._objects.pop(name, None)
         if obj is not None:
             obj.release()
+            self._lost = True
         for d in (self._sources, self._bases, self._derived, self._zeroed):
             d.pop(name, None)
 
@@ -499,6 +522,10 @@ class GpuPipeline:
         self.plan = plan
         self._has_positions = keep_positions
         self._response = None
+        if plan.edit_of is None:
+            # the tables' transposes that an incremental evaluation of a later local rebuild reads
+            # (viewer.shading.incremental; kept while the tables live), made now, not in the edit
+            incremental.prepare(plan, weights=False)
 
     def _row_table(self, name: str, table, rows, kind=GpuTable):
         """The GPU copy of a derived table with a row list (the kernels' ROW_LIST) or without one
@@ -892,26 +919,48 @@ class GpuPipeline:
             self.origin = (p.min(0) + p.max(0)) / 2 if self._translation[2] else np.zeros(3)
             self.level_positions[0].write(np.ascontiguousarray(p - self.origin, dtype=np.float32).tobytes())
         self._has_positions = True
+        self._evaluated = None
 
-    def _slot_init(self) -> None:
-        """The level-S slot normals: the faces' area vectors summed into their slots, normalized."""
+    def _slot_init(self, faces=None, slots=None) -> None:
+        """The level-S slot normals: the faces' area vectors summed into their slots, normalized
+        (only the faces / slots listed, in an incremental evaluation)."""
         S = self.plan.shading_level
-        self._face_kernel("face_area_vectors.comp", self.shading_faces, self.level_positions[S], self._area, S)
-        self.slot_init.apply(self._area, self._slots[0], normalize_output=True, step="slot init")
+        self._face_kernel("face_area_vectors.comp", self.shading_faces, self.level_positions[S], self._area, S, faces)
+        self.slot_init.apply(self._area, self._slots[0], normalize_output=True, step="slot init",
+                             active=self._act(slots))
 
-    def _face_kernel(self, name: str, faces: GpuFaces, positions, out, level: int) -> None:
+    def _face_kernel(self, name: str, faces: GpuFaces, positions, out, level: int, listed=None) -> None:
         defines: dict = {}
         bind_array(positions, False, "INPUT_BINDING", "SRC_IMAGE_UNIT", False, defines, "SRC")
         bind_array(out, True, "OUTPUT_BINDING", "DST_IMAGE_UNIT", True, defines, "DST")
+        count, where = self._listed(faces.num_faces, listed, defines)
+        if not count:
+            return
         prog = programs.compute_program(self.ctx, name, defines)
         faces.bind()
-        programs.run(self.ctx, prog, faces.num_faces, name)
+        programs.run(self.ctx, prog, count, name, where)
+
+    def _act(self, elements):
+        """A table pass's ``active`` argument: None (all rows) or (ActiveRows, elements)."""
+        return None if elements is None else (self._active, elements)
+
+    def _listed(self, count: int, listed, defines: dict):
+        """(invocations, (buffer, base) or None) of a kernel over ``count`` elements, or over the
+        elements ``listed`` of them (ACTIVE_ROWS)."""
+        if listed is None:
+            return count, None
+        listed = listed[:np.searchsorted(listed, count)]
+        if not listed.size:
+            return 0, None
+        defines["ACTIVE_ROWS"] = True
+        return int(listed.size), self._active.add(listed)
 
     def evaluate_positions(self) -> None:
         """Only the position tables, P_0 -> P_L (what OpenSubdiv's stencil evaluation computes)."""
         if not self._has_positions:
             raise RuntimeError("set_control_positions() before evaluate_positions()")
         self._positions()
+        self._evaluated = None
         self.ctx.memory_barrier(moderngl.ALL_BARRIER_BITS)
 
     def _positions(self) -> None:
@@ -929,54 +978,125 @@ class GpuPipeline:
 
         ``averaging`` ("linear" / "spherical", default: the plan's) only selects kernels, so it can
         change between frames without a new plan.
+
+        Incremental: when the buffers hold the evaluation of the plan that this plan is a local
+        rebuild of (``plan.edit_of``), for the same control positions and averaging, and no buffer
+        lost its contents since, every pass runs only over the rows an edit can change
+        (viewer.shading.incremental.affected, widened per pass to what the fused passes write:
+        ``_increment``), in the same order: the same kernels on the same inputs, the same bits as
+        a full evaluation.  ``last_evaluation`` says which ran, ``last_rows`` how many invocations.
         """
         if not self._has_positions:
             raise RuntimeError("set_control_positions() before evaluate()")
         plan = self.plan
         spherical = (averaging or plan.averaging) == "spherical"
+        structure = self._structure()
+        inc = None
+        ev = self._evaluated
+        if (ev is not None and not self._lost and plan.edit_of is not None
+                and ev == (plan.edit_of, spherical, structure)):
+            a = incremental.affected(plan, weights=False)
+            if a is not None:
+                if self._active is None:
+                    self._active = self._objects["active rows"] = ActiveRows(self.ctx)
+                self._active.reset()
+                inc = self._increment(a, spherical)
+        self._evaluated = None
+        before = programs.dispatched()
+        self._evaluate(spherical, inc)
+        self.last_evaluation = "full" if inc is None else "incremental"
+        self.last_rows = programs.dispatched() - before
+        self._evaluated = (plan.serial, spherical, structure)
+        self._lost = False
+
+    def _structure(self) -> tuple:
+        """What decides which buffers the passes write (an incremental evaluation needs the same)."""
+        return (self._in_place, tuple(p is None for p in self._normal_pairs), self._limit_pair is None,
+                self.limit_fused is None, tuple(self.level_counts))
+
+    def _increment(self, a, spherical: bool) -> dict:
+        """The elements each pass of an incremental evaluation runs over, from ``a`` (an
+        incremental.Affected): a pass's rows are those that write one of the elements of the
+        outputs it writes, so every chain of passes that writes one buffer (a table and its patch,
+        a pair's two tables, the fused limit pass and what follows it) gets the same elements, and
+        each element then gets every write of a full evaluation, in its order."""
+        plan = self.plan
+        S, L = plan.shading_level, plan.level
+        pos, slots = list(a.positions), list(a.slots)
+        for l in range(L):
+            k = l - S
+            if k >= 0 and self._normal_pairs[k] is not None and not spherical:
+                pos[l + 1] = slots[k + 1] = _union(pos[l + 1], slots[k + 1])
+        # level L: the limit positions, tangents, corner sums, N_S, N_L (all by slot / vertex id:
+        # the fused pass writes them all for one row), and the rows that the derived tables'
+        # patches write (coverage changes, rows cleared: not rows of the plan's tables)
+        corner_sums = _union(a.corner_sums, self.corner_normal.patch_rows)
+        extra = [gpu.patch_rows for gpu in (self.tangent1, self.tangent2, self.regular_from_sectors)]
+        level_l = _union(a.subdivided, a.tangents, corner_sums, a.sector_normals, a.limit_normals,
+                         a.limit_positions, a.fused, *extra)
+        made = self._derived["corner normal"]
+        listed = made["listed"]
+        corners = np.zeros(0, np.int64)
+        if listed.size and a.corners.size:
+            at = np.minimum(np.searchsorted(listed, a.corners), listed.size - 1)
+            corners = unique_values(at[listed[at] == a.corners])
+        corners = _union(corners, np.arange(listed.size, self._num_listed_corners))   # (a patch's corners)
+        return {"positions": pos, "slots": slots, "area": a.area_faces, "level_l": level_l,
+                "corner_sums": corner_sums, "corners": corners}
+
+    def _evaluate(self, spherical: bool, inc) -> None:
+        plan = self.plan
         v4 = True   # the pipeline's own arrays are vec4[n] (GpuArrays read through imageBuffers, and the
         # tangents, corner sums and sector normals); the drawn ones float[3n]
         S = plan.shading_level
         slots = self._slots
+        part = (lambda key, i=None: None) if inc is None else \
+            (lambda key, i=None: inc[key] if i is None else inc[key][i])
+        act = self._act
         for l, t in enumerate(self.vertex_tables):
             if l == S:
-                self._slot_init()
+                self._slot_init(part("area"), part("slots", 0))
             k = l - S
             pair = self._normal_pairs[k] if k >= 0 else None
+            pos, sl = act(part("positions", l + 1)), act(part("slots", k + 1)) if k >= 0 else None
             if pair is not None and not spherical:   # the normal rows that are position rows, in the same pass
-                self._vertex_table(l, t, second=(slots[k], slots[k + 1], v4, v4), step=f"vertex and normal table {l}")
+                self._vertex_table(l, t, second=(slots[k], slots[k + 1], v4, v4), step=f"vertex and normal table {l}",
+                                   active=pos)
                 pair.apply(slots[k], slots[k + 1], src_vec4=v4, dst_vec4=v4, plain_sums=True,
-                           step=f"normal table {l} (rest)")
+                           step=f"normal table {l} (rest)", active=sl)
                 continue
-            self._vertex_table(l, t)
+            self._vertex_table(l, t, active=pos)
             if k >= 0:
                 if pair is not None:     # spherical: those rows from the vertex table's entries
                     t.apply(slots[k], slots[k + 1], spherical=True, src_vec4=v4, dst_vec4=v4, patch=False,
-                            step=f"normal table {l} (vertex rows)")
+                            step=f"normal table {l} (vertex rows)", active=sl)
                 self.normal_tables[k].apply(slots[k], slots[k + 1], spherical=spherical, src_vec4=v4, dst_vec4=v4,
-                                            plain_sums=True, step=f"normal table {l}")
+                                            plain_sums=True, step=f"normal table {l}", active=sl)
         if S == len(self.vertex_tables):
-            self._slot_init()
+            self._slot_init(part("area"), part("slots", 0))
+        lv = act(part("level_l"))
         # N_S: the normal limit (with the limit positions and tangents where it is paired, below)
         nl_pair = self._limit_pair
         if nl_pair is None:
             self.normal_limit.apply(slots[-1], self.subdivided_normals, spherical=spherical,
                                     normalize_output=not spherical, src_vec4=v4, plain_sums=True,
-                                    step="normal limit")
+                                    step="normal limit", active=lv)
         elif spherical:
             self.limit_fused.apply_first_channel(slots[-1], self.subdivided_normals, spherical=True, src_vec4=v4,
-                                                 step="normal limit (limit rows)")
+                                                 step="normal limit (limit rows)", active=lv)
         # limit positions and N_L: the corner sums first (the fused pass reads them)
         p_l, p4 = (self._positions4, True) if self._positions4 is not None else (self.positions, False)
         if self._num_listed_corners:
             defines = {"CORNER_LIST": True, "DST_VEC4": v4}
             bind_array(p_l, p4, "INPUT_BINDING", "SRC_IMAGE_UNIT", False, defines, "SRC")
-            prog = programs.compute_program(self.ctx, "corner_cross.comp", defines)
-            self._listed_corners.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
-            self._corner_cross.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
-            programs.run(self.ctx, prog, self._num_listed_corners, "corner_cross.comp (listed corners)")
+            count, where = self._listed(self._num_listed_corners, part("corners"), defines)
+            if count:
+                prog = programs.compute_program(self.ctx, "corner_cross.comp", defines)
+                self._listed_corners.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
+                self._corner_cross.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+                programs.run(self.ctx, prog, count, "corner_cross.comp (listed corners)", where)
             self.corner_normal.apply(self._corner_cross, self._corner_normal, src_vec4=v4, dst_vec4=v4,
-                                     step="corner normal")
+                                     step="corner normal", active=act(part("corner_sums")))
         sector_normals = self.limit_normals if self._in_place else self._sector_normals
         out_vec4 = v4 and not self._in_place
         inline = self.limit_fused is not None
@@ -985,27 +1105,34 @@ class GpuPipeline:
                                    step="limit position and tangents", src_vec4=p4, tangents_vec4=v4,
                                    normals=(slots[-1], self.subdivided_normals, v4)
                                    if nl_pair is not None and not spherical else None,
-                                   limit_normals=(self._corner_normal, sector_normals, out_vec4) if inline else None)
+                                   limit_normals=(self._corner_normal, sector_normals, out_vec4) if inline else None,
+                                   active=lv)
             if nl_pair is not None:
                 nl_pair.apply(slots[-1], self.subdivided_normals, spherical=spherical, normalize_output=not spherical,
-                              src_vec4=v4, plain_sums=True, step="normal limit (rest)")
+                              src_vec4=v4, plain_sums=True, step="normal limit (rest)", active=lv)
         else:
-            self.limit_position.apply(p_l, self.limit_positions, src_vec4=p4, step="limit position")
-        self.tangent1.apply(p_l, self._tangent1, src_vec4=p4, dst_vec4=v4, step="tangent1")
-        self.tangent2.apply(p_l, self._tangent2, src_vec4=p4, dst_vec4=v4, step="tangent2")
+            self.limit_position.apply(p_l, self.limit_positions, src_vec4=p4, step="limit position", active=lv)
+        self.tangent1.apply(p_l, self._tangent1, src_vec4=p4, dst_vec4=v4, step="tangent1", active=lv)
+        self.tangent2.apply(p_l, self._tangent2, src_vec4=p4, dst_vec4=v4, step="tangent2", active=lv)
         # N_L of the slots the fused pass did not do (all of them without it)
-        prog = programs.compute_program(self.ctx, "limit_normals.comp",
-                                        {"SRC_VEC4": v4, "DST_VEC4": out_vec4, "ROW_LIST": inline})
-        if inline:
-            self._limit_normal_slots.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
-        self._tangent1.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
-        self._tangent2.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
-        self._corner_normal.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
-        sector_normals.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
-        programs.run(self.ctx, prog, self._num_limit_normal_slots if inline else self.plan.num_slots,
-                     "limit_normals.comp")
+        defines = {"SRC_VEC4": v4, "DST_VEC4": out_vec4, "ROW_LIST": inline}
+        listed = part("level_l")
+        if inline and listed is not None:    # (the places in the slot list of the slots listed)
+            again = self._sources["limit normal slots"]
+            at = np.minimum(np.searchsorted(again, listed), max(again.size - 1, 0))
+            listed = at[again[at] == listed] if again.size else np.zeros(0, np.int64)
+        count, where = self._listed(self._num_limit_normal_slots if inline else self.plan.num_slots, listed, defines)
+        if count:
+            prog = programs.compute_program(self.ctx, "limit_normals.comp", defines)
+            if inline:
+                self._limit_normal_slots.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
+            self._tangent1.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
+            self._tangent2.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
+            self._corner_normal.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
+            sector_normals.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+            programs.run(self.ctx, prog, count, "limit_normals.comp", where)
         self.regular_from_sectors.apply(sector_normals, self.limit_normals, normalize_output=True,
-                                        src_vec4=v4 and not self._in_place, step="regular from sectors")
+                                        src_vec4=v4 and not self._in_place, step="regular from sectors", active=lv)
         # make the results visible to vertex pulling and to buffer reads
         self.ctx.memory_barrier(moderngl.ALL_BARRIER_BITS)
 
@@ -1032,6 +1159,7 @@ class GpuPipeline:
             obj.release()
         for d in (self._objects, self._sources, self._bases, self._derived, self._products, self._zeroed):
             d.clear()
+        self._active, self._evaluated = None, None
 
 
 def _same_table(old, new) -> bool:

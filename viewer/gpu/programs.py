@@ -45,6 +45,7 @@ BINDINGS = {
     "OUTPUT3_BINDING": 11,
     "OUTPUT4_BINDING": 12,            # limit_stencil.comp with NORMAL_LIMIT
     "OUTPUT5_BINDING": 13,            # limit_stencil.comp with LIMIT_NORMALS
+    "ACTIVE_ROWS_BINDING": 14,        # any compute kernel with ACTIVE_ROWS (common.glsl)
     # image units of the arrays read through imageBuffers (viewer.gpu.tables.GpuArray)
     "SRC_IMAGE_UNIT": 0,
     "SRC2_IMAGE_UNIT": 1,
@@ -213,12 +214,26 @@ def dispatch_size(count: int) -> tuple[int, int]:
     return -(-groups // gy), gy
 
 
-def run(ctx: moderngl.Context, program: moderngl.ComputeShader, count: int, step: str) -> None:
-    """Dispatch ``program`` over ``count`` elements (uniform ``count``), then a storage barrier."""
+_dispatched = [0]
+
+
+def dispatched() -> int:
+    """Invocations dispatched by ``run`` so far (a running count, for tests and timings)."""
+    return _dispatched[0]
+
+
+def run(ctx: moderngl.Context, program: moderngl.ComputeShader, count: int, step: str, active=None) -> None:
+    """Dispatch ``program`` over ``count`` elements (uniform ``count``), then a storage barrier.
+    ``active`` = (buffer, base): a program compiled with ACTIVE_ROWS does elements buffer[base + i]
+    (common.glsl)."""
     from .context import check_gl
 
     if count <= 0:
         return
+    if active is not None:
+        active[0].bind_to_storage_buffer(BINDINGS["ACTIVE_ROWS_BINDING"])
+        program["active_base"] = int(active[1])
+    _dispatched[0] += int(count)
     program["count"] = int(count)
     gx, gy = dispatch_size(count)
     program.run(gx, gy, 1)

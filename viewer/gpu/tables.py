@@ -13,6 +13,10 @@ the GPU is its base's buffers, uploaded once, and the patch's, so taking a local
 uploads only the patch.  A row-list table can also drop some of its own rows (``set_row_list`` with
 -1 entries): shaders skip those.
 
+An incremental evaluation runs a table over only the rows that write some output elements
+(``apply(..., active=(ActiveRows, elements))``: the kernels' ACTIVE_ROWS, the rows' list in one
+buffer per frame, ``ActiveRows``).
+
 ``uploaded_bytes()`` counts the bytes written into buffers by this module (for tests and timings).
 """
 
@@ -212,6 +216,49 @@ def bind_array(obj, vec4: bool, binding: str, unit: str, write: bool, defines: d
     return obj.size // (16 if vec4 else 12)
 
 
+class ActiveRows:
+    """The element lists of an incremental evaluation's passes (kernels compiled with ACTIVE_ROWS,
+    common.glsl), one after the other in one int32 buffer: ``add(ids)`` writes a list after the
+    ones before it and returns (buffer, base) for ``programs.run``; ``reset()`` starts a frame."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.buffer = make_buffer(ctx, nbytes=4096)
+        self._used = 0
+
+    def reset(self) -> None:
+        self._used = 0
+
+    def add(self, ids: np.ndarray):
+        ids = _int32(ids)
+        need = 4 * (self._used + ids.size)
+        if need > self.buffer.size:      # (new storage: the passes run so far keep the old one)
+            self.buffer.orphan(max(need, 2 * self.buffer.size))
+            self._used = 0
+        base = self._used
+        self.buffer.write(ids.tobytes(), offset=4 * base)
+        _uploaded[0] += 4 * ids.size
+        self._used += ids.size
+        return self.buffer, base
+
+    def release(self) -> None:
+        if self.buffer is not None:
+            self.buffer.release()
+            self.buffer = None
+
+
+def _sorted_positions(values: np.ndarray, wanted: np.ndarray, cache: list) -> np.ndarray:
+    """Sorted positions i with values[i] in ``wanted`` (sorted distinct; values distinct but for
+    -1), the sort of ``values`` kept in ``cache`` while it is the same array."""
+    if not cache or cache[0] is not values:
+        order = np.argsort(values, kind="stable")
+        cache[:] = [values, np.asarray(values)[order], order]
+    sv, order = cache[1], cache[2]
+    if not sv.size or not wanted.size:
+        return np.zeros(0, np.int64)
+    at = np.minimum(np.searchsorted(sv, wanted), sv.size - 1)
+    return np.sort(order[at[sv[at] == wanted]])
+
+
 class _GpuCsr:
     """CSR arrays in GPU buffers and an optional patch: ``offsets`` (int32), ``entries`` (each
     entry's index and weight side by side, one load per entry: (index, weight bits) int32 pairs, or
@@ -233,6 +280,8 @@ class _GpuCsr:
         self.patch = None          # a row-list table of the same kind, run after this one's rows
         self.patch_rows = None     # (np) the elements the patch writes
         self._spare_patch = None   # a patch no longer in use, kept for its buffers
+        self.row_list = None       # (np) the row list (rows), for ``rows_for``
+        self._row_sort: list = []
         self._counts(table, rows)
         try:
             self.offsets = int_buffer(ctx, table.offsets)
@@ -273,6 +322,14 @@ class _GpuCsr:
             raise ValueError("one output element per row")
         self.num_outputs = int(np.max(rows, initial=-1)) + 1 if rows is not None else table.num_rows
         self._own_outputs, self._own_inputs = self.num_outputs, self.num_inputs
+        self.row_list = None if rows is None else np.asarray(rows, np.int64)
+
+    def rows_for(self, elements: np.ndarray) -> np.ndarray:
+        """Sorted rows of this table (not its patch's) that write one of the output ``elements``
+        (sorted distinct): those rows themselves, or with a row list the rows listed to them."""
+        if self.row_list is None:
+            return elements[:np.searchsorted(elements, self.num_rows)]
+        return _sorted_positions(self.row_list, elements, self._row_sort)
 
     def set(self, table, rows: np.ndarray | None = None) -> None:
         """Refill the buffers with another table's arrays (in place where they fit); ``rows`` as in
@@ -295,6 +352,7 @@ class _GpuCsr:
         if self.rows is None or len(rows) != self.num_rows:
             raise ValueError("set_row_list: a row-list table keeps its number of rows")
         fill_buffer(self.rows, _int32(rows))
+        self.row_list = np.asarray(rows, np.int64)
         self._own_outputs = int(np.max(rows, initial=-1)) + 1
         self._patched_counts()
 
@@ -338,7 +396,7 @@ class _GpuCsr:
 
     def _stencil(self, src, dst, components: int, normalize_output: bool, spherical: bool,
                  clamp_output: bool, iterations: int, src_vec4: bool, dst_vec4: bool, second, step: str,
-                 extra: dict | None = None, copy=None, plain_sums: bool = False) -> None:
+                 extra: dict | None = None, copy=None, plain_sums: bool = False, active=None) -> None:
         """Check and run stencil.comp over these entries (see GpuTable.apply)."""
         if components not in (1, 3):
             raise ValueError("components must be 1 or 3")
@@ -387,9 +445,23 @@ class _GpuCsr:
                 raise ValueError(f"{step}: copy buffer too small")
         if self.num_rows == 0:
             return
+        count, where = self._active(active, defines)
+        if not count:
+            return
         self._bind_table(defines)
         prog = programs.compute_program(self.ctx, "stencil.comp", defines)
-        programs.run(self.ctx, prog, self.num_rows, step)
+        programs.run(self.ctx, prog, count, step, where)
+
+    def _active(self, active, defines: dict):
+        """(rows to run, (buffer, base) of their list or None): all rows, or with ``active`` =
+        (ActiveRows, output elements) the rows that write those elements (ACTIVE_ROWS)."""
+        if active is None:
+            return self.num_rows, None
+        rows = self.rows_for(active[1])
+        if not rows.size:
+            return 0, None
+        defines["ACTIVE_ROWS"] = True
+        return int(rows.size), active[0].add(rows)
 
     def release(self) -> None:
         for v in self._views:
@@ -408,7 +480,8 @@ class GpuTable(_GpuCsr):
     def apply(self, src: moderngl.Buffer, dst: moderngl.Buffer, components: int = 3, *,
               normalize_output: bool = False, spherical: bool = False, clamp_output: bool = False,
               iterations: int = 8, src_vec4: bool = False, dst_vec4: bool = False, second=None,
-              copy=None, plain_sums: bool = False, patch: bool = True, step: str = "stencil") -> None:
+              copy=None, plain_sums: bool = False, patch: bool = True, step: str = "stencil",
+              active=None) -> None:
         """dst[i] = sum_k w[k] src[idx[k]] over ``components`` floats per element (1 or 3).
 
         normalize_output / spherical (3 components) and clamp_output (1) select stencil.comp's
@@ -418,12 +491,15 @@ class GpuTable(_GpuCsr):
         applied to src2 as well, written to dst2 in the same pass (plain sums only).
         ``copy``: a buffer the output is written to as well, as vec4[n].  ``plain_sums``: summed
         without compensation (3 components, not spherical).  ``patch=False``: the table's own rows only.
+        ``active`` = (ActiveRows, sorted output elements): only the rows (own and the patch's) that
+        write those elements (an incremental evaluation).
         """
         self._stencil(src, dst, components, normalize_output, spherical, clamp_output, iterations,
-                      src_vec4, dst_vec4, second, step, copy=copy, plain_sums=plain_sums)
+                      src_vec4, dst_vec4, second, step, copy=copy, plain_sums=plain_sums, active=active)
         if patch and self.patch is not None:
             self.patch._stencil(src, dst, components, normalize_output, spherical, clamp_output, iterations,
-                                src_vec4, dst_vec4, None, f"{step} (patch)", copy=copy, plain_sums=plain_sums)
+                                src_vec4, dst_vec4, None, f"{step} (patch)", copy=copy, plain_sums=plain_sums,
+                                active=active)
 
 
 class GpuLimitTable(_GpuCsr):
@@ -434,7 +510,7 @@ class GpuLimitTable(_GpuCsr):
     channels = 3
 
     def apply(self, src: moderngl.Buffer, outputs, step: str = "limit stencil", *, src_vec4: bool = False,
-              tangents_vec4: bool = False, normals=None, limit_normals=None) -> None:
+              tangents_vec4: bool = False, normals=None, limit_normals=None, active=None) -> None:
         """outputs: three buffers of num_outputs vec3 (limit positions, tangent1, tangent2); src_vec4
         / tangents_vec4: the positions read / the tangents written are vec4[n], not float[3n].
         ``normals`` = (slot normals, output, slot normals are vec4): the table's own rows' first
@@ -466,23 +542,27 @@ class GpuLimitTable(_GpuCsr):
                     or n_dst.size < 12 * self.num_rows):
                 raise ValueError(f"{step}: normal buffers too small")
             n_dst.bind_to_storage_buffer(BINDINGS["OUTPUT4_BINDING"])
-        self._run(src, outputs, own, step)
+        self._run(src, outputs, own, step, active)
         if self.patch is not None:
-            self.patch._run(src, outputs, dict(defines), f"{step} (patch)")
+            self.patch._run(src, outputs, dict(defines), f"{step} (patch)", active)
 
     def apply_first_channel(self, src: moderngl.Buffer, dst: moderngl.Buffer, *, spherical: bool = False,
-                            normalize_output: bool = False, src_vec4: bool = False, step: str = "first channel"):
+                            normalize_output: bool = False, src_vec4: bool = False, step: str = "first channel",
+                            active=None):
         """The table's own rows' first weights alone, by stencil.comp (its variants as in
         GpuTable.apply, 3 components): e.g. the normal-limit rows that are limit-position rows,
         spherically averaged."""
         self._stencil(src, dst, 3, normalize_output, spherical, False, 8, src_vec4, False, None, step,
-                      {"CHANNEL_ENTRIES": True})
+                      {"CHANNEL_ENTRIES": True}, active=active)
 
-    def _run(self, src, outputs, defines: dict, step: str) -> None:
+    def _run(self, src, outputs, defines: dict, step: str, active=None) -> None:
         if self.num_rows == 0:
+            return
+        count, where = self._active(active, defines)
+        if not count:
             return
         self._bind_table(defines)
         prog = programs.compute_program(self.ctx, "limit_stencil.comp", defines)
         for out, name in zip(outputs, ("OUTPUT_BINDING", "OUTPUT2_BINDING", "OUTPUT3_BINDING")):
             out.bind_to_storage_buffer(BINDINGS[name])
-        programs.run(self.ctx, prog, self.num_rows, step)
+        programs.run(self.ctx, prog, count, step, where)

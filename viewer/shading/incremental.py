@@ -1,0 +1,231 @@
+"""Incremental evaluation after a local rebuild: only the values an edit can change.
+
+A locally rebuilt plan (viewer.shading.local) differs from the plan it was rebuilt from
+(``Plan.edit_of``) in the rows ``Plan.edited_rows``.  For the same control positions, every array
+of the new plan's evaluation differs from the old one's only in those rows and in the rows that
+read, directly or through other stages, a value that changed.  ``affected(plan)`` follows that
+through every stage of the evaluation (viewer.shading.evaluate), table by table; an evaluator that
+holds the old plan's arrays for the same positions recomputes only those rows
+(viewer.gpu.pipeline).
+
+Who reads a value is found from the tables themselves: a table's base (viewer.subdiv.patched) is
+transposed once (column -> rows; kept while the base lives), the few patch rows are searched
+directly.
+
+The blend weights do not depend on positions; an evaluator keeps them per plan (their tables'
+affected rows are given too).
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+
+from ..indexing import unique_values
+from ..subdiv.patched import PatchedTable
+from .plan import Plan
+
+_TRANSPOSES: dict = {}        # id(base table) -> (column offsets, rows), while the table lives
+
+
+def _transpose(table):
+    key = id(table)
+    hit = _TRANSPOSES.get(key)
+    if hit is not None:
+        return hit
+    n = table.nnz
+    m = sparse.csr_matrix((np.ones(n, np.int8), table.indices, table.offsets), shape=(table.num_rows, table.num_inputs))
+    t = m.tocsc()
+    hit = (t.indptr.astype(np.int64), t.indices.astype(np.int64))
+    _TRANSPOSES[key] = hit
+    weakref.finalize(table, _TRANSPOSES.pop, key, None)
+    return hit
+
+
+def prepare(plan: Plan, weights: bool = True) -> None:
+    """Transpose every table of ``plan`` now (what the first incremental evaluation would do), e.g.
+    on a worker after a full build; ``weights=False``: not the blend weights' tables."""
+    for t in _tables(plan, weights):
+        _transpose(t.base if isinstance(t, PatchedTable) else t)
+    n_l = plan.limit_position.num_rows         # and the faces' (vertex -> faces)
+    S, L = plan.shading_level, plan.level
+    _face_table(plan.shading_faces, plan.vertex_tables[S].num_inputs if S < L else n_l)
+    _face_table(plan.level_faces, n_l)
+
+
+def _tables(plan: Plan, weights: bool = True):
+    out = list(plan.vertex_tables) + list(plan.normal_tables)
+    out += [plan.slot_init, plan.normal_limit, plan.limit_position, plan.tangent1, plan.tangent2,
+            plan.corner_normal, plan.regular_from_sectors]
+    if weights:
+        out += list(plan.blend_weight_tables) + [plan.blend_weight_limit]
+    if plan.limit_fused is not None:
+        out.append(plan.limit_fused)
+    return out
+
+
+def readers(table, changed: np.ndarray) -> np.ndarray:
+    """Sorted rows of ``table`` (plain or patched) with an entry that reads one of the inputs
+    ``changed`` (sorted distinct ids)."""
+    changed = np.asarray(changed, np.int64)
+    if not changed.size:
+        return changed
+    if isinstance(table, PatchedTable):
+        base, rows, patch = table.base, table.rows, table.patch
+    else:
+        base, rows, patch = table, None, None
+    ptr, rws = _transpose(base)
+    c = changed[changed < base.num_inputs]
+    counts = ptr[c + 1] - ptr[c]
+    start = np.repeat(ptr[c] - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+    out = unique_values(rws[start + np.arange(int(counts.sum()), dtype=np.int64)]) if counts.size else \
+        np.zeros(0, np.int64)
+    if rows is not None and rows.size:
+        if out.size:                                       # those rows are the patch's now
+            at = np.minimum(np.searchsorted(out, rows), out.size - 1)
+            keep = np.ones(out.size, bool)
+            keep[at[out[at] == rows]] = False
+            out = out[keep]
+        hit = _member(patch.indices, changed)
+        if hit.any():
+            k = np.repeat(np.arange(patch.num_rows, dtype=np.int64), np.diff(patch.offsets))[hit]
+            return unique_values(np.concatenate([out, rows[k]]))
+    return out
+
+
+def _member(values: np.ndarray, sorted_set: np.ndarray) -> np.ndarray:
+    """Whether each value is in ``sorted_set`` (a binary search: nothing as long as the tables)."""
+    if not sorted_set.size or not values.size:
+        return np.zeros(values.shape, bool)
+    at = np.minimum(np.searchsorted(sorted_set, values), sorted_set.size - 1)
+    return sorted_set[at] == values
+
+
+def _union(*arrays) -> np.ndarray:
+    parts = [np.asarray(a, np.int64) for a in arrays if a is not None]
+    return unique_values(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
+
+
+@dataclass(frozen=True)
+class Affected:
+    """What an edit can change in the frame, stage by stage (sorted ids; see evaluate()):
+
+    positions[l]        level-l vertices, l = 0..L (level 0: none)
+    area_faces          level-S faces (their area vectors)
+    slots[k]            level-(S+k) slots, k = 0..L-S (slot_init, then the normal tables)
+    subdivided          level-L slots (normal_limit: N_S)
+    tangents            level-L slots (tangent1, tangent2)
+    corners             level-L face corners (their crosses)
+    corner_sums         level-L slots (corner_normal)
+    sector_normals      level-L slots (N_L before regular_from_sectors)
+    limit_normals       level-L slots (N_L)
+    limit_positions     level-L vertices
+    fused               level-L vertices (plan.limit_fused's rows: limit positions and tangents)
+    weights[k]          level-(W+k) vertices, k = 0..L-W (control weights, then the weight tables)
+    blend_weights       level-L vertices (b)
+    """
+    positions: list
+    area_faces: np.ndarray
+    slots: list
+    subdivided: np.ndarray
+    tangents: np.ndarray
+    corners: np.ndarray
+    corner_sums: np.ndarray
+    sector_normals: np.ndarray
+    limit_normals: np.ndarray
+    limit_positions: np.ndarray
+    weights: list
+    blend_weights: np.ndarray
+    fused: np.ndarray = None
+
+    def size(self) -> int:
+        """How many values in all (for deciding whether incremental evaluation pays)."""
+        parts = list(self.positions) + list(self.slots) + list(self.weights)
+        parts += [self.area_faces, self.subdivided, self.tangents, self.corners, self.corner_sums,
+                  self.sector_normals, self.limit_normals, self.limit_positions, self.blend_weights]
+        if self.fused is not None:
+            parts.append(self.fused)
+        return int(sum(p.size for p in parts))
+
+
+class _FaceTable:
+    """A Faces CSR seen as a table (rows: faces, inputs: vertices), for readers()."""
+
+    def __init__(self, faces, num_vertices: int):
+        self.offsets, self.indices = np.asarray(faces.offsets), np.asarray(faces.indices)
+        self.num_rows, self.num_inputs = len(self.offsets) - 1, int(num_vertices)
+        self.nnz = len(self.indices)
+
+
+_FACE_TABLES: dict = {}
+
+
+def _face_table(faces, num_vertices: int) -> _FaceTable:
+    key = id(faces)
+    t = _FACE_TABLES.get(key)
+    if t is None:
+        t = _FACE_TABLES[key] = _FaceTable(faces, num_vertices)
+        weakref.finalize(faces, _FACE_TABLES.pop, key, None)
+        _transpose(t)
+    return t
+
+
+def _faces_of_vertices(faces, vertices: np.ndarray, num_vertices: int) -> np.ndarray:
+    """Sorted faces (a Faces CSR) with a corner at one of ``vertices``."""
+    return readers(_face_table(faces, num_vertices), vertices)
+
+
+def _corners_of_faces(faces, face_ids: np.ndarray) -> np.ndarray:
+    off = np.asarray(faces.offsets)
+    s = off[face_ids + 1] - off[face_ids]
+    start = np.repeat(off[face_ids] - np.concatenate([[0], np.cumsum(s)[:-1]]), s)
+    return start + np.arange(int(s.sum()), dtype=np.int64)
+
+
+def affected(plan: Plan, weights: bool = True) -> Affected | None:
+    """What the edit that made ``plan`` (a local rebuild) can change in its frame; None for a plan
+    that is no local rebuild.  ``weights=False``: not the blend weights' rows (left empty), for an
+    evaluator that keeps the blend weights per plan."""
+    if plan.edit_of is None or plan.edited_rows is None:
+        return None
+    e = plan.edited_rows
+    none = np.zeros(0, np.int64)
+    L, S, W = plan.level, plan.shading_level, plan.weights_level
+    positions = [none]
+    for l, t in enumerate(plan.vertex_tables):
+        positions.append(_union(e.get(f"vertex_tables.{l}"), readers(t, positions[-1])))
+    n_s_vertices = plan.vertex_tables[S].num_inputs if S < L else plan.limit_position.num_inputs
+    area_faces = _faces_of_vertices(plan.shading_faces, positions[S], n_s_vertices) if positions[S].size else none
+    slots = [_union(e.get("slot_init"), readers(plan.slot_init, area_faces))]
+    for k, t in enumerate(plan.normal_tables):
+        slots.append(_union(e.get(f"normal_tables.{k}"), readers(t, slots[-1])))
+    subdivided = _union(e.get("normal_limit"), readers(plan.normal_limit, slots[-1]))
+    p_l = positions[-1]
+    tangents = _union(e.get("tangent1"), e.get("tangent2"), readers(plan.tangent1, p_l), readers(plan.tangent2, p_l))
+    n_l = plan.limit_position.num_rows
+    # the crosses of the corners of every face at a changed vertex (a superset of the corners whose
+    # vertex or neighbours changed)
+    corners = _corners_of_faces(plan.level_faces, _faces_of_vertices(plan.level_faces, p_l, n_l)) if p_l.size else none
+    corner_sums = _union(e.get("corner_normal"), readers(plan.corner_normal, corners))
+    sector_normals = _union(tangents, corner_sums)
+    limit_normals_ = _union(e.get("regular_from_sectors"), readers(plan.regular_from_sectors, sector_normals))
+    limit_positions = _union(e.get("limit_position"), readers(plan.limit_position, p_l))
+    if weights:
+        weights = [_changed_weights(plan)]
+        for k, t in enumerate(plan.blend_weight_tables):
+            weights.append(_union(e.get(f"blend_weight_tables.{k}"), readers(t, weights[-1])))
+        blend_weights = _union(e.get("blend_weight_limit"), readers(plan.blend_weight_limit, weights[-1]))
+    else:
+        weights, blend_weights = [none] * (len(plan.blend_weight_tables) + 1), none
+    fused = none if plan.limit_fused is None else \
+        _union(e.get("limit_fused"), readers(plan.limit_fused, p_l))
+    return Affected(positions, area_faces, slots, subdivided, tangents, corners, corner_sums, sector_normals,
+                    limit_normals_, limit_positions, weights, blend_weights, fused)
+
+
+def _changed_weights(plan: Plan) -> np.ndarray:
+    rows = plan.edited_rows.get("control_blend_weights")
+    return np.zeros(0, np.int64) if rows is None else np.asarray(rows, np.int64)
