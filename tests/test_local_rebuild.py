@@ -199,9 +199,10 @@ def test_repeated_edits_of_one_edge_stay_exact_and_bounded():
     assert kinds.count("local") > len(kinds) // 2
 
 
-def test_a_patch_that_is_not_manifold_is_rebuilt_in_full():
+def test_a_patch_that_is_not_manifold_is_rebuilt_in_full(monkeypatch):
     """Cutting faces out of the car can leave a patch vertex whose faces form two fans: such an edit
-    is built in full (found by a sequence of random edits)."""
+    is built in full (found by a sequence of random edits, with a core of two rings)."""
+    monkeypatch.setattr(local, "CORE_RINGS", 2)
     mesh = read_obj(SHAPES / "catmark_car.obj")
     options = Options.create(level=2)
     builder = PlanBuilder(mesh)

@@ -46,7 +46,7 @@ from ..subdiv.tables import ChannelTable, Table
 from .build import PlanParts, build_plan_parts, refine_options
 from .plan import Plan
 
-CORE_RINGS = 2            # face rings around the seeds whose rows are replaced
+CORE_RINGS = 1            # face rings around the seeds whose rows are replaced
 MARGIN_RINGS = 2          # more rings in the patch, so that the core does not see the patch's boundary
 MAX_PATCH_SHARE = 0.25    # a patch with more of the mesh's faces than this: full rebuild
 MAX_DEAD_SHARE = 0.25     # more dead slots than this share of the slots: full rebuild (compaction)
