@@ -39,7 +39,7 @@ def _transpose(table):
     n = table.nnz
     m = sparse.csr_matrix((np.ones(n, np.int8), table.indices, table.offsets), shape=(table.num_rows, table.num_inputs))
     t = m.tocsc()
-    hit = (t.indptr.astype(np.int64), t.indices.astype(np.int64))
+    hit = (t.indptr, t.indices)     # (scipy's int32 where they fit: no copies)
     _TRANSPOSES[key] = hit
     weakref.finalize(table, _TRANSPOSES.pop, key, None)
     return hit
@@ -81,8 +81,8 @@ def readers(table, changed: np.ndarray) -> np.ndarray:
     c = changed[changed < base.num_inputs]
     counts = ptr[c + 1] - ptr[c]
     start = np.repeat(ptr[c] - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
-    out = unique_values(rws[start + np.arange(int(counts.sum()), dtype=np.int64)]) if counts.size else \
-        np.zeros(0, np.int64)
+    out = unique_values(rws[start + np.arange(int(counts.sum()), dtype=np.int64)].astype(np.int64)) \
+        if counts.size else np.zeros(0, np.int64)
     if rows is not None and rows.size:
         if out.size:                                       # those rows are the patch's now
             at = np.minimum(np.searchsorted(out, rows), out.size - 1)
