@@ -61,6 +61,12 @@ class PlanBuilder:
         plan, parts = build_plan_parts(mesh, options, topology=self.topology)
         self.state = local.start_state(mesh, options.resolve_for(mesh), plan, parts, self.topology) \
             if self.local and scheme == "catmark" else None
+        if self.state is not None:
+            # what an evaluator needs to re-evaluate only what a later local rebuild reaches
+            # (viewer.shading.incremental): made here, on the builder's thread, not when the plan
+            # is taken into the GPU objects
+            from .incremental import prepare
+            prepare(plan, weights=False)
         self.last_build = "full"
         return plan
 
