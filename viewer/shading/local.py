@@ -277,7 +277,8 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
     edge_changed = np.flatnonzero(lvl0_new.edge_sharpness != lvl0_old.edge_sharpness)
     vert_changed = np.flatnonzero(lvl0_new.vertex_sharpness != lvl0_old.vertex_sharpness)
     if edge_changed.size == 0 and vert_changed.size == 0:
-        new_plan = plan if opts.averaging == plan.averaging else dataclasses.replace(plan, averaging=opts.averaging)
+        new_plan = plan if opts.averaging == plan.averaging else \
+            dataclasses.replace(plan, averaging=opts.averaging, edit_of=None, edited_rows=None)
         return new_plan, dataclasses.replace(state, mesh=mesh, options=opts, plan=new_plan, level0=lvl0_new)
     dead = sum(s.num_slots - s.live_slots() for s in state.slot_states.values())
     if dead > MAX_DEAD_SHARE * sum(s.num_slots for s in state.slot_states.values()):
