@@ -35,8 +35,8 @@ class PlanBuilder:
     and, for a change of edge or vertex sharpness, every table row away from the edit
     (viewer.shading.local: only the rows near the edited elements are rebuilt; ``local=False``
     rebuilds every table).  ``last_build`` says which the last plan was: "full" or "local" (and
-    ``why_full`` why a plan was not rebuilt locally).  A mesh
-    with other faces starts a new cache.  Not for use from two threads at once."""
+    ``why_full`` why a plan was not rebuilt locally).  A mesh with other faces starts a new cache.
+    Not for use from two threads at once."""
 
     def __init__(self, mesh: Mesh | None = None, local: bool = True):
         self.topology = TopologyCache(mesh) if mesh is not None else None
