@@ -163,9 +163,10 @@ def edited_copy(mesh: Mesh, sharpness: float, crease: int = 0) -> Mesh:
 
 
 def plan_tables(plan) -> list:
-    return (list(plan.vertex_tables) + list(plan.normal_tables) + list(plan.blend_weight_tables) +
-            [plan.slot_init, plan.normal_limit, plan.limit_position, plan.tangent1, plan.tangent2,
-             plan.corner_normal, plan.regular_from_sectors, plan.blend_weight_limit])
+    """The plan's tables as counted in table_entries and table_bytes (the fused limit table, which
+    holds the limit-position and tangent rows again, left out)."""
+    from .shading.plan import TABLE_FIELDS, named_tables
+    return [t for _, t in named_tables(plan, tuple(f for f in TABLE_FIELDS if f != "limit_fused"))]
 
 
 def peak_rss_mb(path: Path, level: int) -> float:

@@ -22,6 +22,35 @@ def run_index(sizes) -> np.ndarray:
     return np.arange(total, dtype=np.int64) - np.repeat(np.cumsum(sizes) - sizes, sizes)
 
 
+def run_ranges(starts, sizes) -> np.ndarray:
+    """(sum,) int64: the ranges starts[i] .. starts[i] + sizes[i] - 1 laid end to end (e.g. the
+    entries of some rows of a CSR table, the corners of some faces)."""
+    sizes = np.asarray(sizes, dtype=np.int64)
+    return np.repeat(np.asarray(starts, dtype=np.int64), sizes) + run_index(sizes)
+
+
+def csr_items(offsets: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """The item positions of the given rows of a CSR array with ``offsets``, row after row."""
+    rows = np.asarray(rows, dtype=np.int64)
+    return run_ranges(offsets[rows], offsets[rows + 1] - offsets[rows])
+
+
+def in_sorted(values: np.ndarray, sorted_set: np.ndarray) -> np.ndarray:
+    """Whether each value is in ``sorted_set`` (sorted distinct): a binary search, without numpy's
+    hashing or a mask as large as the values."""
+    values = np.asarray(values)
+    if not sorted_set.size or not values.size:
+        return np.zeros(values.shape, bool)
+    at = np.minimum(np.searchsorted(sorted_set, values), sorted_set.size - 1)
+    return sorted_set[at] == values
+
+
+def union_values(*arrays) -> np.ndarray:
+    """The sorted distinct values of the given int arrays (None: none)."""
+    parts = [np.asarray(a, np.int64) for a in arrays if a is not None]
+    return unique_values(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
+
+
 def edge_keys(pairs: np.ndarray, num_vertices: int) -> np.ndarray:
     """(m,) int64 keys min * n + max of vertex pairs (orientation-free)."""
     pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)

@@ -57,10 +57,10 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import offsets_from_sizes, unique_values
+from ..indexing import in_sorted, offsets_from_sizes, union_values, unique_values
 from ..shading import incremental
 from ..shading.plan import Faces, Frame, Plan
-from ..subdiv.patched import PatchedTable, take_rows
+from ..subdiv.patched import PatchedTable, stack_rows, take_rows
 from ..subdiv.tables import Table, to_sparse
 from . import programs
 from .programs import BINDINGS
@@ -122,13 +122,6 @@ def _parts(table):
     return table, None, None, table.num_rows
 
 
-def _stack(tables, num_inputs: int):
-    """The rows of ``tables`` (of one kind) one after the other, over ``num_inputs`` inputs."""
-    sizes = np.concatenate([np.diff(t.offsets) for t in tables])
-    return type(tables[0])(offsets_from_sizes(sizes), np.concatenate([t.indices for t in tables]),
-                           np.concatenate([t.weights for t in tables]), int(num_inputs))
-
-
 def _empty_rows(like, count: int, num_inputs: int):
     shape = (0,) + np.shape(like.weights)[1:]
     return type(like)(np.zeros(count + 1, np.int64), np.zeros(0, np.int64), np.zeros(shape), int(num_inputs))
@@ -139,10 +132,10 @@ def _grown_patch(base, rows, patch, num_rows: int):
     the base's that it does not replace (those rows read as empty: zero)."""
     extra = np.arange(base.num_rows, num_rows, dtype=np.int64)
     if extra.size:
-        extra = extra[~_member(extra, rows)]
+        extra = extra[~in_sorted(extra, rows)]
     if not extra.size:
         return patch, rows
-    return (_stack([patch, _empty_rows(patch, extra.size, patch.num_inputs)], patch.num_inputs),
+    return (stack_rows([patch, _empty_rows(patch, extra.size, patch.num_inputs)], patch.num_inputs),
             np.concatenate([rows, extra]))
 
 
@@ -164,7 +157,7 @@ def _rows_of(table, wanted: np.ndarray):
     if empty.any():
         parts.append(_empty_rows(base, int(empty.sum()), table.num_inputs))
     order = np.concatenate([wanted[in_base], wanted[in_patch], wanted[empty]])
-    return _stack(parts, table.num_inputs), order
+    return stack_rows(parts, table.num_inputs), order
 
 
 def _unwritten(made: dict, redo: np.ndarray, num_rows: int) -> np.ndarray:
@@ -176,16 +169,7 @@ def _unwritten(made: dict, redo: np.ndarray, num_rows: int) -> np.ndarray:
     own = made["own"]
     gone = old[(old >= own.shape[0]) | ~own[np.minimum(old, own.shape[0] - 1)]] if own.size else old
     gone = gone[gone < num_rows]
-    return gone[~_member(gone, redo)] if redo.size else gone
-
-
-def _member(values: np.ndarray, sorted_set: np.ndarray) -> np.ndarray:
-    """(len(values),) bool: whether each value is in ``sorted_set`` (sorted; a binary search, not
-    numpy's hashing, slow for these sizes)."""
-    if not sorted_set.size:
-        return np.zeros(values.shape[0], bool)
-    pos = np.minimum(np.searchsorted(sorted_set, values), sorted_set.size - 1)
-    return sorted_set[pos] == values
+    return gone[~in_sorted(gone, redo)] if redo.size else gone
 
 
 def _equal_rows(first, table) -> np.ndarray:
@@ -212,12 +196,6 @@ def _equal_rows(first, table) -> np.ndarray:
         ok[nonempty] &= np.logical_and.reduceat(same, fo[nonempty])
     out[:n] = ok
     return out
-
-
-def _union(*arrays) -> np.ndarray:
-    """The sorted distinct values of the given int arrays (None: none)."""
-    parts = [np.asarray(a, np.int64) for a in arrays if a is not None]
-    return unique_values(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
 
 
 def _non_identity(table, row_ids: np.ndarray):
@@ -604,7 +582,7 @@ class GpuPipeline:
         self.tangent2 = self._set_rest("tangent2 rest", plan.tangent2, covered)
         # the slots whose N_L the fused pass cannot give: those it does not cover, and those whose
         # tangents the rest tables' patches write (after it)
-        again = _union(np.flatnonzero(~covered), *(gpu.patch_rows for gpu in (self.tangent1, self.tangent2)))
+        again = union_values(np.flatnonzero(~covered), *(gpu.patch_rows for gpu in (self.tangent1, self.tangent2)))
         buf = self._objects.get("limit normal slots")
         if buf is None:
             buf = self._objects["limit normal slots"] = int_buffer(self.ctx, again)
@@ -634,12 +612,12 @@ class GpuPipeline:
                                           "patched": np.zeros(0, np.int64)}
         gpu = self._objects[name]
         changed = np.flatnonzero(made["covered"] != covered[:base.num_rows])
-        redo = _union(changed, rows)
+        redo = union_values(changed, rows)
         stale = _unwritten(made, redo, num_rows)
-        made["patched"] = _union(made["patched"], redo)
+        made["patched"] = union_values(made["patched"], redo)
         if redo.size or stale.size:
             p_table, p_rows = _rows_of(table, redo)
-            gpu.set_patch(_stack([p_table, _empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs),
+            gpu.set_patch(stack_rows([p_table, _empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs),
                           np.concatenate([p_rows, stale]), num_rows)
         else:
             gpu.set_patch(None)
@@ -688,12 +666,12 @@ class GpuPipeline:
         # (the values buffer is cleared only when the base changes)
         redo = rows if rows is not None else np.zeros(0, np.int64)
         stale = _unwritten(made, redo, num_rows)
-        made["patched"] = _union(made["patched"], redo)
+        made["patched"] = union_values(made["patched"], redo)
         if not redo.size and not stale.size:
             self.corner_normal.set_patch(None)
             return
         p_table, p_rows = _rows_of(plan.corner_normal, redo)
-        p_table = _stack([p_table, _empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs)
+        p_table = stack_rows([p_table, _empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs)
         p_rows = np.concatenate([p_rows, stale])
         # they read corners of the base's list and maybe others: those are listed after them
         idx = p_table.indices
@@ -1026,13 +1004,13 @@ class GpuPipeline:
         for l in range(L):
             k = l - S
             if k >= 0 and self._normal_pairs[k] is not None and not spherical:
-                pos[l + 1] = slots[k + 1] = _union(pos[l + 1], slots[k + 1])
+                pos[l + 1] = slots[k + 1] = union_values(pos[l + 1], slots[k + 1])
         # level L: the limit positions, tangents, corner sums, N_S, N_L (all by slot / vertex id:
         # the fused pass writes them all for one row), and the rows that the derived tables'
         # patches write (coverage changes, rows cleared: not rows of the plan's tables)
-        corner_sums = _union(a.corner_sums, self.corner_normal.patch_rows)
+        corner_sums = union_values(a.corner_sums, self.corner_normal.patch_rows)
         extra = [gpu.patch_rows for gpu in (self.tangent1, self.tangent2, self.regular_from_sectors)]
-        level_l = _union(a.subdivided, a.tangents, corner_sums, a.sector_normals, a.limit_normals,
+        level_l = union_values(a.subdivided, a.tangents, corner_sums, a.sector_normals, a.limit_normals,
                          a.limit_positions, a.fused, *extra)
         made = self._derived["corner normal"]
         listed = made["listed"]
@@ -1040,7 +1018,7 @@ class GpuPipeline:
         if listed.size and a.corners.size:
             at = np.minimum(np.searchsorted(listed, a.corners), listed.size - 1)
             corners = unique_values(at[listed[at] == a.corners])
-        corners = _union(corners, np.arange(listed.size, self._num_listed_corners))   # (a patch's corners)
+        corners = union_values(corners, np.arange(listed.size, self._num_listed_corners))   # (a patch's corners)
         return {"positions": pos, "slots": slots, "area": a.area_faces, "level_l": level_l,
                 "corner_sums": corner_sums, "corners": corners}
 

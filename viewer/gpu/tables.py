@@ -443,13 +443,20 @@ class _GpuCsr:
             if components != 3 or bind_array(copy, True, "OUTPUT3_BINDING", "COPY_IMAGE_UNIT", True, defines,
                                               "COPY") < self.num_outputs:
                 raise ValueError(f"{step}: copy buffer too small")
+        self._dispatch("stencil.comp", defines, step, active)
+
+    def _dispatch(self, shader: str, defines: dict, step: str, active=None, outputs=()) -> None:
+        """Run ``shader`` over the table's rows (or, with ``active``, the rows that write those
+        elements), the table bound, ``outputs`` bound to the output bindings in order."""
         if self.num_rows == 0:
             return
         count, where = self._active(active, defines)
         if not count:
             return
         self._bind_table(defines)
-        prog = programs.compute_program(self.ctx, "stencil.comp", defines)
+        prog = programs.compute_program(self.ctx, shader, defines)
+        for out, name in zip(outputs, ("OUTPUT_BINDING", "OUTPUT2_BINDING", "OUTPUT3_BINDING")):
+            out.bind_to_storage_buffer(BINDINGS[name])
         programs.run(self.ctx, prog, count, step, where)
 
     def _active(self, active, defines: dict):
@@ -556,13 +563,4 @@ class GpuLimitTable(_GpuCsr):
                       {"CHANNEL_ENTRIES": True}, active=active)
 
     def _run(self, src, outputs, defines: dict, step: str, active=None) -> None:
-        if self.num_rows == 0:
-            return
-        count, where = self._active(active, defines)
-        if not count:
-            return
-        self._bind_table(defines)
-        prog = programs.compute_program(self.ctx, "limit_stencil.comp", defines)
-        for out, name in zip(outputs, ("OUTPUT_BINDING", "OUTPUT2_BINDING", "OUTPUT3_BINDING")):
-            out.bind_to_storage_buffer(BINDINGS[name])
-        programs.run(self.ctx, prog, count, step, where)
+        self._dispatch("limit_stencil.comp", defines, step, active, outputs)

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
-from ..indexing import unique_values
+from ..indexing import csr_items, in_sorted, union_values, unique_values
 from ..subdiv.patched import PatchedTable
-from .plan import Plan
+from .plan import TABLE_FIELDS, Plan, named_tables
 
 _TRANSPOSES: dict = {}        # id(base table) -> (column offsets, rows), while the table lives
 
@@ -57,14 +57,8 @@ def prepare(plan: Plan, weights: bool = True) -> None:
 
 
 def _tables(plan: Plan, weights: bool = True):
-    out = list(plan.vertex_tables) + list(plan.normal_tables)
-    out += [plan.slot_init, plan.normal_limit, plan.limit_position, plan.tangent1, plan.tangent2,
-            plan.corner_normal, plan.regular_from_sectors]
-    if weights:
-        out += list(plan.blend_weight_tables) + [plan.blend_weight_limit]
-    if plan.limit_fused is not None:
-        out.append(plan.limit_fused)
-    return out
+    fields = TABLE_FIELDS if weights else tuple(f for f in TABLE_FIELDS if not f.startswith("blend_weight"))
+    return [t for _, t in named_tables(plan, fields)]
 
 
 def readers(table, changed: np.ndarray) -> np.ndarray:
@@ -79,34 +73,14 @@ def readers(table, changed: np.ndarray) -> np.ndarray:
         base, rows, patch = table, None, None
     ptr, rws = _transpose(base)
     c = changed[changed < base.num_inputs]
-    counts = ptr[c + 1] - ptr[c]
-    start = np.repeat(ptr[c] - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
-    out = unique_values(rws[start + np.arange(int(counts.sum()), dtype=np.int64)].astype(np.int64)) \
-        if counts.size else np.zeros(0, np.int64)
+    out = unique_values(rws[csr_items(ptr, c)].astype(np.int64)) if c.size else np.zeros(0, np.int64)
     if rows is not None and rows.size:
-        if out.size:                                       # those rows are the patch's now
-            at = np.minimum(np.searchsorted(out, rows), out.size - 1)
-            keep = np.ones(out.size, bool)
-            keep[at[out[at] == rows]] = False
-            out = out[keep]
-        hit = _member(patch.indices, changed)
+        out = out[~in_sorted(out, rows)]                   # those rows are the patch's now
+        hit = in_sorted(patch.indices, changed)
         if hit.any():
             k = np.repeat(np.arange(patch.num_rows, dtype=np.int64), np.diff(patch.offsets))[hit]
             return unique_values(np.concatenate([out, rows[k]]))
     return out
-
-
-def _member(values: np.ndarray, sorted_set: np.ndarray) -> np.ndarray:
-    """Whether each value is in ``sorted_set`` (a binary search: nothing as long as the tables)."""
-    if not sorted_set.size or not values.size:
-        return np.zeros(values.shape, bool)
-    at = np.minimum(np.searchsorted(sorted_set, values), sorted_set.size - 1)
-    return sorted_set[at] == values
-
-
-def _union(*arrays) -> np.ndarray:
-    parts = [np.asarray(a, np.int64) for a in arrays if a is not None]
-    return unique_values(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
 
 
 @dataclass(frozen=True)
@@ -178,13 +152,6 @@ def _faces_of_vertices(faces, vertices: np.ndarray, num_vertices: int) -> np.nda
     return readers(_face_table(faces, num_vertices), vertices)
 
 
-def _corners_of_faces(faces, face_ids: np.ndarray) -> np.ndarray:
-    off = np.asarray(faces.offsets)
-    s = off[face_ids + 1] - off[face_ids]
-    start = np.repeat(off[face_ids] - np.concatenate([[0], np.cumsum(s)[:-1]]), s)
-    return start + np.arange(int(s.sum()), dtype=np.int64)
-
-
 def affected(plan: Plan, weights: bool = True) -> Affected | None:
     """What the edit that made ``plan`` (a local rebuild) can change in its frame; None for a plan
     that is no local rebuild.  ``weights=False``: not the blend weights' rows (left empty), for an
@@ -193,35 +160,35 @@ def affected(plan: Plan, weights: bool = True) -> Affected | None:
         return None
     e = plan.edited_rows
     none = np.zeros(0, np.int64)
-    L, S, W = plan.level, plan.shading_level, plan.weights_level
+    L, S = plan.level, plan.shading_level
     positions = [none]
     for l, t in enumerate(plan.vertex_tables):
-        positions.append(_union(e.get(f"vertex_tables.{l}"), readers(t, positions[-1])))
+        positions.append(union_values(e.get(f"vertex_tables.{l}"), readers(t, positions[-1])))
     n_s_vertices = plan.vertex_tables[S].num_inputs if S < L else plan.limit_position.num_inputs
     area_faces = _faces_of_vertices(plan.shading_faces, positions[S], n_s_vertices) if positions[S].size else none
-    slots = [_union(e.get("slot_init"), readers(plan.slot_init, area_faces))]
+    slots = [union_values(e.get("slot_init"), readers(plan.slot_init, area_faces))]
     for k, t in enumerate(plan.normal_tables):
-        slots.append(_union(e.get(f"normal_tables.{k}"), readers(t, slots[-1])))
-    subdivided = _union(e.get("normal_limit"), readers(plan.normal_limit, slots[-1]))
+        slots.append(union_values(e.get(f"normal_tables.{k}"), readers(t, slots[-1])))
+    subdivided = union_values(e.get("normal_limit"), readers(plan.normal_limit, slots[-1]))
     p_l = positions[-1]
-    tangents = _union(e.get("tangent1"), e.get("tangent2"), readers(plan.tangent1, p_l), readers(plan.tangent2, p_l))
+    tangents = union_values(e.get("tangent1"), e.get("tangent2"), readers(plan.tangent1, p_l), readers(plan.tangent2, p_l))
     n_l = plan.limit_position.num_rows
     # the crosses of the corners of every face at a changed vertex (a superset of the corners whose
     # vertex or neighbours changed)
-    corners = _corners_of_faces(plan.level_faces, _faces_of_vertices(plan.level_faces, p_l, n_l)) if p_l.size else none
-    corner_sums = _union(e.get("corner_normal"), readers(plan.corner_normal, corners))
-    sector_normals = _union(tangents, corner_sums)
-    limit_normals_ = _union(e.get("regular_from_sectors"), readers(plan.regular_from_sectors, sector_normals))
-    limit_positions = _union(e.get("limit_position"), readers(plan.limit_position, p_l))
+    corners = csr_items(np.asarray(plan.level_faces.offsets), _faces_of_vertices(plan.level_faces, p_l, n_l)) if p_l.size else none
+    corner_sums = union_values(e.get("corner_normal"), readers(plan.corner_normal, corners))
+    sector_normals = union_values(tangents, corner_sums)
+    limit_normals_ = union_values(e.get("regular_from_sectors"), readers(plan.regular_from_sectors, sector_normals))
+    limit_positions = union_values(e.get("limit_position"), readers(plan.limit_position, p_l))
     if weights:
         weights = [_changed_weights(plan)]
         for k, t in enumerate(plan.blend_weight_tables):
-            weights.append(_union(e.get(f"blend_weight_tables.{k}"), readers(t, weights[-1])))
-        blend_weights = _union(e.get("blend_weight_limit"), readers(plan.blend_weight_limit, weights[-1]))
+            weights.append(union_values(e.get(f"blend_weight_tables.{k}"), readers(t, weights[-1])))
+        blend_weights = union_values(e.get("blend_weight_limit"), readers(plan.blend_weight_limit, weights[-1]))
     else:
         weights, blend_weights = [none] * (len(plan.blend_weight_tables) + 1), none
     fused = none if plan.limit_fused is None else \
-        _union(e.get("limit_fused"), readers(plan.limit_fused, p_l))
+        union_values(e.get("limit_fused"), readers(plan.limit_fused, p_l))
     return Affected(positions, area_faces, slots, subdivided, tangents, corners, corner_sums, sector_normals,
                     limit_normals_, limit_positions, weights, blend_weights, fused)
 

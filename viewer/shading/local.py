@@ -36,27 +36,21 @@ from dataclasses import dataclass
 
 import numpy as np
 from ..errors import SemisharpError
-from ..indexing import find_edges, offsets_from_sizes, unique_values
-from ..mesh.mesh import Mesh
+from ..indexing import csr_items, find_edges, offsets_from_sizes, run_ranges, union_values, unique_values
+from ..mesh.mesh import Mesh, corner_neighbours
 from ..options import Options
 from ..subdiv.hierarchy import TopologyCache
 from ..subdiv.patched import PatchedTable, patch_table, plain, take_rows
 from ..subdiv.refine import control_level
 from ..subdiv.tables import ChannelTable, Table
 from .build import PlanParts, build_plan_parts, refine_options
-from .plan import Plan
+from .plan import Plan, named_tables
 
 CORE_RINGS = 1            # face rings around the seeds whose rows are replaced
 MARGIN_RINGS = 2          # more rings in the patch, so that the core does not see the patch's boundary
 MAX_PATCH_SHARE = 0.25    # a patch with more of the mesh's faces than this: full rebuild
 MAX_DEAD_SHARE = 0.25     # more dead slots than this share of the slots: full rebuild (compaction)
 MAX_PATCHED_SHARE = 0.1   # more replaced rows than this share of a table's: full rebuild (compaction)
-
-
-# the Plan fields that hold tables (lists of tables for the first three)
-TABLE_FIELDS = ("vertex_tables", "normal_tables", "blend_weight_tables", "slot_init", "normal_limit",
-                "limit_position", "tangent1", "tangent2", "corner_normal", "regular_from_sectors",
-                "blend_weight_limit", "limit_fused")
 
 
 # ------------------------------------------------------------------------------------ slot state
@@ -89,8 +83,7 @@ class SlotState:
         out[:V] = np.arange(V)
         sharp = np.flatnonzero(self.count > 0)
         c = self.count[sharp]
-        within = np.arange(int(c.sum()), dtype=np.int64) - np.repeat(offsets_from_sizes(c)[:-1], c)
-        out[np.repeat(self.first[sharp], c) + within] = V + np.arange(int(c.sum()))
+        out[run_ranges(self.first[sharp], c)] = V + np.arange(int(c.sum()))
         return out
 
 
@@ -118,11 +111,8 @@ def _face_rings(lvl0, seeds: np.ndarray, rings: int) -> np.ndarray:
     verts = unique_values(seeds)
     faces = np.zeros(0, np.int64)
     for _ in range(rings):
-        c = off[verts + 1] - off[verts]
-        pos = np.repeat(off[verts], c) + np.arange(int(c.sum())) - np.repeat(offsets_from_sizes(c)[:-1], c)
-        faces = unique_values(np.concatenate([faces, cface[ring[pos]]]))
-        s = fo[faces + 1] - fo[faces]
-        verts = unique_values(fv[np.repeat(fo[faces], s) + np.arange(int(s.sum())) - np.repeat(offsets_from_sizes(s)[:-1], s)])
+        faces = union_values(faces, cface[ring[csr_items(off, verts)]])
+        verts = unique_values(fv[csr_items(fo, faces)])
     return faces
 
 
@@ -130,7 +120,7 @@ def _patch_mesh(mesh: Mesh, lvl0, faces: np.ndarray):
     """The control mesh of ``faces`` (in order), its vertices in order: (mesh, vertex map, face map)."""
     fo, fv = mesh.face_offsets, mesh.face_indices
     s = fo[faces + 1] - fo[faces]
-    corners = np.repeat(fo[faces], s) + np.arange(int(s.sum())) - np.repeat(offsets_from_sizes(s)[:-1], s)
+    corners = csr_items(fo, faces)
     vmap = unique_values(fv[corners])
     indices = np.searchsorted(vmap, fv[corners])
     inside = np.zeros(mesh.num_vertices, bool)
@@ -140,7 +130,7 @@ def _patch_mesh(mesh: Mesh, lvl0, faces: np.ndarray):
     ce_p = np.searchsorted(vmap, ce[keep]) if len(ce) else np.zeros((0, 2), np.int64)
     cs_p = np.asarray(mesh.crease_sharpness, np.float32)[keep] if len(ce) else np.zeros(0, np.float32)
     # creases between two patch vertices that are no edge of the patch (its outline's chords) are dropped
-    ends = np.sort(np.stack([indices, indices[_next_corner(offsets_from_sizes(s))]], axis=1), axis=1)
+    ends = np.sort(np.stack([indices, indices[corner_neighbours(offsets_from_sizes(s))[0]]], axis=1), axis=1)
     pe = unique_values(ends[:, 0] * np.int64(len(vmap)) + ends[:, 1])
     pe = np.stack([pe // len(vmap), pe % len(vmap)], axis=1)
     _, found = find_edges(pe, ce_p, len(vmap))
@@ -153,13 +143,6 @@ def _patch_mesh(mesh: Mesh, lvl0, faces: np.ndarray):
                  mesh.interpolate_boundary, mesh.crease_method, mesh.smooth_triangles, mesh.scheme,
                  source=mesh.source)
     return patch, vmap, faces
-
-
-def _next_corner(offsets: np.ndarray) -> np.ndarray:
-    n = int(offsets[-1])
-    ar = np.arange(n, dtype=np.int64)
-    f = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
-    return np.where(ar + 1 == offsets[f + 1], offsets[f], ar + 1)
 
 
 # ------------------------------------------------------------------------------------ element maps
@@ -178,9 +161,7 @@ def _element_maps(patch_levels: list, full_levels: list, vmap0: np.ndarray, fmap
     emap0, ok = find_edges(w0.edges, vmap0[p0.edges], w0.num_vertices)
     if not ok.all():
         raise _NotLocal("a patch edge is not an edge of the mesh")
-    fo_w = w0.face_offsets
-    s = np.diff(p0.face_offsets)
-    cmap0 = np.repeat(fo_w[fmap0], s) + np.arange(int(s.sum())) - np.repeat(p0.face_offsets[:-1], s)
+    cmap0 = csr_items(w0.face_offsets, fmap0)
     maps = _Maps([vmap0], [fmap0], [emap0], [cmap0])
     for l in range(len(patch_levels) - 1):
         w = full_levels[l]
@@ -311,17 +292,11 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
     # the core's faces and vertices at every level, as patch ids
     core_faces = [np.searchsorted(fmap0, core)]
     for l in range(L):
-        fo = parts.levels[l].face_offsets
-        f = core_faces[l]
-        s = fo[f + 1] - fo[f]
-        core_faces.append(np.repeat(fo[f], s) + np.arange(int(s.sum())) - np.repeat(offsets_from_sizes(s)[:-1], s))
+        core_faces.append(csr_items(parts.levels[l].face_offsets, core_faces[l]))
     core_verts = []
     for l in range(L + 1):
         lv = parts.levels[l]
-        fo, fv = lv.face_offsets, lv.face_indices
-        f = core_faces[l]
-        s = fo[f + 1] - fo[f]
-        core_verts.append(unique_values(fv[np.repeat(fo[f], s) + np.arange(int(s.sum())) - np.repeat(offsets_from_sizes(s)[:-1], s)]))
+        core_verts.append(unique_values(lv.face_indices[csr_items(lv.face_offsets, core_faces[l])]))
 
     # new slot numbering of the core's vertices, then patch slot -> whole-mesh slot
     states = {}
@@ -405,10 +380,7 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
     b0 = np.array(plan.control_blend_weights, copy=True)
     b0[maps.v[W][pv_W]] = p_plan.control_blend_weights[pv_W]
     corner_slot = np.array(plan.corner_slot, copy=True)
-    fo_p = parts.levels[L].face_offsets
-    cf = core_faces[L]
-    s = fo_p[cf + 1] - fo_p[cf]
-    pc = np.repeat(fo_p[cf], s) + np.arange(int(s.sum())) - np.repeat(offsets_from_sizes(s)[:-1], s)
+    pc = csr_items(parts.levels[L].face_offsets, core_faces[L])
     dc = state.drawn_corner[maps.c[L][pc]]
     drawn = dc >= 0
     new_slot = slot_maps[L][parts.slots[L].corner_slot[pc[drawn]]]
@@ -423,13 +395,7 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
         blend_weight_tables=blend_weight_tables, blend_weight_limit=blend_weight_limit,
         corner_slot=corner_slot, num_slots=n_L, averaging=opts.averaging, vertex_sectors=vertex_sectors,
         rules=rules, limit_fused=limit_fused, built="local", edit_of=plan.serial, edited_rows=None)
-    rows_of = {}
-    for f in TABLE_FIELDS:
-        value = getattr(new_plan, f)
-        items = [(f"{f}.{k}", t) for k, t in enumerate(value)] if isinstance(value, list) else [(f, value)]
-        for name, t in items:
-            if t is not None and id(t) in replaced:
-                rows_of[name] = replaced[id(t)]
+    rows_of = {name: replaced[id(t)] for name, t in named_tables(new_plan) if id(t) in replaced}
     rows_of["control_blend_weights"] = np.sort(maps.v[W][pv_W])
     object.__setattr__(new_plan, "edited_rows", rows_of)
     new_state = dataclasses.replace(state, mesh=mesh, options=opts, plan=new_plan, level0=lvl0_new,

@@ -76,6 +76,26 @@ class Plan:
     serial: int = field(init=False, default_factory=lambda: next(_SERIALS), compare=False)
 
 
+#: The Plan fields that hold tables: a list of tables each for the first three, one table (or None,
+#: for limit_fused) each for the rest.
+TABLE_FIELDS = ("vertex_tables", "normal_tables", "blend_weight_tables", "slot_init", "normal_limit",
+                "limit_position", "tangent1", "tangent2", "corner_normal", "regular_from_sectors",
+                "blend_weight_limit", "limit_fused")
+
+
+def named_tables(plan: Plan, fields=TABLE_FIELDS) -> list:
+    """(name, table) of every table of the plan in ``fields``: "vertex_tables.2" for an item of a
+    list field, the field's name for the others (None fields left out)."""
+    out = []
+    for f in fields:
+        value = getattr(plan, f)
+        if isinstance(value, list):
+            out += [(f"{f}.{k}", t) for k, t in enumerate(value)]
+        elif value is not None:
+            out.append((f, value))
+    return out
+
+
 @dataclass
 class Frame:
     positions: np.ndarray           # (nL, 3) level-L positions

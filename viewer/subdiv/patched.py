@@ -22,24 +22,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import offsets_from_sizes
+from ..indexing import csr_items, offsets_from_sizes
 from .tables import ChannelTable, Table
 
 
 def take_rows(table, rows: np.ndarray):
     """The table (Table or ChannelTable) of the given rows of ``table``, in that order."""
     rows = np.asarray(rows, np.int64)
-    sizes = table.offsets[rows + 1] - table.offsets[rows]
-    offsets = offsets_from_sizes(sizes)
-    ent = np.repeat(table.offsets[rows] - offsets[:-1], sizes) + np.arange(int(offsets[-1]), dtype=np.int64)
+    offsets = offsets_from_sizes(table.offsets[rows + 1] - table.offsets[rows])
+    ent = csr_items(table.offsets, rows)
     return type(table)(offsets, table.indices[ent], table.weights[ent], table.num_inputs)
 
 
-def _concat(a, b):
-    """Rows of a, then rows of b (the same kind of table; b's num_inputs)."""
-    off = np.concatenate([a.offsets, a.offsets[-1] + b.offsets[1:]])
-    return type(b)(off, np.concatenate([a.indices, b.indices]), np.concatenate([a.weights, b.weights]),
-                   max(a.num_inputs, b.num_inputs))
+def stack_rows(tables, num_inputs: int | None = None):
+    """The rows of ``tables`` (of one kind) one after the other, over ``num_inputs`` inputs (default:
+    the most any of them has)."""
+    sizes = np.concatenate([np.diff(t.offsets) for t in tables])
+    n = max(t.num_inputs for t in tables) if num_inputs is None else num_inputs
+    return type(tables[-1])(offsets_from_sizes(sizes), np.concatenate([t.indices for t in tables]),
+                            np.concatenate([t.weights for t in tables]), int(n))
 
 
 class PatchedTable:
@@ -91,7 +92,7 @@ class PatchedTable:
         keep = np.flatnonzero(~from_patch[:base.num_rows])
         # base rows that stay, then patch rows, scattered to their place
         kept = take_rows(base, keep)
-        src = _concat(kept, patch)
+        src = stack_rows([kept, patch])
         order = np.concatenate([keep, rows])
         dest_start = offsets[:-1][order]
         s = np.diff(src.offsets)
@@ -128,7 +129,7 @@ def patch_table(table, rows: np.ndarray, patch, num_rows: int | None = None) -> 
     stay = ~mark[old_rows]
     keep_rows = old_rows[stay]
     kept = take_rows(table.patch, np.flatnonzero(stay))
-    merged = _concat(kept, patch)
+    merged = stack_rows([kept, patch])
     all_rows = np.concatenate([keep_rows, rows])
     order = np.argsort(all_rows, kind="stable")
     return PatchedTable(table.base, all_rows[order], take_rows(merged, order), num_rows)
@@ -144,4 +145,4 @@ def base_of(table):
     return table.base if isinstance(table, PatchedTable) else table
 
 
-__all__ = ["PatchedTable", "patch_table", "plain", "base_of", "take_rows", "Table", "ChannelTable"]
+__all__ = ["PatchedTable", "patch_table", "plain", "base_of", "take_rows", "stack_rows", "Table", "ChannelTable"]
