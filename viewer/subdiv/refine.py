@@ -304,53 +304,99 @@ def _general_table(lvl: Level, m: _Masks) -> Table:
 
 
 class _QuadLayout:
-    """The topology part of an all-quad level's vertex table, kept with the level's topology: the
-    table's layout (every entry is there whatever the sharpness, some with weight 0) and what the
-    weights of each block read.  Blocks: face points; edge points of boundary edges, then of
-    interior edges; vertices in no face; vertex points grouped by ring size and boundary."""
+    """The topology part of an all-quad level's vertex table in closed form, kept with the level's
+    topology: the table's offsets and indices (every entry is there whatever the sharpness, some
+    with weight 0) and where the weights of each kind of entry go.
+
+    Rows are [vertex points (V)] [face points (F)] [edge points (E)], each made from one formula:
+        vertex point of v:   v, the far end of each ring edge (an open ring's closing edge last),
+                             the vertex opposite v in each ring quad;  a vertex in no face: v;
+        face point of f:     the quad's 4 vertices (the face CSR itself);
+        edge point of e:     its ends, then (interior edges) the other two vertices of each quad at e.
+    Every row's entries are written in that order at the row's offset, so nothing is sorted or
+    grouped, and the weights are runs of per-vertex and per-edge values (np.repeat).
+    """
 
     def __init__(self, lvl: Level):
-        V, F, E = lvl.num_vertices, lvl.num_faces, lvl.num_edges
+        V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
         fv = lvl.face_indices
-        out = RowBlocks(V + F + E, V)
-        self.kinds = []             # per block: "face", "boundary", "inner", "lone" or ("ring", group)
-
-        def add(kind, rows, cols):
-            if len(rows):
-                out.add(rows, cols)
-                self.kinds.append(kind)
-
-        add("face", V + np.arange(F), fv.reshape(F, 4))
+        off, ring = lvl.ring
+        k = np.diff(off)                                 # (V,) ring quads at each vertex
+        is_open = lvl.vertex_boundary                    # (V,) open ring: one ring edge more than quads
+        k_edges = k + is_open                            # (V,) ring edges
+        inner = lvl.edge_corners[:, 1] >= 0
+        sizes = np.concatenate([1 + k_edges + k, np.full(F, 4, np.int64), np.where(inner, 6, 2)])
+        self.offsets = offsets_from_sizes(sizes)
+        self.indices = idx = np.empty(int(self.offsets[-1]), np.int64)
+        self.num_inputs = V
+        self.face_entries = (int(self.offsets[V]), int(self.offsets[V + F]))    # where the face points' entries are
+        row0 = self.offsets[:V]
+        # vertex points: ring position p of v has its edge entry at row0[v] + 1 + (p - off[v]) and
+        # its opposite vertex k_edges[v] entries further
+        idx[row0] = np.arange(V, dtype=np.int64)
+        at_edge = np.repeat(row0 + 1 - off[:-1], k)
+        at_edge += np.arange(C, dtype=np.int64)
+        nbr, opp = lvl.ring_fan                          # opp: the ring corner's c ^ 2
+        idx[at_edge] = nbr
+        idx[at_edge + np.repeat(k_edges, k)] = opp
+        b = np.flatnonzero(is_open)
+        closing = lvl.prev_corner(np.take(ring, off[b + 1] - 1))   # its edge runs from the closing neighbour to v
+        at_closing = row0[b] + 1 + k[b]
+        idx[at_closing] = np.take(fv, closing)
+        # the table entry of every edge end (2e + end) in the row of the vertex at that end: where a
+        # crease mask adds to the weight of the edge's far end
+        end1 = lvl.edges[:, 1]
+        self.end_entry = np.empty(2 * E, np.int64)
+        ring_e = np.take(lvl.corner_edge, ring)
+        self.end_entry[2 * ring_e + (np.take(end1, ring_e) == np.take(fv, ring))] = at_edge
+        closing_e = np.take(lvl.corner_edge, closing)
+        self.end_entry[2 * closing_e + (np.take(end1, closing_e) == b)] = at_closing
+        # face points
+        idx[self.offsets[V]:self.offsets[V + F]] = fv
         # edge points.  Corner c of an all-quad level is corner c & 3 of quad c >> 2: the corner
         # opposite it is c ^ 2, the previous one (c & ~3) | ((c + 3) & 3).
         ec = lvl.edge_corners
-        a, b = lvl.edges[:, 0], lvl.edges[:, 1]
-        inner = ec[:, 1] >= 0
-        e = self.boundary = np.flatnonzero(~inner)
-        add("boundary", V + F + e, np.stack([a[e], b[e]], axis=1))
-        e = self.inner = np.flatnonzero(inner)
-        c01 = np.take(ec, e, axis=0)
-        cols = np.empty((e.shape[0], 6), np.int64)
-        cols[:, 0] = a[e]
-        cols[:, 1] = b[e]
-        for j in (0, 1):
-            c = c01[:, j]
+        all_inner = bool(inner.all())
+        cols = idx[self.offsets[V + F]:].reshape(E, 6) if all_inner else np.empty((E, 6), np.int64)
+        cols[:, :2] = lvl.edges
+        for j, c in enumerate((ec[:, 0], np.maximum(ec[:, 1], 0))):
             cols[:, 2 + 2 * j] = np.take(fv, c ^ 2)
-            cols[:, 3 + 2 * j] = np.take(fv, (c & ~np.int64(3)) | ((c + 3) & 3))
-        add("inner", V + F + e, cols)
-        # vertex points, grouped by ring size and boundary
-        self.groups = []            # (v, k, closed, crease_at: the edge end of each ring edge at v)
-        lone = None
-        for group in ring_groups(lvl):
-            if group[1] == 0:
-                lone = group[0]
-                add("lone", lone, lone[:, None])
-                continue
-            v, k, closed, corners, edges, nbr, crease_at = group
-            add(("ring", len(self.groups)), v, np.concatenate([v[:, None], nbr, np.take(fv, corners ^ 2)], axis=1))
-            self.groups.append((v, k, closed, crease_at))
-        self.layout = out.layout()
-        self.n_of = lvl.vertex_edge_count.astype(np.float64)
+            cols[:, 3 + 2 * j] = np.take(fv, lvl.prev_corner(c))
+        if not all_inner:
+            keep = np.ones((E, 6), bool)
+            keep[~inner, 2:] = False                      # a boundary edge point reads its ends alone
+            idx[self.offsets[V + F]:] = cols.reshape(-1)[keep.reshape(-1)]
+        # the runs of equal weights: per vertex (itself, the first ring edge of an open ring, the
+        # edges in two quads, the last ring edge of an open ring, the opposite vertices), per edge
+        # (its ends, the vertices of its quads)
+        self.vertex_runs = np.stack([np.ones(V, np.int64), is_open, k_edges - 2 * is_open, is_open, k], axis=1)
+        self.edge_runs = np.stack([np.full(E, 2, np.int64), np.where(inner, 4, 0)], axis=1)
+        self.k = k
+        self.lone = np.flatnonzero(k == 0)
+        self.n_of = np.where(k > 0, lvl.vertex_edge_count, 1).astype(np.float64)   # ring edges (1 in no face: unused)
+        self.edge_ends = lvl.edges.reshape(-1)
+
+    def table(self, m: _Masks) -> Table:
+        """The table with the weights of the masks ``m``."""
+        n, k, ws, wc = self.n_of, self.k, m.ws, m.wc
+        w_self = ws * ((n - 2) / n + k / (4 * n * n)) + 0.75 * wc + m.wk
+        w_self[self.lone] = 1.0
+        w_half = ws * 1.25 / (n * n)            # a ring edge in one quad (an open ring's first and last)
+        w_full = ws * 1.5 / (n * n)             # a ring edge in two quads
+        w_opp = ws / (4 * n * n)
+        per_vertex = np.stack([w_self, w_half, w_full, w_half, w_opp], axis=1)
+        q = 0.25 * m.fw
+        per_edge = np.stack([m.vw + 2 * q, q], axis=1)      # a boundary edge has fw 0: its ends get vw
+        out = np.empty(self.indices.shape[0], np.float64)
+        vertex_end, edge_start = self.face_entries
+        out[:vertex_end] = np.repeat(per_vertex.reshape(-1), self.vertex_runs.reshape(-1))
+        out[vertex_end:edge_start] = 0.25
+        out[edge_start:] = np.repeat(per_edge.reshape(-1), self.edge_runs.reshape(-1))
+        # the crease mask's edges: 1/8 of the crease weight on their far ends
+        ends = np.flatnonzero(m.crease_end)
+        if ends.size:
+            out[self.end_entry[ends]] += 0.125 * np.take(wc, np.take(self.edge_ends, ends))
+        return Table(self.offsets, self.indices, out, self.num_inputs)
 
 
 def _quad_table(lvl: Level, m: _Masks) -> Table:
@@ -362,34 +408,7 @@ def _quad_table(lvl: Level, m: _Masks) -> Table:
         v: (n-2)/n + 1/(4n),   e_i: (1 + 2/4)/n^2 (each in two faces),   o_i: 1/(4 n^2),
     and an edge point reads its ends and the two other vertices of each adjacent quad.
     """
-    lay = lvl._c("quad_table_layout", lambda: _QuadLayout(lvl))
-    weights = []
-    for kind in lay.kinds:
-        if kind == "face":
-            weights.append(np.full(4, 0.25))
-        elif kind == "boundary":
-            e = lay.boundary
-            weights.append(np.stack([m.vw[e], m.vw[e]], axis=1))
-        elif kind == "inner":
-            e = lay.inner
-            q = 0.25 * m.fw[e]
-            wv = m.vw[e] + 2 * q
-            weights.append(np.stack([wv, wv, q, q, q, q], axis=1))
-        elif kind == "lone":
-            weights.append(np.ones(1))
-        else:
-            v, k, closed, crease_at = lay.groups[kind[1]]
-            crease = np.take(m.crease_end, crease_at)
-            n = lay.n_of[v][:, None]
-            ws, wc, wk = m.ws[v][:, None], m.wc[v][:, None], m.wk[v][:, None]
-            faces_at_edge = np.full(crease_at.shape[1], 2.0)
-            if not closed:
-                faces_at_edge[[0, -1]] = 1.0
-            w_self = ws * ((n - 2) / n + k / (4 * n * n)) + 0.75 * wc + wk
-            w_edge = ws * (1 + faces_at_edge[None, :] / 4) / (n * n) + np.where(crease, 0.125 * wc, 0.0)
-            w_opp = np.broadcast_to(ws / (4 * n * n), (v.shape[0], k))
-            weights.append(np.concatenate([w_self, w_edge, w_opp], axis=1))
-    return lay.layout.table(weights)
+    return lvl._c("quad_table_layout", lambda: _QuadLayout(lvl)).table(m)
 
 
 def ring_groups(lvl: Level):
