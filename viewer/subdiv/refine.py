@@ -222,14 +222,15 @@ def child_topology(lvl: Level) -> Level:
     halves[:, 1] = np.arange(VF, VF + E, dtype=np.int64)
     halves[:, 2] = halves[:, 1]
     halves[:, 3] = lvl.edges[:, 1]
-    child_edges[2 * E:] = child_fv[:, 1:3]
-    # which half of e lies at vertex fv[c]: end index of fv[c] in edges[e]
-    end1 = lvl.edges[:, 1]
+    np.add(e_out, VF, out=child_edges[2 * E:, 0])     # column by column: a strided (C, 2) copy is slower
+    np.add(cface, V, out=child_edges[2 * E:, 1])
+    # the half of e at vertex fv[c] is 2e + the end of e at fv[c]: the corner's edge end
+    ends = lvl.corner_end
     child_ce = np.empty((C, 4), np.int64)
-    child_ce[:, 0] = 2 * e_out + (np.take(end1, e_out) == fv)        # m_out's half at v
+    child_ce[:, 0] = ends                                             # m_out's half at v
     child_ce[:, 1] = np.arange(2 * E, 2 * E + C, dtype=np.int64)      # m_out -> f'
     np.add(prev, 2 * E, out=child_ce[:, 2])                           # f' -> m_in: the previous corner's inner edge
-    child_ce[:, 3] = 2 * e_in + (np.take(end1, e_in) == fv)          # m_in's half at v
+    np.bitwise_xor(np.take(ends, prev), 1, out=child_ce[:, 3])        # m_in's half at v
     # corners starting each child edge, in closed form: for a parent corner c starting edge e, child
     # corner 4c starts the half of e at fv[c] and 4 next(c) + 3 starts the half at the other end (in the
     # same face, so in slot k of edge_corners); inner edge c is started by 4c+1 and 4 next(c) + 2.
@@ -345,12 +346,10 @@ class _QuadLayout:
         idx[at_closing] = np.take(fv, closing)
         # the table entry of every edge end (2e + end) in the row of the vertex at that end: where a
         # crease mask adds to the weight of the edge's far end
-        end1 = lvl.edges[:, 1]
         self.end_entry = np.empty(2 * E, np.int64)
-        ring_e = np.take(lvl.corner_edge, ring)
-        self.end_entry[2 * ring_e + (np.take(end1, ring_e) == np.take(fv, ring))] = at_edge
-        closing_e = np.take(lvl.corner_edge, closing)
-        self.end_entry[2 * closing_e + (np.take(end1, closing_e) == b)] = at_closing
+        ends = lvl.corner_end
+        self.end_entry[np.take(ends, ring)] = at_edge
+        self.end_entry[np.take(ends, closing) ^ 1] = at_closing
         # face points
         idx[self.offsets[V]:self.offsets[V + F]] = fv
         # edge points.  Corner c of an all-quad level is corner c & 3 of quad c >> 2: the corner
@@ -365,7 +364,7 @@ class _QuadLayout:
         if not all_inner:
             keep = np.ones((E, 6), bool)
             keep[~inner, 2:] = False                      # a boundary edge point reads its ends alone
-            idx[self.offsets[V + F]:] = cols.reshape(-1)[keep.reshape(-1)]
+            idx[self.offsets[V + F]:] = cols.reshape(-1)[keep.reshape(-1)]   # boolean indexing: faster than np.compress
         # the runs of equal weights: per vertex (itself, the first ring edge of an open ring, the
         # edges in two quads, the last ring edge of an open ring, the opposite vertices), per edge
         # (its ends, the vertices of its quads)
@@ -472,24 +471,22 @@ def _child_ring(lvl: Level):
     ring = np.empty(4 * C, np.int64)
     np.multiply(p_ring, 4, out=ring[:C])
     ring[C:2 * C] = np.arange(2, 4 * C, 4, dtype=np.int64)
-    if b.any():
-        dd = np.maximum(d, 0)
-        quad = np.empty((E, 4), np.int64)
-        nc = 4 * lvl.next_corner(c) + 3
-        quad[:, 0] = np.where(b, nc, 4 * c + 1)
-        quad[:, 1] = np.where(b, 4 * c + 1, 4 * lvl.next_corner(dd) + 3)
-        quad[:, 2] = 4 * dd + 1
-        quad[:, 3] = nc
+    bnd = np.flatnonzero(b)
+    # the interior ring of every edge (d taken as c at a boundary edge, whose ring is then fixed)
+    quad = ring[2 * C:].reshape(E, 4) if bnd.size == 0 else np.empty((E, 4), np.int64)
+    d = np.where(b, c, d) if bnd.size else d
+    np.add(4 * c, 1, out=quad[:, 0])
+    np.add(4 * lvl.next_corner(d), 3, out=quad[:, 1])
+    np.add(4 * d, 1, out=quad[:, 2])
+    np.add(4 * lvl.next_corner(c), 3, out=quad[:, 3])
+    if bnd.size:
+        quad[bnd, 1] = quad[bnd, 0]
+        quad[bnd, 0] = quad[bnd, 3]
         keep = np.ones((E, 4), bool)
-        keep[b, 2:] = False
-        ring[2 * C:] = np.compress(keep.reshape(-1), quad.reshape(-1))
+        keep[bnd, 2:] = False
+        ring[2 * C:] = quad.reshape(-1)[keep.reshape(-1)]     # boolean indexing: much faster than np.compress
         edge_offsets = offsets_from_sizes(np.where(b, 2, 4))
     else:
-        quad = ring[2 * C:].reshape(E, 4)
-        np.add(4 * c, 1, out=quad[:, 0])
-        np.add(4 * lvl.next_corner(d), 3, out=quad[:, 1])
-        np.add(4 * d, 1, out=quad[:, 2])
-        np.add(4 * lvl.next_corner(c), 3, out=quad[:, 3])
         edge_offsets = np.arange(0, 4 * E + 1, 4, dtype=np.int64)
     # ring sizes: the parent's ring sizes, face sizes, then 2 or 4 per edge
     offsets = np.concatenate([p_off[:-1], C + lvl.face_offsets[:-1], 2 * C + edge_offsets])

@@ -140,6 +140,16 @@ class Level:
         return self._c("vb", f)
 
     @property
+    def corner_end(self) -> np.ndarray:
+        """(C,) the edge end 2e + k of each corner's edge e = corner_edge[c] at the corner's vertex
+        (edges[e, k] == face_indices[c]); the end of the previous corner's edge there is
+        ``corner_end[prev(c)] ^ 1``."""
+        def f():
+            e = self.corner_edge
+            return 2 * e + (np.take(self.edges[:, 1], e) == self.face_indices)
+        return self._c("corner_end", f)
+
+    @property
     def corner_twin(self) -> np.ndarray:
         """(C,) the corner of the other face that starts the same edge (in the other direction), -1 on a boundary."""
         def f():
