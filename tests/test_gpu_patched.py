@@ -92,7 +92,8 @@ def plain_plan(plan):
 
 
 def grow(table, rows_from: np.ndarray, num_inputs: int | None = None):
-    """``table`` (plain) with rows ``table[rows_from]`` appended, over ``num_inputs`` inputs."""
+    """``table`` (made plain) with rows ``table[rows_from]`` appended, over ``num_inputs`` inputs."""
+    table = plain(table)
     extra = take_rows(table, rows_from)
     off = np.concatenate([table.offsets, table.offsets[-1] + extra.offsets[1:]])
     return type(table)(off, np.concatenate([table.indices, extra.indices]),
@@ -286,11 +287,12 @@ def test_patched_plan_equals_numpy_and_the_plain_plan_and_uploads_only_the_patch
         check_frame(got, pb, mesh.positions)
         assert_same_frames(got, frame_of(fresh, mesh.positions), model_size(mesh.positions))
     # uploading the plan whole is several times more (on this small model: the patch replaces 232 rows,
-    # and the dense arrays, zero fills and blend weights are a share of it)
+    # and the dense arrays, zero fills and blend weights are a share of it; the normal tables'
+    # rows at sharp vertices, a patch over the vertex tables from the full build on, go with it)
     u1 = uploaded_bytes()
     GpuPipeline(ctx, b).release()
     full_bytes = uploaded_bytes() - u1
-    assert patch_bytes * 5 < full_bytes, (patch_bytes, full_bytes)
+    assert patch_bytes * 2.5 < full_bytes, (patch_bytes, full_bytes)
 
 
 @pytest.mark.parametrize("averaging", ["linear", "spherical"])
@@ -333,10 +335,11 @@ def test_repeated_patches_undo_and_an_unrelated_plan(ctx, cube_plans, averaging)
         check_frame(got, pc, mesh.positions)
         with GpuPipeline(ctx, plain_plan(pc)) as fresh:
             assert_same_frames(got, frame_of(fresh, mesh.positions), size)
-        # and now patches over that base are small again
+        # and now patches over that base are small again (the normal tables' patched rows are held as
+        # pc's: pb differs from them in the rows of both edits)
         u0 = uploaded_bytes()
         pipe.set_plan(pb)
-        assert uploaded_bytes() - u0 <= patch_bytes
+        assert uploaded_bytes() - u0 <= 2 * patch_bytes
         check_frame(frame_of(pipe, mesh.positions), pb, mesh.positions)
 
 

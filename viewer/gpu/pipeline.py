@@ -57,7 +57,7 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import in_sorted, offsets_from_sizes, union_values, unique_values
+from ..indexing import csr_items, in_sorted, offsets_from_sizes, union_values, unique_values
 from ..shading import incremental
 from ..shading.plan import Faces, Frame, Plan
 from ..subdiv.patched import PatchedTable, stack_rows, take_rows
@@ -176,6 +176,11 @@ def _equal_rows(first, table) -> np.ndarray:
     """(table.num_rows,) bool: the rows of ``table`` that are the rows of ``first`` with the same
     numbers (the same entries in the same order, the same weights; for a three-channel ``first``
     its first weights); rows past ``first``'s are not."""
+    if first is table or (first.offsets is table.offsets and first.indices is table.indices
+                          and first.weights is table.weights):    # (the same arrays: viewer.shading.normals)
+        out = np.zeros(table.num_rows, bool)
+        out[:first.num_rows] = True
+        return out
     n = min(first.num_rows, table.num_rows)
     fw = first.weights if first.weights.ndim == 1 else first.weights[:, 0]
     out = np.zeros(table.num_rows, bool)
@@ -196,6 +201,27 @@ def _equal_rows(first, table) -> np.ndarray:
         ok[nonempty] &= np.logical_and.reduceat(same, fo[nonempty])
     out[:n] = ok
     return out
+
+
+def _rows_differing(standing: PatchedTable, table: PatchedTable) -> np.ndarray:
+    """Sorted rows in which two patched tables over the same base differ: rows of ``table``'s patch
+    that ``standing``'s patch does not hold as they are (the same entries, the same weights), and
+    rows of ``standing``'s patch that ``table`` reads from the base."""
+    r0, p0, r1, p1 = standing.rows, standing.patch, table.rows, table.patch
+    same = np.zeros(r1.shape[0], bool)
+    if r0.size and r1.size:
+        pos = np.minimum(np.searchsorted(r0, r1), r0.size - 1)
+        sizes = np.diff(p1.offsets)
+        same = (r0[pos] == r1) & (np.diff(p0.offsets)[pos] == sizes)
+        c = np.flatnonzero(same)
+        e0, e1 = csr_items(p0.offsets, pos[c]), csr_items(p1.offsets, c)
+        equal = (p0.indices[e0] == p1.indices[e1]) & (p0.weights[e0] == p1.weights[e1])
+        s = sizes[c]
+        nonempty = np.flatnonzero(s > 0)
+        if nonempty.size:
+            same[c[nonempty]] = np.logical_and.reduceat(equal, offsets_from_sizes(s)[:-1][nonempty])
+    gone = r0[~in_sorted(r0, r1)] if r0.size else r0
+    return union_values(r1[~same], gone)
 
 
 def _non_identity(table, row_ids: np.ndarray):
@@ -533,27 +559,45 @@ class GpuPipeline:
         that are not sharp), ``first``'s rows applied to a second input give them
         (stencil.comp's SECOND, limit_stencil.comp's NORMAL_LIMIT), and only the other rows are
         a table here ("NAME rest", a row-list table run after, with ``table``'s patch).  None
-        (``table`` to be uploaded whole) where fewer than half of the rows are shared."""
+        (``table`` to be uploaded whole) where fewer than half of the rows are shared.
+
+        A normal table patched over ``first``'s base itself (viewer.shading.normals.slot_table: the
+        rows at sharp vertices replaced) has its patch's rows as the rest table; a later table
+        patched over the same base (a local rebuild merges its rows into that patch) then needs
+        as its patch only the rows that differ from those (``_rows_differing``)."""
         base, rows, patch, num_rows = _parts(table)
         first_base = _parts(first)[0]
         made = self._derived.get(f"{name} rest")
         if made is None or made["first"] is not first_base or made["base"] is not base:
-            shared = _equal_rows(first_base, base)
-            paired = bool(shared.size) and shared.mean() >= 0.5
-            if paired:
-                own = np.flatnonzero(~shared)
+            standing = table if base is first_base and rows is not None else None
+            if standing is not None:
+                paired = True
+                own_table, own = _grown_patch(base, rows, patch, num_rows)
                 self._release(name)
-                self._row_table(f"{name} rest", take_rows(base, own), own)
+                self._row_table(f"{name} rest", own_table, own)
             else:
-                self._release(f"{name} rest")
-            made = self._derived[f"{name} rest"] = {"first": first_base, "base": base, "paired": paired}
+                shared = _equal_rows(first_base, base)
+                paired = bool(shared.size) and shared.mean() >= 0.5
+                if paired:
+                    own = np.flatnonzero(~shared)
+                    self._release(name)
+                    self._row_table(f"{name} rest", take_rows(base, own), own)
+                else:
+                    self._release(f"{name} rest")
+            made = self._derived[f"{name} rest"] = {"first": first_base, "base": base, "paired": paired,
+                                                    "standing": standing}
         if not made["paired"]:
             return None
         rest = self._objects[f"{name} rest"]
-        if rows is None:
+        standing = made["standing"]
+        if rows is None or table is standing:
             rest.set_patch(None)
-        elif self._sources.get(f"{name} rest patch") is not table or rest.patch is None:
-            rest.set_patch(*_grown_patch(base, rows, patch, num_rows), num_rows)
+        elif self._sources.get(f"{name} rest patch") is not table or (rest.patch is None and standing is None):
+            if standing is None:
+                rest.set_patch(*_grown_patch(base, rows, patch, num_rows), num_rows)
+            else:
+                differ = _rows_differing(standing, table)
+                rest.set_patch(*_rows_of(table, differ), num_rows) if differ.size else rest.set_patch(None)
         self._sources[f"{name} rest patch"] = table
         return rest
 

@@ -264,7 +264,9 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
     dead = sum(s.num_slots - s.live_slots() for s in state.slot_states.values())
     if dead > MAX_DEAD_SHARE * sum(s.num_slots for s in state.slot_states.values()):
         raise _NotLocal("too many dead slots: compact")
-    for t in (*plan.vertex_tables, plan.normal_limit):
+    # (the vertex tables and the limit stencils are plain after a full build; the normal tables are
+    # patched tables over them from the start: viewer.shading.normals.slot_table)
+    for t in (*plan.vertex_tables, plan.limit_position):
         if isinstance(t, PatchedTable) and t.rows.size > MAX_PATCHED_SHARE * t.num_rows:
             raise _NotLocal("many rows replaced since the last full build: compact")
     seeds = np.concatenate([lvl0_old.edges[edge_changed].ravel(), vert_changed])

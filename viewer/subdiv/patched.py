@@ -22,12 +22,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import csr_items, offsets_from_sizes
+from ..indexing import csr_items, in_sorted, offsets_from_sizes, union_values
 from .tables import ChannelTable, Table
 
 
 def take_rows(table, rows: np.ndarray):
-    """The table (Table or ChannelTable) of the given rows of ``table``, in that order."""
+    """The table (Table or ChannelTable) of the given rows of ``table`` (plain, or patched: then made
+    whole first), in that order."""
+    table = plain(table)
     rows = np.asarray(rows, np.int64)
     offsets = offsets_from_sizes(table.offsets[rows + 1] - table.offsets[rows])
     ent = csr_items(table.offsets, rows)
@@ -103,7 +105,22 @@ class PatchedTable:
         weights[dest] = src.weights
         return type(base)(offsets, indices, weights, self.num_inputs)
 
-    # ---- the Table interface, through ``full``
+    def apply(self, values: np.ndarray) -> np.ndarray:
+        """Table.apply without making ``full``: the base's rows, then the patch's over them (rows past
+        the base's that the patch does not replace are zero)."""
+        if self.channels:
+            return self.full.apply(values)
+        values = np.asarray(values, dtype=np.float64)
+        if values.shape[0] != self.num_inputs:
+            raise ValueError(f"table expects {self.num_inputs} inputs, got {values.shape[0]}")
+        base = self.base
+        out = np.zeros((self._num_rows,) + values.shape[1:])
+        out[:base.num_rows] = base.apply(values[:base.num_inputs])
+        if self.rows.size:
+            out[self.rows] = self.patch.apply(values)
+        return out
+
+    # ---- the rest of the Table interface, through ``full``
     def __getattr__(self, name):
         if name.startswith("_"):
             raise AttributeError(name)
@@ -124,15 +141,34 @@ def patch_table(table, rows: np.ndarray, patch, num_rows: int | None = None) -> 
     old_rows = table.rows
     if old_rows.shape == rows.shape and np.array_equal(old_rows, rows):   # the same rows again
         return PatchedTable(table.base, rows, patch, num_rows)
-    mark = np.zeros(max(num_rows, table.num_rows), bool)
-    mark[rows] = True
-    stay = ~mark[old_rows]
-    keep_rows = old_rows[stay]
-    kept = take_rows(table.patch, np.flatnonzero(stay))
-    merged = stack_rows([kept, patch])
-    all_rows = np.concatenate([keep_rows, rows])
-    order = np.argsort(all_rows, kind="stable")
-    return PatchedTable(table.base, all_rows[order], take_rows(merged, order), num_rows)
+    return PatchedTable(table.base, *_merge(old_rows, table.patch, rows, patch), num_rows)
+
+
+def _merge(old_rows: np.ndarray, old, rows: np.ndarray, new):
+    """(rows, patch) of two patches merged, ``new``'s rows winning: one gather of the entries of
+    both (a local rebuild merges a few new rows into a patch of many: the old patch's entries are
+    copied as runs, and there are few runs)."""
+    merged = union_values(old_rows, rows)
+    from_new = in_sorted(merged, rows)
+    sizes = np.empty(merged.shape[0], np.int64)
+    starts = np.empty(merged.shape[0], np.int64)      # in the old patch's entries, then the new one's
+    k = np.searchsorted(rows, merged[from_new])
+    sizes[from_new] = np.diff(new.offsets)[k]
+    starts[from_new] = old.nnz + new.offsets[k]
+    j = np.searchsorted(old_rows, merged[~from_new])
+    sizes[~from_new] = np.diff(old.offsets)[j]
+    starts[~from_new] = old.offsets[j]
+    # runs of rows whose entries follow one another in the sources: each run is one shift
+    offsets = offsets_from_sizes(sizes)
+    run = np.ones(merged.shape[0], bool)
+    run[1:] = starts[1:] != starts[:-1] + sizes[:-1]
+    first = np.flatnonzero(run)
+    run_sizes = np.diff(np.append(offsets[first], offsets[-1]))
+    src = np.arange(int(offsets[-1]), dtype=np.int64)
+    src += np.repeat(starts[first] - offsets[first], run_sizes)
+    indices = np.concatenate([old.indices, new.indices])[src]
+    weights = np.concatenate([old.weights, new.weights])[src]
+    return merged, type(new)(offsets, indices, weights, int(max(old.num_inputs, new.num_inputs)))
 
 
 def plain(table):
