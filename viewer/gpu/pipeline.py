@@ -597,6 +597,9 @@ class GpuPipeline:
                 rest.set_patch(*_grown_patch(base, rows, patch, num_rows), num_rows)
             else:
                 differ = _rows_differing(standing, table)
+                # and the rows the table grew by that it leaves empty (nothing else writes them)
+                grown = np.arange(standing.num_rows, num_rows, dtype=np.int64)
+                differ = union_values(differ, grown[~in_sorted(grown, rows)])
                 rest.set_patch(*_rows_of(table, differ), num_rows) if differ.size else rest.set_patch(None)
         self._sources[f"{name} rest patch"] = table
         return rest
