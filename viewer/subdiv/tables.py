@@ -163,24 +163,9 @@ class RowBlocks:
         """The table without its weights (one weight per entry): offsets, indices and where each
         block's entries went, so that tables of the same blocks with other weights are one scatter
         of weights each (TableLayout.table)."""
-        counts = np.zeros(self.num_rows, np.int64)
-        blocks_of_row = np.zeros(self.num_rows, np.int64)
-        for rows, cols, _ in self.blocks:
-            counts[rows] += cols.shape[1]
-            blocks_of_row[rows] += 1
-        offsets = offsets_from_sizes(counts)
-        indices = np.empty(int(offsets[-1]), np.int64)
-        one_block = not (blocks_of_row > 1).any()
-        fill = offsets[:-1] if one_block else offsets[:-1].copy()
-        dests = []
-        for rows, cols, _ in self.blocks:
-            n = cols.shape[1]
-            dest = fill[rows][:, None] + np.arange(n)[None, :]
-            indices[dest] = cols
-            dests.append(dest)
-            if not one_block:
-                fill[rows] += n
-        return TableLayout(offsets, indices, dests, self.num_inputs)
+        offsets, indices, starts = self._place(self.blocks, self.num_rows)
+        return TableLayout(offsets, indices, [(at, cols.shape[1]) for at, (_, cols, _) in zip(starts, self.blocks)],
+                           self.num_inputs)
 
     def build(self, row_of: np.ndarray | None = None, num_rows: int | None = None) -> Table:
         """The table; with ``row_of`` (one new row per row, injective) and ``num_rows``, the table
@@ -191,59 +176,60 @@ class RowBlocks:
             row_of = np.asarray(row_of, np.int64)
             blocks = [(row_of[rows], cols, w) for rows, cols, w in blocks]
             R = int(num_rows)
-        counts = np.zeros(R, np.int64)
-        blocks_of_row = np.zeros(R, np.int64)
-        for rows, cols, _ in blocks:
-            counts[rows] += cols.shape[1]
-            blocks_of_row[rows] += 1
-        offsets = offsets_from_sizes(counts)
-        nnz = int(offsets[-1])
+        offsets, indices, starts = self._place(blocks, R)
         k = self.channels
-        indices = np.empty(nnz, np.int64)
-        one_block = not (blocks_of_row > 1).any()     # then a row's entries start at its offset
-        fill = offsets[:-1] if one_block else offsets[:-1].copy()
-        if k:
-            # weights with k channels: a scatter of rows of k floats is slow in numpy, so each entry's
-            # place in the blocks' weights (staged one after another) is found instead, and the
-            # weights are gathered from there (np.take by rows is fast).  Where every row is in one
-            # block, that place is the row's first one in the staged weights plus the entry's
-            # position in the row.
-            where = None if one_block else np.empty(nnz, np.int64)
-            row_base = np.zeros(R, np.int64) if one_block else None
-            staged, base = [], 0
-        else:
-            weights = np.empty(nnz, np.float64)
-        for rows, cols, w in blocks:
+        weights = np.empty((indices.shape[0], k) if k else indices.shape[0], np.float64)
+        for at, (rows, cols, w) in zip(starts, blocks):
             n = cols.shape[1]
-            if n == 0:
-                continue
-            dest = fill[rows][:, None] + np.arange(n)[None, :]
-            indices[dest] = cols
-            if not k:
-                weights[dest] = w            # (n,) or (m, n): broadcast by the assignment
-            elif w.ndim == 3 and w.shape[0] != 1:    # (m, n, k): one set per row
-                staged.append(w.reshape(-1, k))
-                if one_block:
-                    row_base[rows] = base + np.arange(0, dest.size, n)
-                else:
-                    where[dest] = base + np.arange(dest.size).reshape(dest.shape)
-                base += dest.size
-            else:                            # (n, k): the same for every row
-                staged.append(np.broadcast_to(w[0] if w.ndim == 3 else w, (n, k)))
-                if one_block:
-                    row_base[rows] = base
-                else:
-                    where[dest] = base + np.arange(n)[None, :]
-                base += n
-            if not one_block:
-                fill[rows] += n
+            if n:
+                _windows(weights, n)[at] = _row_items(w, rows.shape[0], (n, k) if k else (n,))
         if k:
-            if one_block:
-                where = np.repeat(row_base - offsets[:-1], counts)
-                where += np.arange(nnz, dtype=np.int64)
-            weights = np.take(np.concatenate(staged) if staged else np.zeros((0, k)), where, axis=0)
             return ChannelTable(offsets, indices, weights, self.num_inputs)
         return Table(offsets, indices, weights, self.num_inputs)
+
+    @staticmethod
+    def _place(blocks: list, R: int):
+        """Offsets (R + 1,), indices (nnz,) and, per block, the position (m,) of its rows' first
+        entries: a row's entries follow each other, block after block."""
+        counts = np.zeros(R, np.int64)
+        rows_placed = 0
+        for rows, cols, _ in blocks:
+            if cols.shape[1]:
+                counts[rows] += cols.shape[1]
+                rows_placed += rows.shape[0]
+        offsets = offsets_from_sizes(counts)
+        indices = np.empty(int(offsets[-1]), np.int64)
+        # rows distinct within a block: every row is in one block at most where the rows placed are
+        # as many as the rows with entries, and then a row's entries start at its offset
+        one_block = rows_placed == np.count_nonzero(counts)
+        fill = offsets[:-1] if one_block else offsets[:-1].copy()
+        starts = []
+        for rows, cols, _ in blocks:
+            n = cols.shape[1]
+            at = np.take(fill, rows)
+            if n:
+                _windows(indices, n)[at] = _row_items(cols, rows.shape[0], (n,))
+                if not one_block:
+                    fill[rows] += n
+            starts.append(at)
+        return offsets, indices, starts
+
+
+def _windows(a: np.ndarray, n: int) -> np.ndarray:
+    """The overlapping windows ``a[i : i + n]`` (along the first axis) of a C-contiguous array as
+    one void item each: assigning items scatters whole rows of entries, one copy per row, with no
+    (m, n) array of entry positions (which costs more to make than the scatter itself)."""
+    step = a.strides[0]
+    return np.ndarray((a.shape[0] - n + 1,), np.dtype((np.void, step * n)), buffer=a, strides=(step,))
+
+
+def _row_items(values: np.ndarray, m: int, row_shape: tuple) -> np.ndarray:
+    """Values for m rows of shape ``row_shape`` ((m,) + row_shape, or one row for all, as
+    RowBlocks.add keeps them) as void items matching ``_windows``: (m,) or (1,)."""
+    per_row = values.ndim == 1 + len(row_shape) and values.shape[0] != 1
+    rows = np.ascontiguousarray(np.broadcast_to(values, ((m,) if per_row else (1,)) + row_shape))
+    flat = rows.reshape(rows.shape[0], -1)
+    return flat.view(np.dtype((np.void, flat.dtype.itemsize * flat.shape[1]))).reshape(-1)
 
 
 class TableLayout:
@@ -251,18 +237,27 @@ class TableLayout:
     (RowBlocks.layout): the tables of the same blocks with other weights share them."""
 
     def __init__(self, offsets: np.ndarray, indices: np.ndarray, dests: list, num_inputs: int):
-        self.offsets, self.indices, self.dests, self.num_inputs = offsets, indices, dests, int(num_inputs)
+        """``dests``: per block, where its entries are: the (m, n) positions of its rows' entries
+        (each row's at consecutive positions), or (the first positions (m,), n)."""
+        self.offsets, self.indices, self.num_inputs = offsets, indices, int(num_inputs)
+        self._starts = [d if isinstance(d, tuple) else (d[:, 0], d.shape[1]) for d in dests]
+
+    @property
+    def dests(self) -> list:
+        """Per block, the (m, n) positions of its rows' entries."""
+        return [at[:, None] + np.arange(n)[None, :] for at, n in self._starts]
 
     @property
     def num_blocks(self) -> int:
-        return len(self.dests)
+        return len(self._starts)
 
     def table(self, weights: list) -> Table:
         """The table whose block j has the weights ``weights[j]``, (n,) or (m, n) as RowBlocks.add
         takes them (the offsets and indices arrays are this layout's, shared)."""
-        if len(weights) != len(self.dests):
+        if len(weights) != len(self._starts):
             raise ValueError("one set of weights per block")
         out = np.empty(self.indices.shape[0], np.float64)
-        for dest, w in zip(self.dests, weights):
-            out[dest] = w
+        for (at, n), w in zip(self._starts, weights):
+            if n:
+                _windows(out, n)[at] = _row_items(np.asarray(w, np.float64), at.shape[0], (n,))
         return Table(self.offsets, self.indices, out, self.num_inputs)
