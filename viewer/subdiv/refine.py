@@ -326,8 +326,12 @@ class _QuadLayout:
         is_open = lvl.vertex_boundary                    # (V,) open ring: one ring edge more than quads
         k_edges = k + is_open                            # (V,) ring edges
         inner = lvl.edge_corners[:, 1] >= 0
-        sizes = np.concatenate([1 + k_edges + k, np.full(F, 4, np.int64), np.where(inner, 6, 2)])
-        self.offsets = offsets_from_sizes(sizes)
+        self.offsets = np.empty(V + F + E + 1, np.int64)     # row sizes, summed in place
+        self.offsets[0] = 0
+        np.add(k_edges + 1, k, out=self.offsets[1:V + 1])
+        self.offsets[V + 1:V + F + 1] = 4
+        self.offsets[V + F + 1:] = np.where(inner, 6, 2)
+        np.cumsum(self.offsets[1:], out=self.offsets[1:])
         self.indices = idx = np.empty(int(self.offsets[-1]), np.int64)
         self.num_inputs = V
         self.face_entries = (int(self.offsets[V]), int(self.offsets[V + F]))    # where the face points' entries are
@@ -355,16 +359,27 @@ class _QuadLayout:
         # edge points.  Corner c of an all-quad level is corner c & 3 of quad c >> 2: the corner
         # opposite it is c ^ 2, the previous one (c & ~3) | ((c + 3) & 3).
         ec = lvl.edge_corners
-        all_inner = bool(inner.all())
-        cols = idx[self.offsets[V + F]:].reshape(E, 6) if all_inner else np.empty((E, 6), np.int64)
-        cols[:, :2] = lvl.edges
-        for j, c in enumerate((ec[:, 0], np.maximum(ec[:, 1], 0))):
-            cols[:, 2 + 2 * j] = np.take(fv, c ^ 2)
-            cols[:, 3 + 2 * j] = np.take(fv, lvl.prev_corner(c))
-        if not all_inner:
-            keep = np.ones((E, 6), bool)
-            keep[~inner, 2:] = False                      # a boundary edge point reads its ends alone
-            idx[self.offsets[V + F]:] = cols.reshape(-1)[keep.reshape(-1)]   # boolean indexing: faster than np.compress
+
+        def edge_rows(e0, e1, cols):
+            # the (e1 - e0, 6) entries of edge points e0 .. e1 - 1 as if all were interior
+            cols[:, :2] = lvl.edges[e0:e1]
+            for j, c in enumerate((ec[e0:e1, 0], np.maximum(ec[e0:e1, 1], 0))):
+                cols[:, 2 + 2 * j] = np.take(fv, c ^ 2)
+                cols[:, 3 + 2 * j] = np.take(fv, lvl.prev_corner(c))
+
+        # the edges after the last boundary edge (at a refined level: the inner edges, half of
+        # them) are written in place; the ones before it are made 6 wide and the boundary edge
+        # points' extra entries dropped
+        bnd = np.flatnonzero(~inner)
+        head = int(bnd[-1]) + 1 if bnd.size else 0
+        edge_start, tail_start = self.offsets[V + F], self.offsets[V + F + head]
+        edge_rows(head, E, idx[tail_start:].reshape(E - head, 6))
+        if head:
+            cols = np.empty((head, 6), np.int64)
+            edge_rows(0, head, cols)
+            keep = np.ones((head, 6), bool)
+            keep[bnd, 2:] = False                         # a boundary edge point reads its ends alone
+            idx[edge_start:tail_start] = cols.reshape(-1)[keep.reshape(-1)]   # boolean indexing: faster than np.compress
         # the runs of equal weights: per vertex (itself, the first ring edge of an open ring, the
         # edges in two quads, the last ring edge of an open ring, the opposite vertices), per edge
         # (its ends, the vertices of its quads)

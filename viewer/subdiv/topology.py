@@ -110,13 +110,13 @@ class Level:
     def next_corner(self, c: np.ndarray) -> np.ndarray:
         """``corner_next[c]`` (in closed form at a level of quads, without making corner_next)."""
         if self.face_size == 4:
-            return (c & ~np.int64(3)) | ((c + 1) & 3)
+            return _in_quad(c, 1)
         return np.take(self.corner_next, c)
 
     def prev_corner(self, c: np.ndarray) -> np.ndarray:
         """``corner_prev[c]`` (in closed form at a level of quads, without making corner_prev)."""
         if self.face_size == 4:
-            return (c & ~np.int64(3)) | ((c + 3) & 3)
+            return _in_quad(c, 3)
         return np.take(self.corner_prev, c)
 
     @property
@@ -185,8 +185,10 @@ class Level:
         the position's face (the far end of its edge 0) and (C,) the vertex after that (opposite v in a
         quad, the far end of edge 1 in a triangle)."""
         def f():
-            after = self.next_corner(self.ring[1])
-            return np.take(self.face_indices, after), np.take(self.face_indices, self.next_corner(after))
+            ring = self.ring[1]
+            after = self.next_corner(ring)
+            opposite = ring ^ 2 if self.face_size == 4 else self.next_corner(after)
+            return np.take(self.face_indices, after), np.take(self.face_indices, opposite)
         return self._c("ring_fan", f)
 
     def _build_ring(self):
@@ -222,6 +224,15 @@ class Level:
             raise TopologyError(f"non-manifold vertex {int(fv[corner])} (its faces form several fans); "
                                 "non-manifold meshes are not supported", self.corner_face[corner])
         return offsets, ring
+
+
+def _in_quad(c: np.ndarray, step: int) -> np.ndarray:
+    """The corner ``step`` places after corner c in its quad (corners 4q .. 4q+3), in place on one
+    array: (c & ~3) | ((c + step) & 3)."""
+    out = np.add(c, step)
+    out &= 3
+    out |= np.bitwise_and(c, ~np.int64(3))
+    return out
 
 
 def build_level0(num_vertices: int, face_offsets: np.ndarray, face_indices: np.ndarray) -> Level:
