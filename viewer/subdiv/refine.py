@@ -483,26 +483,33 @@ def _child_ring(lvl: Level):
     c = lvl.edge_corners[:, 0]
     d = lvl.edge_corners[:, 1]
     b = d < 0
+    bnd = np.flatnonzero(b)
     ring = np.empty(4 * C, np.int64)
     np.multiply(p_ring, 4, out=ring[:C])
     ring[C:2 * C] = np.arange(2, 4 * C, 4, dtype=np.int64)
-    bnd = np.flatnonzero(b)
-    # the interior ring of every edge (d taken as c at a boundary edge, whose ring is then fixed)
-    quad = ring[2 * C:].reshape(E, 4) if bnd.size == 0 else np.empty((E, 4), np.int64)
-    d = np.where(b, c, d) if bnd.size else d
-    np.add(4 * c, 1, out=quad[:, 0])
-    np.add(4 * lvl.next_corner(d), 3, out=quad[:, 1])
-    np.add(4 * d, 1, out=quad[:, 2])
-    np.add(4 * lvl.next_corner(c), 3, out=quad[:, 3])
-    if bnd.size:
+    edge_offsets = offsets_from_sizes(np.where(b, 2, 4)) if bnd.size else np.arange(0, 4 * E + 1, 4, dtype=np.int64)
+
+    def edge_rings(ce, de, quad):
+        # the interior rings of the edges started by corners ce and de
+        np.add(4 * ce, 1, out=quad[:, 0])
+        np.add(4 * lvl.next_corner(de), 3, out=quad[:, 1])
+        np.add(4 * de, 1, out=quad[:, 2])
+        np.add(4 * lvl.next_corner(ce), 3, out=quad[:, 3])
+
+    # the edges after the last boundary edge (at a refined level: the inner edges, half of them)
+    # are written in place; the rings of the ones before it are made 4 wide, the boundary edges'
+    # fixed and cut to 2
+    head = int(bnd[-1]) + 1 if bnd.size else 0
+    tail_start = 2 * C + int(edge_offsets[head])
+    edge_rings(c[head:], d[head:], ring[tail_start:].reshape(E - head, 4))
+    if head:
+        quad = np.empty((head, 4), np.int64)
+        edge_rings(c[:head], np.where(b[:head], c[:head], d[:head]), quad)     # d taken as c at a boundary edge
         quad[bnd, 1] = quad[bnd, 0]
         quad[bnd, 0] = quad[bnd, 3]
-        keep = np.ones((E, 4), bool)
+        keep = np.ones((head, 4), bool)
         keep[bnd, 2:] = False
-        ring[2 * C:] = quad.reshape(-1)[keep.reshape(-1)]     # boolean indexing: much faster than np.compress
-        edge_offsets = offsets_from_sizes(np.where(b, 2, 4))
-    else:
-        edge_offsets = np.arange(0, 4 * E + 1, 4, dtype=np.int64)
+        ring[2 * C:tail_start] = quad.reshape(-1)[keep.reshape(-1)]     # boolean indexing: much faster than np.compress
     # ring sizes: the parent's ring sizes, face sizes, then 2 or 4 per edge
     offsets = np.concatenate([p_off[:-1], C + lvl.face_offsets[:-1], 2 * C + edge_offsets])
     return offsets, ring
