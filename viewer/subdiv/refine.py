@@ -186,10 +186,10 @@ def subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) ->
     else:
         table = _general_table(lvl, masks)
 
-    child_es = np.concatenate([half_s, np.zeros(C, F32)]).astype(F32)
-    child_vs = np.concatenate([child_vs, np.zeros(F + E, F32)]).astype(F32)
+    child_es = np.concatenate([half_s, np.zeros(C, F32)]).astype(F32, copy=False)
+    child_vs = np.concatenate([child_vs, np.zeros(F + E, F32)]).astype(F32, copy=False)
     topology = child_topology(lvl) if topology is None else topology
-    child = topology.with_sharpness(child_es, child_vs, lvl.face_holes[cface].copy())
+    child = topology.with_sharpness(child_es, child_vs, np.take(lvl.face_holes, cface))
     return child, table
 
 
@@ -382,9 +382,11 @@ class _QuadLayout:
             idx[edge_start:tail_start] = cols.reshape(-1)[keep.reshape(-1)]   # boolean indexing: faster than np.compress
         # the runs of equal weights: per vertex (itself, the first ring edge of an open ring, the
         # edges in two quads, the last ring edge of an open ring, the opposite vertices), per edge
-        # (its ends, the vertices of its quads)
+        # up to the last boundary edge (its ends, the vertices of its quads); the edge points after
+        # it (6 entries each, from entry tail_start on) are written in place
         self.vertex_runs = np.stack([np.ones(V, np.int64), is_open, k_edges - 2 * is_open, is_open, k], axis=1)
-        self.edge_runs = np.stack([np.full(E, 2, np.int64), np.where(inner, 4, 0)], axis=1)
+        self.edge_runs = np.stack([np.full(head, 2, np.int64), np.where(inner[:head], 4, 0)], axis=1)
+        self.edge_head = (head, int(tail_start))
         self.k = k
         self.lone = np.flatnonzero(k == 0)
         self.n_of = np.where(k > 0, lvl.vertex_edge_count, 1).astype(np.float64)   # ring edges (1 in no face: unused)
@@ -400,12 +402,18 @@ class _QuadLayout:
         w_opp = ws / (4 * n * n)
         per_vertex = np.stack([w_self, w_half, w_full, w_half, w_opp], axis=1)
         q = 0.25 * m.fw
-        per_edge = np.stack([m.vw + 2 * q, q], axis=1)      # a boundary edge has fw 0: its ends get vw
+        w_ends = m.vw + 2 * q                    # a boundary edge has fw 0: its ends get vw
         out = np.empty(self.indices.shape[0], np.float64)
         vertex_end, edge_start = self.face_entries
         out[:vertex_end] = np.repeat(per_vertex.reshape(-1), self.vertex_runs.reshape(-1))
         out[vertex_end:edge_start] = 0.25
-        out[edge_start:] = np.repeat(per_edge.reshape(-1), self.edge_runs.reshape(-1))
+        head, tail_start = self.edge_head
+        if head:
+            per_edge = np.stack([w_ends[:head], q[:head]], axis=1)
+            out[edge_start:tail_start] = np.repeat(per_edge.reshape(-1), self.edge_runs.reshape(-1))
+        tail = out[tail_start:].reshape(-1, 6)  # interior edge points, 6 entries each
+        tail[:, :2] = w_ends[head:, None]
+        tail[:, 2:] = q[head:, None]
         # the crease mask's edges: 1/8 of the crease weight on their far ends
         ends = np.flatnonzero(m.crease_end)
         if ends.size:
