@@ -255,6 +255,9 @@ def child_topology(lvl: Level) -> Level:
     # every child face is a quad (corners 4q .. 4q+3): face sizes, corner faces and neighbours in
     # closed form, made when used
     child._cache["face_size"] = 4
+    # faces at each child vertex: as many as at the parent vertex, the face's size at a face point,
+    # 2 per parent face at an edge point (a concatenation instead of counting 4C corners)
+    child._cache["vfc"] = np.concatenate([lvl.vertex_face_count, lvl.face_sizes, np.where(lvl.edge_is_boundary, 2, 4)])
     return child
 
 
