@@ -516,8 +516,8 @@ def _child_ring(lvl: Level):
     if head:
         quad = np.empty((head, 4), np.int64)
         edge_rings(c[:head], np.where(b[:head], c[:head], d[:head]), quad)     # d taken as c at a boundary edge
-        quad[bnd, 1] = quad[bnd, 0]
-        quad[bnd, 0] = quad[bnd, 3]
+        quad[bnd, 1] = quad[bnd, 0]                    # a boundary ring [4 next(c)+3, 4c+1]: the interior
+        quad[bnd, 0] = quad[bnd, 3]                    # ring's last and first entries
         keep = np.ones((head, 4), bool)
         keep[bnd, 2:] = False
         ring[2 * C:tail_start] = quad.reshape(-1)[keep.reshape(-1)]     # boolean indexing: much faster than np.compress

@@ -229,7 +229,7 @@ class Level:
 def _in_quad(c: np.ndarray, step: int) -> np.ndarray:
     """The corner ``step`` places after corner c in its quad (corners 4q .. 4q+3), in place on one
     array: (c & ~3) | ((c + step) & 3)."""
-    out = np.add(c, step)
+    out = np.add(c, step, dtype=np.int64)
     out &= 3
     out |= np.bitwise_and(c, ~np.int64(3))
     return out
