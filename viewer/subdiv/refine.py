@@ -252,6 +252,18 @@ def child_topology(lvl: Level) -> Level:
     child = Level(V + F + E, child_fo, child_fv.reshape(-1), child_edges, child_ce.reshape(-1), child_ec,
                   np.zeros(2 * E + C, F32), np.zeros(V + F + E, F32), np.zeros(C, bool))
     child._cache["ring"] = _child_ring(lvl)
+    p_ring = lvl.ring[1]
+
+    def ring_fan_head(nbr, opp):
+        # Level.ring_fan of the child's vertex-point positions (corners 4c, c in the parent's rings:
+        # then m_out, f') and face-point positions (4c + 2, c in corner order: then m_in, v')
+        np.add(np.take(e_out, p_ring), VF, out=nbr[:C])
+        np.add(np.take(cface, p_ring), V, out=opp[:C])
+        nbr[C:2 * C] = child_fv[:, 3]
+        opp[C:2 * C] = fv
+        return 2 * C
+
+    child._cache["ring_fan_head"] = ring_fan_head
     # every child face is a quad (corners 4q .. 4q+3): face sizes, corner faces and neighbours in
     # closed form, made when used
     child._cache["face_size"] = 4

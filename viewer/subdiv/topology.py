@@ -186,9 +186,18 @@ class Level:
         quad, the far end of edge 1 in a triangle)."""
         def f():
             ring = self.ring[1]
-            after = self.next_corner(ring)
-            opposite = ring ^ 2 if self.face_size == 4 else self.next_corner(after)
-            return np.take(self.face_indices, after), np.take(self.face_indices, opposite)
+            nbr, opp = np.empty(ring.shape[0], np.int64), np.empty(ring.shape[0], np.int64)
+            # a refined level's first positions (its vertex and face points') have their fans in
+            # closed form from the parent level (viewer.subdiv.refine.child_topology): a function
+            # that writes them and says how many there are
+            head = self._cache.pop("ring_fan_head", None)
+            n = head(nbr, opp) if head is not None else 0
+            rest = ring[n:]
+            after = self.next_corner(rest)
+            opposite = rest ^ 2 if self.face_size == 4 else self.next_corner(after)
+            nbr[n:] = np.take(self.face_indices, after)
+            opp[n:] = np.take(self.face_indices, opposite)
+            return nbr, opp
         return self._c("ring_fan", f)
 
     def _build_ring(self):
