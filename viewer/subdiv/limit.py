@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import run_index, small_values
+from ..indexing import csr_items, offsets_from_sizes, run_index, small_values
 from . import rules
 from .refine import limit_rules
 from .sectors import Sectors, compute_sectors, fan_block, fan_positions
@@ -51,17 +51,24 @@ class LimitTables:
 
     The tangent tables may be given as RowBlocks: they are built on first use, or with other rows
     by ``tangents_over`` (how shading gets them over its normal slots without building them twice).
+    Blocks built by ``tangents_over`` are let go (their staged columns are the largest arrays the
+    limit tables hold, as large as the tangent tables themselves, and the plan build goes on long
+    after): the tables by sector are then read back from the tables ``tangents_over`` made.
     """
 
     def __init__(self, position: Table, tangent1, tangent2, corner_sum: Table, rules: np.ndarray,
                  sectors: Sectors, fused: ChannelTable | None = None):
         self.position, self.corner_sum, self.rules, self.sectors, self.fused = position, corner_sum, rules, sectors, fused
+        # each tangent: RowBlocks, a Table by sector, or (row_of, the table over those rows)
         self._tangents = [tangent1, tangent2]
 
     def _tangent(self, i: int) -> Table:
-        if isinstance(self._tangents[i], RowBlocks):
-            self._tangents[i] = self._tangents[i].build()
-        return self._tangents[i]
+        t = self._tangents[i]
+        if isinstance(t, RowBlocks):
+            t = self._tangents[i] = t.build()
+        elif isinstance(t, tuple):
+            t = self._tangents[i] = select_rows(t[1], t[0])
+        return t
 
     @property
     def tangent1(self) -> Table:
@@ -74,8 +81,23 @@ class LimitTables:
     def tangents_over(self, row_of: np.ndarray, num_rows: int) -> tuple[Table, Table]:
         """tangent1 and tangent2 with sector s's row as row ``row_of[s]`` of ``num_rows``
         (``relabel_rows`` of them)."""
-        return tuple(t.build(row_of, num_rows) if isinstance(t, RowBlocks) else relabel_rows(t, row_of, num_rows)
-                     for t in self._tangents)
+        row_of = np.asarray(row_of, np.int64)
+        tables = []
+        for i, t in enumerate(self._tangents):
+            if isinstance(t, RowBlocks):
+                table = t.build(row_of, num_rows)
+                self._tangents[i] = (row_of, table)
+            else:
+                table = relabel_rows(self._tangent(i), row_of, num_rows)
+            tables.append(table)
+        return tuple(tables)
+
+
+def select_rows(table: Table, rows: np.ndarray) -> Table:
+    """The table whose row i is row ``rows[i]`` of ``table`` (entries kept in their order)."""
+    sizes = np.diff(table.offsets)[rows]
+    items = csr_items(table.offsets, rows)
+    return Table(offsets_from_sizes(sizes), table.indices[items], table.weights[items], table.num_inputs)
 
 
 def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
