@@ -1,5 +1,6 @@
-"""LimitTables' tangent tables by sector stay the same after ``tangents_over`` has built them over
-other rows (it lets the blocks go and reads the sector rows back from its tables)."""
+"""Limit tables made another way than before: LimitTables' tangent tables by sector stay the same
+after ``tangents_over`` has built them over other rows (it lets the blocks go and reads the sector
+rows back from its tables), and few_triplets makes the tables from_triplets makes."""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ from conftest import TEST_DATA
 from viewer.mesh.io import read_mesh
 from viewer.options import Options
 from viewer.shading.build import build_plan_parts, scheme_steps
-from viewer.subdiv.tables import relabel_rows
+from viewer.subdiv.limit import few_triplets
+from viewer.subdiv.tables import from_triplets, relabel_rows
 
 CASES = [("opensubdiv-shapes/catmark_cube_creases1.obj", "catmark"),
          ("opensubdiv-shapes/catmark_dart_edgeonly.obj", "catmark"),
@@ -43,3 +45,13 @@ def test_tangents_by_sector_after_tangents_over(path, scheme):
     for table, ref in zip(lim.tangents_over(reverse, S + 1), by_sector):
         assert same(table, relabel_rows(ref, reverse, S + 1))
     assert same(lim.tangent1, by_sector[0]) and same(lim.tangent2, by_sector[1])
+
+
+@pytest.mark.parametrize("num_entries", [0, 1, 40])
+def test_few_triplets_is_from_triplets(num_entries):
+    rng = np.random.default_rng(num_entries)
+    rows = rng.integers(0, 30, num_entries)
+    cols = rng.integers(0, 5, num_entries)          # many duplicate (row, col) pairs
+    weights = rng.integers(1, 4, num_entries).astype(np.float64)
+    for num_rows in (30, 1000):
+        assert same(few_triplets(rows, cols, weights, num_rows, 7), from_triplets(rows, cols, weights, num_rows, 7))

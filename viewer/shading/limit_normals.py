@@ -20,8 +20,8 @@ import numpy as np
 
 from ..indexing import offsets_from_sizes, run_index
 from ..subdiv import rules
-from ..subdiv.limit import LimitTables, face_corner_ids
-from ..subdiv.tables import Table, from_triplets
+from ..subdiv.limit import LimitTables, face_corner_ids, few_triplets
+from ..subdiv.tables import Table
 from ..subdiv.topology import Level
 from .slots import Slots
 
@@ -93,7 +93,7 @@ def slot_limit_tables(lvl: Level, limit: LimitTables, slots: Slots) -> SlotLimit
                            np.repeat(np.repeat(pv, nfaces[pv]), pocket_corners.shape[1])])
     cols = np.concatenate([sums.indices, pocket_corners.ravel()])
     weights = np.concatenate([sums.weights, np.ones(pocket_corners.size)])
-    corner_normal = from_triplets(rows, cols, weights, n, lvl.num_corners)
+    corner_normal = few_triplets(rows, cols, weights, n, lvl.num_corners)
     # the regular slot of a sharp vertex: the sum of its sector normals; every other slot: itself
     # (rows of one entry but those of the summed vertices, whose sector slots are consecutive)
     summed = np.flatnonzero(sec.sharp & ~pocket_v)
