@@ -2,7 +2,8 @@
 
 A local rebuild (viewer.shading.local) changes only the rows of each table near an edit.  Rather
 than splicing them into new CSR arrays (work linear in the whole table), the new table is the old
-one with those rows replaced:
+one with those rows replaced.  A normal-slot table is one too from its first build: its level's
+vertex table with the rows at sharp vertices replaced (viewer.shading.normals.slot_table).
 
     PatchedTable(base, rows, patch, num_rows)
         row r of the table = row k of ``patch``     where rows[k] == r
@@ -15,7 +16,8 @@ patched table merges the two patches (the newer rows win), so a GPU that holds `
 the patch (see viewer.gpu.pipeline).
 
 Everything else reads a patched table as the table it stands for: ``full`` is that table (built on
-first use, linear in its size, and kept), and the CSR fields and methods of Table are ``full``'s.
+first use, linear in its size, and kept), and the CSR fields and methods of Table are ``full``'s
+(``apply`` excepted: the base's product with the patch's rows over it).
 """
 
 from __future__ import annotations
