@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "viewer"
 
 # lowest first
 LAYERS = [
-    {"viewer.errors", "viewer.indexing", "viewer.atomic", "viewer.resources", "viewer.options"},
+    {"viewer.errors", "viewer.indexing", "viewer.atomic", "viewer.resources", "viewer.options", "viewer.memory"},
     {"viewer.mesh"},
     {"viewer.subdiv"},
     {"viewer.shading"},

@@ -47,6 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .memory import heap_environment, keep_heap
 from .mesh.mesh import Mesh
 from .mesh.obj import read_obj, write_obj
 from .options import Options
@@ -331,7 +332,7 @@ def build_osd_tool() -> Path:
 
 def run_osd(tool: Path, path: Path, level: int, crease_method: str, repeat: int) -> dict:
     out = subprocess.run([str(tool), str(path), str(level), crease_method, "--repeat", str(max(repeat, 3))],
-                         capture_output=True, text=True, timeout=900)
+                         capture_output=True, text=True, timeout=900, env=dict(os.environ, **heap_environment()))
     if out.returncode != 0:
         return {"osd_build_ms": None, "osd_eval_ms": None, "osd": out.stderr.strip()}
     data = json.loads(out.stdout)
@@ -398,15 +399,6 @@ def per_vertex_table(rows) -> str:
     return "\n".join(lines)
 
 
-def _keep_frame_memory() -> bool:
-    try:
-        from .gpu.context import shared_headless_context
-        from .gpu.render import keep_frame_memory
-        return keep_frame_memory(shared_headless_context())
-    except Exception:      # no OpenGL: the GPU fields stay null and say why
-        return False
-
-
 def machine_info() -> dict:
     import scipy
 
@@ -439,10 +431,10 @@ def run_bench(json_path: str | None, quick: bool = False, against_opensubdiv: bo
     repeat = QUICK_REPEAT if quick else REPEAT
     rows, spreads, skipped = [], [], []
     machine = machine_info()
-    # the renderer keeps a frame's memory between frames on a software rasteriser (a setting of
-    # the whole process, viewer.gpu.render.keep_frame_memory): set it before the first case, so
-    # that every number of the run is measured under the same heap settings
-    machine["heap_kept_between_frames"] = _keep_frame_memory()
+    # the heap kept between builds and frames (a setting of the whole process, viewer.memory, which
+    # the command line makes at start): set before the first case, so that every number of the run
+    # is measured under the same heap settings; OpenSubdiv's timing runs under the same ones
+    machine["heap_kept"] = keep_heap()
     with tempfile.TemporaryDirectory(prefix="semisharp-bench-") as tmp:
         meshes = {}
         for case in bench_cases(quick):

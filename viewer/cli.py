@@ -34,6 +34,7 @@ import textwrap
 from . import __version__
 from . import options as opt
 from .errors import SemisharpError
+from .memory import keep_heap
 
 _EPILOG = """examples:
   semisharp view
@@ -451,6 +452,7 @@ def _one_line(text: str) -> str:
 def main(argv=None) -> int:
     """Run the command line; returns the exit status (0 ok, 2 user error, 1 internal error)."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    keep_heap()        # memory freed by one build or frame kept for the next (viewer.memory)
     # argparse takes "-45,10" for an option; glue such a value to its --view / --size flag
     for i in range(len(argv) - 1, 0, -1):
         if argv[i - 1] in ("--view", "--size") and argv[i][:1] == "-" and argv[i][1:2].isdigit():

@@ -14,14 +14,12 @@ to keep a frame's memory for the next (``keep_frame_memory``), a setting of the 
 
 from __future__ import annotations
 
-import ctypes
-import platform
-
 import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
 from ..indexing import run_index
+from ..memory import keep_heap
 from ..options import MODES, NORMAL_FIELDS, Options
 from ..shading.plan import Faces, Plan
 from . import programs
@@ -93,35 +91,20 @@ def draw_vertices(faces: Faces, corner_slot: np.ndarray, num_slots: int,
 
 # llvmpipe (Mesa's software rasteriser) bins each frame's triangles into memory it allocates with
 # malloc and frees when the frame is drawn: a few hundred bytes a triangle that covers a pixel,
-# 13 MB a frame for Suzanne at level 3.  glibc returns the top of its heap to the system once more
-# than its trim threshold lies free there, and that threshold adapts only to the largest block it
-# has unmapped so far: where that was smaller than a frame, every frame faults its memory in again
-# (3,300 page faults a frame, a third of that draw).  So, on a software rasteriser, the heap is set
-# once to where glibc's own adaptation ends (its maximum mmap threshold, 32 MiB, and twice that to
-# trim): a frame's memory then stays mapped for the next.
-HEAP_MMAP_THRESHOLD = 32 << 20
-HEAP_TRIM_THRESHOLD = 2 * HEAP_MMAP_THRESHOLD
+# 13 MB a frame for Suzanne at level 3.  Where glibc returns that memory to the system, every
+# frame faults it in again (3,300 page faults a frame, a third of that draw).  So, on a software
+# rasteriser, a renderer keeps the process's heap (viewer.memory.keep_heap, which the command
+# line sets at start anyway): a frame's memory then stays mapped for the next.
 SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast")
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3      # glibc's mallopt parameters (malloc.h)
-_heap_kept: list = []                              # [True] once set in this process
 
 
 def keep_frame_memory(ctx: moderngl.Context) -> bool:
     """Keep a frame's memory between frames where ``ctx`` is a software rasteriser and the C library
-    is glibc (see HEAP_MMAP_THRESHOLD; once per process).  Whether the heap is set so now."""
-    if _heap_kept:
-        return True
+    is glibc (viewer.memory.keep_heap; once per process).  Whether the heap is set so now."""
     renderer = str(ctx.info.get("GL_RENDERER", "")).lower()
-    if not any(name in renderer for name in SOFTWARE_RENDERERS) or platform.libc_ver()[0] != "glibc":
+    if not any(name in renderer for name in SOFTWARE_RENDERERS):
         return False
-    try:
-        mallopt = ctypes.CDLL(None).mallopt
-    except (OSError, AttributeError):
-        return False
-    mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
-    if mallopt(_M_MMAP_THRESHOLD, HEAP_MMAP_THRESHOLD) and mallopt(_M_TRIM_THRESHOLD, HEAP_TRIM_THRESHOLD):
-        _heap_kept.append(True)
-    return bool(_heap_kept)
+    return keep_heap()
 
 
 # --------------------------------------------------------------------------- renderer

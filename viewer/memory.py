@@ -1,0 +1,51 @@
+"""The process's heap: memory freed by one plan build or frame kept for the next (glibc).
+
+Building a plan allocates and frees arrays of tens to hundreds of MB (catmark_car at level 4: about
+650 MB at its peak), and a frame drawn by Mesa's software rasteriser frees about 13 MB of binned
+triangles.  glibc hands large blocks to the system with mmap and returns the free top of its heap
+once more than its trim threshold (128 KiB at first, adapting only up to the largest block it has
+unmapped so far) lies there; the next build or frame then faults every page in again, which is
+zero-filled by the kernel.  Measured on the 2-core development machine (medians of repeated
+builds in one process): catmark_car L3 155 -> 126-135 ms and L4 663 -> 435-465 ms with the settings
+below, against glibc's own; Suzanne L3 draws 45 -> 34 ms a frame where it faulted.
+
+So the command line sets the heap once, at start (``keep_heap``): blocks up to glibc's largest
+mmap threshold (32 MiB) come from the heap, and up to ``HEAP_TRIM_THRESHOLD`` of free memory stays
+mapped.  The cost is memory: after a large build the process keeps up to that much more than it
+uses until the next one.  The peak is unchanged.  Other C libraries are left alone.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import platform
+
+HEAP_MMAP_THRESHOLD = 32 << 20     # glibc's largest (DEFAULT_MMAP_THRESHOLD_MAX on 64-bit systems)
+HEAP_TRIM_THRESHOLD = 1 << 30      # free memory kept mapped: a level-4 build of a 2k-face model
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3      # glibc's mallopt parameters (malloc.h)
+_kept: list = []                                   # [True] once set in this process
+
+
+def keep_heap() -> bool:
+    """Set this process's heap as the module docstring says (glibc only; once per process).
+    Whether it is set so now."""
+    if _kept:
+        return True
+    if platform.libc_ver()[0] != "glibc":
+        return False
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
+        return False
+    mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
+    if mallopt(_M_MMAP_THRESHOLD, HEAP_MMAP_THRESHOLD) and mallopt(_M_TRIM_THRESHOLD, HEAP_TRIM_THRESHOLD):
+        _kept.append(True)
+    return bool(_kept)
+
+
+def heap_environment() -> dict:
+    """The same settings as glibc's environment variables, for a child process measured beside this
+    one (the bench's OpenSubdiv timing tool); empty where this process's heap is not set."""
+    if not _kept:
+        return {}
+    return {"MALLOC_MMAP_THRESHOLD_": str(HEAP_MMAP_THRESHOLD), "MALLOC_TRIM_THRESHOLD_": str(HEAP_TRIM_THRESHOLD)}
