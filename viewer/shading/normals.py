@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import offsets_from_sizes, run_index, unique_values
+from ..indexing import offsets_from_sizes, run_index, run_ranges, unique_values
 from .slots import Slots
 from ..subdiv.patched import PatchedTable, take_rows
 from ..subdiv.tables import Table, from_triplets
@@ -88,26 +88,244 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
     target_sec, source_sec = target.sectors, source_slots.sectors
     nt, V = target.num_slots, mask.num_rows
     source_sharp = source_sec.sharp
-    # the rows that may change: regular rows with an entry that reads a sharp source vertex, and every
-    # sector slot (slot V + k is the k-th sharp sector's, in sector order: slots.number_slots)
-    if source_sharp.any():
+    if nt == V and not source_sharp.any():
+        return Table(mask.offsets, mask.indices, mask.weights, source_slots.num_slots)
+    # slot V + k is the k-th sharp sector's, in sector order (slots.number_slots)
+    sharp_sectors = np.flatnonzero(target.sector_slot >= V)
+    sector_vertex = target_sec.sector_vertex[sharp_sectors]
+    layout = _quad_layout(target, target_corner_to_source_face, source, source_slots)
+    found = None if layout is None else _retarget_quads(mask, sharp_sectors, layout, target, source, source_slots)
+    if found is not None:
+        cand, patch = found
+    else:
+        # the rows that may change: regular rows with an entry that reads a sharp source vertex, and
+        # every sector slot
         sharp_entries = np.flatnonzero(np.take(source_sharp, mask.indices))
         hit = np.searchsorted(mask.offsets, sharp_entries, side="right") - 1
         regular = hit[np.concatenate([[True], hit[1:] != hit[:-1]])] if hit.size else hit
-    else:
-        regular = np.zeros(0, np.int64)
-    sector_vertex = target_sec.sector_vertex[target_sec.sharp[target_sec.sector_vertex]]
-    if regular.size == 0 and sector_vertex.size == 0:
-        return Table(mask.offsets, mask.indices, mask.weights, source_slots.num_slots)
-    cand = np.concatenate([regular, np.arange(V, nt, dtype=np.int64)])           # slots, sorted
-    sub = take_rows(mask, np.concatenate([regular, sector_vertex]))              # their vertices' rows
-    patch, changed = _retarget(sub, cand, target, target_corner_to_source_face, source, source_slots)
-    keep = np.flatnonzero(changed | (cand >= V))
-    if keep.size < cand.size:
-        patch, cand = take_rows(patch, keep), cand[keep]
+        if regular.size == 0 and nt == V:
+            return Table(mask.offsets, mask.indices, mask.weights, source_slots.num_slots)
+        cand = np.concatenate([regular, np.arange(V, nt, dtype=np.int64)])           # slots, sorted
+        sub = take_rows(mask, np.concatenate([regular, sector_vertex]))              # their vertices' rows
+        patch, changed = _retarget(sub, cand, target, target_corner_to_source_face, source, source_slots)
+        keep = np.flatnonzero(changed | (cand >= V))
+        if keep.size < cand.size:
+            patch, cand = take_rows(patch, keep), cand[keep]
     if cand.size == 0:
         return Table(mask.offsets, mask.indices, mask.weights, source_slots.num_slots)
     return PatchedTable(mask, cand, patch, nt)
+
+
+def _quad_layout(target: Slots, target_corner_to_source_face: np.ndarray, source: Level,
+                 source_slots: Slots) -> str | None:
+    """Whether the regions of the target slots are known in closed form from the source level, a
+    level of quads: "limit" (the target is the source level itself), "catmark" (the target is its
+    Catmull-Clark child, numbered as viewer.subdiv.refine.child_topology numbers it), else None (the
+    generic search)."""
+    if source.face_size != 4:
+        return None
+    c2f = target_corner_to_source_face
+    V, F, E, C = source.num_vertices, source.num_faces, source.num_edges, source.num_corners
+    num_targets = target.sectors.ring_offsets.shape[0] - 1
+    if c2f is source.corner_face and num_targets == V:
+        return "limit"
+    # a child of quads: one quad per parent corner (its 4 corners in the parent corner's face), a
+    # vertex per parent vertex, face and edge (a Loop child has no face points)
+    if num_targets == V + F + E and c2f.shape[0] == 4 * C:
+        return "catmark"
+    return None
+
+
+def _retarget_quads(mask: Table, sharp_sectors: np.ndarray, layout: str, target: Slots, source: Level,
+                    source_slots: Slots):
+    """slot_table's rows where the regions are known in closed form (``_quad_layout``): (the patched
+    rows, sorted; their table), or None where a face at a sharp source vertex repeats a vertex (the
+    generic search counts such faces as it does) or a vertex has 64 sectors or more (an entry's
+    sectors are bits of an int64).  ``sharp_sectors``: the target sector of each sector slot.
+
+    Only a target vertex whose region holds a face at a sharp source vertex p can read another slot
+    of p than its regular one: its mask row's entries at sharp vertices are the ones looked at.
+    Each entry (target slot r, sharp source vertex p) looks for p in the few source faces of r's
+    region, each given by a source corner in it (``_region_candidates``); the face's corner at p
+    gives p's sector there.  The sectors of an entry are gathered as bits (sector - p's first)."""
+    tsec, ssec = target.sectors, source_slots.sectors
+    V = mask.num_rows
+    Vs, Fs = source.num_vertices, source.num_faces
+    fq = source.face_indices.reshape(-1, 4)
+    ring_offsets, ring = source.ring
+    # the faces at sharp source vertices (one per corner there): a vertex at one corner of each
+    sharp_v = np.flatnonzero(ssec.sharp)
+    if sharp_v.size and int(ssec.vertex_sectors[sharp_v].max()) >= 64:
+        return None
+    nf = ring_offsets[sharp_v + 1] - ring_offsets[sharp_v]
+    at_sharp = np.take(ring, run_ranges(ring_offsets[sharp_v], nf))
+    faces = at_sharp >> 2
+    quads = np.take(fq, faces, axis=0)
+    q0, q1, q2, q3 = quads.T
+    if ((q0 == q1) | (q0 == q2) | (q0 == q3) | (q1 == q2) | (q1 == q3) | (q2 == q3)).any():
+        return None
+    # the target vertices whose regions hold them: their vertices (limit), or the child vertices in
+    # them (catmark: vertex points of their vertices, their face points, edge points of their edges)
+    near = np.zeros(V, bool)
+    near[quads.reshape(-1)] = True
+    if layout == "catmark":
+        near[Vs + faces] = True
+        near[Vs + Fs + np.take(source.corner_edge, 4 * faces[:, None] + np.arange(4))] = True
+    near_rows = np.flatnonzero(near)
+    starts = mask.offsets[near_rows]
+    sizes = mask.offsets[near_rows + 1] - starts
+    ent = run_ranges(starts, sizes)
+    sharp = np.flatnonzero(np.take(ssec.sharp, np.take(mask.indices, ent)))
+    sharp_entries, hit = ent[sharp], np.repeat(near_rows, sizes)[sharp]
+    # the entries to resolve: the sharp entries of those rows (read by their regular slots), then
+    # those of the rows of the sector slots' vertices (by the sector slots, in slot order)
+    sector_vertex = tsec.sector_vertex[sharp_sectors]
+    lo = np.searchsorted(hit, sector_vertex, side="left")
+    n_b = np.searchsorted(hit, sector_vertex, side="right") - lo
+    b = run_ranges(lo, n_b)
+    n_a = hit.shape[0]
+    pos = np.concatenate([sharp_entries, sharp_entries[b]])        # (m,) mask entry
+    u = np.concatenate([hit, hit[b]])                              # (m,) its row: the target vertex
+    k_b = np.repeat(np.arange(sector_vertex.shape[0]), n_b)        # sector slot V + k_b of the later ones
+    p = np.take(mask.indices, pos)
+    m = p.shape[0]
+    nq = np.zeros(m, np.int64)                     # faces of the region at p
+    bits = np.zeros(m, np.int64)                   # p's sectors of those faces
+    # p's first sector (sectors are numbered vertex by vertex)
+    first = np.zeros(Vs, np.int64)
+    first[sharp_v] = np.searchsorted(ssec.sector_vertex, sharp_v)
+    # a regular slot at a vertex point or limit vertex u (a source vertex) reads the faces that hold
+    # both u and p; seen from p (few), they are the faces at p whose other three vertices include u:
+    # the pairs (w, p) of a face at p and each other vertex w of it, with p's sector there as a bit
+    # (the low 6 bits of one sorted key), then one run per pair
+    other = np.take_along_axis(quads, ((at_sharp & 3)[:, None] + np.arange(1, 4)) & 3, axis=1)
+    p_at = np.repeat(sharp_v, nf)
+    bit = np.take(ssec.corner_sector, at_sharp) - np.take(first, p_at)
+    key = np.sort(((other * Vs + p_at[:, None]) << 6 | bit[:, None]).reshape(-1))
+    pair = key >> 6
+    start = np.flatnonzero(np.concatenate([[True], pair[1:] != pair[:-1]]))
+    pair_key = pair[start]
+    pair_bits = np.bitwise_or.reduceat(np.left_shift(1, key & 63), start)
+    pair_faces = np.diff(np.append(start, key.shape[0]))
+    vertex = np.arange(n_a) if layout == "limit" else np.flatnonzero(u[:n_a] < Vs)
+    vertex = vertex[u[vertex] != p[vertex]]          # at its own vertex it reads every face of p
+    q = u[vertex] * Vs + p[vertex]                   # ascending with u, as the entries are
+    i = np.minimum(np.searchsorted(pair_key, q), pair_key.shape[0] - 1)
+    found = np.flatnonzero(pair_key[i] == q)
+    nq[vertex[found]] = pair_faces[i[found]]
+    bits[vertex[found]] = pair_bits[i[found]]
+    for ce, c, t in _region_candidates(layout, u, n_a, sharp_sectors[k_b], target, source):
+        if t is not None:
+            # a sector slot's candidate counts where the slot's sector holds its target corner
+            keep = np.flatnonzero(ce < n_a)
+            later = np.flatnonzero(ce >= n_a)
+            keep = np.concatenate([keep, later[np.take(tsec.corner_sector, t[later])
+                                               == sharp_sectors[k_b[ce[later] - n_a]]]])
+            ce, c = ce[keep], c[keep]
+        # p among the candidate face's 4 corners: at most one is p (checked above)
+        face = c >> 2
+        at = np.take(fq, face, axis=0) == np.take(p, ce)[:, None]
+        word = at.view(np.uint32).reshape(-1)                  # byte k is 1 where corner k is p
+        h = np.flatnonzero(word)
+        if not h.size:
+            continue
+        k = (np.frexp(word[h])[1] - 1) >> 3
+        sector = np.take(ssec.corner_sector, 4 * face[h] + k)
+        eh = ce[h]
+        local = sector - np.take(first, np.take(p, eh))
+        # candidates come entry by entry: one reduction per run
+        start = np.flatnonzero(np.concatenate([[True], eh[1:] != eh[:-1]]))
+        e_run = eh[start]
+        bits[e_run] |= np.bitwise_or.reduceat(np.left_shift(1, local), start)
+        nq[e_run] += np.diff(np.append(start, eh.shape[0]))
+    # the entries that read another sector than p's regular slot's
+    ch = np.flatnonzero((nq > 0) & (nq != np.take(source.vertex_face_count, p)))
+    ch_bits = bits[ch]
+    n_sec = np.bitwise_count(ch_bits)
+    low = ch_bits & -ch_bits                               # the first sector's bit
+    base = np.take(first, np.take(p, ch))
+    new_col = np.take(source_slots.sector_slot, base + _bit_index(low))
+    new_w = np.take(mask.weights, pos[ch])
+    split = np.flatnonzero(n_sec > 1)
+    new_w[split] /= n_sec[split]
+    # the patch: the regular rows with such an entry, then every sector slot's row (its vertex's)
+    ch_a = np.searchsorted(ch, n_a)
+    row_a = hit[ch[:ch_a]]
+    new_row = np.concatenate([[True], row_a[1:] != row_a[:-1]]) if row_a.size else np.zeros(0, bool)
+    changed = row_a[new_row]
+    rows = np.concatenate([changed, np.arange(V, target.num_slots, dtype=np.int64)])
+    src = np.concatenate([changed, sector_vertex])
+    starts = mask.offsets[src]
+    sizes = mask.offsets[src + 1] - starts
+    offsets = offsets_from_sizes(sizes)
+    shift = starts - offsets[:-1]                          # a patch row's mask entry - its entry
+    ent = np.repeat(shift, sizes)
+    ent += np.arange(ent.shape[0])
+    cols, weights = np.take(mask.indices, ent), np.take(mask.weights, ent)
+    prow = np.concatenate([np.cumsum(new_row) - 1, changed.shape[0] + k_b[ch[ch_a:] - n_a]])
+    at = pos[ch] - np.take(shift, prow)                    # each changed entry in the patch
+    cols[at] = new_col
+    weights[at] = new_w
+    if split.size:
+        # an entry split over n sectors: its first sector's slot in place, the other n - 1 right after
+        # it, in sector order (np.insert keeps the order of insertions at one place)
+        ins_at, ins_col, ins_w, ins_row = [], [], [], []
+        rest, j = ch_bits[split] ^ low[split], split
+        while j.size:
+            bit = rest & -rest
+            ins_at.append(at[j] + 1)
+            ins_col.append(np.take(source_slots.sector_slot, base[j] + _bit_index(bit)))
+            ins_w.append(new_w[j])
+            ins_row.append(prow[j])
+            rest = rest ^ bit
+            more = rest != 0
+            rest, j = rest[more], j[more]
+        ins_at = np.concatenate(ins_at)
+        cols = np.insert(cols, ins_at, np.concatenate(ins_col))
+        weights = np.insert(weights, ins_at, np.concatenate(ins_w))
+        grown = np.bincount(np.concatenate(ins_row), minlength=rows.shape[0])
+        offsets = offsets + np.concatenate([[0], np.cumsum(grown)])
+    return rows, Table(offsets, cols, weights, source_slots.num_slots)
+
+
+def _bit_index(bit: np.ndarray) -> np.ndarray:
+    """The index of the one bit set in each int64 of ``bit`` (a power of two: exact as a float)."""
+    return np.frexp(bit)[1].astype(np.int64) - 1
+
+
+def _region_candidates(layout: str, u: np.ndarray, n_a: int, sector: np.ndarray, target: Slots, source: Level):
+    """For _retarget_quads' entries at target vertices ``u`` (the first ``n_a`` read by regular slots,
+    the others by the slots of the target sectors ``sector``), but those of regular slots at vertex
+    points or limit vertices: the source faces of each entry's region as (entry, a source corner in
+    the face, the target corner at u in it or None), entries ascending, in a few groups.  A sector
+    slot's region is the part of its vertex's whose target corners lie in its sector: where a group
+    gives those corners, it is still to be kept to them.
+
+        limit:             u is a source vertex; a sector slot's region: its sector's fan
+        catmark  u < V:    vertex point of u: its sector's fan, corners 4c at u (c at the parent u)
+                 u < V+F:  face point of f = u - V: corner 4f (child corner 4c + 2 at u)
+                 else:     edge point of e = u - V - F: the corners c that start e (4c + 1 at u)
+    """
+    V, F = source.num_vertices, source.num_faces
+    tsec = target.sectors
+    # sector slots at vertex points or limit vertices: their fans (a fan may wrap around its ring)
+    vertex = n_a + (np.flatnonzero(u[n_a:] < V) if layout == "catmark" else np.arange(u.shape[0] - n_a))
+    s = sector[vertex - n_a]
+    cnt = tsec.sector_faces[s]
+    ring_start = np.repeat(tsec.ring_offsets[u[vertex]], cnt)
+    ring_size = np.repeat(tsec.ring_offsets[u[vertex] + 1], cnt) - ring_start
+    fan = np.repeat(tsec.sector_start[s], cnt) - ring_start + run_index(cnt)
+    t = np.take(tsec.ring_corners, ring_start + np.where(fan >= ring_size, fan - ring_size, fan))
+    yield np.repeat(vertex, cnt), (t if layout == "limit" else t >> 2), None
+    if layout == "catmark":
+        face = np.flatnonzero((u >= V) & (u < V + F))
+        c = 4 * (u[face] - V)
+        yield face, c, 4 * c + 2
+        edge = np.flatnonzero(u >= V + F)
+        c = np.take(source.edge_corners, u[edge] - (V + F), axis=0).reshape(-1)
+        inner = np.flatnonzero(c >= 0)
+        c = c[inner]
+        yield edge[inner >> 1], c, 4 * c + 1
 
 
 def _retarget(sub: Table, row_slot: np.ndarray, target: Slots, target_corner_to_source_face: np.ndarray,
