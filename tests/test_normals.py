@@ -120,3 +120,31 @@ def test_spherical_averaging_is_close_to_linear():
     ang = np.degrees(np.arccos(np.clip(np.sum(f1.subdivided_normals * f2.subdivided_normals, 1), -1, 1)))
     assert np.allclose(np.linalg.norm(f2.subdivided_normals, axis=1), 1.0)
     assert 0 < ang.max() < 5.0
+
+
+def _fan(n, s):
+    """A closed fan of n quads (center, r_2i, r_2i+1, r_2i+2) around vertex 0, its n spokes (0, r_2i)
+    of sharpness s: the center has n sectors."""
+    a = np.linspace(0, 2 * np.pi, 2 * n, endpoint=False)
+    r = np.where(np.arange(2 * n) % 2 == 0, 1.0, 1.3)
+    p = np.concatenate([[[0, 0, 0.5]], np.stack([r * np.cos(a), r * np.sin(a), 0 * a], axis=1)])
+    f = [[0, 1 + 2 * i, 2 + 2 * i, 1 + (2 * i + 2) % (2 * n)] for i in range(n)]
+    return Mesh.from_faces(p, f, {(0, 1 + 2 * i): s for i in range(n)})
+
+
+@pytest.mark.parametrize("mesh", [two_crease_cube(1.5), sharp_cube(), icosahedron({(0, 1): 2.0, (1, 5): 2.0}),
+                                  _fan(6, 2.0), _fan(70, 3.0)],
+                         ids=["two-crease-cube", "sharp-cube", "icosahedron", "fan6", "fan70"])
+def test_slot_tables_in_closed_form_equal_the_generic_search(mesh, monkeypatch):
+    # slot_table's closed form for quad levels (and its fall-back at a vertex of 64 sectors or more,
+    # fan70) against the generic region search everywhere
+    from viewer.shading import normals
+    from viewer.subdiv.patched import plain
+    opts = Options.create(level=3, shading_level=0)
+    fast = build_plan(mesh, opts)
+    monkeypatch.setattr(normals, "_quad_layout", lambda *a: None)
+    slow = build_plan(mesh, opts)
+    for a, b in zip(fast.normal_tables + [fast.normal_limit], slow.normal_tables + [slow.normal_limit]):
+        a, b = plain(a), plain(b)
+        assert np.array_equal(a.offsets, b.offsets) and np.array_equal(a.indices, b.indices)
+        assert a.num_inputs == b.num_inputs and np.allclose(a.weights, b.weights, rtol=0, atol=1e-12)

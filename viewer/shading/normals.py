@@ -144,10 +144,10 @@ def _retarget_quads(mask: Table, sharp_sectors: np.ndarray, layout: str, target:
     sectors are bits of an int64).  ``sharp_sectors``: the target sector of each sector slot.
 
     Only a target vertex whose region holds a face at a sharp source vertex p can read another slot
-    of p than its regular one: its mask row's entries at sharp vertices are the ones looked at.
-    Each entry (target slot r, sharp source vertex p) looks for p in the few source faces of r's
-    region, each given by a source corner in it (``_region_candidates``); the face's corner at p
-    gives p's sector there.  The sectors of an entry are gathered as bits (sector - p's first)."""
+    of p than its regular one: its mask row's entries at sharp vertices are the ones looked at.  An
+    entry (target slot r, sharp source vertex p) needs the faces of r's region at p and p's sectors
+    there (as bits: sector - p's first): at a vertex point or limit vertex from the faces at p
+    (``_read_pairs``), at a face or edge point from its one or two faces (``_read_quads``)."""
     tsec, ssec = target.sectors, source_slots.sectors
     V = mask.num_rows
     Vs, Fs = source.num_vertices, source.num_faces
@@ -194,50 +194,32 @@ def _retarget_quads(mask: Table, sharp_sectors: np.ndarray, layout: str, target:
     # p's first sector (sectors are numbered vertex by vertex)
     first = np.zeros(Vs, np.int64)
     first[sharp_v] = np.searchsorted(ssec.sector_vertex, sharp_v)
-    # a regular slot at a vertex point or limit vertex u (a source vertex) reads the faces that hold
-    # both u and p; seen from p (few), they are the faces at p whose other three vertices include u:
-    # the pairs (w, p) of a face at p and each other vertex w of it, with p's sector there as a bit
-    # (the low 6 bits of one sorted key), then one run per pair
-    other = np.take_along_axis(quads, ((at_sharp & 3)[:, None] + np.arange(1, 4)) & 3, axis=1)
+    # At a vertex point or limit vertex u (a source vertex) a slot reads the faces that hold both u
+    # and p (in its sector, for a sector slot).  Seen from p (few) they are the faces at p whose
+    # vertex at some corner is u: each face at p gives, for each of its 4 corners w, the pairs (w, p)
+    # and (the target sector at w, p), with p's sector there as a bit; an entry finds its pair.
     p_at = np.repeat(sharp_v, nf)
     bit = np.take(ssec.corner_sector, at_sharp) - np.take(first, p_at)
-    key = np.sort(((other * Vs + p_at[:, None]) << 6 | bit[:, None]).reshape(-1))
-    pair = key >> 6
-    start = np.flatnonzero(np.concatenate([[True], pair[1:] != pair[:-1]]))
-    pair_key = pair[start]
-    pair_bits = np.bitwise_or.reduceat(np.left_shift(1, key & 63), start)
-    pair_faces = np.diff(np.append(start, key.shape[0]))
-    vertex = np.arange(n_a) if layout == "limit" else np.flatnonzero(u[:n_a] < Vs)
-    vertex = vertex[u[vertex] != p[vertex]]          # at its own vertex it reads every face of p
-    q = u[vertex] * Vs + p[vertex]                   # ascending with u, as the entries are
-    i = np.minimum(np.searchsorted(pair_key, q), pair_key.shape[0] - 1)
-    found = np.flatnonzero(pair_key[i] == q)
-    nq[vertex[found]] = pair_faces[i[found]]
-    bits[vertex[found]] = pair_bits[i[found]]
-    for ce, c, t in _region_candidates(layout, u, n_a, sharp_sectors[k_b], target, source):
-        if t is not None:
-            # a sector slot's candidate counts where the slot's sector holds its target corner
-            keep = np.flatnonzero(ce < n_a)
-            later = np.flatnonzero(ce >= n_a)
-            keep = np.concatenate([keep, later[np.take(tsec.corner_sector, t[later])
-                                               == sharp_sectors[k_b[ce[later] - n_a]]]])
-            ce, c = ce[keep], c[keep]
-        # p among the candidate face's 4 corners: at most one is p (checked above)
-        face = c >> 2
-        at = np.take(fq, face, axis=0) == np.take(p, ce)[:, None]
-        word = at.view(np.uint32).reshape(-1)                  # byte k is 1 where corner k is p
-        h = np.flatnonzero(word)
-        if not h.size:
-            continue
-        k = (np.frexp(word[h])[1] - 1) >> 3
-        sector = np.take(ssec.corner_sector, 4 * face[h] + k)
-        eh = ce[h]
-        local = sector - np.take(first, np.take(p, eh))
-        # candidates come entry by entry: one reduction per run
-        start = np.flatnonzero(np.concatenate([[True], eh[1:] != eh[:-1]]))
-        e_run = eh[start]
-        bits[e_run] |= np.bitwise_or.reduceat(np.left_shift(1, local), start)
-        nq[e_run] += np.diff(np.append(start, eh.shape[0]))
+    corner_w = (at_sharp & ~3)[:, None] | ((at_sharp[:, None] + np.arange(4)) & 3)     # (n, 4), w = p first
+    w = np.take(source.face_indices, corner_w)
+    sector_w = np.take(tsec.corner_sector, corner_w if layout == "limit" else 4 * corner_w)
+    vertex = np.flatnonzero(u < Vs) if layout == "catmark" else np.arange(m)
+    # regular slots (at its own vertex p, a regular slot reads every face of p: its regular slot)
+    reg = vertex[vertex < n_a]
+    reg = reg[u[reg] != p[reg]]
+    _read_pairs(w[:, 1:] * Vs + p_at[:, None], bit, u[reg] * Vs + p[reg], reg, nq, bits)
+    # sector slots
+    sec = vertex[vertex >= n_a]
+    _read_pairs(sector_w * Vs + p_at[:, None], bit, sharp_sectors[k_b[sec - n_a]] * Vs + p[sec], sec, nq, bits)
+    if layout == "catmark":
+        # face points (one face: the parent's; child corner 4c + 2 at the face point) and edge
+        # points (the faces of the corners c that start the edge; 4c + 1 at the edge point)
+        face = np.flatnonzero((u >= Vs) & (u < Vs + Fs))
+        c = 4 * (u[face] - Vs)[:, None]
+        _read_quads(fq, c, 4 * c + 2, face, p, n_a, sharp_sectors[k_b], first, tsec, ssec, nq, bits)
+        edge = np.flatnonzero(u >= Vs + Fs)
+        c = np.take(source.edge_corners, u[edge] - (Vs + Fs), axis=0)
+        _read_quads(fq, c, 4 * c + 1, edge, p, n_a, sharp_sectors[k_b], first, tsec, ssec, nq, bits)
     # the entries that read another sector than p's regular slot's
     ch = np.flatnonzero((nq > 0) & (nq != np.take(source.vertex_face_count, p)))
     ch_bits = bits[ch]
@@ -248,7 +230,9 @@ def _retarget_quads(mask: Table, sharp_sectors: np.ndarray, layout: str, target:
     new_w = np.take(mask.weights, pos[ch])
     split = np.flatnonzero(n_sec > 1)
     new_w[split] /= n_sec[split]
-    # the patch: the regular rows with such an entry, then every sector slot's row (its vertex's)
+    # the patch: the regular rows with such an entry, then every sector slot's row (its vertex's); an
+    # entry split over n sectors is there n times: its first sector's slot, then the others' in
+    # sector order
     ch_a = np.searchsorted(ch, n_a)
     row_a = hit[ch[:ch_a]]
     new_row = np.concatenate([[True], row_a[1:] != row_a[:-1]]) if row_a.size else np.zeros(0, bool)
@@ -261,30 +245,32 @@ def _retarget_quads(mask: Table, sharp_sectors: np.ndarray, layout: str, target:
     shift = starts - offsets[:-1]                          # a patch row's mask entry - its entry
     ent = np.repeat(shift, sizes)
     ent += np.arange(ent.shape[0])
-    cols, weights = np.take(mask.indices, ent), np.take(mask.weights, ent)
     prow = np.concatenate([np.cumsum(new_row) - 1, changed.shape[0] + k_b[ch[ch_a:] - n_a]])
     at = pos[ch] - np.take(shift, prow)                    # each changed entry in the patch
+    if split.size:
+        extra = n_sec[split].astype(np.int64) - 1
+        repeat = np.ones(ent.shape[0], np.int64)
+        repeat[at[split]] += extra
+        ent = np.repeat(ent, repeat)
+        # the changed entries move by the copies before them (ch is in patch order)
+        moved = np.zeros(ch.shape[0], np.int64)
+        moved[split] = extra
+        at += np.cumsum(moved) - moved
+        grown = np.bincount(prow[split], extra, rows.shape[0]).astype(np.int64)
+        offsets = offsets + np.concatenate([[0], np.cumsum(grown)])
+    cols, weights = np.take(mask.indices, ent), np.take(mask.weights, ent)
     cols[at] = new_col
     weights[at] = new_w
     if split.size:
-        # an entry split over n sectors: its first sector's slot in place, the other n - 1 right after
-        # it, in sector order (np.insert keeps the order of insertions at one place)
-        ins_at, ins_col, ins_w, ins_row = [], [], [], []
-        rest, j = ch_bits[split] ^ low[split], split
+        # the copies after a split entry: its other sectors' slots, lowest bit first
+        rest, j, after = ch_bits[split] ^ low[split], split, 1
         while j.size:
             bit = rest & -rest
-            ins_at.append(at[j] + 1)
-            ins_col.append(np.take(source_slots.sector_slot, base[j] + _bit_index(bit)))
-            ins_w.append(new_w[j])
-            ins_row.append(prow[j])
+            cols[at[j] + after] = np.take(source_slots.sector_slot, base[j] + _bit_index(bit))
+            weights[at[j] + after] = new_w[j]
             rest = rest ^ bit
             more = rest != 0
-            rest, j = rest[more], j[more]
-        ins_at = np.concatenate(ins_at)
-        cols = np.insert(cols, ins_at, np.concatenate(ins_col))
-        weights = np.insert(weights, ins_at, np.concatenate(ins_w))
-        grown = np.bincount(np.concatenate(ins_row), minlength=rows.shape[0])
-        offsets = offsets + np.concatenate([[0], np.cumsum(grown)])
+            rest, j, after = rest[more], j[more], after + 1
     return rows, Table(offsets, cols, weights, source_slots.num_slots)
 
 
@@ -293,39 +279,50 @@ def _bit_index(bit: np.ndarray) -> np.ndarray:
     return np.frexp(bit)[1].astype(np.int64) - 1
 
 
-def _region_candidates(layout: str, u: np.ndarray, n_a: int, sector: np.ndarray, target: Slots, source: Level):
-    """For _retarget_quads' entries at target vertices ``u`` (the first ``n_a`` read by regular slots,
-    the others by the slots of the target sectors ``sector``), but those of regular slots at vertex
-    points or limit vertices: the source faces of each entry's region as (entry, a source corner in
-    the face, the target corner at u in it or None), entries ascending, in a few groups.  A sector
-    slot's region is the part of its vertex's whose target corners lie in its sector: where a group
-    gives those corners, it is still to be kept to them.
+def _read_pairs(pairs: np.ndarray, bit: np.ndarray, query: np.ndarray, entries: np.ndarray,
+                nq: np.ndarray, bits: np.ndarray) -> None:
+    """_retarget_quads' look-up by pairs: ``pairs`` (n, k) keys of the faces at sharp vertices (row
+    i: face i's, p's sector there the bit ``bit[i]``); each entry ``entries[j]`` with key
+    ``query[j]`` (ascending) gets its number of faces (``nq``) and their sectors' bits (``bits``)."""
+    key = np.sort((pairs << 6 | bit[:, None]).reshape(-1))        # the bit in the low 6 bits
+    pair = key >> 6
+    start = np.flatnonzero(np.concatenate([[True], pair[1:] != pair[:-1]]))
+    if not start.size or not query.size:
+        return
+    end = np.append(start[1:], key.shape[0])
+    i = np.minimum(np.searchsorted(pair[start], query), start.shape[0] - 1)
+    found = np.flatnonzero(pair[start[i]] == query)
+    i, e = i[found], entries[found]
+    nq[e] = end[i] - start[i]
+    # the found runs' bits: one reduction over each (run start, run end) pair, every other one kept
+    bounds = np.empty(2 * i.shape[0], np.int64)
+    bounds[0::2], bounds[1::2] = start[i], end[i]
+    bits[e] = np.bitwise_or.reduceat(np.append(np.left_shift(1, key & 63), 0), bounds)[0::2]
 
-        limit:             u is a source vertex; a sector slot's region: its sector's fan
-        catmark  u < V:    vertex point of u: its sector's fan, corners 4c at u (c at the parent u)
-                 u < V+F:  face point of f = u - V: corner 4f (child corner 4c + 2 at u)
-                 else:     edge point of e = u - V - F: the corners c that start e (4c + 1 at u)
-    """
-    V, F = source.num_vertices, source.num_faces
-    tsec = target.sectors
-    # sector slots at vertex points or limit vertices: their fans (a fan may wrap around its ring)
-    vertex = n_a + (np.flatnonzero(u[n_a:] < V) if layout == "catmark" else np.arange(u.shape[0] - n_a))
-    s = sector[vertex - n_a]
-    cnt = tsec.sector_faces[s]
-    ring_start = np.repeat(tsec.ring_offsets[u[vertex]], cnt)
-    ring_size = np.repeat(tsec.ring_offsets[u[vertex] + 1], cnt) - ring_start
-    fan = np.repeat(tsec.sector_start[s], cnt) - ring_start + run_index(cnt)
-    t = np.take(tsec.ring_corners, ring_start + np.where(fan >= ring_size, fan - ring_size, fan))
-    yield np.repeat(vertex, cnt), (t if layout == "limit" else t >> 2), None
-    if layout == "catmark":
-        face = np.flatnonzero((u >= V) & (u < V + F))
-        c = 4 * (u[face] - V)
-        yield face, c, 4 * c + 2
-        edge = np.flatnonzero(u >= V + F)
-        c = np.take(source.edge_corners, u[edge] - (V + F), axis=0).reshape(-1)
-        inner = np.flatnonzero(c >= 0)
-        c = c[inner]
-        yield edge[inner >> 1], c, 4 * c + 1
+
+def _read_quads(fq: np.ndarray, c: np.ndarray, t: np.ndarray, entries: np.ndarray, p: np.ndarray, n_a: int,
+                sector: np.ndarray, first: np.ndarray, tsec, ssec, nq: np.ndarray, bits: np.ndarray) -> None:
+    """_retarget_quads' look-up in faces: entry ``entries[j]`` has the faces of the source corners
+    ``c[j]`` (-1: none) in its region, ``t[j]`` the target corners at its vertex in them (a sector
+    slot's region: those in its sector); p among each face's 4 corners (at most one is p) gives p's
+    sector there.  Sets ``nq`` and ``bits`` as _read_pairs does."""
+    valid = c >= 0
+    later = np.flatnonzero(entries >= n_a)
+    if later.size:
+        valid[later] &= np.take(tsec.corner_sector, t[later]) == sector[entries[later] - n_a][:, None]
+    face = np.where(valid, c, 0) >> 2
+    pe = np.take(p, entries)
+    at = np.take(fq, face, axis=0) == pe[:, None, None]
+    word = at.view(np.uint32)[..., 0]                      # byte k is 1 where corner k is p
+    valid &= word != 0
+    k = (np.frexp(word)[1] - 1) >> 3
+    local = np.take(ssec.corner_sector, 4 * face + np.maximum(k, 0)) - np.take(first, pe)[:, None]
+    bit = np.left_shift(valid, np.where(valid, local, 0))
+    # the few columns one by one (a reduction along a short axis is slow)
+    nq[entries], bits[entries] = valid[:, 0], bit[:, 0]
+    for j in range(1, c.shape[1]):
+        nq[entries] += valid[:, j]
+        bits[entries] |= bit[:, j]
 
 
 def _retarget(sub: Table, row_slot: np.ndarray, target: Slots, target_corner_to_source_face: np.ndarray,
