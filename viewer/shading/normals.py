@@ -282,9 +282,13 @@ def _bit_index(bit: np.ndarray) -> np.ndarray:
 def _read_pairs(pairs: np.ndarray, bit: np.ndarray, query: np.ndarray, entries: np.ndarray,
                 nq: np.ndarray, bits: np.ndarray) -> None:
     """_retarget_quads' look-up by pairs: ``pairs`` (n, k) keys of the faces at sharp vertices (row
-    i: face i's, p's sector there the bit ``bit[i]``); each entry ``entries[j]`` with key
-    ``query[j]`` (ascending) gets its number of faces (``nq``) and their sectors' bits (``bits``)."""
-    key = np.sort((pairs << 6 | bit[:, None]).reshape(-1))        # the bit in the low 6 bits
+    i: face i's, p's sector there the bit ``bit[i]``; made here into the sorted look-up, in place);
+    each entry ``entries[j]`` with key ``query[j]`` (ascending) gets its number of faces (``nq``)
+    and their sectors' bits (``bits``)."""
+    key = pairs.reshape(-1)                                       # the bit in the low 6 bits
+    key <<= 6
+    key |= np.repeat(bit, pairs.shape[1])
+    key.sort()
     pair = key >> 6
     start = np.flatnonzero(np.concatenate([[True], pair[1:] != pair[:-1]]))
     if not start.size or not query.size:
