@@ -175,8 +175,9 @@ def _retarget_quads(mask: Table, sharp_sectors: np.ndarray, layout: str, target:
     starts = mask.offsets[near_rows]
     sizes = mask.offsets[near_rows + 1] - starts
     ent = run_ranges(starts, sizes)
-    sharp = np.flatnonzero(np.take(ssec.sharp, np.take(mask.indices, ent)))
-    sharp_entries, hit = ent[sharp], np.repeat(near_rows, sizes)[sharp]
+    read = np.take(mask.indices, ent)
+    sharp = np.flatnonzero(np.take(ssec.sharp, read))
+    sharp_entries, hit, p = ent[sharp], np.repeat(near_rows, sizes)[sharp], read[sharp]
     # the entries to resolve: the sharp entries of those rows (read by their regular slots), then
     # those of the rows of the sector slots' vertices (by the sector slots, in slot order)
     sector_vertex = tsec.sector_vertex[sharp_sectors]
@@ -187,7 +188,7 @@ def _retarget_quads(mask: Table, sharp_sectors: np.ndarray, layout: str, target:
     pos = np.concatenate([sharp_entries, sharp_entries[b]])        # (m,) mask entry
     u = np.concatenate([hit, hit[b]])                              # (m,) its row: the target vertex
     k_b = np.repeat(np.arange(sector_vertex.shape[0]), n_b)        # sector slot V + k_b of the later ones
-    p = np.take(mask.indices, pos)
+    p = np.concatenate([p, p[b]])                                  # (m,) the sharp source vertex it reads
     m = p.shape[0]
     nq = np.zeros(m, np.int64)                     # faces of the region at p
     bits = np.zeros(m, np.int64)                   # p's sectors of those faces
@@ -201,7 +202,7 @@ def _retarget_quads(mask: Table, sharp_sectors: np.ndarray, layout: str, target:
     p_at = np.repeat(sharp_v, nf)
     bit = np.take(ssec.corner_sector, at_sharp) - np.take(first, p_at)
     corner_w = (at_sharp & ~3)[:, None] | ((at_sharp[:, None] + np.arange(4)) & 3)     # (n, 4), w = p first
-    w = np.take(source.face_indices, corner_w)
+    w = np.take(quads, (corner_w & 3) + 4 * np.arange(quads.shape[0])[:, None])    # quads' rows turned
     sector_w = np.take(tsec.corner_sector, corner_w if layout == "limit" else 4 * corner_w)
     vertex = np.flatnonzero(u < Vs) if layout == "catmark" else np.arange(m)
     # regular slots (at its own vertex p, a regular slot reads every face of p: its regular slot)
@@ -227,9 +228,7 @@ def _retarget_quads(mask: Table, sharp_sectors: np.ndarray, layout: str, target:
     low = ch_bits & -ch_bits                               # the first sector's bit
     base = np.take(first, np.take(p, ch))
     new_col = np.take(source_slots.sector_slot, base + _bit_index(low))
-    new_w = np.take(mask.weights, pos[ch])
     split = np.flatnonzero(n_sec > 1)
-    new_w[split] /= n_sec[split]
     # the patch: the regular rows with such an entry, then every sector slot's row (its vertex's); an
     # entry split over n sectors is there n times: its first sector's slot, then the others' in
     # sector order
@@ -260,17 +259,18 @@ def _retarget_quads(mask: Table, sharp_sectors: np.ndarray, layout: str, target:
         offsets = offsets + np.concatenate([[0], np.cumsum(grown)])
     cols, weights = np.take(mask.indices, ent), np.take(mask.weights, ent)
     cols[at] = new_col
-    weights[at] = new_w
+    new_w = weights[at[split]] / n_sec[split]             # an entry split evenly over its sectors
+    weights[at[split]] = new_w
     if split.size:
         # the copies after a split entry: its other sectors' slots, lowest bit first
         rest, j, after = ch_bits[split] ^ low[split], split, 1
         while j.size:
             bit = rest & -rest
             cols[at[j] + after] = np.take(source_slots.sector_slot, base[j] + _bit_index(bit))
-            weights[at[j] + after] = new_w[j]
+            weights[at[j] + after] = new_w
             rest = rest ^ bit
-            more = rest != 0
-            rest, j, after = rest[more], j[more], after + 1
+            more = np.flatnonzero(rest != 0)
+            rest, j, new_w, after = rest[more], j[more], new_w[more], after + 1
     return rows, Table(offsets, cols, weights, source_slots.num_slots)
 
 
