@@ -193,6 +193,25 @@ def subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) ->
     return child, table
 
 
+def _from_prev(lvl: Level, a: np.ndarray, out: np.ndarray, add: int = 0) -> None:
+    """out[c] = a[prev(c)] + add for every corner c (a, out: (C,) views).  At a level of quads
+    (corners 4q .. 4q+3) two shifted copies: no corner_prev array, no gather."""
+    if lvl.face_size == 4:
+        np.add(a[:-1], add, out=out[1:])
+        np.add(a[3::4], add, out=out[0::4])
+    else:
+        np.add(np.take(a, lvl.corner_prev), add, out=out)
+
+
+def _from_next(lvl: Level, a: np.ndarray, out: np.ndarray) -> None:
+    """out[c] = a[next(c)] for every corner c (a, out: (C,) views), as _from_prev."""
+    if lvl.face_size == 4:
+        out[:-1] = a[1:]
+        out[3::4] = a[0::4]
+    else:
+        out[...] = np.take(a, lvl.corner_next)
+
+
 def child_topology(lvl: Level) -> Level:
     """The child level's topology in closed form (no sharpness: all zero), with its rings.
 
@@ -204,16 +223,13 @@ def child_topology(lvl: Level) -> Level:
     fv = lvl.face_indices
     cface = lvl.corner_face
     ec = lvl.edge_corners
-    prev = lvl.corner_prev
-    nxt = lvl.corner_next
     e_out = lvl.corner_edge
-    e_in = np.take(e_out, prev)
     # child faces: one quad (v', m_out, f', m_in) per parent corner
     child_fv = np.empty((C, 4), np.int64)
     child_fv[:, 0] = fv
     np.add(e_out, VF, out=child_fv[:, 1])
     np.add(cface, V, out=child_fv[:, 2])
-    np.add(e_in, VF, out=child_fv[:, 3])
+    _from_prev(lvl, e_out, child_fv[:, 3], VF)          # m_in: the previous corner's edge point
     child_fo = np.arange(0, 4 * C + 1, 4, dtype=np.int64)
     # child edges: the halves (edges[e, 0], m_e), (m_e, edges[e, 1]), then the inner edges (m_out, f')
     child_edges = np.empty((2 * E + C, 2), np.int64)
@@ -222,36 +238,56 @@ def child_topology(lvl: Level) -> Level:
     halves[:, 1] = np.arange(VF, VF + E, dtype=np.int64)
     halves[:, 2] = halves[:, 1]
     halves[:, 3] = lvl.edges[:, 1]
-    np.add(e_out, VF, out=child_edges[2 * E:, 0])     # column by column: a strided (C, 2) copy is slower
-    np.add(cface, V, out=child_edges[2 * E:, 1])
+    child_edges[2 * E:, 0] = child_fv[:, 1]            # column by column: a strided (C, 2) copy is slower
+    child_edges[2 * E:, 1] = child_fv[:, 2]
     # the half of e at vertex fv[c] is 2e + the end of e at fv[c]: the corner's edge end
     ends = lvl.corner_end
     child_ce = np.empty((C, 4), np.int64)
     child_ce[:, 0] = ends                                             # m_out's half at v
     child_ce[:, 1] = np.arange(2 * E, 2 * E + C, dtype=np.int64)      # m_out -> f'
-    np.add(prev, 2 * E, out=child_ce[:, 2])                           # f' -> m_in: the previous corner's inner edge
-    np.bitwise_xor(np.take(ends, prev), 1, out=child_ce[:, 3])        # m_in's half at v
+    _from_prev(lvl, child_ce[:, 1], child_ce[:, 2])                   # f' -> m_in: the previous corner's inner edge
+    _from_prev(lvl, ends, child_ce[:, 3])                             # m_in's half at v: the other end of
+    np.bitwise_xor(child_ce[:, 3], 1, out=child_ce[:, 3])             # the previous corner's edge
     # corners starting each child edge, in closed form: for a parent corner c starting edge e, child
     # corner 4c starts the half of e at fv[c] and 4 next(c) + 3 starts the half at the other end (in the
     # same face, so in slot k of edge_corners); inner edge c is started by 4c+1 and 4 next(c) + 2.
+    # The corner in slot 0 starts e at edges[e, 0] where its edge end is 0; the one in slot 1 (an
+    # interior edge's) then at edges[e, 1].
     child_ec = np.empty((2 * E + C, 2), np.int64)
     by_half = child_ec[:2 * E].reshape(E, 2, 2)      # [e, half, k]
-    inner = ec[:, 1] >= 0
+    boundary = lvl.edge_is_boundary
+    at_first = np.bitwise_and(np.take(ends, ec[:, 0]), 1) == 0
     for k in (0, 1):
-        c = ec[:, k] if k == 0 else np.where(inner, ec[:, 1], 0)
-        at_first = np.take(fv, c) == lvl.edges[:, 0]
-        own, other = 4 * c, 4 * np.take(nxt, c) + 3
-        h0, h1 = np.where(at_first, own, other), np.where(at_first, other, own)
+        c = ec[:, 0] if k == 0 else np.where(boundary, 0, ec[:, 1])
+        own = 4 * c
+        other = lvl.next_corner(c)
+        other *= 4
+        other += 3
+        first, second = (own, other) if k == 0 else (other, own)
+        h0, h1 = np.where(at_first, first, second), np.where(at_first, second, first)
         if k == 1:
-            h0[~inner] = -1
-            h1[~inner] = -1
+            h0[boundary] = -1
+            h1[boundary] = -1
         by_half[:, 0, k] = h0
         by_half[:, 1, k] = h1
     child_ec[2 * E:, 0] = np.arange(1, 4 * C, 4, dtype=np.int64)
-    np.add(4 * nxt, 2, out=child_ec[2 * E:, 1])
+    _from_next(lvl, child_ec[2 * E:, 0], child_ec[2 * E:, 1])          # 4 next(c) + 2: the next corner's 4c + 1, plus 1
+    child_ec[2 * E:, 1] += 1
     child = Level(V + F + E, child_fo, child_fv.reshape(-1), child_edges, child_ce.reshape(-1), child_ec,
                   np.zeros(2 * E + C, F32), np.zeros(V + F + E, F32), np.zeros(C, bool))
     child._cache["ring"] = _child_ring(lvl)
+
+    def corner_end():
+        # Level.corner_end in closed form from the child's corner edges x: corner 4c's half of e is
+        # at its end k = x & 1 (half 2e + k keeps edges[e, k] at end k), m_out is the inner edge's
+        # end 0 and f' its end 1, m_in the half's other end than its parent vertex's
+        out = np.left_shift(child_ce, 1)
+        out[:, 0] |= child_ce[:, 0] & 1
+        out[:, 2] |= 1
+        out[:, 3] |= (child_ce[:, 3] & 1) ^ 1
+        return out.reshape(-1)
+
+    child._cache["corner_end_closed"] = corner_end
     p_ring = lvl.ring[1]
 
     def ring_fan_head(nbr, opp):

@@ -145,6 +145,10 @@ class Level:
         (edges[e, k] == face_indices[c]); the end of the previous corner's edge there is
         ``corner_end[prev(c)] ^ 1``."""
         def f():
+            # a refined level's in closed form from its corner edges (viewer.subdiv.refine.child_topology)
+            closed = self._cache.pop("corner_end_closed", None)
+            if closed is not None:
+                return closed()
             e = self.corner_edge
             return 2 * e + (np.take(self.edges[:, 1], e) == self.face_indices)
         return self._c("corner_end", f)
