@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import find_edges, offsets_from_sizes, run_index, small_values
+from ..indexing import find_edges, run_index, small_values
 from ..mesh.mesh import Mesh
 from . import rules
 from .rules import F32, INFINITE
@@ -288,6 +288,17 @@ def child_topology(lvl: Level) -> Level:
         return out.reshape(-1)
 
     child._cache["corner_end_closed"] = corner_end
+
+    def inner_edge_rows(cols):
+        # _QuadLayout's entries of the inner edges' points (edge 2E + c, (C, 6)) in closed form: the
+        # edge's ends m_out, f', then the other vertices of its two quads: quad c's m_in and v',
+        # quad next(c)'s v' and m_out
+        cols[:, :3] = child_fv[:, 1:]
+        cols[:, 3] = child_fv[:, 0]
+        _from_next(lvl, child_fv[:, 0], cols[:, 4])
+        _from_next(lvl, child_fv[:, 1], cols[:, 5])
+
+    child._cache["inner_edge_rows"] = inner_edge_rows
     p_ring = lvl.ring[1]
 
     def ring_fan_head(nbr, opp):
@@ -376,12 +387,14 @@ class _QuadLayout:
         k = np.diff(off)                                 # (V,) ring quads at each vertex
         is_open = lvl.vertex_boundary                    # (V,) open ring: one ring edge more than quads
         k_edges = k + is_open                            # (V,) ring edges
-        inner = lvl.edge_corners[:, 1] >= 0
+        boundary = lvl.edge_is_boundary
+        bnd = np.flatnonzero(boundary)
         self.offsets = np.empty(V + F + E + 1, np.int64)     # row sizes, summed in place
         self.offsets[0] = 0
         np.add(k_edges + 1, k, out=self.offsets[1:V + 1])
         self.offsets[V + 1:V + F + 1] = 4
-        self.offsets[V + F + 1:] = np.where(inner, 6, 2)
+        self.offsets[V + F + 1:] = 6
+        self.offsets[V + F + 1 + bnd] = 2
         np.cumsum(self.offsets[1:], out=self.offsets[1:])
         self.indices = idx = np.empty(int(self.offsets[-1]), np.int64)
         self.num_inputs = V
@@ -421,10 +434,16 @@ class _QuadLayout:
         # the edges after the last boundary edge (at a refined level: the inner edges, half of
         # them) are written in place; the ones before it are made 6 wide and the boundary edge
         # points' extra entries dropped
-        bnd = np.flatnonzero(~inner)
         head = int(bnd[-1]) + 1 if bnd.size else 0
         edge_start, tail_start = self.offsets[V + F], self.offsets[V + F + head]
-        edge_rows(head, E, idx[tail_start:].reshape(E - head, 6))
+        # a refined level's inner edges (its last F edges, all interior) have theirs in closed form
+        # from the parent level (viewer.subdiv.refine.child_topology)
+        inner_rows = lvl._cache.pop("inner_edge_rows", None)
+        rest = E - F if inner_rows is not None else E
+        tail = idx[tail_start:].reshape(E - head, 6)
+        edge_rows(head, rest, tail[:rest - head])
+        if inner_rows is not None:
+            inner_rows(tail[rest - head:])
         if head:
             cols = np.empty((head, 6), np.int64)
             edge_rows(0, head, cols)
@@ -436,22 +455,30 @@ class _QuadLayout:
         # up to the last boundary edge (its ends, the vertices of its quads); the edge points after
         # it (6 entries each, from entry tail_start on) are written in place
         self.vertex_runs = np.stack([np.ones(V, np.int64), is_open, k_edges - 2 * is_open, is_open, k], axis=1)
-        self.edge_runs = np.stack([np.full(head, 2, np.int64), np.where(inner[:head], 4, 0)], axis=1)
+        self.edge_runs = np.stack([np.full(head, 2, np.int64), np.where(boundary[:head], 0, 4)], axis=1)
         self.edge_head = (head, int(tail_start))
-        self.k = k
+        # the smooth mask's weights in the vertex point's runs (per unit smooth weight ws): around a
+        # vertex of n ring edges and k ring quads  v: (n-2)/n + k/(4n^2),  a ring edge in one quad
+        # (an open ring's first and last): 1.25/n^2,  in two quads: 1.5/n^2,  an opposite vertex: 1/(4n^2)
         self.lone = np.flatnonzero(k == 0)
-        self.n_of = np.where(k > 0, lvl.vertex_edge_count, 1).astype(np.float64)   # ring edges (1 in no face: unused)
+        n = np.where(k > 0, lvl.vertex_edge_count, 1).astype(np.float64)   # (1 in no face: unused)
+        inv_n2 = 1.0 / (n * n)
+        self.smooth_runs = f = np.empty((V, 5), np.float64)
+        np.multiply(k, 0.25 * inv_n2, out=f[:, 0])
+        f[:, 0] += (n - 2) / n
+        np.multiply(inv_n2, 1.25, out=f[:, 1])
+        np.multiply(inv_n2, 1.5, out=f[:, 2])
+        f[:, 3] = f[:, 1]
+        np.multiply(inv_n2, 0.25, out=f[:, 4])
         self.edge_ends = lvl.edges.reshape(-1)
 
     def table(self, m: _Masks) -> Table:
         """The table with the weights of the masks ``m``."""
-        n, k, ws, wc = self.n_of, self.k, m.ws, m.wc
-        w_self = ws * ((n - 2) / n + k / (4 * n * n)) + 0.75 * wc + m.wk
-        w_self[self.lone] = 1.0
-        w_half = ws * 1.25 / (n * n)            # a ring edge in one quad (an open ring's first and last)
-        w_full = ws * 1.5 / (n * n)             # a ring edge in two quads
-        w_opp = ws / (4 * n * n)
-        per_vertex = np.stack([w_self, w_half, w_full, w_half, w_opp], axis=1)
+        per_vertex = self.smooth_runs * m.ws[:, None]
+        others = 0.75 * m.wc                     # the vertex's own weight in the crease and corner masks
+        others += m.wk
+        per_vertex[:, 0] += others
+        per_vertex[self.lone, 0] = 1.0
         q = 0.25 * m.fw
         w_ends = m.vw + 2 * q                    # a boundary edge has fw 0: its ends get vw
         out = np.empty(self.indices.shape[0], np.float64)
@@ -468,7 +495,7 @@ class _QuadLayout:
         # the crease mask's edges: 1/8 of the crease weight on their far ends
         ends = np.flatnonzero(m.crease_end)
         if ends.size:
-            out[self.end_entry[ends]] += 0.125 * np.take(wc, np.take(self.edge_ends, ends))
+            out[self.end_entry[ends]] += 0.125 * np.take(m.wc, np.take(self.edge_ends, ends))
         return Table(self.offsets, self.indices, out, self.num_inputs)
 
 
@@ -538,15 +565,24 @@ def _child_ring(lvl: Level):
                         c, d being the corners that start e.
     """
     p_off, p_ring = lvl.ring
-    C, E = lvl.num_corners, lvl.num_edges
+    V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
     c = lvl.edge_corners[:, 0]
     d = lvl.edge_corners[:, 1]
-    b = d < 0
+    b = lvl.edge_is_boundary
     bnd = np.flatnonzero(b)
     ring = np.empty(4 * C, np.int64)
     np.multiply(p_ring, 4, out=ring[:C])
     ring[C:2 * C] = np.arange(2, 4 * C, 4, dtype=np.int64)
-    edge_offsets = offsets_from_sizes(np.where(b, 2, 4)) if bnd.size else np.arange(0, 4 * E + 1, 4, dtype=np.int64)
+    # ring offsets: the parent's ring offsets, C + the face offsets, then 2C + the sums of the edge
+    # points' ring sizes (4, 2 at a boundary edge), summed in place
+    offsets = np.empty(V + F + E + 1, np.int64)
+    offsets[:V] = p_off[:-1]
+    np.add(lvl.face_offsets[:-1], C, out=offsets[V:V + F])
+    edge_offsets = offsets[V + F:]
+    edge_offsets[0] = 2 * C
+    edge_offsets[1:] = 4
+    edge_offsets[1 + bnd] = 2
+    np.cumsum(edge_offsets, out=edge_offsets)
 
     def edge_rings(ce, de, quad):
         # the interior rings of the edges started by corners ce and de
@@ -559,7 +595,7 @@ def _child_ring(lvl: Level):
     # are written in place; the rings of the ones before it are made 4 wide, the boundary edges'
     # fixed and cut to 2
     head = int(bnd[-1]) + 1 if bnd.size else 0
-    tail_start = 2 * C + int(edge_offsets[head])
+    tail_start = int(edge_offsets[head])
     edge_rings(c[head:], d[head:], ring[tail_start:].reshape(E - head, 4))
     if head:
         quad = np.empty((head, 4), np.int64)
@@ -569,8 +605,6 @@ def _child_ring(lvl: Level):
         keep = np.ones((head, 4), bool)
         keep[bnd, 2:] = False
         ring[2 * C:tail_start] = quad.reshape(-1)[keep.reshape(-1)]     # boolean indexing: much faster than np.compress
-    # ring sizes: the parent's ring sizes, face sizes, then 2 or 4 per edge
-    offsets = np.concatenate([p_off[:-1], C + lvl.face_offsets[:-1], 2 * C + edge_offsets])
     return offsets, ring
 
 
