@@ -276,6 +276,7 @@ def child_topology(lvl: Level) -> Level:
     child = Level(V + F + E, child_fo, child_fv.reshape(-1), child_edges, child_ce.reshape(-1), child_ec,
                   np.zeros(2 * E + C, F32), np.zeros(V + F + E, F32), np.zeros(C, bool))
     child._cache["ring"] = _child_ring(lvl)
+    child_ring = child._cache["ring"][1]
 
     def corner_end():
         # Level.corner_end in closed form from the child's corner edges x: corner 4c's half of e is
@@ -303,12 +304,20 @@ def child_topology(lvl: Level) -> Level:
 
     def ring_fan_head(nbr, opp):
         # Level.ring_fan of the child's vertex-point positions (corners 4c, c in the parent's rings:
-        # then m_out, f') and face-point positions (4c + 2, c in corner order: then m_in, v')
+        # then m_out, f') and face-point positions (4c + 2, c in corner order: then m_in, v') from
+        # the parent; the edge points' positions are corners 4q + 1 and 4q + 3 (m_out and m_in of
+        # quad q), whose next corner is r ^ 3 and opposite one r ^ 2 (no next-corner steps)
         np.add(np.take(e_out, p_ring), VF, out=nbr[:C])
         np.add(np.take(cface, p_ring), V, out=opp[:C])
         nbr[C:2 * C] = child_fv[:, 3]
         opp[C:2 * C] = fv
-        return 2 * C
+        at_edges = child_ring[2 * C:]
+        flat_fv = child_fv.reshape(-1)
+        corner = at_edges ^ 3
+        nbr[2 * C:] = np.take(flat_fv, corner)
+        np.bitwise_xor(corner, 1, out=corner)
+        opp[2 * C:] = np.take(flat_fv, corner)
+        return 4 * C
 
     child._cache["ring_fan_head"] = ring_fan_head
     # every child face is a quad (corners 4q .. 4q+3): face sizes, corner faces and neighbours in

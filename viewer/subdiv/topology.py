@@ -191,9 +191,9 @@ class Level:
         def f():
             ring = self.ring[1]
             nbr, opp = np.empty(ring.shape[0], np.int64), np.empty(ring.shape[0], np.int64)
-            # a refined level's first positions (its vertex and face points') have their fans in
-            # closed form from the parent level (viewer.subdiv.refine.child_topology): a function
-            # that writes them and says how many there are
+            # a refined level's positions have their fans in closed form from the parent level
+            # (viewer.subdiv.refine.child_topology): a function that writes them and says how many
+            # there are (the first ones, or all)
             head = self._cache.pop("ring_fan_head", None)
             n = head(nbr, opp) if head is not None else 0
             rest = ring[n:]
