@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import find_edges, run_index, small_values
+from ..indexing import find_edges, run_index, small_values, union_values
 from ..mesh.mesh import Mesh
 from . import rules
 from .rules import F32, INFINITE
@@ -83,7 +83,11 @@ def _edge_ends(lvl: Level):
 def child_sharpness(lvl: Level, method: str):
     """(2E,) float32 sharpness of the child half-edges (half 2e+k at vertex edges[e, k]) and (V,) child vertex sharpness."""
     s = lvl.edge_sharpness
-    half = np.repeat(rules.decay(s), 2)           # both halves of an edge decay alike, but with Chaikin
+    # sharpness is never negative: only the sharp edges and vertices (few) decay, the others stay 0
+    sharp = np.flatnonzero(s > 0)
+    half = np.zeros(2 * s.shape[0], F32)
+    half_pairs = half.reshape(-1, 2)
+    half_pairs[sharp] = rules.decay(s[sharp])[:, None]     # both halves of an edge decay alike, but with Chaikin
     if method == "chaikin":
         # a semi-sharp edge end's decay reads the other semi-sharp edges at its vertex (the others'
         # is the uniform one: 0 stays 0, infinite stays infinite)
@@ -95,7 +99,11 @@ def child_sharpness(lvl: Level, method: str):
         scnt = np.bincount(v, minlength=lvl.num_vertices).astype(np.int64)
         other_sum = (ssum[v] - s_end).astype(F32)
         half[semi] = rules.chaikin_decay(s_end, other_sum, scnt[v] - 1)
-    return half.astype(F32), rules.decay(lvl.vertex_sharpness)
+    vs = lvl.vertex_sharpness
+    sharp_v = np.flatnonzero(vs > 0)
+    child_vs = np.zeros(vs.shape[0], F32)
+    child_vs[sharp_v] = rules.decay(vs[sharp_v])
+    return half, child_vs
 
 
 def edge_mask_weights(lvl: Level, half_s: np.ndarray, vw_smooth: np.ndarray, fw_smooth: np.ndarray):
@@ -105,12 +113,15 @@ def edge_mask_weights(lvl: Level, half_s: np.ndarray, vw_smooth: np.ndarray, fw_
     whose halves are not both sharp the blend of the two with the parent sharpness s; a boundary
     edge reads no face."""
     s = lvl.edge_sharpness
-    parent_sharp = s > 0
-    child_crease = (half_s[0::2] > 0) & (half_s[1::2] > 0)
-    blend = np.where(parent_sharp & ~child_crease, s.astype(np.float64), 0.0)
-    crease = parent_sharp & child_crease
-    vw = np.where(crease, 0.5, np.where(parent_sharp, blend * 0.5 + (1 - blend) * vw_smooth, vw_smooth))
-    fw = np.where(crease | lvl.edge_is_boundary, 0.0, np.where(parent_sharp, (1 - blend) * fw_smooth, fw_smooth))
+    vw = np.array(vw_smooth, np.float64)
+    fw = np.where(lvl.edge_is_boundary, 0.0, fw_smooth)
+    # the sharp edges (few) in their own arrays
+    sharp = np.flatnonzero(s > 0)
+    halves = half_s.reshape(-1, 2)[sharp]
+    child_crease = (halves[:, 0] > 0) & (halves[:, 1] > 0)
+    blend = np.where(child_crease, 0.0, s[sharp].astype(np.float64))
+    vw[sharp] = np.where(child_crease, 0.5, blend * 0.5 + (1 - blend) * vw[sharp])
+    fw[sharp] = np.where(child_crease, 0.0, (1 - blend) * fw[sharp])
     return vw, fw
 
 
@@ -127,18 +138,33 @@ def vertex_mask_weights(lvl: Level, half_s: np.ndarray, child_vs: np.ndarray):
     s_end = s[ends // 2]
     sharp_end = s_end > 0
     child_sharp_end = half_s[ends] > 0
-    n_sharp = np.bincount(v_of_end[sharp_end], minlength=V).astype(np.int64)
-    n_child_sharp = np.bincount(v_of_end[child_sharp_end], minlength=V).astype(np.int64)
-    isolated = lvl.vertex_edge_count == 0          # vertices in no face stay where they are
-    p_rule = np.where(isolated, np.int8(rules.CORNER), rules.vertex_rule(lvl.vertex_sharpness, n_sharp))
-    c_rule = np.where(isolated, np.int8(rules.CORNER), rules.vertex_rule(child_vs, n_child_sharp))
+    # every other vertex is smooth in parent and child (a vertex in no face stays where it is: the
+    # corner mask); the rules are looked at only at the vertices of those ends and the sharp ones
+    # (a child vertex is sharp only where its parent is)
+    isolated = lvl.vertex_edge_count == 0
+    ws = np.where(isolated, 0.0, 1.0)
+    wc = np.zeros(V)
+    wk = isolated.astype(np.float64)
+    crease_end = np.zeros(half_s.shape[0], bool)
+    vs = lvl.vertex_sharpness
+    at = union_values(v_of_end, np.flatnonzero(vs > 0))
+    if not at.size:
+        return ws, wc, wk, crease_end
+    n = at.shape[0]
+    end_at = np.searchsorted(at, v_of_end)          # each end's vertex among them
+    vs, cvs = vs[at], child_vs[at]
+    n_sharp = np.bincount(end_at[sharp_end], minlength=n).astype(np.int64)
+    n_child_sharp = np.bincount(end_at[child_sharp_end], minlength=n).astype(np.int64)
+    isolated = isolated[at]
+    p_rule = np.where(isolated, np.int8(rules.CORNER), rules.vertex_rule(vs, n_sharp))
+    c_rule = np.where(isolated, np.int8(rules.CORNER), rules.vertex_rule(cvs, n_child_sharp))
     # transitions: features sharp before this step and smooth after it
     trans_end = sharp_end & ~child_sharp_end
-    tsum = np.zeros(V, F32)
-    np.add.at(tsum, v_of_end[trans_end], s_end[trans_end])
-    tcnt = np.bincount(v_of_end[trans_end], minlength=V).astype(np.int64)
-    vtrans = (lvl.vertex_sharpness > 0) & (child_vs <= 0)
-    tsum = np.where(vtrans, (tsum + lvl.vertex_sharpness).astype(F32), tsum)
+    tsum = np.zeros(n, F32)
+    np.add.at(tsum, end_at[trans_end], s_end[trans_end])
+    tcnt = np.bincount(end_at[trans_end], minlength=n).astype(np.int64)
+    vtrans = (vs > 0) & (cvs <= 0)
+    tsum = np.where(vtrans, (tsum + vs).astype(F32), tsum)
     tcnt = tcnt + vtrans
     w_frac = rules.fractional_weight(tsum, tcnt)
 
@@ -147,13 +173,12 @@ def vertex_mask_weights(lvl: Level, half_s: np.ndarray, child_vs: np.ndarray):
     same = (p_rule == c_rule) | p_smooth
     w_parent = np.where(same, 1.0, w_frac)
     w_child = 1.0 - w_parent
-    ws = np.where(p_smooth, 1.0, 0.0) + np.where(~same & smoothish(c_rule), w_child, 0.0)
-    wc = np.where(~p_smooth & (p_rule == rules.CREASE), w_parent, 0.0) + \
+    ws[at] = np.where(p_smooth, 1.0, 0.0) + np.where(~same & smoothish(c_rule), w_child, 0.0)
+    wc[at] = np.where(~p_smooth & (p_rule == rules.CREASE), w_parent, 0.0) + \
         np.where(~same & (c_rule == rules.CREASE), w_child, 0.0)
-    wk = np.where(~p_smooth & (p_rule == rules.CORNER), w_parent, 0.0)
+    wk[at] = np.where(~p_smooth & (p_rule == rules.CORNER), w_parent, 0.0)
     # the crease edges: the parent's sharp edges if the parent is a crease, else the child's
-    crease_end = np.zeros(half_s.shape[0], bool)
-    crease_end[ends] = np.where((p_rule == rules.CREASE)[v_of_end], sharp_end, child_sharp_end)
+    crease_end[ends] = np.where((p_rule == rules.CREASE)[end_at], sharp_end, child_sharp_end)
     return ws, wc, wk, crease_end
 
 
@@ -164,24 +189,31 @@ def subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) ->
     parent topology), so that a sharpness edit does not rebuild it.
     """
     F, E, C = lvl.num_faces, lvl.num_edges, lvl.num_corners
-    sizes = lvl.face_sizes
     cface = lvl.corner_face
     half_s, child_vs = child_sharpness(lvl, opts.crease_method)
 
     # --- edge points: vertex weight vw (each end) and weight fw per adjacent face point ----------
-    ec = lvl.edge_corners
-    boundary = lvl.edge_is_boundary
-    f0 = cface[ec[:, 0]]
-    f1 = np.where(boundary, -1, cface[np.maximum(ec[:, 1], 0)])
-    tri0 = sizes[f0] == 3
-    tri1 = np.where(boundary, False, sizes[np.maximum(f1, 0)] == 3)
-    vw_s, fw_s = rules.smooth_edge_weights(tri0, tri1, opts.smooth_triangles == "smooth")
+    quads = lvl.face_size == 4 or F == 0        # (a level without faces: the quad table's identity rows)
+    if opts.smooth_triangles == "smooth" and not quads:
+        # the smooth mask reads the triangles at each edge
+        ec = lvl.edge_corners
+        boundary = lvl.edge_is_boundary
+        sizes = lvl.face_sizes
+        f0 = cface[ec[:, 0]]
+        f1 = np.where(boundary, -1, cface[np.maximum(ec[:, 1], 0)])
+        tri0 = sizes[f0] == 3
+        tri1 = np.where(boundary, False, sizes[np.maximum(f1, 0)] == 3)
+        vw_s, fw_s = rules.smooth_edge_weights(tri0, tri1, True)
+    else:
+        # the plain smooth mask (the "smooth triangles" one where there are no triangles)
+        no_tri = np.zeros(E, bool)
+        vw_s, fw_s = rules.smooth_edge_weights(no_tri, no_tri, False)
     vw, fw = edge_mask_weights(lvl, half_s, vw_s, fw_s)
     # --- vertex points: weights of the smooth (ws), crease (wc) and corner (wk) masks ----------
     ws, wc, wk, crease_end = vertex_mask_weights(lvl, half_s, child_vs)
 
     masks = _Masks(vw, fw, ws, wc, wk, crease_end)
-    if (sizes == 4).all():
+    if quads:
         table = _quad_table(lvl, masks)
     else:
         table = _general_table(lvl, masks)
