@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..indexing import offsets_from_sizes, run_index, unique_values
+from ..indexing import offsets_from_sizes, run_index, run_ranges, unique_values
 from .topology import Level
 
 
@@ -50,21 +50,32 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
     C = ring.shape[0]
     counts = np.diff(offsets)
     # the positions whose edge 0 is an interior edge of s > 0: the ring positions of the two corners
-    # that start each such edge
-    interior_sharp = np.flatnonzero((s > 0) & ~lvl.edge_is_boundary)
+    # that start each such edge (the sharp edges are few: the boundary test on them alone)
+    sharp_e = np.flatnonzero(s > 0)
+    interior_sharp = sharp_e[~np.take(lvl.edge_is_boundary, sharp_e)]
     split_pos = ring_positions(lvl, np.take(lvl.edge_corners, interior_sharp, axis=0).reshape(-1))
     boundary_v = lvl.vertex_boundary
     bv = np.flatnonzero(boundary_v & (counts > 0))
     split_pos = unique_values(np.concatenate([split_pos, offsets[bv]]))   # sorted, distinct
     split_v = np.take(lvl.face_indices, np.take(ring, split_pos))          # the vertex of each position
-    m = np.bincount(split_v, minlength=V).astype(np.int64)                  # splits per vertex
-    nsec = np.where(counts > 0, np.maximum(m, 1), 0)
-    sec_base = offsets_from_sizes(nsec)
+    m = np.bincount(split_v, minlength=V)                                   # splits per vertex
+    # sectors per vertex: its splits, one where it has faces but no split (0 faces: no split)
+    nsec = np.maximum(m, counts > 0)
+    sec_base = np.empty(V + 1, np.int64)
+    sec_base[0] = 0
+    np.cumsum(nsec, out=sec_base[1:])
     S = int(sec_base[-1])
     ring_sector = np.repeat(sec_base[:-1], counts)        # the first sector of each position's vertex
-    sector_vertex = np.repeat(np.arange(V), nsec)
-    sector_start = np.repeat(offsets[:-1], nsec)          # ring start (for vertices without splits)
-    sector_faces = np.repeat(counts, nsec)
+    one_each = S == V and bool(counts.all())             # every vertex one sector
+    if one_each:
+        # one sector per vertex (the common case where no vertex is sharp): sector v is vertex v's
+        sector_vertex = np.arange(V, dtype=np.int64)
+        sector_start = offsets[:-1].copy()
+        sector_faces = counts.copy()
+    else:
+        sector_vertex = np.repeat(np.arange(V), nsec)
+        sector_start = np.repeat(offsets[:-1], nsec)      # ring start (for vertices without splits)
+        sector_faces = np.repeat(counts, nsec)
     if split_pos.size:
         # vertices with splits: the j-th split (from 0) of v starts sector sec_base[v] + j; positions
         # before v's first split belong to its last sector (the fan wraps around the ring)
@@ -83,10 +94,13 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
         rank = np.arange(split_pos.shape[0]) - np.searchsorted(split_v, split_v, side="left")
         split_sector = sec_base[split_v] + rank
         sector_start[split_sector] = split_pos
-        sf = np.bincount(ring_sector[pos], minlength=S)
-        own = np.repeat(m > 0, nsec)
-        sector_faces = np.where(own, sf, sector_faces)
-    sector_cyclic = (~boundary_v[sector_vertex]) & (m[sector_vertex] <= 1)
+        # the faces of the sectors of those vertices (the others': their vertex's): the positions of
+        # each (sorted) sector counted
+        own = run_ranges(sec_base[special], m[special])
+        sector_faces[own] = np.bincount(np.searchsorted(own, ring_sector[pos]), minlength=own.shape[0])
+    # interior vertices of one split (a dart) or none: cyclic; per vertex, then per sector
+    cyclic_v = ~boundary_v & (m <= 1)
+    sector_cyclic = cyclic_v if one_each else np.repeat(cyclic_v, nsec)
     # a corner's sector: its vertex's one sector, but at vertices with splits
     corner_sector = np.take(sec_base[:-1], lvl.face_indices)
     if split_pos.size:
@@ -97,19 +111,18 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
 
 def ring_positions(lvl: Level, corners: np.ndarray) -> np.ndarray:
     """The ring positions of a few corners (``Level.ring_position`` where the level has made it;
-    else each is looked for in its vertex's ring)."""
+    else each is looked for in its vertex's ring: every position of those rings compared at once,
+    each corner found at exactly one)."""
     corners = np.asarray(corners, np.int64)
     made = lvl._cache.get("ring_position")
     if made is not None:
         return np.take(made, corners)
     offsets, ring = lvl.ring
     v = np.take(lvl.face_indices, corners)
-    start, n = offsets[v], offsets[v + 1] - offsets[v]
-    pos = np.zeros(corners.shape[0], np.int64)
-    for j in range(int(n.max()) if n.size else 0):
-        at = np.minimum(start + j, ring.shape[0] - 1)
-        np.copyto(pos, at, where=(j < n) & (np.take(ring, at) == corners))
-    return pos
+    start = offsets[v]
+    n = offsets[v + 1] - start
+    candidates = run_ranges(start, n)
+    return candidates[np.take(ring, candidates) == np.repeat(corners, n)]
 
 
 def fan_positions(sec: Sectors, which: np.ndarray, j: np.ndarray) -> np.ndarray:
