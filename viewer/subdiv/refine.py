@@ -17,7 +17,7 @@ from ..indexing import find_edges, run_index, small_values, union_values
 from ..mesh.mesh import Mesh
 from . import rules
 from .rules import F32, INFINITE
-from .tables import RowBlocks, Table, from_triplets
+from .tables import RowBlocks, Table, _windows, from_triplets
 from .topology import Level, TopologyError, build_level0
 
 
@@ -325,11 +325,13 @@ def child_topology(lvl: Level) -> Level:
     def inner_edge_rows(cols):
         # _QuadLayout's entries of the inner edges' points (edge 2E + c, (C, 6)) in closed form: the
         # edge's ends m_out, f', then the other vertices of its two quads: quad c's m_in and v',
-        # quad next(c)'s v' and m_out
-        cols[:, :3] = child_fv[:, 1:]
+        # quad next(c)'s v' and m_out; the runs of consecutive entries copied as one item each
+        if not C:
+            return
+        flat_fv, flat_cols = child_fv.reshape(-1), cols.reshape(-1)
+        _windows(flat_cols, 3)[0::6] = _windows(flat_fv, 3)[1::4]
         cols[:, 3] = child_fv[:, 0]
-        _from_next(lvl, child_fv[:, 0], cols[:, 4])
-        _from_next(lvl, child_fv[:, 1], cols[:, 5])
+        _from_next(lvl, _windows(flat_fv, 2)[0::4], _windows(flat_cols, 2)[4::6])
 
     child._cache["inner_edge_rows"] = inner_edge_rows
     p_ring = lvl.ring[1]
@@ -464,22 +466,30 @@ class _QuadLayout:
         # edge points.  Corner c of an all-quad level is corner c & 3 of quad c >> 2: the corner
         # opposite it is c ^ 2, the previous one (c & ~3) | ((c + 3) & 3).
         ec = lvl.edge_corners
+        # a refined level's inner edges (its last F edges, all interior) have theirs in closed form
+        # from the parent level (viewer.subdiv.refine.child_topology); its other edges, the halves,
+        # are started by corners 4q and 4q + 3 only, whose opposite and previous corners follow each
+        # other from c ^ 2 on: one gather of the pair
+        inner_rows = lvl._cache.pop("inner_edge_rows", None)
+        fv_pairs = _windows(fv, 2) if inner_rows is not None else None
 
         def edge_rows(e0, e1, cols):
             # the (e1 - e0, 6) entries of edge points e0 .. e1 - 1 as if all were interior
+            if e1 == e0:
+                return
             cols[:, :2] = lvl.edges[e0:e1]
             for j, c in enumerate((ec[e0:e1, 0], np.maximum(ec[e0:e1, 1], 0))):
-                cols[:, 2 + 2 * j] = np.take(fv, c ^ 2)
-                cols[:, 3 + 2 * j] = np.take(fv, lvl.prev_corner(c))
+                if fv_pairs is not None:
+                    _windows(cols.reshape(-1), 2)[2 + 2 * j::6] = fv_pairs[c ^ 2]
+                else:
+                    cols[:, 2 + 2 * j] = np.take(fv, c ^ 2)
+                    cols[:, 3 + 2 * j] = np.take(fv, lvl.prev_corner(c))
 
         # the edges after the last boundary edge (at a refined level: the inner edges, half of
         # them) are written in place; the ones before it are made 6 wide and the boundary edge
         # points' extra entries dropped
         head = int(bnd[-1]) + 1 if bnd.size else 0
         edge_start, tail_start = self.offsets[V + F], self.offsets[V + F + head]
-        # a refined level's inner edges (its last F edges, all interior) have theirs in closed form
-        # from the parent level (viewer.subdiv.refine.child_topology)
-        inner_rows = lvl._cache.pop("inner_edge_rows", None)
         rest = E - F if inner_rows is not None else E
         tail = idx[tail_start:].reshape(E - head, 6)
         edge_rows(head, rest, tail[:rest - head])
