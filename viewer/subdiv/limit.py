@@ -31,7 +31,7 @@ from ..indexing import csr_items, offsets_from_sizes, run_index, small_values
 from . import rules
 from .refine import limit_rules
 from .sectors import Sectors, compute_sectors, fan_block, fan_positions
-from .tables import ChannelTable, RowBlocks, Table, relabel_rows
+from .tables import ChannelTable, RowBlocks, Table, _row_items, _windows, relabel_rows
 from .topology import Level
 
 
@@ -49,11 +49,11 @@ class LimitTables:
                  (tangents 0 at the others), so that an evaluator reads each position once for all
                  three (None: not made)
 
-    The tangent tables may be given as RowBlocks: they are built on first use, or with other rows
-    by ``tangents_over`` (how shading gets them over its normal slots without building them twice).
-    Blocks built by ``tangents_over`` are let go (their staged columns are the largest arrays the
-    limit tables hold, as large as the tangent tables themselves, and the plan build goes on long
-    after): the tables by sector are then read back from the tables ``tangents_over`` made.
+    The tangent tables may be given as RowBlocks or PieceBlocks: they are built on first use, or
+    with other rows by ``tangents_over`` (how shading gets them over its normal slots without
+    building them twice).  Blocks built by ``tangents_over`` are let go (their staged columns and
+    index arrays are among the largest arrays the limit tables hold, and the plan build goes on
+    long after): the tables by sector are then read back from the tables ``tangents_over`` made.
     """
 
     def __init__(self, position: Table, tangent1, tangent2, corner_sum: Table, rules: np.ndarray,
@@ -64,7 +64,7 @@ class LimitTables:
 
     def _tangent(self, i: int) -> Table:
         t = self._tangents[i]
-        if isinstance(t, RowBlocks):
+        if isinstance(t, (RowBlocks, PieceBlocks)):
             t = self._tangents[i] = t.build()
         elif isinstance(t, tuple):
             t = self._tangents[i] = select_rows(t[1], t[0])
@@ -84,13 +84,198 @@ class LimitTables:
         row_of = np.asarray(row_of, np.int64)
         tables = []
         for i, t in enumerate(self._tangents):
-            if isinstance(t, RowBlocks):
+            if isinstance(t, (RowBlocks, PieceBlocks)):
                 table = t.build(row_of, num_rows)
                 self._tangents[i] = (row_of, table)
             else:
                 table = relabel_rows(self._tangent(i), row_of, num_rows)
             tables.append(table)
         return tuple(tables)
+
+
+class PieceBlocks:
+    """Assemble a table as tables.RowBlocks does (blocks of distinct rows, as many entries in every
+    row of a block, a row's entries block after block; a scatter, no sort), with each block's
+    columns given in pieces written straight into the table, one after the other:
+
+        an (m,) or (m, w) int array, or a range   the piece's columns of every row;
+        (values, positions, w)                     values[positions[i] : positions[i] + w] for
+                                                   row i: a fan of consecutive ring positions.
+
+    A block's rows are an (m,) array, or a range of consecutive rows whose pieces' positions are
+    ranges too (row i's at start + i step): a run of fans of consecutive vertices.  Where every row
+    of the table is in one block, such a block's entries are one (m, n) slice of the table, copied
+    by slices with no index array at all.  ``channels`` k > 0: k weights per
+    entry, and ``build`` gives a ChannelTable.
+
+    The limit tables are the largest tables of a plan and most of their rows are the fans of
+    regular vertices, in long runs (refinement numbers a level's vertex, face and edge points
+    block by block): a staged (m, w) block of columns, the copy of some of its columns that a
+    tangent table needs, and a scatter through an index array per piece are each a pass over
+    memory as large as the tables."""
+
+    def __init__(self, num_rows: int, num_inputs: int, channels: int = 0):
+        self.num_rows, self.num_inputs, self.channels = int(num_rows), int(num_inputs), int(channels)
+        self.blocks = []
+
+    def add(self, rows, pieces: list, weights: np.ndarray) -> None:
+        """rows (m,) distinct, or a range; pieces as the class docstring says; weights (n,) (the
+        same for every row) or (m, n), with a last axis of k where the table has k channels (n: the
+        pieces' columns).  A block without rows or columns is left out."""
+        if not isinstance(rows, range):
+            rows = np.asarray(rows, np.int64)
+        n = sum(_piece_width(p) for p in pieces)
+        if len(rows) and n:
+            self.blocks.append((rows, pieces, n, np.asarray(weights, np.float64)))
+
+    def build(self, row_of: np.ndarray | None = None, num_rows: int | None = None, channel: int | None = None):
+        """The table; with ``row_of`` (one new row per row, injective) and ``num_rows``, the table
+        whose row ``row_of[i]`` is row i (as RowBlocks.build).  With ``channel`` j (a table of
+        channels): (the ChannelTable, its channel j as a Table of its own), that channel's weights
+        written from the blocks (not copied out of the ChannelTable's)."""
+        R = self.num_rows if row_of is None else int(num_rows)
+        blocks = self.blocks if row_of is None else [(_mapped_rows(b[0], row_of),) + b[1:] for b in self.blocks]
+        counts = np.zeros(R, np.int64)
+        for rows, _, n, _ in blocks:
+            counts[slice(rows.start, rows.stop) if isinstance(rows, range) else rows] += n
+        offsets = offsets_from_sizes(counts)
+        nnz = int(offsets[-1])
+        k = self.channels
+        indices = np.empty(nnz, np.int64)
+        weights = np.empty((nnz, k) if k else nnz, np.float64)
+        single = np.empty(nnz, np.float64) if channel is not None else None
+        # every row in one block at most (as many rows placed as rows with entries): a row's entries
+        # start at its offset, and a range of rows has its entries in one slice
+        one_block = sum(len(b[0]) for b in blocks) == np.count_nonzero(counts)
+        fill = offsets[:-1] if one_block else offsets[:-1].copy()
+        for rows, pieces, n, w in blocks:
+            if isinstance(rows, range) and one_block:
+                m, at = len(rows), int(fill[rows.start])
+                target = indices[at:at + m * n].reshape(m, n)
+                col = 0
+                for p in pieces:
+                    width = _piece_width(p)
+                    target[:, col:col + width] = _piece_columns(p, m)
+                    col += width
+                weights[at:at + m * n].reshape((m, n, k) if k else (m, n))[...] = w
+                if single is not None:
+                    single[at:at + m * n].reshape(m, n)[...] = w[..., channel]
+                continue
+            rows = _as_index(rows)
+            m = rows.shape[0]
+            at = np.take(fill, rows)
+            col = 0
+            for p in pieces:
+                to = at + col if col else at
+                width = _piece_width(p)
+                if isinstance(p, tuple):
+                    values, positions = p[0], _as_index(p[1])
+                    if width == 1:
+                        indices[to] = np.take(values, positions)
+                    else:
+                        _windows(indices, width)[to] = _windows(values, width)[positions]
+                elif width == 1:
+                    indices[to] = _as_index(p).reshape(-1)
+                else:
+                    _windows(indices, width)[to] = _row_items(p, m, (width,))
+                col += width
+            _windows(weights, n)[at] = _row_items(w, m, (n, k) if k else (n,))
+            if single is not None:
+                _windows(single, n)[at] = _row_items(np.ascontiguousarray(w[..., channel]), m, (n,))
+            if not one_block:
+                fill[rows] += n
+        if not k:
+            return Table(offsets, indices, weights, self.num_inputs)
+        table = ChannelTable(offsets, indices, weights, self.num_inputs)
+        return table if single is None else (table, Table(offsets, indices, single, self.num_inputs))
+
+
+def _piece_width(p) -> int:
+    """The columns of a PieceBlocks piece."""
+    if isinstance(p, tuple):
+        return int(p[2])
+    return 1 if isinstance(p, range) or p.ndim == 1 else int(p.shape[1])
+
+
+def _as_index(r) -> np.ndarray:
+    """A range as an int64 array (an array as it is)."""
+    return np.arange(r.start, r.stop, r.step, dtype=np.int64) if isinstance(r, range) else r
+
+
+def _piece_columns(p, m: int) -> np.ndarray:
+    """(m, w) the columns of a piece of a block of a range of rows (positions: a range), as a view
+    of its values."""
+    if not isinstance(p, tuple):
+        return _as_index(p).reshape(m, -1)
+    values, positions, width = p
+    step = values.strides[0]
+    return np.lib.stride_tricks.as_strided(values[positions.start:], (m, width), (positions.step * step, step))
+
+
+def _mapped_rows(rows, row_of: np.ndarray):
+    """The rows ``row_of[rows]``: a range where a range maps to consecutive rows."""
+    if not isinstance(rows, range):
+        return np.take(row_of, rows)
+    mapped = row_of[rows.start:rows.stop:rows.step]
+    first = int(mapped[0])
+    if int(mapped[-1]) - first == len(rows) - 1 and (np.diff(mapped) == 1).all():
+        return range(first, first + len(rows))
+    return mapped
+
+
+# the fewest fans written as one run (a run costs a few slice copies per table whatever its length;
+# at levels >= 2 most regular vertices are in runs of thousands)
+MIN_RUN = 256
+
+
+def fan_runs(which: np.ndarray, v: np.ndarray, start: np.ndarray, n: int):
+    """The runs of at least MIN_RUN of the n-face fans of sectors ``which`` (increasing) at vertices
+    ``v``, first ring positions ``start``, whose sectors, vertices and positions each follow the
+    fan before (one after, one after, n after): a list of (lo, hi) ranges of the arrays, and the
+    indices of the other fans (None: all fans are others).  A run's first and last fans are left
+    to the others: a vertex of two sectors (sector s ends a run, s + 1 starts the next) then has
+    both in one block, as the others' table rows always were."""
+    m = which.shape[0]
+    if m < MIN_RUN + 2:
+        return [], None
+    follows = np.diff(which) == 1
+    follows &= np.diff(v) == 1
+    follows &= np.diff(start) == n
+    breaks = np.flatnonzero(~follows) + 1
+    lo = np.concatenate([[0], breaks]) + 1
+    hi = np.concatenate([breaks, [m]]) - 1
+    long = np.flatnonzero(hi - lo >= MIN_RUN)
+    if not long.size:
+        return [], None
+    others = np.ones(m, bool)
+    runs = [(int(lo[i]), int(hi[i])) for i in long]
+    for a, b in runs:
+        others[a:b] = False
+    return runs, np.flatnonzero(others)
+
+
+def fan_pieces(columns, nbr, opp, n: int) -> list:
+    """PieceBlocks pieces of the columns ``columns`` (increasing) of [edge neighbours 0..n-1,
+    opposite vertices 0..n-1] of some n-face fans, one piece per run of consecutive columns in each
+    half; ``nbr`` and ``opp`` each (values, positions) of fans that do not wrap (positions: each
+    fan's first, an array or a range), or (m, n) arrays."""
+    pieces = []
+    columns = [int(c) for c in columns]
+    lo = 0
+    while lo < len(columns):
+        hi = lo + 1
+        while hi < len(columns) and columns[hi] == columns[hi - 1] + 1 and columns[hi] != n:
+            hi += 1
+        half, j = (nbr, columns[lo]) if columns[lo] < n else (opp, columns[lo] - n)
+        w = hi - lo
+        if not isinstance(half, tuple):
+            pieces.append(half[:, j:j + w])
+        elif isinstance(half[1], range):
+            pieces.append((half[0], range(half[1].start + j, half[1].stop + j, half[1].step), w))
+        else:
+            pieces.append((half[0], half[1] + j if j else half[1], w))
+        lo = hi
+    return pieces
 
 
 def select_rows(table: Table, rows: np.ndarray) -> Table:
@@ -126,9 +311,9 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         nbr[:, n] = fv[lvl.prev_corner(ring[pos[:, -1]])] if closing else nbr[:, 0]
         return nbr, np.take(ring_opp, pos)
 
-    tangent1 = RowBlocks(num_sectors, V)
-    tangent2 = RowBlocks(num_sectors, V)
-    fused = RowBlocks(V, V, channels=3)
+    tangent1 = PieceBlocks(num_sectors, V)
+    tangent2 = PieceBlocks(num_sectors, V)
+    fused = PieceBlocks(V, V, channels=3)
     one_sector = sec.vertex_sectors == 1
     smoothish = (rule == rules.SMOOTH) | (rule == rules.DART)
     smooth_v = smoothish & (nfaces > 2)
@@ -139,26 +324,44 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     plain = np.ones(V, bool)
 
     # smooth / dart sectors (one per vertex, cyclic)
-    smooth_s = smooth_v[svert]
-    for n in small_values(k[smooth_s]):
+    smooth_s = np.flatnonzero(smooth_v[svert])
+    smooth_k = k[smooth_s]
+    for n in small_values(smooth_k):
         n = int(n)
-        which = np.flatnonzero(smooth_s & (k == n))
+        which = smooth_s[smooth_k == n]
         v = svert[which]
-        pos = fan_block(sec, which, n)
-        sw, ew, fw = rules.smooth_limit_weights(n)
-        cols = np.empty((which.shape[0], 2 * n + 1), np.int64)
-        cols[:, 0] = v
-        cols[:, 1:n + 1] = np.take(ring_nbr, pos)
-        cols[:, n + 1:] = np.take(ring_opp, pos)
         plain[v] = False
+        sw, ew, fw = rules.smooth_limit_weights(n)
         wp = np.concatenate([[sw], np.full(n, ew), np.full(n, fw)])
         tew, tfw = rules.smooth_tangent_weights(n)
         w1 = np.concatenate([tew, tfw])
         w2 = np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)])
-        for table, w in ((tangent1, w1), (tangent2, w2)):
-            used = np.flatnonzero(w != 0.0)           # valence 4: two edge weights are 0
-            table.add(which, np.take(cols, 1 + used, axis=1), w[used])
-        fused.add(v, cols, np.stack([wp, np.concatenate([[0.0], w1]), np.concatenate([[0.0], w2])], axis=1))
+        wf = np.stack([wp, np.concatenate([[0.0], w1]), np.concatenate([[0.0], w2])], axis=1)
+        # the fans that do not wrap around their ring (all but some darts') are read in place (from
+        # each fan's first ring position on); runs of them at consecutive vertices (most regular
+        # vertices) as ranges
+        start = sec.sector_start[which]
+        wraps = start + n > sec.ring_offsets[v + 1]
+        parts = []
+        if wraps.any():
+            pos = fan_block(sec, which[wraps], n)
+            parts.append((which[wraps], v[wraps], np.take(ring_nbr, pos), np.take(ring_opp, pos)))
+            keep = np.flatnonzero(~wraps)
+            which, v, start = which[keep], v[keep], start[keep]
+        runs, others = fan_runs(which, v, start, n)
+        for lo, hi in runs:
+            at = range(int(start[lo]), int(start[hi - 1]) + n, n)
+            parts.append((range(int(which[lo]), int(which[hi - 1]) + 1), range(int(v[lo]), int(v[hi - 1]) + 1),
+                          (ring_nbr, at), (ring_opp, at)))
+        if others is not None:
+            which, v, start = which[others], v[others], start[others]
+        if which.size:
+            parts.append((which, v, (ring_nbr, start), (ring_opp, start)))
+        for sectors_of, u, nbr, opp in parts:
+            for table, w in ((tangent1, w1), (tangent2, w2)):
+                used = np.flatnonzero(w != 0.0)           # valence 4: two edge weights are 0
+                table.add(sectors_of, fan_pieces(used, nbr, opp, n), w[used])
+            fused.add(u, [u] + fan_pieces(range(2 * n), nbr, opp, n), wf)
 
     # crease vertices: position from the two sharp neighbours, tangents per sector
     crease_v = rule == rules.CREASE
@@ -176,41 +379,41 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     crease_cols = np.stack([cv[0::2], nb[0::2], nb[1::2]], axis=1)
     crease_w = np.array([4.0, 1.0, 1.0]) / 6.0
     crease_multi = ~one_sector[cv[0::2]]      # their tangents are their sectors' (other slots)
-    fused.add(cv[0::2][crease_multi], crease_cols[crease_multi], np.stack([crease_w, [0] * 3, [0] * 3], axis=1))
+    fused.add(cv[0::2][crease_multi], [crease_cols[crease_multi]], np.stack([crease_w, [0] * 3, [0] * 3], axis=1))
     crease_s = crease_v[svert]
     for n in small_values(k[crease_s & (k > 0)]):
         n = int(n)
         which = np.flatnonzero(crease_s & (k == n))
         v = svert[which]
         nbr, opp = fan(which, n, closing=True)
-        tangent1.add(which, nbr[:, [0, n]], np.array([0.5, -0.5]))
+        t1_cols = nbr[:, [0, n]]
+        tangent1.add(which, [t1_cols], np.array([0.5, -0.5]))
         vw, ew, fw = rules.crease_cross_tangent_weights(n)
         if n == 1:
             # one face: the crease curve's second difference 3 (e0 + e1 - 2 v); the face's far
             # vertex has weight 0.  t1 x t2 = 3 (e0 - v) x (e1 - v), the face-corner normal at v.
-            t2_cols, t2_w = np.concatenate([v[:, None], nbr], axis=1), np.concatenate([[vw], ew])
+            t2_cols, t2_w = [v, nbr], np.concatenate([[vw], ew])
         else:
-            t2_cols, t2_w = np.concatenate([v[:, None], nbr, opp], axis=1), np.concatenate([[vw], ew, fw])
+            t2_cols, t2_w = [v, nbr, opp], np.concatenate([[vw], ew, fw])
         tangent2.add(which, t2_cols, t2_w)
         # a crease vertex of one sector: [v, a, b | the tangents' columns] in one fused row
         own = one_sector[v]
         if own.any():
             u = v[own]
             pos_row = position_rows_of_crease(u, cv, nb)
-            cols = np.concatenate([pos_row, nbr[own][:, [0, n]], t2_cols[own]], axis=1)
-            w = np.zeros((cols.shape[1], 3))
+            w = np.zeros((3 + 2 + t2_w.shape[0], 3))
             w[:3, 0] = crease_w
             w[3:5, 1] = [0.5, -0.5]
             w[5:, 2] = t2_w
-            fused.add(u, cols, w)
+            fused.add(u, [pos_row, t1_cols[own]] + [c[own] for c in t2_cols], w)
 
     rest = np.flatnonzero(plain)
     rest_w = np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)[rest][:, None]
-    fused.add(rest, rest[:, None], np.stack([rest_w, np.zeros_like(rest_w), np.zeros_like(rest_w)], axis=2))
-    fused = fused.build()       # the tangent tables are built when used (LimitTables.tangents_over)
-    # the limit position table is the fused table's first channel (a crease vertex of one sector
-    # has zero-weight entries there for the columns of its tangents)
-    position = fused.channel(0)
+    fused.add(rest, [rest], np.stack([rest_w, np.zeros_like(rest_w), np.zeros_like(rest_w)], axis=2))
+    # the tangent tables are built when used (LimitTables.tangents_over); the limit position table
+    # is the fused table's first channel (a crease vertex of one sector has zero-weight entries
+    # there for the columns of its tangents)
+    fused, position = fused.build(channel=0)
 
     # corner-normal sums: every face corner of a corner-rule sector.  At a smooth vertex with two
     # faces the two corner normals cancel exactly ((e0 - v) x (e1 - v) + (e1 - v) x (e0 - v) = 0):
