@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..indexing import offsets_from_sizes, run_index
+from ..indexing import in_sorted, run_index
 from ..subdiv import rules
 from ..subdiv.limit import LimitTables, face_corner_ids, few_triplets
 from ..subdiv.tables import Table
@@ -83,26 +83,34 @@ def slot_limit_tables(lvl: Level, limit: LimitTables, slots: Slots) -> SlotLimit
     n = slots.num_slots
     tangent1, tangent2 = limit.tangents_over(slots.sector_slot, n)
     # interior crease vertices of valence 2: the regular slot sums all corners of the two faces
-    nfaces = np.diff(sec.ring_offsets)
-    pocket_v = (limit.rules == rules.CREASE) & (sec.vertex_sectors == 2) & (nfaces == 2)
-    pv = np.flatnonzero(pocket_v)                    # few: their ring positions, vertex by vertex
-    pocket = np.repeat(sec.ring_offsets[pv], nfaces[pv]) + run_index(nfaces[pv])
+    # (crease vertices are few: the tests on them alone)
+    offsets = sec.ring_offsets
+    cv = np.flatnonzero(limit.rules == rules.CREASE)
+    pv = cv[(np.take(sec.vertex_sectors, cv) == 2) & (offsets[cv + 1] - offsets[cv] == 2)]
+    pocket = np.repeat(offsets[pv], 2) + np.tile(np.arange(2), pv.shape[0])   # their ring positions
     sums = limit.corner_sum
     pocket_corners = face_corner_ids(lvl, sec.ring_corners[pocket])
-    rows = np.concatenate([slots.sector_slot[sums.row_ids],
-                           np.repeat(np.repeat(pv, nfaces[pv]), pocket_corners.shape[1])])
+    # the rows of the corner sums' (few) entries, looked up in the offsets
+    sum_rows = np.searchsorted(sums.offsets, np.arange(sums.nnz), side="right") - 1
+    rows = np.concatenate([slots.sector_slot[sum_rows], np.repeat(np.repeat(pv, 2), pocket_corners.shape[1])])
     cols = np.concatenate([sums.indices, pocket_corners.ravel()])
     weights = np.concatenate([sums.weights, np.ones(pocket_corners.size)])
     corner_normal = few_triplets(rows, cols, weights, n, lvl.num_corners)
     # the regular slot of a sharp vertex: the sum of its sector normals; every other slot: itself
     # (rows of one entry but those of the summed vertices, whose sector slots are consecutive)
-    summed = np.flatnonzero(sec.sharp & ~pocket_v)
-    k = sec.vertex_sectors[summed]
-    sizes = np.ones(n, np.int64)
-    sizes[summed] = k
-    offsets = offsets_from_sizes(sizes)
-    indices = np.repeat(np.arange(n, dtype=np.int64), sizes)
-    first_slot = slots.sector_slot[(np.cumsum(sec.vertex_sectors) - sec.vertex_sectors)[summed]]
-    indices[np.repeat(offsets[summed], k) + run_index(k)] = np.repeat(first_slot, k) + run_index(k)
+    sharp_v = np.flatnonzero(sec.vertex_sectors >= 2)
+    summed = sharp_v[~in_sorted(sharp_v, pv)]
+    if summed.size:
+        k = sec.vertex_sectors[summed]
+        sizes = np.ones(n, np.int64)
+        sizes[summed] = k
+        offsets = np.empty(n + 1, np.int64)
+        offsets[0] = 0
+        np.cumsum(sizes, out=offsets[1:])
+        indices = np.repeat(np.arange(n, dtype=np.int64), sizes)
+        first_slot = slots.sector_slot[np.searchsorted(sec.sector_vertex, summed)]   # of the first sector
+        indices[np.repeat(offsets[summed], k) + run_index(k)] = np.repeat(first_slot, k) + run_index(k)
+    else:
+        offsets, indices = np.arange(n + 1, dtype=np.int64), np.arange(n, dtype=np.int64)
     regular = Table(offsets, indices, np.ones(indices.shape[0]), n)
     return SlotLimitTables(tangent1, tangent2, corner_normal, regular)
