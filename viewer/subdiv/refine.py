@@ -270,8 +270,8 @@ def child_topology(lvl: Level) -> Level:
     halves[:, 1] = np.arange(VF, VF + E, dtype=np.int64)
     halves[:, 2] = halves[:, 1]
     halves[:, 3] = lvl.edges[:, 1]
-    child_edges[2 * E:, 0] = child_fv[:, 1]            # column by column: a strided (C, 2) copy is slower
-    child_edges[2 * E:, 1] = child_fv[:, 2]
+    if C:                                               # (m_out, f') of each face: one 16-byte item each
+        _windows(child_edges[2 * E:].reshape(-1), 2)[0::2] = _windows(child_fv.reshape(-1), 2)[1::4]
     # the half of e at vertex fv[c] is 2e + the end of e at fv[c]: the corner's edge end
     ends = lvl.corner_end
     child_ce = np.empty((C, 4), np.int64)
@@ -357,9 +357,13 @@ def child_topology(lvl: Level) -> Level:
     # every child face is a quad (corners 4q .. 4q+3): face sizes, corner faces and neighbours in
     # closed form, made when used
     child._cache["face_size"] = 4
-    # faces at each child vertex: as many as at the parent vertex, the face's size at a face point,
-    # 2 per parent face at an edge point (a concatenation instead of counting 4C corners)
-    child._cache["vfc"] = np.concatenate([lvl.vertex_face_count, lvl.face_sizes, np.where(lvl.edge_is_boundary, 2, 4)])
+    # faces and edges at each child vertex, as at the parent vertex, the face's size at a face
+    # point, 2 faces and 4 edges at an edge point (3 at a boundary one): a concatenation instead of
+    # counting 4C corners or 4E + 2C edge ends, made when used
+    child._cache["vfc_closed"] = lambda: np.concatenate([lvl.vertex_face_count, lvl.face_sizes,
+                                                         np.where(lvl.edge_is_boundary, 2, 4)])
+    child._cache["vec_closed"] = lambda: np.concatenate([lvl.vertex_edge_count, lvl.face_sizes,
+                                                         np.where(lvl.edge_is_boundary, 3, 4)])
     return child
 
 
@@ -477,7 +481,7 @@ class _QuadLayout:
             # the (e1 - e0, 6) entries of edge points e0 .. e1 - 1 as if all were interior
             if e1 == e0:
                 return
-            cols[:, :2] = lvl.edges[e0:e1]
+            _windows(cols.reshape(-1), 2)[0::6] = _windows(lvl.edges.reshape(-1), 2)[2 * e0:2 * e1:2]
             for j, c in enumerate((ec[e0:e1, 0], np.maximum(ec[e0:e1, 1], 0))):
                 if fv_pairs is not None:
                     _windows(cols.reshape(-1), 2)[2 + 2 * j::6] = fv_pairs[c ^ 2]

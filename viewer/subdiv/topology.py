@@ -51,7 +51,10 @@ class Level:
 
     def _c(self, key, fn):
         if key not in self._cache:
-            self._cache[key] = fn()
+            # a refined level may leave a closed form from its parent under key + "_closed"
+            # (viewer.subdiv.refine.child_topology): made instead of fn, when first used
+            closed = self._cache.pop(key + "_closed", None)
+            self._cache[key] = closed() if closed is not None else fn()
         return self._cache[key]
 
     @property
@@ -145,10 +148,6 @@ class Level:
         (edges[e, k] == face_indices[c]); the end of the previous corner's edge there is
         ``corner_end[prev(c)] ^ 1``."""
         def f():
-            # a refined level's in closed form from its corner edges (viewer.subdiv.refine.child_topology)
-            closed = self._cache.pop("corner_end_closed", None)
-            if closed is not None:
-                return closed()
             e = self.corner_edge
             return 2 * e + (np.take(self.edges[:, 1], e) == self.face_indices)
         return self._c("corner_end", f)
