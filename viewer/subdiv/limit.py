@@ -228,27 +228,30 @@ def _mapped_rows(rows, row_of: np.ndarray):
 MIN_RUN = 256
 
 
-def fan_runs(which: np.ndarray, v: np.ndarray, start: np.ndarray, n: int):
+def fan_runs(which: np.ndarray, v: np.ndarray, start: np.ndarray, n: int, wraps: np.ndarray):
     """The runs of at least MIN_RUN of the n-face fans of sectors ``which`` (increasing) at vertices
-    ``v``, first ring positions ``start``, whose sectors, vertices and positions each follow the
-    fan before (one after, one after, n after): a list of (lo, hi) ranges of the arrays, and the
-    indices of the other fans (None: all fans are others).  A run's first and last fans are left
-    to the others: a vertex of two sectors (sector s ends a run, s + 1 starts the next) then has
-    both in one block, as the others' table rows always were."""
+    ``v``, first ring positions ``start``, that do not wrap (``wraps`` False) and whose sectors,
+    vertices and positions each follow the fan before (one after, one after, n after): a list of
+    (lo, hi) ranges of the arrays, and the indices of the other fans that do not wrap (None: all
+    fans, none wrapping).  A run's first and last fans are left to the others: a vertex of two
+    sectors (sector s ends a run, s + 1 starts the next) then has both in one block, as the
+    others' table rows always were."""
     m = which.shape[0]
-    if m < MIN_RUN + 2:
+    any_wraps = bool(wraps.any())
+    runs = []
+    if m >= MIN_RUN + 2:
+        follows = np.diff(which) == 1
+        follows &= np.diff(v) == 1
+        follows &= np.diff(start) == n
+        if any_wraps:
+            follows &= ~(wraps[1:] | wraps[:-1])
+        breaks = np.flatnonzero(~follows) + 1
+        lo = np.concatenate([[0], breaks]) + 1
+        hi = np.concatenate([breaks, [m]]) - 1
+        runs = [(int(lo[i]), int(hi[i])) for i in np.flatnonzero(hi - lo >= MIN_RUN)]
+    if not runs and not any_wraps:
         return [], None
-    follows = np.diff(which) == 1
-    follows &= np.diff(v) == 1
-    follows &= np.diff(start) == n
-    breaks = np.flatnonzero(~follows) + 1
-    lo = np.concatenate([[0], breaks]) + 1
-    hi = np.concatenate([breaks, [m]]) - 1
-    long = np.flatnonzero(hi - lo >= MIN_RUN)
-    if not long.size:
-        return [], None
-    others = np.ones(m, bool)
-    runs = [(int(lo[i]), int(hi[i])) for i in long]
+    others = ~wraps
     for a, b in runs:
         others[a:b] = False
     return runs, np.flatnonzero(others)
@@ -341,14 +344,13 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         # each fan's first ring position on); runs of them at consecutive vertices (most regular
         # vertices) as ranges
         start = sec.sector_start[which]
-        wraps = start + n > sec.ring_offsets[v + 1]
+        wraps = start + n > np.take(sec.ring_offsets[1:], v)
         parts = []
         if wraps.any():
-            pos = fan_block(sec, which[wraps], n)
-            parts.append((which[wraps], v[wraps], np.take(ring_nbr, pos), np.take(ring_opp, pos)))
-            keep = np.flatnonzero(~wraps)
-            which, v, start = which[keep], v[keep], start[keep]
-        runs, others = fan_runs(which, v, start, n)
+            wrapped = np.flatnonzero(wraps)
+            pos = fan_block(sec, which[wrapped], n)
+            parts.append((which[wrapped], v[wrapped], np.take(ring_nbr, pos), np.take(ring_opp, pos)))
+        runs, others = fan_runs(which, v, start, n, wraps)
         for lo, hi in runs:
             at = range(int(start[lo]), int(start[hi - 1]) + n, n)
             parts.append((range(int(which[lo]), int(which[hi - 1]) + 1), range(int(v[lo]), int(v[hi - 1]) + 1),
