@@ -135,18 +135,20 @@ class PieceBlocks:
         written from the blocks (not copied out of the ChannelTable's)."""
         R = self.num_rows if row_of is None else int(num_rows)
         blocks = self.blocks if row_of is None else [(_mapped_rows(b[0], row_of),) + b[1:] for b in self.blocks]
-        counts = np.zeros(R, np.int64)
+        # the entries per row, counted in place in the offsets' tail (no copies of them)
+        offsets = np.zeros(R + 1, np.int64)
+        counts = offsets[1:]
         for rows, _, n, _ in blocks:
             counts[slice(rows.start, rows.stop) if isinstance(rows, range) else rows] += n
-        offsets = offsets_from_sizes(counts)
+        one_block = sum(len(b[0]) for b in blocks) == np.count_nonzero(counts)
+        np.cumsum(counts, out=counts)
         nnz = int(offsets[-1])
         k = self.channels
         indices = np.empty(nnz, np.int64)
         weights = np.empty((nnz, k) if k else nnz, np.float64)
         single = np.empty(nnz, np.float64) if channel is not None else None
-        # every row in one block at most (as many rows placed as rows with entries): a row's entries
-        # start at its offset, and a range of rows has its entries in one slice
-        one_block = sum(len(b[0]) for b in blocks) == np.count_nonzero(counts)
+        # every row in one block at most (as many rows placed as rows with entries, counted above): a
+        # row's entries start at its offset, and a range of rows has its entries in one slice
         fill = offsets[:-1] if one_block else offsets[:-1].copy()
         for rows, pieces, n, w in blocks:
             if isinstance(rows, range) and one_block:
