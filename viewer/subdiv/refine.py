@@ -283,25 +283,23 @@ def child_topology(lvl: Level) -> Level:
     # corners starting each child edge, in closed form: for a parent corner c starting edge e, child
     # corner 4c starts the half of e at fv[c] and 4 next(c) + 3 starts the half at the other end (in the
     # same face, so in slot k of edge_corners); inner edge c is started by 4c+1 and 4 next(c) + 2.
-    # The corner in slot 0 starts e at edges[e, 0] where its edge end is 0; the one in slot 1 (an
-    # interior edge's) then at edges[e, 1].
+    # So where the corner c in slot 0 starts e at edges[e, 0] (its edge end is 0; the one in slot 1,
+    # d, an interior edge's, then starts it at edges[e, 1]) half 0 has (4c, 4 next(d) + 3) and half 1
+    # (4 next(c) + 3, 4d); where c starts e at edges[e, 1] the halves swap.
     child_ec = np.empty((2 * E + C, 2), np.int64)
     by_half = child_ec[:2 * E].reshape(E, 2, 2)      # [e, half, k]
     boundary = lvl.edge_is_boundary
-    at_first = np.bitwise_and(np.take(ends, ec[:, 0]), 1) == 0
-    for k in (0, 1):
-        c = ec[:, 0] if k == 0 else np.where(boundary, 0, ec[:, 1])
-        own = 4 * c
-        other = lvl.next_corner(c)
+    c, d = ec[:, 0], np.maximum(ec[:, 1], 0)
+    np.multiply(c, 4, out=by_half[:, 0, 0])
+    np.multiply(d, 4, out=by_half[:, 1, 1])
+    for at, corner in ((by_half[:, 1, 0], c), (by_half[:, 0, 1], d)):
+        other = lvl.next_corner(corner)
         other *= 4
-        other += 3
-        first, second = (own, other) if k == 0 else (other, own)
-        h0, h1 = np.where(at_first, first, second), np.where(at_first, second, first)
-        if k == 1:
-            h0[boundary] = -1
-            h1[boundary] = -1
-        by_half[:, 0, k] = h0
-        by_half[:, 1, k] = h1
+        np.add(other, 3, out=at)
+    by_half[boundary, :, 1] = -1
+    swap = np.flatnonzero(np.bitwise_and(np.take(ends, c), 1))
+    halves_k = child_ec[:2 * E].reshape(-1).view(np.dtype((np.void, 16))).reshape(E, 2)   # (k = 0, 1) of each half
+    halves_k[swap] = halves_k[swap, ::-1]
     child_ec[2 * E:, 0] = np.arange(1, 4 * C, 4, dtype=np.int64)
     _from_next(lvl, child_ec[2 * E:, 0], child_ec[2 * E:, 1])          # 4 next(c) + 2: the next corner's 4c + 1, plus 1
     child_ec[2 * E:, 1] += 1
@@ -362,6 +360,9 @@ def child_topology(lvl: Level) -> Level:
     # counting 4C corners or 4E + 2C edge ends, made when used
     child._cache["vfc_closed"] = lambda: np.concatenate([lvl.vertex_face_count, lvl.face_sizes,
                                                          np.where(lvl.edge_is_boundary, 2, 4)])
+    # the boundary edges: the halves of the parent's (none of the inner edges)
+    child._cache["edge_is_boundary_closed"] = lambda: np.concatenate([np.repeat(lvl.edge_is_boundary, 2),
+                                                                      np.zeros(C, bool)])
     child._cache["vec_closed"] = lambda: np.concatenate([lvl.vertex_edge_count, lvl.face_sizes,
                                                          np.where(lvl.edge_is_boundary, 3, 4)])
     return child
