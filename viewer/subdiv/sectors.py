@@ -101,8 +101,9 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
     # interior vertices of one split (a dart) or none: cyclic; per vertex, then per sector
     cyclic_v = ~boundary_v & (m <= 1)
     sector_cyclic = cyclic_v if one_each else np.repeat(cyclic_v, nsec)
-    # a corner's sector: its vertex's one sector, but at vertices with splits
-    corner_sector = np.take(sec_base[:-1], lvl.face_indices)
+    # a corner's sector: its vertex's one sector (its vertex, where every vertex has one), but at
+    # vertices with splits
+    corner_sector = np.array(lvl.face_indices, np.int64) if one_each else np.take(sec_base[:-1], lvl.face_indices)
     if split_pos.size:
         corner_sector[np.take(ring, pos)] = ring_sector[pos]
     return Sectors(offsets, ring, ring_sector, corner_sector, sector_vertex, sector_start, sector_faces,
