@@ -335,20 +335,20 @@ def child_topology(lvl: Level) -> Level:
     p_ring = lvl.ring[1]
 
     def ring_fan_head(nbr, opp):
-        # Level.ring_fan of the child's vertex-point positions (corners 4c, c in the parent's rings:
-        # then m_out, f') and face-point positions (4c + 2, c in corner order: then m_in, v') from
-        # the parent; the edge points' positions are corners 4q + 1 and 4q + 3 (m_out and m_in of
-        # quad q), whose next corner is r ^ 3 and opposite one r ^ 2 (no next-corner steps)
-        np.add(np.take(e_out, p_ring), VF, out=nbr[:C])
-        np.add(np.take(cface, p_ring), V, out=opp[:C])
+        # Level.ring_fan in closed form: the child's vertex-point positions are corners 4c (c in the
+        # parent's rings: then m_out, f', corners 4c + 1 and 4c + 2), its face-point positions 4c + 2
+        # (c in corner order: then m_in, v'), its edge points' positions corners 4q + 1 and 4q + 3
+        # (m_out and m_in of quad q: then corners r ^ 3 and r ^ 2, consecutive).  Consecutive
+        # vertices are gathered as one 16-byte item each.
+        if not C:
+            return 0
+        pairs = _windows(child_fv.reshape(-1), 2)
+        for head, at in ((slice(0, C), 4 * p_ring + 1), (slice(2 * C, 4 * C), child_ring[2 * C:] ^ 3)):
+            both = pairs[at].view(np.int64).reshape(-1, 2)
+            nbr[head] = both[:, 0]
+            opp[head] = both[:, 1]
         nbr[C:2 * C] = child_fv[:, 3]
         opp[C:2 * C] = fv
-        at_edges = child_ring[2 * C:]
-        flat_fv = child_fv.reshape(-1)
-        corner = at_edges ^ 3
-        nbr[2 * C:] = np.take(flat_fv, corner)
-        np.bitwise_xor(corner, 1, out=corner)
-        opp[2 * C:] = np.take(flat_fv, corner)
         return 4 * C
 
     child._cache["ring_fan_head"] = ring_fan_head
