@@ -89,3 +89,20 @@ def small_values(values) -> np.ndarray:
     """The sorted distinct values of an array of small non-negative ints (valences, sizes)."""
     values = np.asarray(values).ravel()
     return np.flatnonzero(np.bincount(values)) if values.size else np.zeros(0, np.int64)
+
+
+def item_windows(a: np.ndarray, n: int) -> np.ndarray:
+    """The overlapping windows ``a[i : i + n]`` (along the first axis) of a C-contiguous array as
+    one void item each: assigning items scatters whole rows of entries, one copy per row, with no
+    (m, n) array of entry positions (which costs more to make than the scatter itself)."""
+    step = a.strides[0]
+    return np.ndarray((a.shape[0] - n + 1,), np.dtype((np.void, step * n)), buffer=a, strides=(step,))
+
+
+def row_items(values: np.ndarray, m: int, row_shape: tuple) -> np.ndarray:
+    """Values for m rows of shape ``row_shape`` (given as (m,) + row_shape, or as one row for all)
+    as void items matching ``item_windows``: (m,) or (1,)."""
+    per_row = values.ndim == 1 + len(row_shape) and values.shape[0] != 1
+    rows = np.ascontiguousarray(np.broadcast_to(values, ((m,) if per_row else (1,)) + row_shape))
+    flat = rows.reshape(rows.shape[0], -1)
+    return flat.view(np.dtype((np.void, flat.dtype.itemsize * flat.shape[1]))).reshape(-1)

@@ -27,11 +27,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import csr_items, offsets_from_sizes, run_index, small_values
+from ..indexing import csr_items, item_windows, offsets_from_sizes, row_items, run_index, small_values
 from . import rules
 from .refine import limit_rules
 from .sectors import Sectors, compute_sectors, fan_block, fan_positions
-from .tables import ChannelTable, RowBlocks, Table, _row_items, _windows, relabel_rows
+from .tables import ChannelTable, RowBlocks, Table, relabel_rows
 from .topology import Level
 
 
@@ -175,15 +175,15 @@ class PieceBlocks:
                     if width == 1:
                         indices[to] = np.take(values, positions)
                     else:
-                        _windows(indices, width)[to] = _windows(values, width)[positions]
+                        item_windows(indices, width)[to] = item_windows(values, width)[positions]
                 elif width == 1:
                     indices[to] = _as_index(p).reshape(-1)
                 else:
-                    _windows(indices, width)[to] = _row_items(p, m, (width,))
+                    item_windows(indices, width)[to] = row_items(p, m, (width,))
                 col += width
-            _windows(weights, n)[at] = _row_items(w, m, (n, k) if k else (n,))
+            item_windows(weights, n)[at] = row_items(w, m, (n, k) if k else (n,))
             if single is not None:
-                _windows(single, n)[at] = _row_items(np.ascontiguousarray(w[..., channel]), m, (n,))
+                item_windows(single, n)[at] = row_items(np.ascontiguousarray(w[..., channel]), m, (n,))
             if not one_block:
                 fill[rows] += n
         if not k:

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import find_edges, run_index, small_values, union_values
+from ..indexing import find_edges, item_windows, run_index, small_values, union_values
 from ..mesh.mesh import Mesh
 from . import rules
 from .rules import F32, INFINITE
-from .tables import RowBlocks, Table, _windows, from_triplets
+from .tables import RowBlocks, Table, from_triplets
 from .topology import Level, TopologyError, build_level0
 
 
@@ -271,7 +271,7 @@ def child_topology(lvl: Level) -> Level:
     halves[:, 2] = halves[:, 1]
     halves[:, 3] = lvl.edges[:, 1]
     if C:                                               # (m_out, f') of each face: one 16-byte item each
-        _windows(child_edges[2 * E:].reshape(-1), 2)[0::2] = _windows(child_fv.reshape(-1), 2)[1::4]
+        item_windows(child_edges[2 * E:].reshape(-1), 2)[0::2] = item_windows(child_fv.reshape(-1), 2)[1::4]
     # the half of e at vertex fv[c] is 2e + the end of e at fv[c]: the corner's edge end
     ends = lvl.corner_end
     child_ce = np.empty((C, 4), np.int64)
@@ -327,9 +327,9 @@ def child_topology(lvl: Level) -> Level:
         if not C:
             return
         flat_fv, flat_cols = child_fv.reshape(-1), cols.reshape(-1)
-        _windows(flat_cols, 3)[0::6] = _windows(flat_fv, 3)[1::4]
+        item_windows(flat_cols, 3)[0::6] = item_windows(flat_fv, 3)[1::4]
         cols[:, 3] = child_fv[:, 0]
-        _from_next(lvl, _windows(flat_fv, 2)[0::4], _windows(flat_cols, 2)[4::6])
+        _from_next(lvl, item_windows(flat_fv, 2)[0::4], item_windows(flat_cols, 2)[4::6])
 
     child._cache["inner_edge_rows"] = inner_edge_rows
     p_ring = lvl.ring[1]
@@ -342,7 +342,7 @@ def child_topology(lvl: Level) -> Level:
         # vertices are gathered as one 16-byte item each.
         if not C:
             return 0
-        pairs = _windows(child_fv.reshape(-1), 2)
+        pairs = item_windows(child_fv.reshape(-1), 2)
         for head, at in ((slice(0, C), 4 * p_ring + 1), (slice(2 * C, 4 * C), child_ring[2 * C:] ^ 3)):
             both = pairs[at].view(np.int64).reshape(-1, 2)
             nbr[head] = both[:, 0]
@@ -476,16 +476,16 @@ class _QuadLayout:
         # are started by corners 4q and 4q + 3 only, whose opposite and previous corners follow each
         # other from c ^ 2 on: one gather of the pair
         inner_rows = lvl._cache.pop("inner_edge_rows", None)
-        fv_pairs = _windows(fv, 2) if inner_rows is not None else None
+        fv_pairs = item_windows(fv, 2) if inner_rows is not None else None
 
         def edge_rows(e0, e1, cols):
             # the (e1 - e0, 6) entries of edge points e0 .. e1 - 1 as if all were interior
             if e1 == e0:
                 return
-            _windows(cols.reshape(-1), 2)[0::6] = _windows(lvl.edges.reshape(-1), 2)[2 * e0:2 * e1:2]
+            item_windows(cols.reshape(-1), 2)[0::6] = item_windows(lvl.edges.reshape(-1), 2)[2 * e0:2 * e1:2]
             for j, c in enumerate((ec[e0:e1, 0], np.maximum(ec[e0:e1, 1], 0))):
                 if fv_pairs is not None:
-                    _windows(cols.reshape(-1), 2)[2 + 2 * j::6] = fv_pairs[c ^ 2]
+                    item_windows(cols.reshape(-1), 2)[2 + 2 * j::6] = fv_pairs[c ^ 2]
                 else:
                     cols[:, 2 + 2 * j] = np.take(fv, c ^ 2)
                     cols[:, 3 + 2 * j] = np.take(fv, lvl.prev_corner(c))

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
-from ..indexing import offsets_from_sizes
+from ..indexing import item_windows, offsets_from_sizes, row_items
 
 
 @dataclass(frozen=True)
@@ -182,7 +182,7 @@ class RowBlocks:
         for at, (rows, cols, w) in zip(starts, blocks):
             n = cols.shape[1]
             if n:
-                _windows(weights, n)[at] = _row_items(w, rows.shape[0], (n, k) if k else (n,))
+                item_windows(weights, n)[at] = row_items(w, rows.shape[0], (n, k) if k else (n,))
         if k:
             return ChannelTable(offsets, indices, weights, self.num_inputs)
         return Table(offsets, indices, weights, self.num_inputs)
@@ -208,28 +208,11 @@ class RowBlocks:
             n = cols.shape[1]
             at = np.take(fill, rows)
             if n:
-                _windows(indices, n)[at] = _row_items(cols, rows.shape[0], (n,))
+                item_windows(indices, n)[at] = row_items(cols, rows.shape[0], (n,))
                 if not one_block:
                     fill[rows] += n
             starts.append(at)
         return offsets, indices, starts
-
-
-def _windows(a: np.ndarray, n: int) -> np.ndarray:
-    """The overlapping windows ``a[i : i + n]`` (along the first axis) of a C-contiguous array as
-    one void item each: assigning items scatters whole rows of entries, one copy per row, with no
-    (m, n) array of entry positions (which costs more to make than the scatter itself)."""
-    step = a.strides[0]
-    return np.ndarray((a.shape[0] - n + 1,), np.dtype((np.void, step * n)), buffer=a, strides=(step,))
-
-
-def _row_items(values: np.ndarray, m: int, row_shape: tuple) -> np.ndarray:
-    """Values for m rows of shape ``row_shape`` ((m,) + row_shape, or one row for all, as
-    RowBlocks.add keeps them) as void items matching ``_windows``: (m,) or (1,)."""
-    per_row = values.ndim == 1 + len(row_shape) and values.shape[0] != 1
-    rows = np.ascontiguousarray(np.broadcast_to(values, ((m,) if per_row else (1,)) + row_shape))
-    flat = rows.reshape(rows.shape[0], -1)
-    return flat.view(np.dtype((np.void, flat.dtype.itemsize * flat.shape[1]))).reshape(-1)
 
 
 class TableLayout:
@@ -259,5 +242,5 @@ class TableLayout:
         out = np.empty(self.indices.shape[0], np.float64)
         for (at, n), w in zip(self._starts, weights):
             if n:
-                _windows(out, n)[at] = _row_items(np.asarray(w, np.float64), at.shape[0], (n,))
+                item_windows(out, n)[at] = row_items(np.asarray(w, np.float64), at.shape[0], (n,))
         return Table(self.offsets, self.indices, out, self.num_inputs)
