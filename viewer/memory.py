@@ -6,10 +6,9 @@ triangles.  glibc hands large blocks to the system with mmap and returns the fre
 once more than its trim threshold (128 KiB at first, adapting only up to the largest block it has
 unmapped so far) lies there; the next build or frame then faults every page in again, which is
 zero-filled by the kernel.  Measured on the 2-core development machine (medians of repeated builds
-in one process, two runs): a catmark_car plan at level 3 builds in 124-145 ms under glibc's own
-settings, 131-136 ms with a 64 MiB trim threshold, 98-101 ms with the settings below; at level 4 in
-483-624, 449-459 and 361-389 ms.  A Suzanne L3 frame on llvmpipe took 45 ms where it faulted, 34 ms
-without.
+in one process): a catmark_car plan at level 3 builds in 111 ms under glibc's own settings, 112 ms
+with a 64 MiB trim threshold, 89 ms with the settings below; at level 4 in 408, 417 and 314 ms.  A
+Suzanne L3 frame on llvmpipe took 45 ms where it faulted, 34 ms without.
 
 So the command line sets the heap once, at start (``keep_heap``): blocks up to glibc's largest
 mmap threshold (32 MiB) come from the heap, and up to ``HEAP_TRIM_THRESHOLD`` of free memory stays
