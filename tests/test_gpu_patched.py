@@ -287,12 +287,11 @@ def test_patched_plan_equals_numpy_and_the_plain_plan_and_uploads_only_the_patch
         check_frame(got, pb, mesh.positions)
         assert_same_frames(got, frame_of(fresh, mesh.positions), model_size(mesh.positions))
     # uploading the plan whole is several times more (on this small model: the patch replaces 232 rows,
-    # and the dense arrays, zero fills and blend weights are a share of it; the normal tables'
-    # rows at sharp vertices, a patch over the vertex tables from the full build on, go with it)
+    # and the dense arrays, zero fills and blend weights are a share of it)
     u1 = uploaded_bytes()
     GpuPipeline(ctx, b).release()
     full_bytes = uploaded_bytes() - u1
-    assert patch_bytes * 2.5 < full_bytes, (patch_bytes, full_bytes)
+    assert patch_bytes * 5 < full_bytes, (patch_bytes, full_bytes)
 
 
 @pytest.mark.parametrize("averaging", ["linear", "spherical"])
