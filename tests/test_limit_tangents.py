@@ -11,8 +11,7 @@ from conftest import TEST_DATA
 from viewer.mesh.io import read_mesh
 from viewer.options import Options
 from viewer.shading.build import build_plan_parts, scheme_steps
-from viewer.subdiv.limit import few_triplets
-from viewer.subdiv.tables import from_triplets, relabel_rows
+from viewer.subdiv.tables import few_triplets, from_triplets, relabel_rows
 
 CASES = [("opensubdiv-shapes/catmark_cube_creases1.obj", "catmark"),
          ("opensubdiv-shapes/catmark_dart_edgeonly.obj", "catmark"),

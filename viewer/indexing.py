@@ -11,8 +11,13 @@ import numpy as np
 
 
 def offsets_from_sizes(sizes) -> np.ndarray:
-    """(n + 1,) int64 CSR offsets of consecutive runs of the given sizes."""
-    return np.concatenate([[0], np.cumsum(np.asarray(sizes, dtype=np.int64))]).astype(np.int64)
+    """(n + 1,) int64 CSR offsets of consecutive runs of the given sizes (summed in place: no
+    concatenated copy)."""
+    sizes = np.asarray(sizes)
+    out = np.empty(sizes.shape[0] + 1, np.int64)
+    out[0] = 0
+    np.cumsum(sizes, out=out[1:])
+    return out
 
 
 def run_index(sizes) -> np.ndarray:

@@ -172,34 +172,42 @@ def _unwritten(made: dict, redo: np.ndarray, num_rows: int) -> np.ndarray:
     return gone[~in_sorted(gone, redo)] if redo.size else gone
 
 
+def _same_rows(a, a_rows: np.ndarray, a_weights: np.ndarray, b, b_rows: np.ndarray) -> np.ndarray:
+    """(k,) bool: whether row ``a_rows[i]`` of table ``a`` has the entries of row ``b_rows[i]`` of
+    table ``b``, in the same order with the same weights (``a_weights``: the weights of ``a``
+    compared, e.g. a three-channel table's first)."""
+    sizes = a.offsets[a_rows + 1] - a.offsets[a_rows]
+    same = sizes == b.offsets[b_rows + 1] - b.offsets[b_rows]
+    c = np.flatnonzero(same & (sizes > 0))
+    if c.size:
+        ea, eb = csr_items(a.offsets, a_rows[c]), csr_items(b.offsets, b_rows[c])
+        equal = (a.indices[ea] == b.indices[eb]) & (a_weights[ea] == b.weights[eb])
+        same[c] = np.logical_and.reduceat(equal, offsets_from_sizes(sizes[c])[:-1])
+    return same
+
+
 def _equal_rows(first, table) -> np.ndarray:
     """(table.num_rows,) bool: the rows of ``table`` that are the rows of ``first`` with the same
     numbers (the same entries in the same order, the same weights; for a three-channel ``first``
     its first weights); rows past ``first``'s are not."""
+    out = np.zeros(table.num_rows, bool)
+    n = min(first.num_rows, table.num_rows)
     if first is table or (first.offsets is table.offsets and first.indices is table.indices
                           and first.weights is table.weights):    # (the same arrays: viewer.shading.normals)
-        out = np.zeros(table.num_rows, bool)
-        out[:first.num_rows] = True
+        out[:n] = True
         return out
-    n = min(first.num_rows, table.num_rows)
     fw = first.weights if first.weights.ndim == 1 else first.weights[:, 0]
-    out = np.zeros(table.num_rows, bool)
     fo, to = first.offsets[:n + 1], table.offsets[:n + 1]
-    m = int(fo[-1])
     if np.array_equal(fo, to):      # the same row sizes (then the same entry positions), entry by entry
+        m = int(fo[-1])
         same = (first.indices[:m] == table.indices[:m]) & (fw[:m] == table.weights[:m])
-    else:                           # each of first's entries against table's at the same place in its row
-        sizes = np.diff(fo)
-        shift = np.repeat(to[:-1] - fo[:-1], sizes)
-        e = np.minimum(np.arange(m, dtype=np.int64) + shift, max(table.nnz - 1, 0))
-        same = (first.indices[:m] == table.indices[e]) & (fw[:m] == table.weights[e]) if table.nnz else \
-            np.zeros(m, bool)
-    sizes = np.diff(fo)
-    ok = sizes == np.diff(to)
-    nonempty = np.flatnonzero(sizes > 0)
-    if nonempty.size:
-        ok[nonempty] &= np.logical_and.reduceat(same, fo[nonempty])
-    out[:n] = ok
+        nonempty = np.flatnonzero(np.diff(fo) > 0)
+        out[:n] = True
+        if nonempty.size:
+            out[nonempty] = np.logical_and.reduceat(same, fo[nonempty])
+    else:
+        rows = np.arange(n, dtype=np.int64)
+        out[:n] = _same_rows(first, rows, fw, table, rows)
     return out
 
 
@@ -211,15 +219,8 @@ def _rows_differing(standing: PatchedTable, table: PatchedTable) -> np.ndarray:
     same = np.zeros(r1.shape[0], bool)
     if r0.size and r1.size:
         pos = np.minimum(np.searchsorted(r0, r1), r0.size - 1)
-        sizes = np.diff(p1.offsets)
-        same = (r0[pos] == r1) & (np.diff(p0.offsets)[pos] == sizes)
-        c = np.flatnonzero(same)
-        e0, e1 = csr_items(p0.offsets, pos[c]), csr_items(p1.offsets, c)
-        equal = (p0.indices[e0] == p1.indices[e1]) & (p0.weights[e0] == p1.weights[e1])
-        s = sizes[c]
-        nonempty = np.flatnonzero(s > 0)
-        if nonempty.size:
-            same[c[nonempty]] = np.logical_and.reduceat(equal, offsets_from_sizes(s)[:-1][nonempty])
+        there = np.flatnonzero(r0[pos] == r1)
+        same[there] = _same_rows(p1, there, p1.weights, p0, pos[there])
     gone = r0[~in_sorted(r0, r1)] if r0.size else r0
     return union_values(r1[~same], gone)
 

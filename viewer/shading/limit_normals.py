@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..indexing import in_sorted, run_index
+from ..indexing import csr_items, in_sorted, offsets_from_sizes, run_index
 from ..subdiv import rules
-from ..subdiv.limit import LimitTables, face_corner_ids, few_triplets
-from ..subdiv.tables import Table
+from ..subdiv.limit import LimitTables, face_corner_ids
+from ..subdiv.tables import Table, few_triplets
 from ..subdiv.topology import Level
 from .slots import Slots
 
@@ -84,10 +84,10 @@ def slot_limit_tables(lvl: Level, limit: LimitTables, slots: Slots) -> SlotLimit
     tangent1, tangent2 = limit.tangents_over(slots.sector_slot, n)
     # interior crease vertices of valence 2: the regular slot sums all corners of the two faces
     # (crease vertices are few: the tests on them alone)
-    offsets = sec.ring_offsets
+    ring_offsets = sec.ring_offsets
     cv = np.flatnonzero(limit.rules == rules.CREASE)
-    pv = cv[(np.take(sec.vertex_sectors, cv) == 2) & (offsets[cv + 1] - offsets[cv] == 2)]
-    pocket = np.repeat(offsets[pv], 2) + np.tile(np.arange(2), pv.shape[0])   # their ring positions
+    pv = cv[(np.take(sec.vertex_sectors, cv) == 2) & (ring_offsets[cv + 1] - ring_offsets[cv] == 2)]
+    pocket = csr_items(ring_offsets, pv)                                     # their ring positions
     sums = limit.corner_sum
     pocket_corners = face_corner_ids(lvl, sec.ring_corners[pocket])
     # the rows of the corner sums' (few) entries, looked up in the offsets
@@ -98,19 +98,17 @@ def slot_limit_tables(lvl: Level, limit: LimitTables, slots: Slots) -> SlotLimit
     corner_normal = few_triplets(rows, cols, weights, n, lvl.num_corners)
     # the regular slot of a sharp vertex: the sum of its sector normals; every other slot: itself
     # (rows of one entry but those of the summed vertices, whose sector slots are consecutive)
-    sharp_v = np.flatnonzero(sec.vertex_sectors >= 2)
+    sharp_v = np.flatnonzero(sec.sharp)
     summed = sharp_v[~in_sorted(sharp_v, pv)]
     if summed.size:
         k = sec.vertex_sectors[summed]
         sizes = np.ones(n, np.int64)
         sizes[summed] = k
-        offsets = np.empty(n + 1, np.int64)
-        offsets[0] = 0
-        np.cumsum(sizes, out=offsets[1:])
+        offsets = offsets_from_sizes(sizes)
         indices = np.repeat(np.arange(n, dtype=np.int64), sizes)
         first_slot = slots.sector_slot[np.searchsorted(sec.sector_vertex, summed)]   # of the first sector
         indices[np.repeat(offsets[summed], k) + run_index(k)] = np.repeat(first_slot, k) + run_index(k)
-    else:
+    else:                          # (the same, without the passes)
         offsets, indices = np.arange(n + 1, dtype=np.int64), np.arange(n, dtype=np.int64)
     regular = Table(offsets, indices, np.ones(indices.shape[0]), n)
     return SlotLimitTables(tangent1, tangent2, corner_normal, regular)

@@ -88,8 +88,9 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
     target_sec, source_sec = target.sectors, source_slots.sectors
     nt, V = target.num_slots, mask.num_rows
     source_sharp = source_sec.sharp
+    as_is = Table(mask.offsets, mask.indices, mask.weights, source_slots.num_slots)   # the mask over slots
     if nt == V and not source_sharp.any():
-        return Table(mask.offsets, mask.indices, mask.weights, source_slots.num_slots)
+        return as_is
     # slot V + k is the k-th sharp sector's, in sector order (slots.number_slots)
     sharp_sectors = np.flatnonzero(target.sector_slot >= V)
     sector_vertex = target_sec.sector_vertex[sharp_sectors]
@@ -104,7 +105,7 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
         hit = np.searchsorted(mask.offsets, sharp_entries, side="right") - 1
         regular = hit[np.concatenate([[True], hit[1:] != hit[:-1]])] if hit.size else hit
         if regular.size == 0 and nt == V:
-            return Table(mask.offsets, mask.indices, mask.weights, source_slots.num_slots)
+            return as_is
         cand = np.concatenate([regular, np.arange(V, nt, dtype=np.int64)])           # slots, sorted
         sub = take_rows(mask, np.concatenate([regular, sector_vertex]))              # their vertices' rows
         patch, changed = _retarget(sub, cand, target, target_corner_to_source_face, source, source_slots)
@@ -112,7 +113,7 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
         if keep.size < cand.size:
             patch, cand = take_rows(patch, keep), cand[keep]
     if cand.size == 0:
-        return Table(mask.offsets, mask.indices, mask.weights, source_slots.num_slots)
+        return as_is
     return PatchedTable(mask, cand, patch, nt)
 
 

@@ -27,11 +27,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import csr_items, item_windows, offsets_from_sizes, row_items, run_index, small_values
+from ..indexing import item_windows, row_items, run_index, small_values
 from . import rules
 from .refine import limit_rules
 from .sectors import Sectors, compute_sectors, fan_block, fan_positions
-from .tables import ChannelTable, RowBlocks, Table, relabel_rows
+from .patched import take_rows
+from .tables import ChannelTable, RowBlocks, Table, few_triplets, relabel_rows
 from .topology import Level
 
 
@@ -67,7 +68,7 @@ class LimitTables:
         if isinstance(t, (RowBlocks, PieceBlocks)):
             t = self._tangents[i] = t.build()
         elif isinstance(t, tuple):
-            t = self._tangents[i] = select_rows(t[1], t[0])
+            t = self._tangents[i] = take_rows(t[1], t[0])
         return t
 
     @property
@@ -183,7 +184,7 @@ class PieceBlocks:
                 col += width
             item_windows(weights, n)[at] = row_items(w, m, (n, k) if k else (n,))
             if single is not None:
-                item_windows(single, n)[at] = row_items(np.ascontiguousarray(w[..., channel]), m, (n,))
+                item_windows(single, n)[at] = row_items(w[..., channel], m, (n,))
             if not one_block:
                 fill[rows] += n
         if not k:
@@ -283,13 +284,6 @@ def fan_pieces(columns, nbr, opp, n: int) -> list:
     return pieces
 
 
-def select_rows(table: Table, rows: np.ndarray) -> Table:
-    """The table whose row i is row ``rows[i]`` of ``table`` (entries kept in their order)."""
-    sizes = np.diff(table.offsets)[rows]
-    items = csr_items(table.offsets, rows)
-    return Table(offsets_from_sizes(sizes), table.indices[items], table.weights[items], table.num_inputs)
-
-
 def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     if (lvl.face_sizes != 4).any():
         raise ValueError("limit stencils need an all-quad level (level >= 1)")
@@ -342,6 +336,8 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         w1 = np.concatenate([tew, tfw])
         w2 = np.concatenate([np.roll(tew, 1), np.roll(tfw, 1)])
         wf = np.stack([wp, np.concatenate([[0.0], w1]), np.concatenate([[0.0], w2])], axis=1)
+        tangents = [(table, w, np.flatnonzero(w != 0.0))        # valence 4: two edge weights are 0
+                    for table, w in ((tangent1, w1), (tangent2, w2))]
         # the fans that do not wrap around their ring (all but some darts') are read in place (from
         # each fan's first ring position on); runs of them at consecutive vertices (most regular
         # vertices) as ranges
@@ -362,8 +358,7 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         if which.size:
             parts.append((which, v, (ring_nbr, start), (ring_opp, start)))
         for sectors_of, u, nbr, opp in parts:
-            for table, w in ((tangent1, w1), (tangent2, w2)):
-                used = np.flatnonzero(w != 0.0)           # valence 4: two edge weights are 0
+            for table, w, used in tangents:
                 table.add(sectors_of, fan_pieces(used, nbr, opp, n), w[used])
             fused.add(u, [u] + fan_pieces(range(2 * n), nbr, opp, n), wf)
 
@@ -447,27 +442,6 @@ def corner_sum_table(lvl: Level, sec: Sectors, corner_sectors: np.ndarray, face_
             cols.append(corners)
     rows, cols = np.concatenate(rows), np.concatenate(cols)
     return few_triplets(rows, cols, np.ones(rows.shape[0]), sec.sector_vertex.shape[0], lvl.num_corners)
-
-
-def few_triplets(rows: np.ndarray, cols: np.ndarray, weights: np.ndarray, num_rows: int, num_inputs: int) -> Table:
-    """``from_triplets`` (entries by row, then by column; duplicate (row, col) pairs summed) for a
-    few entries in many rows: one sort of the entries, and the offsets written in one pass as the
-    step function of the entries' rows (the sparse matrix conversion makes several over the rows)."""
-    rows = np.asarray(rows, np.int64)
-    cols = np.asarray(cols, np.int64)
-    key = rows * np.int64(num_inputs) + cols
-    order = np.argsort(key, kind="stable")
-    key = key[order]
-    first = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]])) if key.size else np.zeros(0, np.int64)
-    summed = np.add.reduceat(np.asarray(weights, np.float64)[order], first) if first.size else np.zeros(0)
-    kept = order[first]
-    # offsets[i] = the entries in rows < i: 0 up to the first row, then after each row with entries
-    # the entries so far, up to the next such row
-    entry_rows = rows[kept]
-    last = np.flatnonzero(np.concatenate([entry_rows[1:] != entry_rows[:-1], [True]])) if kept.size else kept
-    steps = np.diff(np.concatenate([[-1], entry_rows[last], [int(num_rows)]]))
-    offsets = np.repeat(np.concatenate([[0], last + 1]), steps)
-    return Table(offsets, cols[kept], summed, int(num_inputs))
 
 
 def position_rows_of_crease(u: np.ndarray, cv: np.ndarray, nb: np.ndarray) -> np.ndarray:

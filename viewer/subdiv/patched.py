@@ -74,10 +74,6 @@ class PatchedTable:
         return int(self.patch.num_inputs)
 
     @property
-    def channels(self) -> bool:
-        return isinstance(self.base, ChannelTable)
-
-    @property
     def full(self):
         """The plain table this stands for (made on first use)."""
         if self._full is None:
@@ -110,8 +106,6 @@ class PatchedTable:
     def apply(self, values: np.ndarray) -> np.ndarray:
         """Table.apply without making ``full``: the base's rows, then the patch's over them (rows past
         the base's that the patch does not replace are zero)."""
-        if self.channels:
-            return self.full.apply(values)
         values = np.asarray(values, dtype=np.float64)
         if values.shape[0] != self.num_inputs:
             raise ValueError(f"table expects {self.num_inputs} inputs, got {values.shape[0]}")

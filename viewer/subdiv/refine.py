@@ -17,7 +17,7 @@ from ..indexing import find_edges, item_windows, run_index, small_values, union_
 from ..mesh.mesh import Mesh
 from . import rules
 from .rules import F32, INFINITE
-from .tables import RowBlocks, Table, from_triplets
+from .tables import Table, from_triplets
 from .topology import Level, TopologyError, build_level0
 
 
@@ -218,8 +218,8 @@ def subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) ->
     else:
         table = _general_table(lvl, masks)
 
-    child_es = np.concatenate([half_s, np.zeros(C, F32)]).astype(F32, copy=False)
-    child_vs = np.concatenate([child_vs, np.zeros(F + E, F32)]).astype(F32, copy=False)
+    child_es = np.concatenate([half_s, np.zeros(C, F32)])
+    child_vs = np.concatenate([child_vs, np.zeros(F + E, F32)])
     topology = child_topology(lvl) if topology is None else topology
     child = topology.with_sharpness(child_es, child_vs, np.take(lvl.face_holes, cface))
     return child, table
@@ -332,26 +332,26 @@ def child_topology(lvl: Level) -> Level:
         _from_next(lvl, item_windows(flat_fv, 2)[0::4], item_windows(flat_cols, 2)[4::6])
 
     child._cache["inner_edge_rows"] = inner_edge_rows
-    p_ring = lvl.ring[1]
 
-    def ring_fan_head(nbr, opp):
+    def ring_fan():
         # Level.ring_fan in closed form: the child's vertex-point positions are corners 4c (c in the
         # parent's rings: then m_out, f', corners 4c + 1 and 4c + 2), its face-point positions 4c + 2
         # (c in corner order: then m_in, v'), its edge points' positions corners 4q + 1 and 4q + 3
         # (m_out and m_in of quad q: then corners r ^ 3 and r ^ 2, consecutive).  Consecutive
         # vertices are gathered as one 16-byte item each.
+        nbr, opp = np.empty(4 * C, np.int64), np.empty(4 * C, np.int64)
         if not C:
-            return 0
+            return nbr, opp
         pairs = item_windows(child_fv.reshape(-1), 2)
-        for head, at in ((slice(0, C), 4 * p_ring + 1), (slice(2 * C, 4 * C), child_ring[2 * C:] ^ 3)):
+        for head, at in ((slice(0, C), child_ring[:C] + 1), (slice(2 * C, 4 * C), child_ring[2 * C:] ^ 3)):
             both = pairs[at].view(np.int64).reshape(-1, 2)
             nbr[head] = both[:, 0]
             opp[head] = both[:, 1]
         nbr[C:2 * C] = child_fv[:, 3]
         opp[C:2 * C] = fv
-        return 4 * C
+        return nbr, opp
 
-    child._cache["ring_fan_head"] = ring_fan_head
+    child._cache["ring_fan_closed"] = ring_fan
     # every child face is a quad (corners 4q .. 4q+3): face sizes, corner faces and neighbours in
     # closed form, made when used
     child._cache["face_size"] = 4
@@ -594,22 +594,6 @@ def ring_groups(lvl: Level):
                 edges = np.concatenate([edges, np.take(lvl.corner_edge, last)[:, None]], axis=1)
                 nbr = np.concatenate([nbr, np.take(lvl.face_indices, last)[:, None]], axis=1)
             yield v, k, closed, corners, edges, nbr, 2 * edges + (end1[edges] == v[:, None])
-
-
-def vertex_rings(lvl: Level, out: RowBlocks, crease_end: np.ndarray):
-    """The vertex-point rows of a level, vertices grouped by ring size k and by closed (interior) or
-    open (boundary) ring: yields, per group, ``(v (m,), k, closed, corners (m, k), edges (m, k or k+1),
-    nbr (m, k or k+1), crease (m, k or k+1))`` with the ring's corners, its edges in ring order (an
-    open ring's closing edge last), the edge neighbours and whether each edge is one of the crease
-    mask's two edges at v (``crease_end`` over edge ends).  Vertices in no face get their identity
-    row in ``out`` here."""
-    for group in ring_groups(lvl):
-        if group[1] == 0:
-            lone = group[0]
-            out.add(lone, lone[:, None], np.ones((lone.size, 1)))
-            continue
-        *head, crease_at = group
-        yield (*head, np.take(crease_end, crease_at))
 
 
 def _child_ring(lvl: Level):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..indexing import offsets_from_sizes, run_index, run_ranges, unique_values
+from ..indexing import csr_items, offsets_from_sizes, run_ranges, unique_values
 from .topology import Level
 
 
@@ -61,9 +61,7 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
     m = np.bincount(split_v, minlength=V)                                   # splits per vertex
     # sectors per vertex: its splits, one where it has faces but no split (0 faces: no split)
     nsec = np.maximum(m, counts > 0)
-    sec_base = np.empty(V + 1, np.int64)
-    sec_base[0] = 0
-    np.cumsum(nsec, out=sec_base[1:])
+    sec_base = offsets_from_sizes(nsec)
     S = int(sec_base[-1])
     ring_sector = np.repeat(sec_base[:-1], counts)        # the first sector of each position's vertex
     one_each = S == V and bool(counts.all())             # every vertex one sector
@@ -81,7 +79,7 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
         # before v's first split belong to its last sector (the fan wraps around the ring)
         special = np.flatnonzero(m > 0)
         c = counts[special]
-        pos = np.repeat(offsets[special], c) + run_index(c)
+        pos = csr_items(offsets, special)
         is_split = np.zeros(C, bool)
         is_split[split_pos] = True
         cs = np.cumsum(is_split[pos])

@@ -187,20 +187,11 @@ class Level:
         """The vertices seen from each ring position (``ring[1]`` order): (C,) the vertex after v in
         the position's face (the far end of its edge 0) and (C,) the vertex after that (opposite v in a
         quad, the far end of edge 1 in a triangle)."""
-        def f():
+        def f():     # (a refined level has it in closed form from its parent: viewer.subdiv.refine)
             ring = self.ring[1]
-            nbr, opp = np.empty(ring.shape[0], np.int64), np.empty(ring.shape[0], np.int64)
-            # a refined level's positions have their fans in closed form from the parent level
-            # (viewer.subdiv.refine.child_topology): a function that writes them and says how many
-            # there are (the first ones, or all)
-            head = self._cache.pop("ring_fan_head", None)
-            n = head(nbr, opp) if head is not None else 0
-            rest = ring[n:]
-            after = self.next_corner(rest)
-            opposite = rest ^ 2 if self.face_size == 4 else self.next_corner(after)
-            nbr[n:] = np.take(self.face_indices, after)
-            opp[n:] = np.take(self.face_indices, opposite)
-            return nbr, opp
+            after = self.next_corner(ring)
+            opposite = ring ^ 2 if self.face_size == 4 else self.next_corner(after)
+            return np.take(self.face_indices, after), np.take(self.face_indices, opposite)
         return self._c("ring_fan", f)
 
     def _build_ring(self):
