@@ -25,7 +25,7 @@ from viewer.mesh.obj import read_obj
 from viewer.options import Options
 from viewer.shading.build import build_plan
 from viewer.shading.evaluate import evaluate
-from viewer.subdiv.patched import PatchedTable, patch_table, plain, take_rows
+from viewer.subdiv.patched import PatchedTable, base_of, patch_table, plain, take_rows
 from viewer.subdiv.tables import ChannelTable, Table, from_triplets
 
 from conftest import TEST_DATA
@@ -303,7 +303,7 @@ def test_repeated_patches_undo_and_an_unrelated_plan(ctx, cube_plans, averaging)
     a, b, c = (dataclasses.replace(p, averaging=averaging) for p in (a, b, c))
     pb, _ = patched_over(a, b)
     pc, _ = patched_over(pb, c)           # patched again: the patches merge over a's tables
-    assert pc.tangent1.base is a.tangent1
+    assert pc.tangent1.base is base_of(a.tangent1)   # (a's own tangent tables are patched: the rows of sharp vertices)
     torus = read_obj(SHAPES / "catmark_torus_creases1.obj")
     other = build_plan(torus, Options.create(level=2, averaging=averaging))
     size = model_size(mesh.positions)

@@ -652,15 +652,34 @@ class GpuPipeline:
         base, rows, patch, num_rows = _parts(table)
         made = self._derived.get(name)
         if made is None or made["base"] is not base:
-            cov = covered[:base.num_rows].copy()
-            own = np.flatnonzero(~cov & (np.diff(base.offsets) > 0))
-            self._row_table(name, take_rows(base, own), own)
+            # a table patched from its first build (viewer.subdiv.limit.LimitTables.tangents_over_slots:
+            # the rows of sharp vertices over the fused table's tangent channels) stands with its
+            # patch: later tables over the same base then need only the rows that differ from it
+            standing = table if rows is not None else None
+            sizes = np.zeros(num_rows, np.int64)
+            sizes[:base.num_rows] = np.diff(base.offsets)
+            if rows is not None:
+                sizes[rows] = np.diff(patch.offsets)
+            cov = covered[:num_rows].copy()
+            own = np.flatnonzero(~cov & (sizes > 0))
+            self._row_table(name, *_rows_of(table, own))
             # the rows written without a patch: the fused table's and these
-            made = self._derived[name] = {"base": base, "covered": cov, "own": cov | (np.diff(base.offsets) > 0),
-                                          "patched": np.zeros(0, np.int64)}
+            made = self._derived[name] = {"base": base, "standing": standing, "covered": cov,
+                                          "own": cov | (sizes > 0), "patched": np.zeros(0, np.int64)}
         gpu = self._objects[name]
-        changed = np.flatnonzero(made["covered"] != covered[:base.num_rows])
-        redo = union_values(changed, rows)
+        cov = made["covered"]
+        changed = np.flatnonzero(cov != covered[:cov.shape[0]])
+        standing = made["standing"]
+        if standing is None:
+            redo = union_values(changed, rows)
+        elif table is standing:
+            redo = changed
+        elif rows is None:          # the base itself: the standing rows read from it again
+            redo = union_values(changed, standing.rows)
+        else:
+            # the rows that differ from the standing table's, and the rows it grew by that it leaves empty
+            grown = np.arange(standing.num_rows, num_rows, dtype=np.int64)
+            redo = union_values(changed, _rows_differing(standing, table), grown[~in_sorted(grown, rows)])
         stale = _unwritten(made, redo, num_rows)
         made["patched"] = union_values(made["patched"], redo)
         if redo.size or stale.size:

@@ -81,7 +81,7 @@ def slot_limit_tables(lvl: Level, limit: LimitTables, slots: Slots) -> SlotLimit
     """The limit tables of ``limit`` (one level, per sector) as tables over ``slots`` (module docstring)."""
     sec = slots.sectors
     n = slots.num_slots
-    tangent1, tangent2 = limit.tangents_over(slots.sector_slot, n)
+    tangent1, tangent2 = limit.tangents_over_slots(slots.sector_slot, n)
     # interior crease vertices of valence 2: the regular slot sums all corners of the two faces
     # (crease vertices are few: the tests on them alone)
     ring_offsets = sec.ring_offsets

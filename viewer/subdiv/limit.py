@@ -31,7 +31,7 @@ from ..indexing import item_windows, row_items, run_index, small_values
 from . import rules
 from .refine import limit_rules
 from .sectors import Sectors, compute_sectors, fan_block, fan_positions
-from .patched import take_rows
+from .patched import PatchedTable, take_rows
 from .tables import ChannelTable, RowBlocks, Table, few_triplets, relabel_rows
 from .topology import Level
 
@@ -55,13 +55,19 @@ class LimitTables:
     building them twice).  Blocks built by ``tangents_over`` are let go (their staged columns and
     index arrays are among the largest arrays the limit tables hold, and the plan build goes on
     long after): the tables by sector are then read back from the tables ``tangents_over`` made.
+
+    sharp_tangents (with ``fused``): the tangent blocks of the sectors of sharp vertices (vertices
+    of several sectors) alone, for ``tangents_over_slots``: over the normal slots, the rows of
+    every other sector are the fused table's tangent channels (the vertex's own row), so only
+    these rows are built there.
     """
 
     def __init__(self, position: Table, tangent1, tangent2, corner_sum: Table, rules: np.ndarray,
-                 sectors: Sectors, fused: ChannelTable | None = None):
+                 sectors: Sectors, fused: ChannelTable | None = None, sharp_tangents: tuple | None = None):
         self.position, self.corner_sum, self.rules, self.sectors, self.fused = position, corner_sum, rules, sectors, fused
         # each tangent: RowBlocks, a Table by sector, or (row_of, the table over those rows)
         self._tangents = [tangent1, tangent2]
+        self._sharp_tangents = sharp_tangents if fused is not None else None
 
     def _tangent(self, i: int) -> Table:
         t = self._tangents[i]
@@ -92,6 +98,37 @@ class LimitTables:
                 table = relabel_rows(self._tangent(i), row_of, num_rows)
             tables.append(table)
         return tuple(tables)
+
+
+    def tangents_over_slots(self, row_of: np.ndarray, num_rows: int) -> tuple:
+        """tangent1 and tangent2 over the normal slots (``row_of``: the slot of each sector, a
+        vertex's own where it has one sector, as viewer.shading.slots numbers them; ``num_rows``
+        slots), as ``tangents_over`` gives them, made as patched tables: row v of a vertex of one
+        sector is row v of the fused table's tangent channel (its tangent row, with zero weights
+        on the fused row's other columns), and only the rows of sharp vertices are built (their
+        sectors' rows, and their own slots' rows, empty).  Without a fused table, or where
+        ``row_of`` is not so, ``tangents_over``."""
+        row_of = np.asarray(row_of, np.int64)
+        sec, fused = self.sectors, self.fused
+        V = sec.vertex_sectors.shape[0]
+        if self._sharp_tangents is None or num_rows < V or fused.num_rows != V:
+            return self.tangents_over(row_of, num_rows)
+        sharp_s = np.take(sec.vertex_sectors, sec.sector_vertex) > 1
+        own = ~sharp_s
+        if not np.array_equal(row_of[own], sec.sector_vertex[own]):
+            return self.tangents_over(row_of, num_rows)
+        sharp_v = np.flatnonzero(sec.vertex_sectors > 1)
+        sector_rows = row_of[sharp_s]
+        if sector_rows.size and (sector_rows.min() < V or np.unique(sector_rows).size != sector_rows.size):
+            return self.tangents_over(row_of, num_rows)
+        rows = np.concatenate([sharp_v, np.sort(sector_rows)])
+        at = np.zeros(row_of.shape[0], np.int64)          # each sharp sector's row in the patch
+        at[sharp_s] = np.searchsorted(rows, sector_rows)
+        out = []
+        for j, blocks in enumerate(self._sharp_tangents):
+            base = Table(fused.offsets, fused.indices, fused.weights[:, j + 1], fused.num_inputs)
+            out.append(PatchedTable(base, rows, blocks.build(at, rows.shape[0]), num_rows))
+        return tuple(out)
 
 
 class PieceBlocks:
@@ -128,6 +165,12 @@ class PieceBlocks:
         n = sum(_piece_width(p) for p in pieces)
         if len(rows) and n:
             self.blocks.append((rows, pieces, n, np.asarray(weights, np.float64)))
+
+    def joined(self, other: "PieceBlocks") -> "PieceBlocks":
+        """The blocks of both (of distinct rows) as one PieceBlocks."""
+        out = PieceBlocks(self.num_rows, self.num_inputs, self.channels)
+        out.blocks = self.blocks + other.blocks
+        return out
 
     def build(self, row_of: np.ndarray | None = None, num_rows: int | None = None, channel: int | None = None):
         """The table; with ``row_of`` (one new row per row, injective) and ``num_rows``, the table
@@ -310,8 +353,10 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         nbr[:, n] = fv[lvl.prev_corner(ring[pos[:, -1]])] if closing else nbr[:, 0]
         return nbr, np.take(ring_opp, pos)
 
-    tangent1 = PieceBlocks(num_sectors, V)
-    tangent2 = PieceBlocks(num_sectors, V)
+    # the tangent rows of the sectors of vertices of one sector, and (sharp*) those of the sectors of
+    # sharp vertices (vertices of several sectors)
+    tangent1, tangent2 = PieceBlocks(num_sectors, V), PieceBlocks(num_sectors, V)
+    sharp1, sharp2 = PieceBlocks(num_sectors, V), PieceBlocks(num_sectors, V)
     fused = PieceBlocks(V, V, channels=3)
     one_sector = sec.vertex_sectors == 1
     smoothish = (rule == rules.SMOOTH) | (rule == rules.DART)
@@ -386,7 +431,6 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         v = svert[which]
         nbr, opp = fan(which, n, closing=True)
         t1_cols = nbr[:, [0, n]]
-        tangent1.add(which, [t1_cols], np.array([0.5, -0.5]))
         vw, ew, fw = rules.crease_cross_tangent_weights(n)
         if n == 1:
             # one face: the crease curve's second difference 3 (e0 + e1 - 2 v); the face's far
@@ -394,9 +438,14 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
             t2_cols, t2_w = [v, nbr], np.concatenate([[vw], ew])
         else:
             t2_cols, t2_w = [v, nbr, opp], np.concatenate([[vw], ew, fw])
-        tangent2.add(which, t2_cols, t2_w)
-        # a crease vertex of one sector: [v, a, b | the tangents' columns] in one fused row
+        # the sectors of vertices of one sector (their rows are in the fused table too) apart from
+        # those of sharp vertices (LimitTables.tangents_over_slots)
         own = one_sector[v]
+        for part, t1, t2 in ((own, tangent1, tangent2), (~own, sharp1, sharp2)):
+            if part.any():
+                t1.add(which[part], [t1_cols[part]], np.array([0.5, -0.5]))
+                t2.add(which[part], [c[part] for c in t2_cols], t2_w)
+        # a crease vertex of one sector: [v, a, b | the tangents' columns] in one fused row
         if own.any():
             u = v[own]
             pos_row = position_rows_of_crease(u, cv, nb)
@@ -421,7 +470,8 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     corner_s = np.flatnonzero((rule == rules.CORNER)[svert])
     two_s = np.flatnonzero((corner_like_v & (rule != rules.CORNER))[svert] | (crease_s & (k == 1)))
     corner_sum = corner_sum_table(lvl, sec, corner_s, two_s)
-    return LimitTables(position, tangent1, tangent2, corner_sum, rule, sec, fused)
+    return LimitTables(position, tangent1.joined(sharp1), tangent2.joined(sharp2), corner_sum, rule, sec, fused,
+                       sharp_tangents=(sharp1, sharp2))
 
 
 def corner_sum_table(lvl: Level, sec: Sectors, corner_sectors: np.ndarray, face_sectors: np.ndarray) -> Table:
