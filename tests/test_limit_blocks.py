@@ -71,11 +71,6 @@ def test_piece_blocks_match_row_blocks(channels, shared_row):
     # over other rows: a shift (the run stays consecutive) and a shuffle (it does not)
     for row_of in (np.arange(40) + 5, rng.permutation(50)[:40]):
         _same(pb.build(row_of, 50), rb.build(row_of, 50))
-    if channels:
-        table, first = pb.build(channel=0)
-        _same(table, rb.build())
-        np.testing.assert_array_equal(first.weights, rb.build().channel(0).weights)
-        np.testing.assert_array_equal(first.indices, table.indices)
 
 
 def test_ring_positions_search():

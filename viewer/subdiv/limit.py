@@ -172,11 +172,9 @@ class PieceBlocks:
         out.blocks = self.blocks + other.blocks
         return out
 
-    def build(self, row_of: np.ndarray | None = None, num_rows: int | None = None, channel: int | None = None):
+    def build(self, row_of: np.ndarray | None = None, num_rows: int | None = None):
         """The table; with ``row_of`` (one new row per row, injective) and ``num_rows``, the table
-        whose row ``row_of[i]`` is row i (as RowBlocks.build).  With ``channel`` j (a table of
-        channels): (the ChannelTable, its channel j as a Table of its own), that channel's weights
-        written from the blocks (not copied out of the ChannelTable's)."""
+        whose row ``row_of[i]`` is row i (as RowBlocks.build)."""
         R = self.num_rows if row_of is None else int(num_rows)
         blocks = self.blocks if row_of is None else [(_mapped_rows(b[0], row_of),) + b[1:] for b in self.blocks]
         # the entries per row, counted in place in the offsets' tail (no copies of them)
@@ -190,7 +188,6 @@ class PieceBlocks:
         k = self.channels
         indices = np.empty(nnz, np.int64)
         weights = np.empty((nnz, k) if k else nnz, np.float64)
-        single = np.empty(nnz, np.float64) if channel is not None else None
         # every row in one block at most (as many rows placed as rows with entries, counted above): a
         # row's entries start at its offset, and a range of rows has its entries in one slice
         fill = offsets[:-1] if one_block else offsets[:-1].copy()
@@ -204,8 +201,6 @@ class PieceBlocks:
                     target[:, col:col + width] = _piece_columns(p, m)
                     col += width
                 weights[at:at + m * n].reshape((m, n, k) if k else (m, n))[...] = w
-                if single is not None:
-                    single[at:at + m * n].reshape(m, n)[...] = w[..., channel]
                 continue
             rows = _as_index(rows)
             m = rows.shape[0]
@@ -226,14 +221,11 @@ class PieceBlocks:
                     item_windows(indices, width)[to] = row_items(p, m, (width,))
                 col += width
             item_windows(weights, n)[at] = row_items(w, m, (n, k) if k else (n,))
-            if single is not None:
-                item_windows(single, n)[at] = row_items(w[..., channel], m, (n,))
             if not one_block:
                 fill[rows] += n
         if not k:
             return Table(offsets, indices, weights, self.num_inputs)
-        table = ChannelTable(offsets, indices, weights, self.num_inputs)
-        return table if single is None else (table, Table(offsets, indices, single, self.num_inputs))
+        return ChannelTable(offsets, indices, weights, self.num_inputs)
 
 
 def _piece_width(p) -> int:
@@ -459,9 +451,10 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     rest_w = np.where(corner_like_v | (nfaces == 0), 1.0, 0.0)[rest][:, None]
     fused.add(rest, [rest], np.stack([rest_w, np.zeros_like(rest_w), np.zeros_like(rest_w)], axis=2))
     # the tangent tables are built when used (LimitTables.tangents_over); the limit position table
-    # is the fused table's first channel (a crease vertex of one sector has zero-weight entries
-    # there for the columns of its tangents)
-    fused, position = fused.build(channel=0)
+    # is the fused table's first channel, a view of its weights (a crease vertex of one sector has
+    # zero-weight entries there for the columns of its tangents)
+    fused = fused.build()
+    position = Table(fused.offsets, fused.indices, fused.weights[:, 0], V)
 
     # corner-normal sums: every face corner of a corner-rule sector.  At a smooth vertex with two
     # faces the two corner normals cancel exactly ((e0 - v) x (e1 - v) + (e1 - v) x (e0 - v) = 0):
