@@ -16,7 +16,7 @@ def test_keep_heap_is_set_once_under_glibc_and_told_to_child_processes():
     env = memory.heap_environment()
     if GLIBC:
         assert env == {"MALLOC_MMAP_THRESHOLD_": str(memory.HEAP_MMAP_THRESHOLD),
-                       "MALLOC_TRIM_THRESHOLD_": str(memory.HEAP_TRIM_THRESHOLD)}
+                       "MALLOC_TRIM_THRESHOLD_": str(memory.HEAP_TRIM_THRESHOLD), "MALLOC_MMAP_MAX_": "0"}
     else:
         assert env == {}
 
@@ -27,7 +27,7 @@ import numpy as np
 if sys.argv[1] == "kept":
     from viewer.memory import keep_heap
     assert keep_heap()
-n = 3 << 20          # float64: two arrays of 24 MiB, a build's size (under the mmap threshold)
+n = int(sys.argv[2])   # float64 elements of each of two arrays
 faults = []
 for _ in range(3):
     before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
@@ -54,11 +54,16 @@ def test_memory_freed_by_one_build_is_not_faulted_in_again_by_the_next():
     env.pop("MALLOC_TRIM_THRESHOLD_", None)
     env.pop("MALLOC_MMAP_THRESHOLD_", None)
 
-    def later_faults(mode: str) -> int:
-        out = subprocess.run([sys.executable, "-c", ROUNDS, mode], capture_output=True, text=True, env=env,
+    env.pop("MALLOC_MMAP_MAX_", None)
+
+    def later_faults(mode: str, n: int) -> int:
+        out = subprocess.run([sys.executable, "-c", ROUNDS, mode, str(n)], capture_output=True, text=True, env=env,
                              timeout=120, check=True)
         return int(out.stdout.split()[-1])
 
-    plain, kept = later_faults("plain"), later_faults("kept")
-    assert plain > 200, plain          # (the test could tell a difference)
-    assert kept < 0.1 * plain, (kept, plain)
+    # two arrays of 24 MiB (under glibc's largest mmap threshold), and of 96 MiB (over it: a
+    # level-4 build's largest)
+    for n in (3 << 20, 12 << 20):
+        plain, kept = later_faults("plain", n), later_faults("kept", n)
+        assert plain > 200, plain          # (the test could tell a difference)
+        assert kept < 0.1 * plain, (n, kept, plain)
