@@ -50,3 +50,33 @@ def test_cube_sphere_is_a_closed_quad_mesh_with_two_crease_loops():
     assert np.sort(np.bincount(mesh.face_indices))[:8].tolist() == [3] * 8   # the cube's corners
     assert len(mesh.crease_edges) == 2 * 4 * n
     assert sorted(set(mesh.crease_sharpness.tolist())) == [2.0, 10.0]
+
+
+def test_the_loop_case_is_a_closed_triangle_mesh_with_the_same_creases():
+    n = 6
+    quads, mesh = bench.cube_sphere(n), bench.cube_sphere_triangles(n)
+    assert mesh.num_faces == 12 * n * n and (mesh.face_sizes == 3).all()
+    lvl = build_level0(mesh.num_vertices, mesh.face_offsets, mesh.face_indices)
+    assert not lvl.edge_is_boundary.any()
+    assert mesh.num_vertices - lvl.num_edges + mesh.num_faces == 2
+    assert np.array_equal(mesh.crease_edges, quads.crease_edges)
+    assert np.array_equal(mesh.positions, quads.positions)
+    loop = [c for c in bench.bench_cases() if c.scheme == "loop"]
+    assert len(loop) == 1 and loop[0].model.startswith("loop_") and (loop[0].mesh().face_sizes == 3).all()
+
+
+def test_a_loop_case_is_measured_with_loop_tables(tmp_path):
+    """bench_case on a small Loop case: every field, and the level-L vertex count Loop gives
+    (V + E at each step), not Catmull-Clark's."""
+    from viewer.mesh.obj import read_obj, write_obj
+
+    case = bench.Case("loop_small", 1, synthetic=2, scheme="loop")
+    path = tmp_path / "loop_small.obj"
+    write_obj(case.mesh(), path)
+    mesh = read_obj(str(path))
+    row = bench.bench_case(case, mesh, path, 1, {}, None)
+    lvl = build_level0(mesh.num_vertices, mesh.face_offsets, mesh.face_indices)
+    assert row["vertices"] == mesh.num_vertices + lvl.num_edges
+    for key in bench.FIELDS[4:]:
+        assert row[key] is None or row[key] > 0, key
+    assert row["build_ms"] > 0 and row["peak_rss_mb"] > 0

@@ -1,10 +1,12 @@
 """`semisharp bench`: how long the tables take to build and to apply, beside OpenSubdiv.
 
-Cases (``CASES``): Suzanne at levels 1-4, OpenSubdiv's catmark_car at levels 3 and 4 and
+Cases (``bench_cases``): Suzanne at levels 1-4, OpenSubdiv's catmark_car at levels 3 and 4 and
 catmark_pole360 (one vertex of valence 360) at level 3, synthetic cube-spheres (``cube_sphere``:
 six n x n grids of quads on a sphere, eight valence-3 vertices, a semi-sharp and an infinitely
-sharp loop) of growing size at level 2 (the largest ~50k control quads), and the bundled default
-model at level 3.  Cases whose file is missing are left out (and said so).
+sharp loop) of growing size at level 2 (the largest ~50k control quads), a Loop case (the smallest
+cube-sphere with its quads cut into triangles, ``cube_sphere_triangles``, at level 3; OpenSubdiv's
+tool then refines with Loop's scheme too), and the bundled default model at level 3.  Cases whose
+file is missing are left out (and said so).
 
 Per case (the JSON's fields, in this order):
 
@@ -65,6 +67,7 @@ FIELDS = ("model", "level", "control_faces", "vertices", "refine_build_ms", "bui
 OSD_FIELDS = ("osd_build_ms", "osd_eval_ms")
 FRAME_SIZE = (1280, 720)
 SYNTHETIC_SIZES = (24, 46, 92)       # cube-sphere grids: 3,456, 12,696 and 50,784 control quads
+LOOP_SIZE = 24                       # the Loop case: that grid's quads cut in two, 6,912 triangles
 REPEAT = 5
 QUICK_REPEAT = 1
 MEASURE_BUDGET_S = 6.0               # fewer repeats (at least 3) where one measurement takes long
@@ -110,12 +113,28 @@ def cube_sphere(n: int) -> Mesh:
                 ce.astype(np.int64), cs, source=f"<cube_sphere {n}>")
 
 
+def cube_sphere_triangles(n: int) -> Mesh:
+    """cube_sphere(n) with every quad cut into two triangles along its diagonal from its first corner
+    (12 n^2 triangles, the same creases): a Loop mesh."""
+    mesh = cube_sphere(n)
+    q = mesh.face_indices.reshape(-1, 4)
+    tris = np.stack([q[:, [0, 1, 2]], q[:, [0, 2, 3]]], axis=1).reshape(-1)
+    return dataclasses.replace(mesh, face_offsets=np.arange(0, tris.shape[0] + 1, 3, dtype=np.int64),
+                               face_indices=tris, source=f"<cube_sphere triangles {n}>")
+
+
 @dataclasses.dataclass(frozen=True)
 class Case:
     model: str
     level: int
     path: Path | None = None          # an OBJ file, or
-    synthetic: int = 0                # a cube_sphere(n), written to a temporary OBJ for OpenSubdiv
+    synthetic: int = 0                # a cube_sphere(n) (Loop: cube_sphere_triangles(n)), written to a
+                                      # temporary OBJ for OpenSubdiv
+    scheme: str = "catmark"
+
+    def mesh(self) -> Mesh:
+        """The synthetic mesh."""
+        return cube_sphere_triangles(self.synthetic) if self.scheme == "loop" else cube_sphere(self.synthetic)
 
 
 def bench_cases(quick: bool = False) -> list[Case]:
@@ -126,6 +145,8 @@ def bench_cases(quick: bool = False) -> list[Case]:
     cases += [Case("catmark_car", l, SHAPES / "catmark_car.obj") for l in (3, 4)]
     cases.append(Case("catmark_pole360", 3, SHAPES / "catmark_pole360.obj"))
     cases += [Case(f"cube_sphere_{6 * n * n}", 2, synthetic=n) for n in SYNTHETIC_SIZES]
+    n = LOOP_SIZE
+    cases.append(Case(f"loop_cube_sphere_{12 * n * n}", 3, synthetic=n, scheme="loop"))
     cases.append(default)
     return cases
 
@@ -170,12 +191,12 @@ def plan_tables(plan) -> list:
     return [t for _, t in named_tables(plan, tuple(f for f in TABLE_FIELDS if f != "limit_fused"))]
 
 
-def peak_rss_mb(path: Path, level: int) -> float:
+def peak_rss_mb(path: Path, level: int, scheme: str = "catmark") -> float:
     """Peak RSS (MiB) of a fresh process that reads the mesh and builds the plan."""
     # VmHWM, not ru_maxrss: on Linux a child's ru_maxrss starts from its parent's peak (fork)
     code = ("from viewer.mesh.obj import read_obj\nfrom viewer.options import Options\n"
             "from viewer.shading.build import build_plan\n"
-            f"build_plan(read_obj({str(path)!r}), Options.create(level={int(level)}))\n"
+            f"build_plan(read_obj({str(path)!r}), Options.create(level={int(level)}, scheme={scheme!r}))\n"
             "import os, resource\n"
             "hwm = [l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')] "
             "if os.path.exists('/proc/self/status') else []\n"
@@ -193,7 +214,7 @@ def bench_case(case: Case, mesh: Mesh, path: Path, repeat: int, spread: dict, os
     from .subdiv.hierarchy import build_hierarchy
 
     L = case.level
-    opts = Options.create(level=L)
+    opts = Options.create(level=L, scheme=case.scheme)
     ropts = refine_options(opts.resolve_for(mesh))
     row: dict = {"model": case.model, "level": L, "control_faces": mesh.num_faces}
     h = build_hierarchy(mesh, ropts, L)
@@ -213,9 +234,9 @@ def bench_case(case: Case, mesh: Mesh, path: Path, repeat: int, spread: dict, os
     put("apply_cpu_ms", timed(lambda: evaluate(plan, mesh.positions), repeat))
     row.update({k: None for k in ("apply_gpu_ms", "apply_gpu_positions_ms", "frame_ms", "edit_ms")})
     _bench_gpu(row, put, mesh, plan, opts, repeat)
-    row["peak_rss_mb"] = peak_rss_mb(path, L)
+    row["peak_rss_mb"] = peak_rss_mb(path, L, case.scheme)
     if osd_tool is not None:
-        row.update(run_osd(osd_tool, path, L, ropts.crease_method, repeat))
+        row.update(run_osd(osd_tool, path, L, ropts.crease_method, repeat, case.scheme))
     return row
 
 
@@ -330,8 +351,9 @@ def build_osd_tool() -> Path:
     return out
 
 
-def run_osd(tool: Path, path: Path, level: int, crease_method: str, repeat: int) -> dict:
-    out = subprocess.run([str(tool), str(path), str(level), crease_method, "--repeat", str(max(repeat, 3))],
+def run_osd(tool: Path, path: Path, level: int, crease_method: str, repeat: int, scheme: str = "catmark") -> dict:
+    loop = ["--loop"] if scheme == "loop" else []
+    out = subprocess.run([str(tool), str(path), str(level), crease_method, "--repeat", str(max(repeat, 3))] + loop,
                          capture_output=True, text=True, timeout=900, env=dict(os.environ, **heap_environment()))
     if out.returncode != 0:
         return {"osd_build_ms": None, "osd_eval_ms": None, "osd": out.stderr.strip()}
@@ -439,12 +461,12 @@ def run_bench(json_path: str | None, quick: bool = False, against_opensubdiv: bo
         meshes = {}
         for case in bench_cases(quick):
             if case.synthetic:
-                if case.synthetic not in meshes:
-                    mesh = cube_sphere(case.synthetic)
+                key = (case.synthetic, case.scheme)
+                if key not in meshes:
                     path = Path(tmp) / f"{case.model}.obj"
-                    write_obj(mesh, path)
-                    meshes[case.synthetic] = (read_obj(str(path)), path)
-                mesh, path = meshes[case.synthetic]
+                    write_obj(case.mesh(), path)
+                    meshes[key] = (read_obj(str(path)), path)
+                mesh, path = meshes[key]
             else:
                 if not case.path.exists():
                     skipped.append(f"{case.model} L{case.level} ({case.path} not found)")

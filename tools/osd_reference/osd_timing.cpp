@@ -14,7 +14,8 @@
 // budget of about 3 s); it prints one JSON object: medians and min / max in milliseconds, the
 // refined vertex count, the stencil count and entries.
 //
-// Usage:  osd_timing SHAPE.obj LEVEL [uniform|chaikin] [--repeat N] [--intermediate]
+// Usage:  osd_timing SHAPE.obj LEVEL [uniform|chaikin] [--repeat N] [--intermediate] [--loop]
+// (--loop: Loop's scheme, for a mesh of triangles; else Catmull-Clark)
 //
 // Not part of the product: nothing in viewer/ links it; bench builds it with build.sh when
 // libosd-dev and g++ are present.
@@ -151,15 +152,16 @@ void putStats(char const * name, Stats const & s) {
 int main(int argc, char ** argv) {
     std::vector<std::string> args(argv + 1, argv + argc);
     int repeat = 7;
-    bool intermediate = false;
+    bool intermediate = false, loop = false;
     std::vector<std::string> pos;
     for (size_t i = 0; i < args.size(); ++i) {
         if (args[i] == "--repeat" && i + 1 < args.size()) repeat = std::max(1, std::atoi(args[++i].c_str()));
         else if (args[i] == "--intermediate") intermediate = true;
+        else if (args[i] == "--loop") loop = true;
         else pos.push_back(args[i]);
     }
     if (pos.size() < 2 || pos.size() > 3) {
-        std::cerr << "usage: osd_timing SHAPE.obj LEVEL [uniform|chaikin] [--repeat N] [--intermediate]\n";
+        std::cerr << "usage: osd_timing SHAPE.obj LEVEL [uniform|chaikin] [--repeat N] [--intermediate] [--loop]\n";
         return 1;
     }
     Input in = readObj(pos[0]);
@@ -199,7 +201,7 @@ int main(int argc, char ** argv) {
     std::vector<double> refine_t, stencil_t;
     auto build = [&]() {
         double t0 = now_ms();
-        std::unique_ptr<Far::TopologyRefiner> refiner(Factory::Create(desc, Factory::Options(Sdc::SCHEME_CATMARK, opts)));
+        std::unique_ptr<Far::TopologyRefiner> refiner(Factory::Create(desc, Factory::Options(loop ? Sdc::SCHEME_LOOP : Sdc::SCHEME_CATMARK, opts)));
         if (!refiner) die("OpenSubdiv refused the shape " + pos[0]);
         refiner->RefineUniform(Far::TopologyRefiner::UniformOptions(level));
         double t1 = now_ms();
@@ -234,8 +236,8 @@ int main(int argc, char ** argv) {
     std::printf("\"refine_ms\": %.4f, \"stencil_factory_ms\": %.4f, ", refine_t[refine_t.size() / 2],
                 stencil_t[stencil_t.size() / 2]);
     std::printf("\"control_vertices\": %d, \"vertices\": %d, \"stencils\": %d, \"entries\": %zu, "
-                "\"intermediate_levels\": %s, \"checksum\": %.6g, \"opensubdiv\": \"%d.%d.%d\"}\n",
+                "\"intermediate_levels\": %s, \"scheme\": \"%s\", \"checksum\": %.6g, \"opensubdiv\": \"%d.%d.%d\"}\n",
                 n0, vertices, rows, table->GetControlIndices().size(), intermediate ? "true" : "false",
-                checksum, OPENSUBDIV_VERSION_MAJOR, OPENSUBDIV_VERSION_MINOR, OPENSUBDIV_VERSION_PATCH);
+                loop ? "loop" : "catmark", checksum, OPENSUBDIV_VERSION_MAJOR, OPENSUBDIV_VERSION_MINOR, OPENSUBDIV_VERSION_PATCH);
     return 0;
 }
