@@ -160,6 +160,22 @@ def test_closed_form_child_topology(name):
         lvl = child
 
 
+@pytest.mark.parametrize("name", TOPOLOGY_SHAPES + ["loop_triangle_edgecorner", "loop_pole64", "loop_cubes_semisharp"])
+def test_child_rings_in_closed_form_are_the_rings_found_corner_by_corner(name):
+    """loop_child_ring (the rings a child level takes from its parent) equals the generic search of
+    Level.ring on the child: the same corners in the same order from the same first corner."""
+    from viewer.subdiv.loop import loop_child_ring
+    lvl = scheme_steps("loop").control_topology(loop_shape(name))
+    for _ in range(3):
+        child = loop_child_topology(lvl)
+        offsets, ring = loop_child_ring(lvl)
+        want_offsets, want_ring = child._build_ring()
+        assert np.array_equal(offsets, want_offsets) and np.array_equal(ring, want_ring)
+        assert offsets.dtype == ring.dtype == np.int64
+        assert child.ring[1] is not want_ring and np.array_equal(child.ring[1], want_ring)   # (made closed)
+        lvl = child
+
+
 def test_child_faces_keep_the_orientation():
     mesh = icosahedron()
     h = hierarchy(mesh, 2)

@@ -75,7 +75,8 @@ def loop_control_level(mesh: Mesh, opts: RefineOptions, topology: Level | None =
 def corner_triangle_corner(c: np.ndarray, j) -> np.ndarray:
     """The child corner j (0: at the vertex point, 1: at m_out, 2: at m_in) of parent corner c's
     corner triangle."""
-    return 12 * (c // 3) + 3 * (c % 3) + j
+    c = np.asarray(c)
+    return 3 * (c + c // 3) + j           # 12 (c // 3) + 3 (c % 3) + j
 
 
 def child_corner_parent_face(parent: Level, child: Level) -> np.ndarray:
@@ -135,12 +136,66 @@ def loop_child_topology(lvl: Level) -> Level:
         child_ec[2 * e_ok + ~at_first, k] = corner_triangle_corner(c, 0)
         child_ec[2 * e_ok + at_first, k] = corner_triangle_corner(nxt[c], 2)
     child_ec[2 * E:, 0] = corner_triangle_corner(corners, 1)
-    child_ec[2 * E:, 1] = 12 * (prv // 3) + 9 + prv % 3
+    child_ec[2 * E:, 1] = 9 * (prv // 3) + prv + 9         # 12 (prv // 3) + 9 + prv % 3: the middle corner
     ne2 = 2 * E + C
     child = Level(V + E, child_fo, child_fv, child_edges, child_ce, child_ec, np.zeros(ne2, F32),
                   np.zeros(V + E, F32), np.zeros(4 * F, bool))
     child._cache["face_size"] = 3      # face sizes, corner faces and neighbours in closed form, when used
+    child._cache["ring_closed"] = lambda: loop_child_ring(lvl)
     return child
+
+
+def loop_child_ring(lvl: Level):
+    """The child level's counter-clockwise corner rings (``Level.ring``: the same rings, starting at
+    the same corners, as its generic search makes) in closed form from the parent's.
+
+    vertex point of v:  the corner-triangle corners at v of the corners c of ring(v), same order;
+    edge point of e:    with c, d the corners that start e, each face's three corners at the edge
+                        point: A (c's corner triangle), M (the middle triangle), B (next(c)'s corner
+                        triangle), in the cycle A, B_d, M_d, A_d, B, M, started at its smallest
+                        corner; a boundary edge (c alone): B, M, A (B's edge is a half of e).
+    """
+    p_off, p_ring = lvl.ring
+    V, E, C = lvl.num_vertices, lvl.num_edges, lvl.num_corners
+    nxt = lvl.corner_next
+    ec = lvl.edge_corners
+    bnd = lvl.edge_is_boundary
+    offsets = np.empty(V + E + 1, np.int64)
+    offsets[:V] = p_off[:-1]
+    sizes = offsets[V + 1:]
+    sizes[:] = 6
+    sizes[bnd] = 3
+    np.cumsum(sizes, out=sizes)
+    sizes += C
+    offsets[V] = C
+    ring = np.empty(4 * C, np.int64)
+    ring[:C] = corner_triangle_corner(p_ring, 0)
+
+    def corners_at(c):
+        """(A, M, B) at the edge point of c's outgoing edge, in c's face."""
+        return corner_triangle_corner(c, 1), 9 * (c // 3) + c + 9, corner_triangle_corner(np.take(nxt, c), 2)
+
+    inner = np.flatnonzero(~bnd)
+    if inner.size:
+        c, d = ec[inner, 0], ec[inner, 1]
+        a_c, m_c, b_c = corners_at(c)
+        a_d, m_d, b_d = corners_at(d)
+        cycle = np.stack([a_c, b_d, m_d, a_d, b_c, m_c], axis=1)
+        # the smallest corner: in the face of lower id, its A but where c is the face's last corner (B)
+        first = np.where(c // 3 < d // 3, np.where(c % 3 < 2, 0, 4), np.where(d % 3 < 2, 3, 1))
+        at = (first[:, None] + np.arange(6)) % 6
+        rows = np.take_along_axis(cycle, at, axis=1)
+        if inner.size == E:           # (no boundary: the edge points' rings follow one another)
+            ring[C:] = rows.reshape(-1)
+        else:
+            ring[offsets[V + inner][:, None] + np.arange(6)] = rows
+    outer = np.flatnonzero(bnd)
+    if outer.size:
+        c = np.where(ec[outer, 0] >= 0, ec[outer, 0], ec[outer, 1])
+        a_c, m_c, b_c = corners_at(c)
+        pos = offsets[V + outer][:, None] + np.arange(3)
+        ring[pos] = np.stack([b_c, m_c, a_c], axis=1)
+    return offsets, ring
 
 
 def loop_subdivide(lvl: Level, opts: RefineOptions, topology: Level | None = None) -> tuple[Level, Table]:

@@ -204,11 +204,17 @@ class Level:
         # start corner per vertex: boundary -> corner whose outgoing edge is a boundary edge
         counts = np.bincount(fv, minlength=nv)
         offsets = offsets_from_sizes(counts)
-        is_start_b = self.edge_is_boundary[self.corner_edge]
-        order = np.lexsort((~is_start_b, fv))       # per vertex: boundary-start corners first
-        start = np.full(nv, -1, np.int64)
+        # the first corner of each vertex (by corner id) whose outgoing edge is a boundary edge, else
+        # its first corner: the smallest ids, found by scatter-min (no sort of the corners)
+        start = np.full(nv, nc, np.int64)
+        np.minimum.at(start, fv, np.arange(nc, dtype=np.int64))
+        at_b = np.flatnonzero(self.edge_is_boundary[self.corner_edge])
+        if at_b.size:
+            first_b = np.full(nv, nc, np.int64)
+            np.minimum.at(first_b, np.take(fv, at_b), at_b)
+            start = np.where(first_b < nc, first_b, start)
         has = counts > 0
-        start[has] = order[offsets[:-1][has]]
+        start[~has] = -1
         ring = np.full(nc, -1, np.int64)
         placed = np.zeros(nc, bool)
         verts = np.nonzero(has)[0]
