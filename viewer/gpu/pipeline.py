@@ -644,11 +644,13 @@ class GpuPipeline:
         """The rows of a tangent table that the fused limit table does not write (``covered``: the
         slots it writes), as a row-list table.
 
-        It is made from the table's base and the coverage of that time; for a patched table over
-        that base only a patch is made: the rows the patch replaces and those whose coverage
-        changed, each the table's own row (a covered slot's row is what the fused table writes).
-        The values buffer is cleared only when the base changes, so rows that earlier patches wrote
-        and that nothing writes now are patched with empty rows (zero)."""
+        It is made from the table first seen over a base (with its patch, where it has one: the
+        "standing" table) and the coverage of that time; for a later table over that base only a
+        patch is made: the rows it holds otherwise than the standing table (for a standing plain
+        table: the rows its patch replaces) and those whose coverage changed, each the table's own
+        row (a covered slot's row is what the fused table writes).  The values buffer is cleared
+        only when the base changes, so rows that earlier patches wrote and that nothing writes now
+        are patched with empty rows (zero)."""
         base, rows, patch, num_rows = _parts(table)
         made = self._derived.get(name)
         if made is None or made["base"] is not base:

@@ -99,7 +99,6 @@ class LimitTables:
             tables.append(table)
         return tuple(tables)
 
-
     def tangents_over_slots(self, row_of: np.ndarray, num_rows: int) -> tuple:
         """tangent1 and tangent2 over the normal slots (``row_of``: the slot of each sector, a
         vertex's own where it has one sector, as viewer.shading.slots numbers them; ``num_rows``
