@@ -31,7 +31,11 @@ def run_ranges(starts, sizes) -> np.ndarray:
     """(sum,) int64: the ranges starts[i] .. starts[i] + sizes[i] - 1 laid end to end (e.g. the
     entries of some rows of a CSR table, the corners of some faces)."""
     sizes = np.asarray(sizes, dtype=np.int64)
-    return np.repeat(np.asarray(starts, dtype=np.int64), sizes) + run_index(sizes)
+    # one repeat: each range's start less its place in the result, plus the result's positions
+    shift = np.asarray(starts, dtype=np.int64) - (np.cumsum(sizes) - sizes)
+    out = np.repeat(shift, sizes)
+    out += np.arange(out.shape[0], dtype=np.int64)
+    return out
 
 
 def csr_items(offsets: np.ndarray, rows: np.ndarray) -> np.ndarray:

@@ -527,10 +527,6 @@ class GpuPipeline:
         self.plan = plan
         self._has_positions = keep_positions
         self._response = None
-        if plan.edit_of is None:
-            # the tables' transposes that an incremental evaluation of a later local rebuild reads
-            # (viewer.shading.incremental; kept while the tables live), made now, not in the edit
-            incremental.prepare(plan, weights=False)
 
     def _row_table(self, name: str, table, rows, kind=GpuTable):
         """The GPU copy of a derived table with a row list (the kernels' ROW_LIST) or without one

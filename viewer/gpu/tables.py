@@ -549,9 +549,9 @@ class GpuLimitTable(_GpuCsr):
                     or n_dst.size < 12 * self.num_rows):
                 raise ValueError(f"{step}: normal buffers too small")
             n_dst.bind_to_storage_buffer(BINDINGS["OUTPUT4_BINDING"])
-        self._run(src, outputs, own, step, active)
+        self._dispatch("limit_stencil.comp", own, step, active, outputs)
         if self.patch is not None:
-            self.patch._run(src, outputs, dict(defines), f"{step} (patch)", active)
+            self.patch._dispatch("limit_stencil.comp", dict(defines), f"{step} (patch)", active, outputs)
 
     def apply_first_channel(self, src: moderngl.Buffer, dst: moderngl.Buffer, *, spherical: bool = False,
                             normalize_output: bool = False, src_vec4: bool = False, step: str = "first channel",
@@ -562,5 +562,3 @@ class GpuLimitTable(_GpuCsr):
         self._stencil(src, dst, 3, normalize_output, spherical, False, 8, src_vec4, False, None, step,
                       {"CHANNEL_ENTRIES": True}, active=active)
 
-    def _run(self, src, outputs, defines: dict, step: str, active=None) -> None:
-        self._dispatch("limit_stencil.comp", defines, step, active, outputs)

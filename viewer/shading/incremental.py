@@ -25,7 +25,7 @@ import numpy as np
 from scipy import sparse
 
 from ..indexing import csr_items, in_sorted, union_values, unique_values
-from ..subdiv.patched import PatchedTable
+from ..subdiv.patched import PatchedTable, base_of
 from .plan import TABLE_FIELDS, Plan, named_tables
 
 _TRANSPOSES: dict = {}        # id(base table) -> (column offsets, rows), while the table lives
@@ -49,7 +49,7 @@ def prepare(plan: Plan, weights: bool = True) -> None:
     """Transpose every table of ``plan`` now (what the first incremental evaluation would do), e.g.
     on a worker after a full build; ``weights=False``: not the blend weights' tables."""
     for t in _tables(plan, weights):
-        _transpose(t.base if isinstance(t, PatchedTable) else t)
+        _transpose(base_of(t))
     n_l = plan.limit_position.num_rows         # and the faces' (vertex -> faces)
     S, L = plan.shading_level, plan.level
     _face_table(plan.shading_faces, plan.vertex_tables[S].num_inputs if S < L else n_l)
@@ -113,16 +113,7 @@ class Affected:
     limit_positions: np.ndarray
     weights: list
     blend_weights: np.ndarray
-    fused: np.ndarray = None
-
-    def size(self) -> int:
-        """How many values in all (for deciding whether incremental evaluation pays)."""
-        parts = list(self.positions) + list(self.slots) + list(self.weights)
-        parts += [self.area_faces, self.subdivided, self.tangents, self.corners, self.corner_sums,
-                  self.sector_normals, self.limit_normals, self.limit_positions, self.blend_weights]
-        if self.fused is not None:
-            parts.append(self.fused)
-        return int(sum(p.size for p in parts))
+    fused: np.ndarray
 
 
 class _FaceTable:

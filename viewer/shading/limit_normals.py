@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..indexing import csr_items, in_sorted, offsets_from_sizes, run_index
+from ..indexing import csr_items, in_sorted, offsets_from_sizes, run_ranges
 from ..subdiv import rules
 from ..subdiv.limit import LimitTables, face_corner_ids
-from ..subdiv.tables import Table, few_triplets
+from ..subdiv.tables import Table, few_triplets, identity
 from ..subdiv.topology import Level
 from .slots import Slots
 
@@ -107,8 +107,8 @@ def slot_limit_tables(lvl: Level, limit: LimitTables, slots: Slots) -> SlotLimit
         offsets = offsets_from_sizes(sizes)
         indices = np.repeat(np.arange(n, dtype=np.int64), sizes)
         first_slot = slots.sector_slot[np.searchsorted(sec.sector_vertex, summed)]   # of the first sector
-        indices[np.repeat(offsets[summed], k) + run_index(k)] = np.repeat(first_slot, k) + run_index(k)
-    else:                          # (the same, without the passes)
-        offsets, indices = np.arange(n + 1, dtype=np.int64), np.arange(n, dtype=np.int64)
-    regular = Table(offsets, indices, np.ones(indices.shape[0]), n)
+        indices[run_ranges(offsets[summed], k)] = run_ranges(first_slot, k)
+        regular = Table(offsets, indices, np.ones(indices.shape[0]), n)
+    else:
+        regular = identity(n)
     return SlotLimitTables(tangent1, tangent2, corner_normal, regular)

@@ -94,7 +94,7 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
     # slot V + k is the k-th sharp sector's, in sector order (slots.number_slots)
     sharp_sectors = np.flatnonzero(target.sector_slot >= V)
     sector_vertex = target_sec.sector_vertex[sharp_sectors]
-    layout = _quad_layout(target, target_corner_to_source_face, source, source_slots)
+    layout = _quad_layout(target, target_corner_to_source_face, source)
     found = None if layout is None else _retarget_quads(mask, sharp_sectors, layout, target, source, source_slots)
     if found is not None:
         cand, patch = found
@@ -117,8 +117,7 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
     return PatchedTable(mask, cand, patch, nt)
 
 
-def _quad_layout(target: Slots, target_corner_to_source_face: np.ndarray, source: Level,
-                 source_slots: Slots) -> str | None:
+def _quad_layout(target: Slots, target_corner_to_source_face: np.ndarray, source: Level) -> str | None:
     """Whether the regions of the target slots are known in closed form from the source level, a
     level of quads: "limit" (the target is the source level itself), "catmark" (the target is its
     Catmull-Clark child, numbered as viewer.subdiv.refine.child_topology numbers it), else None (the

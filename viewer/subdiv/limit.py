@@ -67,7 +67,7 @@ class LimitTables:
         self.position, self.corner_sum, self.rules, self.sectors, self.fused = position, corner_sum, rules, sectors, fused
         # each tangent: RowBlocks, a Table by sector, or (row_of, the table over those rows)
         self._tangents = [tangent1, tangent2]
-        self._sharp_tangents = sharp_tangents if fused is not None else None
+        self._sharp_tangents = sharp_tangents
 
     def _tangent(self, i: int) -> Table:
         t = self._tangents[i]
@@ -110,23 +110,23 @@ class LimitTables:
         row_of = np.asarray(row_of, np.int64)
         sec, fused = self.sectors, self.fused
         V = sec.vertex_sectors.shape[0]
-        if self._sharp_tangents is None or num_rows < V or fused.num_rows != V:
+        if self._sharp_tangents is None or num_rows < V:
             return self.tangents_over(row_of, num_rows)
-        sharp_s = np.take(sec.vertex_sectors, sec.sector_vertex) > 1
+        sharp = sec.sharp
+        sharp_s = np.take(sharp, sec.sector_vertex)
         own = ~sharp_s
         if not np.array_equal(row_of[own], sec.sector_vertex[own]):
             return self.tangents_over(row_of, num_rows)
-        sharp_v = np.flatnonzero(sec.vertex_sectors > 1)
         sector_rows = row_of[sharp_s]
-        if sector_rows.size and (sector_rows.min() < V or np.unique(sector_rows).size != sector_rows.size):
+        ordered = np.sort(sector_rows)
+        if ordered.size and (ordered[0] < V or (ordered[1:] == ordered[:-1]).any()):
             return self.tangents_over(row_of, num_rows)
-        rows = np.concatenate([sharp_v, np.sort(sector_rows)])
+        rows = np.concatenate([np.flatnonzero(sharp), ordered])
         at = np.zeros(row_of.shape[0], np.int64)          # each sharp sector's row in the patch
         at[sharp_s] = np.searchsorted(rows, sector_rows)
         out = []
         for j, blocks in enumerate(self._sharp_tangents):
-            base = Table(fused.offsets, fused.indices, fused.weights[:, j + 1], fused.num_inputs)
-            out.append(PatchedTable(base, rows, blocks.build(at, rows.shape[0]), num_rows))
+            out.append(PatchedTable(fused.channel(j + 1), rows, blocks.build(at, rows.shape[0]), num_rows))
         return tuple(out)
 
 
@@ -453,7 +453,7 @@ def build_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     # is the fused table's first channel, a view of its weights (a crease vertex of one sector has
     # zero-weight entries there for the columns of its tangents)
     fused = fused.build()
-    position = Table(fused.offsets, fused.indices, fused.weights[:, 0], V)
+    position = fused.channel(0)
 
     # corner-normal sums: every face corner of a corner-rule sector.  At a smooth vertex with two
     # faces the two corner normals cancel exactly ((e0 - v) x (e1 - v) + (e1 - v) x (e0 - v) = 0):

@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import SemisharpError
+from ..indexing import offsets_from_sizes
 from ..mesh.mesh import Mesh
 from .refine import RefineOptions, child_sharpness, control_level, control_topology, edge_mask_weights, \
     ring_groups, vertex_mask_weights
@@ -77,6 +78,12 @@ def corner_triangle_corner(c: np.ndarray, j) -> np.ndarray:
     corner triangle."""
     c = np.asarray(c)
     return 3 * (c + c // 3) + j           # 12 (c // 3) + 3 (c % 3) + j
+
+
+def middle_corner(c: np.ndarray) -> np.ndarray:
+    """The child corner of the middle triangle at the edge point of parent corner c's outgoing edge."""
+    c = np.asarray(c)
+    return 9 * (c // 3) + c + 9           # 12 (c // 3) + 9 + c % 3
 
 
 def child_corner_parent_face(parent: Level, child: Level) -> np.ndarray:
@@ -136,7 +143,7 @@ def loop_child_topology(lvl: Level) -> Level:
         child_ec[2 * e_ok + ~at_first, k] = corner_triangle_corner(c, 0)
         child_ec[2 * e_ok + at_first, k] = corner_triangle_corner(nxt[c], 2)
     child_ec[2 * E:, 0] = corner_triangle_corner(corners, 1)
-    child_ec[2 * E:, 1] = 9 * (prv // 3) + prv + 9         # 12 (prv // 3) + 9 + prv % 3: the middle corner
+    child_ec[2 * E:, 1] = middle_corner(prv)
     ne2 = 2 * E + C
     child = Level(V + E, child_fo, child_fv, child_edges, child_ce, child_ec, np.zeros(ne2, F32),
                   np.zeros(V + E, F32), np.zeros(4 * F, bool))
@@ -160,20 +167,13 @@ def loop_child_ring(lvl: Level):
     nxt = lvl.corner_next
     ec = lvl.edge_corners
     bnd = lvl.edge_is_boundary
-    offsets = np.empty(V + E + 1, np.int64)
-    offsets[:V] = p_off[:-1]
-    sizes = offsets[V + 1:]
-    sizes[:] = 6
-    sizes[bnd] = 3
-    np.cumsum(sizes, out=sizes)
-    sizes += C
-    offsets[V] = C
+    offsets = np.concatenate([p_off[:-1], C + offsets_from_sizes(np.where(bnd, 3, 6))])
     ring = np.empty(4 * C, np.int64)
     ring[:C] = corner_triangle_corner(p_ring, 0)
 
     def corners_at(c):
         """(A, M, B) at the edge point of c's outgoing edge, in c's face."""
-        return corner_triangle_corner(c, 1), 9 * (c // 3) + c + 9, corner_triangle_corner(np.take(nxt, c), 2)
+        return corner_triangle_corner(c, 1), middle_corner(c), corner_triangle_corner(np.take(nxt, c), 2)
 
     inner = np.flatnonzero(~bnd)
     if inner.size:
@@ -191,8 +191,7 @@ def loop_child_ring(lvl: Level):
             ring[offsets[V + inner][:, None] + np.arange(6)] = rows
     outer = np.flatnonzero(bnd)
     if outer.size:
-        c = np.where(ec[outer, 0] >= 0, ec[outer, 0], ec[outer, 1])
-        a_c, m_c, b_c = corners_at(c)
+        a_c, m_c, b_c = corners_at(ec[outer, 0])      # (a boundary edge's one corner is its first)
         pos = offsets[V + outer][:, None] + np.arange(3)
         ring[pos] = np.stack([b_c, m_c, a_c], axis=1)
     return offsets, ring

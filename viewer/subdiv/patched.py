@@ -74,6 +74,14 @@ class PatchedTable:
         return int(self.patch.num_inputs)
 
     @property
+    def nnz(self) -> int:
+        """The entries of the table it stands for (without making ``full``)."""
+        base, rows = self.base, self.rows
+        replaced = rows[rows < base.num_rows]
+        dropped = int((base.offsets[replaced + 1] - base.offsets[replaced]).sum())
+        return int(base.nnz - dropped + self.patch.nnz)
+
+    @property
     def full(self):
         """The plain table this stands for (made on first use)."""
         if self._full is None:

@@ -91,8 +91,8 @@ def from_triplets(rows, cols, weights, num_rows: int, num_inputs: int, merge: bo
 
 def few_triplets(rows: np.ndarray, cols: np.ndarray, weights: np.ndarray, num_rows: int, num_inputs: int) -> Table:
     """``from_triplets`` (entries by row, then by column; duplicate (row, col) pairs summed) for a
-    few entries in many rows: one sort of the entries, and the offsets written in one pass as the
-    step function of the entries' rows (the sparse matrix conversion makes several over the rows)."""
+    few entries in many rows: one sort of the entries, and the offsets from the entries counted by
+    row (the sparse matrix conversion makes several passes over the rows)."""
     rows = np.asarray(rows, np.int64)
     cols = np.asarray(cols, np.int64)
     key = rows * np.int64(num_inputs) + cols
@@ -101,12 +101,7 @@ def few_triplets(rows: np.ndarray, cols: np.ndarray, weights: np.ndarray, num_ro
     first = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]])) if key.size else np.zeros(0, np.int64)
     summed = np.add.reduceat(np.asarray(weights, np.float64)[order], first) if first.size else np.zeros(0)
     kept = order[first]
-    # offsets[i] = the entries in rows < i: 0 up to the first row, then after each row with entries
-    # the entries so far, up to the next such row
-    entry_rows = rows[kept]
-    last = np.flatnonzero(np.concatenate([entry_rows[1:] != entry_rows[:-1], [True]])) if kept.size else kept
-    steps = np.diff(np.concatenate([[-1], entry_rows[last], [int(num_rows)]]))
-    offsets = np.repeat(np.concatenate([[0], last + 1]), steps)
+    offsets = offsets_from_sizes(np.bincount(rows[kept], minlength=int(num_rows)))
     return Table(offsets, cols[kept], summed, int(num_inputs))
 
 
@@ -148,8 +143,9 @@ class ChannelTable(_CSR):
     weights (nnz, k) float64)."""
 
     def channel(self, j: int) -> Table:
-        """Table j (entries whose weight is 0 included)."""
-        return Table(self.offsets, self.indices, np.ascontiguousarray(self.weights[:, j]), self.num_inputs)
+        """Table j (entries whose weight is 0 included), over the same arrays (its weights a view of
+        column j)."""
+        return Table(self.offsets, self.indices, self.weights[:, j], self.num_inputs)
 
 
 class RowBlocks:
