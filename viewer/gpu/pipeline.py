@@ -127,12 +127,16 @@ def _empty_rows(like, count: int, num_inputs: int):
     return type(like)(np.zeros(count + 1, np.int64), np.zeros(0, np.int64), np.zeros(shape), int(num_inputs))
 
 
+def _left_empty(rows: np.ndarray, start: int, num_rows: int) -> np.ndarray:
+    """The rows ``start`` .. ``num_rows`` - 1 that a patch replacing ``rows`` (sorted) leaves empty."""
+    extra = np.arange(start, num_rows, dtype=np.int64)
+    return extra[~in_sorted(extra, rows)] if extra.size else extra
+
+
 def _grown_patch(base, rows, patch, num_rows: int):
     """(table, rows) of a patch for the GPU: the patch's rows, then an empty row for every row past
     the base's that it does not replace (those rows read as empty: zero)."""
-    extra = np.arange(base.num_rows, num_rows, dtype=np.int64)
-    if extra.size:
-        extra = extra[~in_sorted(extra, rows)]
+    extra = _left_empty(rows, base.num_rows, num_rows)
     if not extra.size:
         return patch, rows
     return (stack_rows([patch, _empty_rows(patch, extra.size, patch.num_inputs)], patch.num_inputs),
@@ -213,16 +217,17 @@ def _equal_rows(first, table) -> np.ndarray:
 
 def _rows_differing(standing: PatchedTable, table: PatchedTable) -> np.ndarray:
     """Sorted rows in which two patched tables over the same base differ: rows of ``table``'s patch
-    that ``standing``'s patch does not hold as they are (the same entries, the same weights), and
-    rows of ``standing``'s patch that ``table`` reads from the base."""
+    that ``standing``'s patch does not hold as they are (the same entries, the same weights), rows
+    of ``standing``'s patch that ``table`` reads from the base, and the rows ``table`` grew by that it
+    leaves empty (nothing else writes them)."""
     r0, p0, r1, p1 = standing.rows, standing.patch, table.rows, table.patch
     same = np.zeros(r1.shape[0], bool)
     if r0.size and r1.size:
         pos = np.minimum(np.searchsorted(r0, r1), r0.size - 1)
         there = np.flatnonzero(r0[pos] == r1)
         same[there] = _same_rows(p1, there, p1.weights, p0, pos[there])
-    gone = r0[~in_sorted(r0, r1)] if r0.size else r0
-    return union_values(r1[~same], gone)
+    gone = r0[~in_sorted(r0, r1)]
+    return union_values(r1[~same], gone, _left_empty(r1, standing.num_rows, table.num_rows))
 
 
 def _non_identity(table, row_ids: np.ndarray):
@@ -594,9 +599,6 @@ class GpuPipeline:
                 rest.set_patch(*_grown_patch(base, rows, patch, num_rows), num_rows)
             else:
                 differ = _rows_differing(standing, table)
-                # and the rows the table grew by that it leaves empty (nothing else writes them)
-                grown = np.arange(standing.num_rows, num_rows, dtype=np.int64)
-                differ = union_values(differ, grown[~in_sorted(grown, rows)])
                 rest.set_patch(*_rows_of(table, differ), num_rows) if differ.size else rest.set_patch(None)
         self._sources[f"{name} rest patch"] = table
         return rest
@@ -675,9 +677,7 @@ class GpuPipeline:
         elif rows is None:          # the base itself: the standing rows read from it again
             redo = union_values(changed, standing.rows)
         else:
-            # the rows that differ from the standing table's, and the rows it grew by that it leaves empty
-            grown = np.arange(standing.num_rows, num_rows, dtype=np.int64)
-            redo = union_values(changed, _rows_differing(standing, table), grown[~in_sorted(grown, rows)])
+            redo = union_values(changed, _rows_differing(standing, table))
         stale = _unwritten(made, redo, num_rows)
         made["patched"] = union_values(made["patched"], redo)
         if redo.size or stale.size:
@@ -992,11 +992,7 @@ class GpuPipeline:
         elements ``listed`` of them (ACTIVE_ROWS)."""
         if listed is None:
             return count, None
-        listed = listed[:np.searchsorted(listed, count)]
-        if not listed.size:
-            return 0, None
-        defines["ACTIVE_ROWS"] = True
-        return int(listed.size), self._active.add(listed)
+        return self._active.over(listed[:np.searchsorted(listed, count)], defines)
 
     def evaluate_positions(self) -> None:
         """Only the position tables, P_0 -> P_L (what OpenSubdiv's stencil evaluation computes)."""

@@ -240,6 +240,14 @@ class ActiveRows:
         self._used += ids.size
         return self.buffer, base
 
+    def over(self, ids: np.ndarray, defines: dict):
+        """(invocations, (buffer, base) of their list or None) of a pass over the listed ``ids``
+        (ACTIVE_ROWS set in ``defines``): no invocations where none are listed."""
+        if not ids.size:
+            return 0, None
+        defines["ACTIVE_ROWS"] = True
+        return int(ids.size), self.add(ids)
+
     def release(self) -> None:
         if self.buffer is not None:
             self.buffer.release()
@@ -464,11 +472,7 @@ class _GpuCsr:
         (ActiveRows, output elements) the rows that write those elements (ACTIVE_ROWS)."""
         if active is None:
             return self.num_rows, None
-        rows = self.rows_for(active[1])
-        if not rows.size:
-            return 0, None
-        defines["ACTIVE_ROWS"] = True
-        return int(rows.size), active[0].add(rows)
+        return active[0].over(self.rows_for(active[1]), defines)
 
     def release(self) -> None:
         for v in self._views:

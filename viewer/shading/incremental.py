@@ -50,10 +50,8 @@ def prepare(plan: Plan, weights: bool = True) -> None:
     on a worker after a full build; ``weights=False``: not the blend weights' tables."""
     for t in _tables(plan, weights):
         _transpose(base_of(t))
-    n_l = plan.limit_position.num_rows         # and the faces' (vertex -> faces)
-    S, L = plan.shading_level, plan.level
-    _face_table(plan.shading_faces, plan.vertex_tables[S].num_inputs if S < L else n_l)
-    _face_table(plan.level_faces, n_l)
+    _face_table(plan.shading_faces, _shading_vertices(plan))     # and the faces' (vertex -> faces)
+    _face_table(plan.level_faces, plan.limit_position.num_rows)
 
 
 def _tables(plan: Plan, weights: bool = True):
@@ -128,6 +126,12 @@ class _FaceTable:
 _FACE_TABLES: dict = {}
 
 
+def _shading_vertices(plan: Plan) -> int:
+    """The number of level-S vertices."""
+    S = plan.shading_level
+    return plan.vertex_tables[S].num_inputs if S < plan.level else plan.limit_position.num_rows
+
+
 def _face_table(faces, num_vertices: int) -> _FaceTable:
     key = id(faces)
     t = _FACE_TABLES.get(key)
@@ -151,12 +155,11 @@ def affected(plan: Plan, weights: bool = True) -> Affected | None:
         return None
     e = plan.edited_rows
     none = np.zeros(0, np.int64)
-    L, S = plan.level, plan.shading_level
+    S = plan.shading_level
     positions = [none]
     for l, t in enumerate(plan.vertex_tables):
         positions.append(union_values(e.get(f"vertex_tables.{l}"), readers(t, positions[-1])))
-    n_s_vertices = plan.vertex_tables[S].num_inputs if S < L else plan.limit_position.num_inputs
-    area_faces = _faces_of_vertices(plan.shading_faces, positions[S], n_s_vertices) if positions[S].size else none
+    area_faces = _faces_of_vertices(plan.shading_faces, positions[S], _shading_vertices(plan)) if positions[S].size else none
     slots = [union_values(e.get("slot_init"), readers(plan.slot_init, area_faces))]
     for k, t in enumerate(plan.normal_tables):
         slots.append(union_values(e.get(f"normal_tables.{k}"), readers(t, slots[-1])))

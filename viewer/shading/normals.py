@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import offsets_from_sizes, run_index, run_ranges, unique_values
+from ..indexing import offsets_from_sizes, run_ranges, unique_values
 from .slots import Slots
 from ..subdiv.patched import PatchedTable, take_rows
 from ..subdiv.tables import Table, from_triplets
@@ -35,7 +35,7 @@ def slot_regions(slots: Slots, corner_to_face: np.ndarray, needed: np.ndarray | 
         wanted[sec.sector_vertex[needed[slots.sector_slot]]] = True
         v = np.flatnonzero(wanted)
         c = counts[v]
-        pos = np.repeat(sec.ring_offsets[v], c) + run_index(c)
+        pos = run_ranges(sec.ring_offsets[v], c)
         vert = np.repeat(v, c)
     faces = np.take(corner_to_face, np.take(sec.ring_corners, pos))
     sharp_pos = np.flatnonzero(np.take(sec.sharp, vert))
@@ -357,7 +357,7 @@ def _retarget(sub: Table, row_slot: np.ndarray, target: Slots, target_corner_to_
     # join entries (slot, p) with the region faces of the slot
     cnt = r_off[r_s + 1] - r_off[r_s]
     e_rep = np.repeat(entry, cnt)
-    f_rep = reg_face[np.repeat(r_off[r_s], cnt) + run_index(cnt)]
+    f_rep = reg_face[run_ranges(r_off[r_s], cnt)]
     # is p a vertex of that face?  look for it among the face's corners
     corner = _face_corner_of(source, f_rep, p_s[e_rep])
     hit = np.flatnonzero(corner >= 0)

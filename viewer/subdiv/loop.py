@@ -121,8 +121,8 @@ def loop_child_topology(lvl: Level) -> Level:
     inner_edges = np.stack([m_out, m_in], axis=1)
     child_edges = np.concatenate([half_edges, inner_edges])
     # corner -> edge
-    half_out = 2 * e_out + (lvl.edges[e_out, 1] == fv)
-    half_in = 2 * e_in + (lvl.edges[e_in, 1] == fv)
+    half_out = lvl.corner_end                       # the half of c's outgoing edge at c,
+    half_in = lvl.corner_end[prv] ^ 1               # and of its incoming edge
     child_ce = np.empty((F, 4, 3), np.int64)
     child_ce[:, :3, 0] = half_out.reshape(F, 3)
     child_ce[:, :3, 1] = (2 * E + corners).reshape(F, 3)

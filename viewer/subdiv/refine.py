@@ -132,8 +132,9 @@ def vertex_mask_weights(lvl: Level, half_s: np.ndarray, child_vs: np.ndarray):
     sharpness of the features that become smooth in this step; the same for every scheme."""
     V = lvl.num_vertices
     s = lvl.edge_sharpness
-    # only the (few) edge ends sharp in the parent or the child take part; edge-end order == half order
-    ends = np.flatnonzero(np.repeat(s > 0, 2) | (half_s > 0))
+    # only the (few) edge ends sharp in the parent or the child take part (a child half is sharp only
+    # where its parent edge is: child_sharpness); edge-end order == half order
+    ends = np.flatnonzero(np.repeat(s > 0, 2))
     v_of_end = lvl.edges.reshape(-1)[ends]
     s_end = s[ends // 2]
     sharp_end = s_end > 0
@@ -469,7 +470,7 @@ class _QuadLayout:
         # face points
         idx[self.offsets[V]:self.offsets[V + F]] = fv
         # edge points.  Corner c of an all-quad level is corner c & 3 of quad c >> 2: the corner
-        # opposite it is c ^ 2, the previous one (c & ~3) | ((c + 3) & 3).
+        # opposite it is c ^ 2 (the previous one: Level.prev_corner).
         ec = lvl.edge_corners
         # a refined level's inner edges (its last F edges, all interior) have theirs in closed form
         # from the parent level (viewer.subdiv.refine.child_topology); its other edges, the halves,
@@ -503,9 +504,7 @@ class _QuadLayout:
         if head:
             cols = np.empty((head, 6), np.int64)
             edge_rows(0, head, cols)
-            keep = np.ones((head, 6), bool)
-            keep[bnd, 2:] = False                         # a boundary edge point reads its ends alone
-            idx[edge_start:tail_start] = cols.reshape(-1)[keep.reshape(-1)]   # boolean indexing: faster than np.compress
+            idx[edge_start:tail_start] = _cut_boundary_rows(cols, bnd)   # a boundary edge point reads its ends alone
         # the runs of equal weights: per vertex (itself, the first ring edge of an open ring, the
         # edges in two quads, the last ring edge of an open ring, the opposite vertices), per edge
         # up to the last boundary edge (its ends, the vertices of its quads); the edge points after
@@ -516,7 +515,6 @@ class _QuadLayout:
         # the smooth mask's weights in the vertex point's runs (per unit smooth weight ws): around a
         # vertex of n ring edges and k ring quads  v: (n-2)/n + k/(4n^2),  a ring edge in one quad
         # (an open ring's first and last): 1.25/n^2,  in two quads: 1.5/n^2,  an opposite vertex: 1/(4n^2)
-        self.lone = np.flatnonzero(k == 0)
         n = np.where(k > 0, lvl.vertex_edge_count, 1).astype(np.float64)   # (1 in no face: unused)
         inv_n2 = 1.0 / (n * n)
         self.smooth_runs = f = np.empty((V, 5), np.float64)
@@ -533,8 +531,7 @@ class _QuadLayout:
         per_vertex = self.smooth_runs * m.ws[:, None]
         others = 0.75 * m.wc                     # the vertex's own weight in the crease and corner masks
         others += m.wk
-        per_vertex[:, 0] += others
-        per_vertex[self.lone, 0] = 1.0
+        per_vertex[:, 0] += others              # (a vertex in no face: the corner mask, 1)
         q = 0.25 * m.fw
         w_ends = m.vw + 2 * q                    # a boundary edge has fw 0: its ends get vw
         out = np.empty(self.indices.shape[0], np.float64)
@@ -577,7 +574,7 @@ def ring_groups(lvl: Level):
     k_of = np.diff(off)
     bnd = lvl.vertex_boundary
     ring_nbr = lvl.ring_fan[0]          # the far end of each ring position's edge 0
-    end1 = lvl.edges[:, 1]
+    corner_end = lvl.corner_end
     yield np.flatnonzero(k_of == 0), 0
     for k in small_values(k_of[k_of > 0]):
         k = int(k)
@@ -589,11 +586,13 @@ def ring_groups(lvl: Level):
             corners = np.take(ring, pos)
             edges = np.take(lvl.corner_edge, corners)
             nbr = np.take(ring_nbr, pos)
+            ends = np.take(corner_end, corners)
             if not closed:
                 last = lvl.prev_corner(corners[:, -1])   # its edge runs from the closing neighbour to v
                 edges = np.concatenate([edges, np.take(lvl.corner_edge, last)[:, None]], axis=1)
                 nbr = np.concatenate([nbr, np.take(lvl.face_indices, last)[:, None]], axis=1)
-            yield v, k, closed, corners, edges, nbr, 2 * edges + (end1[edges] == v[:, None])
+                ends = np.concatenate([ends, (np.take(corner_end, last) ^ 1)[:, None]], axis=1)
+            yield v, k, closed, corners, edges, nbr, ends
 
 
 def _child_ring(lvl: Level):
@@ -642,10 +641,16 @@ def _child_ring(lvl: Level):
         edge_rings(c[:head], np.where(b[:head], c[:head], d[:head]), quad)     # d taken as c at a boundary edge
         quad[bnd, 1] = quad[bnd, 0]                    # a boundary ring [4 next(c)+3, 4c+1]: the interior
         quad[bnd, 0] = quad[bnd, 3]                    # ring's last and first entries
-        keep = np.ones((head, 4), bool)
-        keep[bnd, 2:] = False
-        ring[2 * C:tail_start] = quad.reshape(-1)[keep.reshape(-1)]     # boolean indexing: much faster than np.compress
+        ring[2 * C:tail_start] = _cut_boundary_rows(quad, bnd)
     return offsets, ring
+
+
+def _cut_boundary_rows(rows: np.ndarray, bnd: np.ndarray) -> np.ndarray:
+    """The entries of ``rows`` ((m, w): the rows of edges 0 .. m-1, written as if every edge were
+    interior) row after row, the rows of the boundary edges ``bnd`` cut to their first two."""
+    keep = np.ones(rows.shape, bool)
+    keep[bnd, 2:] = False
+    return rows.reshape(-1)[keep.reshape(-1)]     # boolean indexing: much faster than np.compress
 
 
 def limit_rules(lvl: Level) -> np.ndarray:
