@@ -145,8 +145,7 @@ def bench_cases(quick: bool = False) -> list[Case]:
     cases += [Case("catmark_car", l, SHAPES / "catmark_car.obj") for l in (3, 4)]
     cases.append(Case("catmark_pole360", 3, SHAPES / "catmark_pole360.obj"))
     cases += [Case(f"cube_sphere_{6 * n * n}", 2, synthetic=n) for n in SYNTHETIC_SIZES]
-    n = LOOP_SIZE
-    cases.append(Case(f"loop_cube_sphere_{12 * n * n}", 3, synthetic=n, scheme="loop"))
+    cases.append(Case(f"loop_cube_sphere_{12 * LOOP_SIZE ** 2}", 3, synthetic=LOOP_SIZE, scheme="loop"))
     cases.append(default)
     return cases
 

@@ -44,14 +44,20 @@ def csr_items(offsets: np.ndarray, rows: np.ndarray) -> np.ndarray:
     return run_ranges(offsets[rows], offsets[rows + 1] - offsets[rows])
 
 
-def in_sorted(values: np.ndarray, sorted_set: np.ndarray) -> np.ndarray:
-    """Whether each value is in ``sorted_set`` (sorted distinct): a binary search, without numpy's
-    hashing or a mask as large as the values."""
+def find_sorted(sorted_set: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(position in ``sorted_set`` (sorted distinct) of each value, whether it is there): a binary
+    search, without numpy's hashing or a mask as large as the values (a position where the value is
+    not there is some position of the set, or 0 in an empty set)."""
     values = np.asarray(values)
     if not sorted_set.size or not values.size:
-        return np.zeros(values.shape, bool)
+        return np.zeros(values.shape, np.int64), np.zeros(values.shape, bool)
     at = np.minimum(np.searchsorted(sorted_set, values), sorted_set.size - 1)
-    return sorted_set[at] == values
+    return at, sorted_set[at] == values
+
+
+def in_sorted(values: np.ndarray, sorted_set: np.ndarray) -> np.ndarray:
+    """Whether each value is in ``sorted_set`` (sorted distinct): ``find_sorted``'s second."""
+    return find_sorted(sorted_set, values)[1]
 
 
 def union_values(*arrays) -> np.ndarray:

@@ -57,7 +57,7 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import csr_items, in_sorted, offsets_from_sizes, union_values, unique_values
+from ..indexing import csr_items, find_sorted, in_sorted, offsets_from_sizes, union_values, unique_values
 from ..shading import incremental
 from ..shading.plan import Faces, Frame, Plan
 from ..subdiv.patched import PatchedTable, stack_rows, take_rows
@@ -148,11 +148,7 @@ def _rows_of(table, wanted: np.ndarray):
     its patch or its base without materializing it (in some order: for a row-list table)."""
     base, rows, patch, num_rows = _parts(table)
     wanted = np.asarray(wanted, np.int64)
-    in_patch = np.zeros(wanted.shape[0], bool)
-    pos = np.zeros(wanted.shape[0], np.int64)
-    if rows is not None and rows.size:
-        pos = np.minimum(np.searchsorted(rows, wanted), rows.size - 1)
-        in_patch = rows[pos] == wanted
+    pos, in_patch = find_sorted(rows if rows is not None else wanted[:0], wanted)
     in_base = ~in_patch & (wanted < base.num_rows)
     empty = ~in_patch & ~in_base
     parts = [take_rows(base, wanted[in_base])]
@@ -222,9 +218,9 @@ def _rows_differing(standing: PatchedTable, table: PatchedTable) -> np.ndarray:
     leaves empty (nothing else writes them)."""
     r0, p0, r1, p1 = standing.rows, standing.patch, table.rows, table.patch
     same = np.zeros(r1.shape[0], bool)
-    if r0.size and r1.size:
-        pos = np.minimum(np.searchsorted(r0, r1), r0.size - 1)
-        there = np.flatnonzero(r0[pos] == r1)
+    pos, found = find_sorted(r0, r1)
+    there = np.flatnonzero(found)
+    if there.size:
         same[there] = _same_rows(p1, there, p1.weights, p0, pos[there])
     gone = r0[~in_sorted(r0, r1)]
     return union_values(r1[~same], gone, _left_empty(r1, standing.num_rows, table.num_rows))
@@ -740,8 +736,7 @@ class GpuPipeline:
         p_rows = np.concatenate([p_rows, stale])
         # they read corners of the base's list and maybe others: those are listed after them
         idx = p_table.indices
-        pos = np.minimum(np.searchsorted(listed, idx), max(listed.size - 1, 0))
-        known = listed[pos] == idx if listed.size else np.zeros(idx.shape[0], bool)
+        pos, known = find_sorted(listed, idx)
         extra = unique_values(idx[~known])
         column = np.where(known, pos, listed.size + np.searchsorted(extra, idx))
         total = int(listed.size + extra.size)
@@ -1075,11 +1070,8 @@ class GpuPipeline:
                          a.limit_positions, a.fused, *extra)
         made = self._derived["corner normal"]
         listed = made["listed"]
-        corners = np.zeros(0, np.int64)
-        if listed.size and a.corners.size:
-            at = np.minimum(np.searchsorted(listed, a.corners), listed.size - 1)
-            corners = unique_values(at[listed[at] == a.corners])
-        corners = union_values(corners, np.arange(listed.size, self._num_listed_corners))   # (a patch's corners)
+        at, found = find_sorted(listed, a.corners)      # (both sorted: the positions found ascend)
+        corners = union_values(at[found], np.arange(listed.size, self._num_listed_corners))   # (a patch's corners)
         return {"positions": pos, "slots": slots, "area": a.area_faces, "level_l": level_l,
                 "corner_sums": corner_sums, "corners": corners}
 
@@ -1158,8 +1150,8 @@ class GpuPipeline:
         listed = part("level_l")
         if inline and listed is not None:    # (the places in the slot list of the slots listed)
             again = self._sources["limit normal slots"]
-            at = np.minimum(np.searchsorted(again, listed), max(again.size - 1, 0))
-            listed = at[again[at] == listed] if again.size else np.zeros(0, np.int64)
+            at, found = find_sorted(again, listed)
+            listed = at[found]
         count, where = self._listed(self._num_limit_normal_slots if inline else self.plan.num_slots, listed, defines)
         if count:
             prog = programs.compute_program(self.ctx, "limit_normals.comp", defines)

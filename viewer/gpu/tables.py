@@ -27,6 +27,7 @@ import ctypes
 import moderngl
 import numpy as np
 
+from ..indexing import find_sorted
 from . import programs
 from .programs import BINDINGS
 
@@ -261,10 +262,8 @@ def _sorted_positions(values: np.ndarray, wanted: np.ndarray, cache: list) -> np
         order = np.argsort(values, kind="stable")
         cache[:] = [values, np.asarray(values)[order], order]
     sv, order = cache[1], cache[2]
-    if not sv.size or not wanted.size:
-        return np.zeros(0, np.int64)
-    at = np.minimum(np.searchsorted(sv, wanted), sv.size - 1)
-    return np.sort(order[at[sv[at] == wanted]])
+    at, found = find_sorted(sv, wanted)
+    return np.sort(order[at[found]])
 
 
 class _GpuCsr:
