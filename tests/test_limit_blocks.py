@@ -1,4 +1,4 @@
-"""PieceBlocks (viewer.subdiv.limit) builds what RowBlocks builds from the same blocks staged as
+"""PieceBlocks (viewer.subdiv.tables) builds what RowBlocks builds from the same blocks staged as
 (m, n) columns, over its own rows and over others; sectors.ring_positions finds every corner."""
 
 import numpy as np
@@ -7,7 +7,8 @@ import pytest
 from viewer.mesh.io import read_mesh
 from viewer.options import Options
 from viewer.shading.build import build_plan_parts
-from viewer.subdiv.limit import PieceBlocks, fan_pieces
+from viewer.subdiv.limit import fan_pieces
+from viewer.subdiv.tables import PieceBlocks
 from viewer.subdiv.sectors import ring_positions
 from viewer.subdiv.tables import RowBlocks
 

@@ -27,12 +27,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import item_windows, row_items, run_index, small_values
+from ..indexing import run_index, small_values
 from . import rules
 from .refine import limit_rules
 from .sectors import Sectors, compute_sectors, fan_block, fan_positions
 from .patched import PatchedTable, take_rows
-from .tables import ChannelTable, RowBlocks, Table, few_triplets, relabel_rows
+from .tables import ChannelTable, PieceBlocks, Table, few_triplets, relabel_rows
 from .topology import Level
 
 
@@ -65,13 +65,13 @@ class LimitTables:
     def __init__(self, position: Table, tangent1, tangent2, corner_sum: Table, rules: np.ndarray,
                  sectors: Sectors, fused: ChannelTable | None = None, sharp_tangents: tuple | None = None):
         self.position, self.corner_sum, self.rules, self.sectors, self.fused = position, corner_sum, rules, sectors, fused
-        # each tangent: RowBlocks, a Table by sector, or (row_of, the table over those rows)
+        # each tangent: PieceBlocks (RowBlocks), a Table by sector, or (row_of, the table over those rows)
         self._tangents = [tangent1, tangent2]
         self._sharp_tangents = sharp_tangents
 
     def _tangent(self, i: int) -> Table:
         t = self._tangents[i]
-        if isinstance(t, (RowBlocks, PieceBlocks)):
+        if isinstance(t, PieceBlocks):
             t = self._tangents[i] = t.build()
         elif isinstance(t, tuple):
             t = self._tangents[i] = take_rows(t[1], t[0])
@@ -91,7 +91,7 @@ class LimitTables:
         row_of = np.asarray(row_of, np.int64)
         tables = []
         for i, t in enumerate(self._tangents):
-            if isinstance(t, (RowBlocks, PieceBlocks)):
+            if isinstance(t, PieceBlocks):
                 table = t.build(row_of, num_rows)
                 self._tangents[i] = (row_of, table)
             else:
@@ -128,136 +128,6 @@ class LimitTables:
         for j, blocks in enumerate(self._sharp_tangents):
             out.append(PatchedTable(fused.channel(j + 1), rows, blocks.build(at, rows.shape[0]), num_rows))
         return tuple(out)
-
-
-class PieceBlocks:
-    """Assemble a table as tables.RowBlocks does (blocks of distinct rows, as many entries in every
-    row of a block, a row's entries block after block; a scatter, no sort), with each block's
-    columns given in pieces written straight into the table, one after the other:
-
-        an (m,) or (m, w) int array, or a range   the piece's columns of every row;
-        (values, positions, w)                     values[positions[i] : positions[i] + w] for
-                                                   row i: a fan of consecutive ring positions.
-
-    A block's rows are an (m,) array, or a range of consecutive rows whose pieces' positions are
-    ranges too (row i's at start + i step): a run of fans of consecutive vertices.  Where every row
-    of the table is in one block, such a block's entries are one (m, n) slice of the table, copied
-    by slices with no index array at all.  ``channels`` k > 0: k weights per
-    entry, and ``build`` gives a ChannelTable.
-
-    The limit tables are the largest tables of a plan and most of their rows are the fans of
-    regular vertices, in long runs (refinement numbers a level's vertex, face and edge points
-    block by block): a staged (m, w) block of columns, the copy of some of its columns that a
-    tangent table needs, and a scatter through an index array per piece are each a pass over
-    memory as large as the tables."""
-
-    def __init__(self, num_rows: int, num_inputs: int, channels: int = 0):
-        self.num_rows, self.num_inputs, self.channels = int(num_rows), int(num_inputs), int(channels)
-        self.blocks = []
-
-    def add(self, rows, pieces: list, weights: np.ndarray) -> None:
-        """rows (m,) distinct, or a range; pieces as the class docstring says; weights (n,) (the
-        same for every row) or (m, n), with a last axis of k where the table has k channels (n: the
-        pieces' columns).  A block without rows or columns is left out."""
-        if not isinstance(rows, range):
-            rows = np.asarray(rows, np.int64)
-        n = sum(_piece_width(p) for p in pieces)
-        if len(rows) and n:
-            self.blocks.append((rows, pieces, n, np.asarray(weights, np.float64)))
-
-    def joined(self, other: "PieceBlocks") -> "PieceBlocks":
-        """The blocks of both (of distinct rows) as one PieceBlocks."""
-        out = PieceBlocks(self.num_rows, self.num_inputs, self.channels)
-        out.blocks = self.blocks + other.blocks
-        return out
-
-    def build(self, row_of: np.ndarray | None = None, num_rows: int | None = None):
-        """The table; with ``row_of`` (one new row per row, injective) and ``num_rows``, the table
-        whose row ``row_of[i]`` is row i (as RowBlocks.build)."""
-        R = self.num_rows if row_of is None else int(num_rows)
-        blocks = self.blocks if row_of is None else [(_mapped_rows(b[0], row_of),) + b[1:] for b in self.blocks]
-        # the entries per row, counted in place in the offsets' tail (no copies of them)
-        offsets = np.zeros(R + 1, np.int64)
-        counts = offsets[1:]
-        for rows, _, n, _ in blocks:
-            counts[slice(rows.start, rows.stop) if isinstance(rows, range) else rows] += n
-        one_block = sum(len(b[0]) for b in blocks) == np.count_nonzero(counts)
-        np.cumsum(counts, out=counts)
-        nnz = int(offsets[-1])
-        k = self.channels
-        indices = np.empty(nnz, np.int64)
-        weights = np.empty((nnz, k) if k else nnz, np.float64)
-        # every row in one block at most (as many rows placed as rows with entries, counted above): a
-        # row's entries start at its offset, and a range of rows has its entries in one slice
-        fill = offsets[:-1] if one_block else offsets[:-1].copy()
-        for rows, pieces, n, w in blocks:
-            if isinstance(rows, range) and one_block:
-                m, at = len(rows), int(fill[rows.start])
-                target = indices[at:at + m * n].reshape(m, n)
-                col = 0
-                for p in pieces:
-                    width = _piece_width(p)
-                    target[:, col:col + width] = _piece_columns(p, m)
-                    col += width
-                weights[at:at + m * n].reshape((m, n, k) if k else (m, n))[...] = w
-                continue
-            rows = _as_index(rows)
-            m = rows.shape[0]
-            at = np.take(fill, rows)
-            col = 0
-            for p in pieces:
-                to = at + col if col else at
-                width = _piece_width(p)
-                if isinstance(p, tuple):
-                    values, positions = p[0], _as_index(p[1])
-                    if width == 1:
-                        indices[to] = np.take(values, positions)
-                    else:
-                        item_windows(indices, width)[to] = item_windows(values, width)[positions]
-                elif width == 1:
-                    indices[to] = _as_index(p).reshape(-1)
-                else:
-                    item_windows(indices, width)[to] = row_items(p, m, (width,))
-                col += width
-            item_windows(weights, n)[at] = row_items(w, m, (n, k) if k else (n,))
-            if not one_block:
-                fill[rows] += n
-        if not k:
-            return Table(offsets, indices, weights, self.num_inputs)
-        return ChannelTable(offsets, indices, weights, self.num_inputs)
-
-
-def _piece_width(p) -> int:
-    """The columns of a PieceBlocks piece."""
-    if isinstance(p, tuple):
-        return int(p[2])
-    return 1 if isinstance(p, range) or p.ndim == 1 else int(p.shape[1])
-
-
-def _as_index(r) -> np.ndarray:
-    """A range as an int64 array (an array as it is)."""
-    return np.arange(r.start, r.stop, r.step, dtype=np.int64) if isinstance(r, range) else r
-
-
-def _piece_columns(p, m: int) -> np.ndarray:
-    """(m, w) the columns of a piece of a block of a range of rows (positions: a range), as a view
-    of its values."""
-    if not isinstance(p, tuple):
-        return _as_index(p).reshape(m, -1)
-    values, positions, width = p
-    step = values.strides[0]
-    return np.lib.stride_tricks.as_strided(values[positions.start:], (m, width), (positions.step * step, step))
-
-
-def _mapped_rows(rows, row_of: np.ndarray):
-    """The rows ``row_of[rows]``: a range where a range maps to consecutive rows."""
-    if not isinstance(rows, range):
-        return np.take(row_of, rows)
-    mapped = row_of[rows.start:rows.stop:rows.step]
-    first = int(mapped[0])
-    if int(mapped[-1]) - first == len(rows) - 1 and (np.diff(mapped) == 1).all():
-        return range(first, first + len(rows))
-    return mapped
 
 
 # the fewest fans written as one run (a run costs a few slice copies per table whatever its length;

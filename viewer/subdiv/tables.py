@@ -148,21 +148,162 @@ class ChannelTable(_CSR):
         return Table(self.offsets, self.indices, self.weights[:, j], self.num_inputs)
 
 
-class RowBlocks:
+class PieceBlocks:
     """Assemble a table from blocks without sorting: each block gives, for a set of distinct rows,
-    the same number of entries per row.  Building is a scatter (linear in the entries), and rows
-    keep their entries in the order the blocks were added.  ``channels`` k > 0: every entry has k
-    weights (blocks give weights (n, k) or (m, n, k)) and ``build`` gives a ChannelTable."""
+    the same number of entries per row; rows keep their entries in the order the blocks were added,
+    and building is a scatter (linear in the entries).  Each block's columns are given in pieces
+    written straight into the table, one after the other:
+
+        an (m,) or (m, w) int array, or a range   the piece's columns of every row;
+        (values, positions, w)                     values[positions[i] : positions[i] + w] for
+                                                   row i: a fan of consecutive ring positions.
+
+    A block's rows are an (m,) array, or a range of consecutive rows whose pieces' positions are
+    ranges too (row i's at start + i step): a run of fans of consecutive vertices.  Where every row
+    of the table is in one block, such a block's entries are one (m, n) slice of the table, copied
+    by slices with no index array at all.  ``channels`` k > 0: k weights per
+    entry, and ``build`` gives a ChannelTable.
+
+    (RowBlocks: blocks of one (m, n) array of columns each.)  The limit tables
+    (viewer.subdiv.limit) are the largest tables of a plan and most of their rows are the fans of
+    regular vertices, in long runs (refinement numbers a level's vertex, face and edge points
+    block by block): a staged (m, w) block of columns, the copy of some of its columns that a
+    tangent table needs, and a scatter through an index array per piece are each a pass over
+    memory as large as the tables."""
 
     def __init__(self, num_rows: int, num_inputs: int, channels: int = 0):
-        self.num_rows, self.num_inputs = int(num_rows), int(num_inputs)
-        self.channels = int(channels)
+        self.num_rows, self.num_inputs, self.channels = int(num_rows), int(num_inputs), int(channels)
         self.blocks = []
 
+    def add(self, rows, pieces: list, weights: np.ndarray) -> None:
+        """rows (m,) distinct, or a range; pieces as the class docstring says; weights (n,) (the
+        same for every row) or (m, n), with a last axis of k where the table has k channels (n: the
+        pieces' columns).  A block without rows or columns is left out."""
+        if not isinstance(rows, range):
+            rows = np.asarray(rows, np.int64)
+        n = sum(_piece_width(p) for p in pieces)
+        if len(rows) and n:
+            self.blocks.append((rows, pieces, n, np.asarray(weights, np.float64)))
+
+    def joined(self, other: "PieceBlocks") -> "PieceBlocks":
+        """The blocks of both (of distinct rows) as one PieceBlocks."""
+        out = type(self)(self.num_rows, self.num_inputs, self.channels)
+        out.blocks = self.blocks + other.blocks
+        return out
+
+    def build(self, row_of: np.ndarray | None = None, num_rows: int | None = None):
+        """The table; with ``row_of`` (one new row per row, injective) and ``num_rows``, the table
+        whose row ``row_of[i]`` is row i (``relabel_rows`` of the table, without building it first)."""
+        blocks = self._blocks_over(row_of)
+        offsets, indices, places = self._place(blocks, self.num_rows if row_of is None else int(num_rows))
+        k = self.channels
+        weights = np.empty((indices.shape[0], k) if k else indices.shape[0], np.float64)
+        for (rows, _, n, w), at in zip(blocks, places):
+            m = len(rows)
+            if isinstance(at, int):            # a range of rows: one slice
+                weights[at:at + m * n].reshape((m, n, k) if k else (m, n))[...] = w
+            else:
+                item_windows(weights, n)[at] = row_items(w, m, (n, k) if k else (n,))
+        if not k:
+            return Table(offsets, indices, weights, self.num_inputs)
+        return ChannelTable(offsets, indices, weights, self.num_inputs)
+
+    def _blocks_over(self, row_of):
+        return self.blocks if row_of is None else [(_mapped_rows(b[0], row_of),) + b[1:] for b in self.blocks]
+
+    @staticmethod
+    def _place(blocks: list, R: int):
+        """Offsets (R + 1,), indices (nnz,) and, per block, where its rows' entries start: an int
+        for a range of rows written as one slice, else (m,) positions."""
+        # the entries per row, counted in place in the offsets' tail (no copies of them)
+        offsets = np.zeros(R + 1, np.int64)
+        counts = offsets[1:]
+        for rows, _, n, _ in blocks:
+            counts[slice(rows.start, rows.stop) if isinstance(rows, range) else rows] += n
+        one_block = sum(len(b[0]) for b in blocks) == np.count_nonzero(counts)
+        np.cumsum(counts, out=counts)
+        indices = np.empty(int(offsets[-1]), np.int64)
+        # every row in one block at most (as many rows placed as rows with entries, counted above): a
+        # row's entries start at its offset, and a range of rows has its entries in one slice
+        fill = offsets[:-1] if one_block else offsets[:-1].copy()
+        places = []
+        for rows, pieces, n, _ in blocks:
+            if isinstance(rows, range) and one_block:
+                m, at = len(rows), int(fill[rows.start])
+                target = indices[at:at + m * n].reshape(m, n)
+                col = 0
+                for p in pieces:
+                    width = _piece_width(p)
+                    target[:, col:col + width] = _piece_columns(p, m)
+                    col += width
+                places.append(at)
+                continue
+            rows = _as_index(rows)
+            m = rows.shape[0]
+            at = np.take(fill, rows)
+            col = 0
+            for p in pieces:
+                to = at + col if col else at
+                width = _piece_width(p)
+                if isinstance(p, tuple):
+                    values, positions = p[0], _as_index(p[1])
+                    if width == 1:
+                        indices[to] = np.take(values, positions)
+                    else:
+                        item_windows(indices, width)[to] = item_windows(values, width)[positions]
+                elif width == 1:
+                    indices[to] = _as_index(p).reshape(-1)
+                else:
+                    item_windows(indices, width)[to] = row_items(p, m, (width,))
+                col += width
+            places.append(at)
+            if not one_block:
+                fill[rows] += n
+        return offsets, indices, places
+
+
+def _piece_width(p) -> int:
+    """The columns of a PieceBlocks piece."""
+    if isinstance(p, tuple):
+        return int(p[2])
+    return 1 if isinstance(p, range) or p.ndim == 1 else int(p.shape[1])
+
+
+def _as_index(r) -> np.ndarray:
+    """A range as an int64 array (an array as it is)."""
+    return np.arange(r.start, r.stop, r.step, dtype=np.int64) if isinstance(r, range) else r
+
+
+def _piece_columns(p, m: int) -> np.ndarray:
+    """(m, w) the columns of a piece of a block of a range of rows (positions: a range), as a view
+    of its values."""
+    if not isinstance(p, tuple):
+        return _as_index(p).reshape(m, -1)
+    values, positions, width = p
+    step = values.strides[0]
+    return np.lib.stride_tricks.as_strided(values[positions.start:], (m, width), (positions.step * step, step))
+
+
+def _mapped_rows(rows, row_of: np.ndarray):
+    """The rows ``row_of[rows]``: a range where a range maps to consecutive rows."""
+    if not isinstance(rows, range):
+        return np.take(row_of, rows)
+    mapped = row_of[rows.start:rows.stop:rows.step]
+    first = int(mapped[0])
+    if int(mapped[-1]) - first == len(rows) - 1 and (np.diff(mapped) == 1).all():
+        return range(first, first + len(rows))
+    return mapped
+
+
+class RowBlocks(PieceBlocks):
+    """PieceBlocks whose blocks give their columns as one (m, n) array each; a block's weights may
+    also be left out (None) for a layout of the table (``layout``), weighted when its tables are
+    made."""
+
     def add(self, rows: np.ndarray, cols: np.ndarray, weights: np.ndarray | None = None) -> None:
-        """rows (m,) distinct; cols (m, n); weights (n,) (the same for every row) or (m, n); None
-        for a block of a layout (``layout``), weighted when its tables are made.  A block without
-        rows is left out."""
+        """rows (m,) distinct; cols (m, n); weights (n,) (the same for every row) or (m, n), with a
+        last axis of k where the table has k channels; None for a block of a layout.  A block
+        without rows or columns is left out."""
         rows = np.asarray(rows, np.int64)
         if rows.size == 0:
             return
@@ -174,62 +315,16 @@ class RowBlocks:
                 np.broadcast_shapes(weights.shape, shape)   # refuse what does not broadcast
                 if weights.ndim == len(shape) and weights.shape[0] != 1:
                     weights = np.broadcast_to(weights, shape)
-        self.blocks.append((rows, cols, weights))
+        if cols.shape[1]:
+            self.blocks.append((rows, [cols], cols.shape[1], weights))
 
     def layout(self) -> "TableLayout":
         """The table without its weights (one weight per entry): offsets, indices and where each
         block's entries went, so that tables of the same blocks with other weights are one scatter
         of weights each (TableLayout.table)."""
-        offsets, indices, starts = self._place(self.blocks, self.num_rows)
-        return TableLayout(offsets, indices, [(at, cols.shape[1]) for at, (_, cols, _) in zip(starts, self.blocks)],
+        offsets, indices, places = self._place(self.blocks, self.num_rows)
+        return TableLayout(offsets, indices, [(at, n) for at, (_, _, n, _) in zip(places, self.blocks)],
                            self.num_inputs)
-
-    def build(self, row_of: np.ndarray | None = None, num_rows: int | None = None) -> Table:
-        """The table; with ``row_of`` (one new row per row, injective) and ``num_rows``, the table
-        whose row ``row_of[i]`` is row i (``relabel_rows`` of the table, without building it first)."""
-        blocks = self.blocks
-        R = self.num_rows
-        if row_of is not None:
-            row_of = np.asarray(row_of, np.int64)
-            blocks = [(row_of[rows], cols, w) for rows, cols, w in blocks]
-            R = int(num_rows)
-        offsets, indices, starts = self._place(blocks, R)
-        k = self.channels
-        weights = np.empty((indices.shape[0], k) if k else indices.shape[0], np.float64)
-        for at, (rows, cols, w) in zip(starts, blocks):
-            n = cols.shape[1]
-            if n:
-                item_windows(weights, n)[at] = row_items(w, rows.shape[0], (n, k) if k else (n,))
-        if k:
-            return ChannelTable(offsets, indices, weights, self.num_inputs)
-        return Table(offsets, indices, weights, self.num_inputs)
-
-    @staticmethod
-    def _place(blocks: list, R: int):
-        """Offsets (R + 1,), indices (nnz,) and, per block, the position (m,) of its rows' first
-        entries: a row's entries follow each other, block after block."""
-        counts = np.zeros(R, np.int64)
-        rows_placed = 0
-        for rows, cols, _ in blocks:
-            if cols.shape[1]:
-                counts[rows] += cols.shape[1]
-                rows_placed += rows.shape[0]
-        offsets = offsets_from_sizes(counts)
-        indices = np.empty(int(offsets[-1]), np.int64)
-        # rows distinct within a block: every row is in one block at most where the rows placed are
-        # as many as the rows with entries, and then a row's entries start at its offset
-        one_block = rows_placed == np.count_nonzero(counts)
-        fill = offsets[:-1] if one_block else offsets[:-1].copy()
-        starts = []
-        for rows, cols, _ in blocks:
-            n = cols.shape[1]
-            at = np.take(fill, rows)
-            if n:
-                item_windows(indices, n)[at] = row_items(cols, rows.shape[0], (n,))
-                if not one_block:
-                    fill[rows] += n
-            starts.append(at)
-        return offsets, indices, starts
 
 
 class TableLayout:
