@@ -82,7 +82,7 @@ def installed(tmp_path_factory) -> Path:
     # build from a clean copy of what the package is made of, so that no build/ or egg-info
     # appears in the repository
     src.mkdir()
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
+    for name in ("pyproject.toml", "setup.py", "README.md", "LICENSE"):
         shutil.copy2(REPO / name, src / name)
     for name in ("viewer", "shaders", "assets"):
         shutil.copytree(REPO / name, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
