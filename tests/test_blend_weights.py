@@ -37,9 +37,55 @@ def test_variants_at_sharp_vertices(mesh, W, method):
         like_any |= np.bincount(lvl.face_indices, weights=ev_face[lvl.corner_face], minlength=lvl.num_vertices) > 0
     assert np.array_equal(a[sec.sharp], like_any[sec.sharp].astype(float))
     assert (a[sec.sharp & ev] == 1).all() and (a[sec.sharp & ~like_any] == 0).all()
-    # away from sharp vertices the variants agree
-    assert np.array_equal(a[~sec.sharp], b[~sec.sharp])
+    # variant B: sharp vertices are no seeds, so away from them b is what the non-sharp EVs give
+    seeds = ev & ~sec.sharp
+    expect = seeds.copy()
+    if method == "one-ring":
+        seed_face = np.bincount(lvl.corner_face, weights=seeds[lvl.face_indices], minlength=lvl.num_faces) > 0
+        expect |= np.bincount(lvl.face_indices, weights=seed_face[lvl.corner_face], minlength=lvl.num_vertices) > 0
+    assert np.array_equal(b[~sec.sharp], expect[~sec.sharp].astype(float))
     assert sec.sharp.any()
+
+
+def _only_in_sharp_ev_rings(lvl, sharp):
+    """(V,) vertices that lie in the one-ring (the vertices of the incident faces) of a sharp
+    extraordinary vertex, in no non-sharp EV's one-ring, and are no EV themselves."""
+    ev = extraordinary(lvl)
+
+    def ring_of(seeds):
+        face = np.bincount(lvl.corner_face, weights=seeds[lvl.face_indices], minlength=lvl.num_faces) > 0
+        return np.bincount(lvl.face_indices, weights=face[lvl.corner_face], minlength=lvl.num_vertices) > 0
+
+    return ring_of(ev & sharp) & ~ring_of(ev & ~sharp) & ~ev & ~sharp
+
+
+def _paper_or_bundled(name):
+    from pathlib import Path
+    from viewer.mesh.io import read_mesh
+    for folder in (Path(__file__).resolve().parents[1] / "assets",
+                   Path(__file__).resolve().parents[2] / "shared" / "data" / "paper-models"):
+        if (folder / name).exists():
+            return read_mesh(str(folder / name), notify=lambda *a, **k: None)
+    pytest.skip(f"{name} needs ../shared/data/paper-models (not present)")
+
+
+@pytest.mark.parametrize("name, darts_mode", [("ItaPaperGeom5.obj", "smooth"), ("cube4Dart.obj", "sharp"),
+                                              ("icosahedron_creases.obj", "smooth")])
+def test_variant_b_one_ring_of_sharp_evs_starts_at_zero(name, darts_mode):
+    """At level W, a vertex in the one-ring of sharp extraordinary vertices only (and no EV itself)
+    starts with b = 0 under variant B and 1 under A (the paper authors' tool: sharp is 0, no seed)."""
+    mesh = _paper_or_bundled(name)
+    found = 0
+    for W in (1, 3):
+        plan_a = build_plan(mesh, Options.create(level=W, weights_level=W, variant="A", darts=darts_mode))
+        plan_b = build_plan(mesh, Options.create(level=W, weights_level=W, variant="B", darts=darts_mode))
+        lvl, sec = weights_level(mesh, W)
+        sharp = sec.sharp | (darts(lvl) if darts_mode == "sharp" else False)
+        only = _only_in_sharp_ev_rings(lvl, sharp)
+        found += int(only.sum())
+        assert (plan_b.control_blend_weights[only] == 0).all()
+        assert (plan_a.control_blend_weights[only] == 1).all()
+    assert found > 0, f"{name}: no vertex lies only in sharp EVs' one-rings at W = 1 or 3"
 
 
 def test_ev_definition():
@@ -108,7 +154,11 @@ def test_darts_smooth_and_sharp_differ_only_near_darts():
     smooth = build_plan(mesh, Options.create(level=3, weights_level=2, darts="smooth"))
     sharp = build_plan(mesh, Options.create(level=3, weights_level=2, darts="sharp"))
     diff = smooth.control_blend_weights != sharp.control_blend_weights
-    assert diff.any() and (diff <= d).all()           # only dart vertices change at level W
+    # only the darts and, since a sharp dart is no seed, their one-rings change at level W
+    dart_face = np.bincount(lvl.corner_face, weights=d[lvl.face_indices], minlength=lvl.num_faces) > 0
+    near = d | (np.bincount(lvl.face_indices, weights=dart_face[lvl.corner_face], minlength=lvl.num_vertices) > 0)
+    assert diff[d].any() and (diff <= near).all()
+    d = diff
     bs = evaluate(smooth, mesh.positions).blend_weights
     bh = evaluate(sharp, mesh.positions).blend_weights
     changed = np.abs(bs - bh) > 1e-12
@@ -119,4 +169,4 @@ def test_darts_smooth_and_sharp_differ_only_near_darts():
         m = m.compose(t)
     influenced = (m.to_dense()[:, np.nonzero(d)[0]] != 0).any(axis=1)
     assert (changed <= influenced).all()
-    assert influenced.mean() < 0.25
+    assert influenced.mean() < 0.5                     # two darts and their one-rings on a small cube

@@ -83,7 +83,9 @@ def _blend_weights(mesh, **kw):
 ])
 def test_the_two_rows_differ_only_near_the_sharp_edges(name, settings, a, b):
     """The heat maps (and with them the shading) of the two rows differ, and only near the creases:
-    within the reach of a level-W one-ring and the limit stencil of the crease vertices."""
+    within the reach of a level-W one-ring of the crease vertices (under B a sharp extraordinary
+    vertex is no seed, so its one-ring's weights differ), of those vertices' own one-rings and of the
+    limit stencil."""
     mesh = load(name)
     h, plan_a, frame_a = _blend_weights(mesh, **settings, **a)
     _, _, frame_b = _blend_weights(mesh, **settings, **b)
@@ -92,7 +94,7 @@ def test_the_two_rows_differ_only_near_the_sharp_edges(name, settings, a, b):
     crease_vertices = np.unique(mesh.crease_edges)
     # level-L vertices on the creases: the control crease vertices and everything the creases become
     on_crease = rings_around(h.levels[L], crease_vertices, 2 ** L) & (plan_a.vertex_sectors > 0)
-    near = rings_around(h.levels[L], np.nonzero(on_crease)[0], 3 * 2 ** (L - W))
+    near = rings_around(h.levels[L], np.nonzero(on_crease)[0], 5 * 2 ** (L - W))
     assert differ.any()
     assert not (differ & ~near).any()
     assert differ.mean() < 0.5

@@ -78,8 +78,9 @@ def test_each_description_is_complete(f):
 
 
 def test_the_paper_terms_of_some_help_texts():
-    assert option_field("variant").help == ("B: sharp vertices start with blend weight 0, so the limit normal is "
-                                            "kept at sharp edges; A: they are weighted by valence like any vertex")
+    variant = option_field("variant").help
+    assert variant.startswith("B: sharp vertices start with blend weight 0 and are no seeds")
+    assert "A: they are weighted by valence like any vertex" in variant
     assert "N_B = normalize((1 - b^p) N_L + b^p N_S)" in option_field("p").help
     assert "N_S" in option_field("shading_level").help
     assert "N_L" in option_field("normals").help and "N_B" in option_field("normals").help

@@ -60,7 +60,9 @@ def scene(source):
     if source == "synthetic":
         p, plan, mesh = cube_scene()
         return p, plan, tuple(control_cage(mesh))
-    mesh, plan = real_plan("catmark_cube_creases1", level=3)
+    # variant A: under B every extraordinary vertex of this cube is sharp, so b = 0 everywhere and the
+    # weights and difference pictures would both be the heat map's 0
+    mesh, plan = real_plan("catmark_cube_creases1", level=3, variant="A")
     return mesh.positions, plan, tuple(control_cage(mesh))
 
 

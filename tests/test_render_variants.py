@@ -15,9 +15,11 @@
 vertex whose projection (same camera as the renderer: viewer.gpu.camera.framing_camera on the limit
 positions) is closest among the vertices facing the camera (both shapes are convex), and a pixel is
 near when that vertex is at most NEAR_HOPS edges from a feature vertex (a sharp-edge vertex, a dart).
-NEAR_HOPS follows from the tables: with W = L the control weights differ only at feature vertices
-(checked below), the limit stencil spreads that over their one-ring faces (2 edges, to the diagonal
-vertices; checked), and a pixel lies in a face with such a corner (2 more edges).  World distances
+The features are the vertices whose control weights differ: with W = L those are the feature
+vertices and, since under variant B (and for sharp darts) a sharp extraordinary vertex is no seed,
+the vertices of their faces (checked below).  NEAR_HOPS follows from the tables: the limit stencil
+spreads a change over the one-ring faces (2 edges, to the diagonal vertices; checked), and a pixel
+lies in a face with such a corner (2 more edges).  World distances
 would not do: the limit of a corner of the sharp loop moves far inward (2/3 v + 1/6 (both crease
 neighbours)), so the faces there are long and thin.
 """
@@ -41,6 +43,7 @@ PICTURE_MODES = ("shaded", "isophotes", "weights")
 PIXEL_DIFF = 8           # a pixel "differs" when some channel differs by more than this
 NEAR_FRACTION = 0.9      # at least this share of the differing pixels is near a feature (measured: 1.0)
 NEAR_HOPS = 4            # see the module docstring
+RING_HOPS = 2            # a feature's one-ring (the vertices of its faces) at level W = L, in edges
 SPREAD_HOPS = 2          # how far (in level-L edges) the limit stencil takes a weight change
 
 ICO_VIEW = (20.0, 60.0)  # the sharp loop faces the camera, as in Figure 4
@@ -145,12 +148,13 @@ def pixel_hops(scene: str, which: str, features, view) -> np.ndarray:
 
 
 def locality(a: np.ndarray, b: np.ndarray, hops: np.ndarray) -> dict:
-    """Where two images differ, in hops from the features.  Near: <= NEAR_HOPS; far: > NEAR_HOPS + 1
-    (one edge of slack for the nearest-vertex lookup at face boundaries)."""
+    """Where two images differ, in hops from the features.  Near: <= NEAR_HOPS; far: > NEAR_HOPS + 2
+    (two edges of slack for the nearest-vertex lookup at the boundaries of the long, thin faces
+    beside the loop's corners)."""
     diff = np.abs(a.astype(int) - b.astype(int)).max(axis=2)
     differs = diff > PIXEL_DIFF
     near = hops <= NEAR_HOPS
-    far = (hops > NEAR_HOPS + 1) & np.isfinite(hops)
+    far = (hops > NEAR_HOPS + 2) & np.isfinite(hops)
     return dict(changed=int((diff > 2).sum()), differing=int(differs.sum()), max_diff=int(diff.max()),
                 mean_diff=float(diff.mean()),
                 near_fraction=float(near[differs].mean()) if differs.any() else float("nan"),
@@ -196,30 +200,40 @@ def test_icosahedron_has_a_loop_of_three_sharp_edges():
     assert len(sharp) == 3 * 8  # level 3: each edge split into 8, 3 * 8 vertices on the closed loop
 
 
+def one_ring(faces, seeds) -> np.ndarray:
+    """The vertices of the faces (CSR ``faces``) that have a vertex in ``seeds``, seeds included."""
+    idx = np.asarray(faces.indices)
+    face = np.repeat(np.arange(len(faces.offsets) - 1), np.diff(faces.offsets))
+    touched = np.unique(face[np.isin(idx, seeds)])
+    return np.union1d(np.unique(idx[np.isin(face, touched)]), seeds)
+
+
 def test_variants_differ_only_at_the_sharp_extraordinary_vertices():
-    """Control weights at W = 3 differ exactly at the sharp vertices that variant A weights like any
-    vertex: the loop's three valence-5 (EV) vertices and the loop vertices in their one-rings; the
-    limit stencil takes that at most SPREAD_HOPS edges from the three EVs."""
+    """Control weights at W = 3 differ exactly at the one-ring of the loop's three valence-5 (EV)
+    vertices: variant A weights them like any vertex (1, and 1 at the vertices of their faces),
+    variant B makes them no seeds (0 there, as the paper authors' tool does); the limit stencil
+    takes that at most SPREAD_HOPS edges from that one-ring."""
     _, a, _ = plan_and_frame("icosahedron", options_key("icosahedron", "A"))
     _, b, _ = plan_and_frame("icosahedron", options_key("icosahedron", "B"))
     differ = np.flatnonzero(a.control_blend_weights != b.control_blend_weights)
     sharp = icosahedron_sharp_vertices()
-    assert set(differ) <= set(sharp) and {4, 9, 10} <= set(differ)
-    assert len(differ) == 3 + 3 * 2      # the EVs and, on each of the three edges, the next vertex at both ends
-    assert (a.control_blend_weights[differ] == 1).all() and (b.control_blend_weights[sharp] == 0).all()
+    ring = one_ring(a.level_faces, [4, 9, 10])
+    assert np.array_equal(differ, ring)
+    assert (a.control_blend_weights[differ] == 1).all() and (b.control_blend_weights[differ] == 0).all()
+    assert (b.control_blend_weights[sharp] == 0).all()
     spread = weight_change_spread("icosahedron", ("A", "B"), [4, 9, 10])
-    assert len(spread) and spread.max() <= SPREAD_HOPS + 1
+    assert len(spread) and spread.max() <= RING_HOPS + SPREAD_HOPS + 1
 
 
 @pytest.mark.parametrize("mode", PICTURE_MODES)
 def test_variants_differ_near_the_sharp_edges(ctx, mode):
     a, b = image("icosahedron", "A", mode), image("icosahedron", "B", mode)
-    # near the sharp edges (the loop fills much of this view: "far" is the rest, about an eighth) ...
+    # near the sharp edges (the loop and its corners' one-rings fill much of this view: "far" is the rest, about a sixteenth) ...
     hops = pixel_hops("icosahedron", "A", icosahedron_sharp_vertices(), ICO_VIEW)
-    check_locality(f"icosahedron A vs B, {mode}, from the sharp edges", a, b, hops, min_far=0.1)
+    check_locality(f"icosahedron A vs B, {mode}, from the sharp edges", a, b, hops, min_far=0.05)
     # ... and, more precisely, near the loop's three corners, the sharp EVs where the weights differ
     hops = pixel_hops("icosahedron", "A", [4, 9, 10], ICO_VIEW)
-    check_locality(f"icosahedron A vs B, {mode}, from the loop corners", a, b, hops, min_far=0.2)
+    check_locality(f"icosahedron A vs B, {mode}, from the loop corners", a, b, hops, min_far=0.1)
 
 
 def test_weights_map_blue_at_sharp_vertices_in_variant_b(ctx):
@@ -256,16 +270,19 @@ def test_dart_cube_has_two_darts():
     assert plan.vertex_sectors[list(DARTS)].tolist() == [0, 0]         # one sector: not sharp vertices
     assert (plan.rules[[5, 6]] == 2).all() and (plan.vertex_sectors[[5, 6]] == 2).all()
     _, sharp, _ = plan_and_frame("darts", options_key("darts", "sharp"))
-    assert np.flatnonzero(plan.control_blend_weights != sharp.control_blend_weights).tolist() == list(DARTS)
+    # sharp darts are no seeds: their weights and those of the vertices of their faces change
+    differ = np.flatnonzero(plan.control_blend_weights != sharp.control_blend_weights)
+    assert set(DARTS) <= set(differ) and set(differ) <= set(one_ring(plan.level_faces, list(DARTS)))
     spread = weight_change_spread("darts", ("smooth", "sharp"), list(DARTS))
-    assert len(spread) and spread.max() <= SPREAD_HOPS
+    assert len(spread) and spread.max() <= RING_HOPS + SPREAD_HOPS
 
 
 @pytest.mark.parametrize("mode", PICTURE_MODES)
 def test_darts_smooth_and_sharp_differ_only_near_the_darts(ctx, mode):
     a, b = image("darts", "smooth", mode), image("darts", "sharp", mode)
-    hops = pixel_hops("darts", "smooth", list(DARTS), DART_VIEW)
-    check_locality(f"darts smooth vs sharp, {mode}", a, b, hops, min_far=0.4)
+    _, plan, _ = plan_and_frame("darts", options_key("darts", "smooth"))
+    hops = pixel_hops("darts", "smooth", one_ring(plan.level_faces, list(DARTS)), DART_VIEW)
+    check_locality(f"darts smooth vs sharp, {mode}", a, b, hops, min_far=0.1)
 
 
 def test_darts_weights_lower_when_sharp(ctx):

@@ -258,9 +258,9 @@ def question1():
     """Artefacts near the sharp loop of Figure 4: shading or geometry?  Roughness of N_L and N_B
     (variant B, weights from level 3) at the loop's corners (its extraordinary crease vertices) and
     along its middle, levels 3-7; the angle between N_B and N_L at the corners; the same for B'
-    (sharp extraordinary vertices make no one-ring 1)."""
+    (the former reading of variant B: sharp extraordinary vertices still make their one-ring 1)."""
     import dataclasses
-    from viewer.figures.questions import one_ring_without_sharp
+    from viewer.figures.questions import one_ring_with_sharp_seeds
     from viewer.indexing import find_edges
     from viewer.shading.build import build_plan, refine_options
     from viewer.shading.evaluate import blended_normals, evaluate
@@ -287,7 +287,7 @@ def question1():
         along = rings_around(lvl, middles, rings) & ~at_corners
         row = {"level": L}
         plan_b = build_plan(mesh, opts, h)
-        plan_b1 = dataclasses.replace(plan_b, control_blend_weights=one_ring_without_sharp(h.levels[3]))
+        plan_b1 = dataclasses.replace(plan_b, control_blend_weights=one_ring_with_sharp_seeds(h.levels[3]))
         for name, plan in (("B", plan_b), ("B'", plan_b1)):
             frame = evaluate(plan, mesh.positions)
             n_b = blended_slot_normals(frame.limit_normals, frame.subdivided_normals, frame.blend_weights,

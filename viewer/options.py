@@ -250,8 +250,9 @@ class Options:
         commands="shared", invalidates="plan")
     variant: str = _describe(
         "B", kind="choice", choices=VARIANTS, label="Variant",
-        help="B: sharp vertices start with blend weight 0, so the limit normal is kept at sharp edges; "
-             "A: they are weighted by valence like any vertex",
+        help="B: sharp vertices start with blend weight 0 and are no seeds (a sharp extraordinary vertex "
+             "gives no 1 to its one-ring), so the limit normal is kept at sharp edges; A: they are "
+             "weighted by valence like any vertex",
         commands="shared", invalidates="plan")
     darts: str = _describe(
         "smooth", kind="choice", choices=DART_MODES, label="Darts",

@@ -3,7 +3,8 @@
 1. ``question1``: are the small artefacts near the sharp loop of Figure 4 in the shading or in the
    geometry?  Isophotes near the loop's right corner of N_B (variant B, as Figure 4), of the limit
    surface's own normals N_L at the same level 4 and at level 6, and of N_B when the sharp
-   extraordinary vertices do not make their one-ring 1 (B', ``one_ring_without_sharp``).
+   extraordinary vertices still make their one-ring 1 (B', the former reading of variant B,
+   ``one_ring_with_sharp_seeds``).
 2. ``question2``: where is N_S needed at all?  Red where the limit blend weight b is above 0 at the
    display level (N_S must be computed), blue where b = 0 exactly (N_B = N_L, N_S could be
    skipped), for variants A and B.
@@ -24,18 +25,17 @@ from .paper import FIGURE4_HIGHLIGHT, FIGURE4_REGION, Studio, highlight_at, load
 QUESTION1_REGION = ((0.5, 1.5, 0.27), 0.35)     # the loop's right corner (vertex 10's limit point)
 
 
-def one_ring_without_sharp(lvl) -> np.ndarray:
-    """Control blend weights of a level as one-ring and variant B give them, except that a sharp
-    extraordinary vertex does not make its one-ring 1 (it is 0 under B anyway): "B'", a reading of
-    the paper's variant B that SPEC §5 does not take (there the one-ring stays 1)."""
+def one_ring_with_sharp_seeds(lvl) -> np.ndarray:
+    """Control blend weights of a level as one-ring gives them when sharp extraordinary vertices
+    still make their one-ring 1 before they are set to 0 themselves: "B'", the reading of variant B
+    that SPEC §5 no longer takes (under B a sharp vertex is no seed, as the paper authors' tool has it)."""
     from ..shading.blend_weights import extraordinary
     from ..subdiv.sectors import compute_sectors
 
     sharp = compute_sectors(lvl).sharp
-    ev = extraordinary(lvl) & ~sharp
+    ev = extraordinary(lvl)
     ev_face = np.bincount(lvl.corner_face, weights=ev[lvl.face_indices], minlength=lvl.num_faces) > 0
     b = (np.bincount(lvl.face_indices, weights=ev_face[lvl.corner_face], minlength=lvl.num_vertices) > 0).astype(float)
-    b[ev] = 1.0
     b[sharp] = 0.0
     return b
 
@@ -51,14 +51,14 @@ def question1(studio: Studio) -> np.ndarray:
     p4 = studio.plan(mesh, o4, "level 4")
     p6 = studio.plan(mesh, o6, "level 6")
     w3 = build_hierarchy(mesh, refine_options(o4.resolve_for(mesh)), 3).levels[3]
-    p4b = dataclasses.replace(p4, control_blend_weights=one_ring_without_sharp(w3))
+    p4b = dataclasses.replace(p4, control_blend_weights=one_ring_with_sharp_seeds(w3))
     # the light of Figure 4 (its highlight beside the corner), seen closer
     lit = highlight_at(studio, mesh, "level 4", View(36.0, 62.0, region=FIGURE4_REGION), FIGURE4_HIGHLIGHT)
     view = dataclasses.replace(lit, region=QUESTION1_REGION)
     cells = [Cell(studio.panel(mesh, p4, o4.with_(normals="blended"), view), "N_B, variant B, level 4"),
              Cell(studio.panel(mesh, p4, o4.with_(normals="limit"), view), "N_L, level 4"),
              Cell(studio.panel(mesh, p6, o6.with_(normals="limit"), view), "N_L, level 6"),
-             Cell(studio.panel(mesh, p4b, o4.with_(normals="blended"), view), "N_B, B' (no one-ring at sharp EVs), level 4")]
+             Cell(studio.panel(mesh, p4b, o4.with_(normals="blended"), view), "N_B, B' (sharp EVs seed their one-ring), level 4")]
     return compose([cells], "Open question 1: isophotes at the right corner of Figure 4's sharp loop",
                    scale=studio.scale)
 

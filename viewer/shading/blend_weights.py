@@ -13,9 +13,12 @@ other than a corner (a boundary vertex with one face), as for Catmull-Clark.  Me
     all / none     b = 1 / b = 0 everywhere; the variant does not change them
 
 Sharp vertices (two or more sectors at level W; with darts "sharp" also darts, i.e. vertices with one
-interior edge of s > 0):  variant B sets them to 0 after everything else.  Variant A treats them like
-any vertex: an extraordinary sharp vertex is an EV (with its one-ring, for one-ring, so that its limit
-weight is 1), a regular one gets 0 unless it lies in an EV's one-ring, as any regular vertex does.
+interior edge of s > 0):  variant B makes them no seeds (a sharp EV neither gets 1 nor, under
+one-ring, spreads 1 to the vertices of its incident faces) and sets them to 0 after everything else,
+as the paper authors' tool does.  So under B a vertex that lies only in the one-ring of sharp EVs
+starts at 0.  Variant A treats them like any vertex: an extraordinary sharp vertex is an EV (with its
+one-ring, for one-ring, so that its limit weight is 1), a regular one gets 0 unless it lies in an
+EV's one-ring, as any regular vertex does.
 """
 
 from __future__ import annotations
@@ -54,6 +57,11 @@ def control_blend_weights(lvl: Level, sec: Sectors, method: str, variant: str, d
     if method == "none":
         return np.zeros(V)
     ev = extraordinary(lvl, scheme)
+    sharp = sec.sharp.copy()
+    if dart_mode == "sharp":
+        sharp |= darts(lvl)
+    if variant == "B":
+        ev &= ~sharp               # sharp vertices are no seeds
     if method == "one-ring":
         ev_face = np.bincount(lvl.corner_face, weights=ev[lvl.face_indices], minlength=lvl.num_faces) > 0
         b = (np.bincount(lvl.face_indices, weights=ev_face[lvl.corner_face], minlength=V) > 0).astype(float)
@@ -62,9 +70,6 @@ def control_blend_weights(lvl: Level, sec: Sectors, method: str, variant: str, d
         b = np.where(ev, 1.0 / own_limit_weight, 0.0)
     else:  # ev, ev-bilinear
         b = ev.astype(float)
-    sharp = sec.sharp.copy()
-    if dart_mode == "sharp":
-        sharp |= darts(lvl)
     if variant == "B":
         b[sharp] = 0.0
     return b
