@@ -32,6 +32,8 @@ class Mesh:
     vertex_sharpness (n,) float32 sharpness of each vertex (``t corner``; 0 for most), as a level's
     holes           (h,) int64 face indices, sorted unique
     face_lines      (F,) int or None: the source line of each face (for error messages)
+    layout          None, or for a mesh read from OBJ the file's viewer.mesh.obj.ObjLayout: its text
+                    and where each statement came from, so that a save keeps every other line
     interpolate_boundary  None (not given) | "none" | "edge-and-corner" | "edge-only"
     crease_method         None | "uniform" | "chaikin"   (the OBJ tag calls uniform "normal")
     smooth_triangles      None | "catmark" | "smooth"
@@ -51,6 +53,7 @@ class Mesh:
     scheme: str | None = None
     source: str = "<memory>"
     face_lines: np.ndarray | None = None   # (F,) line of each face in the source file, for error messages
+    layout: object = field(default=None, compare=False, repr=False)   # an OBJ file's obj.ObjLayout (saving)
 
     def __post_init__(self):
         if self.vertex_sharpness is None:

@@ -1,4 +1,4 @@
-"""Wavefront OBJ with creases: read into a :class:`Mesh`, write back losslessly.
+"""Wavefront OBJ with creases: read into a :class:`Mesh` (recording the file for saving), write.
 
 Reading (SPEC §2) accepts, in any mix:
 
@@ -44,8 +44,14 @@ Decisions (SPEC §2 leaves them open):
 Every error is a SemisharpError ``"PATH:LINE: message"``; warnings go to stderr as
 ``semisharp: PATH:LINE: warning: ...``, once per kind and file.
 
-Writing produces ``v`` lines (``repr`` of each float64: shortest round-trip text), 1-based ``f``
-lines, then one ``t crease 2/1/0 i j s`` per crease edge, ``t corner 1/1/0 v s`` per corner, one
+The Mesh read carries an ``ObjLayout`` (``Mesh.layout``): the file's text and its sidecar's, the
+lines of every ``v``, owned ``t`` and ``fs`` / ``as`` statement and the content as read, from
+which viewer.mesh.obj_save writes the edited mesh back into the same file changing only the lines
+of what was edited (the viewer's save).
+
+Writing a mesh as new text (``format_obj``, ``write_obj``: ``convert`` and the recovery files)
+produces ``v`` lines (``repr`` of each float64: shortest round-trip text), 1-based ``f`` lines,
+then one ``t crease 2/1/0 i j s`` per crease edge, ``t corner 1/1/0 v s`` per corner, one
 ``t hole`` and the option tags the mesh carries, so that ``read_obj(write_obj(m))`` is ``m`` again
 (positions and float32 sharpness bit-exact) and writing that again gives the same bytes.
 """
@@ -53,7 +59,9 @@ lines, then one ``t crease 2/1/0 i j s`` per crease edge, ``t corner 1/1/0 v s``
 from __future__ import annotations
 
 import math
+import re
 import sys
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -84,20 +92,45 @@ _BOM = b"\xef\xbb\xbf"
 def read_obj(path, sharp_sidecar: bool = True) -> Mesh:
     """Read an OBJ file (and, with sharp_sidecar, ``NAME.sharp`` beside it) into a Mesh.
 
-    Raises SemisharpError naming the file (and line) for anything that is not a valid mesh.
+    The Mesh's ``layout`` (an ObjLayout) records the file's text and which line each ``v``,
+    ``t`` and ``fs`` / ``as`` statement came from, for writing it back losslessly
+    (viewer.mesh.obj_save).  Raises SemisharpError naming the file (and line) for anything that is
+    not a valid mesh.
     """
     path = Path(path)
-    name = str(path)
-    parser = _Parser(name)
-    parser.parse(_read_lines(path), name)
-    sidecar = path.with_suffix(".sharp")
-    if sharp_sidecar and sidecar != path and sidecar.is_file():
-        parser.parse(_read_lines(sidecar), str(sidecar), sidecar=True)
-    return parser.finish()
+    obj = _read_source(path)
+    sidecar_path = path.with_suffix(".sharp")
+    sidecar = None
+    if sharp_sidecar and sidecar_path != path and sidecar_path.is_file():
+        sidecar = _read_source(sidecar_path)
+    return parse_obj_sources(obj, sidecar)
 
 
-def _read_lines(path: Path):
-    """The file's logical lines as (line number, text without comment) pairs."""
+@dataclass(frozen=True)
+class SourceText:
+    """One file as read: its name, its text (decoded, without the byte-order mark, line ends as
+    they are in the file) and whether it started with a byte-order mark."""
+
+    path: str
+    text: str
+    bom: bool = False
+
+    def encoded(self, text: str | None = None) -> bytes:
+        """``text`` (default: the file's own) as the file's bytes: UTF-8, the mark if it had one."""
+        return (_BOM if self.bom else b"") + (self.text if text is None else text).encode("utf-8")
+
+
+def parse_obj_sources(obj: SourceText, sidecar: SourceText | None = None, quiet: bool = False) -> Mesh:
+    """The Mesh of an OBJ text and its optional ``.sharp`` sidecar text (what read_obj reads);
+    ``quiet``: no warnings on stderr."""
+    parser = _Parser(obj.path, quiet=quiet)
+    parser.parse(logical_lines(obj.text), obj.path)
+    if sidecar is not None:
+        parser.parse(logical_lines(sidecar.text), sidecar.path, sidecar=True)
+    return parser.finish(obj, sidecar)
+
+
+def _read_source(path: Path) -> SourceText:
     name = str(path)
     try:
         data = path.read_bytes()
@@ -107,7 +140,13 @@ def _read_lines(path: Path):
         raise SemisharpError("is a directory, not an OBJ file", name) from None
     except OSError as err:
         raise SemisharpError(f"cannot read: {err.strerror}", name) from None
-    if data.startswith(_BOM):
+    return decode_source(data, name)
+
+
+def decode_source(data: bytes, name: str) -> SourceText:
+    """The SourceText of a file's bytes; SemisharpError for NUL bytes or text that is not UTF-8."""
+    bom = data.startswith(_BOM)
+    if bom:
         data = data[len(_BOM):]
     nul = data.find(b"\0")
     if nul >= 0:
@@ -116,6 +155,12 @@ def _read_lines(path: Path):
         text = data.decode("utf-8")
     except UnicodeDecodeError as err:
         raise SemisharpError("not UTF-8 text", name, data.count(b"\n", 0, err.start) + 1) from None
+    return SourceText(name, text, bom)
+
+
+def logical_lines(text: str):
+    """The text's logical lines as (first line number, last line number, text without comment);
+    CRLF, CR and LF end lines, a trailing backslash continues one."""
     text = text.replace("\r\n", "\n").replace("\r", "\n")
     pending, start = "", 0
     for number, raw in enumerate(text.split("\n"), 1):
@@ -127,19 +172,75 @@ def _read_lines(path: Path):
             pending += stripped[:-1] + " "
             continue
         if pending:
-            yield start, pending + body
+            yield start, number, pending + body
             pending = ""
         elif body and not body.isspace():
-            yield number, body
+            yield number, number, body
     if pending:
-        yield start, pending
+        yield start, number, pending
+
+
+def physical_lines(text: str) -> list[str]:
+    """The text's physical lines, each with its own line end (CRLF, CR or LF; the last may have
+    none), numbered as the reader numbers them (line k is element k - 1)."""
+    return _PHYSICAL_LINE.findall(text)
+
+
+_PHYSICAL_LINE = re.compile(r"[^\r\n]*(?:\r\n|\r|\n)|[^\r\n]+\Z")
+
+
+@dataclass(frozen=True)
+class TagRecord:
+    """A ``t`` statement the viewer owns (crease, corner, hole, interpolateboundary, creasemethod,
+    smoothtriangles): its lines, its name and its values as written (floats as their text)."""
+
+    name: str
+    first: int                  # first and last physical line (1-based)
+    last: int
+    ints: tuple
+    floats: tuple               # texts
+    strings: tuple
+
+
+@dataclass(frozen=True)
+class SharpRecord:
+    """An ``fs`` (y = 1) or ``as y`` statement: its lines, the faces it covers and its value texts."""
+
+    keyword: str                # "fs" or "as"
+    first: int
+    last: int
+    y: int
+    values: tuple               # texts
+
+
+@dataclass(frozen=True)
+class ObjLayout:
+    """What the reader saw, to write the file back changing only the lines of what was edited
+    (viewer.mesh.obj_save): the texts of the OBJ and of its ``.sharp`` sidecar (None: none was
+    read), the line of every vertex, the tag and fs / as statements, and the content they gave
+    (the Mesh as read: positions, faces, sharpness, holes, option tags; copies)."""
+
+    obj: SourceText
+    sidecar: SourceText | None
+    vertex_lines: np.ndarray    # (n, 2) first and last physical line of each vertex's v statement
+    tags: tuple                 # TagRecords in file order
+    sharp: tuple                # (OBJ records, sidecar records): SharpRecords in face order
+    content: Mesh               # the mesh as read (its own arrays, no layout)
+
+    @property
+    def uses_face_sharpness(self) -> bool:
+        """Whether the file (or its sidecar) holds sharpness in fs / as lines."""
+        return any(self.sharp)
 
 
 class _Parser:
     """Collects the statements of one OBJ (plus sidecar) and turns them into a Mesh at the end."""
 
-    def __init__(self, path: str):
+    def __init__(self, path: str, quiet: bool = False):
         self.path = path
+        self.quiet = quiet
+        self.vertex_lines: list[int] = []          # first, last physical line of each v statement
+        self.tag_records: list[TagRecord] = []
         self.positions: list[float] = []
         self.indices: list[int] = []
         self.sizes: list[int] = []
@@ -150,15 +251,18 @@ class _Parser:
         self.holes: list[tuple[int, int]] = []
         self.options: dict[str, str] = {}
         self.warned: set[str] = set()
-        # fs/as records per source (file): [(y faces, values, line)] in face order
+        # fs/as records per source (file): [(y faces, values, line)] in face order, and as SharpRecords
         self.sharp_sources: list[tuple[str, list]] = []
+        self.sharp_records: list[list] = []
 
     # ---- statements ------------------------------------------------------------------------
     def parse(self, lines, where: str, sidecar: bool = False):
         """Take the statements of ``lines`` (from file ``where``; a sidecar has only fs/as lines)."""
         records: list = []
         self.sharp_sources.append((where, records))
-        for line, text in lines:
+        kept: list = []
+        self.sharp_records.append(kept)
+        for line, last, text in lines:
             tokens = text.split()
             if not tokens:
                 continue
@@ -167,12 +271,14 @@ class _Parser:
                 raise SemisharpError(f"only fs and as lines may appear in a .sharp file (got {key!r})", where, line)
             if key == "v":
                 self._vertex(tokens, line)
+                self.vertex_lines += (line, last)
             elif key == "f":
                 self._face(tokens, line)
             elif key == "t":
-                self._tag(tokens, line)
+                self._tag(tokens, line, last)
             elif key == "fs":
                 records.append((1, self._sharpnesses(tokens[1:], "fs", line, where), line))
+                kept.append(SharpRecord("fs", line, last, 1, tuple(tokens[1:])))
             elif key == "as":
                 if len(tokens) < 2:
                     raise SemisharpError("as needs a face count y and values", where, line)
@@ -182,6 +288,7 @@ class _Parser:
                 if y > _MAX_INDEX:
                     raise SemisharpError(f"as: face count {y} is absurdly large", where, line)
                 records.append((y, self._sharpnesses(tokens[2:], "as", line, where), line))
+                kept.append(SharpRecord("as", line, last, y, tuple(tokens[2:])))
             elif key in _IGNORED_STATEMENTS:
                 continue
             else:
@@ -223,11 +330,13 @@ class _Parser:
         self.sizes.append(len(face))
         self.face_lines.append(line)
 
-    def _tag(self, tokens, line):
+    def _tag(self, tokens, line, last=None):
+        last = line if last is None else last
         if len(tokens) == 6 and tokens[1] == "crease" and tokens[2] == "2/1/0":   # by far the most common tag
             i, j = self._ints(tokens[3:5], "t crease", line)
             if max(abs(i), abs(j)) <= _MAX_INDEX:
                 self.creases.append((i, j, self._sharpnesses(tokens[5:], "t crease", line)[0], line))
+                self.tag_records.append(TagRecord("crease", line, last, (i, j), (tokens[5],), ()))
                 return
         if len(tokens) < 3:
             raise SemisharpError("t needs a name and counts ni/nf/ns", self.path, line)
@@ -252,6 +361,7 @@ class _Parser:
             raise SemisharpError(f"t {name}: index is absurdly large", self.path, line)
         floats_text = values[ni:ni + nf]
         strings = values[ni + nf:]
+        record = TagRecord(name, line, last, tuple(ints), tuple(floats_text), tuple(strings))
         if name == "crease":
             if ni % 2:
                 raise SemisharpError(f"t crease: needs vertex pairs (an even number of ints, got {ni})", self.path, line)
@@ -283,6 +393,7 @@ class _Parser:
             if ns < 1 or strings[0] not in SMOOTH_TRIANGLES:
                 raise SemisharpError("t smoothtriangles: needs one string, catmark or smooth", self.path, line)
             self.options["smooth_triangles"] = strings[0]
+        self.tag_records.append(record)
 
     # ---- numbers -----------------------------------------------------------------------------
     # Python's float() and int() also accept "1_000"; OBJ does not, hence the "_" checks.
@@ -312,13 +423,25 @@ class _Parser:
         return values
 
     def _warn(self, what, line, key, where=None):
-        if key in self.warned:      # once per kind and file is enough
+        if key in self.warned or self.quiet:      # once per kind and file is enough
             return
         self.warned.add(key)
         print(f"semisharp: {where or self.path}:{line}: warning: {what}", file=sys.stderr)
 
     # ---- assembly ----------------------------------------------------------------------------
-    def finish(self) -> Mesh:
+    def finish(self, obj: SourceText | None = None, sidecar: SourceText | None = None) -> Mesh:
+        mesh = self._assemble()
+        if obj is not None:
+            lines = np.array(self.vertex_lines, np.int64).reshape(-1, 2)
+            content = replace(mesh, positions=mesh.positions.copy(), face_offsets=mesh.face_offsets.copy(),
+                              face_indices=mesh.face_indices.copy(), crease_edges=mesh.crease_edges.copy(),
+                              crease_sharpness=mesh.crease_sharpness.copy(),
+                              vertex_sharpness=mesh.vertex_sharpness.copy(), holes=mesh.holes.copy(), face_lines=None)
+            sharp = tuple(tuple(r) for r in self.sharp_records) + ((),) * (2 - len(self.sharp_records))
+            mesh.layout = ObjLayout(obj, sidecar, lines, tuple(self.tag_records), sharp, content)
+        return mesh
+
+    def _assemble(self) -> Mesh:
         path = self.path
         if not self.sizes:
             raise SemisharpError("no faces", path)
