@@ -741,6 +741,45 @@ def test_a_save_into_a_read_only_folder_fails_with_a_message_and_leaves_the_file
         make_writable(folder)
 
 
+def note_pixels(viewer) -> np.ndarray:
+    """Where the panel shows text in its note colour (yellow: the save notice, "unsaved")."""
+    panel = viewer.pixels()[:, : int(viewer.state.view_rect[0])].astype(int)
+    return (np.abs(panel[..., 0] - 242) < 40) & (np.abs(panel[..., 1] - 204) < 40) & (panel[..., 2] < 140)
+
+
+def test_ctrl_s_keeps_an_fs_file_and_says_in_full_before_it_what_becomes_a_t_tag(open_viewer, tmp_path):
+    """A Blender export with fs / as lines (BOM, CRLF, vt / vn, materials): a vertex sharpness,
+    which fs / as cannot hold, is announced in the panel before the save (wrapped, all of it);
+    Ctrl+S adds one t corner line and changes no other byte; undo and Ctrl+S give the file back."""
+    model = tmp_path / "box_blender.obj"
+    original = (Path(__file__).resolve().parent / "data" / "blender-export" / "box_blender.obj").read_bytes()
+    model.write_bytes(original)
+    viewer = open_viewer(model, Options(level=1), size=(800, 520))
+    state = viewer.state
+    settle(viewer)
+    assert not note_pixels(viewer).any() and state.save_notice() is None
+    state.set_selection_mode("vertex")
+    state.selection = np.array([3])
+    viewer.key(glfw.KEY_2, glfw.PRESS)
+    settle(viewer)
+    assert state.dirty and "saving writes a t corner tag for 1 sharp vertex" in state.save_notice()
+    ys, xs = np.nonzero(note_pixels(viewer))
+    rows = np.unique(ys)
+    drawn_lines = 1 + int((np.diff(rows) > 2).sum())          # text lines: runs of rows with yellow pixels
+    assert drawn_lines >= 4                                   # the notice over several lines, and "unsaved"
+    assert xs.max() < state.view_rect[0] - 8                  # wrapped inside the panel, not cut at its edge
+    viewer.key(glfw.KEY_S, glfw.PRESS, glfw.MOD_CONTROL)
+    viewer.step()
+    assert not state.dirty and state.message == "saved box_blender.obj"
+    assert model.read_bytes() == original + b"t corner 1/1/0 3 2\r\n"
+    viewer.key(glfw.KEY_Z, glfw.PRESS, glfw.MOD_CONTROL)
+    assert state.save_notice() is None
+    viewer.key(glfw.KEY_S, glfw.PRESS, glfw.MOD_CONTROL)
+    viewer.step()
+    assert not state.dirty and model.read_bytes() == original
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []   # no journal, no temporary
+
+
 def test_closing_with_unsaved_edits_opens_the_prompt_instead_of_quitting(open_viewer, tmp_path):
     viewer = edit_viewer(open_viewer, tmp_path, name="cube_creases.obj")
     state = viewer.state

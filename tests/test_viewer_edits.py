@@ -222,21 +222,29 @@ def test_the_journal_writes_beside_the_model_or_in_the_cache_and_is_found_when_n
         make_writable(folder)
 
 
-def test_saving_writes_tags_atomically_and_moves_a_sharp_sidecar_aside(tmp_path):
+def test_saving_rewrites_the_sharp_sidecar_and_moves_a_foreign_one_aside(tmp_path):
     model = tmp_path / "shape.obj"
-    model.write_text((SHAPES / "catmark_cube.obj").read_text())
+    original = (SHAPES / "catmark_cube.obj").read_bytes()
+    model.write_bytes(original)
     sidecar = tmp_path / "shape.sharp"
-    sidecar.write_text("fs 5 5 5 5\n")
+    sidecar.write_text("# the top face\nfs 5 5 5 5\n")
     assert uses_face_sharpness(model)
     mesh = read_obj(model)
     assert len(mesh.crease_edges) == 4
     lowered = dataclasses.replace(mesh, crease_sharpness=np.float32([1.5, 1.5, 1.5, 0.25]))
     notes = save_document(lowered, model)
-    assert "shape.sharp renamed shape.sharp.bak" in notes[0]
-    assert not sidecar.exists() and (tmp_path / "shape.sharp.bak").read_text() == "fs 5 5 5 5\n"
+    assert notes == ["sharpness written to shape.sharp"]
+    assert model.read_bytes() == original               # nothing the OBJ holds changed: untouched
+    assert sidecar.read_text().startswith("# the top face\nfs ") and sidecar.read_text().count("\n") == 2
     back = read_obj(model)
     assert back.crease_sharpness.tobytes() == lowered.crease_sharpness.tobytes()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["shape.obj", "shape.sharp.bak"]   # no temporary left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["shape.obj", "shape.sharp"]   # no temporary left
+    # a mesh that was not read from the file: the extended OBJ, and a sidecar beside it (which would
+    # add its values on reading) is moved aside
+    notes = save_document(dataclasses.replace(lowered, layout=None), model)
+    assert "shape.sharp renamed shape.sharp.bak" in notes[0]
+    assert read_obj(model).crease_sharpness.tobytes() == lowered.crease_sharpness.tobytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["shape.obj", "shape.sharp.bak"]
     inline = tmp_path / "inline.obj"
     inline.write_text((SHAPES / "catmark_cube.obj").read_text() + "fs 1 1 1 1\n")
     assert uses_face_sharpness(inline) and not uses_face_sharpness(SHAPES / "catmark_cube.obj")
@@ -411,14 +419,14 @@ def test_save_as_fs_as_input_and_opening_another_file_with_unsaved_edits(tmp_pat
         s = ViewerState(read_obj(model), str(model), Options(level=1), worker=worker,
                         recent=RecentFiles(tmp_path / "recent.txt"))
         wait(s)
-        assert s.face_sharpness_input and not s.needs_save_as()
+        assert not s.needs_save_as() and s.save_notice() is None
         s.selection = np.array([0])
         s.set_sharpness(0.75)
-        assert s.save()
-        assert "fs / as lines is written as t crease tags" in s.message
-        assert "fs " not in model.read_text() and "t crease 2/1/0" in model.read_text()
+        assert s.save() and s.message == "saved faces.obj"
+        text = model.read_text()                                      # fs lines stay fs lines
+        assert text.count("fs ") == 1 and "t crease" not in text and "0.75" in text
         s.set_sharpness(1.25)
-        assert s.save() and s.message == "saved faces.obj"           # said once
+        assert s.save() and s.message == "saved faces.obj"
         # save as: the document belongs to the new file from then on
         s.set_sharpness(4.0)
         s.open_save_as()
@@ -447,6 +455,51 @@ def test_save_as_fs_as_input_and_opening_another_file_with_unsaved_edits(tmp_pat
         s.set_sharpness(9.0)
         assert not s.save() and s.save_as_path == str(tmp_path / "cube_creases-edited.obj")
         s._edits_discarded = True
+        s.close()
+    finally:
+        worker.close()
+
+
+def test_saving_keeps_the_files_lines_says_what_becomes_t_tags_and_undo_gives_the_original(tmp_path, monkeypatch):
+    """Ctrl+S on a Blender export with fs / as lines (BOM, CRLF, vt / vn, materials, groups): only
+    the edited lines change, the sharpness stays in fs / as lines, the vertex sharpness that they
+    cannot hold is announced before the save and goes to a t corner tag; undoing every edit and
+    saving gives the original bytes."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    model = tmp_path / "box_blender.obj"
+    original = (Path(__file__).resolve().parent / "data" / "blender-export" / "box_blender.obj").read_bytes()
+    model.write_bytes(original)
+    worker = Worker()
+    try:
+        s = ViewerState(read_obj(model), str(model), Options(level=1), worker=worker,
+                        recent=RecentFiles(tmp_path / "recent.txt"))
+        wait(s)
+        assert s.save_notice() is None
+        s.set_selection_mode("vertex")
+        s.selection = np.array([3])
+        s.set_sharpness(2.0)
+        notice = s.save_notice()
+        assert notice is not None and notice.startswith("box_blender.obj keeps its sharpness in fs / as lines")
+        assert "saving writes a t corner tag for 1 sharp vertex" in notice
+        s.set_selection_mode("edge")
+        s.selection = np.array([0])
+        s.set_sharpness(1.5)
+        s.move_vertices([0], [[-1.0, -1.25, -1.0]])
+        wait(s)
+        assert s.save() and s.message == "saved box_blender.obj" and not s.dirty
+        data = model.read_bytes()
+        assert data.startswith(b"\xef\xbb\xbf# Blender") and data.endswith(b"\r\nt corner 1/1/0 3 2\r\n")
+        assert b"t crease" not in data and b"v -1.000000 -1.250000 -1.000000\r\n" in data
+        kept = [line for line in original.splitlines(True) if not line.startswith((b"v ", b"fs ", b"as "))]
+        assert [line for line in data.splitlines(True)
+                if not line.startswith((b"v ", b"fs ", b"as ", b"t corner"))] == kept
+        back = read_obj(model)
+        assert back.crease_sharpness.tobytes() == s.mesh.crease_sharpness.tobytes()
+        assert back.positions.tobytes() == s.mesh.positions.tobytes()
+        # undo every edit and save: the file as it was
+        while s.undo():
+            pass
+        assert s.dirty and s.save() and model.read_bytes() == original
         s.close()
     finally:
         worker.close()

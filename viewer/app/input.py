@@ -47,7 +47,7 @@ KEYS = (
     ("H", "selected faces: hole on / off"),
     ("G, drag a selected element", "move the selection in the view plane (click or Enter: done, Esc: cancel)"),
     ("Ctrl+Z / Ctrl+Shift+Z, Ctrl+Y", "undo / redo"),
-    ("Ctrl+S / Ctrl+Shift+S", "save / save as (extended OBJ)"),
+    ("Ctrl+S / Ctrl+Shift+S", "save / save as (only the edited lines of the file change)"),
     ("V", "split view: variant A | B"),
     ("D", "difference heat map of the two halves"),
     ("S", "screenshot next to the model"),

@@ -9,10 +9,14 @@ from the model's absolute path).  Every write is atomic (a temporary file rename
 viewer leaves the previous complete recovery file, never half of one.  A recovery file newer than
 its model is offered when the model is opened; saving (or discarding the edits) removes it.
 
-Saving (``save_document``) writes the extended OBJ atomically: on any failure the old file is
-untouched and the error says why.  Sharpness read from ``fs`` / ``as`` lines (the paper authors'
-format) is written as ``t crease`` tags; a ``NAME.sharp`` sidecar next to the file would be read
-again on top of the saved tags (the larger value wins), so it is renamed ``NAME.sharp.bak``.
+Saving (``save_document``) writes atomically: on any failure the old file is untouched and the
+error says why.  A model read from OBJ is written back as its own file with only the lines of
+what was edited changed (viewer.mesh.obj_save): ``fs`` / ``as`` lines (the paper authors' format,
+in the file or in its ``NAME.sharp`` sidecar, which is rewritten then) stay ``fs`` / ``as`` lines,
+``t`` tags stay tags, vertex sharpness and holes that fs / as cannot hold become ``t corner`` /
+``t hole`` tags.  Any other mesh (from USD, a recovery file of other faces) is written as the
+extended OBJ; a ``NAME.sharp`` beside it would be read again on top of its tags (the larger value
+wins), so it is renamed ``NAME.sharp.bak``.
 """
 
 from __future__ import annotations
@@ -23,10 +27,13 @@ import re
 import threading
 from pathlib import Path
 
+import numpy as np
+
 from ..atomic import write_text_atomic
 from ..errors import SemisharpError
 from ..mesh.mesh import Mesh
-from ..mesh.obj import format_obj
+from ..mesh.obj import ObjLayout, format_obj
+from ..mesh.obj_save import save_obj
 
 SAVE_USD_SUFFIXES = (".usda", ".usdc", ".usd")   # what save writes as USD (a .usdz package cannot be)
 
@@ -173,21 +180,30 @@ def _remove(path: Path) -> None:
 
 def save_document(mesh: Mesh, path) -> list[str]:
     """Write ``mesh`` to ``path`` atomically: as one UsdGeomMesh for a USD suffix (.usda, .usdc,
-    .usd), else as the extended OBJ; returns notes worth saying (a sidecar moved aside).  Raises
-    SemisharpError (naming the path) when it cannot be written."""
+    .usd); a mesh read from OBJ as its own file with only the edited lines changed
+    (viewer.mesh.obj_save: comments, materials, vt / vn, f tokens, fs / as or t tags stay as they
+    were); any other mesh as the extended OBJ.  Returns notes worth saying (a sidecar rewritten or
+    moved aside).  Raises SemisharpError (naming the path) when it cannot be written."""
     path = Path(path)
     notes = []
     if path.suffix.lower() in SAVE_USD_SUFFIXES:
         from ..mesh.io import write_mesh
         write_mesh(mesh, path, notify=notes.append)
         return notes
+    if isinstance(mesh.layout, ObjLayout) and _same_faces(mesh.layout.content, mesh):
+        return save_obj(mesh, path)
     write_text_atomic(path, format_obj(mesh))
     sidecar = path.with_suffix(".sharp")
     if path.suffix.lower() == ".obj" and sidecar.is_file():
         backup = sidecar.with_name(sidecar.name + ".bak")
         try:
             os.replace(sidecar, backup)
-            notes.append(f"{sidecar.name} renamed {backup.name} (its values are t crease tags in {path.name} now)")
+            notes.append(f"{sidecar.name} renamed {backup.name} (it would add its values on reading)")
         except OSError as err:
             notes.append(f"{sidecar.name} is still beside it and adds its values on reading ({err.strerror})")
     return notes
+
+
+def _same_faces(a: Mesh, b: Mesh) -> bool:
+    return (a.num_vertices == b.num_vertices and np.array_equal(a.face_offsets, b.face_offsets)
+            and np.array_equal(a.face_indices, b.face_indices))

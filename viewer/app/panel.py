@@ -163,7 +163,14 @@ class Panel:
             imgui.text_colored(ERROR_COLOUR, state.error)
             imgui.pop_text_wrap_pos()
         if state.message:
+            imgui.push_text_wrap_pos(0.0)
             imgui.text_colored(DIM_COLOUR, state.message)
+            imgui.pop_text_wrap_pos()
+        notice = state.save_notice()      # before the save: what it writes as t tags (wrapped: all of it)
+        if notice:
+            imgui.push_text_wrap_pos(0.0)
+            imgui.text_colored(NOTE_COLOUR, notice)
+            imgui.pop_text_wrap_pos()
         if not imgui.collapsing_header("File", imgui.TreeNodeFlags_.default_open):
             return
         enter = imgui.InputTextFlags_.enter_returns_true
@@ -175,14 +182,17 @@ class Panel:
             state.open(self.open_path.strip())
         if imgui.button("Save (Ctrl+S)"):
             state.save()
-        tooltip("Write the model with its edits to the file it came from, as an extended OBJ: t crease, "
-                "t corner and t hole tags and its option tags (fs / as input is written as t crease tags). "
-                "The file is written to a temporary file and renamed: a failed save leaves it as it was. "
-                "A bundled model or a USD file is saved under a new name.")
+        tooltip("Write the model with its edits back into the file it came from. Only the lines of what was "
+                "edited change (moved vertices' v lines, the sharpness, hole and option lines); comments, "
+                "materials, vt / vn, f tokens and line ends stay byte for byte. Sharpness stays in the file's "
+                "own form: fs / as lines (also in a NAME.sharp beside it) or t crease tags; vertex sharpness "
+                "and holes are t corner / t hole tags. The file is written to a temporary file and renamed: "
+                "a failed save leaves it as it was. A bundled model or a USD file is saved under a new name.")
         imgui.same_line()
         if imgui.button("Save as..."):
             state.open_save_as()
-        tooltip("Write the model with its edits to another OBJ file, which the model belongs to from then on.")
+        tooltip("Write the model with its edits to another file (the OBJ's own lines with the edited ones "
+                "changed), which the model belongs to from then on.")
         if state.dirty:
             imgui.same_line()
             imgui.text_colored(NOTE_COLOUR, "unsaved")
@@ -576,7 +586,8 @@ def _save_as(state: ViewerState, scale: float) -> None:
     _centre_next(state)
     opened, _ = imgui.begin_popup_modal("Save as###saveas", None, _MODAL_FLAGS)
     if opened:
-        imgui.text("Save the model with its edits as (extended OBJ; .usda / .usdc: one UsdGeomMesh):")
+        imgui.text("Save the model with its edits as (OBJ: the file's own lines, the edited ones changed;")
+        imgui.text(".usda / .usdc: one UsdGeomMesh):")
         if imgui.is_window_appearing():
             imgui.set_keyboard_focus_here()
         imgui.push_item_width(380 * scale)

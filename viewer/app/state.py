@@ -48,7 +48,7 @@ from ..gpu.camera import HOME_VIEW, OrbitCamera
 from ..mesh.mesh import INFINITE_SHARPNESS, Mesh
 from ..options import FIELDS, Options
 from .edits import SHARPNESS_STEP, EditedMesh, History, clamp_sharpness, sharpness_text
-from .journal import SAVE_USD_SUFFIXES, Journal, find_recovery, save_document, uses_face_sharpness
+from .journal import SAVE_USD_SUFFIXES, Journal, find_recovery, save_document
 from .picking import MODES as SELECTION_MODES
 from .picking import CageTopology, Hit
 from .recent import RecentFiles
@@ -223,8 +223,6 @@ class ViewerState:
         self.last_edit: tuple | None = None  # (seconds to the screen, cached) of the last edit
         self.animation_start = time.perf_counter()
         self.animation_frames = deque(maxlen=60)           # frame seconds while animating
-        self.face_sharpness_input = False    # the file had fs / as lines (saved as t crease tags)
-        self._said_face_sharpness = False
         self._generations: dict = {}         # (document, sharpness digest) -> generation
         self._generation_counter = 0
         self._journal_first = self._journal_last = None   # unjournalled change times
@@ -267,8 +265,6 @@ class ViewerState:
         self.cage_edges = (edges, np.asarray(sharpness, np.float32).copy())
         self.cage_version += 1
         self.journal = Journal(self.path, beside=not self.is_bundled())
-        self.face_sharpness_input = uses_face_sharpness(self.path)
-        self._said_face_sharpness = False
         self._journal_first = self._journal_last = None
         self.close_confirmed = False
         self.stats = MeshStats.of(mesh, self.options["left"].scheme)
@@ -501,6 +497,18 @@ class ViewerState:
         name = p.stem + "-edited" + self.save_suffix()
         return str(folder / name)
 
+    def save_notice(self) -> str | None:
+        """What the panel says before a save where the document holds values its file's dialect
+        cannot: vertex sharpness and holes in a file whose sharpness is in fs / as lines (written
+        as t corner / t hole tags); None otherwise."""
+        from ..mesh.obj_save import tags_needed
+        needed = tags_needed(self.mesh)          # (cheap: the panel asks every frame)
+        if not needed or self.save_suffix() != ".obj":
+            return None
+        return (f"{Path(self.path).name} keeps its sharpness in fs / as lines, which cannot hold vertex "
+                f"sharpness or holes: saving writes {' and '.join(needed)}; the edge sharpness stays in the "
+                "fs / as lines.")
+
     def save(self) -> bool:
         """Ctrl-S: write the document to the file it came from (or ask for a name, see needs_save_as)."""
         if self.needs_save_as():
@@ -529,7 +537,7 @@ class ViewerState:
     def _write(self, path: str) -> bool:
         try:
             notes = save_document(self.mesh, path)
-        except (SemisharpError, OSError) as err:
+        except Exception as err:        # a bug too is one line (one_line), the edits stay in the journal
             self.error = f"not saved: {one_line(err)}; the file on disk is unchanged"
             self.message = None
             return False
@@ -543,11 +551,7 @@ class ViewerState:
         self.history.mark_saved()
         self._journal_first = self._journal_last = None
         self.error, self.save_as_path = None, None
-        said = [f"saved {Path(path).name}"]
-        if self.face_sharpness_input and not self._said_face_sharpness:
-            said.append("the sharpness read from fs / as lines is written as t crease tags")
-            self._said_face_sharpness = True
-        self.message = "; ".join(said + notes)
+        self.message = "; ".join([f"saved {Path(path).name}"] + notes)
         action, self._after_save = self._after_save, ()
         if action:
             self._continue(action)
@@ -646,8 +650,8 @@ class ViewerState:
                 ("hole", np.arange(mesh.num_faces), _hole_flags(mesh)),
                 ("move", np.arange(mesh.num_vertices), mesh.positions)])
         else:                            # the model's faces changed since: the recovered mesh as it is
-            keep = self.path
-            self._new_document(replace(mesh, source=keep), keep, reframe=True)
+            keep = self.path         # (saved as the extended OBJ: the file's lines are not the recovered faces')
+            self._new_document(replace(mesh, source=keep, layout=None), keep, reframe=True)
             self.prompt = None
         if not self.history.dirty:
             self.history.mark_unsaved()
