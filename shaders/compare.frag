@@ -32,7 +32,7 @@ vec3 field_normal(int half_index)
 {
     vec3 n_l = safe_normalize(v_limit_normal[half_index]);
     vec3 n_s = safe_normalize(v_subdivided_normal[half_index]);
-    float b = max(v_blend_weight[half_index], 0.0);
+    float b = clamp(v_blend_weight[half_index], 0.0, 1.0);   // [0, 1]; clamped against rounding above 1
     float bp = b > 0.0 ? pow(b, p[half_index]) : 0.0;
     vec3 n_b = safe_normalize((1.0 - bp) * n_l + bp * n_s);
     int f = normal_field[half_index];

@@ -21,7 +21,7 @@
 //   SECOND            (3, plain sums, whole tables) the same entries applied to a second input at
 //                     INPUT2 written to OUTPUT2 as well (SECOND_SRC_VEC4, SECOND_DST_VEC4): a table
 //                     whose rows are another's (a level's normal rows are mostly its position rows)
-//                     read once for both
+//                     read once for both; SECOND_NORMALIZE: that output normalized (zero stays zero)
 //   ROW_LIST          invocation i computes row i of the table and writes it to element rows[i]
 //                     of the output (a table of a few rows of a larger array: the other
 //                     elements are left as they are); rows[i] = -1 skips the row (a patch has
@@ -232,6 +232,9 @@ void main()
 #endif
     }
 #ifdef SECOND
+#ifdef SECOND_NORMALIZE
+    acc2 = safe_normalize(acc2);
+#endif
     STORE_DST2(row, acc2);
 #endif
 #ifdef NORMALIZE_OUTPUT

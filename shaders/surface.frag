@@ -66,7 +66,7 @@ void main()
 {
     vec3 n_l = safe_normalize(v_limit_normal);
     vec3 n_s = safe_normalize(v_subdivided_normal);
-    float b = max(v_blend_weight, 0.0);
+    float b = clamp(v_blend_weight, 0.0, 1.0);   // [0, 1]; clamped against rounding above 1
     float bp = b > 0.0 ? pow(b, p) : 0.0;
     vec3 n_b = safe_normalize((1.0 - bp) * n_l + bp * n_s);
 #if SURFACE_FIELD == FIELD_LIMIT

@@ -1,10 +1,10 @@
 #version 430
 // The subdivided surface by vertex pulling: no vertex attributes.  The index buffer holds, per
-// triangle corner, a draw vertex: one distinct (level-L vertex, normal slot) pair of the drawn face
-// corners (the face corners of a vertex share it unless they read different slots, at a sharp
-// vertex), so each pair is shaded once per cache window instead of once per face corner.
-// gl_VertexID is that draw vertex; draw_vertex[] and draw_slot[] give its vertex and slot
-// (viewer/gpu/render.py draw_vertices; faces fan-triangulated on the CPU).
+// triangle corner, a face corner of the drawn faces (fan-triangulated on the CPU); gl_VertexID is
+// that corner, draw_corner.glsl gives its vertex, slot and its face's area vector.  N_L and N_S are turned to the
+// face's side per corner (draw_corner.glsl face_side) before they are interpolated, so a face that
+// straddles a fold of the surface, or whose subdivided normal lags behind a sharp turn, is not lit
+// from behind.
 //
 // POSITIONS_BINDING holds the limit positions or the level-L positions (the host binds the one
 // that Options.positions asks for).  SURFACE_MODE (MODE_*) is compiled in; but for the normals
@@ -23,8 +23,7 @@ layout(std430, binding = POSITIONS_BINDING) readonly buffer Positions { float po
 layout(std430, binding = LIMIT_NORMALS_BINDING) readonly buffer LimitNormals { float limit_normals[]; };
 layout(std430, binding = SUBDIVIDED_NORMALS_BINDING) readonly buffer SubdividedNormals { float subdivided_normals[]; };
 layout(std430, binding = BLEND_WEIGHTS_BINDING) readonly buffer BlendWeights { float blend_weights[]; };
-layout(std430, binding = CORNER_VERTEX_BINDING) readonly buffer DrawVertex { int draw_vertex[]; };
-layout(std430, binding = CORNER_SLOT_BINDING) readonly buffer DrawSlot { int draw_slot[]; };
+#include "draw_corner.glsl"
 
 uniform mat4 view;
 uniform mat4 projection;
@@ -36,16 +35,20 @@ out float v_blend_weight;       // b
 
 void main()
 {
-    int vertex = draw_vertex[gl_VertexID];
-    int slot = draw_slot[gl_VertexID];
+    int corner = gl_VertexID;
+    int vertex = draw_vertex[corner];
+    int slot = draw_slot[corner];
     vec4 view_position = view * vec4(LOAD3(positions, vertex), 1.0);
     v_view_position = view_position.xyz;
+    vec3 area = LOAD3(corner_area, corner);
+    vec3 n_l = face_side(LOAD3(limit_normals, slot), area);
+    vec3 n_s = face_side(LOAD3(subdivided_normals, slot), area);
 #ifdef VIEW_SPACE_NORMALS
-    v_limit_normal = mat3(view) * LOAD3(limit_normals, slot);
-    v_subdivided_normal = mat3(view) * LOAD3(subdivided_normals, slot);
+    v_limit_normal = mat3(view) * n_l;
+    v_subdivided_normal = mat3(view) * n_s;
 #else
-    v_limit_normal = LOAD3(limit_normals, slot);
-    v_subdivided_normal = LOAD3(subdivided_normals, slot);
+    v_limit_normal = n_l;
+    v_subdivided_normal = n_s;
 #endif
     v_blend_weight = blend_weights[vertex];
     gl_Position = projection * view_position;

@@ -126,8 +126,8 @@ def _ngon_faces(rng, n_vertices, n_faces):
     return Faces(np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64), idx.astype(np.int64))
 
 
-def _run_face_kernel(ctx, name, faces, positions, out_count):
-    prog = programs.compute_program(ctx, name)
+def _run_face_kernel(ctx, name, faces, positions, out_count, defines=None):
+    prog = programs.compute_program(ctx, name, defines)
     fo, fi = int_buffer(ctx, faces.offsets), int_buffer(ctx, faces.indices)
     fo.bind_to_storage_buffer(BINDINGS["FACE_OFFSETS_BINDING"])
     fi.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
@@ -138,12 +138,20 @@ def _run_face_kernel(ctx, name, faces, positions, out_count):
     return read_floats(out, out_count, 3)
 
 
-def test_face_normals_kernel(ctx):
+@pytest.mark.parametrize("weights", ["uniform", "angle", "area", "corner-area"])
+def test_start_vectors_kernel(ctx, weights):
+    from viewer.gpu.pipeline import START_WEIGHTS
+    from viewer.shading.evaluate import start_vectors
+
     rng = np.random.default_rng(11)
     p = rng.normal(size=(60, 3)) + 5.0  # away from the origin: the kernel works relative to v0
     faces = _ngon_faces(rng, 60, 200)
-    out = _run_face_kernel(ctx, "face_area_vectors.comp", faces, p, 200)
-    np.testing.assert_allclose(out, face_area_vectors(p, faces), rtol=0, atol=1e-4)
+    out = _run_face_kernel(ctx, "start_vectors.comp", faces, p, len(faces.indices),
+                           {"START_WEIGHTS": START_WEIGHTS[weights]})
+    np.testing.assert_allclose(out, start_vectors(p, faces, weights), rtol=0, atol=1e-4)
+    if weights == "area":   # every corner carries its face's area vector
+        face = np.repeat(np.arange(200), np.diff(faces.offsets))
+        np.testing.assert_allclose(out, face_area_vectors(p, faces)[face], rtol=0, atol=1e-4)
 
 
 def test_corner_cross_kernel(ctx):
@@ -261,7 +269,7 @@ def test_common_refuses_without_bindings(ctx):
 def test_every_shader_compiles(ctx):
     for name, defines in (("stencil.comp", {"COMPONENTS": 1}), ("stencil.comp", {"COMPONENTS": 3, "SPHERICAL": True}),
                           ("stencil.comp", {"COMPONENTS": 1, "CLAMP_OUTPUT": True}),
-                          ("face_area_vectors.comp", None), ("corner_cross.comp", None), ("limit_normals.comp", None)):
+                          ("start_vectors.comp", {"START_WEIGHTS": "START_ANGLE"}), ("corner_cross.comp", None), ("limit_normals.comp", None)):
         assert isinstance(programs.compute_program(ctx, name, defines), moderngl.ComputeShader)
     with pytest.raises(SemisharpError, match=r"shaders/stencil\.comp:\d+:.*COMPONENTS"):
         programs.compute_program(ctx, "stencil.comp")

@@ -141,7 +141,8 @@ def smooth_plan(positions0, faces0: Faces, level: int, shading_level: int = 1, w
     corner_normal = from_triplets(cr, ccc, np.ones(len(cr)), n_l, len(f_l.indices))
     fs = levels[shading_level]
     face_of, _, _ = _corners(fs)
-    slot_init = from_triplets(fs.indices, face_of, np.ones(len(face_of)), counts[shading_level], len(fs.offsets) - 1)
+    slot_init = from_triplets(fs.indices, np.arange(len(fs.indices)), np.ones(len(face_of)), counts[shading_level],
+                              len(fs.indices))
     valence_w = np.bincount(levels[weights_level].indices, minlength=counts[weights_level])
     return Plan(
         level=level, shading_level=shading_level, weights_level=weights_level,
@@ -195,9 +196,9 @@ def with_fake_sectors(plan: Plan, extra: int = 5, seed: int = 0) -> Plan:
         return from_triplets(np.concatenate(r), np.concatenate(c), np.concatenate(w),
                              table.num_rows + rows_extra, table.num_inputs + in_extra)
 
-    F = plan.slot_init.num_inputs
-    faces_of_extra = [rng.choice(F, 2, replace=False) for _ in range(extra)]
-    slot_init = extend(plan.slot_init, lambda j: (faces_of_extra[j], np.ones(2)), 0, 0, extra)
+    C = plan.slot_init.num_inputs
+    corners_of_extra = [rng.choice(C, 2, replace=False) for _ in range(extra)]
+    slot_init = extend(plan.slot_init, lambda j: (corners_of_extra[j], np.ones(2)), 0, 0, extra)
     normal_tables = []
     for t in plan.normal_tables:
         base = t.num_inputs
@@ -245,7 +246,7 @@ def ngon_plan():
     f = Faces(np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64), np.array(sum(faces, []), np.int64))
     n = len(p)
     face_of, _, _ = _corners(f)
-    slot_init = from_triplets(f.indices, face_of, np.ones(len(face_of)), n, len(faces))
+    slot_init = from_triplets(f.indices, np.arange(len(f.indices)), np.ones(len(face_of)), n, len(f.indices))
     empty = Table(np.zeros(n + 1, np.int64), np.zeros(0, np.int64), np.zeros(0), n)
     corner_normal = from_triplets(f.indices, np.arange(len(f.indices)), np.ones(len(f.indices)), n, len(f.indices))
     plan = Plan(level=0, shading_level=0, weights_level=0, vertex_tables=[], shading_faces=f,

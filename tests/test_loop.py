@@ -350,7 +350,10 @@ def test_subdivided_normals_approach_the_limit_normals():
     for S in (1, 2, 3, 4):
         f = evaluate(build_plan(mesh, loop_options(level=4, shading_level=S)), mesh.positions)
         worst.append(np.degrees(np.arccos(np.clip(np.sum(f.limit_normals * f.subdivided_normals, 1), -1, 1))).max())
-    assert worst[0] < 3 and all(b < 0.6 * a for a, b in zip(worst, worst[1:])), worst
+    # (measured with the default start, unit face normals normalized at every level: 1.64, 1.20,
+    # 0.56, 0.24 degrees; with area vectors normalized at the end the first step fell faster)
+    assert worst[0] < 3 and all(b < 0.8 * a for a, b in zip(worst, worst[1:])), worst
+    assert worst[-1] < 0.2 * worst[0], worst
 
 
 def test_inverse_limit_weights_are_one_over_the_own_limit_weight():

@@ -18,7 +18,7 @@ EXPECTED_INVALIDATES = {
     "scheme": "refinement", "level": "refinement", "crease_method": "refinement", "boundary": "refinement",
     "smooth_triangles": "refinement",
     "shading_level": "plan", "weights_level": "plan", "weights": "plan", "variant": "plan", "darts": "plan",
-    "averaging": "evaluation",
+    "normal_weights": "plan", "renormalize": "plan", "averaging": "evaluation",
     "mode": "picture", "normals": "picture", "p": "picture", "isophote_frequency": "picture",
     "positions": "picture",
 }
@@ -26,6 +26,7 @@ PICTURE_ONLY = {"mode", "normals", "isophote_frequency"}      # view and render,
 MODULE_TUPLES = {
     "scheme": opt.SCHEMES, "crease_method": opt.CREASE_METHODS, "boundary": opt.BOUNDARY_MODES, "smooth_triangles": opt.SMOOTH_TRIANGLES,
     "weights": opt.WEIGHT_METHODS, "variant": opt.VARIANTS, "darts": opt.DART_MODES, "averaging": opt.AVERAGING,
+    "normal_weights": opt.NORMAL_WEIGHTS, "renormalize": opt.RENORMALIZE,
     "positions": opt.POSITIONS, "mode": opt.MODES, "normals": opt.NORMAL_FIELDS,
 }
 

@@ -1,8 +1,7 @@
 """The faster drawing paths draw what the plain ones drew: no timing here, only pictures and ids.
 
-* draw vertices (viewer/gpu/render.py draw_vertices): the surface is drawn from distinct
-  (vertex, slot) pairs of the face corners instead of from every face corner; the picture must be
-  the very same as with one draw vertex per face corner (what the renderer drew before);
+* the drawing buffers (viewer/gpu/render.py): every triangle corner pulls its face corner's
+  vertex, slot and face;
 * one program per picture mode and normal field: a renderer drawing every mode in turn, across a
   set_plan that changes the faces, gives the pictures of fresh renderers.
 """
@@ -18,14 +17,6 @@ from viewer.options import MODES, NORMAL_FIELDS, Options
 SIZE = (160, 120)
 
 
-def corner_draw_vertices(faces, corner_slot, num_slots, triangles=None):
-    """One draw vertex per face corner: the face corners themselves, as the renderer drew them before."""
-    from viewer.gpu.render import fan_triangles
-
-    fan = fan_triangles(faces) if triangles is None else triangles
-    return (np.asarray(fan, np.int32), np.asarray(faces.indices, np.int32), np.asarray(corner_slot, np.int32))
-
-
 def plans():
     p, f = stretched_cube()
     cube = smooth_plan(p, f, 2)
@@ -36,33 +27,29 @@ def plans():
 
 
 @pytest.mark.parametrize("name", ["cube", "creases", "ngons", "fake_sectors"])
-def test_draw_vertices_give_every_triangle_corner_its_vertex_and_slot(name):
-    from viewer.gpu.render import draw_vertices, fan_triangles
+def test_drawing_buffers_give_every_triangle_corner_its_vertex_slot_and_face_area(ctx, name):
+    from viewer.gpu.render import Renderer, fan_triangles
+    from viewer.shading.evaluate import drawn_face_areas, evaluate
 
-    _, plan = plans()[name]
-    fan = fan_triangles(plan.faces)
-    triangles, vertex, slot = draw_vertices(plan.faces, plan.corner_slot, plan.num_slots)
-    assert triangles.dtype == vertex.dtype == slot.dtype == np.int32
-    assert np.array_equal(vertex[triangles], np.asarray(plan.faces.indices)[fan])
-    assert np.array_equal(slot[triangles], np.asarray(plan.corner_slot)[fan])
-    pairs = set(zip(np.asarray(plan.faces.indices).tolist(), np.asarray(plan.corner_slot).tolist()))
-    assert len(vertex) == len(set(zip(vertex.tolist(), slot.tolist()))) == len(pairs)   # each pair once
-    assert np.array_equal(draw_vertices(plan.faces, plan.corner_slot, plan.num_slots, fan)[0], triangles)
-
-
-@pytest.mark.parametrize("name", ["creases", "ngons", "fake_sectors"])
-def test_draw_vertices_draw_the_picture_of_the_face_corners(ctx, monkeypatch, name):
-    from viewer.gpu import render as render_module
-    from viewer.gpu.headless import render_image
+    def read_ints(buffer, count):
+        return np.frombuffer(buffer.read(size=4 * count), dtype=np.int32).astype(np.int64)
 
     p, plan = plans()[name]
-    for mode in MODES:
-        options = Options(mode=mode)
-        shared = render_image(p, plan, options, size=SIZE, ctx=ctx)
-        with monkeypatch.context() as m:
-            m.setattr(render_module, "draw_vertices", corner_draw_vertices)
-            per_corner = render_image(p, plan, options, size=SIZE, ctx=ctx)
-        assert np.array_equal(shared, per_corner), mode
+    fan = fan_triangles(plan.faces)
+    frame = evaluate(plan, p)
+    with Renderer(ctx, plan, Options()) as r:
+        r.update(p)
+        corners = read_ints(r.triangle_index, r.num_triangle_corners)
+        assert np.array_equal(corners, fan)
+        n = len(plan.faces.indices)
+        assert np.array_equal(read_ints(r.draw_vertex, n), plan.faces.indices)
+        assert np.array_equal(read_ints(r.draw_slot, n), plan.corner_slot)
+        assert np.array_equal(read_ints(r.draw_face_offsets, len(plan.faces.offsets)), plan.faces.offsets)
+        for positions in ("limit", "level"):
+            r.bind_surface(Options(positions=positions))
+            area = np.frombuffer(r.corner_area.read(size=12 * n), np.float32).reshape(n, 3)
+            expect = drawn_face_areas(frame, plan, positions)
+            assert np.abs(area - expect).max() < 1e-4 * max(1.0, np.abs(expect).max())
 
 
 def test_every_mode_and_field_across_a_new_plan(ctx):
@@ -112,15 +99,14 @@ def test_frame_memory_is_kept_on_a_software_rasteriser(ctx):
     assert keep_frame_memory(ctx) is expected and keep_frame_memory(ctx) is expected
 
 
-def test_the_difference_view_reads_the_draw_vertices(ctx, monkeypatch):
-    """compare.vert pulls the left renderer's draw vertices: the same heat map as from face corners."""
-    from viewer.gpu import render as render_module
+def test_the_difference_view_reads_both_halves_per_face_corner(ctx):
+    """compare.vert pulls the left renderer's face corners for both halves: the same field on both
+    sides gives the heat map's 0 (blue) everywhere, N_L against N_S gives warmer colours too."""
     from viewer.gpu.camera import framing_camera
     from viewer.gpu.compare import DifferenceView
     from viewer.gpu.render import DEFAULT_LIGHT, Renderer
 
     p, plan = plans()["creases"]
-    left_options, right_options = Options(normals="limit"), Options(normals="blended", p=2.0)
     view = DifferenceView(ctx)
     if not view.available:
         pytest.skip("the driver offers too few vertex storage buffers for the difference view")
@@ -128,23 +114,26 @@ def test_the_difference_view_reads_the_draw_vertices(ctx, monkeypatch):
     color, depth = ctx.renderbuffer(SIZE, 4), ctx.depth_renderbuffer(SIZE)
     fbo = ctx.framebuffer([color], depth)
 
-    def heat_map():
+    def heat_map(left_options, right_options):
         with Renderer(ctx, plan, left_options) as left, Renderer(ctx, plan, right_options) as right:
             left.update(p), right.update(p)
             camera = framing_camera(left.framing_points(), 30.0, 20.0, SIZE[0] / SIZE[1])
             fbo.use()
             fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
             view.draw(fbo, left, right, camera, left_options, right_options, DEFAULT_LIGHT, 10.0)
-            return np.frombuffer(fbo.read(components=3), np.uint8).copy()
+            return np.frombuffer(fbo.read(components=3), np.uint8).reshape(SIZE[1], SIZE[0], 3).astype(int)
 
     try:
-        shared = heat_map()
-        with monkeypatch.context() as m:
-            m.setattr(render_module, "draw_vertices", corner_draw_vertices)
-            per_corner = heat_map()
+        same = heat_map(Options(normals="blended"), Options(normals="blended"))
+        other = heat_map(Options(normals="limit"), Options(normals="subdivided"))
     finally:
         view.release()
         (previous if previous is not None else ctx.detect_framebuffer(0)).use()   # as headless.render_with
         for obj in (fbo, color, depth):
             obj.release()
-    assert (shared != 255).any() and np.array_equal(shared, per_corner)
+    covered = (same != 255).any(axis=2)
+    assert covered.mean() > 0.15
+    blue = same[covered]
+    assert (blue[:, 2] > blue[:, 0] + 40).all()                  # 0 degrees: blue on every pixel
+    warm = other[covered]
+    assert (warm[:, 0] > warm[:, 2] + 40).any()                  # some pixel far from 0

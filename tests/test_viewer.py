@@ -227,9 +227,10 @@ def test_keys_help_overlay_and_resizing(open_viewer):
 # ----------------------------------------------------------------------------- options and rebuilds
 
 def near_sharp_vertices(viewer, half="left"):
-    """Window-pixel positions (in the half) of the level-L vertices in the faces around a sharp vertex
-    (the support of a blend weight's limit stencil), and the largest projected length of an edge of
-    the faces around those (where the interpolated weights can differ): what "near" means."""
+    """Window-pixel positions (in the half) of the level-L vertices within two face rings of a sharp
+    vertex (the one-ring whose weights variant B changes, W = L, and the support of a blend
+    weight's limit stencil), and the largest projected length of an edge of the faces around those
+    (where the interpolated weights can differ): what "near" means."""
     from viewer.gpu.tables import read_floats
     renderer = viewer.scene.renderer(half)
     plan, pipeline = renderer.plan, renderer.pipeline
@@ -237,7 +238,8 @@ def near_sharp_vertices(viewer, half="left"):
     quads = np.asarray(plan.faces.indices).reshape(-1, 4)
     near = np.asarray(plan.vertex_sectors) > 0
     assert near.any()
-    near[quads[near[quads].any(axis=1)].ravel()] = True
+    for _ in range(2):
+        near[quads[near[quads].any(axis=1)].ravel()] = True
     rect = dict(viewer.state.half_rects())[half]
     aspect = rect[2] / rect[3]
     ndc = np.array([viewer.state.camera.project(p, aspect)[:2] for p in pts])
@@ -261,13 +263,13 @@ def test_variant_changes_the_weights_picture_near_sharp_vertices_only(open_viewe
     b_image = view_pixels(viewer)
     differs = np.abs(b_image.astype(int) - a_image).max(axis=2) > 8
     assert differs.sum() > 100
-    # every changed pixel lies near a sharp vertex; most of the model is not near one
+    # every changed pixel lies near a sharp vertex; a good part of the model is not near one
     near, radius = near_sharp_vertices(viewer)
     ys, xs = np.nonzero(model_mask(a_image, state.view.background))
     model = np.stack([xs, ys], axis=1)
     distance = np.sqrt(((model[:, None, :] - near[None, :, :]) ** 2).sum(2)).min(1)
     far = distance > radius
-    assert far.mean() > 0.5
+    assert far.mean() > 0.3
     assert not differs[ys[far], xs[far]].any(), "the weights changed far from every sharp vertex"
 
     # picture options take effect in the next frame, without a rebuild; back to B is cached

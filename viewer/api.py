@@ -23,13 +23,12 @@ class Refined:
     corner_normals: np.ndarray | None  # (len(face_indices), 3) for the requested normal field
 
 
-def corner_normals(frame, plan, field: str, p: float) -> np.ndarray:
-    from .shading.evaluate import blended_normals
-    if field == "limit":
-        return frame.limit_normals[plan.corner_slot]
-    if field == "subdivided":
-        return frame.subdivided_normals[plan.corner_slot]
-    return blended_normals(frame, plan, p)
+def corner_normals(frame, plan, field: str, p: float, positions: str = "limit") -> np.ndarray:
+    """(drawn corners, 3) the normal field ``field`` (limit, subdivided, blended) per drawn face
+    corner, each turned to its face's side at ``positions`` (viewer.shading.evaluate.corner_fields)."""
+    from .shading.evaluate import corner_fields
+    n_l, n_s, n_b = corner_fields(frame, plan, p, positions)
+    return {"limit": n_l, "subdivided": n_s, "blended": n_b}[field]
 
 
 def make_evaluator(plan, backend: str = "cpu"):
@@ -58,7 +57,7 @@ def refine(mesh: Mesh, options: Options, normals: str | None = None, backend: st
         evaluator.evaluate(options.averaging)
         frame = evaluator.read_frame()
     n = frame.positions.shape[0]
-    cn = corner_normals(frame, plan, normals, options.p) if normals else None
+    cn = corner_normals(frame, plan, normals, options.p, options.positions) if normals else None
     return Refined(frame.positions, frame.limit_positions, frame.limit_normals[:n], plan.vertex_sectors, plan.rules,
                    plan.faces.offsets, plan.faces.indices, cn)
 

@@ -133,7 +133,8 @@ def measure(mesh: Mesh, options: Options, source: str | None = None) -> dict:
         "mesh": source or mesh.source,
         "options": {f: getattr(opts, f) for f in ("level", "crease_method", "boundary", "smooth_triangles",
                                                     "shading_level", "weights_level", "weights", "variant",
-                                                    "darts", "p", "averaging")} | ({"scheme": opts.scheme} if opts.scheme != "catmark" else {}),
+                                                    "darts", "p", "normal_weights", "renormalize", "averaging")}
+                   | ({"scheme": opts.scheme} if opts.scheme != "catmark" else {}),
         "vertices": int(lvl.num_vertices),
         "slots": int(plan.num_slots),
         "regions": regions,
@@ -154,6 +155,8 @@ def format_report(result: dict) -> str:
     lines = [f"semisharp metrics: {result['mesh']}, {scheme}level {o['level']} ({result['vertices']} vertices, "
              f"{result['slots']} normal slots); variant {o['variant']}, darts {o['darts']}, weights {o['weights']} "
              f"from level {o['weights_level']}, shading from level {o['shading_level']}, p {o['p']:g}, "
+             f"{o.get('normal_weights', 'area')} start weights normalized "
+             f"{'at every level' if o.get('renormalize', 'end') == 'level' else 'at the end'}, "
              f"{o['averaging']} averaging"]
     for name in REGIONS:
         r = result["regions"][name]

@@ -9,8 +9,8 @@ and refine; ``"picture"``: view and render) and what a change of it invalidates:
 =============== ===================================================================================
 ``refinement``  the refinement tables (topology and sharpness per level): scheme, level,
                 crease_method, boundary, smooth_triangles
-``plan``        the plan's shading tables (normal slots, blend weights): shading_level,
-                weights_level, weights, variant, darts
+``plan``        the plan's shading tables (normal slots, blend weights) and how N_S starts:
+                shading_level, weights_level, weights, variant, darts, normal_weights, renormalize
 ``evaluation``  only which kernel evaluates the kept plan: averaging
 ``picture``     only the drawing: positions, p, mode, normals, isophote_frequency
 =============== ===================================================================================
@@ -42,6 +42,8 @@ WEIGHT_METHODS = ("one-ring", "ev", "ev-bilinear", "inverse-limit", "all", "none
 VARIANTS = ("A", "B")
 DART_MODES = ("smooth", "sharp")
 AVERAGING = ("linear", "spherical")
+NORMAL_WEIGHTS = ("uniform", "angle", "area", "corner-area")
+RENORMALIZE = ("level", "end")
 POSITIONS = ("limit", "level")
 MODES = ("shaded", "isophotes", "weights", "normals", "difference")
 NORMAL_FIELDS = ("limit", "subdivided", "blended")
@@ -265,6 +267,18 @@ class Options:
         help="exponent p of the blend N_B = normalize((1 - b^p) N_L + b^p N_S); a larger p keeps more "
              "of the limit normal",
         commands="shared", invalidates="picture")
+    normal_weights: str = _describe(
+        "uniform", kind="choice", choices=NORMAL_WEIGHTS, label="Start weights",
+        help="how the level-S face normals are weighted into each normal slot where N_S starts: uniform "
+             "(unit face normals), angle (unit face normals times the face's corner angle at the vertex), "
+             "area (face area vectors) or corner-area (the cross product of the corner's two edges, as "
+             "the paper authors' tool does)",
+        commands="shared", invalidates="plan")
+    renormalize: str = _describe(
+        "level", kind="choice", choices=RENORMALIZE, label="Renormalize",
+        help="when linear averaging normalizes the subdivided normals: level (after the start and after "
+             "every level, as AB08's linear averaging) or end (after the start and after the limit only)",
+        commands="shared", invalidates="plan")
     averaging: str = _describe(
         "linear", kind="choice", choices=AVERAGING, label="Averaging",
         help="how subdivided normals are averaged: linear (weighted sums, normalized after the limit) "

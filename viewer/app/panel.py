@@ -33,7 +33,8 @@ DIM_COLOUR = imgui.ImVec4(0.65, 0.68, 0.72, 1.0)
 # the panel's sections: which option fields go where (a field not named here joins "Picture")
 SECTIONS = (
     ("Subdivision", ("scheme", "level", "crease_method", "boundary", "smooth_triangles", "positions")),
-    ("Shading", ("shading_level", "weights_level", "weights", "variant", "darts", "p", "averaging")),
+    ("Shading", ("shading_level", "weights_level", "weights", "variant", "darts", "p", "normal_weights",
+                 "renormalize", "averaging")),
     ("Picture", ("mode", "normals", "isophote_frequency")),
 )
 

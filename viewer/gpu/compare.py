@@ -18,14 +18,14 @@ from .camera import Camera
 from .context import check_gl
 from .render import SURFACE_DEFINES, Renderer
 
-# bindings of the right half's buffers and of the triangle corners, above the drawing ones (0-7)
+# bindings of the right half's buffers and of the triangle corners, above the drawing ones (0-8)
 COMPARE_BINDINGS = {
     "RIGHT_LIMIT_NORMALS_BINDING": 10,
     "RIGHT_SUBDIVIDED_NORMALS_BINDING": 11,
     "RIGHT_BLEND_WEIGHTS_BINDING": 12,
     "TRIANGLE_CORNERS_BINDING": 13,
 }
-STORAGE_BLOCKS = 10            # buffers compare.vert reads
+STORAGE_BLOCKS = 11            # buffers compare.vert reads
 
 
 def comparable(left: Renderer, right: Renderer) -> bool:

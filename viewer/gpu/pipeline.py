@@ -5,7 +5,7 @@
 ``evaluate()`` computes, as ``plan.evaluate`` does:
 
     positions    P_0 --vertex_tables[0]--> P_1 ... --> P_L                      stencil.comp
-    N_S          P_S --face_normals--> area --slot_init, normalize--> slots_S    face_area_vectors.comp, stencil.comp
+    N_S          P_S --start vectors--> start --slot_init, normalize--> slots_S  start_vectors.comp, stencil.comp
                  --normal_tables (linear or spherical)--> slots_L
                  --normal_limit, normalize (or spherical)--> N_S                 stencil.comp
     limit        P_L --limit_position--> limit positions                         stencil.comp
@@ -67,6 +67,10 @@ from .programs import BINDINGS
 from .context import check_capabilities
 from .tables import (ActiveRows, GpuArray, GpuLimitTable, GpuTable, bind_array, fill_buffer, int_buffer, make_buffer,
                      read_floats)
+
+#: Options.normal_weights -> start_vectors.comp's START_WEIGHTS
+START_WEIGHTS = {"uniform": "START_UNIFORM", "angle": "START_ANGLE", "area": "START_AREA",
+                 "corner-area": "START_CORNER_AREA"}
 
 
 class GpuFaces:
@@ -346,6 +350,7 @@ class GpuPipeline:
         self._response = None      # _translation_response of the plan, made when first needed
         self._zeroed: dict = {}    # name -> what wrote the buffer since it was filled with zeros
         self._has_positions = False
+        self.evaluations = 0       # evaluations run so far (what a drawer derives from the outputs is keyed by it)
         self.origin = np.zeros(3)  # GPU positions are relative to this (see the module docstring)
         # incremental evaluation: (serial, spherical, structure) of the plan whose evaluation the
         # buffers hold for the current control positions (None: none), and whether a buffer lost
@@ -503,7 +508,7 @@ class GpuPipeline:
         # level L once more (an image or vec4[n]) for the kernels that gather from it
         self._positions4 = self._array("positions L", n_l) if plan.vertex_tables else None
         e = 16    # the pipeline's own SSBO arrays (tangents, corner sums, sector normals): vec4[n]
-        self._area = self._array("area vectors", self.shading_faces.num_faces)
+        self._start = self._array("start vectors", len(plan.shading_faces.indices))
         slot_counts = [plan.slot_init.num_rows] + [t.num_rows for t in plan.normal_tables]
         self._drop("slots ", len(slot_counts))
         self._slots = [self._array(f"slots {k}", n) for k, n in enumerate(slot_counts)]
@@ -831,8 +836,10 @@ class GpuPipeline:
             problems.append("S, W must be in 0..L")
         n_l = counts[-1]
         slots = _chain(plan.normal_tables, plan.slot_init.num_rows, L - S, f"normal tables for S={S}, L={L}", problems)
-        if len(plan.shading_faces.offsets) - 1 != plan.slot_init.num_inputs:
-            problems.append("slot_init inputs != level-S faces")
+        if len(plan.shading_faces.indices) != plan.slot_init.num_inputs:
+            problems.append("slot_init inputs != level-S face corners")
+        if plan.normal_weights not in START_WEIGHTS or plan.renormalize not in ("level", "end"):
+            problems.append(f"normal weights {plan.normal_weights!r} / renormalize {plan.renormalize!r}")
         for name in ("normal_limit", "tangent1", "tangent2", "corner_normal", "regular_from_sectors"):
             if getattr(plan, name).num_rows != plan.num_slots:
                 problems.append(f"{name} rows != num_slots")
@@ -960,15 +967,17 @@ class GpuPipeline:
         self._evaluated = None
 
     def _slot_init(self, faces=None, slots=None) -> None:
-        """The level-S slot normals: the faces' area vectors summed into their slots, normalized
-        (only the faces / slots listed, in an incremental evaluation)."""
+        """The level-S slot normals: the face corners' start vectors (plan.normal_weights) summed into
+        their slots, normalized (only the faces / slots listed, in an incremental evaluation)."""
         S = self.plan.shading_level
-        self._face_kernel("face_area_vectors.comp", self.shading_faces, self.level_positions[S], self._area, S, faces)
-        self.slot_init.apply(self._area, self._slots[0], normalize_output=True, step="slot init",
+        self._face_kernel("start_vectors.comp", self.shading_faces, self.level_positions[S], self._start, S, faces,
+                          {"START_WEIGHTS": START_WEIGHTS[self.plan.normal_weights]})
+        self.slot_init.apply(self._start, self._slots[0], normalize_output=True, step="slot init",
                              active=self._act(slots))
 
-    def _face_kernel(self, name: str, faces: GpuFaces, positions, out, level: int, listed=None) -> None:
-        defines: dict = {}
+    def _face_kernel(self, name: str, faces: GpuFaces, positions, out, level: int, listed=None,
+                     extra: dict | None = None) -> None:
+        defines: dict = dict(extra or {})
         bind_array(positions, False, "INPUT_BINDING", "SRC_IMAGE_UNIT", False, defines, "SRC")
         bind_array(out, True, "OUTPUT_BINDING", "DST_IMAGE_UNIT", True, defines, "DST")
         count, where = self._listed(faces.num_faces, listed, defines)
@@ -995,6 +1004,7 @@ class GpuPipeline:
             raise RuntimeError("set_control_positions() before evaluate_positions()")
         self._positions()
         self._evaluated = None
+        self.evaluations += 1
         self.ctx.memory_barrier(moderngl.ALL_BARRIER_BITS)
 
     def _positions(self) -> None:
@@ -1042,6 +1052,7 @@ class GpuPipeline:
         self.last_rows = programs.dispatched() - before
         self._evaluated = (plan.serial, spherical, structure)
         self._lost = False
+        self.evaluations += 1
 
     def _structure(self) -> tuple:
         """What decides which buffers the passes write (an incremental evaluation needs the same)."""
@@ -1072,7 +1083,7 @@ class GpuPipeline:
         listed = made["listed"]
         at, found = find_sorted(listed, a.corners)      # (both sorted: the positions found ascend)
         corners = union_values(at[found], np.arange(listed.size, self._num_listed_corners))   # (a patch's corners)
-        return {"positions": pos, "slots": slots, "area": a.area_faces, "level_l": level_l,
+        return {"positions": pos, "slots": slots, "start": a.start_faces, "level_l": level_l,
                 "corner_sums": corner_sums, "corners": corners}
 
     def _evaluate(self, spherical: bool, inc) -> None:
@@ -1081,20 +1092,21 @@ class GpuPipeline:
         # tangents, corner sums and sector normals); the drawn ones float[3n]
         S = plan.shading_level
         slots = self._slots
+        every_level = plan.renormalize == "level"     # linear averaging: normalize after every level
         part = (lambda key, i=None: None) if inc is None else \
             (lambda key, i=None: inc[key] if i is None else inc[key][i])
         act = self._act
         for l, t in enumerate(self.vertex_tables):
             if l == S:
-                self._slot_init(part("area"), part("slots", 0))
+                self._slot_init(part("start"), part("slots", 0))
             k = l - S
             pair = self._normal_pairs[k] if k >= 0 else None
             pos, sl = act(part("positions", l + 1)), act(part("slots", k + 1)) if k >= 0 else None
             if pair is not None and not spherical:   # the normal rows that are position rows, in the same pass
-                self._vertex_table(l, t, second=(slots[k], slots[k + 1], v4, v4), step=f"vertex and normal table {l}",
-                                   active=pos)
+                self._vertex_table(l, t, second=(slots[k], slots[k + 1], v4, v4, every_level),
+                                   step=f"vertex and normal table {l}", active=pos)
                 pair.apply(slots[k], slots[k + 1], src_vec4=v4, dst_vec4=v4, plain_sums=True,
-                           step=f"normal table {l} (rest)", active=sl)
+                           normalize_output=every_level, step=f"normal table {l} (rest)", active=sl)
                 continue
             self._vertex_table(l, t, active=pos)
             if k >= 0:
@@ -1102,9 +1114,10 @@ class GpuPipeline:
                     t.apply(slots[k], slots[k + 1], spherical=True, src_vec4=v4, dst_vec4=v4, patch=False,
                             step=f"normal table {l} (vertex rows)", active=sl)
                 self.normal_tables[k].apply(slots[k], slots[k + 1], spherical=spherical, src_vec4=v4, dst_vec4=v4,
-                                            plain_sums=True, step=f"normal table {l}", active=sl)
+                                            plain_sums=True, normalize_output=every_level and not spherical,
+                                            step=f"normal table {l}", active=sl)
         if S == len(self.vertex_tables):
-            self._slot_init(part("area"), part("slots", 0))
+            self._slot_init(part("start"), part("slots", 0))
         lv = act(part("level_l"))
         # N_S: the normal limit (with the limit positions and tangents where it is paired, below)
         nl_pair = self._limit_pair

@@ -37,7 +37,7 @@ BINDINGS = {
     "OUTPUT_BINDING": 4,
     "INPUT2_BINDING": 5,
     "INPUT3_BINDING": 6,
-    # face CSR (face_area_vectors.comp, corner_cross.comp)
+    # face CSR (start_vectors.comp, corner_cross.comp)
     "FACE_OFFSETS_BINDING": 7,
     "FACE_INDICES_BINDING": 8,
     "TABLE_ROWS_BINDING": 9,          # stencil.comp with ROW_LIST
@@ -60,6 +60,7 @@ BINDINGS = {
     "CORNER_SLOT_BINDING": 5,
     "CAGE_EDGES_BINDING": 6,
     "CAGE_SHARPNESS_BINDING": 7,
+    "CORNER_AREA_BINDING": 8,         # draw_corner.glsl: per face corner, its face's area vector
 }
 
 LOCAL_SIZE = 64  # compute work-group size (x); see dispatch_size

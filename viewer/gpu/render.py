@@ -50,43 +50,6 @@ def fan_triangles(faces: Faces) -> np.ndarray:
     return np.stack([first, first + j, first + j + 1], axis=1).ravel().astype(np.int32)
 
 
-def draw_vertices(faces: Faces, corner_slot: np.ndarray, num_slots: int,
-                  triangles: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """What the surface is drawn from: (triangle corners (3 T,) as draw vertices, draw vertex ->
-    level-L vertex (D,), draw vertex -> normal slot (D,)), int32.
-
-    A draw vertex is one distinct (vertex, slot) pair of the face corners.  The corners of a vertex
-    share its position and b, and its normal slot too but at a sharp vertex (one slot per sector),
-    so drawing pairs instead of face corners is exact, and shades each pair once (per window of the
-    vertex cache) instead of once per face corner.  They are numbered in face order (each pair by
-    one of its corners), so that the ids of a run of triangles lie close together (llvmpipe's
-    vertex cache is a small table keyed by the id).  ``triangles``: ``fan_triangles(faces)`` when
-    the caller has it.
-    """
-    corner_vertex = np.asarray(faces.indices, np.int64)
-    slot = np.asarray(corner_slot, np.int64)
-    if triangles is None:
-        triangles = fan_triangles(faces)
-    keys = max(int(num_slots), 1)
-    slot_vertex = np.zeros(keys, np.int64)
-    slot_vertex[slot] = corner_vertex
-    if np.array_equal(slot_vertex[slot], corner_vertex):    # a slot belongs to one vertex (as slots.py numbers them)
-        key = slot
-    else:                                                   # any other corner -> slot map: the pairs themselves
-        uniq, key = np.unique(corner_vertex * keys + slot, return_inverse=True)
-        key, keys = key.ravel(), len(uniq)
-    some_corner = np.full(keys, -1, np.int64)
-    some_corner[key] = np.arange(len(key))                  # one corner of each pair (whichever is written last)
-    chosen = np.zeros(len(key), bool)
-    chosen[some_corner[some_corner >= 0]] = True
-    first = np.flatnonzero(chosen)                          # one corner per pair, in face order
-    draw_id = np.zeros(keys, np.int64)
-    draw_id[key[first]] = np.arange(len(first))
-    corner_draw = np.take(draw_id, key)
-    return (np.take(corner_draw, triangles).astype(np.int32), corner_vertex[first].astype(np.int32),
-            slot[first].astype(np.int32))
-
-
 # --------------------------------------------------------------------------- frame memory (llvmpipe)
 
 # llvmpipe (Mesa's software rasteriser) bins each frame's triangles into memory it allocates with
@@ -109,16 +72,19 @@ def keep_frame_memory(ctx: moderngl.Context) -> bool:
 
 # --------------------------------------------------------------------------- renderer
 
-VERTEX_STORAGE_BLOCKS = 6   # the buffers surface.vert pulls from (OpenGL 4.3 itself guarantees none)
+VERTEX_STORAGE_BLOCKS = 7   # the buffers surface.vert pulls from (OpenGL 4.3 itself guarantees none)
 
 
 class Renderer:
     """Draws one Plan: the surface by vertex pulling from a GpuPipeline's buffers, and the cage.
 
-    Buffers it owns (int32, refilled in place by ``set_plan``): ``draw_vertex`` and ``draw_slot``
-    (per draw vertex, a distinct (level-L vertex, normal slot) pair of the face corners: see
-    ``draw_vertices``) and ``triangle_index`` (``num_triangle_corners`` draw-vertex ids, faces
-    fanned into triangles).  The surface program is one per picture mode and normal field (the two
+    Buffers it owns (int32, refilled in place by ``set_plan``): per face corner of the drawn faces
+    ``draw_vertex`` (its level-L vertex) and ``draw_slot`` (its normal slot), the faces'
+    ``draw_face_offsets``, and ``triangle_index`` (``num_triangle_corners`` face-corner ids, faces
+    fanned into triangles); and ``corner_area`` (float32, per face corner its face's area vector at
+    the drawn positions, remade by start_vectors.comp whenever the pipeline evaluated again or the
+    drawn positions changed).  A corner is drawn on its own (not shared with the other faces of
+    its vertex) because its normals are turned to its face's side (shaders/draw_corner.glsl).  The surface program is one per picture mode and normal field (the two
     compiled in as SURFACE_MODE / SURFACE_FIELD), made on first use; a frame binds only the one it
     draws.  The pipeline is its own unless one is passed in (then the caller releases it).
     ``release()`` (or leaving a ``with`` block) frees what it owns; a failed constructor frees
@@ -144,10 +110,12 @@ class Renderer:
         try:
             if pipeline is None:
                 self.pipeline = GpuPipeline(ctx, plan)
-            self._fan = fan_triangles(plan.faces)      # face-corner ids; kept while the faces are
-            triangles, vertex, slot = draw_vertices(plan.faces, plan.corner_slot, plan.num_slots, self._fan)
-            self.draw_vertex = self._own(int_buffer(ctx, vertex))
-            self.draw_slot = self._own(int_buffer(ctx, slot))
+            triangles = fan_triangles(plan.faces)       # face-corner ids
+            self.draw_vertex = self._own(int_buffer(ctx, plan.faces.indices))
+            self.draw_slot = self._own(int_buffer(ctx, plan.corner_slot))
+            self.draw_face_offsets = self._own(int_buffer(ctx, plan.faces.offsets))
+            self.corner_area = self._own(ctx.buffer(reserve=max(12 * len(plan.faces.indices), 4)))
+            self._areas_of = None      # (pipeline evaluation, positions buffer) the corner areas are of
             self.num_triangle_corners = len(triangles)
             self.triangle_index = self._own(int_buffer(ctx, triangles))
             self._surface(self.options.mode, self.options.normals)   # the first picture's, made now
@@ -191,14 +159,16 @@ class Renderer:
         old = self.plan
         same_faces = old.faces is plan.faces or (np.array_equal(old.faces.offsets, plan.faces.offsets)
                                                  and np.array_equal(old.faces.indices, plan.faces.indices))
-        if not same_faces:                  # a sharpness edit keeps them: no fan again
-            self._fan = fan_triangles(plan.faces)
-        if not (same_faces and old.num_slots == plan.num_slots and np.array_equal(old.corner_slot, plan.corner_slot)):
-            triangles, vertex, slot = draw_vertices(plan.faces, plan.corner_slot, plan.num_slots, self._fan)
-            fill_buffer(self.draw_vertex, vertex)
-            fill_buffer(self.draw_slot, slot)
+        if not same_faces:                  # a sharpness edit keeps them
+            triangles = fan_triangles(plan.faces)
+            fill_buffer(self.draw_vertex, np.asarray(plan.faces.indices, np.int32))
+            fill_buffer(self.draw_face_offsets, np.asarray(plan.faces.offsets, np.int32))
+            if self.corner_area.size < 12 * len(plan.faces.indices):
+                self.corner_area.orphan(12 * len(plan.faces.indices))
             fill_buffer(self.triangle_index, triangles)
             self.num_triangle_corners = len(triangles)
+        if not (same_faces and np.array_equal(old.corner_slot, plan.corner_slot)):
+            fill_buffer(self.draw_slot, np.asarray(plan.corner_slot, np.int32))
         self.plan = plan
         if control_positions is not None:
             self.pipeline.set_control_positions(control_positions)
@@ -262,15 +232,35 @@ class Renderer:
             pts = np.concatenate([pts, read_floats(p.level_positions[0], p.level_counts[0], 3)])
         return pts + p.origin
 
+    def _corner_areas(self, positions: moderngl.Buffer) -> None:
+        """Per drawn face corner, its face's area vector at ``positions`` (start_vectors.comp with
+        START_AREA), unless they are of the pipeline's current evaluation and those positions."""
+        key = (self.pipeline.evaluations, positions.glo, self.plan.serial)
+        if key == self._areas_of:
+            return
+        faces = len(self.plan.faces.offsets) - 1
+        if faces:
+            prog = programs.compute_program(self.ctx, "start_vectors.comp", {"START_WEIGHTS": "START_AREA"})
+            self.draw_face_offsets.bind_to_storage_buffer(BINDINGS["FACE_OFFSETS_BINDING"])
+            self.draw_vertex.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
+            positions.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
+            self.corner_area.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+            programs.run(self.ctx, prog, faces, "corner areas")
+            self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+        self._areas_of = key
+
     def bind_surface(self, options: Options | None = None) -> None:
-        """Bind what surface.vert pulls from: the drawn positions, N_L, N_S, b and the draw vertices."""
+        """Bind what surface.vert pulls from: the drawn positions, N_L, N_S, b and the face corners
+        (with their faces' area vectors, made first where the positions changed)."""
         p = self.pipeline
+        self._corner_areas(self.drawn_buffer(options))
         self.drawn_buffer(options).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
         p.limit_normals.bind_to_storage_buffer(BINDINGS["LIMIT_NORMALS_BINDING"])
         p.subdivided_normals.bind_to_storage_buffer(BINDINGS["SUBDIVIDED_NORMALS_BINDING"])
         p.blend_weights.bind_to_storage_buffer(BINDINGS["BLEND_WEIGHTS_BINDING"])
         self.draw_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
         self.draw_slot.bind_to_storage_buffer(BINDINGS["CORNER_SLOT_BINDING"])
+        self.corner_area.bind_to_storage_buffer(BINDINGS["CORNER_AREA_BINDING"])
 
     def _matrices(self, prog: moderngl.Program, camera: Camera) -> None:
         # the pipeline's positions are relative to its origin: fold the shift into the view matrix

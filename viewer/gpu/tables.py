@@ -436,11 +436,13 @@ class _GpuCsr:
         if clamp_output:
             defines["CLAMP_OUTPUT"] = True
         if second is not None:
-            src2, dst2, src2_vec4, dst2_vec4 = second
+            src2, dst2, src2_vec4, dst2_vec4 = second[:4]
             if spherical or normalize_output or components != 3 or self.rows is not None:
                 raise ValueError(f"{step}: a second input needs plain sums of a whole table")
             defines["SECOND"] = True
             defines["SECOND_PLAIN_SUMS"] = True      # (the second outputs are normals)
+            if len(second) > 4 and second[4]:
+                defines["SECOND_NORMALIZE"] = True
             if (bind_array(src2, src2_vec4, "INPUT2_BINDING", "SRC2_IMAGE_UNIT", False, defines, "SECOND_SRC")
                     < self.num_inputs or
                     bind_array(dst2, dst2_vec4, "OUTPUT2_BINDING", "DST2_IMAGE_UNIT", True, defines, "SECOND_DST")
@@ -497,8 +499,9 @@ class GpuTable(_GpuCsr):
         normalize_output / spherical (3 components) and clamp_output (1) select stencil.comp's
         variants; see the shader.  src_vec4 / dst_vec4 (3 components): that buffer holds vec4[n],
         not float[3n].  Buffers must hold num_inputs (src) and num_outputs (dst) elements.
-        ``second`` = (src2, dst2, src2_vec4, dst2_vec4): the table's own rows (not the patch's)
-        applied to src2 as well, written to dst2 in the same pass (plain sums only).
+        ``second`` = (src2, dst2, src2_vec4, dst2_vec4[, normalize2]): the table's own rows (not the
+        patch's) applied to src2 as well, written to dst2 in the same pass (plain sums only;
+        normalized where normalize2 is true).
         ``copy``: a buffer the output is written to as well, as vec4[n].  ``plain_sums``: summed
         without compensation (3 components, not spherical).  ``patch=False``: the table's own rows only.
         ``active`` = (ActiveRows, sorted output elements): only the rows (own and the patch's) that

@@ -84,6 +84,36 @@ def corner_cross(positions: np.ndarray, faces: Faces) -> np.ndarray:
     return np.cross(positions[idx[nxt]] - v, positions[idx[prv]] - v)
 
 
+def start_vectors(positions: np.ndarray, faces: Faces, weights: str = "uniform") -> np.ndarray:
+    """(corners, 3) the vector each face corner adds to its vertex's normal slots where N_S starts
+    (plan.slot_init sums them per slot; the choice is Options.normal_weights):
+
+        uniform      n_f                      the face's unit normal
+        angle        n_f * angle(v)           times the face's corner angle at the vertex, in radians
+        area         A_f                      the face's area vector (Newell, twice the area times n_f)
+        corner-area  (next - v) x (prev - v)  the corner's own cross product (the paper authors' tool)
+
+    A degenerate face (zero area vector) adds nothing.  docs/subdivision-and-shading.md has the
+    measurements behind the default (uniform)."""
+    area = face_area_vectors(positions, faces)
+    if weights == "corner-area":
+        return corner_cross(positions, faces)
+    face = np.repeat(np.arange(len(faces.offsets) - 1), np.diff(faces.offsets))
+    if weights == "area":
+        return area[face]
+    unit = normalize(area)[face]
+    if weights == "uniform":
+        return unit
+    if weights != "angle":
+        raise ValueError(f"unknown normal weights {weights!r}")
+    idx = faces.indices
+    nxt, prv = corner_neighbours(faces.offsets)
+    a = positions[idx[nxt]] - positions[idx]
+    b = positions[idx[prv]] - positions[idx]
+    angle = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1))
+    return unit * angle[:, None]
+
+
 def normalize(v: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     return v / np.where(n > 0, n, 1.0)
@@ -125,11 +155,18 @@ def evaluate(plan: Plan, control_positions: np.ndarray, averaging: str | None = 
     for t in plan.vertex_tables:
         levels.append(t.apply(levels[-1]))
     p_l = levels[-1]
-    # N_S: slot normals at S, subdivided to L, limit, normalized
-    area = face_area_vectors(levels[plan.shading_level], plan.shading_faces)
-    slots = normalize(plan.slot_init.apply(area))
+    # N_S: slot normals at S (normalized), subdivided to L (normalized after every level where the
+    # plan says so), limit, normalized
+    start = start_vectors(levels[plan.shading_level], plan.shading_faces, plan.normal_weights)
+    slots = normalize(plan.slot_init.apply(start))
+    every_level = plan.renormalize == "level"
     for t in plan.normal_tables:
-        slots = spherical_apply(t, slots) if spherical else t.apply(slots)
+        if spherical:
+            slots = spherical_apply(t, slots)
+        else:
+            slots = t.apply(slots)
+            if every_level:
+                slots = normalize(slots)
     if spherical:
         n_s = spherical_apply(plan.normal_limit, slots)
     else:
@@ -151,9 +188,43 @@ def evaluate(plan: Plan, control_positions: np.ndarray, averaging: str | None = 
     return Frame(p_l, plan.limit_position.apply(p_l), n_l, n_s, b, levels)
 
 
-def blended_normals(frame: Frame, plan: Plan, p: float) -> np.ndarray:
-    """N_B per drawn face corner: normalize((1 - b^p) N_L + b^p N_S)."""
+def face_side(normals: np.ndarray, area: np.ndarray) -> np.ndarray:
+    """(n, 3) each normal turned to the side of its face: one that points away from the face's area
+    vector (dot(n, a) < 0) is reflected across the face's plane, n - 2 dot(n, a) / |a|^2 a (same
+    length, the part along the face kept).  Where the limit surface folds (its oriented normal
+    flips across a curve, as beside the creased hole of the paper authors' TripleTorus at level 3)
+    a drawn face straddles the fold; and a subdivided normal may lag behind a sharp turn of a
+    coarse start level.  Turning each corner's normal to its own face's side keeps such faces from
+    being lit from behind.  shaders/draw_corner.glsl does the same per drawn corner."""
+    d = np.sum(normals * area, axis=-1, keepdims=True)
+    a2 = np.sum(area * area, axis=-1, keepdims=True)
+    return np.where(d < 0, normals - (2.0 * d / np.where(a2 > 0, a2, 1.0)) * area, normals)
+
+
+def drawn_face_areas(frame: Frame, plan: Plan, positions: str = "limit") -> np.ndarray:
+    """(drawn corners, 3) the area vector (Newell) of each drawn face corner's face, at the limit
+    positions or the level-L ones (Options.positions)."""
+    x = frame.limit_positions if positions == "limit" else frame.positions
+    face = np.repeat(np.arange(len(plan.faces.offsets) - 1), np.diff(plan.faces.offsets))
+    return face_area_vectors(x, plan.faces)[face]
+
+
+def corner_fields(frame: Frame, plan: Plan, p: float, positions: str = "limit") -> tuple:
+    """(N_L, N_S, N_B) per drawn face corner, each (drawn corners, 3) unit: the corner's slot
+    normals turned to its face's side (``face_side``; the face at ``positions``), and
+    N_B = normalize((1 - b^p) N_L + b^p N_S) of those (a blend of two normals on the face's side
+    stays on it)."""
+    area = drawn_face_areas(frame, plan, positions)
     slot = plan.corner_slot
-    vert = plan.faces.indices
-    bp = np.power(np.clip(frame.blend_weights[vert], 0.0, None), p)[:, None]
-    return normalize((1 - bp) * frame.limit_normals[slot] + bp * frame.subdivided_normals[slot])
+    n_l = face_side(frame.limit_normals[slot], area)
+    n_s = face_side(frame.subdivided_normals[slot], area)
+    # b is in [0, 1] by construction; clipped so that a rounding above 1 (a sum of weights that is
+    # 1 + 2e-16) cannot turn (1 - b^p) negative, which would flip N_B where N_S vanishes
+    bp = np.power(np.clip(frame.blend_weights[plan.faces.indices], 0.0, 1.0), p)[:, None]
+    return n_l, n_s, normalize((1 - bp) * n_l + bp * n_s)
+
+
+def blended_normals(frame: Frame, plan: Plan, p: float, positions: str = "limit") -> np.ndarray:
+    """N_B per drawn face corner (corner_fields): normalize((1 - b^p) N_L + b^p N_S), the corner's
+    N_L and N_S turned to its face's side."""
+    return corner_fields(frame, plan, p, positions)[2]

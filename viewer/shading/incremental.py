@@ -86,7 +86,7 @@ class Affected:
     """What an edit can change in the frame, stage by stage (sorted ids; see evaluate()):
 
     positions[l]        level-l vertices, l = 0..L (level 0: none)
-    area_faces          level-S faces (their area vectors)
+    start_faces         level-S faces (the start vectors of their corners)
     slots[k]            level-(S+k) slots, k = 0..L-S (slot_init, then the normal tables)
     subdivided          level-L slots (normal_limit: N_S)
     tangents            level-L slots (tangent1, tangent2)
@@ -100,7 +100,7 @@ class Affected:
     blend_weights       level-L vertices (b)
     """
     positions: list
-    area_faces: np.ndarray
+    start_faces: np.ndarray
     slots: list
     subdivided: np.ndarray
     tangents: np.ndarray
@@ -159,8 +159,9 @@ def affected(plan: Plan, weights: bool = True) -> Affected | None:
     positions = [none]
     for l, t in enumerate(plan.vertex_tables):
         positions.append(union_values(e.get(f"vertex_tables.{l}"), readers(t, positions[-1])))
-    area_faces = _faces_of_vertices(plan.shading_faces, positions[S], _shading_vertices(plan)) if positions[S].size else none
-    slots = [union_values(e.get("slot_init"), readers(plan.slot_init, area_faces))]
+    start_faces = _faces_of_vertices(plan.shading_faces, positions[S], _shading_vertices(plan)) if positions[S].size else none
+    start_corners = csr_items(plan.shading_faces.offsets, start_faces).astype(np.int64)
+    slots = [union_values(e.get("slot_init"), readers(plan.slot_init, start_corners))]
     for k, t in enumerate(plan.normal_tables):
         slots.append(union_values(e.get(f"normal_tables.{k}"), readers(t, slots[-1])))
     subdivided = union_values(e.get("normal_limit"), readers(plan.normal_limit, slots[-1]))
@@ -183,7 +184,7 @@ def affected(plan: Plan, weights: bool = True) -> Affected | None:
         weights, blend_weights = [none] * (len(plan.blend_weight_tables) + 1), none
     fused = none if plan.limit_fused is None else \
         union_values(e.get("limit_fused"), readers(plan.limit_fused, p_l))
-    return Affected(positions, area_faces, slots, subdivided, tangents, corners, corner_sums, sector_normals,
+    return Affected(positions, start_faces, slots, subdivided, tangents, corners, corner_sums, sector_normals,
                     limit_normals_, limit_positions, weights, blend_weights, fused)
 
 

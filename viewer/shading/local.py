@@ -352,7 +352,7 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
     normal_tables = [once(t, lambda t=t, k=k: slot_rows(t, p_plan.normal_tables[k], S + k + 1, slot_maps[S + k],
                                                         states[S + k].num_slots))
                      for k, t in enumerate(plan.normal_tables)]
-    slot_init = once(plan.slot_init, lambda: slot_rows(plan.slot_init, p_plan.slot_init, S, maps.f[S],
+    slot_init = once(plan.slot_init, lambda: slot_rows(plan.slot_init, p_plan.slot_init, S, maps.c[S],
                                                        plan.slot_init.num_inputs))
     n_L = states[L].num_slots
     normal_limit = once(plan.normal_limit, lambda: slot_rows(plan.normal_limit, p_plan.normal_limit, L,

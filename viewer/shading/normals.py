@@ -408,7 +408,8 @@ def _retarget(sub: Table, row_slot: np.ndarray, target: Slots, target_corner_to_
 
 
 def slot_init_table(lvl: Level, slots: Slots) -> Table:
-    """Rows: the level's slots; inputs: its faces; weight 1: each slot sums the area vectors of the
-    faces of its region (all incident faces for a regular slot, hole faces included)."""
-    slot, faces = slot_regions(slots, lvl.corner_face)
-    return from_triplets(slot, faces, np.ones(slot.shape[0]), slots.num_slots, lvl.num_faces)
+    """Rows: the level's slots; inputs: its face corners; weight 1: each slot sums the start vectors
+    (viewer.shading.evaluate.start_vectors) of the corners at its vertex of the faces of its region
+    (all incident faces for a regular slot, hole faces included)."""
+    slot, corners = slot_regions(slots, np.arange(lvl.num_corners))
+    return from_triplets(slot, corners, np.ones(slot.shape[0]), slots.num_slots, lvl.num_corners)

@@ -1,7 +1,7 @@
 """The evaluation plan: everything the per-frame evaluation needs, built once per topology + sharpness + options.
 
 Data flows:  control positions P0 --(vertex tables)--> P_L --(limit tables)--> limit positions,
-tangents --> N_L;  level-S positions --(face normals, slot init)--> slot normals at S --(normal
+tangents --> N_L;  level-S positions --(corner start vectors, slot init)--> slot normals at S --(normal
 tables)--> slots at L --(normal limit)--> N_S;  control blend weights at W --(weight tables,
 weight limit)--> b.  Only positions change per frame; everything in the plan is position-free.
 
@@ -58,6 +58,8 @@ class Plan:
     level_faces: Faces              # level-L faces incl. holes (for corner_cross)
     num_slots: int                  # level-L slots
     averaging: str = "linear"
+    normal_weights: str = "uniform"     # the start vectors of the level-S slots (evaluate.start_vectors)
+    renormalize: str = "level"          # linear averaging: normalize after every level ("level") or not ("end")
     vertex_sectors: np.ndarray = field(default=None)   # (level-L vertices,) number of sectors of sharp vertices, else 0
     rules: np.ndarray = field(default=None)     # (level-L vertices,) limit rule 0 smooth 1 dart 2 crease 3 corner
     # optional, for evaluators that read each level-L position once for three tables: a

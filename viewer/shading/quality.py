@@ -102,7 +102,7 @@ def line_roughness(lines: np.ndarray, slot_normals: np.ndarray, region: np.ndarr
 def blended_slot_normals(limit: np.ndarray, subdivided: np.ndarray, weights: np.ndarray,
                          slot_vertex: np.ndarray, p: float) -> np.ndarray:
     """(slots, 3) N_B per slot: normalize((1 - b^p) N_L + b^p N_S) with the slot's vertex's b."""
-    bp = np.power(np.clip(weights[slot_vertex], 0.0, None), p)[:, None]
+    bp = np.power(np.clip(weights[slot_vertex], 0.0, 1.0), p)[:, None]
     n = (1.0 - bp) * limit + bp * subdivided
     length = np.linalg.norm(n, axis=1, keepdims=True)
     return n / np.where(length > 0, length, 1.0)
