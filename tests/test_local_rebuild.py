@@ -222,3 +222,40 @@ def test_a_patch_that_is_not_manifold_is_rebuilt_in_full(monkeypatch):
         reasons.append(builder.why_full)
     assert any(r and "does not build" in r for r in reasons), reasons
     check_equal(builder, builder.build(mesh, options), mesh, options)
+
+
+@pytest.mark.parametrize("W", [1, 2, 3])
+def test_an_edit_that_makes_an_extraordinary_vertex_sharp_moves_its_one_ring(W, monkeypatch):
+    """Under variant B a sharp extraordinary vertex is no seed: making one sharp (a second sharp
+    edge at it, so two sectors) takes the weight of its one-ring away at level W, and making it
+    smooth again gives it back; the local rebuild reaches that far and equals a full rebuild."""
+    from viewer.shading.blend_weights import extraordinary
+    from viewer.shading.build import refine_options
+    from viewer.subdiv.hierarchy import build_hierarchy
+
+    monkeypatch.setattr(local, "MAX_PATCH_SHARE", 1.0)
+    monkeypatch.setattr(local, "MAX_PATCHED_SHARE", 1.0)
+    mesh = read_obj(SHAPES / "catmark_pole8.obj")
+    options = Options.create(level=3, weights_level=W)
+    edges = mesh_edges(mesh)
+    valence = np.bincount(edges.ravel(), minlength=mesh.num_vertices)
+    pole = int(np.argmax(valence))                      # the valence-8 pole: an EV at every level
+    at_pole = edges[(edges == pole).any(axis=1)]
+    builder = PlanBuilder(mesh)
+    before = builder.build(mesh, options)
+    one = set_edges(mesh, at_pole[:1], 10.0)            # one sharp edge: a dart, still a seed
+    mid = builder.build(one, options)
+    two = set_edges(one, at_pole[4:5], 10.0)            # an opposite second edge: a crease, sharp
+    after = builder.build(two, options)
+    assert builder.last_build == "local"
+    check_equal(builder, after, two, options)
+    lvl = build_hierarchy(two, refine_options(options.resolve_for(two)), W).levels[W]
+    assert extraordinary(lvl)[pole]
+    b_before, b_after = before.control_blend_weights, after.control_blend_weights
+    assert mid.control_blend_weights[pole] == 1 and b_after[pole] == 0
+    dropped = np.flatnonzero((mid.control_blend_weights == 1) & (b_after == 0))
+    assert len(dropped) > 1                              # the pole and vertices of its faces
+    back = builder.build(one, options)                   # a dart again: the weights come back
+    check_equal(builder, back, one, options)
+    assert np.array_equal(back.control_blend_weights, mid.control_blend_weights)
+    assert np.array_equal(before.control_blend_weights[pole], mid.control_blend_weights[pole])
