@@ -95,9 +95,9 @@ def start_vectors(positions: np.ndarray, faces: Faces, weights: str = "uniform")
 
     A degenerate face (zero area vector) adds nothing.  docs/subdivision-and-shading.md has the
     measurements behind the default (uniform)."""
-    area = face_area_vectors(positions, faces)
     if weights == "corner-area":
         return corner_cross(positions, faces)
+    area = face_area_vectors(positions, faces)
     face = np.repeat(np.arange(len(faces.offsets) - 1), np.diff(faces.offsets))
     if weights == "area":
         return area[face]
