@@ -29,6 +29,13 @@ IDLE_AFTER_FRAMES = 3       # frames drawn after the last input before the loop 
 IDLE_WAIT = 0.25            # seconds the idle loop sleeps at most (it wakes on any event)
 BUILD_POLL = 0.02           # ... while the worker builds, so that its result is shown at once
 BUILD_FRAME_INTERVAL = 0.1  # seconds between frames drawn for input while the worker builds
+TEXT_POLL = 0.02            # seconds the loop waits at most for events while a text field is active
+
+
+def _printable_key(glfw, key: int) -> bool:
+    """Whether a key types a character (its character event carries what it types)."""
+    return (glfw.KEY_SPACE <= key <= glfw.KEY_GRAVE_ACCENT or key in (glfw.KEY_WORLD_1, glfw.KEY_WORLD_2)
+            or (glfw.KEY_KP_0 <= key <= glfw.KEY_KP_EQUAL and key != glfw.KEY_KP_ENTER))
 
 
 class NoDisplay(SemisharpError):
@@ -123,6 +130,7 @@ class ViewerWindow:
         self._title = None
         self._events = self._events_seen = 0     # input events so far / at the last frame
         self._quiet_frames = 0
+        self._text_click = False                 # a left press into a text field not taken by ImGui yet
         self.frames = 0
         self.last_pixels = None
         self._last_step = float("-inf")
@@ -215,7 +223,14 @@ class ViewerWindow:
 
     def mouse_button(self, button: int, action: int, mods: int = 0) -> None:
         self._events += 1
-        self._imgui.backends.glfw_mouse_button_callback(self._address, button, action, mods)
+        imgui = self._imgui
+        if action == self._glfw.PRESS and button == self._glfw.MOUSE_BUTTON_LEFT:
+            # a click into a text field makes it take the keys typed next, even before the frame
+            # that activates it (at a few frames a second the first letters would be shortcuts);
+            # a click elsewhere gives them back to the viewer
+            self._text_click = imgui.get_mouse_cursor() == imgui.MouseCursor_.text_input
+            self.input.captured_keyboard = self._text_click
+        imgui.backends.glfw_mouse_button_callback(self._address, button, action, mods)
         self.input.on_mouse_button(button, action, mods)
 
     def scroll(self, dx: float, dy: float) -> None:
@@ -225,8 +240,15 @@ class ViewerWindow:
 
     def key(self, key: int, action: int, mods: int = 0, scancode: int = 0) -> None:
         self._events += 1
-        # Tab is the selection mode's key: ImGui would move its keyboard focus into the panel
-        if key != self._glfw.KEY_TAB or self._imgui.get_io().want_text_input:
+        glfw = self._glfw
+        typing = self.typing()
+        # Tab is the selection mode's key: ImGui would move its keyboard focus into the panel.  While
+        # text is typed, the keys of characters stay out of ImGui: their character events carry the
+        # text, and ImGui takes every character queued since the last frame in one frame, but a key
+        # pressed and released between two frames over two (its input queue "trickles"), so that
+        # at a few frames a second the keys of a path typed fast would fall behind
+        chars = typing and _printable_key(glfw, key) and not mods & (glfw.MOD_CONTROL | glfw.MOD_ALT | glfw.MOD_SUPER)
+        if (key != glfw.KEY_TAB or typing) and not chars:
             self._imgui.backends.glfw_key_callback(self._address, key, scancode, action, mods)
         self.input.on_key(key, action, mods)
 
@@ -317,7 +339,9 @@ class ViewerWindow:
         self.input.captured_mouse = io.want_capture_mouse
         # the panel takes keys only while text is typed into it (a path, a number): it has no
         # keyboard navigation, and a modal question the viewer answers keys for itself
-        self.input.captured_keyboard = io.want_text_input
+        self.input.captured_keyboard = self.typing()
+        if not self.input_queued():
+            self._text_click = False
 
         self._update_hover()
         self.scene.sync(state)
@@ -346,16 +370,33 @@ class ViewerWindow:
         state = self.state
         settled = self._quiet_frames >= IDLE_AFTER_FRAMES or state.worker.busy()
         journal = state.journal_wait()
-        if state.view.animate or (journal is not None and journal <= 0):
+        if state.view.animate or (journal is not None and journal <= 0) or self.input_queued():
             return False
         return (settled and self._events == self._events_seen and not state.screenshot_requests
                 and not state.frame_pending and not any(h.fresh for h in self.scene.halves.values())
                 and (self.scene.multisampled or not state.multisample_now() or not self.scene.samples))
 
+    def typing(self) -> bool:
+        """Whether keys go to a text field of the panel: one is active (also in the frame that
+        activated it, before ImGui says it wants text input), or a click into one waits in ImGui's
+        input queue."""
+        imgui = self._imgui
+        context = imgui.get_current_context()
+        active = context.active_id != 0 and context.active_id == context.input_text_state.id_
+        return bool(imgui.get_io().want_text_input or active or (self._text_click and self.input_queued()))
+
+    def input_queued(self) -> bool:
+        """Whether ImGui holds input it has not taken yet: it takes a key pressed and released
+        between two frames over two frames (and so, at a slow frame rate, a burst of typing over
+        many); the loop draws on until it has taken all of it."""
+        return self._imgui.get_current_context().input_events_queue.size() > 0
+
     def run_once(self) -> bool:
         """One turn of the interactive loop: while idle, sleep until an event (while the worker
-        builds, only briefly, to show its result at once) and draw nothing if none came; otherwise
-        draw a frame.  False once the window is closing."""
+        builds, only briefly, to show its result at once; while a text field is active, polling
+        every TEXT_POLL seconds) and draw nothing if none came; otherwise draw a frame.  Input ImGui
+        has not taken yet is never left waiting for the next event.  False once the window is
+        closing."""
         worker = self.state.worker
         if worker.has_results():
             return self.step()         # new tables: on screen now (their wake-up event may be spent)
@@ -367,6 +408,8 @@ class ViewerWindow:
             return not self.should_close
         if self.idle():
             timeout = BUILD_POLL if worker.busy() else IDLE_WAIT
+            if self.input.captured_keyboard:
+                timeout = min(timeout, TEXT_POLL)
             journal = self.state.journal_wait()
             if journal is not None:
                 timeout = min(timeout, max(journal, 0.0))
