@@ -21,6 +21,7 @@ class Refined:
     face_offsets: np.ndarray     # level-N faces without hole faces
     face_indices: np.ndarray
     corner_normals: np.ndarray | None  # (len(face_indices), 3) for the requested normal field
+    blend_weights: np.ndarray | None = None  # (n,) the limit blend weight b of each vertex, in [0, 1]
 
 
 def corner_normals(frame, plan, field: str, p: float, positions: str = "limit") -> np.ndarray:
@@ -58,8 +59,9 @@ def refine(mesh: Mesh, options: Options, normals: str | None = None, backend: st
         frame = evaluator.read_frame()
     n = frame.positions.shape[0]
     cn = corner_normals(frame, plan, normals, options.p, options.positions) if normals else None
+    b = np.clip(np.asarray(frame.blend_weights, np.float64)[:n], 0.0, 1.0)   # as the blend uses it
     return Refined(frame.positions, frame.limit_positions, frame.limit_normals[:n], plan.vertex_sectors, plan.rules,
-                   plan.faces.offsets, plan.faces.indices, cn)
+                   plan.faces.offsets, plan.faces.indices, cn, b)
 
 
 def render_to_png(mesh: Mesh, options: Options, out, size=(640, 480), view=(30.0, 20.0), cage=False,

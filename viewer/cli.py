@@ -174,11 +174,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="draw the control cage, sharp edges coloured by sharpness (default: off)")
     p.set_defaults(handler=_cmd_render)
 
-    p = command("refine", "write the level-N mesh (and its limit positions and normals)",
-                "semisharp refine model.obj --level 2 -o refined.obj --limit limit.txt --normals blended")
+    p = command("refine", "write the level-N mesh with its normals as OBJ, glTF or USD (a bake of the shading "
+                "that other programs draw), and its limit positions and normals",
+                "semisharp refine model.obj --level 2 --positions limit --normals blended -o model.glb")
     p.add_argument("mesh", metavar="MESH", help="OBJ or USD file to refine")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.obj",
-                   help="OBJ file to write: v and f lines, hole faces left out (required)")
+    p.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="file to write, its format from its suffix: .obj (v and f lines; with --normals a vn per "
+                        "face corner, f v//vn), .glb or .gltf (glTF 2.0: the faces split into triangles as the "
+                        "renderer splits them, POSITION and NORMAL per vertex and normal pair, the blend weight as "
+                        "_BLEND_WEIGHT, Y up, metres; an OBJ counts as Y up in metres), .usda, .usdc or .usd "
+                        "(a UsdGeomMesh with subdivisionScheme none, faceVarying normals, "
+                        "primvars:semisharp:blendWeight, the source's upAxis and metersPerUnit); hole faces left "
+                        "out. A bake for other programs to draw as the viewer does: --positions limit (the "
+                        "positions the viewer draws, on the limit surface) with --normals blended (required)")
     p.add_argument("--limit", metavar="OUT.txt",
                    help="also write one line 'x y z nx ny nz k r' per vertex of OUT.obj: limit position, "
                         "unit limit normal (0 0 0 for a vertex in no face), number of sectors (0 unless "
@@ -328,23 +336,38 @@ def _cmd_convert(args) -> int:
 
 
 def _cmd_refine(args) -> int:
-    from .atomic import write_texts_atomic
-    from .mesh.obj import format_plain_obj
+    import contextlib
+    from pathlib import Path
+    from .atomic import atomic_output
+    from .bake import bake, check_output, mesh_name, source_units, write_output
     options = options_from_args(args)
-    mesh = read_mesh_of(args)
+    # before any work: the format of -o by its suffix (and its writer's module), the two paths
+    fmt = check_output(args.output)
+    if args.limit and Path(args.limit).resolve() == Path(args.output).resolve():
+        raise SemisharpError("the same file is named for two outputs", args.output)
     refine = _feature("refine", "viewer.api", "refine")
-    result = refine(mesh, options, normals=args.normals, backend=args.backend)
-    positions = result.limit_positions if options.positions == "limit" else result.positions
-    normals = result.corner_normals if args.normals else None
-    header = (f"semisharp {__version__} refine: level {options.level}, {options.positions} positions"
-              + (f", {options.normals} normals" if normals is not None else "") + f", from {args.mesh}")
-    # Format everything before writing anything, so that an error leaves no output at all.
-    outputs = [(args.output, format_plain_obj(positions, result.face_offsets, result.face_indices, normals,
-                                              header=header))]
-    if args.limit:
-        outputs.append((args.limit, format_limit(result.limit_positions, result.limit_normals,
-                                                 result.vertex_sectors, result.rules)))
-    write_texts_atomic(outputs)
+    with contextlib.ExitStack() as stack:
+        # temporary files beside the outputs, made before the work (a bad path fails first) and
+        # renamed into place only when everything is written: an error leaves no output at all
+        tmp = stack.enter_context(atomic_output(args.output))
+        tmp_limit = stack.enter_context(atomic_output(args.limit)) if args.limit else None
+        mesh = read_mesh_of(args)
+        result = refine(mesh, options, normals=args.normals, backend=args.backend)
+        normals = result.corner_normals if args.normals else None
+        header = (f"semisharp {__version__} refine: level {options.level}, {options.positions} positions"
+                  + (f", {options.normals} normals" if normals is not None else "") + f", from {args.mesh}")
+        up, meters_per_unit = source_units(args.mesh)
+        info = {"level": options.level, "positions": options.positions, "normals": args.normals,
+                "p": options.p, "source": str(args.mesh)}
+        baked = bake(result, up, meters_per_unit, options.positions, mesh_name(mesh, args.mesh), info)
+        write_output(fmt, [baked], tmp, args.output, header)
+        if tmp_limit is not None:
+            text = format_limit(result.limit_positions, result.limit_normals, result.vertex_sectors, result.rules)
+            try:
+                with open(tmp_limit, "w", encoding="utf-8", newline="\n") as f:
+                    f.write(text)
+            except OSError as err:
+                raise SemisharpError(f"cannot write: {err.strerror}", args.limit) from None
     return 0
 
 

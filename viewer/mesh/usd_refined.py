@@ -1,0 +1,102 @@
+"""USD output of baked meshes (viewer.bake.BakedMesh): refined UsdGeomMeshes that renderers draw
+as they are, with Pixar's usd-core.
+
+``format_refined_stage(meshes, name)`` makes a stage with one Xform ``/NAME`` (the default prim;
+NAME: the output file's name) holding one UsdGeomMesh per source mesh, named as it (the source
+prim's name, or the OBJ file's stem):
+
+* ``subdivisionScheme = "none"``: the mesh is refined already, and a renderer must not subdivide
+  it again;
+* ``points`` (float32) and ``extent``, ``faceVertexCounts`` / ``faceVertexIndices``: the drawn
+  level-N faces (hole faces left out), right-handed, as the bake's polygons (not split into
+  triangles: a renderer splits them itself);
+* ``normals`` with interpolation ``faceVarying``: one per face corner, in face-vertex order (each
+  turned to its face's side, the normal the viewer draws at that corner), where the bake has them;
+* ``primvars:semisharp:blendWeight`` (float, ``vertex`` interpolation): the limit blend weight b;
+* the stage's ``upAxis`` and ``metersPerUnit`` are the source's (an OBJ: Y and 1): the positions
+  are the source's numbers, in its world space.
+
+The stage's layer documentation is the header of the bake (what it was made from and with).
+This module is kept apart from viewer.mesh.usd (the control meshes it reads and writes), whose
+helpers it uses.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SemisharpError
+from .usd import _first_error, _int32, _pxr
+
+BLEND_WEIGHT_PRIMVAR = "semisharp:blendWeight"
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def format_refined_stage(meshes, name: str = "Refined", documentation: str = ""):
+    """An in-memory stage with ``meshes`` (viewer.bake.BakedMesh) under the Xform ``/name``."""
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdUtils, Vt = _pxr(name)
+    if not meshes:
+        raise SemisharpError("no mesh to write")
+    units = {(m.up_axis, m.meters_per_unit) for m in meshes}
+    if len(units) != 1:
+        raise SemisharpError("the meshes of one USD file must share one up axis and unit")
+    ((up, mpu),) = units
+    stage = Usd.Stage.CreateInMemory()
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z if up == "z" else UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, float(mpu))
+    if documentation:
+        stage.GetRootLayer().documentation = documentation
+    root = UsdGeom.Xform.Define(stage, Sdf.Path.absoluteRootPath.AppendChild(Tf.MakeValidIdentifier(name or "Refined")))
+    stage.SetDefaultPrim(root.GetPrim())
+    taken = set()
+    for m in meshes:
+        prim_name = Tf.MakeValidIdentifier(m.name or "Mesh")
+        base, k = prim_name, 1
+        while prim_name in taken:
+            k += 1
+            prim_name = f"{base}_{k}"
+        taken.add(prim_name)
+        _define_mesh(stage, root.GetPath().AppendChild(prim_name), m, (Sdf, UsdGeom, Vt))
+    return stage
+
+
+def _define_mesh(stage, path, m, modules):
+    Sdf, UsdGeom, Vt = modules
+    positions = np.asarray(m.positions, np.float64).reshape(-1, 3)
+    if positions.size and np.abs(positions).max() > _FLOAT32_MAX:
+        raise SemisharpError("a position is beyond the float32 range of USD points")
+    points = Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(positions.astype(np.float32)))
+    mesh = UsdGeom.Mesh.Define(stage, path)
+    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    mesh.CreatePointsAttr(points)
+    mesh.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(points))
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(_int32(np.diff(m.face_offsets))))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(_int32(m.face_indices)))
+    if m.corner_normals is not None:
+        normals = np.ascontiguousarray(np.asarray(m.corner_normals, np.float64).astype(np.float32))
+        mesh.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(normals))
+        mesh.SetNormalsInterpolation(UsdGeom.Tokens.faceVarying)
+    weights = np.ascontiguousarray(np.asarray(m.blend_weights, np.float64).astype(np.float32))
+    primvar = UsdGeom.PrimvarsAPI(mesh.GetPrim()).CreatePrimvar(
+        BLEND_WEIGHT_PRIMVAR, Sdf.ValueTypeNames.FloatArray, UsdGeom.Tokens.vertex)
+    primvar.Set(Vt.FloatArray.FromNumpy(weights))
+    return mesh
+
+
+def export_refined_usd(meshes, tmp, destination=None, name: str = "Refined", documentation: str = "") -> None:
+    """Write ``format_refined_stage(meshes, name)`` to the file ``tmp`` (.usda text, .usdc or .usd
+    crate, by its suffix); errors name ``destination`` (default: tmp)."""
+    where = str(destination if destination is not None else tmp)
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdUtils, Vt = _pxr(where)
+    stage = format_refined_stage(meshes, name, documentation)
+    diagnostics = UsdUtils.CoalescingDiagnosticDelegate()
+    try:
+        ok = stage.GetRootLayer().Export(str(Path(tmp)))
+    except Tf.ErrorException as err:
+        raise SemisharpError(f"cannot write: {_first_error(err)}", where) from None
+    finally:
+        diagnostics.TakeUncoalescedDiagnostics()
+    if not ok:
+        raise SemisharpError("cannot write the USD file", where)
