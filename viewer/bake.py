@@ -37,16 +37,12 @@ from pathlib import Path
 import numpy as np
 
 from .errors import SemisharpError
-from .indexing import run_index
+from .mesh.gltf import GLTF_HINT, fan_triangles, gltf_frame, gltf_vertices  # noqa: F401 (used by the tests and tools)
 
 OUTPUT_FORMATS = {".obj": "obj", ".glb": "glb", ".gltf": "gltf", ".usda": "usd", ".usdc": "usd", ".usd": "usd"}
 OBJ_UP_AXIS = "y"
 OBJ_METERS_PER_UNIT = 1.0
 USD_FALLBACK_METERS_PER_UNIT = 0.01   # UsdGeom's fallback (centimetres) where a stage does not say
-
-GLTF_HINT = ("writing glTF needs pygltflib, which is not installed: pip install pygltflib "
-             "(or reinstall semisharp: pip install -e .)")
-
 
 # --------------------------------------------------------------------------------------------
 # the output path
@@ -157,67 +153,6 @@ def bake(refined, up_axis: str = OBJ_UP_AXIS, meters_per_unit: float = OBJ_METER
     b = getattr(refined, "blend_weights", None)
     b = np.zeros(len(x)) if b is None else np.clip(np.asarray(b, np.float64).reshape(-1), 0.0, 1.0)
     return BakedMesh(x, offsets, indices, normals, b, name, up_axis, float(meters_per_unit), dict(info or {}))
-
-
-# --------------------------------------------------------------------------------------------
-# triangles and glTF vertices
-
-def fan_triangles(face_offsets) -> np.ndarray:
-    """(T, 3) int64 face-corner ids of the triangles the renderer draws: face (c0, .., c_{k-1}) ->
-    (c0, c_j, c_{j+1}), j = 1..k-2 (viewer.gpu.render.fan_triangles, without its GPU imports)."""
-    off = np.asarray(face_offsets, dtype=np.int64)
-    sizes = np.diff(off)
-    tris = np.maximum(sizes - 2, 0)
-    face = np.repeat(np.arange(len(sizes)), tris)
-    j = run_index(tris) + 1
-    first = off[:-1][face]
-    return np.stack([first, first + j, first + j + 1], axis=1).reshape(-1, 3)
-
-
-def gltf_frame(up_axis: str, meters_per_unit: float) -> tuple[np.ndarray, np.ndarray]:
-    """(M, R): glTF position = M @ position (Y up, metres), glTF normal = R @ normal.  A Z-up
-    world is turned by -90 degrees about x, (x, y, z) -> (x, z, -y); M = R * meters_per_unit."""
-    r = np.eye(3) if up_axis != "z" else np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
-    return r * float(meters_per_unit), r
-
-
-@dataclass
-class GltfVertices:
-    """The glTF vertices of a BakedMesh: one per distinct (vertex, float32 normal) pair."""
-
-    vertex: np.ndarray        # (m,) the mesh vertex of each glTF vertex
-    positions: np.ndarray     # (m, 3) float32, glTF frame (Y up, metres)
-    normals: np.ndarray | None  # (m, 3) float32, glTF frame, or None
-    blend_weights: np.ndarray   # (m,) float32
-    of_corner: np.ndarray     # (corners,) the glTF vertex of each face corner
-    triangles: np.ndarray     # (T, 3) glTF vertex ids
-
-
-def gltf_vertices(mesh: BakedMesh) -> GltfVertices:
-    """Corners with the same vertex and the same float32 normal share one glTF vertex (in order of
-    their first corner); the triangles are ``fan_triangles`` of the faces."""
-    m, r = gltf_frame(mesh.up_axis, mesh.meters_per_unit)
-    corner_vertex = mesh.face_indices
-    if mesh.corner_normals is None:
-        vertex, of_corner = np.unique(corner_vertex, return_inverse=True)
-        normals = None
-    else:
-        n32 = np.ascontiguousarray((mesh.corner_normals @ r.T).astype(np.float32))
-        key = np.concatenate([corner_vertex[:, None].astype(np.int64),
-                              n32.view(np.int32).astype(np.int64)], axis=1)
-        _, first_corner, of_corner = np.unique(key, axis=0, return_index=True, return_inverse=True)
-        # number the glTF vertices in order of their first corner
-        order = np.argsort(first_corner, kind="stable")
-        rank = np.empty_like(order)
-        rank[order] = np.arange(len(order))
-        of_corner = rank[of_corner.reshape(-1)]
-        first = first_corner[order]
-        vertex = corner_vertex[first]
-        normals = n32[first]
-    positions = (np.asarray(mesh.positions, np.float64)[vertex] @ m.T).astype(np.float32)
-    triangles = of_corner.reshape(-1)[fan_triangles(mesh.face_offsets)]
-    return GltfVertices(np.asarray(vertex, np.int64), positions, normals,
-                        mesh.blend_weights[vertex].astype(np.float32), of_corner.reshape(-1), triangles)
 
 
 # --------------------------------------------------------------------------------------------

@@ -10,8 +10,8 @@ already) and one mesh with one triangle primitive:
   application-specific attribute, which engines ignore or keep as a custom attribute);
 * indices (unsigned short where every index is below 65535, else unsigned int): the faces split as
   the renderer splits them, (c0, c_j, c_j+1), into the glTF vertices of
-  ``viewer.bake.gltf_vertices`` (one per distinct vertex and normal pair);
-* the positions in glTF's frame, Y up and metres (``viewer.bake.gltf_frame``: a Z-up stage is
+  ``gltf_vertices`` (one per distinct vertex and normal pair);
+* the positions in glTF's frame, Y up and metres (``gltf_frame``: a Z-up stage is
   turned by -90 degrees about x, and every length times the stage's metersPerUnit);
 * one shared material, double-sided (semisharp draws both sides), dielectric, in the viewer's
   surface colour; the mesh's ``extras.semisharp`` say what it was baked from and with.
@@ -20,10 +20,12 @@ already) and one mesh with one triangle primitive:
 from __future__ import annotations
 
 import base64
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import SemisharpError
+from ..indexing import run_index
 
 ARRAY_BUFFER = 34962
 ELEMENT_ARRAY_BUFFER = 34963
@@ -34,7 +36,74 @@ TRIANGLES = 4
 # the viewer's surface colour (shaders/surface.frag MATERIAL), which it writes to the screen as is:
 # glTF base colours are linear, so these are its sRGB values decoded
 VIEWER_COLOR_SRGB = (0.70, 0.76, 0.86)
+GLTF_HINT = ("writing glTF needs pygltflib, which is not installed: pip install pygltflib "
+             "(or reinstall semisharp: pip install -e .)")
 
+
+# --------------------------------------------------------------------------------------------
+# triangles and glTF vertices (viewer.bake.BakedMesh in, arrays out)
+
+def fan_triangles(face_offsets) -> np.ndarray:
+    """(T, 3) int64 face-corner ids of the triangles the renderer draws: face (c0, .., c_{k-1}) ->
+    (c0, c_j, c_{j+1}), j = 1..k-2 (viewer.gpu.render.fan_triangles, without its GPU imports)."""
+    off = np.asarray(face_offsets, dtype=np.int64)
+    sizes = np.diff(off)
+    tris = np.maximum(sizes - 2, 0)
+    face = np.repeat(np.arange(len(sizes)), tris)
+    j = run_index(tris) + 1
+    first = off[:-1][face]
+    return np.stack([first, first + j, first + j + 1], axis=1).reshape(-1, 3)
+
+
+def gltf_frame(up_axis: str, meters_per_unit: float) -> tuple[np.ndarray, np.ndarray]:
+    """(M, R): glTF position = M @ position (Y up, metres), glTF normal = R @ normal.  A Z-up
+    world is turned by -90 degrees about x, (x, y, z) -> (x, z, -y); M = R * meters_per_unit."""
+    r = np.eye(3) if up_axis != "z" else np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+    return r * float(meters_per_unit), r
+
+
+@dataclass
+class GltfVertices:
+    """The glTF vertices of a BakedMesh: one per distinct (vertex, float32 normal) pair."""
+
+    vertex: np.ndarray        # (m,) the mesh vertex of each glTF vertex
+    positions: np.ndarray     # (m, 3) float32, glTF frame (Y up, metres)
+    normals: np.ndarray | None  # (m, 3) float32, glTF frame, or None
+    blend_weights: np.ndarray   # (m,) float32
+    of_corner: np.ndarray     # (corners,) the glTF vertex of each face corner
+    triangles: np.ndarray     # (T, 3) glTF vertex ids
+
+
+def gltf_vertices(mesh) -> GltfVertices:
+    """The glTF vertices of ``mesh`` (a viewer.bake.BakedMesh): corners with the same vertex and the
+    same float32 normal share one (in order of their first corner); the triangles are
+    ``fan_triangles`` of the faces."""
+    m, r = gltf_frame(mesh.up_axis, mesh.meters_per_unit)
+    corner_vertex = mesh.face_indices
+    if mesh.corner_normals is None:
+        vertex, of_corner = np.unique(corner_vertex, return_inverse=True)
+        normals = None
+    else:
+        n32 = np.ascontiguousarray((mesh.corner_normals @ r.T).astype(np.float32))
+        key = np.concatenate([corner_vertex[:, None].astype(np.int64),
+                              n32.view(np.int32).astype(np.int64)], axis=1)
+        _, first_corner, of_corner = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        # number the glTF vertices in order of their first corner
+        order = np.argsort(first_corner, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        of_corner = rank[of_corner.reshape(-1)]
+        first = first_corner[order]
+        vertex = corner_vertex[first]
+        normals = n32[first]
+    positions = (np.asarray(mesh.positions, np.float64)[vertex] @ m.T).astype(np.float32)
+    triangles = of_corner.reshape(-1)[fan_triangles(mesh.face_offsets)]
+    return GltfVertices(np.asarray(vertex, np.int64), positions, normals,
+                        mesh.blend_weights[vertex].astype(np.float32), of_corner.reshape(-1), triangles)
+
+
+# --------------------------------------------------------------------------------------------
+# the file
 
 def srgb_to_linear(c: float) -> float:
     return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
@@ -46,9 +115,7 @@ def format_gltf(meshes, binary: bool = True, generator: str = "semisharp") -> by
     try:
         import pygltflib as g
     except ImportError:
-        from ..bake import GLTF_HINT
         raise SemisharpError(GLTF_HINT) from None
-    from ..bake import gltf_vertices
 
     blob = bytearray()
     views, accessors = [], []
