@@ -116,6 +116,8 @@ def test_help_shows_every_option_with_its_values_and_default(command):
             assert f"{f.flag} {{{','.join(f.choices)}}}" in text, f.flag
             for choice in f.choices:
                 assert choice in f.help
+        elif f.kind == "bool":           # --wireframe, --no-wireframe
+            assert f"{f.flag}, --no-{f.flag[2:]}" in text and f.values_text() in text, f.flag
         else:
             assert f"{f.flag} {f.cli_metavar()}" in text and f.values_text() in text, f.flag
         default = "(required)" if command in f.required_for else f"(default: {f.default_text(command)})"

@@ -133,8 +133,8 @@ def test_figure1_shows_four_different_surfaces(figures):
     """Figure 1: the panels s = 0 .. 3 differ from one another (s = 0 and 1 least)."""
     f1 = read_png(figures / "figure1.png")
     h = f1.shape[0]
-    # five panels side by side, 160 wide with 6-pixel gaps: the middle of each s panel
-    middles = [f1[h // 3: 2 * h // 3, 6 + k * 166 + 40: 6 + k * 166 + 120] for k in range(1, 5)]
+    # five panels side by side, 160 wide with 6-pixel gaps: each s panel (its surface fills it)
+    middles = [f1[h // 6: 5 * h // 6, 6 + k * 166 + 10: 6 + k * 166 + 150] for k in range(1, 5)]
     assert _panels_differ(middles[1], middles[2]) and _panels_differ(middles[2], middles[3])
     assert _panels_differ(middles[0], middles[3])
 

@@ -20,14 +20,14 @@ EXPECTED_INVALIDATES = {
     "shading_level": "plan", "weights_level": "plan", "weights": "plan", "variant": "plan", "darts": "plan",
     "normal_weights": "plan", "renormalize": "plan", "averaging": "evaluation",
     "mode": "picture", "normals": "picture", "p": "picture", "isophote_frequency": "picture",
-    "positions": "picture",
+    "positions": "picture", "wireframe": "picture", "up": "picture",
 }
-PICTURE_ONLY = {"mode", "normals", "isophote_frequency"}      # view and render, not refine
+PICTURE_ONLY = {"mode", "normals", "isophote_frequency", "wireframe", "up"}      # view and render, not refine
 MODULE_TUPLES = {
     "scheme": opt.SCHEMES, "crease_method": opt.CREASE_METHODS, "boundary": opt.BOUNDARY_MODES, "smooth_triangles": opt.SMOOTH_TRIANGLES,
     "weights": opt.WEIGHT_METHODS, "variant": opt.VARIANTS, "darts": opt.DART_MODES, "averaging": opt.AVERAGING,
     "normal_weights": opt.NORMAL_WEIGHTS, "renormalize": opt.RENORMALIZE,
-    "positions": opt.POSITIONS, "mode": opt.MODES, "normals": opt.NORMAL_FIELDS,
+    "positions": opt.POSITIONS, "mode": opt.MODES, "normals": opt.NORMAL_FIELDS, "up": opt.UP_AXES,
 }
 
 
@@ -38,6 +38,8 @@ def other_value(f: OptionField, base: Options):
         return next(c for c in f.choices if c != current)
     if f.kind == "int":
         return current - 1 if current > max(f.minimum, 0) else current + 1
+    if f.kind == "bool":
+        return not current
     return current * 2
 
 

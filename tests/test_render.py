@@ -149,9 +149,15 @@ def test_level_positions_and_ngons(ctx):
     assert non_background(image).mean() > 0.15
     q, f = stretched_cube()
     cube = smooth_plan(q, f, 1)
-    limit = render(ctx, q, cube, Options())
-    level = render(ctx, q, cube, Options(positions="level"))
-    assert non_background(level).sum() > non_background(limit).sum()  # level-1 hull is larger
+    # one camera for both (each picture alone is framed to fill the view): the level-1 hull is larger
+    from viewer.figures.draw import Canvas, View
+    from viewer.gpu.render import Renderer
+    with Renderer(ctx, cube) as renderer, Canvas(ctx, SIZE) as canvas:
+        renderer.update(q)
+        hull = renderer.framing_points(Options(positions="level"))
+        limit, level = (canvas.render(renderer, View(), Options(positions=where), points=hull)
+                        for where in ("limit", "level"))
+    assert non_background(level).sum() > 1.05 * non_background(limit).sum()
 
 
 def test_camera_frames_everything():

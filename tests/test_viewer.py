@@ -159,10 +159,10 @@ def test_orbit_pan_zoom_and_keys_change_the_picture(open_viewer):
     drag(viewer, (150, 200), (80, 0))
     np.testing.assert_array_equal(cam.rotation, rotation)
 
-    # shift + left drag pans: the model moves right with the cursor
-    x0 = bbox(model_mask(view_pixels(viewer), state.view.background))[0]
+    # shift + left drag pans: the model moves right with the cursor (below the view's label)
+    x0 = bbox(model_mask(view_pixels(viewer)[40:], state.view.background))[0]
     drag(viewer, view_centre(viewer), (40, 0), mods=glfw.MOD_SHIFT)
-    assert bbox(model_mask(view_pixels(viewer), state.view.background))[0] == pytest.approx(x0 + 40, abs=3)
+    assert bbox(model_mask(view_pixels(viewer)[40:], state.view.background))[0] == pytest.approx(x0 + 40, abs=3)
 
     # the wheel zooms towards the cursor: closer, bigger
     area = model_mask(view_pixels(viewer), state.view.background).sum()
@@ -174,12 +174,16 @@ def test_orbit_pan_zoom_and_keys_change_the_picture(open_viewer):
     # F frames all again, 1 looks from the front, O switches to orthographic, Home resets
     viewer.key(glfw.KEY_F, glfw.PRESS)
     viewer.step()
+    # framed: the drawn points' projected extent centred, filling 90% of the view's width or height
+    points = viewer.scene.renderer("left").framing_points(state.options["left"])
+    x, y, w, h = state.view_rect
+    ndc_points = np.array([cam.project(p, w / h)[:2] for p in points])
+    lo, hi = ndc_points.min(axis=0), ndc_points.max(axis=0)
+    np.testing.assert_allclose(lo + hi, 0.0, atol=1e-9)
+    assert max(hi - lo) == pytest.approx(2 * 0.9, abs=1e-9)
     viewer.key(glfw.KEY_1, glfw.PRESS)
     viewer.step()
     np.testing.assert_allclose(cam.axes()[2], [0, 0, 1], atol=1e-12)
-    from viewer.gpu.camera import bounding_sphere
-    centre, _ = bounding_sphere(viewer.scene.renderer("left").framing_points(state.options["left"]))
-    np.testing.assert_allclose(cam.target, centre, atol=1e-9)
     front = view_pixels(viewer)
     viewer.key(glfw.KEY_O, glfw.PRESS)
     viewer.step()

@@ -77,6 +77,7 @@ def render_to_png(mesh: Mesh, options: Options, out, size=(640, 480), view=(30.0
 
     plan = plan if plan is not None else build_plan(mesh, options)
     cage_data = tuple(control_cage(mesh)) if cage is True else (cage or None)
+    options = options.with_(up=options.resolve_for(mesh).up)      # the option, else the mesh's up axis
     image = render_image(mesh.positions, plan, options, size=size, view=view, cage=cage_data)
     write_png(out, image)
     return image

@@ -12,7 +12,7 @@ and refine; ``"picture"``: view and render) and what a change of it invalidates:
 ``plan``        the plan's shading tables (normal slots, blend weights) and how N_S starts:
                 shading_level, weights_level, weights, variant, darts, normal_weights, renormalize
 ``evaluation``  only which kernel evaluates the kept plan: averaging
-``picture``     only the drawing: positions, p, mode, normals, isophote_frequency
+``picture``     only the drawing: positions, p, mode, normals, isophote_frequency, wireframe, up
 =============== ===================================================================================
 
 Each kind implies the ones after it (new refinement tables need a new plan, which is evaluated and
@@ -22,8 +22,8 @@ An ``Options`` is validated when it is made: a bad value raises a ``SemisharpErr
 field and its flag, e.g. ``option variant (--variant): invalid value 'C'; allowed: A, B``.  The
 shading level S and the weights level W must not exceed the level L; the command line refuses
 S > L or W > L, the viewer clamps them instead (``Options.clamped(**kw)``,
-``options.with_(clamp_levels=True, **kw)``).  ``None`` for scheme, crease_method, boundary and
-smooth_triangles means "what the mesh's tags say" (resolved with ``resolve_for(mesh)``).
+``options.with_(clamp_levels=True, **kw)``).  ``None`` for scheme, crease_method, boundary,
+smooth_triangles and up means "what the mesh's tags say" (resolved with ``resolve_for(mesh)``).
 """
 
 from __future__ import annotations
@@ -47,6 +47,7 @@ RENORMALIZE = ("level", "end")
 POSITIONS = ("limit", "level")
 MODES = ("shaded", "isophotes", "weights", "normals", "difference")
 NORMAL_FIELDS = ("limit", "subdivided", "blended")
+UP_AXES = ("y", "z")
 
 MIN_LEVEL = 1   # limit stencils need a level of quads (Catmull-Clark) or triangles (Loop)
 MAX_LEVEL = 8
@@ -305,6 +306,17 @@ class Options:
         label="Isophote frequency",
         help="stripes per unit of dot(N, direction) in isophotes mode",
         commands="picture", invalidates="picture")
+    wireframe: bool = _describe(
+        False, kind="bool", label="Wireframe",
+        help="draw the edges of the level-L faces on the surface (thin, dim, hidden where the surface "
+             "covers them), at the positions drawn",
+        commands="picture", invalidates="picture")
+    up: str | None = _describe(
+        None, kind="choice", choices=UP_AXES, label="Up axis",
+        unset="the mesh's up axis (a USD stage's upAxis), else y",
+        help="the world's up axis: y or z (Z-up models such as CAD and Blender exports stand upright "
+             "with z); the views, the orbit and the preset views (front, right, top) follow it",
+        commands="picture", invalidates="picture")
 
     def __post_init__(self):
         for f in FIELDS:
@@ -359,12 +371,13 @@ class Options:
         return next((k for k in INVALIDATIONS if k in kinds), None)
 
     def resolve_for(self, mesh) -> "Options":
-        """Fill scheme / crease_method / boundary / smooth_triangles from the mesh's tags where not given."""
+        """Fill scheme / crease_method / boundary / smooth_triangles / up from the mesh's tags where not given."""
         return self.with_(
             scheme=self.scheme or getattr(mesh, "scheme", None) or "catmark",
             crease_method=self.crease_method or mesh.crease_method or "uniform",
             boundary=self.boundary or mesh.interpolate_boundary or "edge-and-corner",
             smooth_triangles=self.smooth_triangles or mesh.smooth_triangles or "catmark",
+            up=self.up or getattr(mesh, "up_axis", None) or "y",
         )
 
 

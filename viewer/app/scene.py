@@ -5,7 +5,11 @@ once per frame, on the window's thread: a plan that arrived from the worker is s
 half's renderer (``Renderer.set_plan``, which keeps programs and buffers), a change of averaging
 evaluates again, a change of the control positions (a move, the animation) uploads them, the
 cage follows the view setting and the sharpness edits, the highlighted cage elements follow the
-selection and the element under the cursor, and a pending "frame all" reads the drawn points back.
+selection and the element under the cursor, the camera's up axis follows the left half's ``up``
+option (resolved for the mesh: a USD stage's upAxis; a change frames the home view again), and a
+pending "frame all" reads the drawn points back (the control points too while the cage is shown).
+The cage and the highlights are drawn as picking judges visibility (Renderer.draw: hidden parts
+dimmed unless x-ray), the highlights with the slack picking gives each element.
 After drawing, ``views`` and ``drawn_positions`` say what each half was drawn with, and
 ``surface_depth`` reads the depth the surface left, for picking (viewer/app/picking.py).  ``draw(state, size, scale)``
 draws the 3D view into a 4x multisampled framebuffer (or, while the camera moves, straight into
@@ -23,15 +27,16 @@ import numpy as np
 from ..errors import SemisharpError
 from ..gpu.compare import DifferenceView
 from ..gpu.render import Renderer
-from .picking import View
+from .picking import VISIBLE_BEHIND, View
 from .state import HALVES, ViewerState, one_line
 
 SAMPLES = 4
-# highlight colours (r, g, b, a) and sizes in pixels (times the framebuffer's scale)
-SELECTED = (1.0, 0.55, 0.08, 1.0)
-HOVERED = (0.55, 0.95, 1.0, 1.0)
-FACE_SELECTED = (1.0, 0.55, 0.08, 0.38)
-FACE_HOVERED = (0.55, 0.95, 1.0, 0.30)
+# highlight colours (r, g, b, a) and sizes in pixels (times the framebuffer's scale): cyan and
+# magenta, hues the cage's sharpness ramp (dark grey, green through yellow to red) never takes
+SELECTED = (0.0, 0.78, 1.0, 1.0)
+HOVERED = (1.0, 0.35, 1.0, 1.0)
+FACE_SELECTED = (0.0, 0.78, 1.0, 0.38)
+FACE_HOVERED = (1.0, 0.35, 1.0, 0.30)
 VERTEX_DOT = (0.12, 0.12, 0.14, 1.0)
 LINE_WIDTH = 3.0
 POINT_SIZE = 8.0
@@ -72,6 +77,7 @@ class Scene:
 
     def sync(self, state: ViewerState) -> None:
         self._frame_counter += 1
+        self._up_axis(state)
         self._control_positions(state)
         for name in state.visible_halves():
             half = self.halves[name]
@@ -121,10 +127,21 @@ class Scene:
             else:
                 renderer.set_cage(None)
             half.cage = cage
-        highlight = self._highlight_key(state)
+        highlight = self._highlight_key(state) + (self._positions_key,)
         if half.highlight != highlight:
-            renderer.set_highlights(self._highlight_layers(state) if state.view.cage else [])
+            renderer.set_highlights(self._highlight_layers(state, positions) if state.view.cage else [])
             half.highlight = highlight
+
+    @staticmethod
+    def _up_axis(state: ViewerState) -> None:
+        """The camera's up axis: the left half's ``up`` option, else the mesh's (a USD stage's
+        upAxis), else y; a change shows the home view again, framed (the model stands up)."""
+        if state.mesh is None:
+            return
+        up = state.options["left"].resolve_for(state.mesh).up
+        if state.camera.up != up:
+            state.camera.up = up
+            state.frame_pending = "home"
 
     def _control_positions(self, state: ViewerState) -> None:
         """The control positions to draw this frame: the document's, or the animation's."""
@@ -142,24 +159,29 @@ class Scene:
                 None if hover is None else (hover.kind, hover.index))
 
     @staticmethod
-    def _highlight_layers(state: ViewerState) -> list:
-        """What the selection and the element under the cursor look like (see the colours above)."""
+    def _highlight_layers(state: ViewerState, positions=None) -> list:
+        """What the selection and the element under the cursor look like (see the colours above),
+        each element with the slack picking allows it behind the surface (``element_slack``) at
+        ``positions`` (default: the document's control positions)."""
         topo, mode, sel, hover = state.topology, state.view.selection_mode, state.selection, state.hover
+        slack = element_slack(topo, state.mesh.positions if positions is None else positions, mode)
         layers = []
         hovered = None if hover is None or hover.kind != mode else np.array([hover.index])
         if mode == "edge":
-            layers.append(("segments", topo.edges[sel], SELECTED, LINE_WIDTH))
+            layers.append(("segments", topo.edges[sel], SELECTED, LINE_WIDTH, slack[sel]))
             if hovered is not None:
-                layers.append(("segments", topo.edges[hovered], HOVERED, LINE_WIDTH))
+                layers.append(("segments", topo.edges[hovered], HOVERED, LINE_WIDTH, slack[hovered]))
         elif mode == "vertex":
-            layers.append(("points", np.arange(topo.num_vertices), VERTEX_DOT, DOT_SIZE))
-            layers.append(("points", sel, SELECTED, POINT_SIZE))
+            layers.append(("points", np.arange(topo.num_vertices), VERTEX_DOT, DOT_SIZE, slack))
+            layers.append(("points", sel, SELECTED, POINT_SIZE, slack[sel]))
             if hovered is not None:
-                layers.append(("points", hovered, HOVERED, POINT_SIZE))
+                layers.append(("points", hovered, HOVERED, POINT_SIZE, slack[hovered]))
         else:
-            layers.append(("triangles", topo.fan[np.isin(topo.fan_face, sel)], FACE_SELECTED, 0.0))
+            chosen = np.isin(topo.fan_face, sel)
+            layers.append(("triangles", topo.fan[chosen], FACE_SELECTED, 0.0, slack[topo.fan_face[chosen]]))
             if hovered is not None:
-                layers.append(("triangles", topo.fan[topo.fan_face == hovered[0]], FACE_HOVERED, 0.0))
+                mine = topo.fan_face == hovered[0]
+                layers.append(("triangles", topo.fan[mine], FACE_HOVERED, 0.0, slack[topo.fan_face[mine]]))
         return layers
 
     def renderer(self, name: str) -> Renderer | None:
@@ -226,7 +248,8 @@ class Scene:
                 for h in (half, right):
                     drawn += self._first_draw(h, name if h is half else "right")
             else:
-                half.renderer.draw(msaa, camera, state.options[name], light=light, viewport=viewport)
+                half.renderer.draw(msaa, camera, state.options[name], light=light, viewport=viewport,
+                                   xray=state.view.xray)
                 drawn += self._first_draw(half, name)
         if self.multisampled:
             ctx.copy_framebuffer(self._target, msaa)
@@ -282,6 +305,24 @@ class Scene:
             obj.release()
         self._owned = []
         self._size = None
+
+
+def element_slack(topo, positions, mode: str) -> np.ndarray:
+    """Per element of ``mode`` (edge, vertex, face), how far it may lie behind the surface and still
+    count as visible: picking.VISIBLE_BEHIND times its size as picking measures it (an edge's
+    length, the mean length of a vertex's edges, the mean length of a face's sides)."""
+    P = np.asarray(positions, np.float64)
+    lengths = np.linalg.norm(P[topo.edges[:, 0]] - P[topo.edges[:, 1]], axis=1)
+    if mode == "edge":
+        size = lengths
+    elif mode == "vertex":
+        size = np.zeros(topo.num_vertices)
+        np.add.at(size, topo.edges.ravel(), np.repeat(lengths, 2))
+        size = size / np.maximum(topo.valence, 1)
+    else:
+        size = np.bincount(topo.corner_face, weights=lengths[topo.corner_edge], minlength=topo.num_faces)
+        size = size / np.maximum(np.diff(topo.face_offsets), 1)
+    return VISIBLE_BEHIND * size
 
 
 def _pixels(rect, size, scale) -> tuple:

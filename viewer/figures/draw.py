@@ -4,7 +4,7 @@ A figure keeps one :class:`~viewer.gpu.render.Renderer` and takes each of its pl
 ``set_plan`` (the same GPU objects, as the viewer does after an edit); every panel is one
 ``Renderer.draw`` into a 4x multisampled offscreen framebuffer (:class:`Canvas`, as
 viewer.gpu.headless) with a camera of viewer.gpu.camera: ``framing_camera`` around the whole model
-or around a region of it (an inset).
+(its projected extent filling the panel) or ``sphere_camera`` around a region of it (an inset).
 
 The control mesh panels draw the control mesh itself: the same mesh with every edge infinitely
 sharp, refined once and drawn at its level-1 positions with its limit normals, so that each face
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
-from ..gpu.camera import Camera, framing_camera
+from ..gpu.camera import Camera, framing_camera, sphere_camera
 from ..gpu.context import check_gl
 from ..gpu.headless import BACKGROUND, SAMPLES
 from ..gpu.render import DEFAULT_LIGHT, Renderer
@@ -42,10 +42,8 @@ class View:
     light: tuple = DEFAULT_LIGHT
 
     def camera(self, points: np.ndarray, aspect: float) -> Camera:
-        if self.region is not None:
-            centre, radius = np.asarray(self.region[0], np.float64), float(self.region[1])
-            # framing_camera frames the bounding box of these six points: a sphere of that radius
-            points = centre + radius * np.concatenate([np.eye(3), -np.eye(3)])
+        if self.region is not None:     # the sphere of that radius fits the view
+            return sphere_camera(self.region[0], float(self.region[1]), self.azimuth, self.elevation, aspect)
         return framing_camera(points, self.azimuth, self.elevation, aspect)
 
 

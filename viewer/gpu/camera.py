@@ -1,12 +1,19 @@
 """Cameras: the view and projection matrices every picture is drawn with (window, `render`, figures).
 
-Conventions: world space is y up; matrices are (4, 4) float64 for column vectors (clip = P V x);
-the matrix maths is pyrr's (``pyrr.matrix44`` builds row-vector matrices, transposed here).
+Conventions: world space is y up, or z up (``up="z"``, the Options field ``up``: Blender's and
+many CAD files'); matrices are (4, 4) float64 for column vectors (clip = P V x); the matrix maths
+is pyrr's (``pyrr.matrix44`` builds row-vector matrices, transposed here).  Azimuth / elevation and
+the preset views are those of a y-up world; a z-up world is the y-up one turned by +90 degrees
+about x (``UP_BASES``): y goes to z, so the front view looks along +y with z up on the screen, as
+Blender's numpad 1.
 
-``framing_camera`` is the headless camera: on the orbit around the centre of the bounding box of
-the points, at azimuth / elevation in degrees (azimuth 0, elevation 0 looks along -z), at the
-distance where the smallest sphere around that centre holding every point fits the vertical and
-horizontal field of view.
+``framing_camera`` is the headless camera: the orbit camera looking from azimuth / elevation in
+degrees (azimuth 0, elevation 0 looks along -z, or along +y with z up), placed so that the
+projected extent of the points fills ``FRAME_FILL`` of the view's limiting dimension (width or
+height), centred: for perspective, the eye is the nearest one from which every point lies inside
+the four frustum planes narrowed to that fraction (exact, not a bounding sphere); for
+orthographic, the half height is the extent's.  ``sphere_camera`` frames a sphere instead (the
+figures' insets).
 
 ``OrbitCamera`` is the interactive camera of the window (orbit, pan, zoom towards the cursor,
 presets, orthographic toggle) with the same conventions; ``OrbitCamera.framing`` gives the matrices
@@ -22,6 +29,18 @@ import numpy as np
 from pyrr import matrix44, quaternion
 
 FIELD_OF_VIEW = 30.0            # vertical, degrees
+FRAME_FILL = 0.9                # framing: the points' projected extent fills this fraction of the view
+UP_AXES = ("y", "z")
+# the world axes of the y-up frame the orbit is kept in (columns: where its x, y, z go)
+UP_BASES = {"y": np.eye(3), "z": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])}
+
+
+def up_basis(up: str | None) -> np.ndarray:
+    """(3, 3) rotation from the y-up frame to the world of up axis ``up`` (y, z; None: y)."""
+    try:
+        return UP_BASES[up or "y"]
+    except KeyError:
+        raise ValueError(f"up axis {up!r} is not one of {', '.join(UP_AXES)}") from None
 
 
 @dataclass(frozen=True)
@@ -57,10 +76,10 @@ def orthographic(half_height: float, aspect: float, near: float, far: float) -> 
                                                             dtype=np.float64)).T
 
 
-def view_direction(azimuth: float, elevation: float) -> np.ndarray:
-    """Unit vector from the target towards the eye for azimuth / elevation in degrees."""
+def view_direction(azimuth: float, elevation: float, up: str | None = "y") -> np.ndarray:
+    """Unit vector from the target towards the eye for azimuth / elevation in degrees (world of up axis ``up``)."""
     az, el = math.radians(azimuth), math.radians(elevation)
-    return np.array([math.cos(el) * math.sin(az), math.sin(el), math.cos(el) * math.cos(az)])
+    return up_basis(up) @ np.array([math.cos(el) * math.sin(az), math.sin(el), math.cos(el) * math.cos(az)])
 
 
 def bounding_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
@@ -82,13 +101,21 @@ def framing_distance(radius: float, aspect: float, fov_y: float = FIELD_OF_VIEW,
 
 
 def framing_camera(points: np.ndarray, azimuth: float, elevation: float, aspect: float,
-                   fov_y: float = FIELD_OF_VIEW, margin: float = 1.05) -> Camera:
-    """A camera on the orbit around the bounding-box centre of ``points`` that frames all of them."""
-    centre, radius = bounding_sphere(points)
-    distance = framing_distance(radius, aspect, fov_y, margin)
-    eye = centre + distance * view_direction(azimuth, elevation)
-    near = max(distance - radius * 1.5, distance * 1e-3)
-    return Camera(look_at(eye, centre), perspective(fov_y, aspect, near, distance + radius * 1.5))
+                   fov_y: float = FIELD_OF_VIEW, fill: float = FRAME_FILL, up: str | None = "y",
+                   orthographic: bool = False) -> Camera:
+    """A camera looking from azimuth / elevation that frames ``points``: their projected extent fills
+    ``fill`` of the view's width or height (whichever limits), centred (OrbitCamera.frame)."""
+    return OrbitCamera.framing(points, azimuth, elevation, aspect, fov_y, fill, up, orthographic).camera(aspect)
+
+
+def sphere_camera(centre, radius: float, azimuth: float, elevation: float, aspect: float,
+                  fov_y: float = FIELD_OF_VIEW, margin: float = 1.05, up: str | None = "y") -> Camera:
+    """A perspective camera on the orbit around ``centre`` whose view holds the sphere of ``radius``
+    (``margin`` times it) in both fields of view: a region of a model (the figures' insets)."""
+    cam = OrbitCamera(target=np.asarray(centre, np.float64).copy(), fov_y=fov_y, radius=float(radius), up=up or "y")
+    cam.set_view(azimuth, elevation)
+    cam.distance = framing_distance(float(radius), aspect, fov_y, margin)
+    return cam.camera(aspect)
 
 
 # --------------------------------------------------------------------------- the interactive camera
@@ -97,13 +124,31 @@ ORBIT_RADIANS_PER_UNIT = math.pi        # a drag across the view's height turns 
 ZOOM_LIMITS = (1e-3, 1e3)               # distance, in multiples of the framed radius
 
 # Preset views (as Blender's numpad 1 / 3 / 7 and their Ctrl variants): (azimuth, elevation).
-# Front looks along -z, side (right) along -x, top down the -y axis with -z up on the screen.
+# Front looks along -z, side (right) along -x, top down the -y axis with -z up on the screen (in the
+# y-up frame; with z up: front along +y, right along -x, top down the -z axis with +y up).
 PRESET_VIEWS = {
     "front": (0.0, 0.0), "back": (180.0, 0.0),
     "right": (90.0, 0.0), "left": (-90.0, 0.0),
     "top": (0.0, 90.0), "bottom": (0.0, -90.0),
 }
 HOME_VIEW = (30.0, 20.0)                # the view of `semisharp render` (its --view default)
+
+
+def _centred(coord: np.ndarray, depth: np.ndarray) -> float:
+    """The eye coordinate e along one screen axis that centres the projections (c - e) / depth of
+    points at coordinates ``coord`` and depths ``depth`` (> 0): max + min = 0, by bisection (the
+    sum falls monotonically with e)."""
+    lo, hi = float(coord.min()), float(coord.max())
+    for _ in range(200):
+        mid = (lo + hi) / 2
+        s = (coord - mid) / depth
+        if s.max() + s.min() > 0:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo <= 1e-15 * max(abs(lo), abs(hi), 1e-300):
+            break
+    return (lo + hi) / 2
 
 
 def _rotation_from_view(azimuth: float, elevation: float) -> np.ndarray:
@@ -123,9 +168,11 @@ class OrbitCamera:
     """The window's camera: an orbit around ``target`` that never flips.
 
     State: ``target`` (3,), ``distance`` from the target to the eye, ``rotation`` a unit quaternion
-    (pyrr's x, y, z, w) turning camera axes into world axes (the camera looks along its -z), the
-    vertical field of view, perspective or orthographic projection, and ``radius``, the size of what
-    was framed (near and far planes, zoom limits).  Orbiting turns the camera about the world's up
+    (pyrr's x, y, z, w) turning camera axes into the axes of the y-up frame (the camera looks along
+    its -z), the vertical field of view, perspective or orthographic projection, ``radius``, the
+    size of what was framed (near and far planes, zoom limits), and ``up``, the world's up axis (y
+    or z: the y-up frame is turned into the world by ``up_basis``, so presets, azimuth / elevation
+    and orbiting follow it).  Orbiting turns the camera about the world's up
     axis (horizontal drags) and about its own right axis (vertical drags), composed as quaternions:
     going over a pole keeps turning smoothly (the picture goes upside down, nothing jumps), unlike
     an azimuth / elevation pair that flips at +-90 degrees.
@@ -142,14 +189,20 @@ class OrbitCamera:
     orthographic: bool = False
     radius: float = 1.0
     home: "OrbitCamera | None" = field(default=None, repr=False, compare=False)
+    up: str = "y"
 
     # ------------------------------------------------------------------ basis and matrices
 
-    def axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(right, up, back) unit vectors in world space; the eye is at target + distance * back."""
+    def _frame_axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(right, up, back) in the y-up frame the orbit is kept in."""
         q = self.rotation
         return tuple(np.asarray(quaternion.apply_to_vector(q, np.array(a, np.float64)))
                      for a in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))
+
+    def axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(right, up, back) unit vectors in world space; the eye is at target + distance * back."""
+        basis = up_basis(self.up)
+        return tuple(basis @ a for a in self._frame_axes())
 
     @property
     def eye(self) -> np.ndarray:
@@ -198,7 +251,7 @@ class OrbitCamera:
         Dragging right turns the model to the right, dragging down shows more of its top.  Upside
         down (past a pole) the horizontal turn is mirrored so that the model still follows the hand.
         """
-        up_world = self.axes()[1][1] >= 0.0
+        up_world = self._frame_axes()[1][1] >= 0.0     # the camera's up along the world's
         yaw = -dx * ORBIT_RADIANS_PER_UNIT * (1.0 if up_world else -1.0)
         pitch = -dy * ORBIT_RADIANS_PER_UNIT
         q = quaternion.cross(quaternion.create_from_y_rotation(yaw), self.rotation)
@@ -235,13 +288,49 @@ class OrbitCamera:
         """Perspective <-> orthographic; what is at the target's depth keeps its size on screen."""
         self.orthographic = not self.orthographic
 
-    def frame(self, points, aspect: float, margin: float = 1.05) -> None:
-        """Aim at the bounding-box centre of ``points`` from the current direction, at the distance
-        where all of them fit the view (framing_distance)."""
-        centre, radius = bounding_sphere(points)
-        self.target = centre
+    def frame(self, points, aspect: float, fill: float = FRAME_FILL) -> None:
+        """Frame ``points`` from the current direction: their projected extent fills ``fill`` of the
+        view's width or height (whichever limits) and is centred in the view.
+
+        Perspective: in the camera's axes (right r, up u, back b) a point p is inside the frustum
+        narrowed to ``fill`` when |p.r - e.r| <= t_x (e.b - p.b) (t_x = fill tan of half the
+        horizontal field of view), and as much for u.  The two planes of one axis give the eye's
+        least depth e.b = (A + B) / (2 t_x) with A = max(p.r + t_x p.b), B = max(-p.r + t_x p.b),
+        and the centred e.r = (A - B) / 2; the deeper of the two axes' depths wins, and the other
+        axis is centred on the screen at that depth (``_centred``).  Orthographic: the half height is that of the extent.
+        The target is the point on the view axis at the depth of the bounding-box centre (the
+        orbit turns about the model), ``radius`` the bounding sphere's (near / far, zoom limits).
+        """
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if pts.size == 0:
+            pts = np.zeros((1, 3))
+        centre, radius = bounding_sphere(pts)
+        right, up, back = self.axes()
+        x, y, z = pts @ right, pts @ up, pts @ back
+        depth_c = float(centre @ back)
+        th = math.tan(math.radians(self.fov_y) / 2)
+        if self.orthographic:
+            ex, ey = (x.max() + x.min()) / 2, (y.max() + y.min()) / 2
+            half = max((y.max() - y.min()) / 2, (x.max() - x.min()) / (2 * aspect)) / fill
+            if not half > 0:                       # one point (or all on the view axis)
+                half = radius
+            distance = half / th
+        else:
+            solutions = []
+            for coord, t in ((x, th * aspect * fill), (y, th * fill)):
+                a, b = float((coord + t * z).max()), float((-coord + t * z).max())
+                solutions.append(((a + b) / (2 * t), (a - b) / 2))
+            eye_depth = max(solutions[0][0], solutions[1][0], float(z.max()) + 0.05 * radius)
+            ex, ey = solutions[0][1], solutions[1][1]
+            # the other axis (and both, where the floor on the depth won): centred on the screen
+            if eye_depth > solutions[0][0]:
+                ex = _centred(x, eye_depth - z)
+            if eye_depth > solutions[1][0]:
+                ey = _centred(y, eye_depth - z)
+            distance = eye_depth - depth_c
+        self.target = ex * right + ey * up + depth_c * back
         self.radius = radius
-        self.distance = framing_distance(radius, aspect, self.fov_y, margin)
+        self.distance = float(distance)
 
     def remember_home(self) -> None:
         """Make the current view the one ``reset`` returns to."""
@@ -257,13 +346,15 @@ class OrbitCamera:
 
     def copy(self) -> "OrbitCamera":
         return OrbitCamera(self.target.copy(), self.distance, self.rotation.copy(), self.fov_y,
-                           self.orthographic, self.radius, self.home)
+                           self.orthographic, self.radius, self.home, self.up)
 
     @classmethod
     def framing(cls, points, azimuth: float, elevation: float, aspect: float,
-                fov_y: float = FIELD_OF_VIEW, margin: float = 1.05) -> "OrbitCamera":
-        """The orbit camera of framing_camera(points, azimuth, elevation, aspect): the same matrices."""
-        cam = cls(fov_y=fov_y)
+                fov_y: float = FIELD_OF_VIEW, fill: float = FRAME_FILL, up: str | None = "y",
+                orthographic: bool = False) -> "OrbitCamera":
+        """The orbit camera of framing_camera(points, azimuth, elevation, aspect, ...): the same matrices."""
+        up_basis(up)                               # refuses an unknown axis
+        cam = cls(fov_y=fov_y, orthographic=bool(orthographic), up=up or "y")
         cam.set_view(azimuth, elevation)
-        cam.frame(points, aspect, margin)
+        cam.frame(points, aspect, fill)
         return cam

@@ -20,7 +20,8 @@ SAMPLES = 4
 
 
 def render_with(renderer: Renderer, size=(320, 240), view=(30.0, 20.0)) -> np.ndarray:
-    """Render an evaluated Renderer headlessly: (h, w, 3) uint8, 4x MSAA resolved."""
+    """Render an evaluated Renderer headlessly: (h, w, 3) uint8, 4x MSAA resolved; the camera frames
+    the renderer's framing points from ``view`` with the up axis of its options (None: y)."""
     ctx = renderer.ctx
     w, h = int(size[0]), int(size[1])
     if w <= 0 or h <= 0:
@@ -35,7 +36,7 @@ def render_with(renderer: Renderer, size=(320, 240), view=(30.0, 20.0)) -> np.nd
     try:
         msaa.use()
         msaa.clear(*(c / 255.0 for c in BACKGROUND), 1.0, depth=1.0)
-        camera = framing_camera(renderer.framing_points(), view[0], view[1], w / h)
+        camera = framing_camera(renderer.framing_points(), view[0], view[1], w / h, up=renderer.options.up)
         renderer.draw(msaa, camera)
         ctx.copy_framebuffer(resolved, msaa)
         check_gl(ctx, "resolving the multisampled image")
@@ -54,7 +55,9 @@ def render_image(mesh_positions: np.ndarray, plan: Plan, options: Options, size=
     """Render a Plan for control positions ``mesh_positions``: (h, w, 3) uint8 RGB, first row at the top.
 
     ``size`` = (width, height), ``view`` = (azimuth, elevation) in degrees, ``cage`` = None or
-    (edges (E, 2), sharpness (E,)).  Uses the process's shared headless context unless ``ctx``.
+    (edges (E, 2), sharpness (E,)); the up axis is ``options.up`` (None: y; resolve it for the mesh
+    first, ``Options.resolve_for``, where the mesh may say z).  Uses the process's shared headless
+    context unless ``ctx``.
     """
     ctx = ctx or shared_headless_context()
     with Renderer(ctx, plan, options) as renderer:

@@ -2,8 +2,19 @@
 
 ``Renderer(ctx, plan, options)`` owns a GpuPipeline (or shares one) and draws into any framebuffer
 with ``draw(fbo, camera, options)``: the surface with the picture mode of ``options`` (SPEC §6,
-evaluated per pixel in shaders/surface.frag) and, when set, the control cage on top.  A new plan
-(an edit, other options) is taken with ``set_plan`` into the same GPU objects.
+evaluated per pixel in shaders/surface.frag), the level-L wireframe where ``options.wireframe``
+says so and, when set, the control cage and the highlighted cage elements.  A new plan (an edit,
+other options) is taken with ``set_plan`` into the same GPU objects.
+
+The cage is depth-tested against the surface as picking (viewer/app/picking.py) judges what can
+be clicked: a part of an edge counts as visible where it lies behind the surface by at most
+``CAGE_VISIBLE_BEHIND`` times the edge's length (shaders/behind.glsl moves the fragment's depth by
+that much); visible parts are drawn at full strength, hidden ones dimmed (``HIDDEN_STRENGTH``), and
+with x-ray (``draw(..., xray=True)``) every part at full strength.  The highlights follow the same
+rule with the slack their layer gives per element.  Nothing but the surface writes depth, so the
+depth buffer holds the surface alone (what picking reads back).  The wireframe (the level-L faces'
+edges at the drawn positions, 1 pixel, dim) is depth-tested against the surface drawn with a
+polygon offset; the surface's own depth is drawn back after it (depth only).
 
 Cameras are viewer.gpu.camera's; headless images (a multisampled offscreen framebuffer read back)
 are viewer.gpu.headless's.
@@ -20,6 +31,7 @@ import numpy as np
 from ..errors import SemisharpError
 from ..indexing import run_index
 from ..memory import keep_heap
+from ..mesh.mesh import corner_neighbours
 from ..options import MODES, NORMAL_FIELDS, Options
 from ..shading.plan import Faces, Plan
 from . import programs
@@ -31,6 +43,10 @@ from .tables import fill_buffer, float_buffer, int_buffer, read_floats
 
 DEFAULT_LIGHT = (-0.45, 0.6, 1.0)   # view space: from the upper left, in front (also the isophote direction)
 DIFFERENCE_RANGE_DEGREES = 10.0  # the difference heat map's red
+CAGE_VISIBLE_BEHIND = 0.5   # a cage edge may lie this fraction of its length behind the surface (= picking.VISIBLE_BEHIND)
+HIDDEN_STRENGTH = 0.25      # the opacity of cage edges and highlights hidden behind the surface
+WIRE_COLOR = (0.08, 0.09, 0.11, 0.35)   # the level-L wireframe: thin (1 pixel) and dim
+WIRE_POLYGON_OFFSET = (1.0, 1.0)        # the surface is pushed back this much (factor, units) under it
 
 # Shared with surface.frag as MODE_* / FIELD_* defines (one table, in viewer.options).
 SURFACE_DEFINES = {**{f"MODE_{m.upper()}": i for i, m in enumerate(MODES)},
@@ -38,6 +54,19 @@ SURFACE_DEFINES = {**{f"MODE_{m.upper()}": i for i, m in enumerate(MODES)},
 
 
 # --------------------------------------------------------------------------- geometry helpers
+
+def face_edges(faces: Faces) -> np.ndarray:
+    """(E, 2) int32: the unique undirected edges of the faces (sides of every face), each (i, j), i < j."""
+    off = np.asarray(faces.offsets, dtype=np.int64)
+    idx = np.asarray(faces.indices, dtype=np.int64)
+    if len(idx) == 0:
+        return np.zeros((0, 2), np.int32)
+    nxt = corner_neighbours(off)[0]
+    a, b = np.minimum(idx, idx[nxt]), np.maximum(idx, idx[nxt])
+    n = int(idx.max()) + 1
+    keys = np.unique(a * n + b)
+    return np.stack([keys // n, keys % n], axis=1).astype(np.int32)
+
 
 def fan_triangles(faces: Faces) -> np.ndarray:
     """(3 T,) int32 face-corner ids: face (c0, .., c_{k-1}) -> (c0, c_j, c_{j+1}), j = 1..k-2."""
@@ -103,7 +132,8 @@ class Renderer:
                                  f"needs {VERTEX_STORAGE_BLOCKS} (Mesa and current GPU drivers have 16 or more)")
         self._owned: list = []
         self._cage = None  # (edges buffer, sharpness buffer, edge count)
-        self._highlights: list = []  # (primitive, ids buffer, count, rgba, size) drawn over the cage
+        self._highlights: list = []  # (primitive, ids buffer, count, rgba, size, slack buffer) over the cage
+        self._wire = None            # (edges buffer, edge count) of the drawn faces, made on first use
         self._owns_pipeline = pipeline is None
         self._surfaces: dict = {}    # (mode, normal field) -> (program, vertex array), see _surface
         self.pipeline = pipeline
@@ -123,6 +153,11 @@ class Renderer:
             self._cage_vao = self._own(ctx.vertex_array(self._cage_program, []))
             self._highlight_program = programs.render_program(ctx, "highlight.vert", "highlight.frag")
             self._highlight_vao = self._own(ctx.vertex_array(self._highlight_program, []))
+            self._wire_program = programs.render_program(ctx, "wire.vert", "wire.frag")
+            self._wire_vao = self._own(ctx.vertex_array(self._wire_program, []))
+            self._depth_program = programs.render_program(ctx, "surface_depth.vert", "surface_depth.frag")
+            self._depth_vao = self._own(ctx.vertex_array(self._depth_program, [], index_buffer=self.triangle_index,
+                                                         index_element_size=4))
         except Exception:
             self.release()
             raise
@@ -167,6 +202,7 @@ class Renderer:
                 self.corner_area.orphan(12 * len(plan.faces.indices))
             fill_buffer(self.triangle_index, triangles)
             self.num_triangle_corners = len(triangles)
+            self._release_wire()
         if not (same_faces and np.array_equal(old.corner_slot, plan.corner_slot)):
             fill_buffer(self.draw_slot, np.asarray(plan.corner_slot, np.int32))
         self.plan = plan
@@ -197,21 +233,49 @@ class Renderer:
 
     def set_highlights(self, layers) -> None:
         """Cage elements drawn over the cage, in order: ``layers`` of (primitive, control-vertex ids,
-        (r, g, b, a), size in pixels) with primitive "points" (one id each, a square), "segments"
-        (two ids each, a band) or "triangles" (three ids each, filled); [] draws none."""
-        for layer in self._highlights:
-            layer[1].release()
-        self._highlights = []
-        for primitive, ids, rgba, size in layers:
+        (r, g, b, a), size in pixels[, slack]) with primitive "points" (one id each, a square),
+        "segments" (two ids each, a band) or "triangles" (three ids each, filled); [] draws none.
+        ``slack`` (one number, or one per element): how far (world units) an element may lie
+        behind the surface and still be drawn as visible (default 0); hidden parts are dimmed."""
+        self._release_highlights()
+        for layer in layers:
+            primitive, ids, rgba, size = layer[:4]
             ids = np.asarray(ids, np.int64).ravel()
             per = {"points": 1, "segments": 2, "triangles": 3}[primitive]
             if len(ids) == 0:
                 continue
             if len(ids) % per or ids.min() < 0 or ids.max() >= self.pipeline.num_control_vertices:
                 raise ValueError(f"highlight {primitive}: ids must come in {per}s and name control vertices")
-            vertices = len(ids) if primitive == "triangles" else 6 * (len(ids) // per)
-            self._highlights.append((primitive, int_buffer(self.ctx, ids), vertices,
-                                     tuple(float(c) for c in rgba), float(size)))
+            elements = len(ids) // per
+            slack = np.broadcast_to(np.asarray(layer[4] if len(layer) > 4 else 0.0, np.float64), (elements,))
+            vertices = len(ids) if primitive == "triangles" else 6 * elements
+            id_buffer = int_buffer(self.ctx, ids)
+            try:
+                slack_buffer = float_buffer(self.ctx, np.ascontiguousarray(slack))
+            except Exception:
+                id_buffer.release()
+                raise
+            self._highlights.append((primitive, id_buffer, vertices, tuple(float(c) for c in rgba),
+                                     float(size), slack_buffer))
+
+    def _release_highlights(self) -> None:
+        for layer in self._highlights:
+            layer[1].release(), layer[5].release()
+        self._highlights = []
+
+    def _release_wire(self) -> None:
+        if self._wire is not None:
+            self._wire[0].release()
+            self._wire = None
+
+    def wire_edges(self) -> tuple[moderngl.Buffer, int]:
+        """(buffer of (E, 2) level-L vertex ids, E): the edges of the drawn faces (face_edges),
+        made when first drawn after a change of the faces."""
+        if self._wire is None:
+            edges = face_edges(self.plan.faces)
+            self._wire = (int_buffer(self.ctx, edges.ravel()) if len(edges) else self.ctx.buffer(reserve=8),
+                          len(edges))
+        return self._wire
 
     def update(self, control_positions: np.ndarray, averaging: str | None = None) -> None:
         """Upload new control positions and evaluate the pipeline (``averaging``: default the options')."""
@@ -271,13 +335,15 @@ class Renderer:
         prog["projection"].write(np.asarray(camera.projection, np.float32).T.tobytes())
 
     def draw(self, fbo: moderngl.Framebuffer, camera: Camera, options: Options | None = None,
-             light=DEFAULT_LIGHT, viewport=None) -> None:
-        """Draw the surface (and the cage on top) into ``fbo`` with ``camera``; does not clear.
+             light=DEFAULT_LIGHT, viewport=None, xray: bool = False) -> None:
+        """Draw the surface (the wireframe, the cage and the highlights over it) into ``fbo`` with
+        ``camera``; does not clear.
 
         ``options`` (default: the renderer's own) supplies what the picture shows: mode, normal
-        field, p, isophote frequency and limit / level positions; none of them needs new tables, so
-        they may change every frame.  ``light``: the light (and isophote) direction in view space.
-        ``viewport``: (x, y, w, h) in the framebuffer, default all of it.
+        field, p, isophote frequency, wireframe and limit / level positions; none of them needs new
+        tables, so they may change every frame.  ``light``: the light (and isophote) direction in
+        view space.  ``viewport``: (x, y, w, h) in the framebuffer, default all of it.  ``xray``:
+        the cage and the highlights at full strength behind the surface too (else dimmed there).
         """
         ctx, p = self.ctx, self.pipeline
         opts = options if options is not None else self.options
@@ -296,46 +362,119 @@ class Renderer:
         if "light_direction" in prog:
             d = np.asarray(light, dtype=np.float64)
             prog["light_direction"] = tuple(float(v) for v in d / (np.linalg.norm(d) or 1.0))
-        if self.num_triangle_corners:
-            vao.render(moderngl.TRIANGLES, vertices=self.num_triangle_corners)
+        wire = bool(opts.wireframe) and self.num_triangle_corners > 0
+        if wire:   # the surface a little behind its own edges, so that they pass the depth test
+            ctx.polygon_offset = WIRE_POLYGON_OFFSET
+        try:
+            if self.num_triangle_corners:
+                vao.render(moderngl.TRIANGLES, vertices=self.num_triangle_corners)
+        finally:
+            if wire:
+                ctx.polygon_offset = (0.0, 0.0)
         check_gl(ctx, "drawing the surface")
-        if self._cage is not None and self._cage[2]:
-            ctx.disable(moderngl.DEPTH_TEST)  # the cage on top
-            p.level_positions[0].bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
-            self._cage[0].bind_to_storage_buffer(BINDINGS["CAGE_EDGES_BINDING"])
-            self._cage[1].bind_to_storage_buffer(BINDINGS["CAGE_SHARPNESS_BINDING"])
-            self._matrices(self._cage_program, camera)
-            self._cage_vao.render(moderngl.LINES, vertices=2 * self._cage[2])
-            check_gl(ctx, "drawing the cage")
-            ctx.enable(moderngl.DEPTH_TEST)
-        if self._highlights:
-            self._draw_highlights(fbo, camera, viewport)
-
-    def _draw_highlights(self, fbo, camera: Camera, viewport) -> None:
-        ctx, p, prog = self.ctx, self.pipeline, self._highlight_program
-        size = tuple(viewport[2:]) if viewport is not None else fbo.size
-        ctx.disable(moderngl.DEPTH_TEST)
+        overlays = wire or (self._cage is not None and self._cage[2]) or self._highlights
+        if not overlays:
+            return
+        # overlays: blended, depth-tested against the surface, writing no depth
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        fbo.depth_mask = False
+        try:
+            if wire:
+                self._draw_wireframe(camera, opts)
+                self._restore_surface_depth(fbo, camera, opts)
+            if self._cage is not None and self._cage[2]:
+                self._draw_cage(camera, xray)
+            if self._highlights:
+                self._draw_highlights(fbo, camera, viewport, xray)
+        finally:
+            fbo.depth_mask = True
+            ctx.depth_func = "<"
+            ctx.enable(moderngl.DEPTH_TEST)
+            ctx.disable(moderngl.BLEND)
+
+    def _passes(self, xray: bool):
+        """(depth test, depth function, strength) of each pass of a depth-tested overlay: the parts
+        behind the surface dimmed and those in front at full strength, or with x-ray one pass, all
+        at full strength."""
+        if xray:
+            return ((False, "<=", 1.0),)
+        return ((True, ">", HIDDEN_STRENGTH), (True, "<=", 1.0))
+
+    def _depth_pass(self, test: bool, func: str) -> None:
+        if test:
+            self.ctx.enable(moderngl.DEPTH_TEST)
+            self.ctx.depth_func = func
+        else:
+            self.ctx.disable(moderngl.DEPTH_TEST)
+
+    def _draw_wireframe(self, camera: Camera, opts: Options) -> None:
+        ctx, prog = self.ctx, self._wire_program
+        edges, count = self.wire_edges()
+        if not count:
+            return
+        self.drawn_buffer(opts).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
+        edges.bind_to_storage_buffer(BINDINGS["CAGE_EDGES_BINDING"])
+        self._matrices(prog, camera)
+        prog["color"] = WIRE_COLOR
+        self._depth_pass(True, "<=")
+        self._wire_vao.render(moderngl.LINES, vertices=2 * count)
+        check_gl(ctx, "drawing the wireframe")
+
+    def _restore_surface_depth(self, fbo, camera: Camera, opts: Options) -> None:
+        """The surface's own depth back into the buffer after the wireframe (for which it was pushed
+        back by WIRE_POLYGON_OFFSET): its triangles again, depth only (shaders/surface_depth.*)."""
+        ctx, prog = self.ctx, self._depth_program
+        self.drawn_buffer(opts).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
+        self.draw_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
+        self._matrices(prog, camera)
+        fbo.depth_mask = True           # (applied at once, unlike a colour mask: blending keeps the colour)
+        try:
+            self._depth_pass(True, "<=")
+            self._depth_vao.render(moderngl.TRIANGLES, vertices=self.num_triangle_corners)
+        finally:
+            fbo.depth_mask = False
+        check_gl(ctx, "restoring the surface's depth")
+
+    def _draw_cage(self, camera: Camera, xray: bool) -> None:
+        ctx, p, prog = self.ctx, self.pipeline, self._cage_program
+        p.level_positions[0].bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
+        self._cage[0].bind_to_storage_buffer(BINDINGS["CAGE_EDGES_BINDING"])
+        self._cage[1].bind_to_storage_buffer(BINDINGS["CAGE_SHARPNESS_BINDING"])
+        self._matrices(prog, camera)
+        if "visible_behind" in prog:
+            prog["visible_behind"] = CAGE_VISIBLE_BEHIND
+        for test, func, strength in self._passes(xray):
+            self._depth_pass(test, func)
+            prog["strength"] = strength
+            self._cage_vao.render(moderngl.LINES, vertices=2 * self._cage[2])
+        check_gl(ctx, "drawing the cage")
+
+    def _draw_highlights(self, fbo, camera: Camera, viewport, xray: bool) -> None:
+        ctx, p, prog = self.ctx, self.pipeline, self._highlight_program
+        size = tuple(viewport[2:]) if viewport is not None else fbo.size
         p.level_positions[0].bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
         self._matrices(prog, camera)
         if "viewport_size" in prog:
             prog["viewport_size"] = (float(size[0]), float(size[1]))
-        for primitive, ids, vertices, rgba, px in self._highlights:
+        for primitive, ids, vertices, rgba, px, slack in self._highlights:
             ids.bind_to_storage_buffer(BINDINGS["CAGE_EDGES_BINDING"])
+            slack.bind_to_storage_buffer(BINDINGS["CAGE_SHARPNESS_BINDING"])
             prog["primitive"] = {"points": 0, "segments": 1, "triangles": 2}[primitive]
             if "size" in prog:
                 prog["size"] = px
             prog["color"] = rgba
-            self._highlight_vao.render(moderngl.TRIANGLES, vertices=vertices)
+            for test, func, strength in self._passes(xray):
+                self._depth_pass(test, func)
+                prog["strength"] = strength
+                self._highlight_vao.render(moderngl.TRIANGLES, vertices=vertices)
         check_gl(ctx, "drawing the highlighted cage elements")
-        ctx.disable(moderngl.BLEND)
-        ctx.enable(moderngl.DEPTH_TEST)
 
     def release(self) -> None:
         """Release the GL objects it owns; the pipeline too when the renderer made it itself."""
         self.set_cage(None)
-        self.set_highlights([])
+        self._release_highlights()
+        self._release_wire()
         for obj in self._owned:
             obj.release()
         self._owned.clear()

@@ -38,6 +38,7 @@ class Mesh:
     crease_method         None | "uniform" | "chaikin"   (the OBJ tag calls uniform "normal")
     smooth_triangles      None | "catmark" | "smooth"
     scheme                None | "catmark" | "loop"   (a USD file's subdivisionScheme; OBJ has no such tag)
+    up_axis               None | "y" | "z"   (a USD stage's upAxis; the ``up`` option follows it unless given)
     """
 
     positions: np.ndarray
@@ -51,6 +52,7 @@ class Mesh:
     crease_method: str | None = None
     smooth_triangles: str | None = None
     scheme: str | None = None
+    up_axis: str | None = None
     source: str = "<memory>"
     face_lines: np.ndarray | None = None   # (F,) line of each face in the source file, for error messages
     layout: object = field(default=None, compare=False, repr=False)   # an OBJ file's obj.ObjLayout (saving)

@@ -35,12 +35,15 @@ one UsdGeomMesh prim:
 * ``subdivisionScheme``: ``catmullClark`` or ``loop``, where authored the mesh's scheme (``catmark``,
   ``loop``), which the ``scheme`` option follows unless it is given (``Options.resolve_for``);
   ``bilinear`` and ``none`` meshes are no subdivision surfaces and are refused with one line.
+* the stage's ``upAxis`` (``UsdGeom.GetStageUpAxis``): Z makes the mesh's up axis ``z``
+  (``Mesh.up_axis``; Y, also USD's fallback, leaves it None, which is y), which the ``up`` option
+  follows unless it is given.
 
 Sharpness is float32 as in the file, and must be finite and >= 0 (10 or more is infinitely sharp).
 Anything that is not a valid mesh is one SemisharpError ``"FILE:PRIM: message"``.
 
 Writing (``.usda``, ``.usdc``, ``.usd`` as usdc) makes a stage with one UsdGeomMesh ``/NAME``
-(NAME: the output file's name; the default prim, Y up): ``points`` (float32) and ``extent``,
+(NAME: the output file's name; the default prim; up axis Z for a mesh whose up axis is z, else Y): ``points`` (float32) and ``extent``,
 the faces, the mesh's ``subdivisionScheme`` where it carries one (else the fallback, catmullClark), one crease of length 2 per crease edge with its
 sharpness, the corners, the holes and the tags the mesh carries, plus ``semisharp:doublePoints``
 where a position is not a float32 value.  So reading what was written gives the same mesh bit for
@@ -150,7 +153,15 @@ def read_usd(path, prim: str | None = None, time: float | None = None, notify=st
     try:
         stage = Usd.Stage.Open(name, Usd.Stage.LoadAll)
     except Tf.ErrorException as err:
-        raise SemisharpError(f"cannot read as USD: {_first_error(err)}", name) from None
+        text = _first_error(err)
+        for named in dict.fromkeys((name, str(Path(name).absolute()), str(Path(name).resolve()))):
+            found = re.match(re.escape(named) + r"(?::(\d+)(?::(\d+))?)?: *", text)   # USD names the file: once
+            if found:
+                line, column = found.groups()
+                at = (f"line {line}" + (f", column {column}" if column else "") + ": ") if line else ""
+                text = at + text[found.end():]
+                break
+        raise SemisharpError(f"cannot read as USD: {text}", name) from None
     if stage is None:
         raise SemisharpError("cannot read as USD", name)
     warnings = [_clean(d.commentary) for d in diagnostics.TakeUncoalescedDiagnostics()]
@@ -390,6 +401,8 @@ def _read_prim(prim, time, where, notify, modules) -> Mesh:
         if value not in CREASE_METHODS:
             raise SemisharpError(f"{CREASE_METHOD_ATTR} {value!r} is not one of {', '.join(CREASE_METHODS)}", where)
         tags["crease_method"] = value
+    if str(UsdGeom.GetStageUpAxis(prim.GetStage())).upper() == "Z":
+        tags["up_axis"] = "z"        # Y, USD's fallback, is the option's own default: not recorded
 
     return Mesh(np.ascontiguousarray(positions, np.float64), offsets, np.ascontiguousarray(indices, np.int64),
                 crease_edges, crease_sharpness, vertex_sharpness, holes, source=where, **tags)
@@ -461,7 +474,7 @@ def format_usd_stage(mesh: Mesh, name: str = "Mesh"):
     points = np.ascontiguousarray(positions.astype(np.float32))
     prim_name = Tf.MakeValidIdentifier(name) if name else "Mesh"
     stage = Usd.Stage.CreateInMemory()
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z if getattr(mesh, "up_axis", None) == "z" else UsdGeom.Tokens.y)
     usd_mesh = UsdGeom.Mesh.Define(stage, Sdf.Path.absoluteRootPath.AppendChild(prim_name))
     stage.SetDefaultPrim(usd_mesh.GetPrim())
     vt_points = Vt.Vec3fArray.FromNumpy(points)
