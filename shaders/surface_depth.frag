@@ -1,12 +1,7 @@
 #version 430
-// Depth only (surface_depth.vert): a transparent colour, which the blending the overlays are drawn
-// with (SRC_ALPHA, ONE_MINUS_SRC_ALPHA) leaves the picture unchanged by (moderngl applies a
-// framebuffer's colour mask only when it is bound again, which would reset the viewport).
+// Depth only (surface_depth.vert): the framebuffer's colour writes are masked off meanwhile.
 #include "common.glsl"
-
-out vec4 frag_color;
 
 void main()
 {
-    frag_color = vec4(0.0);
 }

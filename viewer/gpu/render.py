@@ -428,12 +428,22 @@ class Renderer:
         self.drawn_buffer(opts).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
         self.draw_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
         self._matrices(prog, camera)
-        fbo.depth_mask = True           # (applied at once, unlike a colour mask: blending keeps the colour)
+        # moderngl applies a framebuffer's colour mask when it is bound, which also sets its viewport
+        viewport, mask = ctx.viewport, fbo.color_mask
+        fbo.color_mask = (False, False, False, False)
+        fbo.depth_mask = True
+        ctx.disable(moderngl.BLEND)
         try:
+            fbo.use()
+            ctx.viewport = viewport
             self._depth_pass(True, "<=")
             self._depth_vao.render(moderngl.TRIANGLES, vertices=self.num_triangle_corners)
         finally:
+            fbo.color_mask = mask
             fbo.depth_mask = False
+            fbo.use()
+            ctx.viewport = viewport
+            ctx.enable(moderngl.BLEND)
         check_gl(ctx, "restoring the surface's depth")
 
     def _draw_cage(self, camera: Camera, xray: bool) -> None:
