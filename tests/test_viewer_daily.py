@@ -94,3 +94,67 @@ def test_a_path_typed_fast_at_6_fps_opens_with_enter_and_no_key_is_a_shortcut(op
             state.options["left"].normals) == before
     assert state.error is None and not state.screenshot_requests and not list(tmp_path.glob("*.png"))
     assert state.mesh.num_vertices == 12
+
+
+# ----------------------------------------------------------------------------- V, and V again
+
+def test_v_then_v_gives_back_the_single_view_as_it_was(open_viewer):
+    options = Options(level=3, weights_level=3, mode="weights")          # variant B: the default
+    viewer = open_viewer(asset_path("icosahedron_creases.obj"), options)
+    state, cam = viewer.state, viewer.state.camera
+    drag(viewer, view_centre(viewer), (50, 30))                          # a view of the user's own
+    viewer.key(glfw.KEY_O, glfw.PRESS)
+    settle(viewer)
+    before, before_options, before_camera = view_pixels(viewer), dict(state.options), camera_state(cam)
+    viewer.key(glfw.KEY_V, glfw.PRESS)
+    settle(viewer)
+    assert state.view.split and (state.options["left"].variant, state.options["right"].variant) == ("A", "B")
+    assert camera_state(cam) != before_camera                           # framed for the halves' aspect
+    viewer.key(glfw.KEY_V, glfw.PRESS)
+    settle(viewer)
+    assert not state.view.split and state.options == before_options and camera_state(cam) == before_camera
+    np.testing.assert_array_equal(view_pixels(viewer), before)
+    # options changed in the split view stay changed, the preset's own change goes; a camera moved
+    # in the split view stays where the user put it (framed for the single view)
+    viewer.key(glfw.KEY_V, glfw.PRESS)
+    settle(viewer)
+    state.set_both(p=3.0)
+    drag(viewer, view_centre(viewer), (-40, 0))
+    settle(viewer)
+    turned = cam.rotation.copy()
+    viewer.key(glfw.KEY_V, glfw.PRESS)
+    settle(viewer)
+    assert not state.view.split and state.options["left"] == before_options["left"].with_(p=3.0)
+    np.testing.assert_array_equal(cam.rotation, turned)
+    # the split view turned off in the panel (set_split) gives the single view back too
+    state.apply_preset("limit-blended")
+    settle(viewer)
+    state.set_split(False)
+    assert state.options["left"] == before_options["left"].with_(p=3.0)
+
+
+# ----------------------------------------------------------------------------- the level keys
+
+def test_page_up_and_page_down_step_the_level_with_s_and_w_following_it_down(open_viewer):
+    viewer = open_viewer(options=Options(level=2, shading_level=2, weights_level=2))
+    state = viewer.state
+    viewer.key(glfw.KEY_PAGE_UP, glfw.PRESS)
+    settle(viewer)
+    left = state.options["left"]
+    assert (left.level, left.shading_level, left.weights_level) == (3, 2, 2)
+    assert state.shown["left"].plan.level == 3
+    for _ in range(3):                                  # 2, 1, and no lower (MIN_LEVEL 1)
+        viewer.key(glfw.KEY_PAGE_DOWN, glfw.PRESS)
+    settle(viewer)
+    left = state.options["left"]
+    assert (left.level, left.shading_level, left.weights_level) == (1, 1, 1)
+    assert state.shown["left"].plan.level == 1
+    # split view: the halves the panel edits
+    viewer.key(glfw.KEY_V, glfw.PRESS)
+    state.view.editing = "right"
+    viewer.key(glfw.KEY_PAGE_UP, glfw.PRESS)
+    settle(viewer)
+    assert (state.options["left"].level, state.options["right"].level) == (1, 2)
+    assert state.shown["right"].plan.level == 2
+    from viewer.app.input import KEYS
+    assert any(keys.startswith("Page Up") for keys, _ in KEYS)

@@ -48,7 +48,8 @@ KEYS = (
     ("G, drag a selected element", "move the selection in the view plane (click or Enter: done, Esc: cancel)"),
     ("Ctrl+Z / Ctrl+Shift+Z, Ctrl+Y", "undo / redo"),
     ("Ctrl+S / Ctrl+Shift+S", "save / save as (only the edited lines of the file change)"),
-    ("V", "split view: variant A | B"),
+    ("V", "split view: variant A | B; V again: the single view as it was (options, camera)"),
+    ("Page Up / Page Down", "level L up / down (S and W follow it down)"),
     ("D", "difference heat map of the two halves"),
     ("S", "screenshot next to the model"),
     ("P", "hide / show the panel"),
@@ -297,6 +298,8 @@ class Input:
             state.nudge_sharpness(-1)
         elif key == glfw.KEY_H:
             state.set_holes(None)
+        elif key in (glfw.KEY_PAGE_UP, glfw.KEY_PAGE_DOWN):
+            state.step_level(+1 if key == glfw.KEY_PAGE_UP else -1)
         elif key == glfw.KEY_G:
             self.start_grab()
         elif key == glfw.KEY_ESCAPE:

@@ -147,6 +147,23 @@ class Prompt:
 
 
 @dataclass
+class SingleView:
+    """The single view as it was when the split view was turned on: turning it off gives it back."""
+
+    options: dict               # half -> Options before the split
+    split_left: Options         # the left half's options as the split began (what the user changes after differs)
+    camera: OrbitCamera         # the camera before the split
+    document: int
+    framed: tuple | None = None  # camera_state once the split's framing is done (None: not yet)
+
+
+def camera_state(camera: OrbitCamera) -> tuple:
+    """What the picture depends on in an OrbitCamera (comparable)."""
+    return (camera.target.tobytes(), float(camera.distance), camera.rotation.tobytes(), float(camera.fov_y),
+            bool(camera.orthographic), float(camera.radius))
+
+
+@dataclass
 class ViewSettings:
     """Picture settings that are not Options (they never change what is computed)."""
 
@@ -229,6 +246,7 @@ class ViewerState:
         self._after_save: tuple = ()         # the action an unsaved prompt's "save" continues with
         self._discarded: Journal | None = None  # the journal of edits discarded for a file being opened
         self._edits_discarded = False        # the user closed the window discarding the edits
+        self._single_view: SingleView | None = None   # what turning the split view off gives back
         self.set_mesh(mesh, path)
         self.recent.add(path)
 
@@ -698,33 +716,96 @@ class ViewerState:
             self._request(half)
         return kind
 
+    def edited_halves(self) -> tuple:
+        """The halves the panel's option controls edit (split view: left, right or both)."""
+        if not self.view.split:
+            return HALVES[:1]
+        return HALVES if self.view.editing == "both" else (self.view.editing,)
+
+    def step_level(self, steps: int) -> bool:
+        """Page Up / Page Down: the level L of the edited halves up or down by ``steps``, within
+        [MIN_LEVEL, MAX_LEVEL] (S and W follow L down, as the sliders do); whether one changed."""
+        from ..options import MAX_LEVEL, MIN_LEVEL
+        changed = False
+        for half in self.edited_halves():
+            level = self.options[half].level
+            new = min(max(level + int(steps), MIN_LEVEL), MAX_LEVEL)
+            if new != level:
+                self.set_options(half, level=new)
+                changed = True
+        return changed
+
     def set_both(self, **changes) -> None:
         """Change options of both halves alike."""
         for half in HALVES:
             self.set_options(half, **changes)
 
     def apply_preset(self, name: str) -> None:
-        """Turn the split view on with one of COMPARE_PRESETS, from the left half's options."""
+        """Turn the split view on with one of COMPARE_PRESETS, from the left half's options (turning
+        it off gives the single view back as it was, see set_split)."""
         _, _, left, right = next(p for p in COMPARE_PRESETS if p[0] == name)
+        if not self.view.split:
+            self._remember_single_view()
         base = self.options["left"]
         self.options["right"] = base
         self.set_options("left", **left)
         self.options["right"] = self.options["left"].with_(**right)
+        if self._single_view is not None:
+            self._single_view.split_left = self.options["left"]
         self.set_split(True)
         self._request("right")
         self.view.editing = "both"
 
     def set_split(self, on: bool) -> None:
-        """Split the view in two halves (or join them); the camera frames the model for the new aspect."""
-        if bool(on) != self.view.split:
-            self.request_frame()
-        self.view.split = bool(on)
+        """Split the view in two halves (or join them); the camera frames the model for the new aspect.
+
+        Joining them gives back the single view the split began from: the options both halves had
+        then (except those changed on the left half since, which stay as changed) and, while the
+        camera has not moved since the split framed it, the camera as it was."""
+        if bool(on) == self.view.split:
+            self.view.editing = "both" if on else "left"
+            if on:
+                self._request("right")
+            else:
+                self.view.difference = False
+            return
         if on:
+            if self._single_view is None:
+                self._remember_single_view()
+            self.request_frame()
+            self.view.split = True
             self.view.editing = "both"
             self._request("right")
-        else:
-            self.view.editing = "left"
-            self.view.difference = False
+            return
+        self.view.split = False
+        self.view.editing = "left"
+        self.view.difference = False
+        if not self._restore_single_view():
+            self.request_frame()
+
+    def _remember_single_view(self) -> None:
+        self._single_view = SingleView(dict(self.options), self.options["left"], self.camera.copy(), self.document)
+
+    def _restore_single_view(self) -> bool:
+        """Give back the single view remembered when the split began; whether the camera came back too."""
+        single, self._single_view = self._single_view, None
+        if single is None:
+            return False
+        now = self.options["left"]
+        kept = {f.name: getattr(now, f.name) for f in FIELDS if getattr(now, f.name) != getattr(single.split_left, f.name)}
+        target = single.options["left"].with_(clamp_levels=True, **kept)
+        self.options["right"] = single.options["right"]
+        self.set_options("left", **{f.name: getattr(target, f.name) for f in FIELDS
+                                    if getattr(target, f.name) != getattr(now, f.name)})
+        if single.document != self.document or (single.framed is not None
+                                                 and camera_state(self.camera) != single.framed):
+            return False                 # another model, or the user moved the camera in the split view
+        cam, saved = self.camera, single.camera
+        cam.target, cam.distance, cam.rotation = saved.target.copy(), saved.distance, saved.rotation.copy()
+        cam.fov_y, cam.orthographic, cam.radius = saved.fov_y, saved.orthographic, saved.radius
+        if self.frame_pending == "frame":
+            self.frame_pending = None    # the split's framing, not done yet
+        return True
 
     def toggle_difference(self) -> None:
         if self.view.difference:
@@ -779,6 +860,9 @@ class ViewerState:
         if self.frame_pending == "home":
             self.camera.remember_home()
         self.frame_pending = None
+        single = self._single_view
+        if single is not None and single.framed is None and self.view.split:
+            single.framed = camera_state(self.camera)     # unmoved from here: V gives the old camera back
 
     def reset_view(self) -> None:
         """Home: the view the model was first shown with."""
