@@ -88,6 +88,7 @@ def test_a_path_typed_fast_at_6_fps_opens_with_enter_and_no_key_is_a_shortcut(op
             viewer.run_once()
         typist.join()
     finally:
+        x.move(1279, 1023)              # the real pointer off the place where the next test's window opens
         x.close()
     assert viewer.panel.open_path == text
     assert (state.view.show_panel, state.view.cage, state.options["left"].mode,
@@ -158,3 +159,319 @@ def test_page_up_and_page_down_step_the_level_with_s_and_w_following_it_down(ope
     assert state.shown["right"].plan.level == 2
     from viewer.app.input import KEYS
     assert any(keys.startswith("Page Up") for keys, _ in KEYS)
+
+
+# ----------------------------------------------------------------------------- box select, linked, sharp edges
+
+def vertex_sizes(state, P):
+    edges = state.topology.edges
+    lengths = np.zeros(len(P))
+    np.add.at(lengths, edges.ravel(), np.repeat(np.linalg.norm(P[edges[:, 0]] - P[edges[:, 1]], axis=1), 2))
+    return lengths / np.maximum(state.topology.valence, 1)
+
+
+def occluded_around(viewer, points, slack, pixels=1.5):
+    """``occluded`` at each point and at four points ``pixels`` window units beside it on screen
+    (n, 5): an element near a silhouette is seen by one pixel and hidden for the next."""
+    import math
+    cam = viewer.state.camera
+    right, up, back = cam.axes()
+    h = viewer.state.view_rect[3]
+    depth = (np.asarray(points) - cam.eye) @ -back
+    step = pixels * 2 * depth * math.tan(math.radians(cam.fov_y) / 2) / h
+    out = [occluded(viewer, np.asarray(points) + sign * step[:, None] * axis, slack)
+           for axis, sign in ((right, 0), (right, 1), (right, -1), (up, 1), (up, -1))]
+    return np.stack(out, axis=1)
+
+
+def in_box(xy, box):
+    (x0, y0), (x1, y1) = box
+    return (xy[:, 0] >= min(x0, x1)) & (xy[:, 0] <= max(x0, x1)) & (xy[:, 1] >= min(y0, y1)) & (xy[:, 1] <= max(y0, y1))
+
+
+def box_drag(viewer, box, mods=0):
+    """B, then a left drag from one corner of the box to the other (mods held at the press)."""
+    viewer.key(glfw.KEY_B, glfw.PRESS)
+    drag(viewer, box[0], (box[1][0] - box[0][0], box[1][1] - box[0][1]), mods=mods)
+
+
+def test_b_and_a_drag_select_the_visible_elements_in_the_box_shift_adds_x_ray_takes_all(open_viewer, tmp_path):
+    viewer = edit_viewer(open_viewer, tmp_path)
+    state, cam = viewer.state, viewer.state.camera
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    assert state.selection_mode == "vertex"
+    P = state.mesh.positions
+    xy, _, _ = projected(viewer, P)
+    cx, cy = view_centre(viewer)
+    box = ((cx - 110, cy - 70), (cx + 60, cy + 90))
+    inside = in_box(xy, box)
+    size = vertex_sizes(state, P)
+    surely_visible = inside & ~occluded_around(viewer, P, 0.3 * size).any(axis=1)
+    surely_hidden = inside & occluded_around(viewer, P, 0.7 * size).all(axis=1)
+    assert surely_visible.sum() > 20 and surely_hidden.sum() > 20
+    rotation = cam.rotation.copy()
+    box_drag(viewer, box)
+    chosen = np.zeros(len(P), bool)
+    chosen[state.selection] = True
+    np.testing.assert_array_equal(cam.rotation, rotation)              # the drag boxed, it did not orbit
+    assert (chosen <= inside).all() and chosen[surely_visible].all() and not chosen[surely_hidden].any()
+    # shift adds a second box; Ctrl takes one away
+    second = ((cx + 70, cy - 100), (cx + 140, cy + 40))
+    first = state.selection.copy()
+    box_drag(viewer, second, glfw.MOD_SHIFT)
+    assert set(first) < set(state.selection.tolist()) and in_box(xy[state.selection], second).any()
+    box_drag(viewer, second, glfw.MOD_CONTROL)
+    np.testing.assert_array_equal(state.selection, first)
+    # x-ray: every vertex in the box; edges: both ends in it; faces: their centre
+    viewer.key(glfw.KEY_X, glfw.PRESS)
+    box_drag(viewer, box)
+    np.testing.assert_array_equal(state.selection, np.flatnonzero(inside))
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    assert state.selection_mode == "edge"
+    box_drag(viewer, box)
+    np.testing.assert_array_equal(state.selection, np.flatnonzero(inside[state.topology.edges].all(axis=1)))
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    assert state.selection_mode == "face"
+    box_drag(viewer, box)
+    centres, _, _ = projected(viewer, state.topology.face_centres(P))
+    np.testing.assert_array_equal(state.selection, np.flatnonzero(in_box(centres, box)))
+    # Esc leaves the box mode; a plain left drag on the empty background still orbits
+    viewer.key(glfw.KEY_B, glfw.PRESS)
+    viewer.key(glfw.KEY_ESCAPE, glfw.PRESS)
+    assert viewer.input.box is None
+    selected = state.selection.copy()
+    x, y, w, h = state.view_rect
+    drag(viewer, (x + 15, y + 15), (60, 20))
+    assert not np.allclose(cam.rotation, rotation) and np.array_equal(state.selection, selected)
+
+
+def test_l_selects_the_piece_under_the_cursor_ctrl_l_that_of_the_selection_ctrl_e_the_sharp_edges(open_viewer,
+                                                                                                  tmp_path):
+    from viewer.indexing import find_edges
+    from viewer.mesh.obj import read_obj
+    viewer = edit_viewer(open_viewer, tmp_path)
+    state = viewer.state
+    topo = state.topology
+    # the pieces of the cage, walked here through the faces (Suzanne: the head and two eyes)
+    piece = -np.ones(topo.num_vertices, np.int64)
+    faces = [topo.face_vertices(f).tolist() for f in range(topo.num_faces)]
+    for seed in range(topo.num_vertices):
+        if piece[seed] >= 0:
+            continue
+        piece[seed], todo = seed, [seed]
+        while todo:
+            v = todo.pop()
+            for f in faces:
+                if v in f:
+                    for u in f:
+                        if piece[u] < 0:
+                            piece[u] = seed
+                            todo.append(u)
+    sizes = {p: int((piece == p).sum()) for p in np.unique(piece)}
+    assert sorted(sizes.values()) == [33, 33, 441]
+    front, mid = lonely_edges(viewer, visible=True)
+    e = front[0]
+    viewer.mouse_move(*mid[e])
+    viewer.step()
+    viewer.key(glfw.KEY_L, glfw.PRESS)
+    head = piece[topo.edges[e, 0]]
+    expected = np.flatnonzero((piece[topo.edges] == head).all(axis=1))
+    np.testing.assert_array_equal(state.selection, expected)
+    # an eye: a vertex of it clicked, Ctrl+L takes the whole eye (vertex mode: its vertices)
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    P = state.mesh.positions
+    xy, _, _ = projected(viewer, P)
+    seen = ~occluded_around(viewer, P, 0.3 * vertex_sizes(state, P)).any(axis=1)
+    apart = np.array([np.sort(np.linalg.norm(xy - xy[v], axis=1))[1] for v in range(len(P))]) > 8
+    eyes = [p for p, n in sizes.items() if n == 33]
+    v = int(np.flatnonzero(np.isin(piece, eyes) & seen & apart)[0])
+    click(viewer, xy[v])
+    assert state.selection.tolist() == [v]
+    viewer.key(glfw.KEY_L, glfw.PRESS, glfw.MOD_CONTROL)
+    np.testing.assert_array_equal(state.selection, np.flatnonzero(piece == piece[v]))
+    viewer.key(glfw.KEY_ESCAPE, glfw.PRESS)
+    viewer.mouse_move(*view_centre(viewer)[:1], 5)           # nothing under the cursor: L says so
+    viewer.key(glfw.KEY_L, glfw.PRESS)
+    assert not len(state.selection) and "under the cursor" in state.message
+    # Ctrl+E: the edges with sharpness above 0, as the file has them (and a new one after an edit)
+    mesh = read_obj(tmp_path / "suzanne_creases.obj")
+    pos, found = find_edges(topo.edges, mesh.crease_edges[mesh.crease_sharpness > 0], mesh.num_vertices)
+    file_sharp = np.unique(pos[found])
+    assert len(file_sharp) == int((mesh.crease_sharpness > 0).sum()) > 0
+    viewer.key(glfw.KEY_E, glfw.PRESS, glfw.MOD_CONTROL)
+    assert state.selection_mode == "edge"
+    np.testing.assert_array_equal(state.selection, file_sharp)
+    state.select_ids([e])
+    viewer.key(glfw.KEY_2, glfw.PRESS)
+    state.select_ids([int(np.setdiff1d(np.arange(len(topo.edges)), np.append(file_sharp, e))[0])])
+    other = state.selection.copy()
+    viewer.key(glfw.KEY_E, glfw.PRESS, glfw.MOD_CONTROL | glfw.MOD_SHIFT)   # shift: added to the selection
+    np.testing.assert_array_equal(state.selection, np.union1d(np.append(file_sharp, e), other))
+    viewer.key(glfw.KEY_E, glfw.PRESS, glfw.MOD_CONTROL)
+    np.testing.assert_array_equal(state.selection, np.union1d(file_sharp, [e]))
+    settle(viewer)
+
+
+# ----------------------------------------------------------------------------- typed values: moving, creasing
+
+CHAR_KEYS = {".": glfw.KEY_PERIOD, "-": glfw.KEY_MINUS, **{str(d): getattr(glfw, f"KEY_{d}") for d in range(10)}}
+
+
+def type_keys(viewer, text):
+    """What glfw sends for each key typed (the key pressed, its character, the key released), a
+    frame after each."""
+    for ch in text:
+        key(viewer, CHAR_KEYS[ch], char=ch)
+
+
+def key(viewer, code, mods=0, char=None):
+    """A key as glfw sends it (with its character, if it types one), then a frame."""
+    viewer.key(code, glfw.PRESS, mods)
+    if char is not None:
+        viewer.char(ord(char))
+    viewer.key(code, glfw.RELEASE, mods)
+    viewer.step()
+
+
+def visible_vertex(viewer):
+    state = viewer.state
+    P = state.mesh.positions
+    xy, _, _ = projected(viewer, P)
+    x, y, w, h = state.view_rect
+    seen = ~occluded_around(viewer, P, 0.3 * vertex_sizes(state, P)).any(axis=1)
+    apart = np.array([np.sort(np.linalg.norm(xy - xy[v], axis=1))[1] for v in range(len(P))]) > 10
+    inside = (xy[:, 0] > x + 80) & (xy[:, 0] < x + w - 80) & (xy[:, 1] > 80) & (xy[:, 1] < h - 80)
+    return int(np.flatnonzero(seen & apart & inside)[0]), xy
+
+
+def test_g_then_an_axis_and_a_typed_distance_moves_by_exactly_that(open_viewer, tmp_path):
+    viewer = edit_viewer(open_viewer, tmp_path)
+    state = viewer.state
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    v, xy = visible_vertex(viewer)
+    click(viewer, xy[v])
+    assert state.selection.tolist() == [v]
+    P = state.mesh.positions.copy()
+    start = view_centre(viewer)
+    viewer.mouse_move(*start)
+    # G, X, 1.5, Enter: exactly 1.5 along x; X is the axis here, not x-ray
+    key(viewer, glfw.KEY_G, char="g")
+    viewer.mouse_move(start[0] + 25, start[1] + 10)                  # the cursor does not count once typed
+    key(viewer, glfw.KEY_X, char="x")
+    type_keys(viewer, "1.5")
+    assert "along X by 1.5" in state.message and not state.view.xray
+    key(viewer, glfw.KEY_ENTER)
+    expected = P.copy()
+    expected[v, 0] += 1.5
+    np.testing.assert_array_equal(state.mesh.positions, expected)
+    assert [s.label for s in state.history.steps] == ["move 1 vertex"] and state.message is None
+    # Z and '-': minus 2 along z; Backspace takes the last character back
+    key(viewer, glfw.KEY_G, char="g")
+    key(viewer, glfw.KEY_Z, char="z")
+    type_keys(viewer, "27")
+    key(viewer, glfw.KEY_BACKSPACE)
+    type_keys(viewer, "-")
+    assert "along Z by -2" in state.message
+    key(viewer, glfw.KEY_KP_ENTER)
+    expected[v, 2] -= 2.0
+    np.testing.assert_array_equal(state.mesh.positions, expected)
+    # no axis: a typed distance is along x (as Blender's); Esc puts everything back, no step
+    key(viewer, glfw.KEY_G, char="g")
+    type_keys(viewer, "3")
+    moved = expected.copy()
+    moved[v, 0] += 3.0
+    np.testing.assert_array_equal(state.mesh.positions, moved)
+    key(viewer, glfw.KEY_ESCAPE)
+    np.testing.assert_array_equal(state.mesh.positions, expected)
+    assert len(state.history.steps) == 2
+    # Y and the cursor: only y changes, the vertex follows the cursor along the axis' direction on
+    # screen; Y again frees it (the view plane again)
+    viewer.mouse_move(*start)
+    key(viewer, glfw.KEY_G, char="g")
+    key(viewer, glfw.KEY_Y, char="y")
+    viewer.mouse_move(start[0] + 7, start[1] - 30)
+    now = state.mesh.positions[v]
+    assert now[1] != expected[v, 1] and now[0] == expected[v, 0] and now[2] == expected[v, 2]
+    before_y, _, _ = projected(viewer, expected[[v]])
+    after_y, _, _ = projected(viewer, now[None])
+    axis_dir, _, _ = projected(viewer, np.array([expected[v], expected[v] + [0, 1e-3, 0]]))
+    a = axis_dir[1] - axis_dir[0]
+    a /= np.linalg.norm(a)
+    np.testing.assert_allclose((after_y - before_y)[0] @ a, np.array([7, -30]) @ a, rtol=0.03)   # (linear at the start)
+    key(viewer, glfw.KEY_Y, char="y")
+    assert "view plane" in state.message
+    viewer.mouse_move(start[0] + 20, start[1] + 5)
+    assert (state.mesh.positions[v] != now).sum() >= 2
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS)           # a click: done
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE)
+    assert len(state.history.steps) == 3 and viewer.input.grab is None
+    settle(viewer)
+    viewer.key(glfw.KEY_Z, glfw.PRESS, glfw.MOD_CONTROL)
+    np.testing.assert_array_equal(state.mesh.positions, expected)
+
+
+def test_shift_e_creases_the_selection_live_by_the_mouse_or_a_typed_value_one_step_each(open_viewer, tmp_path):
+    viewer = edit_viewer(open_viewer, tmp_path, mode="isophotes")
+    state = viewer.state
+    front, mid = lonely_edges(viewer, visible=True)
+    e, f = front[0], front[1]
+    click(viewer, mid[e])
+    click(viewer, mid[f], glfw.MOD_SHIFT)
+    assert state.selection.tolist() == sorted([e, f])
+    start = (state.view_rect[0] + 20, state.view_rect[1] + 20)         # the background: nothing to highlight
+    viewer.mouse_move(*start)
+    settle(viewer)
+    before, plan = view_pixels(viewer), state.shown["left"].plan
+    crease = state.edited.arrays["crease"]
+    assert crease[e] == 0 and crease[f] == 0
+    key(viewer, glfw.KEY_E, glfw.MOD_SHIFT, char="E")
+    assert viewer.input.crease is not None and "sharpness 0 on 2 edges" in state.message
+    viewer.mouse_move(start[0] + 50, start[1] + 17)                    # 50 units right: 2.0
+    assert crease[e] == np.float32(2.0) and crease[f] == np.float32(2.0) and state.building()
+    assert "sharpness 2 on 2 edges" in state.message
+    settle(viewer)                                                      # live: the new tables are shown
+    assert state.shown["left"].plan is not plan and not np.array_equal(view_pixels(viewer), before)
+    viewer.mouse_move(start[0] + 100, start[1])
+    assert crease[e] == np.float32(4.0)
+    viewer.mouse_move(start[0] + 400, start[1])                         # clamped: infinitely sharp
+    assert crease[e] == np.float32(10.0) and "sharpness inf" in state.message
+    viewer.mouse_move(start[0] + 75, start[1])
+    key(viewer, glfw.KEY_ENTER)
+    assert crease[e] == np.float32(3.0) and crease[f] == np.float32(3.0)
+    assert [s.label for s in state.history.steps] == ["sharpness 3 on 2 edges"] and state.message is None
+    # a typed value, exactly (float32, as in the file)
+    key(viewer, glfw.KEY_E, glfw.MOD_SHIFT, char="E")
+    type_keys(viewer, "7.25")
+    assert "sharpness 7.25 on 2 edges (typed" in state.message
+    viewer.mouse_move(start[0] - 30, start[1])                          # the typed value rules
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS)
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE)
+    assert crease[e].tobytes() == np.float32(7.25).tobytes() and len(state.history.steps) == 2
+    # Esc (or the right button) puts the values back and leaves no step
+    key(viewer, glfw.KEY_E, glfw.MOD_SHIFT, char="E")
+    viewer.mouse_move(start[0] - 300, start[1])                         # 270 units left of where it began: 0
+    assert crease[e] == 0
+    key(viewer, glfw.KEY_ESCAPE)
+    assert crease[e] == np.float32(7.25) and len(state.history.steps) == 2
+    key(viewer, glfw.KEY_E, glfw.MOD_SHIFT, char="E")
+    type_keys(viewer, "1")
+    viewer.mouse_button(glfw.MOUSE_BUTTON_RIGHT, glfw.PRESS)
+    assert crease[e] == np.float32(7.25) and len(state.history.steps) == 2 and viewer.input.crease is None
+    # vertex mode: the vertex sharpness; undo goes back one gesture at a time
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    vertices = state.selection.copy()
+    key(viewer, glfw.KEY_E, glfw.MOD_SHIFT, char="E")
+    type_keys(viewer, "5")
+    key(viewer, glfw.KEY_ENTER)
+    assert (state.edited.arrays["vertex"][vertices] == 5).all() and len(state.history.steps) == 3
+    for _ in range(3):
+        viewer.key(glfw.KEY_Z, glfw.PRESS, glfw.MOD_CONTROL)
+    assert crease[e] == 0 and crease[f] == 0 and not state.edited.arrays["vertex"].any()
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    state.select_ids([e, f])                    # as the picture before was taken
+    viewer.mouse_move(*start)
+    settle(viewer)
+    np.testing.assert_array_equal(view_pixels(viewer), before)

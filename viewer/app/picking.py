@@ -16,9 +16,14 @@ Rules (``pick``):
 * the nearest visible candidate wins (ties: the one nearer the eye; faces: the frontmost face
   containing the cursor).
 
+``box_select`` takes the elements whose projection lies in a rectangle (a vertex's point, both
+ends of an edge, a face's centre) and that are visible by the same rule at that point (an edge at
+its middle); with x-ray all of them.
+
 ``CageTopology`` holds the incidence the selection needs (edges of a vertex, faces of an edge,
 edges of a face) for one control mesh, built once per mesh; ``edge_loop`` walks an edge loop
-through interior valence-4 vertices; ``convert`` carries a selection from one mode to another.
+through interior valence-4 vertices; ``linked`` gives the connected pieces of the cage that
+elements belong to; ``convert`` carries a selection from one mode to another.
 """
 
 from __future__ import annotations
@@ -190,6 +195,37 @@ class CageTopology:
         """The control vertices of a selection (what a move moves)."""
         return self.convert(np.asarray(ids, np.int64), kind, "vertex")
 
+    def pieces(self) -> np.ndarray:
+        """(n,) the connected piece of every vertex (0, 1, ...; vertices joined by edges)."""
+        if getattr(self, "_pieces", None) is None:
+            from scipy.sparse import coo_matrix
+            from scipy.sparse.csgraph import connected_components
+            n, e = self.num_vertices, self.edges
+            graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
+            self._pieces = connected_components(graph, directed=False)[1].astype(np.int64)
+        return self._pieces
+
+    def linked(self, ids, kind: str) -> np.ndarray:
+        """Every ``kind`` element of the connected pieces the given ``kind`` elements belong to (sorted)."""
+        ids = np.asarray(ids, np.int64)
+        pieces = self.pieces()
+        if kind == "vertex":
+            chosen = np.isin(pieces, pieces[ids])
+            return np.flatnonzero(chosen).astype(np.int64)
+        if kind == "edge":
+            chosen = np.unique(pieces[self.edges[ids, 0]])
+            return np.flatnonzero(np.isin(pieces[self.edges[:, 0]], chosen)).astype(np.int64)
+        first = self.face_indices[self.face_offsets[:-1]]
+        chosen = np.unique(pieces[first[ids]])
+        return np.flatnonzero(np.isin(pieces[first], chosen)).astype(np.int64)
+
+    def face_centres(self, positions: np.ndarray) -> np.ndarray:
+        """(F, 3) the mean of each face's vertices."""
+        P = np.asarray(positions, np.float64)
+        sums = np.zeros((self.num_faces, 3))
+        np.add.at(sums, self.corner_face, P[self.face_indices])
+        return sums / np.maximum(np.diff(self.face_offsets), 1)[:, None]
+
 
 # ----------------------------------------------------------------------------- picking
 
@@ -231,10 +267,7 @@ def pick(kind: str, cursor, positions: np.ndarray, topo: CageTopology, view: Vie
         cand = np.flatnonzero(front & (dist <= radius))
         if not len(cand):
             return None
-        lengths = np.linalg.norm(P[edges[:, 0]] - P[edges[:, 1]], axis=1)
-        size = np.zeros(topo.num_vertices)
-        np.add.at(size, edges.ravel(), np.repeat(lengths, 2))
-        size = size / np.maximum(topo.valence, 1)
+        size = _vertex_sizes(P, topo)
         return _nearest_visible("vertex", cand, dist[cand], depth[cand], xy[cand], size[cand], surface_depth)
     if kind == "edge":
         ok = front[edges].all(axis=1)
@@ -250,6 +283,58 @@ def pick(kind: str, cursor, positions: np.ndarray, topo: CageTopology, view: Vie
     if kind == "face":
         return _pick_face(cursor, xy, depth, front, P, topo, view, surface_depth, radius)
     raise ValueError(f"unknown selection mode {kind!r} (one of {', '.join(MODES)})")
+
+
+def _vertex_sizes(P: np.ndarray, topo: CageTopology) -> np.ndarray:
+    """The mean length of each vertex's edges (a vertex's own size)."""
+    edges = topo.edges
+    lengths = np.linalg.norm(P[edges[:, 0]] - P[edges[:, 1]], axis=1)
+    size = np.zeros(topo.num_vertices)
+    np.add.at(size, edges.ravel(), np.repeat(lengths, 2))
+    return size / np.maximum(topo.valence, 1)
+
+
+def _face_sizes(P: np.ndarray, topo: CageTopology) -> np.ndarray:
+    """The mean length of each face's sides."""
+    sides = np.linalg.norm(P[topo.edges[:, 0]] - P[topo.edges[:, 1]], axis=1)
+    size = np.bincount(topo.corner_face, weights=sides[topo.corner_edge], minlength=topo.num_faces)
+    return size / np.maximum(np.diff(topo.face_offsets), 1)
+
+
+def box_select(kind: str, box, positions: np.ndarray, topo: CageTopology, view: View,
+               surface_depth=None) -> np.ndarray:
+    """The ``kind`` elements (see MODES) whose projection lies in ``box`` (x0, y0, x1, y1 in window
+    coordinates, any corner order; clipped to the view's rectangle) and which are visible there
+    (see the module docstring; ``surface_depth`` None: x-ray, all of them); sorted ids."""
+    if kind not in MODES:
+        raise ValueError(f"unknown selection mode {kind!r} (one of {', '.join(MODES)})")
+    rx, ry, rw, rh = view.rect
+    x0, x1 = sorted((float(box[0]), float(box[2])))
+    y0, y1 = sorted((float(box[1]), float(box[3])))
+    x0, y0, x1, y1 = max(x0, rx), max(y0, ry), min(x1, rx + rw), min(y1, ry + rh)
+    if x1 <= x0 or y1 <= y0:
+        return np.zeros(0, np.int64)
+    P = np.asarray(positions, np.float64)
+    xy, depth, front = view.project(P)
+    inside = front & (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
+    if kind == "vertex":
+        ids = np.flatnonzero(inside)
+        points, at, size = xy[ids], depth[ids], _vertex_sizes(P, topo)[ids]
+    elif kind == "edge":
+        e = topo.edges
+        ids = np.flatnonzero(inside[e].all(axis=1))
+        mid = (P[e[ids, 0]] + P[e[ids, 1]]) / 2
+        points, at, _ = view.project(mid)
+        size = np.linalg.norm(P[e[ids, 0]] - P[e[ids, 1]], axis=1)
+    else:
+        centres = topo.face_centres(P)
+        cxy, cdepth, cfront = view.project(centres)
+        ids = np.flatnonzero(cfront & (cxy[:, 0] >= x0) & (cxy[:, 0] <= x1) & (cxy[:, 1] >= y0) & (cxy[:, 1] <= y1))
+        points, at, size = cxy[ids], cdepth[ids], _face_sizes(P, topo)[ids]
+    if surface_depth is not None and len(ids):
+        surface = np.asarray(surface_depth(points), np.float64)
+        ids = ids[at <= surface + VISIBLE_BEHIND * size]
+    return ids.astype(np.int64)
 
 
 def _nearest_visible(kind, ids, dist, depth, points, size, surface_depth) -> Hit | None:
@@ -277,9 +362,7 @@ def _pick_face(cursor, xy, depth, front, P, topo, view, surface_depth, radius) -
     gamma = (v0[:, 0] * v2[:, 1] - v2[:, 0] * v0[:, 1]) / den
     alpha = 1.0 - beta - gamma
     inside = good & (alpha >= 0) & (beta >= 0) & (gamma >= 0)
-    sides = np.linalg.norm(P[topo.edges[:, 0]] - P[topo.edges[:, 1]], axis=1)
-    face_size = np.bincount(topo.corner_face, weights=sides[topo.corner_edge], minlength=topo.num_faces)
-    face_size = face_size / np.maximum(np.diff(topo.face_offsets), 1)
+    face_size = _face_sizes(P, topo)
     if inside.any():
         k = np.flatnonzero(inside)
         d = depth[tri[k]]

@@ -380,6 +380,44 @@ class ViewerState:
         self.end_gesture()
         self.selection = np.zeros(0, np.int64)
 
+    def select_ids(self, ids, how: str = "set") -> None:
+        """Select elements of the current mode: ``how`` "set" (only them), "add" or "remove"."""
+        self.end_gesture()
+        ids = np.unique(np.asarray(ids, np.int64))
+        if how == "add":
+            self.selection = np.union1d(self.selection, ids)
+        elif how == "remove":
+            self.selection = np.setdiff1d(self.selection, ids)
+        elif how == "set":
+            self.selection = ids
+        else:
+            raise ValueError(f"unknown selection change {how!r} (set, add or remove)")
+
+    def select_linked(self, hit: Hit | None = None) -> int:
+        """L: add every element of the connected piece of the cage under the cursor (``hit``); with
+        no ``hit`` (Ctrl+L) every element of the pieces the selection touches.  Returns how many
+        elements were added."""
+        mode, topo = self.view.selection_mode, self.topology
+        if hit is not None:
+            piece = topo.linked(topo.convert(np.array([hit.index]), hit.kind, "vertex"), "vertex")
+            linked = topo.convert(piece, "vertex", mode)
+        elif len(self.selection):
+            linked = topo.linked(self.selection, mode)
+        else:
+            return 0
+        before = len(self.selection)
+        self.select_ids(linked, "add")
+        return len(self.selection) - before
+
+    def select_sharp_edges(self, add: bool = False) -> int:
+        """Ctrl+E: select the edges whose crease sharpness is above 0 (the selection mode becomes
+        edges); ``add``: add them to the selection.  Returns how many are sharp."""
+        self.set_selection_mode("edge")
+        sharp = np.flatnonzero(self.edited.arrays["crease"] > 0)
+        self.select_ids(sharp, "add" if add else "set")
+        self.message = f"{_count(len(sharp), 'edge')} with sharpness above 0" + (" added" if add else " selected")
+        return len(sharp)
+
     def selection_values(self) -> np.ndarray:
         """The selection's sharpness (edges: crease, vertices: vertex sharpness) or hole flags (faces)."""
         kind = {"edge": "crease", "vertex": "vertex", "face": "hole"}[self.view.selection_mode]
@@ -428,6 +466,16 @@ class ViewerState:
             on = not self.edited.get("hole", self.selection).all()
         label = f"{'hole' if on else 'no hole'} on {_count(len(self.selection), 'face')}"
         return self._edit(label, [("hole", self.selection, bool(on))])
+
+    def set_sharpness_values(self, kind: str, ids, values, gesture=None) -> bool:
+        """Set the ``kind`` ("crease" or "vertex") sharpness of elements ``ids`` to ``values`` (one
+        each, clamped to [0, 10]): what cancelling a crease gesture puts back (the same gesture
+        key, so that one that ends where it began leaves no step)."""
+        values = np.clip(np.asarray(values, np.float32), 0.0, float(INFINITE_SHARPNESS))
+        ids = np.asarray(ids, np.int64)
+        mode = "edge" if kind == "crease" else "vertex"
+        return self._edit(f"{'sharpness' if kind == 'crease' else 'vertex sharpness'} on {_count(len(ids), mode)}",
+                          [(kind, ids, values)], gesture)
 
     def move_vertices(self, ids, positions, gesture=None) -> bool:
         """Move control vertices ``ids`` to ``positions`` (k, 3); one undo step per ``gesture``."""

@@ -122,6 +122,7 @@ class ViewerWindow:
             self.scene = Scene(self.ctx)
             self.input = Input(self.state)
             self.input.picker = self.pick
+            self.input.boxer = self.box_select
             self.panel = Panel(self.state)
             self._install_callbacks()
         except BaseException:
@@ -293,12 +294,48 @@ class ViewerWindow:
                             view, depth)
         return None
 
+    def box_select(self, box):
+        """The cage elements (of the selection mode) in the window rectangle ``box`` (x0, y0, x1, y1;
+        in the half where it began) that the last frame shows (viewer/app/picking.py; x-ray: all)."""
+        import numpy as np
+
+        from .picking import box_select
+        state, scene = self.state, self.scene
+        if not state.view.cage or scene is None or scene.drawn_positions is None \
+                or len(scene.drawn_positions) != state.topology.num_vertices:
+            return np.zeros(0, np.int64)
+        for half, view in scene.views.items():
+            rx, ry, rw, rh = view.rect
+            if rx <= box[0] < rx + rw and ry <= box[1] < ry + rh:
+                depth = None if state.view.xray else scene.surface_depth(view)
+                return box_select(state.view.selection_mode, box, scene.drawn_positions, state.topology, view, depth)
+        return np.zeros(0, np.int64)
+
+    def _draw_box(self) -> None:
+        """B: lines through the cursor until the button goes down, then the box (over the view)."""
+        box = self.input.box
+        if box is None:
+            return
+        imgui = self._imgui
+        dl = imgui.get_foreground_draw_list()
+        x, y = self.input.cursor
+        vx, vy, vw, vh = self.state.view_rect
+        line, fill = 0xD0302A26, 0x30302A26
+        if box.start is None:
+            dl.add_line(imgui.ImVec2(vx, y), imgui.ImVec2(vx + vw, y), line, 1.0)
+            dl.add_line(imgui.ImVec2(x, vy), imgui.ImVec2(x, vy + vh), line, 1.0)
+            return
+        (x0, y0), (x1, y1) = box.start, (x, y)
+        lo, hi = imgui.ImVec2(min(x0, x1), min(y0, y1)), imgui.ImVec2(max(x0, x1), max(y0, y1))
+        dl.add_rect_filled(lo, hi, fill)
+        dl.add_rect(lo, hi, line, 0.0, 0, 1.5)
+
     def _update_hover(self) -> None:
         """What a click would pick now (highlighted): nothing while dragging or off the view."""
         state, inp = self.state, self.input
         hover = None
-        if state.view.cage and inp.dragging is None and inp.grab is None and not inp.captured_mouse \
-                and inp.in_view(*inp.cursor) and state.prompt is None:
+        if state.view.cage and inp.dragging is None and inp.grab is None and inp.crease is None \
+                and not inp.captured_mouse and inp.in_view(*inp.cursor) and state.prompt is None:
             hover = self.pick(*inp.cursor)
         state.hover = hover
 
@@ -334,6 +371,7 @@ class ViewerWindow:
         state.view_rect = (panel_width, 0.0, max(win[0] - panel_width, 1.0), float(win[1]))
         from .panel import draw_overlays
         draw_overlays(state, self.ui_scale)
+        self._draw_box()
         imgui.render()
         io = imgui.get_io()
         self.input.captured_mouse = io.want_capture_mouse
