@@ -6,8 +6,14 @@ and the renderer share one description of every option.
 The Edit section shows the selection (mode, x-ray, the selected elements and their sharpness),
 the sharpness slider (a drag is one undo step; the surface follows while it moves), the vertex
 sharpness and hole controls, and the history (a row per undo step; clicking one goes back or
-forward to it).  Questions (unsaved edits, a recovery file) and the save-as dialog are modal
-windows over the view.
+forward to it).  Questions (unsaved edits, a recovery file), the save-as dialog and the file
+browser (viewer/app/browser.py) are modal windows over the view.
+
+Over the 3D view (``draw_overlays``): in the single view a label in the top left corner names the
+picture (mode, normal field, variant, level; S and W where they are not the defaults); in split
+view each half's label names what differs; the weights and difference modes (and the split view's
+difference heat map) have their colour bar, its ends labelled, at the bottom right of their picture.
+Messages are wrapped to the width they have, never cut off.
 """
 
 from __future__ import annotations
@@ -17,11 +23,14 @@ from pathlib import Path
 import numpy as np
 from imgui_bundle import imgui, implot
 
+from ..figures.compose import HEAT_STOPS
 from ..mesh.mesh import INFINITE_SHARPNESS
-from ..options import FIELDS, MAX_LEVEL, option_field
+from ..options import FIELDS, MAX_LEVEL, Options, option_field
+from .browser import FileBrowser
 from .edits import sharpness_text
 from .input import KEYS
 from .picking import MODES as SELECTION_MODES
+from .recent import distinct_names
 from .state import COMPARE_PRESETS, HALVES, ViewerState
 
 PANEL_WIDTH = 310            # window units at scale 1 ...
@@ -49,6 +58,18 @@ NORMAL_NAMES = {"limit": "limit normals N_L", "subdivided": "subdivided normals 
                 "blended": "blended normals N_B"}
 SELECTION_ROWS = 10          # selected elements listed by name (the rest are counted)
 HISTORY_ROWS = 8             # history rows visible without scrolling
+LABEL_TEXT = 0xFFFFFFFF      # labels over the view: white on a dark, translucent box (ImU32: ABGR)
+LABEL_BOX = 0xB0302A26
+
+
+def apply_style() -> None:
+    """The panel's changes to ImGui's dark style (window.py sets it up): pop-ups (combo lists,
+    tooltips, menus) and modal windows are opaque, so the panel and the model do not show through
+    the list being chosen from."""
+    style = imgui.get_style()
+    for col in (imgui.Col_.popup_bg,):
+        c = style.color_(col)
+        style.set_color_(col, imgui.ImVec4(c.x, c.y, c.z, 1.0))
 
 
 def panel_width(window_width: float, scale: float) -> int:
@@ -90,6 +111,30 @@ def describe(name: str, value) -> str:
     return f"{f.label.lower()} {text}"
 
 
+def picture_label(state: ViewerState, half: str = "left") -> str:
+    """What the single view shows: 'weights, blended normals N_B, variant B, level 3' (and S, W
+    where they are not the defaults)."""
+    opts, default = state.options[half], Options()
+    parts = [opts.mode, NORMAL_NAMES[opts.normals], f"variant {opts.variant}", f"level {opts.level}"]
+    for name, short in (("shading_level", "S"), ("weights_level", "W")):
+        if getattr(opts, name) != getattr(default, name):
+            parts.append(f"{short} {getattr(opts, name)}")
+    return ", ".join(parts)
+
+
+def colour_bar(state: ViewerState, half: str) -> tuple | None:
+    """(title, low end, high end) of the colour bar of a half's picture, None for a picture without one:
+    the weights mode shows b^p from 0 to 1, the difference mode the angle between N_B and N_L from
+    0 to the renderer's range (degrees)."""
+    opts = state.options[half]
+    if opts.mode == "weights":
+        return ("blend weight " + ("b" if opts.p == 1 else f"b^{opts.p:g}"), "0", "1")
+    if opts.mode == "difference":
+        from ..gpu.render import DIFFERENCE_RANGE_DEGREES
+        return ("angle N_B to N_L", "0", f"{DIFFERENCE_RANGE_DEGREES:g} deg")
+    return None
+
+
 def half_label(state: ViewerState, half: str) -> str:
     """What distinguishes this half: the options that differ from the other half's."""
     mine, other = state.options[half], state.options[HALVES[1 - HALVES.index(half)]]
@@ -114,19 +159,42 @@ def tables_note(plan, cached: bool, build_seconds: float) -> str:
         return text + " (rebuilt near the edit)"
     return text
 
+def recent_files(state: ViewerState) -> list[tuple[str, str]]:
+    """(path, name shown) of the recent files but the model's own, newest first: each name is as much
+    of the end of its path as tells it apart from the others and from the model's (recent.distinct_names)."""
+    current = str(Path(state.path).resolve())
+    paths = list(state.recent.paths) + ([] if current in state.recent.paths else [current])
+    names = dict(zip(paths, distinct_names(paths)))
+    return [(p, names[p]) for p in state.recent.paths if p != current]
+
+
 class Panel:
-    """The panel's own widget state (the path being typed)."""
+    """The panel's own widget state (the path being typed, the file browser)."""
 
     def __init__(self, state: ViewerState):
         self.open_path = state.path
+        self._open_key = (state.document, state.path)   # the document the Open field shows
+        self._path_active = False
         self._gestures = 0
         self._slider_gesture = None
         self._finite = {"crease": 2.0, "vertex": 2.0}   # the slider's value before "infinitely sharp"
+        self.browser = FileBrowser()
+        self.item_rects: dict = {}       # a few items' (x0, y0, x1, y1) of the last frame (tests click them)
+        if imgui.get_current_context() is not None:
+            apply_style()
 
     def draw(self, state: ViewerState, size, scale: float, scene_info: dict) -> float:
-        """Draw the panel at the left of a window of ``size`` (window units); returns its width (0 if hidden)."""
-        if not state.view.show_panel:
-            return 0.0
+        """Draw the panel at the left of a window of ``size`` (window units) and the dialogs over
+        the view (save as, the file browser); returns the panel's width (0 if hidden)."""
+        width = self._panel(state, size, scale, scene_info) if state.view.show_panel else 0
+        self._dialogs(state, (width, 0.0, max(size[0] - width, 1.0), float(size[1])), scale)
+        return float(width)
+
+    def _note_rect(self, key: str) -> None:
+        a, b = imgui.get_item_rect_min(), imgui.get_item_rect_max()
+        self.item_rects[key] = (a.x, a.y, b.x, b.y)
+
+    def _panel(self, state: ViewerState, size, scale: float, scene_info: dict) -> int:
         width, height = panel_width(size[0], scale), size[1]
         imgui.set_next_window_pos(imgui.ImVec2(0, 0))
         imgui.set_next_window_size(imgui.ImVec2(width, height))
@@ -152,13 +220,84 @@ class Panel:
             self._view(state)
         imgui.pop_item_width()
         imgui.end()
-        return float(width)
+        return width
+
+    def _dialogs(self, state: ViewerState, rect, scale: float) -> None:
+        """The modal windows the panel opens: the file browser, else the save-as dialog; none while
+        the state asks a question (draw_overlays shows it; they come back once it is answered)."""
+        if self.browser.mode == "save" and state.save_as_path is None:
+            self.browser.close()          # the save-as it browsed for was given up
+        if state.prompt is not None:
+            return
+        if self.browser.mode is not None:
+            error = state.error if self.browser.mode == "save" and state.error and \
+                state.error.startswith("not saved") else None
+            self.browser.draw(rect, scale, lambda mode, path: self._take(state, mode, path), error)
+        elif state.save_as_path is not None:
+            self._save_as(state, rect, scale)
+
+    def _take(self, state: ViewerState, mode: str, path) -> bool:
+        """A file chosen in the browser: opened as the Open field opens one, or saved as."""
+        if mode == "open":
+            self.open_path = str(path)
+            state.open(str(path))
+            return True
+        state.save_as_path = str(path)
+        return state.save_as(str(path))
+
+    def _save_as(self, state: ViewerState, rect, scale: float) -> None:
+        """The save-as dialog: a path (an OBJ file, or a USD file for a model opened from USD),
+        Browse... (the file browser, for saving), Save or Cancel."""
+        if not imgui.is_popup_open("###saveas"):
+            imgui.open_popup("###saveas")
+        x, y, w, h = rect
+        imgui.set_next_window_pos(imgui.ImVec2(x + w / 2, y + h / 2), imgui.Cond_.always, imgui.ImVec2(0.5, 0.5))
+        opened, _ = imgui.begin_popup_modal("Save as###saveas", None, _MODAL_FLAGS)
+        if opened:
+            imgui.text("Save the model with its edits as (OBJ: the file's own lines, the edited ones changed;")
+            imgui.text(".usda / .usdc: one UsdGeomMesh):")
+            if imgui.is_window_appearing():
+                imgui.set_keyboard_focus_here()
+            imgui.push_item_width(380 * scale)
+            enter = imgui.InputTextFlags_.enter_returns_true
+            submitted, state.save_as_path = imgui.input_text("##saveas", state.save_as_path, enter)
+            imgui.pop_item_width()
+            imgui.same_line()
+            if imgui.button("Browse...##saveas"):
+                self.start_browser(state, "save")
+            self._note_rect("browse-save")
+            tooltip("Choose the folder and name in a list of the folders and mesh files.")
+            if state.error and state.error.startswith("not saved"):
+                imgui.push_text_wrap_pos(imgui.get_cursor_pos_x() + 380 * scale)
+                imgui.text_colored(ERROR_COLOUR, state.error)
+                imgui.pop_text_wrap_pos()
+            if imgui.button("Save") or submitted:
+                if state.save_as(state.save_as_path):
+                    imgui.close_current_popup()
+            imgui.same_line()
+            if imgui.button("Cancel") or imgui.is_key_pressed(imgui.Key.escape):
+                state.cancel_save_as()
+                imgui.close_current_popup()
+            imgui.end_popup()
+
+    def start_browser(self, state: ViewerState, mode: str = "open") -> None:
+        """Open the file browser: for opening, in the folder it was last in (else the model's; a
+        bundled model's: the current directory); for saving, on the save-as dialog's path."""
+        if mode == "save":
+            target = Path(state.save_as_path or state.suggested_save_path()).expanduser()
+            self.browser.start("save", target.parent, target.name)
+            return
+        model = Path(state.path)
+        folder = self.browser.last_folder or (Path.cwd() if state.is_bundled() else model.parent)
+        self.browser.start("open", folder, model.name if model.parent == folder else "")
 
     # ------------------------------------------------------------------ sections
 
     def _file(self, state: ViewerState) -> None:
         if state.loading:
+            imgui.push_text_wrap_pos(0.0)
             imgui.text_colored(NOTE_COLOUR, f"reading {Path(state.loading).name}...")
+            imgui.pop_text_wrap_pos()
         if state.error:
             imgui.push_text_wrap_pos(0.0)
             imgui.text_colored(ERROR_COLOUR, state.error)
@@ -174,13 +313,31 @@ class Panel:
             imgui.pop_text_wrap_pos()
         if not imgui.collapsing_header("File", imgui.TreeNodeFlags_.default_open):
             return
+        key = (state.document, state.path)
+        if key != self._open_key and not self._path_active:     # the field follows the document
+            self.open_path, self._open_key = state.path, key
         enter = imgui.InputTextFlags_.enter_returns_true
+        browse = "Browse..."
+        style = imgui.get_style()
+        imgui.push_item_width(-(imgui.calc_text_size("Open").x + imgui.calc_text_size(browse).x
+                                + style.frame_padding.x * 4 + style.item_spacing.x * 2))
         submitted, self.open_path = imgui.input_text("##path", self.open_path, enter)
-        tooltip("Path of an OBJ or USD file to open (Enter or Open). Dropping a file on the window opens it too. "
-                "A file that fails to load leaves the current model as it is.")
+        imgui.pop_item_width()
+        self._path_active = imgui.is_item_active()
+        self._note_rect("path")
+        tooltip(f"{state.path}\n\nPath of an OBJ or USD file to open (Enter or Open); it shows the model's "
+                "file. Dropping a file on the window, or Browse..., opens one too. A file that fails to load "
+                "leaves the current model as it is.")
         imgui.same_line()
         if imgui.button("Open") or submitted:
             state.open(self.open_path.strip())
+        self._note_rect("open")
+        imgui.same_line()
+        if imgui.button(browse):
+            self.start_browser(state)
+        self._note_rect("browse")
+        tooltip("Choose a file to open in a list of the folders and OBJ / USD files (.obj, .usd, .usda, "
+                ".usdc, .usdz).")
         if imgui.button("Save (Ctrl+S)"):
             state.save()
         tooltip("Write the model with its edits back into the file it came from. Only the lines of what was "
@@ -192,6 +349,7 @@ class Panel:
         imgui.same_line()
         if imgui.button("Save as..."):
             state.open_save_as()
+        self._note_rect("save-as")
         tooltip("Write the model with its edits to another file (the OBJ's own lines with the edited ones "
                 "changed), which the model belongs to from then on.")
         if state.dirty:
@@ -205,12 +363,16 @@ class Panel:
             elif journal is not None and journal.path is not None:
                 tooltip(f"Unsaved edits are kept in {journal.path} within a second of each change; "
                         "opening the model again offers them back.")
-        recent = [p for p in state.recent.paths if p != str(Path(state.path).resolve())]
-        if recent and imgui.tree_node("Recent files"):
-            for path in recent:
-                if imgui.selectable(f"{Path(path).name}##{path}", False)[0]:
+        recent = recent_files(state)
+        shown = recent and imgui.tree_node("Recent files")
+        if recent:
+            self._note_rect("recent")
+        if shown:
+            for path, name in recent:
+                if imgui.selectable(f"{name}##{path}", False)[0]:
                     self.open_path = path
                     state.open(path)
+                self._note_rect(f"recent:{path}")
                 tooltip(path)
             imgui.tree_pop()
 
@@ -269,7 +431,9 @@ class Panel:
                 text = f"vertex {i}: vertex sharpness {sharpness_text(v)}"
             else:
                 text = f"face {i}" + (": hole" if v else "")
+            imgui.push_text_wrap_pos(0.0)
             imgui.text_colored(DIM_COLOUR, text)
+            imgui.pop_text_wrap_pos()
         if len(sel) > SELECTION_ROWS:
             imgui.text_colored(DIM_COLOUR, f"... and {len(sel) - SELECTION_ROWS} more")
 
@@ -316,9 +480,12 @@ class Panel:
                 future = i > history.index
                 if future:
                     imgui.push_style_color(imgui.Col_.text, DIM_COLOUR)
-                clicked, _ = imgui.selectable(f"{i}. {label}##step{i}", i == history.index)
+                row = f"{i}. {label}"
+                clicked, _ = imgui.selectable(f"{row}##step{i}", i == history.index)
                 if future:
                     imgui.pop_style_color()
+                if imgui.get_item_rect_size().x < imgui.calc_text_size(row).x + imgui.get_style().frame_padding.x:
+                    tooltip(row)             # a row cut off by the list's width: all of it
                 if clicked and i != history.index:
                     state.goto(i)
             imgui.end_list_box()
@@ -365,6 +532,7 @@ class Panel:
             changed, index = imgui.combo(label, index, items)
             if changed:
                 new = None if f.unset is not None and index == 0 else items[index]
+        self._note_rect(f"field:{f.name}")
         tooltip(field_tooltip(f))
         if changed:
             for half in halves:
@@ -510,42 +678,46 @@ class Panel:
 # ----------------------------------------------------------------------------- overlays
 
 def draw_overlays(state: ViewerState, scale: float) -> None:
-    """Labels of the halves, the split line, notes (building, errors), the heat map's legend and
-    the keys help, drawn over the 3D view."""
-    dl = imgui.get_foreground_draw_list()
+    """Labels of the picture (of the halves), the split line, notes (building, errors), the colour
+    bars and the keys help, drawn over the 3D view."""
+    dl = imgui.get_background_draw_list()     # under every window (the panel, the dialogs), over the 3D view
     pad = 6 * scale
     x, y, w, h = state.view_rect
+    wrap = max(w - 4 * pad, 40 * scale)
 
-    def label(px, py, text, colour=0xFFFFFFFF, background=0xB0302A26):
-        size = imgui.calc_text_size(text)
-        dl.add_rect_filled(imgui.ImVec2(px - pad / 2, py - pad / 2),
-                           imgui.ImVec2(px + size.x + pad / 2, py + size.y + pad / 2), background, 3 * scale)
-        dl.add_text(imgui.ImVec2(px, py), colour, text)
-        return size
+    def label(px, py, text, colour=LABEL_TEXT, width=wrap):
+        return _label(dl, px, py, text, colour, pad, scale, width)
 
     rects = state.half_rects()
     if state.difference_shown():
         label(x + pad * 2, y + pad * 2, f"angle between the normals: left ({half_label(state, 'left')}) "
               f"vs right ({half_label(state, 'right')})")
-        _legend(dl, state, scale)
-    elif state.view.split:
+        _colour_bar(dl, state.view_rect, ("angle", "0", f"{state.view.difference_range:g} deg"), scale)
+    else:
         for half, (rx, ry, rw, rh) in rects:
-            label(rx + pad * 2, ry + pad * 2, f"{half}: {half_label(state, half)}")
-        sx = rects[1][1][0]
-        dl.add_line(imgui.ImVec2(sx, y), imgui.ImVec2(sx, y + h), 0xFF5A5048, max(1.0, 2 * scale))
+            text = f"{half}: {half_label(state, half)}" if state.view.split else picture_label(state, half)
+            label(rx + pad * 2, ry + pad * 2, text, width=max(rw - 4 * pad, 40 * scale))
+            bar = colour_bar(state, half)
+            if bar is not None:
+                _colour_bar(dl, (rx, ry, rw, rh), bar, scale)
+        if state.view.split:
+            sx = rects[1][1][0]
+            dl.add_line(imgui.ImVec2(sx, y), imgui.ImVec2(sx, y + h), 0xFF5A5048, max(1.0, 2 * scale))
     notes = []
     if state.building():
         notes.append(("building " + ", ".join(state.building()) + "...", 0xFF60D0F0))
     if state.error and not state.view.show_panel:
         notes.append((state.error, 0xFF5050F0))
-    for i, (text, colour) in enumerate(notes):
-        label(x + pad * 2, y + h - (i + 1) * (imgui.get_text_line_height() + pad * 2), text, colour)
+    bottom = y + h - pad * 2
+    for text, colour in notes:           # from the bottom up, each wrapped to the view's width
+        size = imgui.calc_text_size(text, False, wrap)
+        bottom -= size.y
+        label(x + pad * 2, bottom, text, colour)
+        bottom -= pad * 2
     if state.view.show_help:
         _keys_help(state, scale)
     if state.prompt is not None:
         _prompt(state, scale)
-    elif state.save_as_path is not None:
-        _save_as(state, scale)
 
 
 _MODAL_FLAGS = (imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_saved_settings
@@ -580,48 +752,39 @@ def _prompt(state: ViewerState, scale: float) -> None:
         imgui.end_popup()
 
 
-def _save_as(state: ViewerState, scale: float) -> None:
-    """The save-as dialog: a path (an OBJ file, or a USD file for a model opened from USD), Save or Cancel."""
-    if not imgui.is_popup_open("###saveas"):
-        imgui.open_popup("###saveas")
-    _centre_next(state)
-    opened, _ = imgui.begin_popup_modal("Save as###saveas", None, _MODAL_FLAGS)
-    if opened:
-        imgui.text("Save the model with its edits as (OBJ: the file's own lines, the edited ones changed;")
-        imgui.text(".usda / .usdc: one UsdGeomMesh):")
-        if imgui.is_window_appearing():
-            imgui.set_keyboard_focus_here()
-        imgui.push_item_width(380 * scale)
-        enter = imgui.InputTextFlags_.enter_returns_true
-        submitted, state.save_as_path = imgui.input_text("##saveas", state.save_as_path, enter)
-        imgui.pop_item_width()
-        if state.error and state.error.startswith("not saved"):
-            imgui.push_text_wrap_pos(380 * scale)
-            imgui.text_colored(ERROR_COLOUR, state.error)
-            imgui.pop_text_wrap_pos()
-        if imgui.button("Save") or submitted:
-            if state.save_as(state.save_as_path):
-                imgui.close_current_popup()
-        imgui.same_line()
-        if imgui.button("Cancel") or imgui.is_key_pressed(imgui.Key.escape):
-            state.cancel_save_as()
-            imgui.close_current_popup()
-        imgui.end_popup()
+def _label(dl, px, py, text, colour, pad, scale, wrap) -> imgui.ImVec2:
+    """Text on a dark, translucent box at (px, py), wrapped at ``wrap`` window units; its size."""
+    size = imgui.calc_text_size(text, False, wrap)
+    dl.add_rect_filled(imgui.ImVec2(px - pad / 2, py - pad / 2),
+                       imgui.ImVec2(px + size.x + pad / 2, py + size.y + pad / 2), LABEL_BOX, 3 * scale)
+    dl.add_text(imgui.get_font(), imgui.get_font_size(), imgui.ImVec2(px, py), colour, text, wrap)
+    return size
 
 
-def _legend(dl, state: ViewerState, scale: float) -> None:
-    """The heat map's colour bar, 0 to the range in degrees, at the bottom right of the view."""
-    x, y, w, h = state.view_rect
-    stops = ((0.10, 0.25, 0.90), (0.10, 0.80, 0.95), (0.20, 0.80, 0.20), (0.98, 0.90, 0.15), (0.90, 0.12, 0.10))
-    bw, bh = 160 * scale, 10 * scale
-    bx, by = x + w - bw - 16 * scale, y + h - bh - 28 * scale
-    for i in range(4):
-        a, b = (imgui.get_color_u32(imgui.ImVec4(*stops[k], 1.0)) for k in (i, i + 1))
-        dl.add_rect_filled_multi_color(imgui.ImVec2(bx + i * bw / 4, by), imgui.ImVec2(bx + (i + 1) * bw / 4, by + bh),
+def _colour_bar(dl, rect, bar, scale: float) -> None:
+    """The heat map's colour bar (HEAT_STOPS, as surface.frag and compare.frag draw it) at the
+    bottom right of ``rect``: its title at its left, its ends' values under its ends."""
+    x, y, w, h = rect
+    title, low, high = bar
+    pad = 6 * scale
+    line = imgui.get_text_line_height()
+    bw = min(160 * scale, max(w - imgui.calc_text_size(title).x - 6 * pad, 40 * scale))
+    bh = 10 * scale
+    bx = x + w - bw - 2 * pad - imgui.calc_text_size(high).x / 2
+    by = y + h - 2 * pad - line - 2 * scale - bh
+    tx = bx - imgui.calc_text_size(title).x - pad
+    dl.add_rect_filled(imgui.ImVec2(tx - pad, by - pad), imgui.ImVec2(x + w - pad, by + bh + 2 * scale + line + pad),
+                       LABEL_BOX, 3 * scale)
+    dl.add_text(imgui.ImVec2(tx, by + bh / 2 - line / 2), LABEL_TEXT, title)
+    n = len(HEAT_STOPS) - 1
+    colours = [imgui.get_color_u32(imgui.ImVec4(*map(float, c), 1.0)) for c in HEAT_STOPS]
+    for i in range(n):
+        a, b = colours[i], colours[i + 1]
+        dl.add_rect_filled_multi_color(imgui.ImVec2(bx + i * bw / n, by), imgui.ImVec2(bx + (i + 1) * bw / n, by + bh),
                                        a, b, b, a)
-    text = f"{state.view.difference_range:g} deg"
-    dl.add_text(imgui.ImVec2(bx, by + bh + 2 * scale), 0xFF302A26, "0")
-    dl.add_text(imgui.ImVec2(bx + bw - imgui.calc_text_size(text).x, by + bh + 2 * scale), 0xFF302A26, text)
+    ty = by + bh + 2 * scale
+    dl.add_text(imgui.ImVec2(bx - imgui.calc_text_size(low).x / 2, ty), LABEL_TEXT, low)
+    dl.add_text(imgui.ImVec2(bx + bw - imgui.calc_text_size(high).x / 2, ty), LABEL_TEXT, high)
 
 
 def _keys_help(state: ViewerState, scale: float) -> None:

@@ -42,3 +42,23 @@ class RecentFiles:
             write_text_atomic(self.store, "".join(p + "\n" for p in self.paths))
         except (OSError, SemisharpError):
             pass
+
+
+def distinct_names(paths) -> list[str]:
+    """For each path the shortest tail of it (its file name, then one folder more, ...) that no
+    other path of ``paths`` ends with: two ``model.obj`` in different folders are ``a/model.obj``
+    and ``b/model.obj``, a name that occurs once stays the name.  Paths are compared as given
+    (the list keeps them absolute); the same path twice gets its name."""
+    parts = [Path(p).parts or (str(p),) for p in paths]
+
+    def tail(i: int, n: int) -> tuple:
+        return parts[i][-n:]
+
+    out = []
+    for i, mine in enumerate(parts):
+        others = [j for j in range(len(parts)) if j != i and parts[j] != mine]
+        n = 1
+        while n < len(mine) and any(tail(j, n) == tail(i, n) for j in others):
+            n += 1
+        out.append(str(Path(*tail(i, n))) if n > 1 else mine[-1])
+    return out
