@@ -1,0 +1,61 @@
+#!/usr/bin/env python3
+"""The pictures of docs/viewer.md that show the panel's overlays and its file browser, taken from
+the real viewer window:
+
+    xvfb-run -s "-screen 0 1920x1080x24" python3 tools/viewer_screenshots.py
+
+docs/viewer-labels.png: the bundled icosahedron in the weights mode, its label in the top left
+corner of the view and the colour bar at the bottom right (what
+``semisharp view assets/icosahedron_creases.obj --mode weights --frames 3 --screenshot OUT.png
+--size 1280x800`` shows); docs/viewer-browser.png: the file browser, opened with a click on
+Browse..., in the folder of the bundled models.  The clicks go through the window's event handlers
+as in tests/test_viewer_panel.py.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+SIZE = (1280, 800)
+
+
+def click(viewer, rect) -> None:
+    import glfw
+    at = ((rect[0] + rect[2]) / 2, (rect[1] + rect[3]) / 2)
+    glfw.set_cursor_pos(viewer.window, *at)       # ImGui's glfw backend reads the pointer
+    viewer.mouse_move(*at)
+    viewer.step()
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS)
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE)
+    for _ in range(4):
+        viewer.step()
+
+
+def main() -> int:
+    from viewer.app.recent import RecentFiles
+    from viewer.app.window import ViewerWindow
+    from viewer.gpu.png import write_png
+    from viewer.options import Options
+    from viewer.resources import asset_path
+
+    model = asset_path("icosahedron_creases.obj")
+    with ViewerWindow(str(model), Options(mode="weights"), size=SIZE, recent=RecentFiles(None)) as viewer:
+        viewer.wait_until_shown()
+        for _ in range(4):
+            viewer.step()
+        write_png(ROOT / "docs" / "viewer-labels.png", viewer.pixels())
+        viewer.panel.browser.last_folder = Path(model).parent     # (a bundled model's starts in the cwd)
+        click(viewer, viewer.panel.item_rects["browse"])
+        browser = viewer.panel.browser
+        click(viewer, browser.rects["entry:suzanne_creases.obj"])
+        write_png(ROOT / "docs" / "viewer-browser.png", viewer.pixels())
+    print("wrote docs/viewer-labels.png, docs/viewer-browser.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
