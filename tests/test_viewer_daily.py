@@ -475,3 +475,23 @@ def test_shift_e_creases_the_selection_live_by_the_mouse_or_a_typed_value_one_st
     viewer.mouse_move(*start)
     settle(viewer)
     np.testing.assert_array_equal(view_pixels(viewer), before)
+
+
+def test_w_toggles_the_wireframe_of_both_halves_and_draws_it(open_viewer):
+    from test_viewer import view_pixels
+
+    viewer = open_viewer(options=Options(level=2))
+    state = viewer.state
+    settle(viewer)
+    plain = view_pixels(viewer)
+    viewer.key(glfw.KEY_W, glfw.PRESS)
+    settle(viewer)
+    assert state.options["left"].wireframe and state.options["right"].wireframe
+    wired = view_pixels(viewer)
+    assert (np.abs(wired.astype(int) - plain).max(axis=2) > 8).sum() > 100    # the level-L edges drawn
+    viewer.key(glfw.KEY_W, glfw.PRESS)
+    settle(viewer)
+    assert not state.options["left"].wireframe
+    np.testing.assert_array_equal(view_pixels(viewer), plain)
+    from viewer.app.input import KEYS
+    assert any(keys == "W" for keys, _ in KEYS)

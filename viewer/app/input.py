@@ -49,6 +49,7 @@ KEYS = (
     ("numpad 1, 3, 7", "front, right, top view (Ctrl: back, left, bottom); 1, 3, 7 too with nothing selected"),
     ("M / N", "next picture mode / normal field"),
     ("C", "control cage on / off"),
+    ("W", "wireframe of the level-L mesh on / off"),
     ("Tab", "selection mode: edges, vertices, faces (shows the cage)"),
     ("click", "select the cage element under the cursor (shift: add / remove)"),
     ("Alt + click", "select the edge loop through the edge"),
@@ -548,6 +549,8 @@ class Input:
             state.request_screenshot()
         elif key == glfw.KEY_C:
             view.cage = not view.cage
+        elif key == glfw.KEY_W:
+            state.set_both(wireframe=not state.options["left"].wireframe)
         elif key == glfw.KEY_P:
             view.show_panel = not view.show_panel
         elif key == glfw.KEY_V:
