@@ -103,7 +103,7 @@ class BakedMesh:
     info: dict = field(default_factory=dict)   # what it was baked with (level, positions, normals, source)
 
 
-def source_units(path, mesh=None) -> tuple[str, float]:
+def source_units(path) -> tuple[str, float]:
     """(up axis "y" | "z", metersPerUnit) of a mesh file: a USD stage's (USD's fallbacks Y and 0.01
     where not authored), else an OBJ's (Y, 1: metres)."""
     from .mesh.usd import is_usd
@@ -121,10 +121,11 @@ def source_units(path, mesh=None) -> tuple[str, float]:
 
 
 def mesh_name(mesh, path) -> str:
-    """A USD mesh's prim name (its source ends in ':/PRIM/PATH'), else the file's stem."""
-    source = str(getattr(mesh, "source", "") or "")
-    if ":/" in source:
-        return source.rsplit("/", 1)[-1] or "Mesh"
+    """A USD mesh's prim name (the reader's source is 'FILE:/PRIM/PATH'), else the file's stem."""
+    from .mesh.usd import is_usd
+    prim = str(getattr(mesh, "source", "") or "").rpartition(":")[2]
+    if is_usd(path) and prim.startswith("/") and prim.rsplit("/", 1)[-1]:
+        return prim.rsplit("/", 1)[-1]
     return Path(path).stem or "Mesh"
 
 
