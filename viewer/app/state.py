@@ -948,7 +948,9 @@ class ViewerState:
                 self.loading = None
                 discarded, self._discarded = self._discarded, None
                 if done.error is not None:
-                    self.error = f"cannot open {done.tag}: {one_line(done.error)}"
+                    text = one_line(done.error)    # the reader's errors name the file: not twice
+                    named = text.startswith(f"{done.tag}:")
+                    self.error = f"cannot open {text}" if named else f"cannot open {done.tag}: {text}"
                 else:
                     if discarded is not None:
                         discarded.remove()
