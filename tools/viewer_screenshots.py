@@ -4,7 +4,8 @@ the real viewer window:
 
     xvfb-run -s "-screen 0 1920x1080x24" python3 tools/viewer_screenshots.py
 
-docs/viewer-labels.png: the bundled icosahedron in the weights mode, its label in the top left
+docs/viewer.png (the README's picture): the bundled icosahedron in the weights mode, split into
+variant A (left) and B (right) as `V` splits it, at Figure 4's settings (level 4, weights from level 3); docs/viewer-labels.png: the same model in the weights mode, its label in the top left
 corner of the view and the colour bar at the bottom right (what
 ``semisharp view assets/icosahedron_creases.obj --mode weights --frames 3 --screenshot OUT.png
 --size 1280x800`` shows); docs/viewer-browser.png: the file browser, opened with a click on
@@ -53,7 +54,15 @@ def main() -> int:
         browser = viewer.panel.browser
         click(viewer, browser.rects["entry:suzanne_creases.obj"])
         write_png(ROOT / "docs" / "viewer-browser.png", viewer.pixels())
-    print("wrote docs/viewer-labels.png, docs/viewer-browser.png")
+        click(viewer, browser.rects["cancel"])                    # close the browser
+        viewer.state.set_both(level=4, weights_level=3)          # Figure 4's settings
+        viewer.wait_until_shown()
+        viewer.state.apply_preset("variants")
+        viewer.wait_until_shown()
+        for _ in range(6):
+            viewer.step()
+        write_png(ROOT / "docs" / "viewer.png", viewer.pixels())
+    print("wrote docs/viewer-labels.png, docs/viewer-browser.png, docs/viewer.png")
     return 0
 
 
