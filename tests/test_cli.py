@@ -558,3 +558,24 @@ def test_metrics_takes_the_shared_options_and_writes_json_atomically(tmp_path, m
     flags = {a.option_strings[0] for a in _subparsers()["metrics"]._actions if a.option_strings}
     shared = {f.flag for f in FIELDS if f.commands == "shared" and f.name != "positions"}
     assert shared <= flags and "--mode" not in flags and "--positions" not in flags
+
+
+@pytest.mark.parametrize("command, out", [
+    (["render", "{mesh}", "-o", "{out}", "--size", "32x24"], "picture.jpg"),
+    (["render", "{mesh}", "-o", "{out}", "--size", "32x24"], "picture"),
+    (["convert", "{mesh}", "-o", "{out}"], "mesh.txt"),
+    (["convert", "{mesh}", "-o", "{out}"], "mesh.usdz"),
+    (["view", "{mesh}", "--frames", "1", "--screenshot", "{out}"], "shot.jpg"),
+])
+def test_an_output_suffix_the_command_cannot_write_is_refused_before_any_work(tmp_path, command, out):
+    """One line naming the file, exit 2, nothing written (the mesh is not even read: a missing mesh
+    would give another error)."""
+    target = tmp_path / out
+    args = [a.format(mesh=tmp_path / "missing.obj", out=target) for a in command]
+    result = subprocess.run([sys.executable, "-m", "viewer", *args], capture_output=True, text=True,
+                            env={**os.environ, "DISPLAY": ""})
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(target) in lines[0] and "cannot write" in lines[0], lines
+    assert "Traceback" not in result.stderr and not target.exists()
+    assert not list(tmp_path.iterdir())

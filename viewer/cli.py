@@ -329,8 +329,21 @@ def file_options(args) -> dict:
     return {name: getattr(args, name) for name in ("prim", "time") if getattr(args, name, None) is not None}
 
 
+def check_suffix(path, allowed: tuple, what: str) -> None:
+    """Refuse an output whose suffix the command cannot write (before any work): one line naming it."""
+    suffix = os.path.splitext(str(path))[1].lower()
+    if suffix not in allowed:
+        shown = f"'{suffix}'" if suffix else "no suffix"
+        raise SemisharpError(f"cannot write {shown}: {what} writes {', '.join(allowed)}", str(path))
+
+
 def _cmd_convert(args) -> int:
     from .mesh.io import write_mesh
+    from .mesh.usd import WRITE_SUFFIXES
+    if os.path.splitext(str(args.output))[1].lower() == ".usdz":
+        raise SemisharpError("cannot write a .usdz package: write .usda or .usdc (and package it with usdzip)",
+                             str(args.output))
+    check_suffix(args.output, (".obj",) + tuple(WRITE_SUFFIXES), "convert")
     write_mesh(read_mesh_of(args), args.output)
     return 0
 
@@ -390,6 +403,8 @@ def _cmd_view(args) -> int:
     size = parse_size(args.size)
     if args.screenshot is not None and args.frames is None:
         raise SemisharpError("--screenshot needs --frames N: the picture saved is the last frame's")
+    if args.screenshot is not None:
+        check_suffix(args.screenshot, (".png",), "the screenshot")
     path = args.mesh or str(default_model_path())
     run_viewer = _feature("view", "viewer.app.window", "run_viewer")
     # a USD file's --prim / --time are not carried by the path: that mesh is read here and handed over
@@ -426,6 +441,7 @@ def _cmd_render(args) -> int:
     from .atomic import atomic_output
     options = options_from_args(args)
     size, view = parse_size(args.size), parse_view(args.view)
+    check_suffix(args.output, (".png",), "render")
     mesh = read_mesh_of(args)
     render_to_png = _feature("render", "viewer.api", "render_to_png")
     # the output path is checked (and a temporary file made beside it) before the work starts
