@@ -331,6 +331,8 @@ def file_options(args) -> dict:
 
 def check_suffix(path, allowed: tuple, what: str) -> None:
     """Refuse an output whose suffix the command cannot write (before any work): one line naming it."""
+    if os.path.isdir(str(path)):
+        return                      # the writer says it is a directory
     suffix = os.path.splitext(str(path))[1].lower()
     if suffix not in allowed:
         shown = f"'{suffix}'" if suffix else "no suffix"
