@@ -485,3 +485,33 @@ def test_meshes_inside_instances_are_found_and_placed(tmp_path):
     second = read_usd(path, prim="/World/B/Body", notify=None)
     assert second.positions.tolist() == (np.asarray(CUBE_POINTS, np.float64) + [20, 0, 0]).tolist()
     assert second.sharp_corner_count == 1
+
+
+def test_without_prim_the_first_drawn_mesh_that_reads_is_taken(tmp_path):
+    """An invisible mesh, a guide and a mesh whose topology does not read come first in stage order;
+    the mesh read is the visible one after them, with a note for the one passed over."""
+    def build(stage):
+        define_mesh(stage, "/A_hidden").CreateVisibilityAttr(UsdGeom.Tokens.invisible)
+        define_mesh(stage, "/B_guide").CreatePurposeAttr(UsdGeom.Tokens.guide)
+        define_mesh(stage, "/C_bad", faces=[[0, 1, 2, 3], [0, 1, 2]] + CUBE_FACES[2:],
+                    **{"faceVertexIndices": Vt.IntArray([0, 1, 2, 3, 0, 1, 9] + [v for f in CUBE_FACES[2:] for v in f])})
+        define_mesh(stage, "/D_good")
+
+    path = save(tmp_path, build)
+    mesh, notes = notes_of(path)
+    assert np.allclose(mesh.positions, np.asarray(CUBE_POINTS, float))
+    text = " ".join(notes)
+    assert "/D_good" in text and "did not read" in text and "/C_bad" in text
+    assert "/A_hidden (not drawn)" in text and "/B_guide (not drawn)" in text
+    # with --prim the hidden mesh is read as asked
+    assert read_usd(path, prim="/A_hidden", notify=lambda line: None).num_faces == 6
+
+
+def test_the_note_of_other_meshes_is_bounded(tmp_path):
+    def build(stage):
+        for k in range(42):
+            define_mesh(stage, f"/Mesh_{k:02d}")
+
+    _, notes = notes_of(save(tmp_path, build))
+    line = next(n for n in notes if "other(s)" in n)
+    assert "41 other(s)" in line and "and 37 more" in line and len(line) < 300, line

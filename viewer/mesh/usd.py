@@ -7,8 +7,10 @@ Reading (``.usd``, ``.usda``, ``.usdc``, ``.usdz``) opens the stage composed as 
 one UsdGeomMesh prim:
 
 * ``prim``: an absolute prim path; else the first mesh in stage order whose scheme can be
-  subdivided (``catmullClark`` or ``loop``).  Where the stage has several meshes, a one-line note says which
-  one was read and names the others.
+  subdivided (``catmullClark`` or ``loop``) and that would be drawn (visible, purpose default or
+  render; the others after those) and reads: one that does not read (a bad topology) is passed
+  over for the next, with a note.  Where the stage has several meshes, a one-line note says which
+  one was read and names the others (a few, then a count).
 * ``time``: the time code at which every attribute and transform is read; None is the stage's
   default time (``Usd.TimeCode.Default()``).  A mesh whose points (or topology) have time samples
   but no default value is then read at the stage's ``startTimeCode`` if it is authored, else at
@@ -129,14 +131,25 @@ class MeshPrim:
 
     path: str
     scheme: str
+    drawn: bool = True      # visible at the default time and of purpose default or render
 
     @property
     def subdividable(self) -> bool:
         return self.scheme in SUBDIVIDED_SCHEMES
 
 
+NOTE_NAMES = 4          # a note names this many meshes, then counts the rest
+
+
+def _names(items, limit: int = NOTE_NAMES) -> str:
+    """'a, b, c, d and 38 more': a bounded list for a one-line note."""
+    items = list(items)
+    shown = ", ".join(items[:limit])
+    return shown + (f" and {len(items) - limit} more" if len(items) > limit else "")
+
+
 def read_usd(path, prim: str | None = None, time: float | None = None, notify=stderr_note) -> Mesh:
-    """The UsdGeomMesh ``prim`` (or the first subdividable one) of the USD file ``path`` at ``time``
+    """The UsdGeomMesh ``prim`` (or the first subdividable, drawn one that reads) of the USD file ``path`` at ``time``
     (None: the default time) as a Mesh in world space (see the module docstring).
 
     ``notify(line)`` receives the notes (which mesh of several was read, the time of an animated
@@ -169,14 +182,24 @@ def read_usd(path, prim: str | None = None, time: float | None = None, notify=st
     if warnings:     # composition problems (a reference that cannot be opened, ...): a note, or part of the error
         more = f" (and {len(warnings) - 1} more)" if len(warnings) > 1 else ""
         warning = f"USD warning: {warnings[0]}{more}"
+    skipped = []        # (path, why) of candidates that did not read, without --prim
     try:
         meshes = list_meshes(stage)
-        chosen = _choose(stage, meshes, prim, name)
-        where = f"{name}:{chosen}"
-        try:
-            mesh = _read_prim(stage.GetPrimAtPath(chosen), time, where, notify, (Gf, Sdf, Usd, UsdGeom))
-        except Tf.ErrorException as err:
-            raise SemisharpError(f"cannot read the mesh: {_first_error(err)}", where) from None
+        candidates = [_choose(stage, meshes, prim, name)] if prim is not None else _candidates(meshes, name)
+        for k, chosen in enumerate(candidates):
+            where = f"{name}:{chosen}"
+            try:
+                try:
+                    mesh = _read_prim(stage.GetPrimAtPath(chosen), time, where, notify, (Gf, Sdf, Usd, UsdGeom))
+                except Tf.ErrorException as err:
+                    raise SemisharpError(f"cannot read the mesh: {_first_error(err)}", where) from None
+                break
+            except SemisharpError as err:
+                if k + 1 == len(candidates):
+                    if skipped:     # none read: the first one's error
+                        raise SemisharpError(skipped[0][1]) from None
+                    raise
+                skipped.append((chosen, str(err)))
     except SemisharpError as err:
         if warning:
             raise SemisharpError(f"{err} ({warning})") from None
@@ -185,11 +208,23 @@ def read_usd(path, prim: str | None = None, time: float | None = None, notify=st
         diagnostics.TakeUncoalescedDiagnostics()
     if warning:
         notify(f"{name}: {warning}")
+    if skipped:
+        notify(f"{name}: {len(skipped)} mesh(es) before {chosen} did not read: "
+               + _names(f"{path} ({why.split(': ', 1)[-1] if why.startswith(name) else why})" for path, why in skipped))
     if prim is None and len(meshes) > 1:
-        others = ", ".join(m.path + ("" if m.subdividable else f" ({m.scheme})") for m in meshes if m.path != chosen)
-        notify(f"{name}: read the mesh {chosen}; the file has {len(meshes) - 1} other(s): {others} "
+        others = [m.path + ("" if m.subdividable else f" ({m.scheme})") + ("" if m.drawn else " (not drawn)")
+                  for m in meshes if m.path != chosen]
+        notify(f"{name}: read the mesh {chosen}; the file has {len(meshes) - 1} other(s): {_names(others)} "
                "(choose one with --prim PATH)")
     return mesh
+
+
+def _candidates(meshes, name) -> list:
+    """Without --prim, the meshes to try in order: the subdividable ones that are drawn (visible,
+    purpose default or render), then the other subdividable ones; each is tried until one reads."""
+    _choose(None, meshes, None, name)            # refuses a stage without a subdividable mesh
+    usable = [m for m in meshes if m.subdividable]
+    return [m.path for m in usable if m.drawn] + [m.path for m in usable if not m.drawn]
 
 
 def _check_readable(path: Path) -> None:
@@ -223,14 +258,17 @@ def list_meshes(stage) -> list:
     for p in stage.Traverse(Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)):
         if p.IsA(UsdGeom.Mesh):
             scheme = UsdGeom.Mesh(p).GetSubdivisionSchemeAttr().Get()
-            found.append(MeshPrim(str(p.GetPath()), str(scheme)))
+            image = UsdGeom.Imageable(p)
+            drawn = (image.ComputeVisibility() != UsdGeom.Tokens.invisible
+                     and image.ComputePurpose() in (UsdGeom.Tokens.default_, UsdGeom.Tokens.render))
+            found.append(MeshPrim(str(p.GetPath()), str(scheme), bool(drawn)))
     return found
 
 
 def _list(meshes) -> str:
     if not meshes:
         return "the file has no UsdGeomMesh"
-    return "its meshes: " + ", ".join(m.path + ("" if m.subdividable else f" ({m.scheme})") for m in meshes)
+    return "its meshes: " + _names(m.path + ("" if m.subdividable else f" ({m.scheme})") for m in meshes)
 
 
 def _choose(stage, meshes, prim, name) -> str:
