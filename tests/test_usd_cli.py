@@ -403,3 +403,20 @@ def test_refine_of_a_loop_usd_file_is_loop_and_quads_are_refused(tmp_path, usd, 
     assert cli.main(["refine", str(quads), "--level", "1", "-o", str(tmp_path / "q.obj")]) == 2
     one_line_error(capsys, f"{quads}:/World/Cube")
     assert not (tmp_path / "q.obj").exists()
+
+
+def test_a_none_scheme_mesh_is_subdivided_when_scheme_is_given_explicitly(tmp_path, usd):
+    """subdivisionScheme none: refused (pointing to --scheme) unless --scheme says how to subdivide it;
+    then refined with that scheme, and a note says so."""
+    path = cube_stage(usd, tmp_path / "flat.usda", subdivisionScheme="none")
+    refused = run("refine", path, "--level", "1", "-o", tmp_path / "r.obj")
+    assert refused.returncode == 2 and "(none)" in refused.stderr and len(refused.stderr.splitlines()) == 1
+    assert "--scheme" in refused.stderr and not (tmp_path / "r.obj").exists()
+    done = run("refine", path, "--level", "1", "--scheme", "catmark", "-o", tmp_path / "r.obj")
+    assert done.returncode == 0, done.stderr
+    assert "subdivided with --scheme catmark as asked" in done.stderr
+    refined = read_obj(str(tmp_path / "r.obj"))
+    assert refined.num_faces == 24                    # the cube's 6 quads, refined once
+    # with --prim as well
+    done = run("refine", path, "--prim", "/World/Cube", "--level", "1", "--scheme", "catmark", "-o", tmp_path / "p.obj")
+    assert done.returncode == 0, done.stderr

@@ -321,7 +321,8 @@ def _feature(command: str, module: str, attr: str):
 def read_mesh_of(args, path=None):
     """The mesh named by the command line: MESH (or ``path``) with its file options --prim and --time."""
     from .mesh.io import read_mesh
-    return read_mesh(args.mesh if path is None else path, prim=args.prim, time=args.time)
+    return read_mesh(args.mesh if path is None else path, prim=args.prim, time=args.time,
+                     scheme=getattr(args, "scheme", None))
 
 
 def file_options(args) -> dict:
@@ -410,7 +411,9 @@ def _cmd_view(args) -> int:
     path = args.mesh or str(default_model_path())
     run_viewer = _feature("view", "viewer.app.window", "run_viewer")
     # a USD file's --prim / --time are not carried by the path: that mesh is read here and handed over
-    kw = {"mesh": read_mesh_of(args, path)} if file_options(args) else {}
+    # (and so is a USD file read with an explicit --scheme, which may subdivide a 'none' mesh)
+    from .mesh.io import is_usd
+    kw = {"mesh": read_mesh_of(args, path)} if file_options(args) or (args.scheme and is_usd(path)) else {}
     if args.screenshot is None:
         rc = run_viewer(path, options, size=size, frames=args.frames, screenshot=None, cage=args.cage, **kw)
         return rc if isinstance(rc, int) else 0

@@ -24,12 +24,14 @@ MESH_SUFFIXES = (".obj",) + READ_SUFFIXES   # what the viewer's open dialog and 
 __all__ = ["MESH_SUFFIXES", "is_usd", "read_mesh", "write_mesh"]
 
 
-def read_mesh(path, prim: str | None = None, time: float | None = None, notify=stderr_note) -> Mesh:
+def read_mesh(path, prim: str | None = None, time: float | None = None, notify=stderr_note,
+              scheme: str | None = None) -> Mesh:
     """The mesh of an OBJ or USD file (see the module docstring); SemisharpError naming the file
     for anything that is not a valid mesh.  ``notify`` receives USD's one-line notes (which of
-    several meshes was read, ...); they go to stderr by default."""
+    several meshes was read, ...); they go to stderr by default.  ``scheme``: the scheme the user
+    asked for explicitly (a USD mesh whose subdivisionScheme is none or bilinear is then read)."""
     if is_usd(path):
-        return read_usd(path, prim=prim, time=time, notify=notify)
+        return read_usd(path, prim=prim, time=time, notify=notify, scheme=scheme)
     if prim is not None or time is not None:
         what = "--prim" if prim is not None else "--time"
         raise SemisharpError(f"{what} applies to USD files ({', '.join(READ_SUFFIXES)}) only; "

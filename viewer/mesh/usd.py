@@ -148,12 +148,16 @@ def _names(items, limit: int = NOTE_NAMES) -> str:
     return shown + (f" and {len(items) - limit} more" if len(items) > limit else "")
 
 
-def read_usd(path, prim: str | None = None, time: float | None = None, notify=stderr_note) -> Mesh:
+def read_usd(path, prim: str | None = None, time: float | None = None, notify=stderr_note,
+             scheme: str | None = None) -> Mesh:
     """The UsdGeomMesh ``prim`` (or the first subdividable, drawn one that reads) of the USD file ``path`` at ``time``
     (None: the default time) as a Mesh in world space (see the module docstring).
 
     ``notify(line)`` receives the notes (which mesh of several was read, the time of an animated
     mesh, composition warnings); by default they go to stderr as ``semisharp: ...``.
+    ``scheme`` (``catmark`` / ``loop``, the user's explicit ``--scheme``; None: not given) lets a
+    mesh whose subdivisionScheme is ``none`` or ``bilinear`` be read and subdivided with it, with a
+    note; without it such meshes are refused.
     Raises SemisharpError ``"FILE[:PRIM]: message"`` for anything that is not a valid mesh.
     """
     name = str(path)
@@ -185,12 +189,14 @@ def read_usd(path, prim: str | None = None, time: float | None = None, notify=st
     skipped = []        # (path, why) of candidates that did not read, without --prim
     try:
         meshes = list_meshes(stage)
-        candidates = [_choose(stage, meshes, prim, name)] if prim is not None else _candidates(meshes, name)
+        candidates = ([_choose(stage, meshes, prim, name, scheme)] if prim is not None
+                      else _candidates(meshes, name, scheme))
         for k, chosen in enumerate(candidates):
             where = f"{name}:{chosen}"
             try:
                 try:
-                    mesh = _read_prim(stage.GetPrimAtPath(chosen), time, where, notify, (Gf, Sdf, Usd, UsdGeom))
+                    mesh = _read_prim(stage.GetPrimAtPath(chosen), time, where, notify, (Gf, Sdf, Usd, UsdGeom),
+                                      scheme)
                 except Tf.ErrorException as err:
                     raise SemisharpError(f"cannot read the mesh: {_first_error(err)}", where) from None
                 break
@@ -219,11 +225,20 @@ def read_usd(path, prim: str | None = None, time: float | None = None, notify=st
     return mesh
 
 
-def _candidates(meshes, name) -> list:
-    """Without --prim, the meshes to try in order: the subdividable ones that are drawn (visible,
-    purpose default or render), then the other subdividable ones; each is tried until one reads."""
-    _choose(None, meshes, None, name)            # refuses a stage without a subdividable mesh
-    usable = [m for m in meshes if m.subdividable]
+UNSUBDIVIDED_SCHEMES = ("none", "bilinear")    # read only where --scheme says how to subdivide them
+
+
+def _usable(m: MeshPrim, scheme: str | None) -> bool:
+    return m.subdividable or (scheme is not None and m.scheme in UNSUBDIVIDED_SCHEMES)
+
+
+def _candidates(meshes, name, scheme: str | None = None) -> list:
+    """Without --prim, the meshes to try in order: the subdividable ones (with an explicit
+    ``scheme`` also the none / bilinear ones) that are drawn (visible, purpose default or render),
+    then the other usable ones; each is tried until one reads."""
+    usable = [m for m in meshes if _usable(m, scheme)]
+    if not usable:
+        _choose(None, meshes, None, name)        # the refusal of a stage without a subdividable mesh
     return [m.path for m in usable if m.drawn] + [m.path for m in usable if not m.drawn]
 
 
@@ -271,15 +286,17 @@ def _list(meshes) -> str:
     return "its meshes: " + _names(m.path + ("" if m.subdividable else f" ({m.scheme})") for m in meshes)
 
 
-def _choose(stage, meshes, prim, name) -> str:
+def _choose(stage, meshes, prim, name, scheme: str | None = None) -> str:
     """The path of the mesh to read (checked)."""
     from pxr import Sdf, UsdGeom
     if prim is None:
         usable = [m for m in meshes if m.subdividable]
         if not usable:
             if meshes:
+                hint = ("; --scheme catmark or loop subdivides a none or bilinear mesh anyway"
+                        if any(m.scheme in ("none", "bilinear") for m in meshes) else "")
                 raise SemisharpError(f"no subdividable mesh ({_list(meshes)}; a subdivisionScheme of "
-                                     f"{_scheme_words()} is needed)", name)
+                                     f"{_scheme_words()} is needed{hint})", name)
             raise SemisharpError("no UsdGeomMesh in the stage", name)
         return usable[0].path
     text = str(prim)
@@ -293,9 +310,9 @@ def _choose(stage, meshes, prim, name) -> str:
         raise SemisharpError(f"{kind}, not a UsdGeomMesh ({_list(meshes)})", f"{name}:{text}")
     if not p.IsActive():
         raise SemisharpError("the prim is inactive", f"{name}:{text}")
-    scheme = str(UsdGeom.Mesh(p).GetSubdivisionSchemeAttr().Get())
-    if scheme not in SUBDIVIDED_SCHEMES:
-        raise SemisharpError(_scheme_refusal(scheme), f"{name}:{text}")
+    authored = str(UsdGeom.Mesh(p).GetSubdivisionSchemeAttr().Get())
+    if authored not in SUBDIVIDED_SCHEMES and not (scheme is not None and authored in UNSUBDIVIDED_SCHEMES):
+        raise SemisharpError(_scheme_refusal(authored), f"{name}:{text}")
     return str(p.GetPath())
 
 
@@ -306,7 +323,7 @@ def _scheme_words() -> str:
 def _scheme_refusal(scheme: str) -> str:
     if scheme in ("none", "bilinear"):
         return (f"subdivisionScheme is {scheme}: the mesh is not a subdivision surface "
-                f"(semisharp subdivides {_scheme_words()} meshes)")
+                f"(semisharp subdivides {_scheme_words()} meshes; --scheme catmark or loop subdivides it anyway)")
     return f"unknown subdivisionScheme {scheme!r} (semisharp subdivides {_scheme_words()} meshes)"
 
 
@@ -333,7 +350,7 @@ def _array(value, dtype, shape=None) -> np.ndarray:
     return a.reshape(shape) if shape is not None else a.reshape(-1)
 
 
-def _read_prim(prim, time, where, notify, modules) -> Mesh:
+def _read_prim(prim, time, where, notify, modules, scheme: str | None = None) -> Mesh:
     Gf, Sdf, Usd, UsdGeom = modules
     mesh = UsdGeom.Mesh(prim)
     t = _read_time(prim.GetStage(), mesh, time, where, notify, Usd)
@@ -417,9 +434,14 @@ def _read_prim(prim, time, where, notify, modules) -> Mesh:
 
     # ---- tags
     tags = {}
-    scheme = mesh.GetSubdivisionSchemeAttr()
-    if scheme.HasAuthoredValue():
-        tags["scheme"] = SCHEME_FROM_USD[str(scheme.Get(t))]     # checked by _choose
+    authored = mesh.GetSubdivisionSchemeAttr()
+    if authored.HasAuthoredValue():
+        value = str(authored.Get(t))
+        if value in SCHEME_FROM_USD:                             # (checked by _choose / _candidates)
+            tags["scheme"] = SCHEME_FROM_USD[value]
+        else:                                                    # none / bilinear with an explicit --scheme
+            tags["scheme"] = scheme
+            notify(f"{where}: subdivisionScheme is {value}: subdivided with --scheme {scheme} as asked")
     boundary = mesh.GetInterpolateBoundaryAttr()
     if boundary.HasAuthoredValue():
         value = str(boundary.Get(t))
