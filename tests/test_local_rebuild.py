@@ -259,3 +259,133 @@ def test_an_edit_that_makes_an_extraordinary_vertex_sharp_moves_its_one_ring(W, 
     check_equal(builder, back, one, options)
     assert np.array_equal(back.control_blend_weights, mid.control_blend_weights)
     assert np.array_equal(before.control_blend_weights[pole], mid.control_blend_weights[pole])
+
+
+# ------------------------------------------------------------------------------------ Loop
+
+LOOP_SHAPES = SHAPES.parent / "opensubdiv-loop-shapes"
+OWN_LOOP_SHAPES = SHAPES.parent / "loop-shapes"
+
+
+def loop_mesh(name):
+    """A Loop test shape by file name, or ``cube_sphere_N``: the bench's cube-sphere with its quads cut
+    into triangles (viewer.bench.cube_sphere_triangles; a mesh whose patches are a small share of it)."""
+    if name.startswith("cube_sphere_"):
+        from viewer.bench import cube_sphere_triangles
+        return cube_sphere_triangles(int(name.rsplit("_", 1)[1]))
+    path = OWN_LOOP_SHAPES / name if (OWN_LOOP_SHAPES / name).exists() else LOOP_SHAPES / name
+    if not path.exists():
+        pytest.skip(f"{name} not in tests/data")
+    return read_obj(path)
+
+
+LOOP_CASES = [
+    ("loop_icos_semisharp.obj", dict(level=2)),
+    ("loop_cube_creases1.obj", dict(level=3, crease_method="chaikin")),
+    ("loop_xord_interior.obj", dict(level=2, weights="one-ring", variant="A")),
+    ("loop_xord_boundary.obj", dict(level=2, boundary="edge-only", darts="sharp")),
+    ("loop_semisharp_holes.obj", dict(level=2, variant="B")),                     # hole faces
+    ("loop_pole64.obj", dict(level=2, weights="ev")),
+    ("loop_triangle_edgenone.obj", dict(level=2, boundary="none", averaging="spherical")),
+    ("loop_cubes_semisharp.obj", dict(level=2, shading_level=0, weights="ev-bilinear")),
+    ("loop_saddle_edgecorner.obj", dict(level=2, weights="inverse-limit", weights_level=0)),
+    ("loop_chaikin1.obj", dict(level=3, shading_level=2, weights_level=2, crease_method="chaikin")),
+    ("cube_sphere_6", dict(level=2)),
+    ("cube_sphere_6", dict(level=3, crease_method="chaikin", variant="A", weights="inverse-limit")),
+]
+
+
+@pytest.mark.parametrize("name,kw", LOOP_CASES,
+                         ids=[f"{n.removesuffix('.obj')}-{'-'.join(f'{k}={v}' for k, v in kw.items())}" for n, kw in LOOP_CASES])
+def test_random_loop_edits_equal_a_full_rebuild_table_by_table(name, kw, monkeypatch):
+    """Loop's local rebuild (its own child numbering: vertex points, edge points, four triangles
+    per face) equals a full rebuild table by table, as Catmull-Clark's does."""
+    monkeypatch.setattr(local, "MAX_PATCH_SHARE", 1.0)
+    monkeypatch.setattr(local, "MAX_PATCHED_SHARE", 1.0)
+    mesh = loop_mesh(name)
+    options = Options.create(scheme="loop", **kw)
+    edges = mesh_edges(mesh)
+    builder = PlanBuilder(mesh)
+    builder.build(mesh, options)
+    assert builder.state is not None and builder.topology.scheme == "loop"
+    rng = np.random.default_rng(sum(map(ord, name)) + len(kw))
+    kinds = []
+    for _ in range(8):
+        mesh = random_edit(rng, mesh, edges)
+        plan = builder.build(mesh, options)
+        kinds.append(builder.why_full or "local")
+        check_equal(builder, plan, mesh, options)
+    assert kinds.count("local") >= 6, kinds
+
+
+def test_loop_element_maps_follow_loops_child_numbering():
+    """The patch -> mesh maps of every level, checked against the levels themselves: a mapped
+    patch face has the mapped vertices, a mapped edge the mapped ends (the patch is a strict part)."""
+    mesh = loop_mesh("cube_sphere_6")
+    options = Options.create(scheme="loop", level=3).resolve_for(mesh)
+    from viewer.shading.build import build_plan_parts
+    from viewer.subdiv.hierarchy import TopologyCache
+    topo = TopologyCache(mesh, "loop")
+    faces = local._face_rings(topo.level(0), np.array([0, 1]), 3)
+    assert 0 < faces.size < mesh.num_faces // 4
+    patch, vmap, fmap = local._patch_mesh(mesh, topo.level(0), faces)
+    _, parts = build_plan_parts(patch, options)
+    full = [topo.level(l) for l in range(4)]
+    maps = local._element_maps(parts.levels, full, vmap, fmap, "loop")
+    for l in range(4):
+        p, w = parts.levels[l], full[l]
+        assert np.array_equal(maps.v[l][p.face_indices], w.face_indices[maps.c[l]])
+        assert np.array_equal(maps.c[l], np.concatenate([np.arange(3 * f, 3 * f + 3) for f in maps.f[l]]))
+        assert np.array_equal(maps.v[l][p.edges], w.edges[maps.e[l]])
+        assert np.array_equal(maps.e[l][p.corner_edge], w.corner_edge[maps.c[l]])
+
+
+def test_loop_edits_of_a_large_mesh_are_local_with_the_default_limits():
+    from viewer.bench import LOOP_SIZE
+    mesh = loop_mesh(f"cube_sphere_{LOOP_SIZE}")          # the bench's Loop mesh, 6,912 triangles
+    options = Options.create(scheme="loop", level=2)
+    edges = mesh_edges(mesh)
+    builder = PlanBuilder(mesh)
+    before = builder.build(mesh, options)
+    for e in (10, 3000, 7000, 10000):
+        mesh = set_edges(mesh, edges[[e]], 2.5)
+        plan = builder.build(mesh, options)
+        assert builder.last_build == "local", builder.why_full
+    last = plan.vertex_tables[-1]
+    assert isinstance(last, PatchedTable) and last.base is before.vertex_tables[-1]
+    assert 0 < last.rows.size < 0.02 * last.num_rows
+    check_equal(builder, plan, mesh, options)
+
+
+def test_a_local_loop_plan_evaluates_to_the_frame_of_a_full_build():
+    mesh = loop_mesh("cube_sphere_12")
+    options = Options.create(scheme="loop", level=2)
+    builder = PlanBuilder(mesh)
+    builder.build(mesh, options)
+    edges = mesh_edges(mesh)
+    for value in (3.0, 0.0, 10.0):
+        mesh = set_edges(mesh, edges[[100, 500]], value)
+        plan = builder.build(mesh, options)
+        assert builder.last_build == "local"
+        full = build_plan(mesh, options)
+        a, b = evaluate(plan, mesh.positions), evaluate(full, mesh.positions)
+        assert np.allclose(a.positions, b.positions, atol=1e-12)
+        assert np.allclose(a.limit_positions, b.limit_positions, atol=1e-12)
+        assert np.allclose(a.blend_weights, b.blend_weights, atol=1e-12)
+        for field in ("limit_normals", "subdivided_normals"):
+            na = getattr(a, field)[plan.corner_slot]
+            nb = getattr(b, field)[full.corner_slot]
+            assert np.allclose(na, nb, atol=1e-10), field
+
+
+def test_a_loop_hole_or_scheme_change_rebuilds_in_full():
+    mesh = loop_mesh("cube_sphere_12")
+    options = Options.create(scheme="loop", level=2)
+    builder = PlanBuilder(mesh)
+    builder.build(mesh, options)
+    builder.build(dataclasses.replace(mesh, holes=np.array([3], np.int64)), options)
+    assert builder.last_build == "full"
+    builder.build(mesh, options.with_(scheme="catmark"))
+    assert builder.last_build == "full" and builder.topology.scheme == "catmark"
+    builder.build(set_edges(mesh, mesh_edges(mesh)[[7]], 2.0), options.with_(scheme="catmark"))
+    assert builder.last_build == "local"

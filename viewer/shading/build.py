@@ -41,7 +41,7 @@ class PlanBuilder:
     def __init__(self, mesh: Mesh | None = None, local: bool = True):
         self.topology = TopologyCache(mesh) if mesh is not None else None
         self.local = local
-        self.state = None            # viewer.shading.local.LocalState of the last plan (Catmull-Clark)
+        self.state = None            # viewer.shading.local.LocalState of the last plan
         self.last_build = None
         self.why_full = None
 
@@ -60,7 +60,7 @@ class PlanBuilder:
                 return plan
         plan, parts = build_plan_parts(mesh, options, topology=self.topology)
         self.state = local.start_state(mesh, options.resolve_for(mesh), plan, parts, self.topology) \
-            if self.local and scheme == "catmark" else None
+            if self.local else None
         if self.state is not None:
             # what an evaluator needs to re-evaluate only what a later local rebuild reaches
             # (viewer.shading.incremental): made here, on the builder's thread, not when the plan

@@ -11,9 +11,13 @@ builder (viewer.shading.build), and carried over to the plan of the whole mesh:
   every level; rows that far inside the patch do not see the patch's own boundary, so they equal
   the rows of the whole mesh.  Every row of the core is replaced (the unchanged ones by equal rows).
 * **Numbering.**  The patch keeps the order of the mesh's faces and vertices, so the closed-form
-  child numbering of viewer.subdiv.refine (vertex points, face points, edge points; one child quad
-  per corner; edge halves 2e, 2e+1 and inner edges 2E + c) maps every patch element of every
-  level to its element in the whole mesh, and rings and sectors start at the same corner.
+  child numbering maps every patch element of every level to its element in the whole mesh, and
+  rings and sectors start at the same corner.  Catmull-Clark (viewer.subdiv.refine): vertex points,
+  face points, edge points; one child quad per corner; edge halves 2e, 2e+1 and inner edges 2E + c.
+  Loop (viewer.subdiv.loop): vertex points, edge points; child triangles 4f + k (k < 3: the corner
+  triangle of corner 3f + k, 3: the middle one), so 12 child corners per face; edges as for
+  Catmull-Clark.  Both schemes' vertex stencils reach one ring of the parent and their limit
+  stencils one ring of level L, so the same rings suffice.
 * **Slots.**  A vertex whose number of sectors does not change keeps its slot ids; one whose
   number changes gets new sector slots appended after the last slot (its old ones are no longer
   read).  So a locally rebuilt plan numbers slots differently from a full build of the same mesh:
@@ -26,7 +30,7 @@ builder (viewer.shading.build), and carried over to the plan of the whole mesh:
 A check guards every carried row: an entry that reads an element whose patch counterpart is not
 known to equal the whole mesh's (it cannot happen with the margins above, but a rebuild that is
 not exact must never be shown) makes the edit a full rebuild.  So do option changes, hole
-changes, the Loop scheme, and edits whose patch is not small beside the mesh.
+changes, and edits whose patch is not small beside the mesh.
 """
 
 from __future__ import annotations
@@ -39,9 +43,8 @@ from ..errors import SemisharpError
 from ..indexing import csr_items, find_edges, offsets_from_sizes, run_ranges, union_values, unique_values
 from ..mesh.mesh import Mesh, corner_neighbours
 from ..options import Options
-from ..subdiv.hierarchy import TopologyCache
+from ..subdiv.hierarchy import TopologyCache, scheme_steps
 from ..subdiv.patched import PatchedTable, patch_table, plain, take_rows
-from ..subdiv.refine import control_level
 from ..subdiv.tables import ChannelTable, Table
 from .build import PlanParts, build_plan_parts, refine_options
 from .plan import Plan, named_tables
@@ -156,7 +159,16 @@ class _Maps:
     c: list
 
 
-def _element_maps(patch_levels: list, full_levels: list, vmap0: np.ndarray, fmap0: np.ndarray) -> _Maps:
+def _child_faces(lvl, faces: np.ndarray, scheme: str) -> np.ndarray:
+    """The child faces of ``faces`` of level ``lvl``, in order: Catmull-Clark's child quad q is parent
+    corner q, Loop's child triangles of face f are 4f .. 4f + 3."""
+    if scheme == "loop":
+        return (4 * np.asarray(faces, np.int64)[:, None] + np.arange(4)).ravel()
+    return csr_items(lvl.face_offsets, faces)
+
+
+def _element_maps(patch_levels: list, full_levels: list, vmap0: np.ndarray, fmap0: np.ndarray,
+                  scheme: str = "catmark") -> _Maps:
     p0, w0 = patch_levels[0], full_levels[0]
     emap0, ok = find_edges(w0.edges, vmap0[p0.edges], w0.num_vertices)
     if not ok.all():
@@ -167,11 +179,19 @@ def _element_maps(patch_levels: list, full_levels: list, vmap0: np.ndarray, fmap
         w = full_levels[l]
         V, F, E = w.num_vertices, w.num_faces, w.num_edges
         vm, fm, em, cm = maps.v[l], maps.f[l], maps.e[l], maps.c[l]
-        maps.v.append(np.concatenate([vm, V + fm, V + F + em]))
-        maps.f.append(cm)
         halves = (2 * em[:, None] + np.arange(2)[None, :]).ravel()
         maps.e.append(np.concatenate([halves, 2 * E + cm]))
-        maps.c.append((4 * cm[:, None] + np.arange(4)[None, :]).ravel())
+        if scheme == "loop":
+            # vertex points, edge points; triangles 4f + k; three corners per child triangle
+            maps.v.append(np.concatenate([vm, V + em]))
+            child_f = (4 * fm[:, None] + np.arange(4)[None, :]).ravel()
+            maps.f.append(child_f)
+            maps.c.append((3 * child_f[:, None] + np.arange(3)[None, :]).ravel())
+        else:
+            # vertex points, face points, edge points; child quad c per parent corner c
+            maps.v.append(np.concatenate([vm, V + fm, V + F + em]))
+            maps.f.append(cm)
+            maps.c.append((4 * cm[:, None] + np.arange(4)[None, :]).ravel())
     return maps
 
 
@@ -245,13 +265,14 @@ def local_rebuild(state: LocalState, mesh: Mesh, options: Options):
 def _local(state: LocalState, mesh: Mesh, options: Options):
     opts = options.resolve_for(mesh).validated()
     plan = state.plan
-    if opts.scheme != "catmark":
-        raise _NotLocal("the Loop scheme is rebuilt in full")
+    scheme = opts.scheme
+    if scheme != state.topology.scheme:
+        raise _NotLocal("another scheme")
     if opts.changes(state.options) & {"refinement", "plan"}:
         raise _NotLocal("other options")
     if not state.topology.fits(mesh, opts.scheme):
         raise _NotLocal("other faces")
-    lvl0_new = control_level(mesh, refine_options(opts), state.topology.level(0))
+    lvl0_new = scheme_steps(scheme).control_level(mesh, refine_options(opts), state.topology.level(0))
     lvl0_old = state.level0
     if not np.array_equal(lvl0_new.face_holes, lvl0_old.face_holes):
         raise _NotLocal("other holes")
@@ -279,8 +300,8 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
     key = patch_faces.tobytes()
     try:
         cache = state.patch_topologies.get(key)
-        if cache is None or not cache.fits(patch, "catmark"):
-            cache = TopologyCache(patch, "catmark")
+        if cache is None or not cache.fits(patch, scheme):
+            cache = TopologyCache(patch, scheme)
             if len(state.patch_topologies) >= 8:
                 state.patch_topologies.pop(next(iter(state.patch_topologies)))
             state.patch_topologies[key] = cache
@@ -289,12 +310,12 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
         raise _NotLocal(f"the patch does not build: {err}") from None
     L, S, W = plan.level, plan.shading_level, plan.weights_level
     full_levels = [state.topology.level(l) for l in range(L + 1)]
-    maps = _element_maps(parts.levels, full_levels, vmap0, fmap0)
+    maps = _element_maps(parts.levels, full_levels, vmap0, fmap0, scheme)
 
     # the core's faces and vertices at every level, as patch ids
     core_faces = [np.searchsorted(fmap0, core)]
     for l in range(L):
-        core_faces.append(csr_items(parts.levels[l].face_offsets, core_faces[l]))
+        core_faces.append(_child_faces(parts.levels[l], core_faces[l], scheme))
     core_verts = []
     for l in range(L + 1):
         lv = parts.levels[l]
