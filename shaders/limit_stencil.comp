@@ -93,6 +93,9 @@ layout(std430, binding = OUTPUT5_BINDING) writeonly buffer LimitNormals { float 
 #endif
 
 uniform int count;  // number of rows
+// the table's first row in the bound buffers (a table split over several buffers, one pass per
+// part, viewer/gpu/tables.py): they hold rows row_base ..., indexed from 0
+uniform int row_base;
 
 // Rows longer than this are summed with compensation (Kahan, `precise` keeping the rounding-error
 // terms): float32 then loses no accuracy on the long rows of high-valence vertices (a valence-360
@@ -104,13 +107,16 @@ void main()
     int row = element_index();
     if (row >= count)
         return;
-    row = ACTIVE(row);
+#ifdef ACTIVE_ROWS
+    row = ACTIVE(row) - row_base;   // (the list holds the table's rows)
+#endif
+    int table_row = row + row_base;
 #ifdef ROW_LIST
     int out_row = rows[row];
     if (out_row < 0)
         return;
 #else
-    int out_row = row;
+    int out_row = table_row;
 #endif
     int begin = OFFSET(row);
     int end = OFFSET(row + 1);
@@ -175,6 +181,6 @@ void main()
     STORE_LIMIT_NORMAL(out_row, limit_normal(a, b, LOAD_CORNER(out_row)));
 #endif
 #ifdef NORMAL_LIMIT
-    STORE3(normal_limit, row, safe_normalize(n));
+    STORE3(normal_limit, table_row, safe_normalize(n));
 #endif
 }

@@ -116,6 +116,9 @@ layout(std430, binding = TABLE_ROWS_BINDING) readonly buffer TableRows { int row
 #endif
 
 uniform int count;  // number of rows
+// the table's first row in the bound buffers (a table split over several buffers, one pass per
+// part, viewer/gpu/tables.py): they hold rows row_base ..., indexed from 0
+uniform int row_base;
 
 // Rows of more terms than this are always summed with compensation (see the top).
 const int LONG_ROW = 32;
@@ -168,13 +171,16 @@ void main()
     int row = element_index();
     if (row >= count)
         return;
-    row = ACTIVE(row);
+#ifdef ACTIVE_ROWS
+    row = ACTIVE(row) - row_base;   // (the list holds the table's rows)
+#endif
+    int table_row = row + row_base;
 #ifdef ROW_LIST
     int out_row = rows[row];
     if (out_row < 0)
         return;
 #else
-    int out_row = row;
+    int out_row = table_row;
 #endif
     int begin = OFFSET(row);
     int end = OFFSET(row + 1);
@@ -235,7 +241,7 @@ void main()
 #ifdef SECOND_NORMALIZE
     acc2 = safe_normalize(acc2);
 #endif
-    STORE_DST2(row, acc2);
+    STORE_DST2(table_row, acc2);
 #endif
 #ifdef NORMALIZE_OUTPUT
     acc = safe_normalize(acc);

@@ -25,6 +25,9 @@ Per case (the JSON's fields, in this order):
                          and whether the tables were rebuilt locally; and the same edit as a
                          full rebuild into a new renderer)
     peak_rss_mb          peak resident memory of a process that reads the mesh and builds the plan
+    table_bytes_per_vertex, gpu_bytes_per_vertex, rss_bytes_per_vertex   per level-L vertex:
+                         table_bytes, the GPU pipeline's buffers (GpuPipeline.gpu_bytes: tables in
+                         their parts, arrays, face lists; null without a GPU), peak_rss_mb
     osd_build_ms, osd_eval_ms   (--against-opensubdiv) OpenSubdiv 3.5's Far refiner +
                          StencilTableFactory, and Osd::CpuEvaluator::EvalStencils on float positions,
                          for the same mesh and level (tools/osd_reference/osd_timing.cpp), run
@@ -63,7 +66,7 @@ OSD_INSTALL = "apt-get update && apt-get install -y libosd-dev g++"
 
 FIELDS = ("model", "level", "control_faces", "vertices", "refine_build_ms", "build_ms", "table_entries",
           "table_bytes", "apply_cpu_ms", "apply_gpu_ms", "apply_gpu_positions_ms", "frame_ms", "edit_ms",
-          "peak_rss_mb")
+          "peak_rss_mb", "table_bytes_per_vertex", "gpu_bytes_per_vertex", "rss_bytes_per_vertex")
 OSD_FIELDS = ("osd_build_ms", "osd_eval_ms")
 FRAME_SIZE = (1280, 720)
 SYNTHETIC_SIZES = (24, 46, 92)       # cube-sphere grids: 3,456, 12,696 and 50,784 control quads
@@ -233,7 +236,12 @@ def bench_case(case: Case, mesh: Mesh, path: Path, repeat: int, spread: dict, os
     put("apply_cpu_ms", timed(lambda: evaluate(plan, mesh.positions), repeat))
     row.update({k: None for k in ("apply_gpu_ms", "apply_gpu_positions_ms", "frame_ms", "edit_ms")})
     _bench_gpu(row, put, mesh, plan, opts, repeat)
+    gpu_bytes = row.pop("gpu_bytes", None)
     row["peak_rss_mb"] = peak_rss_mb(path, L, case.scheme)
+    n = max(row["vertices"], 1)
+    row["table_bytes_per_vertex"] = row["table_bytes"] / n
+    row["gpu_bytes_per_vertex"] = None if gpu_bytes is None else gpu_bytes / n
+    row["rss_bytes_per_vertex"] = row["peak_rss_mb"] * 2**20 / n
     if osd_tool is not None:
         row.update(run_osd(osd_tool, path, L, ropts.crease_method, repeat, case.scheme))
     return row
@@ -257,6 +265,7 @@ def _bench_gpu(row, put, mesh, plan, opts, repeat) -> None:
         pipe = renderer.pipeline
         renderer.update(mesh.positions)
         ctx.finish()
+        row["gpu_bytes"] = pipe.gpu_bytes()
 
         def compute():
             pipe.evaluate()
@@ -370,7 +379,9 @@ COLUMNS = [("model", "model", "{}"), ("level", "L", "{}"), ("vertices", "V(L)", 
            ("edit_upload_ms", "upload", "{:.1f}"), ("edit_built", "built", "{}"),
            ("edit_rebuild_ms", "edit, full rebuild", "{:.1f}"),
            ("table_entries", "entries", "{:,}"),
-           ("peak_rss_mb", "RSS MB", "{:.0f}"), ("osd_build_ms", "OSD build", "{:.1f}"),
+           ("peak_rss_mb", "RSS MB", "{:.0f}"), ("table_bytes_per_vertex", "B/V tables", "{:.0f}"),
+           ("gpu_bytes_per_vertex", "B/V GPU", "{:.0f}"), ("rss_bytes_per_vertex", "B/V RSS", "{:.0f}"),
+           ("osd_build_ms", "OSD build", "{:.1f}"),
            ("osd_eval_ms", "OSD eval", "{:.2f}")]
 
 

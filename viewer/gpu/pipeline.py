@@ -293,19 +293,17 @@ def _bounds(table) -> tuple[int, int]:
 
 
 def largest_buffer_bytes(plan: Plan) -> int:
-    """The size of the largest storage buffer the pipeline makes for a plan (tables and vec3 arrays)."""
-    tables = (plan.vertex_tables + plan.normal_tables +
-              [plan.slot_init, plan.normal_limit, plan.limit_position, plan.tangent1, plan.tangent2,
-               plan.corner_normal, plan.regular_from_sectors])
-    table_bytes = max(4 * max(nnz, rows + 1) for nnz, rows in map(_bounds, tables))
-    if plan.limit_fused is not None:
-        table_bytes = max(table_bytes, 12 * _bounds(plan.limit_fused)[0])
-    vec3_bytes = 12 * max(plan.limit_position.num_rows, plan.num_slots, len(plan.level_faces.indices))
-    return max(table_bytes, vec3_bytes)
+    """The size of the largest storage buffer the pipeline binds whole for a plan: its arrays (vec3
+    as float[3n] or vec4[n], face corners as int32).  Tables are not counted: one that does not fit
+    in a buffer is split over several (viewer.gpu.tables: parts of consecutive rows)."""
+    vec4_bytes = 16 * max(plan.limit_position.num_rows, plan.num_slots, len(plan.shading_faces.indices),
+                          plan.slot_init.num_rows, *(t.num_rows for t in plan.normal_tables))
+    corner_bytes = 4 * max(len(plan.level_faces.indices), len(plan.faces.indices))
+    return max(vec4_bytes, corner_bytes)
 
 
 def check_storage_size(ctx: moderngl.Context, plan: Plan) -> None:
-    """Refuse, before anything is uploaded, a plan whose buffers exceed the driver's storage-block size."""
+    """Refuse, before anything is uploaded, a plan whose arrays exceed the driver's storage-block size."""
     limit = int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 0) or 0)
     need = largest_buffer_bytes(plan)
     if limit and need > limit:
@@ -1196,6 +1194,20 @@ class GpuPipeline:
             blend_weights=read_floats(self.blend_weights, n_l),
             level_positions=levels,
         )
+
+    def gpu_bytes(self) -> int:
+        """Bytes of every GPU buffer the pipeline holds (tables, arrays, face lists)."""
+        total = 0
+        for obj in self._objects.values():
+            if hasattr(obj, "nbytes"):
+                total += obj.nbytes()
+            elif isinstance(obj, GpuFaces):
+                total += obj.offsets.size + obj.indices.size
+            elif isinstance(obj, (GpuArray, ActiveRows)):
+                total += obj.buffer.size if obj.buffer is not None else 0
+            else:
+                total += obj.size
+        return total
 
     def release(self) -> None:
         """Free every GPU object of the pipeline (safe to call twice)."""

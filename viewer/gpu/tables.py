@@ -17,12 +17,21 @@ An incremental evaluation runs a table over only the rows that write some output
 (``apply(..., active=(ActiveRows, elements))``: the kernels' ACTIVE_ROWS, the rows' list in one
 buffer per frame, ``ActiveRows``).
 
+Buffer limits: a table whose entries do not fit in one storage block (GL_MAX_SHADER_STORAGE_BLOCK_SIZE,
+128 MiB on llvmpipe) or one buffer texture (GL_MAX_TEXTURE_BUFFER_SIZE texels) is held as *parts*,
+runs of consecutive rows each with its own offsets (from 0), entries and row list (``_Part``); a
+pass runs the kernel once per part with the uniform ``row_base`` (the part's first row), so the
+kernels index a part's buffers by its local row and write the table's row.  ``buffer_limit(ctx)``
+is the bytes one buffer may hold: the driver's, or ``MAX_BUFFER_BYTES`` / the environment variable
+SEMISHARP_GPU_BUFFER_LIMIT where set (smaller, for tests: the split path on small models).
+
 ``uploaded_bytes()`` counts the bytes written into buffers by this module (for tests and timings).
 """
 
 from __future__ import annotations
 
 import ctypes
+import os
 
 import moderngl
 import numpy as np
@@ -33,6 +42,48 @@ from .programs import BINDINGS
 
 _INT32_MAX = np.iinfo(np.int32).max
 _uploaded = [0]
+
+#: bytes one table buffer may hold at most (None: the driver's limits; tests set a small one)
+MAX_BUFFER_BYTES: int | None = None
+
+
+def buffer_limit(ctx: moderngl.Context, texel_bytes: int = 4) -> int:
+    """The most bytes one buffer that a kernel binds whole may hold: the driver's storage-block
+    size, and its buffer-texture size (texels of ``texel_bytes``), or a smaller override
+    (``MAX_BUFFER_BYTES``, SEMISHARP_GPU_BUFFER_LIMIT)."""
+    limits = []
+    block = int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 0) or 0)
+    if block > 0:
+        limits.append(block)
+    texels = int(ctx.info.get("GL_MAX_TEXTURE_BUFFER_SIZE", 0) or 0)
+    if texels > 0:
+        limits.append(texels * int(texel_bytes))
+    env = os.environ.get("SEMISHARP_GPU_BUFFER_LIMIT")
+    if env:
+        limits.append(int(env))
+    if MAX_BUFFER_BYTES is not None:
+        limits.append(int(MAX_BUFFER_BYTES))
+    return max(min(limits), 16) if limits else 1 << 62
+
+
+def part_bounds(offsets: np.ndarray, max_entries: int, max_rows: int) -> list[tuple[int, int]]:
+    """Row ranges [r0, r1) of consecutive rows covering a CSR table's rows, each of at most
+    ``max_entries`` entries and ``max_rows`` rows (one range where the table fits); a row longer
+    than ``max_entries`` cannot be split."""
+    offsets = np.asarray(offsets, np.int64)
+    n = offsets.shape[0] - 1
+    if n <= 0 or (offsets[-1] - offsets[0] <= max_entries and n <= max_rows):
+        return [(0, max(n, 0))]
+    if np.diff(offsets).max(initial=0) > max_entries:
+        raise ValueError("a table row has more entries than one GPU buffer holds")
+    bounds, r0 = [], 0
+    while r0 < n:
+        # the last row end within max_entries of this part's first entry, and max_rows rows at most
+        r1 = int(np.searchsorted(offsets, offsets[r0] + max_entries, side="right")) - 1
+        r1 = min(max(r1, r0 + 1), r0 + max_rows, n)
+        bounds.append((r0, r1))
+        r0 = r1
+    return bounds
 
 
 def uploaded_bytes() -> int:
@@ -266,6 +317,61 @@ def _sorted_positions(values: np.ndarray, wanted: np.ndarray, cache: list) -> np
     return np.sort(order[at[found]])
 
 
+class _Part:
+    """Rows r0 .. r1 - 1 of a GPU table in buffers of their own: offsets (int32, from 0), entries,
+    the row list's piece (or None), and image views over the first two."""
+
+    def __init__(self, ctx: moderngl.Context, fmt: str):
+        self.ctx, self.format = ctx, fmt
+        self.r0 = self.r1 = 0
+        self.offsets = self.entries = self.rows = None
+        self.views = ()
+
+    def fill(self, r0: int, r1: int, offsets: np.ndarray, entries: np.ndarray, rows) -> None:
+        """(Re)fill the buffers with rows r0 .. r1 - 1: ``offsets`` from 0, their ``entries``, ``rows``
+        (their piece of the row list, int32) or None."""
+        self.r0, self.r1 = int(r0), int(r1)
+        if self.offsets is None:
+            self.offsets = int_buffer(self.ctx, offsets)
+            self.entries = make_buffer(self.ctx, entries)
+            if rows is not None:
+                self.rows = int_buffer(self.ctx, rows)
+            self.views = (_BufferView(self.offsets, "r32i"), _BufferView(self.entries, self.format))
+            return
+        fill_buffer(self.offsets, _int32(offsets))
+        fill_buffer(self.entries, entries)
+        if rows is not None:
+            fill_buffer(self.rows, _int32(rows))
+        for view in self.views:       # (the buffers may have been re-allocated)
+            view.attach()
+
+    @property
+    def images(self) -> bool:
+        return bool(self.views) and all(v.name is not None for v in self.views)
+
+    def bind(self, images: bool) -> None:
+        if self.rows is not None:
+            self.rows.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
+        if images:
+            self.views[0].bind(BINDINGS["OFFSETS_IMAGE_UNIT"])
+            self.views[1].bind(BINDINGS["ENTRIES_IMAGE_UNIT"])
+        else:
+            self.offsets.bind_to_storage_buffer(BINDINGS["TABLE_OFFSETS_BINDING"])
+            self.entries.bind_to_storage_buffer(BINDINGS["TABLE_ENTRIES_BINDING"])
+
+    def nbytes(self) -> int:
+        return sum(b.size for b in (self.offsets, self.entries, self.rows) if b is not None)
+
+    def release(self) -> None:
+        for v in self.views:
+            v.release()
+        self.views = ()
+        for b in (self.offsets, self.entries, self.rows):
+            if b is not None:
+                b.release()
+        self.offsets = self.entries = self.rows = None
+
+
 class _GpuCsr:
     """CSR arrays in GPU buffers and an optional patch: ``offsets`` (int32), ``entries`` (each
     entry's index and weight side by side, one load per entry: (index, weight bits) int32 pairs, or
@@ -275,6 +381,9 @@ class _GpuCsr:
     ``rows`` (optional, one output element per table row): row i is written to element rows[i] of
     the output and the other elements are left as they are (the kernels' ROW_LIST), for a table
     that changes only a few elements of an array; an entry -1 skips its row.
+
+    The buffers are those of ``parts`` (``_Part``: runs of rows, one where the table fits in one
+    buffer, see ``buffer_limit``); ``offsets``, ``entries`` and ``rows`` are the first part's.
     """
 
     channels = 0     # weights per entry: 0 (a Table) or 3 (a ChannelTable)
@@ -282,8 +391,8 @@ class _GpuCsr:
     def __init__(self, ctx: moderngl.Context, table, rows: np.ndarray | None = None):
         self._check(table)
         self.ctx = ctx
-        self.offsets = self.entries = self.rows = None
-        self._views = ()
+        self.parts: list[_Part] = []
+        self._has_rows = rows is not None
         self.patch = None          # a row-list table of the same kind, run after this one's rows
         self.patch_rows = None     # (np) the elements the patch writes
         self._spare_patch = None   # a patch no longer in use, kept for its buffers
@@ -291,15 +400,46 @@ class _GpuCsr:
         self._row_sort: list = []
         self._counts(table, rows)
         try:
-            self.offsets = int_buffer(ctx, table.offsets)
-            self.entries = make_buffer(ctx, self._entries(table))
-            if rows is not None:
-                self.rows = int_buffer(ctx, rows)
-            self._views = (_BufferView(self.offsets, "r32i"),
-                           _BufferView(self.entries, "rgba32f" if self.channels else "rg32i"))
+            self._fill(table, rows)
         except Exception:
             self.release()
             raise
+
+    @property
+    def offsets(self):
+        return self.parts[0].offsets if self.parts else None
+
+    @property
+    def entries(self):
+        return self.parts[0].entries if self.parts else None
+
+    @property
+    def rows(self):
+        return self.parts[0].rows if self.parts else None
+
+    def _bounds(self, table) -> list[tuple[int, int]]:
+        """The parts' row ranges for ``table`` under this context's buffer limit."""
+        entry_bytes = 16 if self.channels else 8
+        max_entries = max(buffer_limit(self.ctx, entry_bytes) // entry_bytes, 1)
+        max_rows = max(buffer_limit(self.ctx, 4) // 4 - 1, 1)
+        return part_bounds(table.offsets, max_entries, max_rows)
+
+    def _fill(self, table, rows) -> None:
+        """Split ``table`` (and its row list) into parts and fill their buffers, in place where
+        there were parts before."""
+        bounds = self._bounds(table)
+        entries = self._entries(table)
+        offsets = np.asarray(table.offsets, np.int64)
+        rows = None if rows is None else _int32(rows)
+        while len(self.parts) > len(bounds):
+            self.parts.pop().release()
+        fmt = "rgba32f" if self.channels else "rg32i"
+        for k, (r0, r1) in enumerate(bounds):
+            if k == len(self.parts):
+                self.parts.append(_Part(self.ctx, fmt))
+            e0, e1 = int(offsets[r0]), int(offsets[r1])
+            self.parts[k].fill(r0, r1, offsets[r0:r1 + 1] - e0, entries[e0:e1],
+                               None if rows is None else rows[r0:r1])
 
     def _check(self, table) -> None:
         if table.nnz > _INT32_MAX:
@@ -342,23 +482,20 @@ class _GpuCsr:
         """Refill the buffers with another table's arrays (in place where they fit); ``rows`` as in
         the constructor (only for a table made with rows).  Drops the patch."""
         self._check(table)
-        if (rows is None) != (self.rows is None):
+        if (rows is None) != (not self._has_rows):
             raise ValueError("a GpuTable keeps having (or not having) a row list")
-        fill_buffer(self.offsets, _int32(table.offsets))
-        fill_buffer(self.entries, self._entries(table))
-        if rows is not None:
-            fill_buffer(self.rows, _int32(rows))
-        for view in self._views:       # (the buffers may have been re-allocated)
-            view.attach()
+        self._fill(table, rows)
         self._counts(table, rows)
         self.set_patch(None)
 
     def set_row_list(self, rows: np.ndarray) -> None:
         """A new row list of the same length (entries -1 skip their rows), e.g. to drop rows that a
         patch takes over."""
-        if self.rows is None or len(rows) != self.num_rows:
+        if not self._has_rows or len(rows) != self.num_rows:
             raise ValueError("set_row_list: a row-list table keeps its number of rows")
-        fill_buffer(self.rows, _int32(rows))
+        ids = _int32(rows)
+        for part in self.parts:
+            fill_buffer(part.rows, ids[part.r0:part.r1])
         self.row_list = np.asarray(rows, np.int64)
         self._own_outputs = int(np.max(rows, initial=-1)) + 1
         self._patched_counts()
@@ -389,17 +526,6 @@ class _GpuCsr:
             self.num_outputs = max(self.num_outputs, self.patch.num_outputs, int(num_outputs))
             self.num_inputs = max(self.num_inputs, self.patch.num_inputs)
 
-    def _bind_table(self, defines: dict) -> None:
-        if self.rows is not None:
-            defines["ROW_LIST"] = True
-            self.rows.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
-        if self._views and all(v.name is not None for v in self._views):
-            defines["TABLE_IMAGES"] = True
-            self._views[0].bind(BINDINGS["OFFSETS_IMAGE_UNIT"])
-            self._views[1].bind(BINDINGS["ENTRIES_IMAGE_UNIT"])
-            return
-        self.offsets.bind_to_storage_buffer(BINDINGS["TABLE_OFFSETS_BINDING"])
-        self.entries.bind_to_storage_buffer(BINDINGS["TABLE_ENTRIES_BINDING"])
 
     def _stencil(self, src, dst, components: int, normalize_output: bool, spherical: bool,
                  clamp_output: bool, iterations: int, src_vec4: bool, dst_vec4: bool, second, step: str,
@@ -411,7 +537,7 @@ class _GpuCsr:
             raise ValueError("normalize_output / spherical need 3 components")
         if clamp_output and components != 1:
             raise ValueError("clamp_output needs 1 component")
-        if _same_array(src, dst) and self.rows is None and self.num_rows:
+        if _same_array(src, dst) and not self._has_rows and self.num_rows:
             # (with a row list the caller makes sure that no row reads an element a row writes)
             raise ValueError(f"{step}: a table cannot be applied in place")
         if components != 3 and (src_vec4 or dst_vec4 or isinstance(src, GpuArray) or isinstance(dst, GpuArray)):
@@ -437,7 +563,7 @@ class _GpuCsr:
             defines["CLAMP_OUTPUT"] = True
         if second is not None:
             src2, dst2, src2_vec4, dst2_vec4 = second[:4]
-            if spherical or normalize_output or components != 3 or self.rows is not None:
+            if spherical or normalize_output or components != 3 or self._has_rows:
                 raise ValueError(f"{step}: a second input needs plain sums of a whole table")
             defines["SECOND"] = True
             defines["SECOND_PLAIN_SUMS"] = True      # (the second outputs are normals)
@@ -455,34 +581,54 @@ class _GpuCsr:
         self._dispatch("stencil.comp", defines, step, active)
 
     def _dispatch(self, shader: str, defines: dict, step: str, active=None, outputs=()) -> None:
-        """Run ``shader`` over the table's rows (or, with ``active``, the rows that write those
-        elements), the table bound, ``outputs`` bound to the output bindings in order."""
+        """Run ``shader`` over the table's rows (or, with ``active`` = (ActiveRows, output
+        elements), the rows that write those elements: ACTIVE_ROWS), once per part (the uniform
+        ``row_base``: its first row), the part bound, ``outputs`` bound to the output bindings in order."""
         if self.num_rows == 0:
             return
-        count, where = self._active(active, defines)
-        if not count:
-            return
-        self._bind_table(defines)
+        listed = None
+        if active is not None:
+            listed = self.rows_for(active[1])
+            if not listed.size:
+                return
+            defines["ACTIVE_ROWS"] = True
+        if self._has_rows:
+            defines["ROW_LIST"] = True
+        images = all(part.images for part in self.parts)
+        if images:
+            defines["TABLE_IMAGES"] = True
         prog = programs.compute_program(self.ctx, shader, defines)
         for out, name in zip(outputs, ("OUTPUT_BINDING", "OUTPUT2_BINDING", "OUTPUT3_BINDING")):
             out.bind_to_storage_buffer(BINDINGS[name])
-        programs.run(self.ctx, prog, count, step, where)
+        many = len(self.parts) > 1
+        for part in self.parts:
+            if listed is None:
+                count, where = part.r1 - part.r0, None
+            else:   # (the part's rows of the list; each added right before its pass: add() may re-allocate)
+                a, b = np.searchsorted(listed, (part.r0, part.r1)) if many else (0, listed.size)
+                count = int(b - a)
+                where = active[0].add(listed[a:b]) if count else None
+            if not count:
+                continue
+            part.bind(images)
+            base = prog.get("row_base", None)     # (compiled out where nothing needs the table's row)
+            if base is not None:
+                base.value = part.r0
+            programs.run(self.ctx, prog, count, f"{step} (part {part.r0}..{part.r1})" if many else step, where)
 
-    def _active(self, active, defines: dict):
-        """(rows to run, (buffer, base) of their list or None): all rows, or with ``active`` =
-        (ActiveRows, output elements) the rows that write those elements (ACTIVE_ROWS)."""
-        if active is None:
-            return self.num_rows, None
-        return active[0].over(self.rows_for(active[1]), defines)
+    def nbytes(self) -> int:
+        """Bytes of this table's buffers (its parts', its patch's and a spare patch's)."""
+        return (sum(part.nbytes() for part in self.parts)
+                + sum(p.nbytes() for p in (self.patch, self._spare_patch) if p is not None))
 
     def release(self) -> None:
-        for v in self._views:
-            v.release()
-        self._views = ()
-        for b in (self.offsets, self.entries, self.rows, self.patch, self._spare_patch):
+        for part in self.parts:
+            part.release()
+        self.parts = []
+        for b in (self.patch, self._spare_patch):
             if b is not None:
                 b.release()
-        self.offsets = self.entries = self.rows = self.patch = self._spare_patch = None
+        self.patch = self._spare_patch = None
 
 
 class GpuTable(_GpuCsr):
