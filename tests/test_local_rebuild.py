@@ -53,6 +53,20 @@ def check_equal(builder: PlanBuilder, plan, mesh, options):
     assert local.plan_differences(a, b) == []
 
 
+def assert_same_frame(plan, mesh, options):
+    """``plan`` evaluates to the frame of a full build of ``mesh``: positions, limit positions, blend
+    weights, and the normals as the drawn corners read them."""
+    full = build_plan(mesh, options)
+    a, b = evaluate(plan, mesh.positions), evaluate(full, mesh.positions)
+    assert np.allclose(a.positions, b.positions, atol=1e-12)
+    assert np.allclose(a.limit_positions, b.limit_positions, atol=1e-12)
+    assert np.allclose(a.blend_weights, b.blend_weights, atol=1e-12)
+    for field in ("limit_normals", "subdivided_normals"):
+        na = getattr(a, field)[plan.corner_slot]
+        nb = getattr(b, field)[full.corner_slot]
+        assert np.allclose(na, nb, atol=1e-10), field
+
+
 def random_edit(rng, mesh, edges):
     kind = rng.choice(["edge", "edge", "edge", "edges", "vertex"])
     if kind == "edge":
@@ -128,16 +142,7 @@ def test_a_local_plan_evaluates_to_the_frame_of_a_full_build():
         plan = builder.build(mesh, options)
         assert builder.last_build == "local"
         assert isinstance(plan.vertex_tables[-1], PatchedTable) and isinstance(plan.normal_limit, PatchedTable)
-        full = build_plan(mesh, options)
-        a, b = evaluate(plan, mesh.positions), evaluate(full, mesh.positions)
-        assert np.allclose(a.positions, b.positions, atol=1e-12)
-        assert np.allclose(a.limit_positions, b.limit_positions, atol=1e-12)
-        assert np.allclose(a.blend_weights, b.blend_weights, atol=1e-12)
-        # normals as the drawn corners read them
-        for field in ("limit_normals", "subdivided_normals"):
-            na = getattr(a, field)[plan.corner_slot]
-            nb = getattr(b, field)[full.corner_slot]
-            assert np.allclose(na, nb, atol=1e-10), field
+        assert_same_frame(plan, mesh, options)
 
 
 def test_a_local_rebuild_replaces_only_rows_near_the_edit():
@@ -367,15 +372,7 @@ def test_a_local_loop_plan_evaluates_to_the_frame_of_a_full_build():
         mesh = set_edges(mesh, edges[[100, 500]], value)
         plan = builder.build(mesh, options)
         assert builder.last_build == "local"
-        full = build_plan(mesh, options)
-        a, b = evaluate(plan, mesh.positions), evaluate(full, mesh.positions)
-        assert np.allclose(a.positions, b.positions, atol=1e-12)
-        assert np.allclose(a.limit_positions, b.limit_positions, atol=1e-12)
-        assert np.allclose(a.blend_weights, b.blend_weights, atol=1e-12)
-        for field in ("limit_normals", "subdivided_normals"):
-            na = getattr(a, field)[plan.corner_slot]
-            nb = getattr(b, field)[full.corner_slot]
-            assert np.allclose(na, nb, atol=1e-10), field
+        assert_same_frame(plan, mesh, options)
 
 
 def test_a_loop_hole_or_scheme_change_rebuilds_in_full():
