@@ -52,21 +52,27 @@ def random_edit(mesh, edges, rng, step):
                                 dict(level=2, averaging="spherical")],
                          ids=["L2", "L3", "chaikin", "S0W0", "spherical"])
 def test_incremental_evaluation_of_local_edits(ctx, car, kw):
-    mesh = car
-    options = Options.create(**kw)
+    _, incremental_runs = check_incremental_edits(ctx, car, Options.create(**kw), 11 + kw["level"])
+    assert incremental_runs >= 3
+
+
+def check_incremental_edits(ctx, mesh, options, seed: int, edits: int = 6) -> tuple[int, int]:
+    """Random local edits of ``mesh``: after each, an incremental evaluation ran few rows, equals the
+    full evaluation on the same pipeline bit for bit, and a fresh pipeline's and the numpy
+    reference's within the GPU tolerances.  Returns (local builds, incremental evaluations)."""
     builder = PlanBuilder(mesh)
     plan = builder.build(mesh, options)
     edges = mesh_edges(mesh)
-    rng = np.random.default_rng(11 + kw["level"])
+    rng = np.random.default_rng(seed)
     positions = mesh.positions
     size = model_size(positions)
-    incremental_runs = 0
+    local_builds = incremental_runs = 0
     with GpuPipeline(ctx, plan) as pipe:
         pipe.set_control_positions(positions)
         pipe.evaluate()
         assert pipe.last_evaluation == "full"
         full_rows = pipe.last_rows
-        for step in range(6):
+        for step in range(edits):
             mesh = random_edit(mesh, edges, rng, step)
             plan = builder.build(mesh, options)
             pipe.set_plan(plan)
@@ -74,12 +80,13 @@ def test_incremental_evaluation_of_local_edits(ctx, car, kw):
             if builder.last_build != "local":
                 assert pipe.last_evaluation == "full"
                 continue
+            local_builds += 1
             if pipe.last_evaluation != "incremental":     # (a buffer had to grow: new slots)
                 continue
             incremental_runs += 1
             assert pipe.last_rows < 0.1 * full_rows, (pipe.last_rows, full_rows)
             frame = pipe.read_frame()
-            again, rows = full_again(pipe, positions)
+            again, _ = full_again(pipe, positions)
             for field in FIELDS:
                 assert np.array_equal(getattr(frame, field), getattr(again, field)), (step, field)
             for a, b in zip(frame.level_positions, again.level_positions):
@@ -89,7 +96,7 @@ def test_incremental_evaluation_of_local_edits(ctx, car, kw):
                 fresh.set_control_positions(positions)
                 fresh.evaluate()
                 assert_same_frames(frame, fresh.read_frame(), size)
-    assert incremental_runs >= 3
+    return local_builds, incremental_runs
 
 
 def test_what_falls_back_to_the_full_evaluation(ctx, car):
