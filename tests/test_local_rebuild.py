@@ -67,6 +67,25 @@ def assert_same_frame(plan, mesh, options):
         assert np.allclose(na, nb, atol=1e-10), field
 
 
+def edit_and_compare(mesh, options, seed: int, edits: int = 8) -> PlanBuilder:
+    """Random edits of ``mesh``, each rebuilt and compared with a full rebuild table by table; most
+    are rebuilt locally (a patch that does not build, e.g. one whose faces around a vertex form two
+    fans, is rebuilt in full).  Returns the builder."""
+    edges = mesh_edges(mesh)
+    builder = PlanBuilder(mesh)
+    builder.build(mesh, options)
+    assert builder.state is not None
+    rng = np.random.default_rng(seed)
+    kinds = []
+    for _ in range(edits):
+        mesh = random_edit(rng, mesh, edges)
+        plan = builder.build(mesh, options)
+        kinds.append(builder.why_full or "local")
+        check_equal(builder, plan, mesh, options)
+    assert kinds.count("local") >= 6, kinds
+    return builder
+
+
 def random_edit(rng, mesh, edges):
     kind = rng.choice(["edge", "edge", "edge", "edges", "vertex"])
     if kind == "edge":
@@ -101,21 +120,7 @@ def test_random_edits_equal_a_full_rebuild_table_by_table(name, kw, monkeypatch)
     path = SHAPES / name
     if not path.exists():
         pytest.skip(f"{name} not in tests/data")
-    mesh = read_obj(path)
-    options = Options.create(**kw)
-    edges = mesh_edges(mesh)
-    builder = PlanBuilder(mesh)
-    builder.build(mesh, options)
-    rng = np.random.default_rng(sum(map(ord, name)) + len(kw))
-    kinds = []
-    for _ in range(8):
-        mesh = random_edit(rng, mesh, edges)
-        plan = builder.build(mesh, options)
-        kinds.append(builder.why_full or "local")
-        check_equal(builder, plan, mesh, options)
-    # the edits were rebuilt locally (a patch that does not build, e.g. one whose faces around a vertex
-    # form two fans, is rebuilt in full)
-    assert kinds.count("local") >= 6, kinds
+    edit_and_compare(read_obj(path), Options.create(**kw), sum(map(ord, name)) + len(kw))
 
 
 
@@ -307,20 +312,8 @@ def test_random_loop_edits_equal_a_full_rebuild_table_by_table(name, kw, monkeyp
     per face) equals a full rebuild table by table, as Catmull-Clark's does."""
     monkeypatch.setattr(local, "MAX_PATCH_SHARE", 1.0)
     monkeypatch.setattr(local, "MAX_PATCHED_SHARE", 1.0)
-    mesh = loop_mesh(name)
-    options = Options.create(scheme="loop", **kw)
-    edges = mesh_edges(mesh)
-    builder = PlanBuilder(mesh)
-    builder.build(mesh, options)
-    assert builder.state is not None and builder.topology.scheme == "loop"
-    rng = np.random.default_rng(sum(map(ord, name)) + len(kw))
-    kinds = []
-    for _ in range(8):
-        mesh = random_edit(rng, mesh, edges)
-        plan = builder.build(mesh, options)
-        kinds.append(builder.why_full or "local")
-        check_equal(builder, plan, mesh, options)
-    assert kinds.count("local") >= 6, kinds
+    builder = edit_and_compare(loop_mesh(name), Options.create(scheme="loop", **kw), sum(map(ord, name)) + len(kw))
+    assert builder.topology.scheme == "loop"
 
 
 def test_loop_element_maps_follow_loops_child_numbering():
