@@ -27,12 +27,12 @@ import pytest
 
 from threejs import render_in_three
 from viewer import cli
+from viewer.gpu.headless import BACKGROUND
 
 REPO = Path(__file__).resolve().parents[1]
 ARTIFACTS = REPO / "tests" / "artifacts" / "bake-threejs"
 SIZE = (240, 180)
 VIEW = (30.0, 20.0)
-BACKGROUND = (235, 238, 242)
 MATERIAL = (0.70, 0.76, 0.86)      # shaders/surface.frag
 
 
@@ -40,6 +40,7 @@ def semisharp_picture(ctx, mesh, options, size=SIZE, view=VIEW):
     """(image (h, w, 3) uint8, camera): semisharp's render of ``mesh`` (4x multisampled, as
     viewer.gpu.headless), with the framing camera of ``render``."""
     from viewer.gpu.camera import framing_camera
+    from viewer.gpu.headless import Offscreen
     from viewer.gpu.render import Renderer
     from viewer.shading.build import build_plan
 
@@ -48,24 +49,10 @@ def semisharp_picture(ctx, mesh, options, size=SIZE, view=VIEW):
     with Renderer(ctx, plan, options) as renderer:
         renderer.update(mesh.positions)
         camera = framing_camera(renderer.framing_points(), view[0], view[1], w / h)
-        samples = min(4, ctx.max_samples) if ctx.max_samples > 1 else 0
-        color = ctx.renderbuffer((w, h), 4, samples=samples)
-        depth = ctx.depth_renderbuffer((w, h), samples=samples)
-        msaa = ctx.framebuffer([color], depth)
-        tex = ctx.texture((w, h), 4)
-        resolved = ctx.framebuffer([tex])
-        previous = ctx.fbo
-        try:
-            msaa.use()
-            msaa.clear(*(c / 255.0 for c in BACKGROUND), 1.0, depth=1.0)
-            renderer.draw(msaa, camera)
-            ctx.copy_framebuffer(resolved, msaa)
-            pixels = np.frombuffer(resolved.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)
-        finally:
-            (previous if previous is not None else ctx.detect_framebuffer(0)).use()
-            for obj in (msaa, resolved, color, depth, tex):
-                obj.release()
-    return np.ascontiguousarray(pixels[::-1]), camera
+        with Offscreen(ctx, size) as target:
+            renderer.draw(target.fbo, camera)
+            pixels = target.pixels()
+    return pixels, camera
 
 
 def three_params(camera, size=SIZE) -> dict:

@@ -51,6 +51,7 @@ from viewer.bake import fan_triangles  # noqa: E402
 from viewer.figures.compose import Cell, compose  # noqa: E402
 from viewer.gpu.camera import framing_camera  # noqa: E402
 from viewer.gpu.context import shared_headless_context  # noqa: E402
+from viewer.gpu.headless import Offscreen  # noqa: E402
 from viewer.gpu.png import write_png  # noqa: E402
 from viewer.gpu.render import DEFAULT_LIGHT, Renderer  # noqa: E402
 from viewer.mesh.io import read_mesh  # noqa: E402
@@ -62,7 +63,6 @@ SHARED = ROOT.parent / "shared"
 MODELS = [("Suzanne", ROOT / "assets" / "suzanne_creases.obj", (25.0, 10.0)),
           ("Fandisk4", SHARED / "data" / "paper-models" / "Fandisk4.obj", (-35.0, 30.0))]
 LEVEL, REFERENCE = 2, 5
-BACKGROUND = (235, 238, 242)
 ISOPHOTE_FREQUENCY = 10.0
 COLUMNS = ("level 2, area-weighted vertex normals", "level 2, baked N_B", "level 5, limit normals N_L")
 
@@ -204,57 +204,35 @@ class Painter:
         self.program = ctx.program(vertex_shader=VERTEX, fragment_shader=FRAGMENT)
 
     def draw(self, positions, normals, camera, mode: str) -> np.ndarray:
-        ctx, (w, h) = self.ctx, self.size
+        ctx = self.ctx
         vbo_p, vbo_n = ctx.buffer(positions.tobytes()), ctx.buffer(normals.tobytes())
         vao = ctx.vertex_array(self.program, [(vbo_p, "3f", "in_position"), (vbo_n, "3f", "in_normal")])
-        color = ctx.renderbuffer((w, h), 4, samples=4)
-        depth = ctx.depth_renderbuffer((w, h), samples=4)
-        msaa = ctx.framebuffer([color], depth)
-        tex = ctx.texture((w, h), 4)
-        resolved = ctx.framebuffer([tex])
         try:
-            msaa.use()
-            msaa.clear(*(c / 255.0 for c in BACKGROUND), 1.0, depth=1.0)
-            ctx.enable(ctx.DEPTH_TEST)
-            ctx.disable(ctx.CULL_FACE)
-            prog = self.program
-            prog["view"].write(np.asarray(camera.view, np.float32).T.tobytes())
-            prog["projection"].write(np.asarray(camera.projection, np.float32).T.tobytes())
-            light = np.asarray(DEFAULT_LIGHT, float)
-            prog["light_direction"] = tuple(light / np.linalg.norm(light))
-            prog["mode"] = 0 if mode == "shaded" else 1
-            if "isophote_frequency" in prog:
-                prog["isophote_frequency"] = ISOPHOTE_FREQUENCY
-            vao.render()
-            ctx.copy_framebuffer(resolved, msaa)
-            pixels = np.frombuffer(resolved.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)
-            return np.ascontiguousarray(pixels[::-1])
+            with Offscreen(ctx, self.size) as target:
+                ctx.enable(ctx.DEPTH_TEST)
+                ctx.disable(ctx.CULL_FACE)
+                prog = self.program
+                prog["view"].write(np.asarray(camera.view, np.float32).T.tobytes())
+                prog["projection"].write(np.asarray(camera.projection, np.float32).T.tobytes())
+                light = np.asarray(DEFAULT_LIGHT, float)
+                prog["light_direction"] = tuple(light / np.linalg.norm(light))
+                prog["mode"] = 0 if mode == "shaded" else 1
+                if "isophote_frequency" in prog:
+                    prog["isophote_frequency"] = ISOPHOTE_FREQUENCY
+                vao.render()
+                return target.pixels()
         finally:
-            for obj in (vao, vbo_p, vbo_n, msaa, resolved, color, depth, tex):
+            for obj in (vao, vbo_p, vbo_n):
                 obj.release()
 
 
 def semisharp_render(ctx, mesh, surface: Surface, camera, size) -> np.ndarray:
     """semisharp's own picture of ``surface`` (its plan, normals limit) with ``camera``."""
-    w, h = size
     options = surface.options.with_(normals="limit")
-    with Renderer(ctx, surface.plan, options) as renderer:
+    with Renderer(ctx, surface.plan, options) as renderer, Offscreen(ctx, size) as target:
         renderer.update(mesh.positions)
-        color = ctx.renderbuffer((w, h), 4, samples=4)
-        depth = ctx.depth_renderbuffer((w, h), samples=4)
-        msaa = ctx.framebuffer([color], depth)
-        tex = ctx.texture((w, h), 4)
-        resolved = ctx.framebuffer([tex])
-        try:
-            msaa.use()
-            msaa.clear(*(c / 255.0 for c in BACKGROUND), 1.0, depth=1.0)
-            renderer.draw(msaa, camera)
-            ctx.copy_framebuffer(resolved, msaa)
-            pixels = np.frombuffer(resolved.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)
-        finally:
-            for obj in (msaa, resolved, color, depth, tex):
-                obj.release()
-    return np.ascontiguousarray(pixels[::-1])
+        renderer.draw(target.fbo, camera)
+        return target.pixels()
 
 
 def main(argv=None) -> int:

@@ -19,35 +19,58 @@ BACKGROUND = (235, 238, 242)
 SAMPLES = 4
 
 
+class Offscreen:
+    """A (w, h) multisampled framebuffer (SAMPLES, where the context has them) to draw into and read
+    back resolved: ``with Offscreen(ctx, size) as target: draw into target.fbo; target.pixels()``.
+    Leaving the block rebinds what was bound before and releases everything."""
+
+    def __init__(self, ctx: moderngl.Context, size):
+        w, h = int(size[0]), int(size[1])
+        if w <= 0 or h <= 0:
+            raise ValueError("image size must be positive")
+        self.ctx, self.size = ctx, (w, h)
+        samples = min(SAMPLES, ctx.max_samples) if ctx.max_samples > 1 else 0
+        self._previous = ctx.fbo
+        self._objects = []
+        color = self._own(ctx.renderbuffer((w, h), 4, samples=samples))
+        depth = self._own(ctx.depth_renderbuffer((w, h), samples=samples))
+        self.fbo = self._own(ctx.framebuffer([color], depth))
+        self._resolved = self._own(ctx.framebuffer([self._own(ctx.texture((w, h), 4))]))
+
+    def _own(self, obj):
+        self._objects.append(obj)
+        return obj
+
+    def __enter__(self) -> "Offscreen":
+        self.fbo.use()
+        self.fbo.clear(*(c / 255.0 for c in BACKGROUND), 1.0, depth=1.0)
+        return self
+
+    def pixels(self) -> np.ndarray:
+        """What was drawn: (h, w, 3) uint8, resolved, first row at the top."""
+        w, h = self.size
+        self.ctx.copy_framebuffer(self._resolved, self.fbo)
+        check_gl(self.ctx, "resolving the multisampled image")
+        pixels = np.frombuffer(self._resolved.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)
+        return np.ascontiguousarray(pixels[::-1])
+
+    def __exit__(self, *exc) -> None:
+        # rebind what was bound before: moderngl re-binds its notion of the current framebuffer
+        # when it makes the next one, and a released one there is GL_INVALID_OPERATION
+        (self._previous if self._previous is not None else self.ctx.detect_framebuffer(0)).use()
+        for obj in reversed(self._objects):
+            obj.release()
+        self._objects = []
+
+
 def render_with(renderer: Renderer, size=(320, 240), view=(30.0, 20.0)) -> np.ndarray:
     """Render an evaluated Renderer headlessly: (h, w, 3) uint8, 4x MSAA resolved; the camera frames
     the renderer's framing points from ``view`` with the up axis of its options (None: y)."""
-    ctx = renderer.ctx
-    w, h = int(size[0]), int(size[1])
-    if w <= 0 or h <= 0:
-        raise ValueError("image size must be positive")
-    samples = min(SAMPLES, ctx.max_samples) if ctx.max_samples > 1 else 0
-    color = ctx.renderbuffer((w, h), 4, samples=samples)
-    depth = ctx.depth_renderbuffer((w, h), samples=samples)
-    msaa = ctx.framebuffer([color], depth)
-    resolved_tex = ctx.texture((w, h), 4)
-    resolved = ctx.framebuffer([resolved_tex])
-    previous = ctx.fbo
-    try:
-        msaa.use()
-        msaa.clear(*(c / 255.0 for c in BACKGROUND), 1.0, depth=1.0)
+    with Offscreen(renderer.ctx, size) as target:
+        w, h = target.size
         camera = framing_camera(renderer.framing_points(), view[0], view[1], w / h, up=renderer.options.up)
-        renderer.draw(msaa, camera)
-        ctx.copy_framebuffer(resolved, msaa)
-        check_gl(ctx, "resolving the multisampled image")
-        pixels = np.frombuffer(resolved.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)
-        return np.ascontiguousarray(pixels[::-1])
-    finally:
-        # rebind what was bound before: moderngl re-binds its notion of the current framebuffer
-        # when it makes the next one, and a released one there is GL_INVALID_OPERATION
-        (previous if previous is not None else ctx.detect_framebuffer(0)).use()
-        for obj in (msaa, resolved, color, depth, resolved_tex):
-            obj.release()
+        renderer.draw(target.fbo, camera)
+        return target.pixels()
 
 
 def render_image(mesh_positions: np.ndarray, plan: Plan, options: Options, size=(320, 240),
