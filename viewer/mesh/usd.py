@@ -586,16 +586,22 @@ def write_usd(mesh: Mesh, path) -> None:
     if suffix not in WRITE_SUFFIXES:
         raise SemisharpError(f"cannot write {suffix or 'a file without suffix'} as USD: use .usda, .usdc or .usd",
                              name)
-    Gf, Sdf, Tf, Usd, UsdGeom, UsdUtils, Vt = _pxr(name)
+    _pxr(name)
     stage = format_usd_stage(mesh, path.name[: -len(path.suffix)])
-    layer = stage.GetRootLayer()
+    with atomic_output(path) as tmp:   # the temporary name ends in the destination's suffix, which picks the format
+        export_stage(stage, tmp, name)
+
+
+def export_stage(stage, path, where: str) -> None:
+    """Export ``stage``'s root layer to ``path`` (.usda text, .usdc or .usd crate, by its suffix);
+    USD's errors become one line naming ``where``."""
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdUtils, Vt = _pxr(where)
     diagnostics = UsdUtils.CoalescingDiagnosticDelegate()
-    with atomic_output(path) as tmp:
-        try:   # the temporary name ends in the destination's suffix, which picks the format
-            ok = layer.Export(str(tmp))
-        except Tf.ErrorException as err:
-            raise SemisharpError(f"cannot write: {_first_error(err)}", name) from None
-        finally:
-            diagnostics.TakeUncoalescedDiagnostics()
-        if not ok:
-            raise SemisharpError("cannot write the USD file", name)
+    try:
+        ok = stage.GetRootLayer().Export(str(path))
+    except Tf.ErrorException as err:
+        raise SemisharpError(f"cannot write: {_first_error(err)}", where) from None
+    finally:
+        diagnostics.TakeUncoalescedDiagnostics()
+    if not ok:
+        raise SemisharpError("cannot write the USD file", where)

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SemisharpError
-from .usd import _first_error, _int32, _pxr
+from .usd import _int32, _pxr, export_stage
 
 BLEND_WEIGHT_PRIMVAR = "semisharp:blendWeight"
 _FLOAT32_MAX = float(np.finfo(np.float32).max)
@@ -89,14 +89,5 @@ def export_refined_usd(meshes, tmp, destination=None, name: str = "Refined", doc
     """Write ``format_refined_stage(meshes, name)`` to the file ``tmp`` (.usda text, .usdc or .usd
     crate, by its suffix); errors name ``destination`` (default: tmp)."""
     where = str(destination if destination is not None else tmp)
-    Gf, Sdf, Tf, Usd, UsdGeom, UsdUtils, Vt = _pxr(where)
-    stage = format_refined_stage(meshes, name, documentation)
-    diagnostics = UsdUtils.CoalescingDiagnosticDelegate()
-    try:
-        ok = stage.GetRootLayer().Export(str(Path(tmp)))
-    except Tf.ErrorException as err:
-        raise SemisharpError(f"cannot write: {_first_error(err)}", where) from None
-    finally:
-        diagnostics.TakeUncoalescedDiagnostics()
-    if not ok:
-        raise SemisharpError("cannot write the USD file", where)
+    _pxr(where)
+    export_stage(format_refined_stage(meshes, name, documentation), Path(tmp), where)
