@@ -285,6 +285,14 @@ def pick(kind: str, cursor, positions: np.ndarray, topo: CageTopology, view: Vie
     raise ValueError(f"unknown selection mode {kind!r} (one of {', '.join(MODES)})")
 
 
+def element_sizes(kind: str, P: np.ndarray, topo: CageTopology) -> np.ndarray:
+    """Per element of ``kind`` (edge, vertex, face) its size as picking measures it: an edge's
+    length, the mean length of a vertex's edges, the mean length of a face's sides."""
+    if kind == "edge":
+        return np.linalg.norm(P[topo.edges[:, 0]] - P[topo.edges[:, 1]], axis=1)
+    return _vertex_sizes(P, topo) if kind == "vertex" else _face_sizes(P, topo)
+
+
 def _vertex_sizes(P: np.ndarray, topo: CageTopology) -> np.ndarray:
     """The mean length of each vertex's edges (a vertex's own size)."""
     edges = topo.edges

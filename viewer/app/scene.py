@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import SemisharpError
 from ..gpu.compare import DifferenceView
 from ..gpu.render import Renderer
-from .picking import VISIBLE_BEHIND, View
+from .picking import VISIBLE_BEHIND, View, element_sizes
 from .state import HALVES, ViewerState, one_line
 
 SAMPLES = 4
@@ -311,17 +311,7 @@ def element_slack(topo, positions, mode: str) -> np.ndarray:
     """Per element of ``mode`` (edge, vertex, face), how far it may lie behind the surface and still
     count as visible: picking.VISIBLE_BEHIND times its size as picking measures it (an edge's
     length, the mean length of a vertex's edges, the mean length of a face's sides)."""
-    P = np.asarray(positions, np.float64)
-    lengths = np.linalg.norm(P[topo.edges[:, 0]] - P[topo.edges[:, 1]], axis=1)
-    if mode == "edge":
-        size = lengths
-    elif mode == "vertex":
-        size = np.zeros(topo.num_vertices)
-        np.add.at(size, topo.edges.ravel(), np.repeat(lengths, 2))
-        size = size / np.maximum(topo.valence, 1)
-    else:
-        size = np.bincount(topo.corner_face, weights=lengths[topo.corner_edge], minlength=topo.num_faces)
-        size = size / np.maximum(np.diff(topo.face_offsets), 1)
+    size = element_sizes(mode, np.asarray(positions, np.float64), topo)
     return VISIBLE_BEHIND * size
 
 
