@@ -345,12 +345,17 @@ def test_view_without_a_display_is_one_line_and_exit_2(monkeypatch, capsys):
 
 
 def test_missing_third_party_module_is_named(tmp_path, monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "viewer.figures", None)
+    class NoGlfw:
+        """An import of viewer.figures that fails inside, as where glfw is not installed."""
 
-    def fail(name):
-        raise ModuleNotFoundError("No module named 'glfw'", name="glfw")
+        @staticmethod
+        def find_spec(name, path=None, target=None):
+            if name == "viewer.figures":
+                raise ModuleNotFoundError("No module named 'glfw'", name="glfw")
+            return None
 
-    monkeypatch.setattr(cli.importlib, "import_module", fail)
+    monkeypatch.delitem(sys.modules, "viewer.figures", raising=False)
+    monkeypatch.setattr(sys, "meta_path", [NoGlfw, *sys.meta_path])
     assert cli.main(["figures", "-o", str(tmp_path / "figs")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("semisharp: figures needs the Python module 'glfw'") and err.count("\n") == 1

@@ -25,7 +25,7 @@ renamed, so a failing command leaves no output behind.  An unexpected exception 
 from __future__ import annotations
 
 import argparse
-import importlib
+import contextlib
 import math
 import os
 import sys
@@ -299,20 +299,21 @@ def parse_view(text: str) -> tuple[float, float]:
     return az, el
 
 
-def _feature(command: str, module: str, attr: str):
-    """The function ``module.attr``, imported on first use; a clean error where it is not built."""
+@contextlib.contextmanager
+def _layer_of(command: str):
+    """Around a command's plain ``from .x import y`` of the layer that does its work (imported
+    there, not at the top, so that ``--help`` stays fast): a layer that is not in this build, or a
+    third-party module it needs that is not installed, becomes one clean line."""
     try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError as err:
+        yield
+    except ImportError as err:
         missing = err.name or ""
         if missing == "viewer" or missing.startswith("viewer."):
             raise SemisharpError(f"{command} is not available in this build") from None
-        raise SemisharpError(f"{command} needs the Python module {missing!r}, which is not installed "
-                             "(install semisharp with its dependencies: pip install -e .)") from None
-    fn = getattr(mod, attr, None)
-    if fn is None:
-        raise SemisharpError(f"{command} is not available in this build")
-    return fn
+        if isinstance(err, ModuleNotFoundError):
+            raise SemisharpError(f"{command} needs the Python module {missing!r}, which is not installed "
+                                 "(install semisharp with its dependencies: pip install -e .)") from None
+        raise
 
 
 # --------------------------------------------------------------------------------------------
@@ -361,7 +362,8 @@ def _cmd_refine(args) -> int:
     fmt = check_output(args.output)
     if args.limit and Path(args.limit).resolve() == Path(args.output).resolve():
         raise SemisharpError("the same file is named for two outputs", args.output)
-    refine = _feature("refine", "viewer.api", "refine")
+    with _layer_of("refine"):
+        from .api import refine
     with contextlib.ExitStack() as stack:
         # temporary files beside the outputs, made before the work (a bad path fails first) and
         # renamed into place only when everything is written: an error leaves no output at all
@@ -409,7 +411,8 @@ def _cmd_view(args) -> int:
     if args.screenshot is not None:
         check_suffix(args.screenshot, (".png",), "the screenshot")
     path = args.mesh or str(default_model_path())
-    run_viewer = _feature("view", "viewer.app.window", "run_viewer")
+    with _layer_of("view"):
+        from .app.window import run_viewer
     # a USD file's --prim / --time are not carried by the path: that mesh is read here and handed over
     # (and so is a USD file read with an explicit --scheme, which may subdivide a 'none' mesh)
     from .mesh.io import is_usd
@@ -448,7 +451,8 @@ def _cmd_render(args) -> int:
     size, view = parse_size(args.size), parse_view(args.view)
     check_suffix(args.output, (".png",), "render")
     mesh = read_mesh_of(args)
-    render_to_png = _feature("render", "viewer.api", "render_to_png")
+    with _layer_of("render"):
+        from .api import render_to_png
     # the output path is checked (and a temporary file made beside it) before the work starts
     with atomic_output(args.output) as tmp:
         render_to_png(mesh, options, str(tmp), size, view, args.cage)
@@ -457,7 +461,8 @@ def _cmd_render(args) -> int:
 
 def _cmd_figures(args) -> int:
     size = parse_size(args.size)
-    make_figures = _feature("figures", "viewer.figures", "make_figures")
+    with _layer_of("figures"):
+        from .figures import make_figures
     rc = make_figures(args.output, only=args.only, size=size)
     return rc if isinstance(rc, int) else 0
 
@@ -465,7 +470,8 @@ def _cmd_figures(args) -> int:
 def _cmd_metrics(args) -> int:
     from .atomic import atomic_output
     options = options_from_args(args)
-    run_metrics = _feature("metrics", "viewer.metrics", "run_metrics")
+    with _layer_of("metrics"):
+        from .metrics import run_metrics
     if args.json is None:
         rc = run_metrics(args.mesh, options, None, **file_options(args))
     else:
@@ -477,7 +483,8 @@ def _cmd_metrics(args) -> int:
 
 def _cmd_bench(args) -> int:
     from .atomic import atomic_output
-    run_bench = _feature("bench", "viewer.bench", "run_bench")
+    with _layer_of("bench"):
+        from .bench import run_bench
     kw = dict(quick=args.quick, against_opensubdiv=args.against_opensubdiv)
     if args.json is None:
         rc = run_bench(None, **kw)
