@@ -148,24 +148,14 @@ def _names(items, limit: int = NOTE_NAMES) -> str:
     return shown + (f" and {len(items) - limit} more" if len(items) > limit else "")
 
 
-def read_usd(path, prim: str | None = None, time: float | None = None, notify=stderr_note,
-             scheme: str | None = None) -> Mesh:
-    """The UsdGeomMesh ``prim`` (or the first subdividable, drawn one that reads) of the USD file ``path`` at ``time``
-    (None: the default time) as a Mesh in world space (see the module docstring).
-
-    ``notify(line)`` receives the notes (which mesh of several was read, the time of an animated
-    mesh, composition warnings); by default they go to stderr as ``semisharp: ...``.
-    ``scheme`` (``catmark`` / ``loop``, the user's explicit ``--scheme``; None: not given) lets a
-    mesh whose subdivisionScheme is ``none`` or ``bilinear`` be read and subdivided with it, with a
-    note; without it such meshes are refused.
-    Raises SemisharpError ``"FILE[:PRIM]: message"`` for anything that is not a valid mesh.
-    """
+def open_stage(path):
+    """The composed stage of the USD file ``path`` (every payload loaded), the composition warning
+    as one note ("" where none), and the diagnostics delegate that keeps USD's later warnings off
+    stderr (drain it with ``TakeUncoalescedDiagnostics()`` when done).  SemisharpError naming the file
+    (and line) where it cannot be read."""
     name = str(path)
     _check_readable(Path(path))
     Gf, Sdf, Tf, Usd, UsdGeom, UsdUtils, Vt = _pxr(name)
-    if time is not None and not np.isfinite(time):
-        raise SemisharpError(f"time {time!r} is not a finite number", name)
-    notify = notify or (lambda line: None)
     diagnostics = UsdUtils.CoalescingDiagnosticDelegate()   # USD's warnings become notes, not stderr noise
     try:
         stage = Usd.Stage.Open(name, Usd.Stage.LoadAll)
@@ -186,6 +176,28 @@ def read_usd(path, prim: str | None = None, time: float | None = None, notify=st
     if warnings:     # composition problems (a reference that cannot be opened, ...): a note, or part of the error
         more = f" (and {len(warnings) - 1} more)" if len(warnings) > 1 else ""
         warning = f"USD warning: {warnings[0]}{more}"
+    return stage, warning, diagnostics
+
+
+def read_usd(path, prim: str | None = None, time: float | None = None, notify=stderr_note,
+             scheme: str | None = None) -> Mesh:
+    """The UsdGeomMesh ``prim`` (or the first subdividable, drawn one that reads) of the USD file ``path`` at ``time``
+    (None: the default time) as a Mesh in world space (see the module docstring).
+
+    ``notify(line)`` receives the notes (which mesh of several was read, the time of an animated
+    mesh, composition warnings); by default they go to stderr as ``semisharp: ...``.
+    ``scheme`` (``catmark`` / ``loop``, the user's explicit ``--scheme``; None: not given) lets a
+    mesh whose subdivisionScheme is ``none`` or ``bilinear`` be read and subdivided with it, with a
+    note; without it such meshes are refused.
+    Raises SemisharpError ``"FILE[:PRIM]: message"`` for anything that is not a valid mesh.
+    """
+    name = str(path)
+    _check_readable(Path(path))
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdUtils, Vt = _pxr(name)
+    if time is not None and not np.isfinite(time):
+        raise SemisharpError(f"time {time!r} is not a finite number", name)
+    notify = notify or (lambda line: None)
+    stage, warning, diagnostics = open_stage(path)
     skipped = []        # (path, why) of candidates that did not read, without --prim
     try:
         meshes = list_meshes(stage)
@@ -345,12 +357,42 @@ def _read_time(stage, mesh, time, where, notify, Usd):
     return Usd.TimeCode(t)
 
 
+def world_matrix(prim, t) -> np.ndarray:
+    """The prim's local-to-world transform at time code ``t`` (4x4 float64, row vectors)."""
+    from pxr import UsdGeom
+    return np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(t), dtype=np.float64).reshape(4, 4)
+
+
+def transformed(positions: np.ndarray, matrix: np.ndarray, where: str) -> tuple[np.ndarray, bool]:
+    """``positions`` (n, 3) moved by the 4x4 ``matrix`` (row vectors, float64; the identity leaves
+    them as they are), and whether the matrix mirrors (a negative determinant: faces then flip)."""
+    if np.array_equal(matrix, np.eye(4)):
+        return positions, False
+    if not np.isfinite(matrix).all():
+        raise SemisharpError("the world transform is not finite", where)
+    h = np.concatenate([positions, np.ones((positions.shape[0], 1))], axis=1) @ matrix
+    positions = h[:, :3] / h[:, 3:]
+    if not np.isfinite(positions).all():
+        raise SemisharpError("the world transform makes points infinite", where)
+    return positions, bool(np.linalg.det(matrix[:3, :3]) < 0)
+
+
+def flipped_faces(offsets: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """Every face's winding reversed, its first vertex kept (as OpenSubdiv flips left-handed faces)."""
+    counts = np.diff(offsets)
+    within = run_index(counts)
+    start = np.repeat(offsets[:-1], counts)
+    return indices[np.where(within == 0, start, start + np.repeat(counts, counts) - within)]
+
+
 def _array(value, dtype, shape=None) -> np.ndarray:
     a = np.zeros(0, dtype) if value is None else np.array(value, dtype=dtype)
     return a.reshape(shape) if shape is not None else a.reshape(-1)
 
 
-def _read_prim(prim, time, where, notify, modules, scheme: str | None = None) -> Mesh:
+def _read_prim(prim, time, where, notify, modules, scheme: str | None = None, matrix=None) -> Mesh:
+    """The mesh of ``prim`` placed by ``matrix`` (4x4, row vectors as USD's; None: the prim's
+    local-to-world transform at the time read)."""
     Gf, Sdf, Usd, UsdGeom = modules
     mesh = UsdGeom.Mesh(prim)
     t = _read_time(prim.GetStage(), mesh, time, where, notify, Usd)
@@ -390,20 +432,11 @@ def _read_prim(prim, time, where, notify, modules, scheme: str | None = None) ->
 
     # ---- winding and world transform
     left = mesh.GetOrientationAttr().Get(t) == UsdGeom.Tokens.leftHanded
-    matrix = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(t), dtype=np.float64).reshape(4, 4)
-    if not np.array_equal(matrix, np.eye(4)):
-        if not np.isfinite(matrix).all():
-            raise SemisharpError("the world transform is not finite", where)
-        h = np.concatenate([positions, np.ones((nv, 1))], axis=1) @ matrix
-        positions = h[:, :3] / h[:, 3:]
-        if not np.isfinite(positions).all():
-            raise SemisharpError("the world transform makes points infinite", where)
-        mirror = np.linalg.det(matrix[:3, :3]) < 0
-        left = left != mirror
-    if left:
-        within = run_index(counts)
-        start = np.repeat(offsets[:-1], counts)
-        indices = indices[np.where(within == 0, start, start + counts[face_of] - within)]
+    if matrix is None:
+        matrix = world_matrix(prim, t)
+    positions, mirror = transformed(positions, matrix, where)
+    if left != mirror:
+        indices = flipped_faces(offsets, indices)
 
     # ---- creases
     edge_keys = _face_edge_keys(indices, offsets, nv)
