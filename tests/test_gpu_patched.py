@@ -206,8 +206,8 @@ def test_gpu_table_patch_replaces_rows_and_grows(ctx, seed):
     x = rng.normal(size=(grown_inputs, 3))
     ref = table.full.apply(x)
     g = GpuTable(ctx, base)
-    from viewer.gpu.pipeline import _grown_patch
-    g.set_patch(*_grown_patch(base, rows, patch, grown_rows), grown_rows)
+    from viewer.subdiv.rows import grown_patch
+    g.set_patch(*grown_patch(base, rows, patch, grown_rows), grown_rows)
     assert g.num_outputs == grown_rows and g.num_inputs == grown_inputs
     src = float_buffer(ctx, x)
     dst = make_buffer(ctx, np.full(3 * grown_rows, 7.0, np.float32))    # what was there is overwritten

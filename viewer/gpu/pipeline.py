@@ -57,11 +57,14 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import csr_items, find_sorted, in_sorted, offsets_from_sizes, union_values, unique_values
+from ..indexing import find_sorted, in_sorted, offsets_from_sizes, union_values, unique_values
 from ..shading import incremental
 from ..shading.plan import Faces, Frame, Plan
-from ..subdiv.patched import PatchedTable, stack_rows, take_rows
-from ..subdiv.tables import Table, to_sparse
+from ..shading.upload import UploadPreparer, upload_of
+from ..subdiv.patched import stack_rows, take_rows
+from ..subdiv.rows import (corner_triples, empty_rows, equal_rows, grown_patch, non_identity, patch_parts,
+                            reads_written, rows_differing, rows_of)
+from ..subdiv.tables import Table
 from . import programs
 from .programs import BINDINGS
 from .context import check_capabilities
@@ -119,51 +122,6 @@ def _chain(tables, first_inputs: int, count: int, what: str, problems: list) -> 
 
 # ------------------------------------------------------------------------------------ patched tables
 
-def _parts(table):
-    """(base, rows, patch, num_rows) of a table: a PatchedTable's parts, or (table, None, None, rows)."""
-    if isinstance(table, PatchedTable):
-        return table.base, table.rows, table.patch, table.num_rows
-    return table, None, None, table.num_rows
-
-
-def _empty_rows(like, count: int, num_inputs: int):
-    shape = (0,) + np.shape(like.weights)[1:]
-    return type(like)(np.zeros(count + 1, np.int64), np.zeros(0, np.int64), np.zeros(shape), int(num_inputs))
-
-
-def _left_empty(rows: np.ndarray, start: int, num_rows: int) -> np.ndarray:
-    """The rows ``start`` .. ``num_rows`` - 1 that a patch replacing ``rows`` (sorted) leaves empty."""
-    extra = np.arange(start, num_rows, dtype=np.int64)
-    return extra[~in_sorted(extra, rows)] if extra.size else extra
-
-
-def _grown_patch(base, rows, patch, num_rows: int):
-    """(table, rows) of a patch for the GPU: the patch's rows, then an empty row for every row past
-    the base's that it does not replace (those rows read as empty: zero)."""
-    extra = _left_empty(rows, base.num_rows, num_rows)
-    if not extra.size:
-        return patch, rows
-    return (stack_rows([patch, _empty_rows(patch, extra.size, patch.num_inputs)], patch.num_inputs),
-            np.concatenate([rows, extra]))
-
-
-def _rows_of(table, wanted: np.ndarray):
-    """(table, rows) of the rows ``wanted`` (sorted, distinct) of a maybe-patched table, taken from
-    its patch or its base without materializing it (in some order: for a row-list table)."""
-    base, rows, patch, num_rows = _parts(table)
-    wanted = np.asarray(wanted, np.int64)
-    pos, in_patch = find_sorted(rows if rows is not None else wanted[:0], wanted)
-    in_base = ~in_patch & (wanted < base.num_rows)
-    empty = ~in_patch & ~in_base
-    parts = [take_rows(base, wanted[in_base])]
-    if in_patch.any():
-        parts.append(take_rows(patch, pos[in_patch]))
-    if empty.any():
-        parts.append(_empty_rows(base, int(empty.sum()), table.num_inputs))
-    order = np.concatenate([wanted[in_base], wanted[in_patch], wanted[empty]])
-    return stack_rows(parts, table.num_inputs), order
-
-
 def _unwritten(made: dict, redo: np.ndarray, num_rows: int) -> np.ndarray:
     """Rows that earlier patches of a derived table wrote (made["patched"]), that this patch
     (``redo``) does not and its base does not either (made["own"]: the rows the base writes)."""
@@ -174,122 +132,6 @@ def _unwritten(made: dict, redo: np.ndarray, num_rows: int) -> np.ndarray:
     gone = old[(old >= own.shape[0]) | ~own[np.minimum(old, own.shape[0] - 1)]] if own.size else old
     gone = gone[gone < num_rows]
     return gone[~in_sorted(gone, redo)] if redo.size else gone
-
-
-def _same_rows(a, a_rows: np.ndarray, a_weights: np.ndarray, b, b_rows: np.ndarray) -> np.ndarray:
-    """(k,) bool: whether row ``a_rows[i]`` of table ``a`` has the entries of row ``b_rows[i]`` of
-    table ``b``, in the same order with the same weights (``a_weights``: the weights of ``a``
-    compared, e.g. a three-channel table's first)."""
-    sizes = a.offsets[a_rows + 1] - a.offsets[a_rows]
-    same = sizes == b.offsets[b_rows + 1] - b.offsets[b_rows]
-    c = np.flatnonzero(same & (sizes > 0))
-    if c.size:
-        ea, eb = csr_items(a.offsets, a_rows[c]), csr_items(b.offsets, b_rows[c])
-        equal = (a.indices[ea] == b.indices[eb]) & (a_weights[ea] == b.weights[eb])
-        same[c] = np.logical_and.reduceat(equal, offsets_from_sizes(sizes[c])[:-1])
-    return same
-
-
-def _equal_rows(first, table) -> np.ndarray:
-    """(table.num_rows,) bool: the rows of ``table`` that are the rows of ``first`` with the same
-    numbers (the same entries in the same order, the same weights; for a three-channel ``first``
-    its first weights); rows past ``first``'s are not."""
-    out = np.zeros(table.num_rows, bool)
-    n = min(first.num_rows, table.num_rows)
-    if first is table or (first.offsets is table.offsets and first.indices is table.indices
-                          and first.weights is table.weights):    # (the same arrays: viewer.shading.normals)
-        out[:n] = True
-        return out
-    fw = first.weights if first.weights.ndim == 1 else first.weights[:, 0]
-    fo, to = first.offsets[:n + 1], table.offsets[:n + 1]
-    if np.array_equal(fo, to):      # the same row sizes (then the same entry positions), entry by entry
-        m = int(fo[-1])
-        same = (first.indices[:m] == table.indices[:m]) & (fw[:m] == table.weights[:m])
-        nonempty = np.flatnonzero(np.diff(fo) > 0)
-        out[:n] = True
-        if nonempty.size:
-            out[nonempty] = np.logical_and.reduceat(same, fo[nonempty])
-    else:
-        rows = np.arange(n, dtype=np.int64)
-        out[:n] = _same_rows(first, rows, fw, table, rows)
-    return out
-
-
-def _rows_differing(standing: PatchedTable, table: PatchedTable) -> np.ndarray:
-    """Sorted rows in which two patched tables over the same base differ: rows of ``table``'s patch
-    that ``standing``'s patch does not hold as they are (the same entries, the same weights), rows
-    of ``standing``'s patch that ``table`` reads from the base, and the rows ``table`` grew by that it
-    leaves empty (nothing else writes them)."""
-    r0, p0, r1, p1 = standing.rows, standing.patch, table.rows, table.patch
-    same = np.zeros(r1.shape[0], bool)
-    pos, found = find_sorted(r0, r1)
-    there = np.flatnonzero(found)
-    if there.size:
-        same[there] = _same_rows(p1, there, p1.weights, p0, pos[there])
-    gone = r0[~in_sorted(r0, r1)]
-    return union_values(r1[~same], gone, _left_empty(r1, standing.num_rows, table.num_rows))
-
-
-def _non_identity(table, row_ids: np.ndarray):
-    """(mask of the rows that are not the identity row of their id, the table of those rows)."""
-    sizes = np.diff(table.offsets)
-    n = sizes.shape[0]
-    if table.nnz:
-        first = np.minimum(table.offsets[:-1], table.nnz - 1)
-        identity = (sizes == 1) & (table.indices[first] == row_ids) & (table.weights[first] == 1.0)
-    else:
-        identity = np.zeros(n, bool)
-    keep = np.repeat(~identity, sizes)
-    return ~identity, Table(offsets_from_sizes(sizes[~identity]), table.indices[keep], table.weights[keep],
-                            table.num_inputs)
-
-
-def _reads_written(read: np.ndarray, written: np.ndarray) -> bool:
-    """Whether any of the elements ``read`` is one of the elements ``written``."""
-    if not read.size or not written.size:
-        return False
-    mask = np.zeros(int(max(read.max(), written.max())) + 1, bool)
-    mask[written] = True
-    return bool(mask[read].any())
-
-
-def _corner_triples(faces: Faces, corners: np.ndarray) -> np.ndarray:
-    """(3 len(corners),) int32: per face corner its vertex, the next and the previous one of its face."""
-    if not corners.size:
-        return np.zeros(3, np.int32)
-    off = np.asarray(faces.offsets)
-    idx = np.asarray(faces.indices)
-    f = np.searchsorted(off, corners, side="right") - 1
-    nxt = np.where(corners + 1 == off[f + 1], off[f], corners + 1)
-    prv = np.where(corners == off[f], off[f + 1] - 1, corners - 1)
-    return np.stack([idx[corners], idx[nxt], idx[prv]], axis=1).ravel().astype(np.int32)
-
-
-def _with_patch(y: np.ndarray, rows, patch, num_rows: int, x: np.ndarray) -> np.ndarray:
-    """A patched table's product from its base's (``y``): the patch's rows over it, rows past the
-    base's zero (``y`` itself for a plain table)."""
-    if rows is None:
-        return y
-    out = np.zeros((num_rows,) + y.shape[1:])
-    out[:y.shape[0]] = y
-    if rows.size:
-        out[rows] = _small_apply(patch, x) if x.ndim == 1 else patch.apply(x[:patch.num_inputs])
-    return out
-
-
-def _small_apply(table, x: np.ndarray) -> np.ndarray:
-    """``table.apply(x[:table.num_inputs])`` for a 1-D x, without scipy (whose set-up is most of the
-    cost for a small table)."""
-    rows = np.repeat(np.arange(table.num_rows), np.diff(table.offsets))
-    return np.bincount(rows, weights=table.weights * x[table.indices], minlength=table.num_rows)
-
-
-def _bounds(table) -> tuple[int, int]:
-    """(most entries, most rows) of one GPU buffer of a maybe-patched table (the base's or the patch's)."""
-    base, rows, patch, num_rows = _parts(table)
-    if rows is None:
-        return base.nnz, base.num_rows
-    return max(base.nnz, patch.nnz), max(base.num_rows, rows.size + num_rows - base.num_rows)
 
 
 def largest_buffer_bytes(plan: Plan) -> int:
@@ -344,8 +186,8 @@ class GpuPipeline:
         self._sources: dict = {}   # name -> the Table / Faces / array taken under that name
         self._bases: dict = {}     # name -> the plain table in that GpuTable's own buffers (a patch's base)
         self._derived: dict = {}   # name -> what a derived table was made from (see _set_rest and below)
-        self._products: dict = {}  # key -> a base table's product kept (_apply_kept, _apply_exact)
-        self._response = None      # _translation_response of the plan, made when first needed
+        self._preparer = UploadPreparer()   # for plans that come without a prepared upload
+        self._response = None      # the plan's Translation (viewer.shading.upload), made when first needed
         self._zeroed: dict = {}    # name -> what wrote the buffer since it was filled with zeros
         self._has_positions = False
         self.evaluations = 0       # evaluations run so far (what a drawer derives from the outputs is keyed by it)
@@ -375,7 +217,7 @@ class GpuPipeline:
     def _table(self, name: str, table, kind=GpuTable):
         """The GPU copy of ``table`` (plain or patched) under ``name``: its base made, refilled in
         place or kept as it is (the same object, or equal arrays), then its patch, if any."""
-        base, rows, patch, num_rows = _parts(table)
+        base, rows, patch, num_rows = patch_parts(table)
         old = self._objects.get(name)
         if old is None:
             old = self._objects[name] = kind(self.ctx, base)
@@ -385,7 +227,7 @@ class GpuPipeline:
         if rows is None:
             old.set_patch(None)
         elif self._sources.get(name) is not table or old.patch is None:
-            old.set_patch(*_grown_patch(base, rows, patch, num_rows), num_rows)
+            old.set_patch(*grown_patch(base, rows, patch, num_rows), num_rows)
         self._sources[name] = table
         return old
 
@@ -471,6 +313,8 @@ class GpuPipeline:
         """Take ``plan``'s tables into this pipeline's GPU objects (see the class docstring)."""
         self._check(plan)
         check_storage_size(self.ctx, plan)
+        # what needs no GPU, prepared by the plan's builder (viewer.shading.upload), else here
+        upload = upload_of(plan) or self._preparer.prepare(plan, translation=False)
         previous_controls = self.level_counts[0] if self.plan is not None else None
         self.vertex_tables = self._tables("vertex table ", plan.vertex_tables)
         self.slot_init = self._table("slot init", plan.slot_init)
@@ -527,10 +371,10 @@ class GpuPipeline:
             self._sector_normals = self._buffer("sector normals", e * plan.num_slots)
         self.limit_normals = self._buffer("limit normals", 12 * plan.num_slots)
         self.blend_weights = self._buffer("blend weights", 4 * n_l)
-        fill_buffer(self.blend_weights, self._blend_weights(plan).astype(np.float32))
+        fill_buffer(self.blend_weights, upload.blend_weights.astype(np.float32))
         self.plan = plan
         self._has_positions = keep_positions
-        self._response = None
+        self._response = upload.translation
 
     def _row_table(self, name: str, table, rows, kind=GpuTable):
         """The GPU copy of a derived table with a row list (the kernels' ROW_LIST) or without one
@@ -565,19 +409,19 @@ class GpuPipeline:
         A normal table patched over ``first``'s base itself (viewer.shading.normals.slot_table: the
         rows at sharp vertices replaced) has its patch's rows as the rest table; a later table
         patched over the same base (a local rebuild merges its rows into that patch) then needs
-        as its patch only the rows that differ from those (``_rows_differing``)."""
-        base, rows, patch, num_rows = _parts(table)
-        first_base = _parts(first)[0]
+        as its patch only the rows that differ from those (``rows_differing``)."""
+        base, rows, patch, num_rows = patch_parts(table)
+        first_base = patch_parts(first)[0]
         made = self._derived.get(f"{name} rest")
         if made is None or made["first"] is not first_base or made["base"] is not base:
             standing = table if base is first_base and rows is not None else None
             if standing is not None:
                 paired = True
-                own_table, own = _grown_patch(base, rows, patch, num_rows)
+                own_table, own = grown_patch(base, rows, patch, num_rows)
                 self._release(name)
                 self._row_table(f"{name} rest", own_table, own)
             else:
-                shared = _equal_rows(first_base, base)
+                shared = equal_rows(first_base, base)
                 paired = bool(shared.size) and shared.mean() >= 0.5
                 if paired:
                     own = np.flatnonzero(~shared)
@@ -595,10 +439,10 @@ class GpuPipeline:
             rest.set_patch(None)
         elif self._sources.get(f"{name} rest patch") is not table or (rest.patch is None and standing is None):
             if standing is None:
-                rest.set_patch(*_grown_patch(base, rows, patch, num_rows), num_rows)
+                rest.set_patch(*grown_patch(base, rows, patch, num_rows), num_rows)
             else:
-                differ = _rows_differing(standing, table)
-                rest.set_patch(*_rows_of(table, differ), num_rows) if differ.size else rest.set_patch(None)
+                differ = rows_differing(standing, table)
+                rest.set_patch(*rows_of(table, differ), num_rows) if differ.size else rest.set_patch(None)
         self._sources[f"{name} rest patch"] = table
         return rest
 
@@ -648,7 +492,7 @@ class GpuPipeline:
         row (a covered slot's row is what the fused table writes).  The values buffer is cleared
         only when the base changes, so rows that earlier patches wrote and that nothing writes now
         are patched with empty rows (zero)."""
-        base, rows, patch, num_rows = _parts(table)
+        base, rows, patch, num_rows = patch_parts(table)
         made = self._derived.get(name)
         if made is None or made["base"] is not base:
             # a table patched from its first build (viewer.subdiv.limit.LimitTables.tangents_over_slots:
@@ -661,7 +505,7 @@ class GpuPipeline:
                 sizes[rows] = np.diff(patch.offsets)
             cov = covered[:num_rows].copy()
             own = np.flatnonzero(~cov & (sizes > 0))
-            self._row_table(name, *_rows_of(table, own))
+            self._row_table(name, *rows_of(table, own))
             # the rows written without a patch: the fused table's and these
             made = self._derived[name] = {"base": base, "standing": standing, "covered": cov,
                                           "own": cov | (sizes > 0), "patched": np.zeros(0, np.int64)}
@@ -676,12 +520,12 @@ class GpuPipeline:
         elif rows is None:          # the base itself: the standing rows read from it again
             redo = union_values(changed, standing.rows)
         else:
-            redo = union_values(changed, _rows_differing(standing, table))
+            redo = union_values(changed, rows_differing(standing, table))
         stale = _unwritten(made, redo, num_rows)
         made["patched"] = union_values(made["patched"], redo)
         if redo.size or stale.size:
-            p_table, p_rows = _rows_of(table, redo)
-            gpu.set_patch(stack_rows([p_table, _empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs),
+            p_table, p_rows = rows_of(table, redo)
+            gpu.set_patch(stack_rows([p_table, empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs),
                           np.concatenate([p_rows, stale]), num_rows)
         else:
             gpu.set_patch(None)
@@ -703,12 +547,12 @@ class GpuPipeline:
         self._set_regular_from_sectors(plan)
 
     def _set_corner_normal(self, plan: Plan) -> None:
-        base, rows, patch, num_rows = _parts(plan.corner_normal)
+        base, rows, patch, num_rows = patch_parts(plan.corner_normal)
         faces = plan.level_faces
         made = self._derived.get("corner normal")
         if made is None or made["base"] is not base or not _same_faces(made["faces"], faces):
             listed = unique_values(base.indices)
-            triples = _corner_triples(faces, listed)
+            triples = corner_triples(faces, listed)
             buf = self._objects.get("listed corners")
             if buf is None:
                 self._objects["listed corners"] = make_buffer(self.ctx, triples)
@@ -734,8 +578,8 @@ class GpuPipeline:
         if not redo.size and not stale.size:
             self.corner_normal.set_patch(None)
             return
-        p_table, p_rows = _rows_of(plan.corner_normal, redo)
-        p_table = stack_rows([p_table, _empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs)
+        p_table, p_rows = rows_of(plan.corner_normal, redo)
+        p_table = stack_rows([p_table, empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs)
         p_rows = np.concatenate([p_rows, stale])
         # they read corners of the base's list and maybe others: those are listed after them
         idx = p_table.indices
@@ -744,7 +588,7 @@ class GpuPipeline:
         column = np.where(known, pos, listed.size + np.searchsorted(extra, idx))
         total = int(listed.size + extra.size)
         if extra.size and not (made["extra"] is not None and np.array_equal(made["extra"], extra)):
-            more = _corner_triples(faces, extra)
+            more = corner_triples(faces, extra)
             buf = self._listed_corners
             if 12 * total <= buf.size and listed.size:
                 fill_buffer(buf, more, offset=12 * int(listed.size))
@@ -762,14 +606,14 @@ class GpuPipeline:
         place and the base's rows it replaces are dropped from the row list (-1), or, out of place,
         it is an ordinary patch."""
         rfs = plan.regular_from_sectors
-        base, rows, patch, num_rows = _parts(rfs)
+        base, rows, patch, num_rows = patch_parts(rfs)
         name = "regular from sectors"
         made = self._derived.get(name)
         if made is None or made["base"] is not base:
-            mask, compact = _non_identity(base, np.arange(base.num_rows))
+            mask, compact = non_identity(base, np.arange(base.num_rows))
             rows0 = np.flatnonzero(mask)
             made = self._derived[name] = {"base": base, "rows": rows0, "compact": compact, "gpu_in_place": None,
-                                          "fits": not _reads_written(compact.indices, rows0)}
+                                          "fits": not reads_written(compact.indices, rows0)}
         in_place = made["fits"] and (rows is None or self._in_place_patch(made, rfs))
         if in_place != made["gpu_in_place"]:
             if in_place:
@@ -781,7 +625,7 @@ class GpuPipeline:
         gpu = self.regular_from_sectors = self._objects[name]
         self._in_place = in_place
         if not in_place:
-            gpu.set_patch(*_grown_patch(base, rows, patch, num_rows), num_rows) if rows is not None else gpu.set_patch(None)
+            gpu.set_patch(*grown_patch(base, rows, patch, num_rows), num_rows) if rows is not None else gpu.set_patch(None)
             return
         row_list, p_compact, p_rows = made["patch"] if rows is not None else (made["rows"], None, None)
         if not np.array_equal(row_list, made["list"]):
@@ -797,16 +641,16 @@ class GpuPipeline:
         """Whether a patch of the in-place table keeps it in place (no row reads a row that is
         written); then made["patch"] = (the base's row list with the replaced rows -1, the patch's
         rows that are not the identity, their output rows)."""
-        base, rows, patch, num_rows = _parts(rfs)
-        p_table, p_rows = _grown_patch(base, rows, patch, num_rows)
-        keep, p_compact = _non_identity(p_table, p_rows)
+        base, rows, patch, num_rows = patch_parts(rfs)
+        p_table, p_rows = grown_patch(base, rows, patch, num_rows)
+        keep, p_compact = non_identity(p_table, p_rows)
         p_rows = p_rows[keep]
         rows0, compact = made["rows"], made["compact"]
         replaced = np.zeros(max(base.num_rows, 1), bool)
         replaced[rows[rows < base.num_rows]] = True
         active = ~replaced[rows0]
         read = np.concatenate([compact.indices[np.repeat(active, np.diff(compact.offsets))], p_compact.indices])
-        if _reads_written(read, np.concatenate([rows0[active], p_rows])):
+        if reads_written(read, np.concatenate([rows0[active], p_rows])):
             return False
         made["patch"] = (np.where(active, rows0, -1), p_compact, p_rows)
         return True
@@ -862,85 +706,12 @@ class GpuPipeline:
 
     @property
     def _translation(self):
-        """(shift, limit shift, centering) of the plan: ``_translation_response``, made when first
-        needed (reading a frame back, new control positions), not per set_plan."""
+        """(shift, limit shift, centering) of the plan (viewer.shading.upload.Translation): the
+        prepared upload's, or made when first needed (reading a frame back, new control positions),
+        not per set_plan."""
         if self._response is None:
-            self._response = self._translation_response(self.plan)
+            self._response = self._preparer.translation(self.plan)
         return self._response
-
-    def _translation_response(self, plan: Plan):
-        """How a translation o of the control points moves each level's points (R_l o) and the limit
-        positions, and whether tangents and face normals ignore it (then centering is exact)."""
-        used = set()
-        shift = [np.ones(plan.vertex_tables[0].num_inputs if plan.vertex_tables else plan.limit_position.num_inputs)]
-        for l, t in enumerate(plan.vertex_tables):
-            shift.append(self._apply_kept(("shift", "vertex table", l), t, shift[-1], used))
-        r_l = shift[-1]
-        ok = all(np.abs(self._apply_kept(("shift", name), t, r_l, used)).max(initial=0.0) < 1e-9
-                 for name, t in (("tangent1", plan.tangent1), ("tangent2", plan.tangent2)))
-        for name, faces, r in (("shading faces", plan.shading_faces, shift[plan.shading_level]),
-                               ("level faces", plan.level_faces, r_l)):
-            ok = ok and bool(np.all(np.abs(r[self._face_vertices(name, faces, r.shape[0], used)] - 1.0) < 1e-9))
-        limit = self._apply_kept(("shift", "limit position"), plan.limit_position, r_l, used)
-        self._forget("shift", used)
-        return shift, limit, ok
-
-    def _forget(self, group: str, used: set) -> None:
-        """Drop the kept products of ``group`` that the plan did not use (an earlier plan's)."""
-        for key in [k for k in self._products if k[0] == group and k not in used]:
-            del self._products[key]
-
-    def _blend_weights(self, plan: Plan) -> np.ndarray:
-        """b (float64): the control blend weights through the weight tables and the weight limit,
-        clamped where the plan says so.  Each table's base product is kept with its input and the
-        base's transpose; a new input (a patched plan's control weights or an earlier table's new
-        rows) then costs only the columns of the entries that changed (``_apply_exact``)."""
-        x = np.asarray(plan.control_blend_weights, np.float64)
-        used = set()
-        for k, t in enumerate(list(plan.blend_weight_tables) + [plan.blend_weight_limit]):
-            x = self._apply_exact(("weights", k), t, x, used)
-        self._forget("weights", used)
-        return np.clip(x, 0.0, 1.0) if plan.clamp_blend_weights else x
-
-    def _apply_exact(self, key, table, x: np.ndarray, used: set) -> np.ndarray:
-        """``table.apply(x)`` (plain or patched, not materialized), exactly: the base's product y of
-        the input x it was made for is kept and moved by the columns where x changed."""
-        used.add(key)
-        base, rows, patch, num_rows = _parts(table)
-        xb = x[:base.num_inputs]
-        kept = self._products.get(key)
-        if kept is None or kept["base"] is not base or kept["x"].shape != xb.shape:
-            kept = self._products[key] = {"base": base, "x": xb.copy(), "y": base.apply(xb),
-                                          "columns": to_sparse(base).tocsc()}
-        y = kept["y"]
-        changed = np.flatnonzero(xb != kept["x"])
-        if changed.size:    # (from the product the base was made with: the same input gives the same bits)
-            y = y + kept["columns"][:, changed] @ (xb[changed] - kept["x"][changed])
-        return _with_patch(y, rows, patch, num_rows, x)
-
-    def _apply_kept(self, key, table, x: np.ndarray, used: set) -> np.ndarray:
-        """``table.apply(x)`` for a plain or patched table without materializing it: the base's
-        product is kept (under ``key``) while the base and its input stay the same (to 1e-12, far
-        below what float32 results resolve), and only the patch's rows are computed again."""
-        used.add(key)
-        base, rows, patch, num_rows = _parts(table)
-        xb = x[:base.num_inputs]
-        kept = self._products.get(key)
-        if (kept is None or kept[0] is not base or kept[1].shape != xb.shape
-                or np.abs(kept[1] - xb).max(initial=0.0) > 1e-12):
-            kept = self._products[key] = (base, xb.copy(), base.apply(xb))
-        return _with_patch(kept[2], rows, patch, num_rows, x)
-
-    def _face_vertices(self, name: str, faces: Faces, n: int, used: set) -> np.ndarray:
-        """(n,) bool: the vertices of ``faces`` (kept while the faces stay the same object)."""
-        key = ("shift", "vertices of", name)
-        used.add(key)
-        kept = self._products.get(key)
-        if kept is None or kept[0] is not faces or kept[1].shape[0] != n:
-            mask = np.zeros(n, bool)
-            mask[np.asarray(faces.indices)] = True
-            kept = self._products[key] = (faces, mask)
-        return kept[1]
 
     @property
     def has_positions(self) -> bool:
@@ -1213,8 +984,9 @@ class GpuPipeline:
         """Free every GPU object of the pipeline (safe to call twice)."""
         for obj in self._objects.values():
             obj.release()
-        for d in (self._objects, self._sources, self._bases, self._derived, self._products, self._zeroed):
+        for d in (self._objects, self._sources, self._bases, self._derived, self._zeroed):
             d.clear()
+        self._preparer.clear()
         self._active, self._evaluated = None, None
 
 

@@ -20,6 +20,7 @@ from .normals import slot_init_table, slot_table
 from .slots import number_slots
 from .plan import Faces, Plan
 from .blend_weights import bilinear_table, control_blend_weights
+from .upload import UploadPreparer
 
 
 def refine_options(opts: Options) -> RefineOptions:
@@ -44,6 +45,7 @@ class PlanBuilder:
         self.state = None            # viewer.shading.local.LocalState of the last plan
         self.last_build = None
         self.why_full = None
+        self.uploads = UploadPreparer()   # each plan's upload (viewer.shading.upload), made here
 
     def build(self, mesh: Mesh, options: Options) -> Plan:
         from . import local
@@ -57,7 +59,7 @@ class PlanBuilder:
             if plan is not None:
                 self.state = state
                 self.last_build = "local"
-                return plan
+                return self.uploads.prepare_into(plan)
         plan, parts = build_plan_parts(mesh, options, topology=self.topology)
         self.state = local.start_state(mesh, options.resolve_for(mesh), plan, parts, self.topology) \
             if self.local else None
@@ -68,7 +70,7 @@ class PlanBuilder:
             from .incremental import prepare
             prepare(plan, weights=False)
         self.last_build = "full"
-        return plan
+        return self.uploads.prepare_into(plan)
 
 
 @dataclass(frozen=True)

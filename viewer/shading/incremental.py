@@ -26,7 +26,8 @@ from scipy import sparse
 
 from ..indexing import csr_items, in_sorted, union_values, unique_values
 from ..subdiv.patched import PatchedTable, base_of
-from .plan import TABLE_FIELDS, Plan, named_tables
+from .plan import Plan
+from .table_fields import fields, table_items
 
 _TRANSPOSES: dict = {}        # id(base table) -> (column offsets, rows), while the table lives
 
@@ -55,8 +56,7 @@ def prepare(plan: Plan, weights: bool = True) -> None:
 
 
 def _tables(plan: Plan, weights: bool = True):
-    fields = TABLE_FIELDS if weights else tuple(f for f in TABLE_FIELDS if not f.startswith("blend_weight"))
-    return [t for _, t in named_tables(plan, fields)]
+    return [t for _, _, t in table_items(plan, fields(weights=weights))]
 
 
 def readers(table, changed: np.ndarray) -> np.ndarray:

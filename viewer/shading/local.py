@@ -47,7 +47,9 @@ from ..subdiv.hierarchy import TopologyCache, scheme_steps
 from ..subdiv.patched import PatchedTable, patch_table, plain, take_rows
 from ..subdiv.tables import ChannelTable, Table
 from .build import PlanParts, build_plan_parts, refine_options
-from .plan import Plan, named_tables
+from .plan import Plan
+from .table_fields import TABLES, table_name
+from .upload import PlanDelta
 
 CORE_RINGS = 1            # face rings around the seeds whose rows are replaced
 MARGIN_RINGS = 2          # more rings in the patch, so that the core does not see the patch's boundary
@@ -205,7 +207,8 @@ def _carry(old, new_rows: np.ndarray, patch_table_rows, patch_rows: np.ndarray, 
            num_rows: int, num_inputs: int, replaced: dict):
     """``old`` with rows ``new_rows`` (whole-mesh ids) replaced by the rows ``patch_rows`` of the patch's
     table, their columns mapped by ``col_map`` (patch input -> whole-mesh input, -1 unknown); the
-    rows replaced are noted in ``replaced`` under the new table's id."""
+    rows replaced are noted in ``replaced`` under the new table's serial (with the rows carried and
+    the old table's serial)."""
     order = np.argsort(new_rows, kind="stable")
     rows = new_rows[order]
     taken = take_rows(patch_table_rows, patch_rows[order])
@@ -214,7 +217,7 @@ def _carry(old, new_rows: np.ndarray, patch_table_rows, patch_rows: np.ndarray, 
         raise _NotLocal("a carried row reads an element outside the exact part of the patch")
     part = type(taken)(taken.offsets, cols, taken.weights, int(num_inputs))
     new = patch_table(old, rows, part, num_rows)
-    replaced[id(new)] = rows
+    replaced[new.serial] = (rows, part, old.serial)
     return new
 
 
@@ -280,7 +283,7 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
     vert_changed = np.flatnonzero(lvl0_new.vertex_sharpness != lvl0_old.vertex_sharpness)
     if edge_changed.size == 0 and vert_changed.size == 0:
         new_plan = plan if opts.averaging == plan.averaging else \
-            dataclasses.replace(plan, averaging=opts.averaging, edit_of=None, edited_rows=None)
+            dataclasses.replace(plan, averaging=opts.averaging, edit_of=None, edited_rows=None, deltas=None)
         return new_plan, dataclasses.replace(state, mesh=mesh, options=opts, plan=new_plan, level0=lvl0_new)
     dead = sum(s.num_slots - s.live_slots() for s in state.slot_states.values())
     if dead > MAX_DEAD_SHARE * sum(s.num_slots for s in state.slot_states.values()):
@@ -348,50 +351,46 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
         ps = np.concatenate([pv, p_sector_slots])
         core_slots[l] = ps
 
-    replaced = {}   # id(new table) -> the rows this edit replaced in it
+    replaced = {}   # serial of a new table -> (the rows this edit replaced in it, their rows, the old table's serial)
+    made = {}       # serial of an old table -> its new table: tables shared in the old plan stay shared
+    columns = {"vertices": maps.v, "slots": slot_maps, "corners": maps.c}
 
-    def vertex_rows(table_old, p_table, l_rows: int, col_map):
-        pr = core_verts[l_rows]
-        return _carry(table_old, maps.v[l_rows][pr], p_table, pr, col_map, table_old.num_rows,
-                      table_old.num_inputs, replaced)
+    def carried(f, k, old):
+        """The new table of ``old``, item ``k`` of the plan's field ``f`` (a TableField): the core's
+        rows of the patch's table carried over, in the field's row and input spaces."""
+        new = made.get(old.serial)
+        if new is not None:
+            return new
+        at, read = f.row_level(plan, k), f.input_level(plan, k)
+        if f.rows == "vertices":
+            pr = core_verts[at]
+            rows, num_rows = maps.v[at][pr], old.num_rows
+        else:
+            pr = core_slots[at]
+            rows, num_rows = slot_maps[at][pr], states[at].num_slots
+        num_inputs = states[read].num_slots if f.inputs == "slots" else old.num_inputs
+        p_table = getattr(p_plan, f.name) if k is None else getattr(p_plan, f.name)[k]
+        new = made[old.serial] = _carry(old, rows, p_table, pr, columns[f.inputs][read], num_rows, num_inputs,
+                                        replaced)
+        return new
 
-    def slot_rows(table_old, p_table, l_rows: int, col_map, num_inputs):
-        pr = core_slots[l_rows]
-        return _carry(table_old, slot_maps[l_rows][pr], p_table, pr, col_map, states[l_rows].num_slots,
-                      num_inputs, replaced)
-
-    made = {}       # id(old table) -> new table: tables shared in the old plan stay shared
-
-    def once(old, fn):
-        key = id(old)
-        if key not in made:
-            made[key] = fn()
-        return made[key]
-
-    vertex_tables = [once(t, lambda t=t, l=l: vertex_rows(t, p_plan.vertex_tables[l], l + 1, maps.v[l]))
-                     for l, t in enumerate(plan.vertex_tables)]
-    normal_tables = [once(t, lambda t=t, k=k: slot_rows(t, p_plan.normal_tables[k], S + k + 1, slot_maps[S + k],
-                                                        states[S + k].num_slots))
-                     for k, t in enumerate(plan.normal_tables)]
-    slot_init = once(plan.slot_init, lambda: slot_rows(plan.slot_init, p_plan.slot_init, S, maps.c[S],
-                                                       plan.slot_init.num_inputs))
-    n_L = states[L].num_slots
-    normal_limit = once(plan.normal_limit, lambda: slot_rows(plan.normal_limit, p_plan.normal_limit, L,
-                                                             slot_maps[L], n_L))
-    limit_position = once(plan.limit_position, lambda: vertex_rows(plan.limit_position, p_plan.limit_position, L, maps.v[L]))
-    limit_fused = None
-    if plan.limit_fused is not None:
-        limit_fused = once(plan.limit_fused, lambda: vertex_rows(plan.limit_fused, p_plan.limit_fused, L, maps.v[L]))
-    tangent1 = once(plan.tangent1, lambda: slot_rows(plan.tangent1, p_plan.tangent1, L, maps.v[L], plan.tangent1.num_inputs))
-    tangent2 = once(plan.tangent2, lambda: slot_rows(plan.tangent2, p_plan.tangent2, L, maps.v[L], plan.tangent2.num_inputs))
-    corner_normal = once(plan.corner_normal, lambda: slot_rows(plan.corner_normal, p_plan.corner_normal, L, maps.c[L],
-                                                               plan.corner_normal.num_inputs))
-    regular = once(plan.regular_from_sectors, lambda: slot_rows(plan.regular_from_sectors, p_plan.regular_from_sectors,
-                                                                L, slot_maps[L], n_L))
-    blend_weight_tables = [once(t, lambda t=t, k=k: vertex_rows(t, p_plan.blend_weight_tables[k], W + k + 1, maps.v[W + k]))
-                           for k, t in enumerate(plan.blend_weight_tables)]
-    blend_weight_limit = once(plan.blend_weight_limit,
-                              lambda: vertex_rows(plan.blend_weight_limit, p_plan.blend_weight_limit, L, maps.v[L]))
+    tables = {}
+    for f in TABLES:
+        value = getattr(plan, f.name)
+        if f.per_level:
+            tables[f.name] = [carried(f, k, t) for k, t in enumerate(value)]
+        else:
+            tables[f.name] = None if value is None else carried(f, None, value)
+    deltas, rows_of = [], {}
+    for f in TABLES:
+        items = enumerate(tables[f.name]) if f.per_level else [(None, tables[f.name])]
+        for k, t in items:
+            if t is not None and t.serial in replaced:
+                rows, part, base = replaced[t.serial]
+                name = table_name(f, k)
+                rows_of[name] = rows
+                deltas.append(PlanDelta(name, base, t.serial, rows, part))
+    rows_of["control_blend_weights"] = np.sort(maps.v[W][core_verts[W]])
 
     # the dense arrays
     pv_L, wv_L = core_verts[L], maps.v[L][core_verts[L]]
@@ -412,15 +411,9 @@ def _local(state: LocalState, mesh: Mesh, options: Options):
     corner_slot[dc[drawn]] = new_slot
 
     new_plan = dataclasses.replace(
-        plan, vertex_tables=vertex_tables, slot_init=slot_init, normal_tables=normal_tables,
-        normal_limit=normal_limit, limit_position=limit_position, tangent1=tangent1, tangent2=tangent2,
-        corner_normal=corner_normal, regular_from_sectors=regular, control_blend_weights=b0,
-        blend_weight_tables=blend_weight_tables, blend_weight_limit=blend_weight_limit,
-        corner_slot=corner_slot, num_slots=n_L, averaging=opts.averaging, vertex_sectors=vertex_sectors,
-        rules=rules, limit_fused=limit_fused, built="local", edit_of=plan.serial, edited_rows=None)
-    rows_of = {name: replaced[id(t)] for name, t in named_tables(new_plan) if id(t) in replaced}
-    rows_of["control_blend_weights"] = np.sort(maps.v[W][pv_W])
-    object.__setattr__(new_plan, "edited_rows", rows_of)
+        plan, **tables, control_blend_weights=b0, corner_slot=corner_slot, num_slots=states[L].num_slots, averaging=opts.averaging,
+        vertex_sectors=vertex_sectors, rules=rules, built="local", edit_of=plan.serial, edited_rows=rows_of,
+        deltas=tuple(deltas))
     new_state = dataclasses.replace(state, mesh=mesh, options=opts, plan=new_plan, level0=lvl0_new,
                                     slot_states={**state.slot_states, **states}, local_edits=state.local_edits + 1)
     return new_plan, new_state
@@ -458,25 +451,22 @@ def canonical_plan(plan: Plan, slot_states: dict | None = None) -> Plan:
         nc = t.num_inputs if n_cols is None else n_cols
         return _csr(rows[keep], cols[keep], w[keep], nr, nc, isinstance(t, ChannelTable))
 
-    k = len(plan.normal_tables)
+    def canonical(f, k, t):
+        """``t`` (item ``k`` of field ``f``) relabelled: its slot rows and slot inputs renumbered."""
+        if t is None:
+            return None
+        at, read = f.row_level(plan, k), f.input_level(plan, k)
+        rows = (canon[at], live[at]) if f.rows == "slots" else (None, None)
+        cols = (canon[read], live[read]) if f.inputs == "slots" else (None, None)
+        return relabel(t, *rows, *cols)
+
+    tables = {f.name: [canonical(f, k, t) for k, t in enumerate(getattr(plan, f.name))] if f.per_level
+              else canonical(f, None, getattr(plan, f.name)) for f in TABLES}
     return dataclasses.replace(
-        plan,
-        vertex_tables=[relabel(t) for t in plan.vertex_tables],
-        slot_init=relabel(plan.slot_init, canon[S], live[S]),
-        normal_tables=[relabel(t, canon[S + i + 1], live[S + i + 1], canon[S + i], live[S + i])
-                       for i, t in enumerate(plan.normal_tables[:k])],
-        normal_limit=relabel(plan.normal_limit, canon[L], live[L], canon[L], live[L]),
-        limit_position=relabel(plan.limit_position),
-        tangent1=relabel(plan.tangent1, canon[L], live[L]),
-        tangent2=relabel(plan.tangent2, canon[L], live[L]),
-        corner_normal=relabel(plan.corner_normal, canon[L], live[L]),
-        regular_from_sectors=relabel(plan.regular_from_sectors, canon[L], live[L], canon[L], live[L]),
-        blend_weight_tables=[relabel(t) for t in plan.blend_weight_tables],
-        blend_weight_limit=relabel(plan.blend_weight_limit),
-        limit_fused=None if plan.limit_fused is None else relabel(plan.limit_fused),
+        plan, **tables,
         corner_slot=canon[L][np.asarray(plan.corner_slot)],
         num_slots=live[L],
-        built="full", edit_of=None, edited_rows=None,
+        built="full", edit_of=None, edited_rows=None, deltas=None,
     )
 
 

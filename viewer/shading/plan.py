@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..subdiv.tables import Table
+from . import table_fields
 
 
 @dataclass(frozen=True)
@@ -29,9 +30,22 @@ class Faces:
 
     offsets: np.ndarray
     indices: np.ndarray
+    serial: int = field(init=False, default_factory=lambda: next(_FACE_SERIALS), compare=False, repr=False)
 
 
 _SERIALS = itertools.count(1)
+_FACE_SERIALS = itertools.count(1)
+
+
+class Prepared:
+    """Where a plan's builder leaves what uploading the plan needs that can be made without the GPU
+    (``upload``: a viewer.shading.upload.PlanUpload, or None): one per plan, made empty with it and
+    not carried over by dataclasses.replace (a plan changed so is prepared again)."""
+
+    __slots__ = ("upload",)
+
+    def __init__(self):
+        self.upload = None
 
 
 @dataclass(frozen=True)
@@ -75,27 +89,23 @@ class Plan:
     # vertices of control_blend_weights); every other row of every table is that plan's
     edit_of: int | None = None
     edited_rows: dict | None = None
+    # the same edit as one viewer.shading.upload.PlanDelta per table it changed (table name, the
+    # serial of the table it patched in plan edit_of, the new table's serial, rows, patch)
+    deltas: tuple | None = field(default=None, compare=False)
     serial: int = field(init=False, default_factory=lambda: next(_SERIALS), compare=False)
+    prepared: Prepared = field(init=False, default_factory=Prepared, compare=False, repr=False)
 
 
-#: The Plan fields that hold tables: a list of tables each for the first three, one table (or None,
-#: for limit_fused) each for the rest.
-TABLE_FIELDS = ("vertex_tables", "normal_tables", "blend_weight_tables", "slot_init", "normal_limit",
-                "limit_position", "tangent1", "tangent2", "corner_normal", "regular_from_sectors",
-                "blend_weight_limit", "limit_fused")
+#: The Plan fields that hold tables (viewer.shading.table_fields.TABLES describes each): a list of
+#: tables each for the per-level ones, one table (or None, for limit_fused) each for the rest.
+TABLE_FIELDS = table_fields.TABLE_FIELDS
 
 
 def named_tables(plan: Plan, fields=TABLE_FIELDS) -> list:
-    """(name, table) of every table of the plan in ``fields``: "vertex_tables.2" for an item of a
-    list field, the field's name for the others (None fields left out)."""
-    out = []
-    for f in fields:
-        value = getattr(plan, f)
-        if isinstance(value, list):
-            out += [(f"{f}.{k}", t) for k, t in enumerate(value)]
-        elif value is not None:
-            out.append((f, value))
-    return out
+    """(name, table) of every table of the plan in ``fields`` (names of TableFields): "vertex_tables.2"
+    for an item of a per-level field, the field's name for the others (None fields left out)."""
+    of = [table_fields.BY_NAME[f] for f in fields]
+    return [(table_fields.table_name(f, k), t) for f, k, t in table_fields.table_items(plan, of)]
 
 
 @dataclass

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..indexing import csr_items, in_sorted, offsets_from_sizes, union_values
-from .tables import ChannelTable, Table
+from .tables import SERIALS, ChannelTable, Table
 
 
 def take_rows(table, rows: np.ndarray):
@@ -61,6 +61,7 @@ class PatchedTable:
         if rows.size and (rows[0] < 0 or rows[-1] >= num_rows or (rows[1:] <= rows[:-1]).any()):
             raise ValueError("replaced rows must be sorted, distinct and in range")
         self.base, self.rows, self.patch = base, rows, patch
+        self.serial = next(SERIALS)      # (viewer.subdiv.tables.SERIALS: one numbering for all tables)
         self._num_rows = int(num_rows)
         self._full = None
 

@@ -11,7 +11,8 @@ then applied to positions, normals or blend weights as often as needed (on numpy
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import itertools
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import sparse
@@ -19,14 +20,22 @@ from scipy import sparse
 from ..indexing import item_windows, offsets_from_sizes, row_items
 
 
+#: Serials of tables (plain and patched: viewer.subdiv.patched), one per table made, never reused.
+SERIALS = itertools.count(1)
+
+
 @dataclass(frozen=True)
 class _CSR:
-    """The CSR arrays every table has: offsets (rows + 1,) int64, indices (nnz,) int64, weights, num_inputs."""
+    """The CSR arrays every table has: offsets (rows + 1,) int64, indices (nnz,) int64, weights, num_inputs.
+
+    ``serial`` names the table: a table made (or copied with dataclasses.replace) gets a new one.
+    What was made from a table, e.g. its GPU copy, is known to stand for it by its serial."""
 
     offsets: np.ndarray
     indices: np.ndarray
     weights: np.ndarray
     num_inputs: int
+    serial: int = field(init=False, default_factory=lambda: next(SERIALS), compare=False, repr=False)
 
     @property
     def num_rows(self) -> int:
