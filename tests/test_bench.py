@@ -8,6 +8,7 @@ import json
 
 import numpy as np
 
+from conftest import REPO, TEST_DATA
 from viewer import bench, cli
 from viewer.subdiv.topology import build_level0
 
@@ -24,7 +25,7 @@ def test_bench_quick_writes_its_table_and_json(tmp_path, capsys):
     assert len(cases) == 1
     row = cases[0]
     assert tuple(row) == bench.FIELDS
-    assert row["model"] == "cube_creases" and row["level"] == 3
+    assert row["model"] == "cube_creases" and row["level"] == 3 and row["scheme"] == "catmark"
     assert row["control_faces"] == 6 and row["vertices"] > 0
     for key in ("refine_build_ms", "build_ms", "apply_cpu_ms", "peak_rss_mb"):
         assert row[key] > 0, key
@@ -77,6 +78,57 @@ def test_a_loop_case_is_measured_with_loop_tables(tmp_path):
     row = bench.bench_case(case, mesh, path, 1, {}, None)
     lvl = build_level0(mesh.num_vertices, mesh.face_offsets, mesh.face_indices)
     assert row["vertices"] == mesh.num_vertices + lvl.num_edges
-    for key in bench.FIELDS[4:]:
+    for key in bench.FIELDS[bench.FIELDS.index("refine_build_ms"):]:
         assert row[key] is None or row[key] > 0, key
     assert row["build_ms"] > 0 and row["peak_rss_mb"] > 0
+    assert row["scheme"] == "loop"
+
+
+def test_the_cases_come_from_the_package_or_the_shared_data_not_from_the_tests():
+    """catmark_car and catmark_pole360 ship in assets/bench/ (the same bytes as the test data's
+    copies); every other file of a case is the bundled model or lies in SHARED_DATA (optional)."""
+    for name in ("catmark_car.obj", "catmark_pole360.obj"):
+        assert bench.bench_model_path(name).read_bytes() == (TEST_DATA / "opensubdiv-shapes" / name).read_bytes()
+    cases = bench.bench_cases()
+    assert {"Fandisk4", "RockerArm", "teapot"} <= {c.model for c in cases}
+    for case in cases:
+        if case.path is not None:
+            assert REPO / "tests" not in case.path.parents, case
+            assert case.path.parent == bench.bench_model_path("catmark_car.obj").parent or \
+                bench.SHARED_DATA in case.path.parents or case.path == bench.default_model_path(), case
+    assert all(c.scheme in ("catmark", "loop") for c in cases)
+
+
+def test_a_missing_shared_case_is_left_out_with_a_note(tmp_path, monkeypatch, capsys):
+    absent = tmp_path / "absent" / "suzanne.obj"
+    default = bench.bench_cases(quick=True)[0]
+    monkeypatch.setattr(bench, "bench_cases", lambda quick=False: [bench.Case("suzanne", 1, absent), default])
+    out = tmp_path / "bench.json"
+    assert bench.run_bench(str(out), quick=True) == 0
+    printed = capsys.readouterr().out
+    assert f"left out: suzanne L1 ({absent} not found)" in printed
+    assert [c["model"] for c in json.loads(out.read_text())["cases"]] == [default.model]
+
+
+def test_a_rewritten_case_is_measured_from_an_obj_with_t_tags(tmp_path):
+    """A case whose file is not an OBJ with t tags (here an OBJ in the fs/as format) is read and
+    written to an OBJ with t tags, which is what the memory probe and OpenSubdiv's tool read."""
+    from viewer.mesh.obj import read_obj
+
+    source = tmp_path / "quad.obj"
+    source.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\n"
+                      "f 1 2 3 4\nf 2 5 6 3\nfs 0 0 0 2\n")     # the shared edge 2-3 of sharpness 2
+    written = tmp_path / "out"
+    written.mkdir()
+    mesh, path = bench.Case("quad", 1, source, rewrite=True).load(written)
+    assert path == written / "quad.obj"
+    text = path.read_text()
+    assert "\nt crease " in text and "\nfs " not in text
+    again = read_obj(str(path))
+    original = read_obj(str(source))
+    assert original.crease_edges.tolist() == [[1, 2]] and original.crease_sharpness.tolist() == [2.0]
+    for m in (mesh, again):
+        assert np.array_equal(m.positions, original.positions)
+        assert np.array_equal(m.face_indices, original.face_indices)
+        assert np.array_equal(m.crease_edges, original.crease_edges)
+        assert np.array_equal(m.crease_sharpness, original.crease_sharpness)

@@ -208,11 +208,12 @@ def test_wheel_packages_are_the_package_folders(wheel, source):
 
 
 def test_wheel_holds_every_shader_and_asset(wheel, source):
+    """Every file of shaders/ and assets/, and of their folders (assets/bench/: the bench's models)."""
     names = _wheel_names(wheel)
     for inside, folder in DATA_PACKAGES.items():
-        files = {p.name for p in (source / folder).iterdir() if p.is_file()}
+        files = {p.relative_to(source / folder).as_posix() for p in (source / folder).rglob("*") if p.is_file()}
         assert files, folder
-        assert {n.name for n in names if str(n.parent) == inside} == files, folder
+        assert {n.relative_to(inside).as_posix() for n in names if str(n).startswith(inside + "/")} == files, folder
 
 
 def test_wheel_declares_the_command(wheel):

@@ -5,12 +5,22 @@ catmark_pole360 (one vertex of valence 360) at level 3, synthetic cube-spheres (
 six n x n grids of quads on a sphere, eight valence-3 vertices, a semi-sharp and an infinitely
 sharp loop) of growing size at level 2 (the largest ~50k control quads), a Loop case (the smallest
 cube-sphere with its quads cut into triangles, ``cube_sphere_triangles``, at level 3; OpenSubdiv's
-tool then refines with Loop's scheme too), and the bundled default model at level 3.  Cases whose
-file is missing are left out (and said so).
+tool then refines with Loop's scheme too), the paper's Fandisk4 and RockerArm at level 3, the
+Utah teapot of a USD scene (its base mesh, quads and triangles) at level 2, and the bundled
+default model at level 3.
+
+Where the meshes come from: catmark_car and catmark_pole360 ship with the package
+(``assets/bench/``, ``viewer.resources.bench_model_path``), the cube-spheres are generated, the
+default model is the bundled one; Suzanne, Fandisk4, RockerArm and the teapot are read from the
+data folder beside the repository (``../shared/data``, ``SHARED_DATA``) where it is present, and
+left out (and said so) where it is not.  A file that is not an OBJ with ``t`` tags (a USD file, an
+OBJ in the fs/as format) is measured as an OBJ with ``t`` tags written from it, as the synthetic
+meshes are, since the memory probe and OpenSubdiv's tool read that format.
 
 Per case (the JSON's fields, in this order):
 
-    model, level, control_faces, vertices     file stem, L, control faces, level-L vertices
+    model, level, scheme, control_faces, vertices     file stem, L, "catmark" or "loop",
+                                                      control faces, level-L vertices
     refine_build_ms      the position tables alone (build_hierarchy, from the faces)
     build_ms             every table of the plan (build_plan, from the faces)
     table_entries        entries of every table of the plan
@@ -33,7 +43,11 @@ Per case (the JSON's fields, in this order):
                          for the same mesh and level (tools/osd_reference/osd_timing.cpp), run
                          right after ours
 
-Times are medians of repeats after one warm-up run; the printed table gives the min-max spread.
+Times are medians of REPEAT runs (``--quick``: QUICK_REPEAT) after one warm-up run, fewer (at least
+3) where the runs of one measure pass MEASURE_BUDGET_S; OpenSubdiv's, from its tool, are medians
+after a warm-up of max(REPEAT, 3) builds (fewer where they pass about 3 s) and max(REPEAT, 15)
+evaluations (fewer past about 2 s).  The counts (vertices, entries, bytes) are exact, peak_rss_mb
+is one process.  The printed table gives the min-max spread.
 """
 
 from __future__ import annotations
@@ -53,20 +67,20 @@ from pathlib import Path
 import numpy as np
 
 from .memory import heap_environment, keep_heap
+from .mesh.io import read_mesh
 from .mesh.mesh import Mesh
 from .mesh.obj import read_obj, write_obj
 from .options import Options
-from .resources import default_model_path
+from .resources import bench_model_path, default_model_path
 
 REPO = Path(__file__).resolve().parents[1]
-SHAPES = REPO / "tests" / "data" / "opensubdiv-shapes"
-SUZANNE = REPO.parent / "shared" / "data" / "models" / "suzanne.obj"
+SHARED_DATA = REPO.parent / "shared" / "data"     # optional: its cases are left out where it is absent
 OSD_TOOL_DIR = REPO / "tools" / "osd_reference"
 OSD_INSTALL = "apt-get update && apt-get install -y libosd-dev g++"
 
-FIELDS = ("model", "level", "control_faces", "vertices", "refine_build_ms", "build_ms", "table_entries",
-          "table_bytes", "apply_cpu_ms", "apply_gpu_ms", "apply_gpu_positions_ms", "frame_ms", "edit_ms",
-          "peak_rss_mb", "table_bytes_per_vertex", "gpu_bytes_per_vertex", "rss_bytes_per_vertex")
+FIELDS = ("model", "level", "scheme", "control_faces", "vertices", "refine_build_ms", "build_ms",
+          "table_entries", "table_bytes", "apply_cpu_ms", "apply_gpu_ms", "apply_gpu_positions_ms", "frame_ms",
+          "edit_ms", "peak_rss_mb", "table_bytes_per_vertex", "gpu_bytes_per_vertex", "rss_bytes_per_vertex")
 OSD_FIELDS = ("osd_build_ms", "osd_eval_ms")
 FRAME_SIZE = (1280, 720)
 SYNTHETIC_SIZES = (24, 46, 92)       # cube-sphere grids: 3,456, 12,696 and 50,784 control quads
@@ -130,25 +144,47 @@ def cube_sphere_triangles(n: int) -> Mesh:
 class Case:
     model: str
     level: int
-    path: Path | None = None          # an OBJ file, or
+    path: Path | None = None          # a mesh file, or
     synthetic: int = 0                # a cube_sphere(n) (Loop: cube_sphere_triangles(n)), written to a
                                       # temporary OBJ for OpenSubdiv
     scheme: str = "catmark"
+    rewrite: bool = False             # the file is not an OBJ with t tags (USD, fs/as): measured as the
+                                      # OBJ with t tags written from it, like a synthetic mesh
+    prim: str | None = None           # a USD file's mesh
 
     def mesh(self) -> Mesh:
         """The synthetic mesh."""
         return cube_sphere_triangles(self.synthetic) if self.scheme == "loop" else cube_sphere(self.synthetic)
 
+    def key(self) -> tuple:
+        """Cases of one key measure the same mesh (read once)."""
+        return (self.path, self.prim, self.synthetic, self.scheme)
+
+    def load(self, tmp: Path) -> tuple[Mesh, Path]:
+        """The case's mesh and the OBJ file with t tags it is read from (in ``tmp`` where it is
+        written: a synthetic or rewritten mesh), which peak_rss_mb and OpenSubdiv's tool read."""
+        if not (self.synthetic or self.rewrite):
+            return read_obj(str(self.path)), self.path
+        source = self.mesh() if self.synthetic else read_mesh(self.path, prim=self.prim, notify=lambda note: None)
+        path = Path(tmp) / f"{self.model}.obj"
+        write_obj(source, path)
+        return read_obj(str(path)), path
+
 
 def bench_cases(quick: bool = False) -> list[Case]:
+    """The cases measured (``quick``: the bundled model alone); those of SHARED_DATA are listed
+    whether it is present or not (run_bench leaves out a missing file, and says so)."""
     default = Case(default_model_path().stem, 3, default_model_path())
     if quick:
         return [default]
-    cases = [Case("suzanne", l, SUZANNE) for l in (1, 2, 3, 4)]
-    cases += [Case("catmark_car", l, SHAPES / "catmark_car.obj") for l in (3, 4)]
-    cases.append(Case("catmark_pole360", 3, SHAPES / "catmark_pole360.obj"))
+    cases = [Case("suzanne", l, SHARED_DATA / "models" / "suzanne.obj") for l in (1, 2, 3, 4)]
+    cases += [Case("catmark_car", l, bench_model_path("catmark_car.obj")) for l in (3, 4)]
+    cases.append(Case("catmark_pole360", 3, bench_model_path("catmark_pole360.obj")))
     cases += [Case(f"cube_sphere_{6 * n * n}", 2, synthetic=n) for n in SYNTHETIC_SIZES]
     cases.append(Case(f"loop_cube_sphere_{12 * LOOP_SIZE ** 2}", 3, synthetic=LOOP_SIZE, scheme="loop"))
+    cases += [Case(name, 3, SHARED_DATA / "paper-models" / f"{name}.obj", rewrite=True)
+              for name in ("Fandisk4", "RockerArm")]
+    cases.append(Case("teapot", 2, SHARED_DATA / "usd-scenes" / "teapot.usda", rewrite=True, prim="/teapot_Base"))
     cases.append(default)
     return cases
 
@@ -218,7 +254,7 @@ def bench_case(case: Case, mesh: Mesh, path: Path, repeat: int, spread: dict, os
     L = case.level
     opts = Options.create(level=L, scheme=case.scheme)
     ropts = refine_options(opts.resolve_for(mesh))
-    row: dict = {"model": case.model, "level": L, "control_faces": mesh.num_faces}
+    row: dict = {"model": case.model, "level": L, "scheme": case.scheme, "control_faces": mesh.num_faces}
     h = build_hierarchy(mesh, ropts, L)
     row["vertices"] = h.final.num_vertices
     del h
@@ -371,7 +407,7 @@ def run_osd(tool: Path, path: Path, level: int, crease_method: str, repeat: int,
 
 # ------------------------------------------------------------------------------------ the report
 
-COLUMNS = [("model", "model", "{}"), ("level", "L", "{}"), ("vertices", "V(L)", "{:,}"),
+COLUMNS = [("model", "model", "{}"), ("level", "L", "{}"), ("scheme", "scheme", "{}"), ("vertices", "V(L)", "{:,}"),
            ("refine_build_ms", "refine", "{:.1f}"), ("build_ms", "build", "{:.1f}"),
            ("apply_cpu_ms", "numpy", "{:.1f}"), ("apply_gpu_ms", "GPU all", "{:.2f}"),
            ("apply_gpu_positions_ms", "GPU pos", "{:.2f}"), ("frame_ms", "frame", "{:.1f}"),
@@ -470,20 +506,12 @@ def run_bench(json_path: str | None, quick: bool = False, against_opensubdiv: bo
     with tempfile.TemporaryDirectory(prefix="semisharp-bench-") as tmp:
         meshes = {}
         for case in bench_cases(quick):
-            if case.synthetic:
-                key = (case.synthetic, case.scheme)
-                if key not in meshes:
-                    path = Path(tmp) / f"{case.model}.obj"
-                    write_obj(case.mesh(), path)
-                    meshes[key] = (read_obj(str(path)), path)
-                mesh, path = meshes[key]
-            else:
-                if not case.path.exists():
-                    skipped.append(f"{case.model} L{case.level} ({case.path} not found)")
-                    continue
-                if case.path not in meshes:
-                    meshes[case.path] = (read_obj(str(case.path)), case.path)
-                mesh, path = meshes[case.path]
+            if not case.synthetic and not case.path.exists():
+                skipped.append(f"{case.model} L{case.level} ({case.path} not found)")
+                continue
+            if case.key() not in meshes:
+                meshes[case.key()] = case.load(Path(tmp))
+            mesh, path = meshes[case.key()]
             spread: dict = {}
             row = bench_case(case, mesh, path, repeat, spread, tool)
             rows.append(row)

@@ -37,12 +37,13 @@ def resource_dir(kind: str) -> Path:
                          f"{_PACKAGES[kind]} exists); reinstall semisharp")
 
 
-def _file(kind: str, name: str) -> Path:
+def _file(kind: str, name: str, folder: str = "") -> Path:
     if not name or Path(name).name != name or name in (".", ".."):
         raise SemisharpError(f"{kind[:-1]} name {name!r} must be a plain file name")
-    path = resource_dir(kind) / name
+    where = resource_dir(kind) / folder if folder else resource_dir(kind)
+    path = where / name
     if not path.is_file():
-        raise SemisharpError(f"no {kind[:-1]} {name!r} in {resource_dir(kind)}")
+        raise SemisharpError(f"no {kind[:-1]} {name!r} in {where}")
     return path
 
 
@@ -65,3 +66,9 @@ def asset_path(name: str) -> Path:
 def default_model_path() -> Path:
     """The model ``semisharp view`` opens without a MESH: a cube with two sharp edges (SPEC §8, Fig. 1)."""
     return asset_path(DEFAULT_MODEL)
+
+
+def bench_model_path(name: str) -> Path:
+    """Path of the bundled bench model ``name`` (e.g. "catmark_car.obj"), in ``assets/bench/``: the
+    meshes ``semisharp bench`` measures that it does not generate (see assets/bench/README.txt)."""
+    return _file("assets", name, "bench")
