@@ -10,6 +10,7 @@ import numpy as np
 from ..indexing import offsets_from_sizes
 from ..mesh.mesh import Mesh
 from ..options import Options
+from ..weight_methods import weight_method
 from ..subdiv.hierarchy import Hierarchy, TopologyCache, build_hierarchy, scheme_steps
 from ..subdiv.loop import loop_bilinear_table
 from ..subdiv.refine import RefineOptions
@@ -115,7 +116,7 @@ def build_plan_parts(mesh: Mesh, options: Options, hierarchy: Hierarchy | None =
 
     # blend weights
     own = None
-    if opts.weights == "inverse-limit":
+    if weight_method(opts.weights).own_limit_weight:
         lvl_W = levels[W]
         if W == L:
             own = lim.position.diagonal()          # the display level's limit stencils, made above
@@ -125,7 +126,7 @@ def build_plan_parts(mesh: Mesh, options: Options, hierarchy: Hierarchy | None =
             composed = build_limit(levels[1]).position.compose(h.vertex_tables[0])
             own = composed.diagonal()[: lvl_W.num_vertices]
     b0 = control_blend_weights(levels[W], secs[W], opts.weights, opts.variant, opts.darts, own, opts.scheme)
-    if opts.weights == "ev-bilinear":
+    if weight_method(opts.weights).bilinear:
         bilinear = loop_bilinear_table if opts.scheme == "loop" else bilinear_table
         blend_weight_tables = [bilinear(levels[l]) for l in range(W, L)]
         blend_weight_limit = identity(lvl_L.num_vertices)
@@ -155,7 +156,7 @@ def build_plan_parts(mesh: Mesh, options: Options, hierarchy: Hierarchy | None =
         control_blend_weights=b0,
         blend_weight_tables=blend_weight_tables,
         blend_weight_limit=blend_weight_limit,
-        clamp_blend_weights=opts.weights == "inverse-limit",
+        clamp_blend_weights=weight_method(opts.weights).clamped,
         faces=faces,
         corner_slot=corner_slot,
         level_faces=level_faces,
