@@ -140,7 +140,9 @@ def check_agreement(outputs: dict, up: str = "Y", mpu: float = 1.0) -> dict:
         usd = read_usd_mesh(outputs[suffix])
         assert usd["scheme"] == "none" and usd["up"] == up and usd["mpu"] == pytest.approx(mpu, rel=1e-12)
         from pxr import Tf
-        assert usd["default_prim"] == f"/{Tf.MakeValidIdentifier(outputs[suffix].stem)}"
+        # an OBJ's mesh under /NAME (the output's name); a USD scene's meshes at their own prim paths
+        root = "/" + str(usd["prim"].GetPath()).split("/")[1]
+        assert usd["default_prim"] == (root if up == "Z" else f"/{Tf.MakeValidIdentifier(outputs[suffix].stem)}")
         assert np.array_equal(usd["points"], p32)
         assert np.array_equal(usd["counts"], sizes) and np.array_equal(usd["indices"], corner_vertex)
         if n32 is None:
@@ -287,7 +289,7 @@ def test_a_z_up_stage_in_centimetres_becomes_y_up_metres_in_gltf(baked):
     yup = check_agreement(baked("blended"))
     assert read_gltf(baked("z-up-cm")[".glb"])["json"]["meshes"][0]["name"] == "Body"
     usd = read_usd_mesh(baked("z-up-cm")[".usda"])
-    assert usd["prim"].GetPath() == Sdf.Path("/bake_z_up_cm/Body")
+    assert usd["prim"].GetPath() == Sdf.Path("/World/Body")        # the source prim's own path
     np.testing.assert_allclose(zup["gltf_positions"], yup["gltf_positions"], rtol=0, atol=2e-6)
     z_normals = zup["obj"]["normals"] @ bake.gltf_frame("z", 0.01)[1].T
     np.testing.assert_allclose(z_normals, yup["obj"]["normals"], rtol=0, atol=2e-6)

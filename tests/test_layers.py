@@ -20,7 +20,7 @@ LAYERS = [
     {"viewer.subdiv"},
     {"viewer.shading"},
     {"viewer.gpu"},
-    {"viewer.api", "viewer.bake", "viewer.bench", "viewer.figures", "viewer.metrics"},
+    {"viewer.api", "viewer.bake", "viewer.bench", "viewer.figures", "viewer.metrics", "viewer.scenes"},
     {"viewer.app"},
     {"viewer.cli", "viewer.__main__", "viewer"},
 ]

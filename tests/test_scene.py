@@ -103,7 +103,16 @@ def test_a_scene_with_nothing_to_subdivide_is_one_line(tmp_path):
     stage = Usd.Stage.CreateNew(str(tmp_path / "s.usda"))
     cube(stage, "/A", scheme="bilinear")
     stage.GetRootLayer().Save()
-    with pytest.raises(SemisharpError, match=r"no mesh of the scene can be subdivided: /A \(subdivisionScheme bilinear\)"):
+    with pytest.raises(SemisharpError, match=r"no subdividable mesh \(its meshes: /A \(bilinear\).*--scheme"):
+        read_scene(tmp_path / "s.usda", notify=None)
+    UsdGeom.Imageable(cube(stage, "/Hidden")).MakeInvisible()
+    stage.GetRootLayer().Save()
+    with pytest.raises(SemisharpError, match=r"no drawn UsdGeomMesh in the scene \(1 invisible or guide: /Hidden\)"):
+        read_scene(tmp_path / "s.usda", notify=None)
+    with pytest.raises(SemisharpError, match=r"s.usda:/Bad: face 0 repeats vertex 0"):
+        bad = cube(stage, "/Bad")
+        bad.CreateFaceVertexIndicesAttr([0, 0, 2, 1] + CUBE_INDICES[4:])
+        stage.GetRootLayer().Save()
         read_scene(tmp_path / "s.usda", notify=None)
 
 

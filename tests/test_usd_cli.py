@@ -196,7 +196,13 @@ def _bad_stages(usd, tmp_path):
     good = cube_stage(usd, tmp_path / "good.usda")
     out["missing prim"] = (good, [f"{good}: no prim /World/Nope", "its meshes: /World/Cube"],
                            ["--prim", "/World/Nope"])
-    out["not a mesh"] = (good, [f"{good}:/World: Xform, not a UsdGeomMesh"], ["--prim", "/World"])
+    # an Xform with no mesh below it: convert reads one mesh ("Xform, not a UsdGeomMesh"); refine
+    # takes the scene's meshes at or below a prim path, and there are none
+    holder = cube_stage(usd, tmp_path / "holder.usda")
+    stage = usd.Usd.Stage.Open(str(holder))
+    usd.UsdGeom.Xform.Define(stage, "/World/Empty")
+    stage.GetRootLayer().Save()
+    out["not a mesh"] = (holder, [f"{holder}", "/World/Empty", "UsdGeomMesh"], ["--prim", "/World/Empty"])
     out["relative prim"] = (good, ["not an absolute prim path"], ["--prim", "World/Cube"])
     out["no subdividable mesh"] = (out["scheme none"][0], ["no subdividable mesh", "/World/Cube (none)"], [])
     # unreadable files

@@ -101,6 +101,8 @@ class BakedMesh:
     up_axis: str = OBJ_UP_AXIS
     meters_per_unit: float = OBJ_METERS_PER_UNIT
     info: dict = field(default_factory=dict)   # what it was baked with (level, positions, normals, source)
+    prim_path: str | None = None    # a scene's mesh: its source prim path (``PATH[k]``: a PointInstancer's instance k)
+    matrix: np.ndarray | None = None    # and the (4, 4) local-to-world transform it was placed with (row vectors)
 
 
 def source_units(path) -> tuple[str, float]:
@@ -159,15 +161,24 @@ def bake(refined, up_axis: str = OBJ_UP_AXIS, meters_per_unit: float = OBJ_METER
 # --------------------------------------------------------------------------------------------
 # writing
 
+def obj_group_name(m: BakedMesh) -> str:
+    """The ``o`` name of a mesh in an OBJ output of several: its prim path (no spaces), else its name."""
+    return "".join(c if not c.isspace() else "_" for c in (m.prim_path or m.name or "Mesh"))
+
+
 def format_output(fmt: str, meshes: list, header: str):
-    """The bytes of an "obj", "glb" or "gltf" output of ``meshes`` (BakedMesh); OBJ holds one mesh."""
+    """The bytes of an "obj", "glb" or "gltf" output of ``meshes`` (BakedMesh); an OBJ of several meshes
+    has an ``o PRIMPATH`` group per mesh (one mesh: plain ``v`` and ``f`` lines, as before)."""
     if fmt == "obj":
-        from .mesh.obj import format_plain_obj
-        if len(meshes) != 1:
-            raise SemisharpError("an OBJ output holds one mesh")
-        (m,) = meshes
-        return format_plain_obj(m.positions, m.face_offsets, m.face_indices, m.corner_normals,
-                                header=header).encode("utf-8")
+        from .mesh.obj import format_plain_obj, format_plain_obj_groups
+        if not meshes:
+            raise SemisharpError("no mesh to write")
+        if len(meshes) == 1:
+            (m,) = meshes
+            return format_plain_obj(m.positions, m.face_offsets, m.face_indices, m.corner_normals,
+                                    header=header).encode("utf-8")
+        return format_plain_obj_groups(((obj_group_name(m), m.positions, m.face_offsets, m.face_indices,
+                                         m.corner_normals) for m in meshes), header=header).encode("utf-8")
     from .mesh.gltf import format_gltf
     return format_gltf(meshes, binary=(fmt == "glb"), generator=header)
 

@@ -100,9 +100,11 @@ def _add_options(p: argparse.ArgumentParser, command: str, fields=None) -> dict:
 def _add_file_options(p: argparse.ArgumentParser) -> None:
     """--prim and --time: which mesh of a USD file is read, and when (file options, not Options)."""
     g = p.add_argument_group("file options (USD)")
-    g.add_argument("--prim", metavar="PATH",
-                   help=_with_default("the UsdGeomMesh prim to read from a USD file, an absolute prim path "
-                                      "such as /World/Body", "the first subdividable mesh; the others are named"))
+    g.add_argument("--prim", metavar="PATH", action="append",
+                   help=_with_default("narrows a USD scene to the meshes at or below this absolute prim path, "
+                                      "such as /World/Body; repeatable (view and convert to OBJ: one mesh)",
+                                      "render, refine and metrics take every drawn mesh of the scene; view "
+                                      "and convert the first subdividable one, naming the others"))
     g.add_argument("--time", type=_finite_float, metavar="T",
                    help=_with_default("the time code at which a USD file's points and transforms are read, "
                                       "a finite number", "the stage's default time"))
@@ -319,16 +321,41 @@ def _layer_of(command: str):
 # --------------------------------------------------------------------------------------------
 # commands
 
+def one_prim(args):
+    """The one --prim given (None where none is): the commands that read one mesh refuse several."""
+    prims = getattr(args, "prim", None)
+    if not prims:
+        return None
+    if len(prims) > 1:
+        raise SemisharpError(f"--prim is given {len(prims)} times, but {args.command} reads one mesh of a USD "
+                             "file; render, refine and metrics take several", str(args.mesh))
+    return prims[0]
+
+
 def read_mesh_of(args, path=None):
     """The mesh named by the command line: MESH (or ``path``) with its file options --prim and --time."""
     from .mesh.io import read_mesh
-    return read_mesh(args.mesh if path is None else path, prim=args.prim, time=args.time,
+    return read_mesh(args.mesh if path is None else path, prim=one_prim(args), time=args.time,
                      scheme=getattr(args, "scheme", None))
+
+
+def read_scene_of(args):
+    """MESH as a scene where it is a USD file (viewer.mesh.scene, narrowed by --prim), else None."""
+    from .mesh.io import is_usd
+    if not is_usd(args.mesh):
+        if args.prim or args.time is not None:
+            read_mesh_of(args)          # the refusal of --prim / --time for an OBJ file
+        return None
+    from .mesh.scene import read_scene
+    return read_scene(args.mesh, prims=args.prim, time=args.time, scheme=getattr(args, "scheme", None))
 
 
 def file_options(args) -> dict:
     """The file options given (--prim, --time) as keywords: {} for a plain file."""
-    return {name: getattr(args, name) for name in ("prim", "time") if getattr(args, name, None) is not None}
+    out = {name: getattr(args, name) for name in ("prim", "time") if getattr(args, name, None) is not None}
+    if "prim" in out:
+        out["prim"] = one_prim(args)
+    return out
 
 
 def check_suffix(path, allowed: tuple, what: str) -> None:
@@ -369,16 +396,25 @@ def _cmd_refine(args) -> int:
         # renamed into place only when everything is written: an error leaves no output at all
         tmp = stack.enter_context(atomic_output(args.output))
         tmp_limit = stack.enter_context(atomic_output(args.limit)) if args.limit else None
-        mesh = read_mesh_of(args)
-        result = refine(mesh, options, normals=args.normals, backend=args.backend)
-        normals = result.corner_normals if args.normals else None
-        header = (f"semisharp {__version__} refine: level {options.level}, {options.positions} positions"
-                  + (f", {options.normals} normals" if normals is not None else "") + f", from {args.mesh}")
-        up, meters_per_unit = source_units(args.mesh)
+        scene = read_scene_of(args)
         info = {"level": options.level, "positions": options.positions, "normals": args.normals,
                 "p": options.p, "source": str(args.mesh)}
-        baked = bake(result, up, meters_per_unit, options.positions, mesh_name(mesh, args.mesh), info)
-        write_output(fmt, [baked], tmp, args.output, header)
+        header = (f"semisharp {__version__} refine: level {options.level}, {options.positions} positions"
+                  + (f", {options.normals} normals" if args.normals else "") + f", from {args.mesh}")
+        if scene is not None:
+            from .scenes import bake_scene, refine_scene
+            if tmp_limit is not None and len(scene.meshes) > 1:
+                raise SemisharpError(f"--limit writes one mesh's limit, and the scene has {len(scene.meshes)} "
+                                     "meshes: choose one with --prim", args.mesh)
+            refined = refine_scene(scene, options, normals=args.normals, backend=args.backend)
+            write_output(fmt, bake_scene(scene, refined, options.positions, info), tmp, args.output, header)
+            result = refined[0][1]
+        else:
+            mesh = read_mesh_of(args)
+            result = refine(mesh, options, normals=args.normals, backend=args.backend)
+            up, meters_per_unit = source_units(args.mesh)
+            baked = bake(result, up, meters_per_unit, options.positions, mesh_name(mesh, args.mesh), info)
+            write_output(fmt, [baked], tmp, args.output, header)
         if tmp_limit is not None:
             text = format_limit(result.limit_positions, result.limit_normals, result.vertex_sectors, result.rules)
             try:
@@ -450,12 +486,18 @@ def _cmd_render(args) -> int:
     options = options_from_args(args)
     size, view = parse_size(args.size), parse_view(args.view)
     check_suffix(args.output, (".png",), "render")
-    mesh = read_mesh_of(args)
+    scene = read_scene_of(args)
     with _layer_of("render"):
         from .api import render_to_png
+        from .scenes import render_scene
     # the output path is checked (and a temporary file made beside it) before the work starts
     with atomic_output(args.output) as tmp:
-        render_to_png(mesh, options, str(tmp), size, view, args.cage)
+        if scene is None or (len(scene.meshes) == 1 and scene.meshes[0].instancer is None):
+            mesh = read_mesh_of(args) if scene is None else scene.meshes[0].mesh
+            render_to_png(mesh, options, str(tmp), size, view, args.cage)
+        else:
+            from .gpu.png import write_png
+            write_png(str(tmp), render_scene(scene, options, size, view, cage=args.cage))
     return 0
 
 

@@ -88,3 +88,39 @@ def render_image(mesh_positions: np.ndarray, plan: Plan, options: Options, size=
         if cage is not None:
             renderer.set_cage(*cage)
         return render_with(renderer, size, view)
+
+
+def render_scene_image(groups, up=None, size=(320, 240), view=(30.0, 20.0),
+                       ctx: moderngl.Context | None = None) -> np.ndarray:
+    """Render several meshes into one picture framed together: (h, w, 3) uint8 RGB.
+
+    ``groups``: (plan, options, [control positions, ...], cage) per prototype: one Renderer (one set
+    of GPU tables) per plan, evaluated and drawn once per position set (each instance); ``cage``: None
+    or (edges (E, 2), sharpness (E,)) as for render_image.  ``up``: the up axis (None: y).  One mesh
+    gives the picture ``render_image`` gives.
+    """
+    import contextlib
+    ctx = ctx or shared_headless_context()
+    with contextlib.ExitStack() as stack:
+        drawn = []
+        for plan, options, positions, cage in groups:
+            renderer = stack.enter_context(Renderer(ctx, plan, options))
+            if cage is not None:
+                renderer.set_cage(*cage)
+            drawn.append((renderer, list(positions)))
+        points = []
+        for renderer, sets in drawn:
+            for x in sets:
+                renderer.update(x)
+                points.append(renderer.framing_points())
+        once = sum(len(sets) for _, sets in drawn) == 1
+        with Offscreen(ctx, size) as target:
+            w, h = target.size
+            camera = framing_camera(np.concatenate(points), view[0], view[1], w / h, up=up)
+            for renderer, sets in drawn:
+                for x in sets:
+                    if not once:
+                        renderer.update(x)
+                    renderer.draw(target.fbo, camera)
+            return target.pixels()
+

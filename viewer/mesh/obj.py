@@ -604,6 +604,30 @@ def format_plain_obj(positions, face_offsets, face_indices, corner_normals=None,
     return "\n".join(lines) + "\n"
 
 
+def format_plain_obj_groups(groups, header: str | None = None) -> str:
+    """Several polygon meshes in one OBJ text: per mesh an ``o NAME`` line, then its ``v``/``vn``/``f``
+    lines (as format_plain_obj), the indices counted on across the meshes.  ``groups``: (name,
+    positions, face_offsets, face_indices, corner_normals or None) each."""
+    lines = [f"# {header}"] if header else []
+    v0 = n0 = 0
+    for name, positions, offsets, indices, normals in groups:
+        lines.append(f"o {name}")
+        positions = np.asarray(positions, dtype=np.float64)
+        lines.extend(f"v {x!r} {y!r} {z!r}" for x, y, z in positions.tolist())
+        idx = (np.asarray(indices, dtype=np.int64) + 1 + v0).tolist()
+        if normals is not None:
+            normals = np.asarray(normals, dtype=np.float64)
+            lines.extend(f"vn {x!r} {y!r} {z!r}" for x, y, z in normals.tolist())
+            tokens = [f"{v}//{c}" for c, v in enumerate(idx, 1 + n0)]
+            n0 += len(normals)
+        else:
+            tokens = [str(v) for v in idx]
+        bounds = np.asarray(offsets, dtype=np.int64).tolist()
+        lines.extend("f " + " ".join(tokens[s:e]) for s, e in zip(bounds[:-1], bounds[1:]))
+        v0 += len(positions)
+    return "\n".join(lines) + "\n"
+
+
 def format_obj(mesh: Mesh) -> str:
     """The OBJ text of ``mesh`` with its creases, corners, holes and option tags (see module doc)."""
     ce = np.asarray(mesh.crease_edges, dtype=np.int64).reshape(-1, 2)

@@ -109,7 +109,8 @@ def _check_prims(stage, prims, name, Sdf) -> tuple | None:
         if not Sdf.Path.IsValidPathString(text) or not text.startswith("/"):
             raise SemisharpError(f"--prim {text!r} is not an absolute prim path such as /World/Mesh", name)
         if not stage.GetPrimAtPath(text):
-            raise SemisharpError(f"no prim {text} in the stage", name)
+            from .usd import _list, list_meshes
+            raise SemisharpError(f"no prim {text} ({_list(list_meshes(stage))})", name)
         out.append(text)
     return tuple(out)
 
@@ -190,8 +191,15 @@ def read_scene(path, prims=None, time: float | None = None, notify=stderr_note,
                     root = root.GetParent()
                 instancer = str(root.GetPath()) if root else None
             add(p, path_text, key, world_matrix(p, t), instancer)
+        if not meshes:
+            _refuse_empty(path, stage, wanted, skipped, time, scheme, name)
     except Tf.ErrorException as err:
-        raise SemisharpError(f"cannot read the stage: {_first_error(err)}", name) from None
+        raise SemisharpError(f"cannot read the stage: {_first_error(err)}"
+                             + (f" ({warning})" if warning else ""), name) from None
+    except SemisharpError as err:
+        if warning:
+            raise SemisharpError(f"{err} ({warning})") from None
+        raise
     finally:
         diagnostics.TakeUncoalescedDiagnostics()
     if warning:
@@ -199,19 +207,36 @@ def read_scene(path, prims=None, time: float | None = None, notify=stderr_note,
     up = "z" if str(UsdGeom.GetStageUpAxis(stage)).upper() == "Z" else "y"
     mpu = float(UsdGeom.GetStageMetersPerUnit(stage)) if UsdGeom.StageHasAuthoredMetersPerUnit(stage) else None
     scene = Scene(name, tuple(meshes), tuple(skipped), up, mpu)
-    if not meshes:
-        if skipped:
-            raise SemisharpError(f"no mesh of the scene can be subdivided: "
-                                 + _names(f"{p} ({why})" for p, why in skipped), name)
-        if wanted is not None:
-            raise SemisharpError(f"no drawn UsdGeomMesh at or below {', '.join(wanted)}", name)
-        from .usd import list_meshes
-        _choose(None, list_meshes(stage), None, name)       # the refusal of a stage without a mesh
-        raise SemisharpError("no drawn UsdGeomMesh in the stage", name)
     note = scene.skipped_note()
     if note:
         notify(note)
     return scene
+
+
+def _refuse_empty(path, stage, wanted, skipped, time, scheme, name) -> None:
+    """A scene with no mesh left: the refusal reading its one mesh gives (the first candidate's own
+    error: a bad topology, a scheme that cannot be subdivided, a stage without meshes), else one
+    line saying what was left out."""
+    from .usd import list_meshes
+    meshes = list_meshes(stage)
+    inside = [m for m in meshes if _under(m.path, wanted)]
+    if not inside:
+        if wanted is not None:
+            raise SemisharpError(f"no UsdGeomMesh at or below {', '.join(wanted)}", name)
+        _choose(None, meshes, None, name)             # the refusal of a stage without a mesh
+    readable = [m for m in inside if _usable(m, scheme)]
+    if not readable:
+        if wanted is not None and len(inside) == 1:
+            _choose(stage, meshes, inside[0].path, name, scheme)      # "subdivisionScheme is none: ..."
+        _choose(None, inside, None, name)              # "no subdividable mesh (its meshes: ...)"
+    reasons = dict(skipped)
+    failed = [m.path for m in readable if m.drawn and m.path in reasons]
+    if failed:
+        more = f" (and {len(skipped) - 1} more mesh(es) left out)" if len(skipped) > 1 else ""
+        raise SemisharpError(f"{reasons[failed[0]]}{more}", f"{name}:{failed[0]}")
+    hidden = [m.path for m in inside if not m.drawn]
+    raise SemisharpError("no drawn UsdGeomMesh in the scene"
+                         + (f" ({len(hidden)} invisible or guide: {_names(hidden)})" if hidden else ""), name)
 
 
 def _instances(instancer_prim, t, add, modules, name) -> None:

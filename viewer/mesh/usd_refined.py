@@ -48,6 +48,9 @@ def format_refined_stage(meshes, name: str = "Refined", documentation: str = "")
     UsdGeom.SetStageMetersPerUnit(stage, float(mpu))
     if documentation:
         stage.GetRootLayer().documentation = documentation
+    if all(getattr(m, "prim_path", None) for m in meshes):
+        _scene_layout(stage, meshes, (Gf, Sdf, Tf, UsdGeom, Vt))
+        return stage
     root = UsdGeom.Xform.Define(stage, Sdf.Path.absoluteRootPath.AppendChild(Tf.MakeValidIdentifier(name or "Refined")))
     stage.SetDefaultPrim(root.GetPrim())
     taken = set()
@@ -60,6 +63,54 @@ def format_refined_stage(meshes, name: str = "Refined", documentation: str = "")
         taken.add(prim_name)
         _define_mesh(stage, root.GetPath().AppendChild(prim_name), m, (Sdf, UsdGeom, Vt))
     return stage
+
+
+def scene_prim_path(path: str, Tf) -> str:
+    """A scene mesh's output path: its source path, a PointInstancer instance ``MESH[k]`` beside its
+    prototype mesh as ``MESH_k`` (every name made a valid identifier)."""
+    parts = [p for p in path.replace("[", "_").replace("]", "").split("/") if p]
+    return "/" + "/".join(Tf.MakeValidIdentifier(p) for p in parts)
+
+
+def _scene_layout(stage, meshes, modules) -> None:
+    """A scene's meshes each at its own prim path, placed by its transform: the ancestors are Xforms
+    without transforms of their own, each mesh carries its source's whole local-to-world transform
+    as one ``xformOp:transform`` and its points in its own space (so the world positions are the
+    refined ones)."""
+    Gf, Sdf, Tf, UsdGeom, Vt = modules
+    taken = set()
+    for m in meshes:
+        path = scene_prim_path(m.prim_path, Tf)
+        base, k = path, 1
+        while path in taken:
+            k += 1
+            path = f"{base}_{k}"
+        taken.add(path)
+        sdf_path = Sdf.Path(path)
+        for ancestor in sdf_path.GetParentPath().GetPrefixes():      # root first
+            if not stage.GetPrimAtPath(ancestor):
+                UsdGeom.Xform.Define(stage, ancestor)
+        matrix = np.eye(4) if m.matrix is None else np.asarray(m.matrix, np.float64).reshape(4, 4)
+        local = m
+        if not np.array_equal(matrix, np.eye(4)):
+            h = np.concatenate([np.asarray(m.positions, np.float64), np.ones((len(m.positions), 1))], axis=1)
+            h = h @ np.linalg.inv(matrix)
+            from dataclasses import replace
+            local = replace(m, positions=h[:, :3] / h[:, 3:])
+            normals = None
+            if m.corner_normals is not None:       # normals are covectors: the inverse transpose
+                normals = np.asarray(m.corner_normals, np.float64) @ matrix[:3, :3].T
+                normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+            local = replace(local, corner_normals=normals)
+        mesh = _define_mesh(stage, sdf_path, local, (Sdf, UsdGeom, Vt))
+        if not np.array_equal(matrix, np.eye(4)):
+            UsdGeom.Xformable(mesh).AddTransformOp().Set(Gf.Matrix4d(*matrix.reshape(-1).tolist()))
+            if np.linalg.det(matrix[:3, :3]) < 0:
+                # the faces are wound as seen in the world; a mirroring transform flips them again
+                mesh.CreateOrientationAttr(UsdGeom.Tokens.leftHanded)
+    roots = [p for p in stage.GetPseudoRoot().GetChildren()]
+    if roots:
+        stage.SetDefaultPrim(roots[0])
 
 
 def _define_mesh(stage, path, m, modules):
