@@ -1,9 +1,10 @@
 #version 430
 // The difference heat map of the split comparison: per pixel, each half's normal field as that
 // half's options choose it (N_L, N_S or N_B = normalize((1 - b^p) N_L + b^p N_S) with its own p,
-// as surface.frag forms it), and the angle between the two as the heat map of surface.frag
-// (blue 0 .. red at difference_range degrees), shaded by the left half's normal.
+// as surface.frag forms it), and the angle between the two as the heat map (colormap.glsl, blue
+// 0 .. red at difference_range degrees), shaded by the left half's normal.
 #include "common.glsl"
+#include "colormap.glsl"
 
 in vec3 v_view_position;
 in vec3 v_limit_normal[2];
@@ -17,16 +18,6 @@ uniform float difference_range;     // degrees shown as full red
 uniform vec3 light_direction;       // unit, view space
 
 out vec4 frag_color;
-
-vec3 heat(float x)   // the map of surface.frag: blue (0) -> cyan -> green -> yellow -> red (1)
-{
-    x = clamp(x, 0.0, 1.0);
-    const vec3 stops[5] = vec3[5](vec3(0.10, 0.25, 0.90), vec3(0.10, 0.80, 0.95), vec3(0.20, 0.80, 0.20),
-                                  vec3(0.98, 0.90, 0.15), vec3(0.90, 0.12, 0.10));
-    float t = x * 4.0;
-    int i = min(int(t), 3);
-    return mix(stops[i], stops[i + 1], t - float(i));
-}
 
 vec3 field_normal(int half_index)
 {

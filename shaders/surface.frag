@@ -1,10 +1,13 @@
 #version 430
 // Per pixel: the blended normal N_B = normalize((1 - b^p) N_L + b^p N_S) (BBK18, SPEC section 5)
 // from the interpolated N_L, N_S and b, then one of the picture modes (SPEC section 6).
-// MODE_* and FIELD_* are defined by the host (viewer/gpu/render.py) from viewer.options, and so
-// are the picture's SURFACE_MODE and SURFACE_FIELD: one program per mode and normal field, so
-// that each draws only what it shows (what a mode does not use is compiled away, varyings too).
+// MODE_* and FIELD_* are defined by the host (viewer/gpu/render.py) from viewer.picture_modes and
+// viewer.options, and so are the picture's SURFACE_MODE and SURFACE_FIELD: one program per mode and
+// normal field, so that each draws only what it shows (what a mode does not use is compiled away,
+// varyings too).  A mode is one branch of main() below and one record of viewer.picture_modes,
+// which lists the uniforms the branch reads and whether it wants WORLD_SPACE_NORMALS.
 #include "common.glsl"
+#include "colormap.glsl"
 
 #ifndef SURFACE_MODE
 #define SURFACE_MODE MODE_SHADED
@@ -12,7 +15,7 @@
 #ifndef SURFACE_FIELD
 #define SURFACE_FIELD FIELD_BLENDED
 #endif
-#if SURFACE_MODE != MODE_NORMALS
+#ifndef WORLD_SPACE_NORMALS
 #define VIEW_SPACE_NORMALS      // as surface.vert: N_L and N_S arrive in view space
 #endif
 
@@ -31,17 +34,6 @@ out vec4 frag_color;
 // the host's default comes from the upper left, in front (viewer/gpu/render.py DEFAULT_LIGHT).
 uniform vec3 light_direction;
 const vec3 MATERIAL = vec3(0.70, 0.76, 0.86);   // light grey-blue
-
-// blue (0) -> cyan -> green -> yellow -> red (1)
-vec3 heat(float x)
-{
-    x = clamp(x, 0.0, 1.0);
-    const vec3 stops[5] = vec3[5](vec3(0.10, 0.25, 0.90), vec3(0.10, 0.80, 0.95), vec3(0.20, 0.80, 0.20),
-                                  vec3(0.98, 0.90, 0.15), vec3(0.90, 0.12, 0.10));
-    float t = x * 4.0;
-    int i = min(int(t), 3);
-    return mix(stops[i], stops[i + 1], t - float(i));
-}
 
 float diffuse_term(vec3 n)
 {
@@ -97,9 +89,11 @@ void main()
     color = heat(bp) * (0.55 + 0.45 * diffuse_term(n));
 #elif SURFACE_MODE == MODE_NORMALS
     color = 0.5 + 0.5 * n_field;          // world space (surface.vert)
-#else  // MODE_DIFFERENCE: the angle between N_B and N_L (the same in view space)
+#elif SURFACE_MODE == MODE_DIFFERENCE  // the angle between N_B and N_L (the same in view space)
     float angle = degrees(atan(length(cross(n_b, n_l)), dot(n_b, n_l)));
     color = heat(angle / difference_range) * (0.55 + 0.45 * diffuse_term(n));
+#else
+#error "surface.frag: SURFACE_MODE names no picture mode (viewer.picture_modes)"
 #endif
     frag_color = vec4(color, 1.0);
 }

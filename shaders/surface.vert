@@ -7,15 +7,12 @@
 // from behind.
 //
 // POSITIONS_BINDING holds the limit positions or the level-L positions (the host binds the one
-// that Options.positions asks for).  SURFACE_MODE (MODE_*) is compiled in; but for the normals
-// mode, which shows world-space normals, N_L and N_S go out in view space (the view's rotation is
-// linear, so it commutes with the interpolation and the normalizations of surface.frag).
+// that Options.positions asks for).  N_L and N_S go out in view space (the view's rotation is
+// linear, so it commutes with the interpolation and the normalizations of surface.frag), but in
+// world space for a mode that shows them so (WORLD_SPACE_NORMALS, viewer.picture_modes: normals).
 #include "common.glsl"
 
-#ifndef SURFACE_MODE
-#define SURFACE_MODE MODE_SHADED
-#endif
-#if SURFACE_MODE != MODE_NORMALS
+#ifndef WORLD_SPACE_NORMALS
 #define VIEW_SPACE_NORMALS
 #endif
 

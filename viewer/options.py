@@ -33,19 +33,21 @@ import numbers
 from dataclasses import dataclass, field, fields
 
 from .errors import SemisharpError
+from .picture_modes import PICTURE_MODES
+from .weight_methods import WEIGHT_METHODS as _WEIGHT_METHOD_RECORDS
 
 SCHEMES = ("catmark", "loop")
 CREASE_METHODS = ("uniform", "chaikin")
 BOUNDARY_MODES = ("edge-only", "edge-and-corner", "none")
 SMOOTH_TRIANGLES = ("catmark", "smooth")
-WEIGHT_METHODS = ("one-ring", "ev", "ev-bilinear", "inverse-limit", "all", "none")
+WEIGHT_METHODS = tuple(m.name for m in _WEIGHT_METHOD_RECORDS)   # viewer.weight_methods
 VARIANTS = ("A", "B")
 DART_MODES = ("smooth", "sharp")
 AVERAGING = ("linear", "spherical")
 NORMAL_WEIGHTS = ("uniform", "angle", "area", "corner-area")
 RENORMALIZE = ("level", "end")
 POSITIONS = ("limit", "level")
-MODES = ("shaded", "isophotes", "weights", "normals", "difference")
+MODES = tuple(m.name for m in PICTURE_MODES)                      # viewer.picture_modes
 NORMAL_FIELDS = ("limit", "subdivided", "blended")
 UP_AXES = ("y", "z")
 
@@ -198,6 +200,12 @@ def _describe(default, **description):
     return field(default=default, metadata={"option": description})
 
 
+def _choices_help(intro: str, records) -> str:
+    """'intro: a (its help), b (its help) or c (its help)' from records with a name and a help."""
+    parts = [f"{r.name} ({r.help})" for r in records]
+    return f"{intro}: " + (", ".join(parts[:-1]) + " or " + parts[-1] if len(parts) > 1 else parts[0])
+
+
 @dataclass(frozen=True)
 class Options:
     """Subdivision, shading and picture options; every value is checked when the object is made."""
@@ -246,10 +254,7 @@ class Options:
         commands="shared", invalidates="plan")
     weights: str = _describe(
         "one-ring", kind="choice", choices=WEIGHT_METHODS, label="Blend weights",
-        help="blend weight method: one-ring (BBK18: 1 at extraordinary vertices and every vertex of "
-             "their faces), ev (AB08: 1 at extraordinary vertices), ev-bilinear (as ev, subdivided with "
-             "bilinear rules), inverse-limit (BBK18: 1 over the vertex's own limit-stencil weight at "
-             "extraordinary vertices, clamped to 1), all (b = 1: pure N_S) or none (b = 0: pure N_L)",
+        help=_choices_help("blend weight method", _WEIGHT_METHOD_RECORDS),
         commands="shared", invalidates="plan")
     variant: str = _describe(
         "B", kind="choice", choices=VARIANTS, label="Variant",
@@ -293,9 +298,7 @@ class Options:
     # what a picture shows (render / view)
     mode: str = _describe(
         "shaded", kind="choice", choices=MODES, label="Mode",
-        help="what the picture shows: shaded (a fixed light, Blinn-Phong), isophotes (stripes of "
-             "dot(N, a fixed direction)), weights (the blend weight b^p, blue 0 to red 1), normals "
-             "(the normal field as colour) or difference (the angle between N_B and N_L as a heat map)",
+        help=_choices_help("what the picture shows", PICTURE_MODES),
         commands="picture", invalidates="picture")
     normals: str = _describe(
         "blended", kind="choice", choices=NORMAL_FIELDS, label="Normal field",

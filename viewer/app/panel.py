@@ -11,8 +11,9 @@ browser (viewer/app/browser.py) are modal windows over the view.
 
 Over the 3D view (``draw_overlays``): in the single view a label in the top left corner names the
 picture (mode, normal field, variant, level; S and W where they are not the defaults); in split
-view each half's label names what differs; the weights and difference modes (and the split view's
-difference heat map) have their colour bar, its ends labelled, at the bottom right of their picture.
+view each half's label names what differs; a picture mode with a colour bar (viewer.picture_modes:
+weights, difference; and the split view's difference heat map) has it, its ends labelled, at the
+bottom right of its picture, in the heat map of viewer.colormap.
 Messages are wrapped to the width they have, never cut off.
 """
 
@@ -23,9 +24,10 @@ from pathlib import Path
 import numpy as np
 from imgui_bundle import imgui, implot
 
-from ..figures.compose import HEAT_STOPS
+from ..colormap import HEAT_STOPS
 from ..mesh.mesh import INFINITE_SHARPNESS
 from ..options import FIELDS, MAX_LEVEL, Options, option_field
+from ..picture_modes import picture_mode
 from .browser import FileBrowser
 from .edits import sharpness_text
 from .input import KEYS
@@ -123,16 +125,12 @@ def picture_label(state: ViewerState, half: str = "left") -> str:
 
 
 def colour_bar(state: ViewerState, half: str) -> tuple | None:
-    """(title, low end, high end) of the colour bar of a half's picture, None for a picture without one:
-    the weights mode shows b^p from 0 to 1, the difference mode the angle between N_B and N_L from
-    0 to the renderer's range (degrees)."""
+    """(title, low end, high end) of the colour bar of a half's picture, None for a picture without one
+    (its mode's ``colour_bar``, viewer.picture_modes: the weights mode shows b^p from 0 to 1, the
+    difference mode the angle between N_B and N_L from 0 to the renderer's range, degrees)."""
     opts = state.options[half]
-    if opts.mode == "weights":
-        return ("blend weight " + ("b" if opts.p == 1 else f"b^{opts.p:g}"), "0", "1")
-    if opts.mode == "difference":
-        from ..gpu.render import DIFFERENCE_RANGE_DEGREES
-        return ("angle N_B to N_L", "0", f"{DIFFERENCE_RANGE_DEGREES:g} deg")
-    return None
+    bar = picture_mode(opts.mode).colour_bar
+    return None if bar is None else bar.text(opts.p)
 
 
 def half_label(state: ViewerState, half: str) -> str:
@@ -762,7 +760,7 @@ def _label(dl, px, py, text, colour, pad, scale, wrap) -> imgui.ImVec2:
 
 
 def _colour_bar(dl, rect, bar, scale: float) -> None:
-    """The heat map's colour bar (HEAT_STOPS, as surface.frag and compare.frag draw it) at the
+    """The heat map's colour bar (viewer.colormap.HEAT_STOPS, as the shaders draw it) at the
     bottom right of ``rect``: its title at its left, its ends' values under its ends."""
     x, y, w, h = rect
     title, low, high = bar

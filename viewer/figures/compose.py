@@ -1,5 +1,6 @@
 """Composing rendered panels into one figure: a grid of labelled cells, row labels on the left, a
-title on top and, where a figure shows blend weights, a colour bar of the heat map.
+title on top and, where a figure shows blend weights, a colour bar of the heat map (viewer.colormap,
+the shaders' map).
 
 Everything is plain numpy on (h, w, 3) uint8 images; the labels are drawn with the bitmap font of
 viewer.figures.font, so a figure needs no imaging library and is the same bytes on every run.
@@ -11,23 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..colormap import heat
 from .font import HEIGHT, DESCENT, draw_text, text_size
 
 PAPER = (255, 255, 255)     # around the panels
 INK = (35, 35, 35)
 GAP = 6                     # pixels between panels
-
-# The heat map of surface.frag (blue 0 -> cyan -> green -> yellow -> red 1), for the colour bar.
-HEAT_STOPS = np.array([(0.10, 0.25, 0.90), (0.10, 0.80, 0.95), (0.20, 0.80, 0.20),
-                       (0.98, 0.90, 0.15), (0.90, 0.12, 0.10)])
-
-
-def heat(x: np.ndarray) -> np.ndarray:
-    """(n, 3) float colours of the heat map at x in [0, 1], as surface.frag's heat()."""
-    t = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0) * 4.0
-    i = np.minimum(t.astype(int), 3)
-    f = (t - i)[:, None]
-    return HEAT_STOPS[i] * (1 - f) + HEAT_STOPS[i + 1] * f
 
 
 def label_scale(panel_height: int) -> int:

@@ -7,8 +7,9 @@ loader
   included text with ``#line`` directives;
 * injects ``#define``s right after the ``#version`` line: the buffer bindings of ``BINDINGS`` (one
   table shared by Python and GLSL, so the two can never disagree), ``SEMISHARP_BINDINGS`` (the guard
-  that ``common.glsl`` checks with ``#error``) and the caller's defines, followed by ``#line`` so the
-  compiler's line numbers are those of the file;
+  that ``common.glsl`` checks with ``#error``), the host's values an included file needs
+  (``INCLUDE_DEFINES``: ``colormap.glsl`` gets the heat map's stops from viewer.colormap) and the
+  caller's defines, followed by ``#line`` so the compiler's line numbers are those of the file;
 * caches compiled programs per (context, file names, defines).
 
 Line numbers of included files are offset by ``_FILE_LINE_STRIDE * k`` (k = 1, 2, ... in include
@@ -24,6 +25,7 @@ import re
 import weakref
 import moderngl
 
+from .. import colormap
 from ..errors import SemisharpError
 
 # Shader storage buffer binding points, by role.  At most 16 per stage (GL 4.3 minimum is 8 for
@@ -61,6 +63,12 @@ BINDINGS = {
     "CAGE_EDGES_BINDING": 6,
     "CAGE_SHARPNESS_BINDING": 7,
     "CORNER_AREA_BINDING": 8,         # draw_corner.glsl: per face corner, its face's area vector
+}
+
+# What the host defines for a shared file when a program includes it (Python's values of the
+# constants the file's code uses, so that the shaders and Python share one table).
+INCLUDE_DEFINES = {
+    "colormap.glsl": colormap.glsl_defines(),
 }
 
 LOCAL_SIZE = 64  # compute work-group size (x); see dispatch_size
@@ -103,7 +111,6 @@ def preprocess(name: str, defines: dict | None = None) -> tuple[str, list[str]]:
     File 0 is ``name``; included files follow in the order they are first included.
     """
     files = [name]
-    all_defines = {**BINDINGS, "SEMISHARP_BINDINGS": 1, **(defines or {})}
 
     def expand(fname: str, number: int, stack: tuple) -> list[str]:
         out = []
@@ -128,6 +135,8 @@ def preprocess(name: str, defines: dict | None = None) -> tuple[str, list[str]]:
         return out
 
     body = expand(name, 0, (name,))
+    shared = {key: value for f in files for key, value in INCLUDE_DEFINES.get(f, {}).items()}
+    all_defines = {**BINDINGS, "SEMISHARP_BINDINGS": 1, **shared, **(defines or {})}
     for idx, line in enumerate(body):
         if _VERSION_RE.match(line):
             head = body[: idx + 1]

@@ -32,7 +32,8 @@ from ..errors import SemisharpError
 from ..indexing import run_index
 from ..memory import keep_heap
 from ..mesh.mesh import corner_neighbours
-from ..options import MODES, NORMAL_FIELDS, Options
+from ..options import NORMAL_FIELDS, Options
+from ..picture_modes import DIFFERENCE_RANGE_DEGREES, picture_mode, shader_defines
 from ..shading.plan import Faces, Plan
 from . import programs
 from .camera import Camera
@@ -42,14 +43,13 @@ from .programs import BINDINGS
 from .tables import fill_buffer, float_buffer, int_buffer, read_floats
 
 DEFAULT_LIGHT = (-0.45, 0.6, 1.0)   # view space: from the upper left, in front (also the isophote direction)
-DIFFERENCE_RANGE_DEGREES = 10.0  # the difference heat map's red
 CAGE_VISIBLE_BEHIND = 0.5   # a cage edge may lie this fraction of its length behind the surface (= picking.VISIBLE_BEHIND)
 HIDDEN_STRENGTH = 0.25      # the opacity of cage edges and highlights hidden behind the surface
 WIRE_COLOR = (0.08, 0.09, 0.11, 0.35)   # the level-L wireframe: thin (1 pixel) and dim
 WIRE_POLYGON_OFFSET = (1.0, 1.0)        # the surface is pushed back this much (factor, units) under it
 
-# Shared with surface.frag as MODE_* / FIELD_* defines (one table, in viewer.options).
-SURFACE_DEFINES = {**{f"MODE_{m.upper()}": i for i, m in enumerate(MODES)},
+# Shared with surface.frag as MODE_* / FIELD_* defines (viewer.picture_modes, viewer.options).
+SURFACE_DEFINES = {**shader_defines(),
                    **{f"FIELD_{f.upper()}": i for i, f in enumerate(NORMAL_FIELDS)}}
 
 
@@ -172,8 +172,10 @@ class Renderer:
         array (no attributes: the triangle index only)."""
         made = self._surfaces.get((mode, normals))
         if made is None:
+            picture = picture_mode(mode)
             prog = programs.render_program(self.ctx, "surface.vert", "surface.frag", {
-                **SURFACE_DEFINES, "SURFACE_MODE": f"MODE_{mode.upper()}", "SURFACE_FIELD": f"FIELD_{normals.upper()}"})
+                **SURFACE_DEFINES, "SURFACE_MODE": picture.define, "SURFACE_FIELD": f"FIELD_{normals.upper()}",
+                "WORLD_SPACE_NORMALS": picture.world_normals})
             vao = self._own(self.ctx.vertex_array(prog, [], index_buffer=self.triangle_index, index_element_size=4))
             made = self._surfaces[(mode, normals)] = (prog, vao)
         return made
@@ -355,13 +357,16 @@ class Renderer:
         self.bind_surface(opts)
         prog, vao = self._surface(opts.mode, opts.normals)
         self._matrices(prog, camera)
-        for name, value in (("p", opts.p), ("isophote_frequency", opts.isophote_frequency),
-                            ("difference_range", DIFFERENCE_RANGE_DEGREES)):
-            if name in prog:  # a uniform the chosen mode does not use is optimised away
-                prog[name] = float(value)
-        if "light_direction" in prog:
-            d = np.asarray(light, dtype=np.float64)
-            prog["light_direction"] = tuple(float(v) for v in d / (np.linalg.norm(d) or 1.0))
+        for name in ("p",) + picture_mode(opts.mode).uniforms:   # p: every mode's N_B
+            if name not in prog:   # a uniform the picture does not use is optimised away
+                continue
+            if name == "light_direction":
+                d = np.asarray(light, dtype=np.float64)
+                prog[name] = tuple(float(v) for v in d / (np.linalg.norm(d) or 1.0))
+            elif name == "difference_range":
+                prog[name] = float(DIFFERENCE_RANGE_DEGREES)
+            else:                  # an Options field of that name (picture_modes)
+                prog[name] = float(getattr(opts, name))
         wire = bool(opts.wireframe) and self.num_triangle_corners > 0
         if wire:   # the surface a little behind its own edges, so that they pass the depth test
             ctx.polygon_offset = WIRE_POLYGON_OFFSET
