@@ -18,6 +18,10 @@ and refine; ``"picture"``: view and render) and what a change of it invalidates:
 Each kind implies the ones after it (new refinement tables need a new plan, which is evaluated and
 drawn); :meth:`Options.changes` tells what differs between two option objects.
 
+The choices of ``weights`` and ``mode`` and their help texts are read from the registries of
+blend-weight methods (viewer.weight_methods) and picture modes (viewer.picture_modes), which also
+say what each method or mode needs.
+
 An ``Options`` is validated when it is made: a bad value raises a ``SemisharpError`` naming the
 field and its flag, e.g. ``option variant (--variant): invalid value 'C'; allowed: A, B``.  The
 shading level S and the weights level W must not exceed the level L; the command line refuses
