@@ -17,11 +17,11 @@ from __future__ import annotations
 import ctypes
 import os
 import sys
-import time
 from pathlib import Path
 
 from ..errors import SemisharpError
 from ..options import Options
+from .clock import Clock, Deadline, default_clock, pause
 
 MIN_SIZE = (320, 240)
 FONT_SIZE = 15.0
@@ -83,10 +83,11 @@ def check_display() -> None:
 
 class ViewerWindow:
     """A glfw window showing a ViewerState; ``step()`` draws one frame.  Use as a context manager
-    or call ``close()``.  Only one at a time per process (glfw and ImGui are global)."""
+    or call ``close()``.  Only one at a time per process (glfw and ImGui are global).  ``clock``
+    (viewer/app/clock.py) is the state's and times the frames."""
 
     def __init__(self, path: str, options: Options, size=(1280, 800), cage: bool = False, mesh=None,
-                 worker=None, recent=None):
+                 worker=None, recent=None, clock: Clock = default_clock):
         from ..mesh.io import read_mesh
 
         mesh = mesh if mesh is not None else read_mesh(path)
@@ -102,6 +103,7 @@ class ViewerWindow:
         from .state import ViewerState
 
         self._glfw, self._imgui, self._implot = glfw, imgui, implot
+        self.clock = clock
         self._errors: list[str] = []
         glfw.set_error_callback(lambda code, text: self._errors.append(
             text.decode(errors="replace") if isinstance(text, bytes) else str(text)))
@@ -116,7 +118,7 @@ class ViewerWindow:
             self.ctx = moderngl.create_context(require=430)
             check_capabilities(self.ctx)
             self._start_imgui()
-            self.state = ViewerState(mesh, path, options, cage=cage, worker=worker, recent=recent)
+            self.state = ViewerState(mesh, path, options, cage=cage, worker=worker, recent=recent, clock=clock)
             self.state.gpu_name = self.ctx.info.get("GL_RENDERER", "")
             self.state.worker.on_done = glfw.post_empty_event      # show a finished plan at once
             self.scene = Scene(self.ctx)
@@ -357,7 +359,7 @@ class ViewerWindow:
         if fb[0] <= 0 or fb[1] <= 0 or win[0] <= 0 or win[1] <= 0:   # minimised
             glfw.wait_events_timeout(0.1)
             return True
-        start = self._last_step = time.perf_counter()
+        start = self._last_step = self.clock()
         state.tick(start)
         title = f"semisharp - {Path(state.path).name}{' *' if state.dirty else ''}"
         if title != self._title:
@@ -394,7 +396,7 @@ class ViewerWindow:
         self.frames += 1
         self._quiet_frames = 0 if self._events != self._events_seen else self._quiet_frames + 1
         self._events_seen = self._events
-        state.frame_times.append(time.perf_counter() - start)
+        state.frame_times.append(self.clock() - start)
         if state.view.animate:
             state.animation_frames.append(state.frame_times[-1])
         return True
@@ -438,7 +440,7 @@ class ViewerWindow:
         worker = self.state.worker
         if worker.has_results():
             return self.step()         # new tables: on screen now (their wake-up event may be spent)
-        wait = self._last_step + BUILD_FRAME_INTERVAL - time.perf_counter()
+        wait = self._last_step + BUILD_FRAME_INTERVAL - self.clock()
         if worker.busy() and wait > 0:
             # input while tables build (a slider dragged): fewer frames leave the worker the
             # processor, so the newest value reaches the screen sooner; the events wait for the next
@@ -480,7 +482,7 @@ class ViewerWindow:
 
     def wait_until_shown(self, timeout: float = 60.0) -> None:
         """Step frames until every requested plan is on screen (tests and scripted runs)."""
-        end = time.monotonic() + timeout
+        deadline = Deadline(timeout)
         while True:
             if not self.step():
                 return
@@ -492,9 +494,9 @@ class ViewerWindow:
                 return
             if state.shown["left"] is None and state.error:
                 raise SemisharpError(state.error)
-            if time.monotonic() > end:
+            if deadline.passed():
                 raise SemisharpError("the viewer's tables took too long to build")
-            time.sleep(0.002)
+            pause(0.002)
 
     def run(self, frames: int | None = None, screenshot: str | None = None) -> int:
         """The event loop until the window closes (0); with ``frames``, draw that many frames once

@@ -11,9 +11,10 @@ event loop (glfw.post_empty_event) so that a result is shown at once.
 from __future__ import annotations
 
 import threading
-import time
 from dataclasses import dataclass
 from typing import Any, Callable
+
+from .clock import Clock, default_clock
 
 
 @dataclass(frozen=True)
@@ -29,9 +30,11 @@ class Done:
 
 
 class Worker:
-    """One daemon thread running the newest job of each slot, oldest request first."""
+    """One daemon thread running the newest job of each slot, oldest request first; ``clock``
+    times the jobs (``Done.seconds``)."""
 
-    def __init__(self, name: str = "semisharp-worker"):
+    def __init__(self, name: str = "semisharp-worker", clock: Clock = default_clock):
+        self.clock = clock
         self._lock = threading.Condition()
         self._pending: dict[str, tuple[int, Callable[[], Any], Any]] = {}
         self._latest: dict[str, int] = {}      # the newest ticket per slot (pending, running or done)
@@ -79,14 +82,8 @@ class Worker:
 
     def wait_idle(self, timeout: float = 60.0) -> bool:
         """Block until nothing is pending or running (tests and scripted runs); False on timeout."""
-        end = time.monotonic() + timeout
         with self._lock:
-            while self._pending or self._running is not None:
-                left = end - time.monotonic()
-                if left <= 0:
-                    return False
-                self._lock.wait(left)
-            return True
+            return self._lock.wait_for(lambda: not self._pending and self._running is None, timeout)
 
     def close(self) -> None:
         """Stop the thread after the job it is running (pending jobs are dropped)."""
@@ -106,13 +103,13 @@ class Worker:
                 slot = min(self._pending, key=lambda s: self._pending[s][0])
                 ticket, job, tag = self._pending.pop(slot)
                 self._running = slot
-            start = time.perf_counter()
+            start = self.clock()
             value, error = None, None
             try:
                 value = job()
             except BaseException as exc:   # reported to the window's thread, which shows it
                 error = exc
-            seconds = time.perf_counter() - start
+            seconds = self.clock() - start
             with self._lock:
                 self._running = None
                 self._done.append(Done(slot, ticket, value, error, seconds, tag))
