@@ -13,6 +13,7 @@ from ..mesh.mesh import Mesh
 from . import loop
 from .limit import build_limit
 from .loop_limit import build_loop_limit
+from .quad_children import child_corner_parent_face, level_counts
 from .refine import RefineOptions, child_topology, control_level, control_topology, subdivide
 from .topology import Level
 
@@ -38,24 +39,9 @@ class SchemeSteps:
     build_limit: Callable
 
 
-def level_counts(mesh_counts: tuple[int, int, int, int], level: int) -> tuple[int, int, int]:
-    """(V, F, E) after `level` steps from (V0, F0, E0, C0) control counts, in closed form:
-    V' = V + F + E,  F' = C,  E' = 2E + C,  C' = 4C."""
-    v, f, e, c = mesh_counts
-    for _ in range(level):
-        v, f, e, c = v + f + e, c, 2 * e + c, 4 * c
-    return v, f, e
-
-
-def _catmark_child_corner_parent_face(parent: Level, child: Level) -> np.ndarray:
-    # child quad q is parent corner q's (viewer.subdiv.refine): 4 child corners per parent corner
-    # (topology alone: kept with the child's topology)
-    return child._c("parent_corner_face", lambda: np.repeat(parent.corner_face, 4))
-
-
 SCHEMES = {
     "catmark": SchemeSteps("catmark", control_topology, control_level, child_topology, subdivide, level_counts,
-                           _catmark_child_corner_parent_face, build_limit),
+                           child_corner_parent_face, build_limit),
     "loop": SchemeSteps("loop", loop.loop_control_topology, loop.loop_control_level, loop.loop_child_topology,
                         loop.loop_subdivide, loop.loop_level_counts, loop.child_corner_parent_face,
                         build_loop_limit),

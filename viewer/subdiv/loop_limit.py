@@ -30,7 +30,7 @@ import numpy as np
 
 from . import rules
 from .limit import LimitTables, corner_sum_table
-from .refine import limit_rules
+from .masks import limit_rules
 from .sectors import Sectors, compute_sectors, fan_block
 from .tables import RowBlocks
 from .topology import Level

@@ -1,4 +1,4 @@
-"""Catmull-Clark rules with (semi-)sharp creases as pure, vectorised functions.
+"""Catmull-Clark and Loop rules with (semi-)sharp creases as pure, vectorised functions.
 
 They know no mesh: inputs are valences, sharpness values (float32) and rule codes; outputs are
 weights.  The rules are those of the de-facto standard (RenderMan / OpenSubdiv "catmark"):
@@ -10,7 +10,14 @@ weights.  The rules are those of the de-facto standard (RenderMan / OpenSubdiv "
     sharp edge        e' = (v0 + v1) / 2
     transitions       mask = w * parent_mask + (1 - w) * child_mask (DeRose et al. 1998)
 
+Loop's smooth masks (triangles; the crease, corner and transition rules are the same):
+
+    smooth vertex     v' = (1 - n beta) v + beta sum(edge neighbours),  n = number of faces,
+                      beta = 1/16 for n = 6, else (5/8 - (3/8 + 1/4 cos(2 pi / n))^2) / n  (Loop 1987)
+    smooth edge       e' = 3/8 (v0 + v1) + 1/8 (o0 + o1)  o0, o1: the opposite vertices
+
 Sharpness is float32 and decays in float32, as in OpenSubdiv (so 0.1 is 0.100000001490116).
+What a level's masks are made of these rules is viewer.subdiv.masks.
 """
 
 from __future__ import annotations
@@ -87,6 +94,18 @@ def smooth_vertex_weights(valence: np.ndarray):
     """(self, per edge neighbour, per face point) of the smooth vertex rule."""
     n = np.maximum(np.asarray(valence, dtype=np.float64), 1.0)
     return (n - 2.0) / n, 1.0 / (n * n), 1.0 / (n * n)
+
+
+LOOP_SMOOTH_EDGE_VERTEX = 0.375     # Loop's smooth edge: each end
+LOOP_SMOOTH_EDGE_OPPOSITE = 0.125   # Loop's smooth edge: each opposite vertex
+
+
+def loop_smooth_vertex_weights(num_faces) -> tuple[np.ndarray, np.ndarray]:
+    """(self, per edge neighbour) of Loop's smooth vertex mask for n faces (float64, as OpenSubdiv)."""
+    n = np.maximum(np.asarray(num_faces, dtype=np.float64), 1.0)
+    beta = 0.25 * np.cos(2.0 * np.pi / n) + 0.375
+    ew = np.where(n == 6, 0.0625, (0.625 - beta * beta) / n)
+    return np.where(n == 6, 0.625, 1.0 - ew * n), ew
 
 
 # ---------------------------------------------------------------------------------------------

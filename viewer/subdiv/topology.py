@@ -3,6 +3,10 @@
 Corner c is the c-th entry of the face CSR: vertex ``face_indices[c]`` of face ``corner_face[c]``.
 ``corner_edge[c]`` is the edge from that vertex to the next one of the face.  Every interior edge has
 two corners that start it (one per face, in opposite directions); a boundary edge has one.
+
+A refined level carries the record of the step that made it (``Refinement``, OpenSubdiv's
+Vtr::Refinement: viewer.subdiv.quad_children, viewer.subdiv.triangle_children), which gives some
+of its derived arrays in closed form from the parent's; the others are derived from its own arrays.
 """
 
 from __future__ import annotations
@@ -24,6 +28,39 @@ class TopologyError(SemisharpError):
         self.message, self.face = message, int(face)
 
 
+class Refinement:
+    """What one refinement step knows of its child level in closed form from the parent (OpenSubdiv's
+    Vtr::Refinement): the child's face size and the makers of the derived arrays named in
+    ``closed_forms`` (methods of the same name, called with the child level).
+
+    ``Level`` takes each closed form once, the first time the array is asked for (``take``), and
+    keeps it in its cache; after the last one is taken the record lets its parent go (a child level
+    does not keep its parent's arrays alive longer than it needs them).
+    """
+
+    face_size = 0                        # the corners of every child face (0: not one size)
+    closed_forms: tuple[str, ...] = ()   # the child's derived arrays this step makes in closed form
+
+    def __init__(self, parent: "Level"):
+        self.parent = parent
+        self._pending = set(self.closed_forms)
+
+    def has(self, name: str) -> bool:
+        """Whether the closed form ``name`` is there still to be taken."""
+        return name in self._pending
+
+    def take(self, name: str, child: "Level", *args):
+        """The closed form ``name`` of ``child`` (``getattr(self, name)(child, *args)``), once; None
+        where this step has none or it was taken before."""
+        if name not in self._pending:
+            return None
+        made = getattr(self, name)(child, *args)
+        self._pending.discard(name)
+        if not self._pending:
+            self.parent = None
+        return made
+
+
 @dataclass
 class Level:
     num_vertices: int
@@ -35,26 +72,35 @@ class Level:
     edge_sharpness: np.ndarray    # (E,) float32
     vertex_sharpness: np.ndarray  # (V,) float32
     face_holes: np.ndarray        # (F,) bool
+    refinement: Refinement | None = None    # the step that made this level (None: a control level)
 
     # ---- derived arrays, computed on demand and cached -------------------------------------
     # Every cached array depends on the topology alone, so levels that share a topology share it.
     def __post_init__(self):
         self._cache = {}
+        if self.refinement is not None and self.refinement.face_size:
+            self._cache["face_size"] = self.refinement.face_size
 
     def with_sharpness(self, edge_sharpness: np.ndarray, vertex_sharpness: np.ndarray,
                        face_holes: np.ndarray) -> "Level":
-        """The same topology (arrays and derived-array cache shared, not copied) with other sharpness."""
+        """The same topology (arrays, refinement record and derived-array cache shared, not copied)
+        with other sharpness."""
         other = Level(self.num_vertices, self.face_offsets, self.face_indices, self.edges, self.corner_edge,
-                      self.edge_corners, edge_sharpness, vertex_sharpness, face_holes)
+                      self.edge_corners, edge_sharpness, vertex_sharpness, face_holes, self.refinement)
         other._cache = self._cache
         return other
 
     def _c(self, key, fn):
+        """The derived value ``key`` of this topology, made by fn() when first asked for."""
         if key not in self._cache:
-            # a refined level may leave a closed form from its parent under key + "_closed"
-            # (viewer.subdiv.refine.child_topology): made instead of fn, when first used
-            closed = self._cache.pop(key + "_closed", None)
-            self._cache[key] = closed() if closed is not None else fn()
+            self._cache[key] = fn()
+        return self._cache[key]
+
+    def _derived(self, key, name, fn):
+        """As _c, but taken from the refinement's closed form ``name`` where it has one."""
+        if key not in self._cache:
+            made = self.refinement.take(name, self) if self.refinement is not None else None
+            self._cache[key] = fn() if made is None else made
         return self._cache[key]
 
     @property
@@ -79,7 +125,7 @@ class Level:
         return self._c("face_size", f)
 
     def _made_uniform(self) -> int:
-        # the face size of a level made with faces of one size (refinement steps say so in the cache)
+        # the face size of a level made with faces of one size (its Refinement says so: in the cache)
         return self._cache.get("face_size", 0)
 
     @property
@@ -124,15 +170,17 @@ class Level:
 
     @property
     def edge_is_boundary(self) -> np.ndarray:
-        return self._c("edge_is_boundary", lambda: self.edge_corners[:, 1] < 0)
+        return self._derived("edge_is_boundary", "edge_is_boundary", lambda: self.edge_corners[:, 1] < 0)
 
     @property
     def vertex_face_count(self) -> np.ndarray:
-        return self._c("vfc", lambda: np.bincount(self.face_indices, minlength=self.num_vertices))
+        return self._derived("vfc", "vertex_face_count",
+                             lambda: np.bincount(self.face_indices, minlength=self.num_vertices))
 
     @property
     def vertex_edge_count(self) -> np.ndarray:
-        return self._c("vec", lambda: np.bincount(self.edges.ravel(), minlength=self.num_vertices))
+        return self._derived("vec", "vertex_edge_count",
+                             lambda: np.bincount(self.edges.ravel(), minlength=self.num_vertices))
 
     @property
     def vertex_boundary(self) -> np.ndarray:
@@ -150,7 +198,7 @@ class Level:
         def f():
             e = self.corner_edge
             return 2 * e + (np.take(self.edges[:, 1], e) == self.face_indices)
-        return self._c("corner_end", f)
+        return self._derived("corner_end", "corner_end", f)
 
     @property
     def corner_twin(self) -> np.ndarray:
@@ -170,7 +218,7 @@ class Level:
         of the face across edge i+1.  A boundary vertex's ring starts at the corner whose edge 0 is a
         boundary edge and ends at the corner whose edge i+1 is one.
         """
-        return self._c("ring", self._build_ring)
+        return self._derived("ring", "ring", self._build_ring)
 
     @property
     def ring_position(self):
@@ -187,12 +235,12 @@ class Level:
         """The vertices seen from each ring position (``ring[1]`` order): (C,) the vertex after v in
         the position's face (the far end of its edge 0) and (C,) the vertex after that (opposite v in a
         quad, the far end of edge 1 in a triangle)."""
-        def f():     # (a refined level has it in closed form from its parent: viewer.subdiv.refine)
+        def f():
             ring = self.ring[1]
             after = self.next_corner(ring)
             opposite = ring ^ 2 if self.face_size == 4 else self.next_corner(after)
             return np.take(self.face_indices, after), np.take(self.face_indices, opposite)
-        return self._c("ring_fan", f)
+        return self._derived("ring_fan", "ring_fan", f)
 
     def _build_ring(self):
         nv, nc = self.num_vertices, self.num_corners
