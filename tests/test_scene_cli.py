@@ -172,3 +172,71 @@ def test_every_shared_scene_refines_whole(shared_dir, tmp_path):
         source = Usd.Stage.Open(str(path))
         assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.GetStageUpAxis(source), path.name
         assert stage.GetRootLayer().pseudoRoot.HasInfo("metersPerUnit"), path.name
+
+
+def metadata_errors(path: Path) -> list:
+    """usd-core's StageMetadataChecker (upAxis, metersPerUnit, defaultPrim) on a written file."""
+    validation = pytest.importorskip("pxr.UsdValidation")
+    checker = validation.ValidationRegistry().GetOrLoadValidatorByName("usdGeomValidators:StageMetadataChecker")
+    return [e.GetMessage() for e in checker.Validate(Usd.Stage.Open(str(path)))]
+
+
+def test_convert_keeps_the_scene_as_authored(tmp_path, shared_dir):
+    source = Path(shared_dir) / "data" / "usd-scenes" / "testUsdImagingGLPrimvarRefinement.usda"
+    out = tmp_path / "out.usda"
+    assert main(["convert", str(source), "-o", str(out)]) == 0
+    a, b = Usd.Stage.Open(str(source)), Usd.Stage.Open(str(out))
+    cache_a, cache_b = UsdGeom.XformCache(), UsdGeom.XformCache()
+    meshes = [p for p in a.Traverse() if p.IsA(UsdGeom.Mesh)]
+    assert len(meshes) == 4
+    for p in meshes:
+        q = b.GetPrimAtPath(p.GetPath())                                  # the same prim path
+        assert q and q.IsA(UsdGeom.Mesh), p.GetPath()
+        assert cache_a.GetLocalToWorldTransform(p) == cache_b.GetLocalToWorldTransform(q)
+        names = {pv.GetName() for pv in UsdGeom.PrimvarsAPI(p).GetPrimvars()}
+        assert names and names == {pv.GetName() for pv in UsdGeom.PrimvarsAPI(q).GetPrimvars()}
+        for pv in UsdGeom.PrimvarsAPI(p).GetPrimvars():                   # displayColor, st, custom ones
+            other = UsdGeom.PrimvarsAPI(q).GetPrimvar(pv.GetPrimvarName())
+            assert other.Get() == pv.Get() and other.GetInterpolation() == pv.GetInterpolation()
+    assert UsdGeom.GetStageUpAxis(b) == UsdGeom.GetStageUpAxis(a) == UsdGeom.Tokens.z
+    assert b.GetRootLayer().pseudoRoot.HasInfo("metersPerUnit")
+    assert metadata_errors(out) == []
+
+
+def test_convert_narrowed_by_prim_keeps_the_path_to_it(tmp_path):
+    path = two_boxes(tmp_path)
+    out = tmp_path / "right.usdc"
+    assert main(["convert", str(path), "--prim", "/World/Right", "-o", str(out)]) == 0
+    stage = Usd.Stage.Open(str(out))
+    assert [str(p.GetPath()) for p in stage.Traverse()] == ["/World", "/World/Right"]
+    right = stage.GetPrimAtPath("/World/Right")
+    assert np.array(UsdGeom.XformCache().GetLocalToWorldTransform(right))[3, 0] == 4
+    assert UsdGeom.GetStageMetersPerUnit(stage) == 0.5
+
+
+def test_every_usd_output_passes_the_stage_metadata_checker(tmp_path):
+    path = two_boxes(tmp_path)
+    outputs = []
+    for args in (["refine", str(path), "--level", "1"], ["convert", str(path)],
+                 ["refine", str(tmp_path / "box.obj"), "--level", "1"], ["convert", str(tmp_path / "box.obj")]):
+        (tmp_path / "box.obj").write_text("".join(f"v {x} {y} {z}\n" for x, y, z in BOX) + "".join(
+            "f " + " ".join(str(BOX_INDICES[4 * f + k] + 1) for k in range(4)) + "\n" for f in range(6)))
+        out = tmp_path / f"out{len(outputs)}.usda"
+        assert main([*args, "-o", str(out)]) == 0
+        outputs.append(out)
+    for out in outputs:
+        assert metadata_errors(out) == [], out.read_text()[:400]
+
+
+def test_metrics_reports_every_mesh_and_the_total(tmp_path, capsys):
+    import json
+    path = two_boxes(tmp_path)
+    assert main(["metrics", str(path), "--level", "2", "--json", str(tmp_path / "m.json")]) == 0
+    report = capsys.readouterr().out
+    assert f"{path}:/World/Left" in report and f"{path}:/World/Right" in report
+    assert "total of 2 meshes" in report.splitlines()[-1]
+    data = json.loads((tmp_path / "m.json").read_text())
+    assert [m["mesh"] for m in data["meshes"]] == [f"{path}:/World/Left", f"{path}:/World/Right"]
+    assert data["total"]["vertices"] == sum(m["vertices"] for m in data["meshes"]) == 2 * 98
+    assert main(["metrics", str(path), "--prim", "/World/Left", "--level", "2"]) == 0
+    assert "total" not in capsys.readouterr().out

@@ -45,16 +45,17 @@ def make_evaluator(plan, backend: str = "cpu"):
     return CpuEvaluator(plan)
 
 
-def refine(mesh: Mesh, options: Options, normals: str | None = None, backend: str = "cpu",
-           plan=None) -> Refined:
+def refine(mesh: Mesh, options: Options, normals: str | None = None, backend: str = "cpu") -> Refined:
     """Refine to options.level and evaluate positions, limits and (optionally) per-corner normals.
 
     backend "gpu" evaluates the same plan with the GPU pipeline and reads the buffers back.
-    ``plan``: the mesh's plan where it is built already (instances of one prototype share one).
     """
     from .shading.build import build_plan
+    return refine_with(build_plan(mesh, options), mesh, options, normals, backend)
 
-    plan = plan if plan is not None else build_plan(mesh, options)
+
+def refine_with(plan, mesh: Mesh, options: Options, normals: str | None = None, backend: str = "cpu") -> Refined:
+    """``refine`` with the mesh's plan built already (the instances of one prototype share one)."""
     with make_evaluator(plan, backend) as evaluator:
         evaluator.set_control_positions(mesh.positions)
         evaluator.evaluate(options.averaging)

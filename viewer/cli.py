@@ -375,6 +375,15 @@ def _cmd_convert(args) -> int:
         raise SemisharpError("cannot write a .usdz package: write .usda or .usdc (and package it with usdzip)",
                              str(args.output))
     check_suffix(args.output, (".obj",) + tuple(WRITE_SUFFIXES), "convert")
+    from .mesh.io import is_usd
+    if is_usd(args.mesh) and os.path.splitext(str(args.output))[1].lower() in WRITE_SUFFIXES:
+        # USD to USD: the scene whole, as authored (its meshes checked first: a bad one is named)
+        from .atomic import atomic_output
+        from .mesh.usd import write_flattened
+        read_scene_of(args)
+        with atomic_output(args.output) as tmp:
+            write_flattened(args.mesh, tmp, args.output, prims=args.prim)
+        return 0
     write_mesh(read_mesh_of(args), args.output)
     return 0
 
@@ -514,12 +523,14 @@ def _cmd_metrics(args) -> int:
     options = options_from_args(args)
     with _layer_of("metrics"):
         from .metrics import run_metrics
+    # a USD file is a scene: every --prim (and --time, an explicit --scheme) goes to its reader
+    files = {k: v for k, v in dict(prim=args.prim, time=args.time, scheme=args.scheme).items() if v is not None}
     if args.json is None:
-        rc = run_metrics(args.mesh, options, None, **file_options(args))
+        rc = run_metrics(args.mesh, options, None, **files)
     else:
         # the output path is checked (and a temporary file made beside it) before the work starts
         with atomic_output(args.json) as tmp:
-            rc = run_metrics(args.mesh, options, str(tmp), **file_options(args))
+            rc = run_metrics(args.mesh, options, str(tmp), **files)
     return rc if isinstance(rc, int) else 0
 
 

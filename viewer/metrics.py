@@ -179,15 +179,50 @@ def format_report(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_metrics(mesh_path: str, options: Options, json_path: str | None = None, prim: str | None = None,
-                time: float | None = None) -> int:
-    """The command: measure, print one line per measure, optionally write the JSON.  ``prim`` and
-    ``time`` pick a USD file's mesh (viewer.mesh.io.read_mesh)."""
-    from .atomic import write_text_atomic
-    from .mesh.io import read_mesh
+TOTALLED = ("vertices", "slots", "zero_weight_slots", "small_weight_slots")
 
-    result = measure(read_mesh(mesh_path, prim=prim, time=time), options, source=mesh_path)
+
+def scene_total(results: list) -> dict:
+    """The counts of several meshes' results added up (the roughness and angles stay per mesh)."""
+    total = {k: sum(r[k] for r in results) for k in TOTALLED}
+    total["normal_table_entries"] = {k: sum(r["normal_table_entries"][k] for r in results)
+                                     for k in ("needed", "total")}
+    total["meshes"] = len(results)
+    return total
+
+
+def format_total(total: dict, source: str) -> str:
+    n, slots = total["normal_table_entries"], max(total["slots"], 1)
+    return (f"semisharp metrics: {source}, total of {total['meshes']} meshes: {total['vertices']} vertices, "
+            f"{total['slots']} normal slots, b = 0 in {total['zero_weight_slots']} "
+            f"({100.0 * total['zero_weight_slots'] / slots:.1f}%), b < {SMALL_WEIGHT:g} in "
+            f"{total['small_weight_slots']} ({100.0 * total['small_weight_slots'] / slots:.1f}%), "
+            f"normal-table entries needed {n['needed']} of {n['total']}\n")
+
+
+def run_metrics(mesh_path: str, options: Options, json_path: str | None = None, prim=None,
+                time: float | None = None, scheme: str | None = None) -> int:
+    """The command: measure, print one line per measure, optionally write the JSON.  A USD file is
+    a scene (viewer.mesh.scene; ``prim``: a path or a list of paths narrowing it, ``time``): each
+    drawn mesh is measured and reported under its prim path, then the counts in total (JSON:
+    ``{"scene", "meshes": [result, ...], "total"}``); a scene of one mesh reports as a plain file."""
+    from .atomic import write_text_atomic
+    from .mesh.io import is_usd, read_mesh
+
+    if not is_usd(mesh_path):
+        results = [measure(read_mesh(mesh_path, prim=prim, time=time), options, source=mesh_path)]
+    else:
+        from .mesh.scene import read_scene
+        scene = read_scene(mesh_path, prims=prim, time=time, scheme=scheme)
+        results = [measure(m.mesh, options, source=mesh_path if len(scene.meshes) == 1 else f"{mesh_path}:{m.path}")
+                   for m in scene.meshes]
+    if len(results) == 1:
+        document, report = results[0], format_report(results[0])
+    else:
+        total = scene_total(results)
+        document = {"scene": mesh_path, "meshes": results, "total": total}
+        report = "".join(format_report(r) for r in results) + format_total(total, mesh_path)
     if json_path is not None:
-        write_text_atomic(json_path, json.dumps(result, indent=2) + "\n")
-    print(format_report(result), end="")
+        write_text_atomic(json_path, json.dumps(document, indent=2) + "\n")
+    print(report, end="")
     return 0

@@ -3,7 +3,7 @@ mesh refined, baked or drawn, framed together.
 
 * ``scene_plans(scene, options)``: prototype key -> (plan, options resolved for that mesh): the
   instances of one prototype have one topology, so one plan (built once) serves them all;
-* ``refine_scene``: every mesh refined (``viewer.api.refine`` with its prototype's plan);
+* ``refine_scene``: every mesh refined (``viewer.api.refine_with`` its prototype's plan);
 * ``bake_scene``: those as BakedMeshes at their prim paths with their transforms, in the stage's
   up axis and unit (the writers of viewer.bake write one stage, or one OBJ with an ``o`` group per
   mesh);
@@ -33,12 +33,12 @@ def scene_plans(scene: Scene, options: Options) -> dict:
 
 def refine_scene(scene: Scene, options: Options, normals: str | None = None, backend: str = "cpu") -> list:
     """[(SceneMesh, viewer.api.Refined)] in scene order."""
-    from .api import refine
+    from .api import refine_with
     plans = scene_plans(scene, options)
     out = []
     for m in scene.meshes:
         plan, resolved = plans[m.prototype]
-        out.append((m, refine(m.mesh, resolved, normals=normals, backend=backend, plan=plan)))
+        out.append((m, refine_with(plan, m.mesh, resolved, normals=normals, backend=backend)))
     return out
 
 

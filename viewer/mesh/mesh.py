@@ -39,6 +39,8 @@ class Mesh:
     smooth_triangles      None | "catmark" | "smooth"
     scheme                None | "catmark" | "loop"   (a USD file's subdivisionScheme; OBJ has no such tag)
     up_axis               None | "y" | "z"   (a USD stage's upAxis; the ``up`` option follows it unless given)
+    meters_per_unit       None | float: a USD stage's metersPerUnit (its fallback 0.01 where not authored);
+                          None for OBJ, which does not say
     """
 
     positions: np.ndarray
@@ -53,6 +55,7 @@ class Mesh:
     smooth_triangles: str | None = None
     scheme: str | None = None
     up_axis: str | None = None
+    meters_per_unit: float | None = None
     source: str = "<memory>"
     face_lines: np.ndarray | None = None   # (F,) line of each face in the source file, for error messages
     layout: object = field(default=None, compare=False, repr=False)   # an OBJ file's obj.ObjLayout (saving)

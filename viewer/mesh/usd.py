@@ -45,7 +45,8 @@ Sharpness is float32 as in the file, and must be finite and >= 0 (10 or more is 
 Anything that is not a valid mesh is one SemisharpError ``"FILE:PRIM: message"``.
 
 Writing (``.usda``, ``.usdc``, ``.usd`` as usdc) makes a stage with one UsdGeomMesh ``/NAME``
-(NAME: the output file's name; the default prim; up axis Z for a mesh whose up axis is z, else Y): ``points`` (float32) and ``extent``,
+(NAME: the output file's name; the default prim; up axis Z for a mesh whose up axis is z, else Y;
+``metersPerUnit`` authored: the source stage's, ``OBJ_METERS_PER_UNIT`` for a mesh read from OBJ): ``points`` (float32) and ``extent``,
 the faces, the mesh's ``subdivisionScheme`` where it carries one (else the fallback, catmullClark), one crease of length 2 per crease edge with its
 sharpness, the corners, the holes and the tags the mesh carries, plus ``semisharp:doublePoints``
 where a position is not a float32 value.  So reading what was written gives the same mesh bit for
@@ -70,6 +71,9 @@ READ_SUFFIXES = (".usd", ".usda", ".usdc", ".usdz")
 WRITE_SUFFIXES = (".usd", ".usda", ".usdc")
 INSTALL_HINT = ("reading or writing USD files needs Pixar's usd-core, which is not installed: "
                 "pip install 'semisharp[usd]' (or: pip install usd-core)")
+
+#: the length of an OBJ file's unit in metres, which OBJ does not say (USD outputs author it)
+OBJ_METERS_PER_UNIT = 1.0
 
 SUBDIVIDED_SCHEMES = ("catmullClark", "loop")
 SCHEME_FROM_USD = {"catmullClark": "catmark", "loop": "loop"}
@@ -496,6 +500,7 @@ def _read_prim(prim, time, where, notify, modules, scheme: str | None = None, ma
         tags["crease_method"] = value
     if str(UsdGeom.GetStageUpAxis(prim.GetStage())).upper() == "Z":
         tags["up_axis"] = "z"        # Y, USD's fallback, is the option's own default: not recorded
+    tags["meters_per_unit"] = float(UsdGeom.GetStageMetersPerUnit(prim.GetStage()))
 
     return Mesh(np.ascontiguousarray(positions, np.float64), offsets, np.ascontiguousarray(indices, np.int64),
                 crease_edges, crease_sharpness, vertex_sharpness, holes, source=where, **tags)
@@ -568,6 +573,8 @@ def format_usd_stage(mesh: Mesh, name: str = "Mesh"):
     prim_name = Tf.MakeValidIdentifier(name) if name else "Mesh"
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z if getattr(mesh, "up_axis", None) == "z" else UsdGeom.Tokens.y)
+    # the unit of the stage it was read from; an OBJ says none: the one the bake takes for OBJ
+    UsdGeom.SetStageMetersPerUnit(stage, mesh.meters_per_unit if mesh.meters_per_unit else OBJ_METERS_PER_UNIT)
     usd_mesh = UsdGeom.Mesh.Define(stage, Sdf.Path.absoluteRootPath.AppendChild(prim_name))
     stage.SetDefaultPrim(usd_mesh.GetPrim())
     vt_points = Vt.Vec3fArray.FromNumpy(points)
@@ -638,3 +645,39 @@ def export_stage(stage, path, where: str) -> None:
         diagnostics.TakeUncoalescedDiagnostics()
     if not ok:
         raise SemisharpError("cannot write the USD file", where)
+
+
+def write_flattened(source, path, destination=None, prims=None) -> None:
+    """The composed stage of the USD file ``source`` flattened into one layer at ``path`` (.usda,
+    .usdc, .usd by its suffix): every prim at its own path with its transforms, and every attribute,
+    primvar (displayColor, st, normals, custom ones), relationship and time sample as authored.
+    ``upAxis`` is kept (authored as USD's fallback, Y, where the source does not say) and
+    ``metersPerUnit`` authored (USD's fallback 0.01 where the source does not say).  ``prims``: keep
+    only the prims at or below these paths (and their ancestors).  Errors name ``destination``."""
+    where = str(destination if destination is not None else path)
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdUtils, Vt = _pxr(where)
+    stage, warning, diagnostics = open_stage(source)
+    try:
+        layer = stage.Flatten()
+        if prims:
+            wanted = [Sdf.Path(p) for p in prims]
+
+            def prune(spec):
+                for child in list(spec.nameChildren):
+                    path = child.path
+                    if any(path.HasPrefix(w) for w in wanted):
+                        continue                      # wanted: kept whole
+                    if any(w.HasPrefix(path) for w in wanted):
+                        prune(child)                  # an ancestor of a wanted prim: kept, its other children not
+                    else:
+                        del spec.nameChildren[child.name]
+            prune(layer.pseudoRoot)
+        out = Usd.Stage.Open(layer)
+        UsdGeom.SetStageUpAxis(out, UsdGeom.GetStageUpAxis(stage))
+        UsdGeom.SetStageMetersPerUnit(out, UsdGeom.GetStageMetersPerUnit(stage))
+    except Tf.ErrorException as err:
+        raise SemisharpError(f"cannot flatten the stage: {_first_error(err)}", str(source)) from None
+    finally:
+        diagnostics.TakeUncoalescedDiagnostics()
+    export_stage(out, path, where)
+
