@@ -8,113 +8,24 @@ tests skip only where Xvfb is not installed (``./dev test`` installs it).
 from __future__ import annotations
 
 import os
-import select
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import glfw
 import numpy as np
 import pytest
 
-from viewer.app.state import MOTION_SETTLE
 from viewer.gpu.png import read_png
 from viewer.mesh.obj import read_obj
 from viewer.options import Options
 from viewer.resources import asset_path, default_model_path
 
-REPO = Path(__file__).resolve().parents[1]
-SHAPES = Path(__file__).resolve().parent / "data" / "opensubdiv-shapes"
-SIZE = (640, 360)                       # window units; the panel takes the left 310
-
-
-@pytest.fixture(scope="session")
-def display():
-    """A private virtual X display for the session (Xvfb picks a free number: -displayfd)."""
-    exe = shutil.which("Xvfb")
-    if exe is None:
-        pytest.skip("Xvfb is not installed (./dev test installs it: apt-get install xvfb)")
-    read_end, write_end = os.pipe()
-    # -noreset: the server must not reset (refusing connections meanwhile) when a window closes
-    command = [exe, "-displayfd", str(write_end), "-screen", "0", "1280x1024x24", "-nolisten", "tcp", "-noreset"]
-    proc = subprocess.Popen(command, pass_fds=(write_end,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write_end)
-    number = b""
-    while not number.endswith(b"\n"):
-        ready, _, _ = select.select([read_end], [], [], 20.0)
-        chunk = os.read(read_end, 16) if ready else b""
-        if not chunk:
-            proc.kill()
-            pytest.fail("Xvfb did not start")
-        number += chunk
-    os.close(read_end)
-    saved = {k: os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY")}
-    os.environ["DISPLAY"] = f":{number.decode().strip()}"
-    os.environ.pop("WAYLAND_DISPLAY", None)
-    yield os.environ["DISPLAY"]
-    for key, value in saved.items():
-        if value is None:
-            os.environ.pop(key, None)
-        else:
-            os.environ[key] = value
-    proc.terminate()
-    proc.wait(timeout=10)
-
-
-@pytest.fixture
-def open_viewer(display, tmp_path, monkeypatch):
-    """open_viewer(path=None, options=None, **kw) -> a ViewerWindow with its model on screen."""
-    from viewer.app.recent import RecentFiles
-    from viewer.app.window import ViewerWindow
-
-    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))      # recovery files of bundled models
-    opened = []
-
-    def make(path=None, options=None, size=SIZE, **kw):
-        viewer = ViewerWindow(str(path or default_model_path()), options or Options(), size=size,
-                              recent=RecentFiles(tmp_path / "recent.txt"), **kw)
-        opened.append(viewer)
-        viewer.wait_until_shown()
-        return viewer
-
-    yield make
-    for viewer in opened:
-        viewer.close()
-
-
-def view_pixels(viewer) -> np.ndarray:
-    """The 3D view's part of the window's last picture (the panel cut off)."""
-    x, y, w, h = (int(round(v)) for v in viewer.state.view_rect)
-    return viewer.pixels()[y:y + h, x:x + w]
-
-
-def model_mask(image: np.ndarray, background) -> np.ndarray:
-    bg = np.round(np.asarray(background) * 255)
-    return np.abs(image.astype(int) - bg).max(axis=2) > 12
-
-
-def bbox(mask: np.ndarray):
-    ys, xs = np.nonzero(mask)
-    return xs.min(), ys.min(), xs.max(), ys.max()
-
-
-def drag(viewer, start, delta, button=glfw.MOUSE_BUTTON_LEFT, mods=0, steps=4):
-    """Press at ``start`` (window units), move by ``delta`` in ``steps`` events, release."""
-    viewer.mouse_move(*start)
-    viewer.step()                       # ImGui sees where the mouse is (hover, capture)
-    viewer.mouse_button(button, glfw.PRESS, mods)
-    for i in range(1, steps + 1):
-        viewer.mouse_move(start[0] + delta[0] * i / steps, start[1] + delta[1] * i / steps)
-    viewer.mouse_button(button, glfw.RELEASE, mods)
-    viewer.step()
-
-
-def view_centre(viewer):
-    x, y, w, h = viewer.state.view_rect
-    return (x + w / 2, y + h / 2)
+from helpers.viewer import (MOTION_SETTLE, REPO, SHAPES, SIZE, bbox, click, display,  # noqa: F401 (fixtures)
+                            drag, edit_viewer, lonely_edges, make_read_only, make_writable, model_mask,
+                            occluded, open_viewer, projected, segment_distance, settle, view_centre,
+                            view_pixels)
 
 
 # ----------------------------------------------------------------------------- window and camera
@@ -190,7 +101,7 @@ def test_orbit_pan_zoom_and_keys_change_the_picture(open_viewer):
     assert cam.orthographic and not np.array_equal(view_pixels(viewer), front)
     viewer.key(glfw.KEY_O, glfw.PRESS)
     viewer.key(glfw.KEY_HOME, glfw.PRESS)
-    time.sleep(MOTION_SETTLE)
+    viewer.clock.advance(MOTION_SETTLE)      # the camera has been still long enough
     viewer.step()
     assert viewer.scene.multisampled and viewer.idle() is False
     np.testing.assert_array_equal(view_pixels(viewer), before)
@@ -451,108 +362,6 @@ def test_no_display_is_one_line_and_exit_2(tmp_path):
 
 # ----------------------------------------------------------------------------- editing: picking, sharpness, moves
 
-def edit_viewer(open_viewer, tmp_path, name="suzanne_creases.obj", level=2, size=(800, 520), **options):
-    """A copy of a bundled model in tmp_path, on screen with its cage (Tab shows it), settled."""
-    model = tmp_path / name
-    shutil.copy(asset_path(name), model)
-    viewer = open_viewer(model, Options(level=level, **options), size=size)
-    viewer.key(glfw.KEY_TAB, glfw.PRESS)
-    settle(viewer)
-    assert viewer.state.view.cage and viewer.state.selection_mode == "edge"
-    return viewer
-
-
-def settle(viewer):
-    """Step until the new tables are on screen and the picture is final (multisampled, idle)."""
-    viewer.wait_until_shown()
-    time.sleep(MOTION_SETTLE)
-    for _ in range(20):
-        viewer.step()
-        if viewer.idle():
-            return
-    raise AssertionError("the picture did not settle")
-
-
-def click(viewer, at, mods=0):
-    viewer.mouse_move(*at)
-    viewer.step()
-    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, mods)
-    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, mods)
-    viewer.step()
-
-
-def drawn_surface(viewer):
-    """(triangles (T, 3, 3) world space) of the level-L limit surface the left half draws."""
-    from viewer.gpu.tables import read_floats
-    renderer = viewer.scene.renderer("left")
-    p = renderer.pipeline
-    points = read_floats(p.limit_positions, p.level_counts[-1], 3) + p.origin
-    quads = np.asarray(renderer.plan.faces.indices).reshape(-1, 4)
-    tris = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
-    return points[tris]
-
-
-def occluded(viewer, points, slack):
-    """For world points (n, 3): whether the drawn surface lies between the eye and the point,
-    nearer than the point by more than ``slack`` (n,) -- a ray cast, independent of the depth buffer."""
-    tris = drawn_surface(viewer)
-    eye = viewer.state.camera.eye
-    a, e1, e2 = tris[:, 0], tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
-    out = []
-    for point, s in zip(np.asarray(points), np.asarray(slack)):
-        d = point - eye
-        length = np.linalg.norm(d)
-        d = d / length
-        pv = np.cross(d, e2)
-        det = (e1 * pv).sum(1)
-        ok = np.abs(det) > 1e-12
-        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-        tv = eye - a
-        u = (tv * pv).sum(1) * inv
-        qv = np.cross(tv, e1)
-        v = (d * qv).sum(1) * inv
-        t = (e2 * qv).sum(1) * inv
-        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0) & (t < length - s)
-        out.append(bool(hit.any()))
-    return np.array(out)
-
-
-def projected(viewer, points):
-    from viewer.app.picking import View
-    rect = dict(viewer.state.half_rects())["left"]
-    cam = viewer.state.camera.camera(rect[2] / rect[3])
-    return View(cam.view, cam.projection, rect).project(points)
-
-
-def segment_distance(points, a, b):
-    d = b - a
-    t = np.clip(((points - a) @ d) / max(d @ d, 1e-12), 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[:, None] * d), axis=1)
-
-
-def lonely_edges(viewer, visible: bool):
-    """Edges (ids) of the cage that are (or are not) visible, long on screen, inside the view, with
-    no other edge (with x-ray: of any kind; else: visible) within 10 units of their midpoint."""
-    state = viewer.state
-    edges, P = state.topology.edges, state.mesh.positions
-    xy, _, _ = projected(viewer, P)
-    mid = (xy[edges[:, 0]] + xy[edges[:, 1]]) / 2
-    length = np.linalg.norm(P[edges[:, 0]] - P[edges[:, 1]], axis=1)
-    hidden = occluded(viewer, (P[edges[:, 0]] + P[edges[:, 1]]) / 2, 0.5 * length)
-    x, y, w, h = state.view_rect
-    inside = (mid[:, 0] > x + 20) & (mid[:, 0] < x + w - 20) & (mid[:, 1] > 20) & (mid[:, 1] < h - 20)
-    screen = np.linalg.norm(xy[edges[:, 0]] - xy[edges[:, 1]], axis=1)
-    want = np.flatnonzero(inside & (screen > 25) & (hidden != visible))
-    out = []
-    for e in want:
-        others = np.flatnonzero(~hidden) if visible else np.arange(len(edges))
-        others = others[others != e]
-        d = [segment_distance(mid[e][None], xy[edges[o, 0]], xy[edges[o, 1]])[0] for o in others]
-        if min(d) > 10:
-            out.append(int(e))
-    return out, mid
-
-
 def test_a_click_selects_the_edge_under_the_cursor_and_only_it(open_viewer, tmp_path):
     viewer = edit_viewer(open_viewer, tmp_path)
     state = viewer.state
@@ -708,7 +517,7 @@ def test_animate_deforms_the_control_points_with_the_tables_kept(open_viewer, tm
     for _ in range(3):
         viewer.step()
         frames.append(view_pixels(viewer))
-        time.sleep(0.15)
+        viewer.clock.advance(0.15)
     assert not viewer.idle() and not state.building() and state.shown["left"].plan is plan
     assert not np.array_equal(frames[0], frames[-1]) and not np.array_equal(frames[-1], before)
     assert len(state.animation_frames) == 3
@@ -721,7 +530,6 @@ def test_animate_deforms_the_control_points_with_the_tables_kept(open_viewer, tm
 # ----------------------------------------------------------------------------- editing: saving, prompts, recovery
 
 def test_a_save_into_a_read_only_folder_fails_with_a_message_and_leaves_the_file(open_viewer, tmp_path, monkeypatch):
-    from test_viewer_edits import make_read_only, make_writable
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     folder = tmp_path / "ro"
     folder.mkdir()
@@ -741,7 +549,8 @@ def test_a_save_into_a_read_only_folder_fails_with_a_message_and_leaves_the_file
         panel = viewer.pixels()[:120, : int(state.view_rect[0])].astype(int)
         assert ((panel[..., 0] > 200) & (panel[..., 1] < 120)).sum() > 30      # the error, in red
         # the journal could not go beside the model: it is in the user's cache
-        state.tick(time.perf_counter() + 1.0)
+        viewer.clock.advance(1.0)
+        state.tick()
         assert state.journal.wait() and state.journal.path.parent == tmp_path / "cache" / "semisharp" / "recovery"
     finally:
         make_writable(folder)
@@ -892,10 +701,7 @@ def test_new_tables_go_on_screen_in_the_next_turn_of_the_loop_without_waiting(op
     state = viewer.state
     old = state.shown["left"].plan
     state.set_options("left", level=2)
-    deadline = time.monotonic() + 60
-    while not state.worker.has_results():
-        assert time.monotonic() < deadline
-        time.sleep(0.005)
+    assert state.worker.wait_idle(60) and state.worker.has_results()
     waits = []
     real_wait = viewer._glfw.wait_events_timeout
     monkeypatch.setattr(viewer._glfw, "wait_events_timeout", lambda t: (waits.append(t), real_wait(t)))

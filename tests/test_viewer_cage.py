@@ -19,8 +19,8 @@ import glfw
 import numpy as np
 import pytest
 
-from test_viewer import (bbox, click, display, edit_viewer, lonely_edges, model_mask, open_viewer,  # noqa: F401
-                         projected, settle, view_pixels)
+from helpers.viewer import (bbox, click, display, drag, edit_viewer, lonely_edges, model_mask,  # noqa: F401
+                            open_viewer, projected, settle, view_centre, view_pixels)
 from viewer.options import Options
 
 SHAPES = __import__("pathlib").Path(__file__).resolve().parent / "data" / "opensubdiv-shapes"
@@ -114,7 +114,6 @@ def test_the_first_view_and_f_frame_the_cage_too(open_viewer):
     assert (lo >= -1).all() and (hi <= 1).all()
     assert max(hi - lo) >= 2 * 0.9 - 1e-6               # the control points fill 90% of one side
     # orbit away, F: framed again from there, the cage included
-    from test_viewer import drag, view_centre
     drag(viewer, view_centre(viewer), (80, -30))
     viewer.key(glfw.KEY_F, glfw.PRESS)
     viewer.step()

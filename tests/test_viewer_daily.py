@@ -8,19 +8,47 @@ from __future__ import annotations
 
 import shutil
 import threading
-import time
-from pathlib import Path
 
 import glfw
 import numpy as np
 import pytest
 
-from test_viewer import (click, display, drag, edit_viewer, lonely_edges, occluded, open_viewer,  # noqa: F401
-                         projected, settle, view_centre, view_pixels)
+from helpers.viewer import (click, display, drag, edit_viewer, lonely_edges, occluded, open_viewer,  # noqa: F401
+                            projected, settle, view_centre, view_pixels)
+from viewer.app.clock import Deadline
 from viewer.options import Options
 from viewer.resources import asset_path
 
-SLOW_FRAME = 0.15               # seconds each frame is made to take: about 6 frames a second
+KEYS_PER_FRAME = 3              # keys typed while each frame is drawn (20 keys a second at about 6 frames a second)
+
+
+class Turns:
+    """Frames and a typist taking turns: each frame drawn lets the typist send its next few keys
+    and is done only once they are sent, so that they arrive while it is drawn, as a user's keys
+    arrive while a slow viewer draws (deterministically, with no sleep); once the typist is done
+    (``finish``), frames no longer wait."""
+
+    def __init__(self):
+        self._turn = threading.Semaphore(0)      # a frame is being drawn: the typist's turn
+        self._sent = threading.Semaphore(0)      # the typist sent its keys
+        self._done = threading.Event()
+
+    def frame(self) -> None:
+        """Called while a frame is drawn."""
+        if not self._done.is_set():
+            self._turn.release()
+            assert self._sent.acquire(timeout=60), "the typist never sent its keys"
+
+    def keys(self) -> None:
+        """The typist waits for a frame to type into."""
+        assert self._turn.acquire(timeout=60), "no frame was drawn to type into"
+
+    def sent(self) -> None:
+        self._sent.release()
+
+    def finish(self) -> None:
+        self._done.set()
+        self._sent.release()                     # a frame waiting on the last keys goes on
 
 
 def camera_state(cam):
@@ -31,8 +59,9 @@ def camera_state(cam):
 
 def test_a_path_typed_fast_at_6_fps_opens_with_enter_and_no_key_is_a_shortcut(open_viewer, display, tmp_path,
                                                                                monkeypatch):
-    """Real key events (XTEST) typed into the panel's Open field while every frame takes 0.15 s,
-    the loop run as `semisharp view` runs it: the whole path arrives, Enter opens it, and none of its
+    """Real key events (XTEST) typed into the panel's Open field, three while each frame is drawn (as
+    20 keys a second arrive at 6 frames a second; frames and typist take turns, see Turns), the
+    loop run as `semisharp view` runs it: the whole path arrives, Enter opens it, and none of its
     letters acted as a shortcut of the view (s: screenshot, p: panel, c: cage, m: mode ...)."""
     import xevents
     why = xevents.available(display)
@@ -60,7 +89,8 @@ def test_a_path_typed_fast_at_6_fps_opens_with_enter_and_no_key_is_a_shortcut(op
                 break
         assert field is not None, "no text field found in the panel"
         real_draw = viewer.scene.draw
-        monkeypatch.setattr(viewer.scene, "draw", lambda *a, **k: (time.sleep(SLOW_FRAME), real_draw(*a, **k))[1])
+        turns = Turns()
+        monkeypatch.setattr(viewer.scene, "draw", lambda *a, **k: (turns.frame(), real_draw(*a, **k))[1])
         before = (state.view.show_panel, state.view.cage, state.options["left"].mode, state.options["left"].normals)
         x.click(wx + 60, wy + field)
         x.chord("Control_L", "a")       # at once: the field is not active yet in any frame drawn
@@ -71,10 +101,15 @@ def test_a_path_typed_fast_at_6_fps_opens_with_enter_and_no_key_is_a_shortcut(op
         def typing():
             try:
                 keyboard = xevents.XInput(display)      # a connection of its own: the keys come while frames are drawn
-                keyboard.type(text, interval=0.05)      # 20 keys a second, 3 a frame
+                for i in range(0, len(text), KEYS_PER_FRAME):
+                    turns.keys()
+                    keyboard.type(text[i:i + KEYS_PER_FRAME])
+                    turns.sent()
                 keyboard.close()
             except BaseException as err:                # noqa: BLE001 (said by the test)
                 failed.append(err)
+            finally:
+                turns.finish()
 
         typist = threading.Thread(target=typing)
         typist.start()
@@ -82,9 +117,9 @@ def test_a_path_typed_fast_at_6_fps_opens_with_enter_and_no_key_is_a_shortcut(op
             viewer.run_once()
         assert not failed, failed
         x.key("Return")
-        end = time.monotonic() + 30
+        deadline = Deadline(30)
         while not (state.path == text and not state.loading and not state.building()):
-            assert time.monotonic() < end, f"typed {viewer.panel.open_path!r}, the model is {state.path}"
+            assert not deadline.passed(), f"typed {viewer.panel.open_path!r}, the model is {state.path}"
             viewer.run_once()
         typist.join()
     finally:
@@ -478,7 +513,6 @@ def test_shift_e_creases_the_selection_live_by_the_mouse_or_a_typed_value_one_st
 
 
 def test_w_toggles_the_wireframe_of_both_halves_and_draws_it(open_viewer):
-    from test_viewer import view_pixels
 
     viewer = open_viewer(options=Options(level=2))
     state = viewer.state

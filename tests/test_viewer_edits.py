@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import time
 from pathlib import Path
 
 import glfw
 import numpy as np
 import pytest
 
+from helpers.meshes import flat_grid
+from helpers.viewer import Gate, ManualClock, make_read_only, make_writable, wait
 from viewer.app.edits import EditedMesh, History, clamp_sharpness
 from viewer.app.input import Input
 from viewer.app.journal import (Journal, find_recovery, recovery_paths, save_document, uses_face_sharpness)
@@ -30,18 +31,7 @@ from viewer.options import Options
 from viewer.resources import asset_path
 from viewer.subdiv.cage import control_cage
 
-from test_viewer_state import wait
-
 SHAPES = Path(__file__).resolve().parent / "data" / "opensubdiv-shapes"
-
-
-def grid(n: int = 4) -> Mesh:
-    """An n x n grid of unit quads in the z = 0 plane, x and y from 0 to n."""
-    xs, ys = np.meshgrid(np.arange(n + 1.0), np.arange(n + 1.0), indexing="xy")
-    positions = np.stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)], axis=1)
-    at = lambda i, j: j * (n + 1) + i
-    faces = [[at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)] for j in range(n) for i in range(n)]
-    return Mesh.from_faces(positions, faces)
 
 
 def edited(mesh: Mesh) -> EditedMesh:
@@ -64,7 +54,7 @@ def test_the_edited_mesh_gives_back_the_mesh_it_was_made_from():
 
 
 def test_history_steps_gestures_undo_redo_and_dirty():
-    mesh = grid(3)
+    mesh = flat_grid(3)
     h = History(edited(mesh))
     assert not h.dirty and h.change("s 2", "crease", [1, 2], 2.0)
     assert h.edited.arrays["crease"][[1, 2]].tolist() == [2.0, 2.0] and h.dirty
@@ -110,7 +100,7 @@ def grid_view(mesh: Mesh, orthographic: bool = False):
 
 
 def test_picking_takes_the_nearest_element_within_a_few_pixels():
-    mesh = grid(4)
+    mesh = flat_grid(4)
     topo = CageTopology.of(mesh, control_cage(mesh).edges)
     for orthographic in (False, True):
         view = grid_view(mesh, orthographic)
@@ -142,7 +132,7 @@ def test_picking_takes_the_nearest_element_within_a_few_pixels():
 
 
 def test_edge_loops_run_through_valence_4_vertices_and_selections_convert():
-    mesh = grid(4)
+    mesh = flat_grid(4)
     topo = CageTopology.of(mesh, control_cage(mesh).edges)
     e = int(np.flatnonzero((topo.edges == [6, 7]).all(axis=1))[0])
     loop = topo.edge_loop(e)
@@ -165,28 +155,6 @@ def test_edge_loops_run_through_valence_4_vertices_and_selections_convert():
 
 
 # ----------------------------------------------------------------------------- journal and saving
-
-def make_read_only(folder: Path):
-    """chmod a-w, and (running as root, which chmod does not stop) chattr +i; skip where neither works."""
-    import subprocess
-    os.chmod(folder, 0o555)
-    if os.geteuid() == 0:
-        subprocess.run(["chattr", "+i", str(folder)], capture_output=True)
-    try:
-        (folder / ".probe").write_text("x")
-    except OSError:
-        return
-    (folder / ".probe").unlink()
-    make_writable(folder)
-    pytest.skip("cannot make a folder read-only here")
-
-
-def make_writable(folder: Path):
-    import subprocess
-    if os.geteuid() == 0:
-        subprocess.run(["chattr", "-i", str(folder)], capture_output=True)
-    os.chmod(folder, 0o755)
-
 
 def test_the_journal_writes_beside_the_model_or_in_the_cache_and_is_found_when_newer(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
@@ -265,8 +233,8 @@ def plans_equal(a, b) -> list:
 def _same(x, y) -> bool:
     if isinstance(x, list):
         return len(x) == len(y) and all(_same(p, q) for p, q in zip(x, y))
-    if dataclasses.is_dataclass(x):
-        return all(_same(getattr(x, f.name), getattr(y, f.name)) for f in dataclasses.fields(x))
+    if dataclasses.is_dataclass(x):        # (not what they leave out of comparisons: a table's serial)
+        return all(_same(getattr(x, f.name), getattr(y, f.name)) for f in dataclasses.fields(x) if f.compare)
     if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
         return np.asarray(x).shape == np.asarray(y).shape and np.array_equal(x, y)
     return x == y
@@ -309,7 +277,7 @@ def state(tmp_path, monkeypatch):
     model.write_text((SHAPES / "catmark_torus.obj").read_text())
     worker = Worker()
     s = ViewerState(read_obj(model), str(model), Options(level=1), worker=worker,
-                    recent=RecentFiles(tmp_path / "recent.txt"))
+                    recent=RecentFiles(tmp_path / "recent.txt"), clock=ManualClock())
     wait(s)
     yield s
     s._edits_discarded = True
@@ -371,7 +339,8 @@ def test_edit_keys_and_undo_through_the_input_handlers(state):
     # the journal is due within a second of the last change
     wait_s = state.journal_wait()
     assert wait_s is not None and wait_s <= 1.0
-    state.tick(time.perf_counter() + 1.0)
+    state.clock.advance(1.0)
+    state.tick()
     assert state.journal.wait() and state.journal.path is not None and state.journal.path.is_file()
     # opening another file with unsaved edits asks first; cancel keeps everything
     state.open(str(SHAPES / "catmark_cube.obj"))
@@ -388,25 +357,24 @@ def test_edit_keys_and_undo_through_the_input_handlers(state):
 
 
 def test_a_slider_drag_is_one_step_and_the_newest_value_wins(state):
-    built = []
-    builder = state._builder()
-
-    def counting(mesh, key):
-        built.append(float(mesh.crease_sharpness.max(initial=0)))
-        time.sleep(0.05)
-        return builder(mesh, key)
-
-    state._plan_builder = counting
+    gate = Gate(state._builder())                 # notes what it builds; holds a build while told to
+    state._plan_builder = gate
     state.selection = np.array([3])
     values = np.linspace(0.1, 6.0, 25).astype(np.float32)
-    for v in values:
+    gate.hold()
+    state.set_sharpness(values[0], gesture="slider")
+    state.poll()
+    assert gate.started.wait(60)                  # the first value is being built (and held there) ...
+    for v in values[1:]:                          # ... while the slider moves on
         state.set_sharpness(v, gesture="slider")
         state.poll()
+    gate.release()
     state.end_gesture()
     wait(state)
+    built = gate.built
     assert len(state.history.steps) == 1 and state.selection_values().tolist() == [values[-1]]
     assert state.history.steps[0].changes[0].before.tolist() == [0.0]
-    assert built[-1] == values[-1] and len(built) < len(values) / 2      # stale values were never built
+    assert built == [values[0], values[-1]]      # stale values were never built: the newest superseded them
     assert state.shown["left"].generation == state.generation
 
 

@@ -1,5 +1,5 @@
 """viewer/app/panel.py and browser.py: what the panel and the overlays show, in the real window on
-Xvfb (tests/test_viewer.py's fixtures), driven by real X events (XTEST, tests/xevents.py: pointer
+Xvfb (the fixtures of tests/helpers/viewer.py), driven by real X events (XTEST, tests/xevents.py: pointer
 motion, clicks, keys and typed text that glfw reads in its own event poll): the picture's label and
 colour bar, wrapped messages that name a file once, the Open field and the recent files, opaque
 pop-ups, the file browser; and the browser's and the recent list's logic without a window.
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from imgui_bundle import imgui
 
-from test_viewer import SHAPES, display, model_mask, open_viewer, view_pixels  # noqa: F401 (fixtures)
+from helpers.viewer import SHAPES, display, open_viewer, view_pixels  # noqa: F401 (fixtures)
 from viewer.app.browser import FileBrowser, Folder, crumbs
 from viewer.app.panel import colour_bar, picture_label, recent_files
 from viewer.app.recent import RecentFiles, distinct_names

@@ -7,13 +7,13 @@ tests/test_viewer.py.
 from __future__ import annotations
 
 import threading
-import time
 from pathlib import Path
 
 import glfw
 import numpy as np
 import pytest
 
+from helpers.viewer import ManualClock, wait
 from viewer.app.input import Input
 from viewer.app.recent import RecentFiles
 from viewer.app.state import MeshStats, ViewerState, plan_key
@@ -32,22 +32,11 @@ def worker():
     w.close()
 
 
-def wait(state: ViewerState, timeout=60.0):
-    """Poll until nothing is pending (what the window does once per frame)."""
-    end = time.monotonic() + timeout
-    while True:
-        assert state.worker.wait_idle(timeout)
-        state.poll()
-        if not state.building():
-            return
-        assert time.monotonic() < end
-
-
 @pytest.fixture
 def state(worker, tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     s = ViewerState(read_obj(default_model_path()), str(default_model_path()), Options(level=2),
-                    worker=worker, recent=RecentFiles(tmp_path / "recent.txt"))
+                    worker=worker, recent=RecentFiles(tmp_path / "recent.txt"), clock=ManualClock())
     wait(s)
     return s
 
@@ -55,9 +44,9 @@ def state(worker, tmp_path, monkeypatch):
 # ----------------------------------------------------------------------------- worker
 
 def test_worker_runs_the_newest_job_of_a_slot_and_drops_superseded_results(worker):
-    gate = threading.Event()
-    worker.submit("a", lambda: gate.wait(10) and "first")
-    time.sleep(0.05)                                 # "first" is running
+    gate, started = threading.Event(), threading.Event()
+    worker.submit("a", lambda: started.set() or (gate.wait(10) and "first"))
+    assert started.wait(10)                          # "first" is running
     worker.submit("a", lambda: "second")             # pending ...
     worker.submit("a", lambda: "third")              # ... and replaced before it starts
     worker.submit("b", lambda: 1 / 0)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
-import time
 
 # keysyms of keys that are not a character
 KEYSYMS = {"Return": 0xFF0D, "BackSpace": 0xFF08, "Escape": 0xFF1B, "Tab": 0xFF09, "Shift_L": 0xFFE1,
@@ -114,12 +113,10 @@ class XInput:
         self._xtst.XTestFakeKeyEvent(self._dpy, mod, 0, 0)
         self.flush()
 
-    def type(self, text: str, interval: float = 0.0) -> None:
-        """Type ``text`` key by key (Shift where a character needs it), ``interval`` seconds apart."""
+    def type(self, text: str) -> None:
+        """Type ``text`` key by key (Shift where a character needs it)."""
         for ch in text:
             self.key(ch)
-            if interval:
-                time.sleep(interval)
 
     # ------------------------------------------------------------------ pointer
 
