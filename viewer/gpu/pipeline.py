@@ -35,7 +35,13 @@ transposes that the analysis reads are made when a full plan is set.
 
 The blend weights do not depend on positions, so they are computed once per plan, on the CPU in
 float64 (measured faster than uploading their tables and running them once on llvmpipe, and a
-patched plan updates them from the entries that changed), and uploaded.
+patched plan updates them from the entries that changed), with the plan's translation response,
+by the plan's builder on its thread (viewer.shading.upload.PlanUpload; ``set_plan`` prepares a plan
+that comes without one itself), and uploaded.
+
+Rooms: this module is the schedule and the apply; the GL objects and what each holds are
+viewer.gpu.objects (one owner, typed records, tables known by serial), the tables derived for
+fewer passes and patch-only uploads viewer.gpu.derived, their row algebra viewer.subdiv.rows.
 The buffers stay on the GPU for drawing (``viewer.gpu.render``); ``read_frame()`` reads them back
 as a ``viewer.shading.plan.Frame`` for tests and ``refine --backend gpu``.
 
@@ -57,81 +63,19 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import find_sorted, in_sorted, offsets_from_sizes, union_values, unique_values
+from ..indexing import find_sorted, union_values
 from ..shading import incremental
-from ..shading.plan import Faces, Frame, Plan
-from ..shading.upload import UploadPreparer, upload_of
-from ..subdiv.patched import stack_rows, take_rows
-from ..subdiv.rows import (corner_triples, empty_rows, equal_rows, grown_patch, non_identity, patch_parts,
-                            reads_written, rows_differing, rows_of)
-from ..subdiv.tables import Table
-from . import programs
+from ..shading.plan import Frame, Plan
+from ..shading.upload import UploadPreparer, check_plan, level_counts, upload_of
+from . import derived, programs
 from .programs import BINDINGS
 from .context import check_capabilities
-from .tables import (ActiveRows, GpuArray, GpuLimitTable, GpuTable, bind_array, fill_buffer, int_buffer, make_buffer,
-                     read_floats)
+from .objects import GpuFaces, GpuObjects, Key
+from .tables import ActiveRows, GpuArray, GpuTable, bind_array, fill_buffer, read_floats
 
 #: Options.normal_weights -> start_vectors.comp's START_WEIGHTS
 START_WEIGHTS = {"uniform": "START_UNIFORM", "angle": "START_ANGLE", "area": "START_AREA",
                  "corner-area": "START_CORNER_AREA"}
-
-
-class GpuFaces:
-    """A face CSR (offsets, indices) in two int32 buffers, refilled in place by ``set``."""
-
-    def __init__(self, ctx: moderngl.Context, faces: Faces):
-        self.offsets = int_buffer(ctx, faces.offsets)
-        try:
-            self.indices = int_buffer(ctx, faces.indices)
-        except Exception:
-            self.offsets.release()
-            raise
-        self._counts(faces)
-
-    def _counts(self, faces: Faces) -> None:
-        self.num_faces = int(len(faces.offsets) - 1)
-        self.num_corners = int(len(faces.indices))
-
-    def set(self, faces: Faces) -> None:
-        fill_buffer(self.offsets, np.asarray(faces.offsets).astype(np.int32))
-        fill_buffer(self.indices, np.asarray(faces.indices).astype(np.int32))
-        self._counts(faces)
-
-    def bind(self) -> None:
-        self.offsets.bind_to_storage_buffer(BINDINGS["FACE_OFFSETS_BINDING"])
-        self.indices.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
-
-    def release(self) -> None:
-        self.offsets.release()
-        self.indices.release()
-
-
-
-
-def _chain(tables, first_inputs: int, count: int, what: str, problems: list) -> int:
-    """Check that `count` tables chain from `first_inputs` inputs; returns the last row count."""
-    if len(tables) != count:
-        problems.append(f"{len(tables)} {what}")
-    n = first_inputs
-    for t in tables:
-        if t.num_inputs != n:
-            problems.append(f"{what}: the tables do not chain")
-        n = t.num_rows
-    return n
-
-
-# ------------------------------------------------------------------------------------ patched tables
-
-def _unwritten(made: dict, redo: np.ndarray, num_rows: int) -> np.ndarray:
-    """Rows that earlier patches of a derived table wrote (made["patched"]), that this patch
-    (``redo``) does not and its base does not either (made["own"]: the rows the base writes)."""
-    old = made["patched"]
-    if not old.size:
-        return old
-    own = made["own"]
-    gone = old[(old >= own.shape[0]) | ~own[np.minimum(old, own.shape[0] - 1)]] if own.size else old
-    gone = gone[gone < num_rows]
-    return gone[~in_sorted(gone, redo)] if redo.size else gone
 
 
 def largest_buffer_bytes(plan: Plan) -> int:
@@ -162,8 +106,8 @@ class GpuPipeline:
 
     ``set_plan(plan)`` takes a new plan into the same GPU objects: programs stay compiled (they are
     cached per context), a buffer is refilled in place when the new contents fit and re-allocated
-    only when they grow, and a table that is the same as before (the same object, or equal arrays)
-    is not uploaded again.  The control positions are kept when the control mesh has as many
+    only when they grow, and a table that is the same as before (the same serial, or equal arrays:
+    viewer.gpu.objects.same) is not uploaded again.  The control positions are kept when the control mesh has as many
     vertices as before (a sharpness or option edit); ``evaluate()`` is then due.
 
     Patched plans (a local rebuild, viewer.shading.local): a table that is a
@@ -182,13 +126,9 @@ class GpuPipeline:
         self.ctx = ctx
         check_capabilities(ctx)
         self.plan = None
-        self._objects: dict = {}   # name -> GpuTable | GpuFaces | moderngl.Buffer, the one owner of each
-        self._sources: dict = {}   # name -> the Table / Faces / array taken under that name
-        self._bases: dict = {}     # name -> the plain table in that GpuTable's own buffers (a patch's base)
-        self._derived: dict = {}   # name -> what a derived table was made from (see _set_rest and below)
+        self._objects = GpuObjects(ctx)    # every GL object of the pipeline, with what it holds
         self._preparer = UploadPreparer()   # for plans that come without a prepared upload
         self._response = None      # the plan's Translation (viewer.shading.upload), made when first needed
-        self._zeroed: dict = {}    # name -> what wrote the buffer since it was filled with zeros
         self._has_positions = False
         self.evaluations = 0       # evaluations run so far (what a drawer derives from the outputs is keyed by it)
         self.origin = np.zeros(3)  # GPU positions are relative to this (see the module docstring)
@@ -196,7 +136,6 @@ class GpuPipeline:
         # buffers hold for the current control positions (None: none), and whether a buffer lost
         # or changed its contents since (re-allocated, cleared, released)
         self._evaluated = None
-        self._lost = True
         self._active = None
         self.last_evaluation = None      # "full" / "incremental": what the last evaluate() ran
         self.last_rows = 0               # invocations it dispatched
@@ -212,497 +151,81 @@ class GpuPipeline:
     def __exit__(self, *exc) -> None:
         self.release()
 
-    # ------------------------------------------------------------------ owned objects
-
-    def _table(self, name: str, table, kind=GpuTable):
-        """The GPU copy of ``table`` (plain or patched) under ``name``: its base made, refilled in
-        place or kept as it is (the same object, or equal arrays), then its patch, if any."""
-        base, rows, patch, num_rows = patch_parts(table)
-        old = self._objects.get(name)
-        if old is None:
-            old = self._objects[name] = kind(self.ctx, base)
-        elif not (self._bases.get(name) is base or (rows is None and _same_table(self._bases.get(name), base))):
-            old.set(base)
-        self._bases[name] = base
-        if rows is None:
-            old.set_patch(None)
-        elif self._sources.get(name) is not table or old.patch is None:
-            old.set_patch(*grown_patch(base, rows, patch, num_rows), num_rows)
-        self._sources[name] = table
-        return old
-
-    def _faces(self, name: str, faces: Faces) -> GpuFaces:
-        old = self._objects.get(name)
-        if old is None:
-            old = self._objects[name] = GpuFaces(self.ctx, faces)
-        elif not _same_faces(self._sources.get(name), faces):
-            old.set(faces)
-        self._sources[name] = faces
-        return old
-
-    def _buffer(self, name: str, nbytes: int) -> moderngl.Buffer:
-        """A work buffer of at least ``nbytes`` under ``name``, re-allocated only when it must grow
-        (then by a quarter more at least: slot arrays grow by a few slots per edit)."""
-        old = self._objects.get(name)
-        if isinstance(old, GpuArray):      # (an array under that name before)
-            self._release(name)
-            old = None
-        if old is None:
-            old = self._objects[name] = make_buffer(self.ctx, nbytes=nbytes)
-            self._zeroed.pop(name, None)
-            self._lost = True
-        elif old.size < nbytes:
-            old.orphan(max(int(nbytes), old.size + old.size // 4, 4))
-            self._zeroed.pop(name, None)
-            self._lost = True
-        return old
-
-    def _array(self, name: str, count: int):
-        """A vec3 array of the pipeline's own that kernels gather from, under ``name``: a GpuArray
-        (vec4[n], read through an imageBuffer)."""
-        old = self._objects.get(name)
-        if old is not None and not isinstance(old, GpuArray):
-            self._release(name)
-            old = None
-        if old is None:
-            old = self._objects[name] = GpuArray(self.ctx, count)
-            self._lost = True
-        elif old.ensure(count):
-            self._lost = True
-        return old
-
-    def _zero_filled(self, name: str, nbytes: int, writers) -> moderngl.Buffer:
-        """``_buffer`` for an array whose elements that no kernel writes read as zero: filled with
-        zeros (all of it) when it is new or re-allocated or ``writers`` (what writes it: the derived
-        tables' records) are not those of the last fill; elements a patch wrote since stay written
-        by the patches that follow (``_set_rest``, ``_set_corner_normal``)."""
-        buf = self._buffer(name, nbytes)
-        if self._zeroed.get(name) is not writers:
-            fill_buffer(buf, np.zeros(buf.size // 4, np.float32))
-            self._zeroed[name] = writers
-            self._lost = True
-        return buf
-
-    def _release(self, name: str) -> None:
-        """Free the object under ``name`` and forget what it was made from."""
-        obj = self._objects.pop(name, None)
-        if obj is not None:
-            obj.release()
-            self._lost = True
-        for d in (self._sources, self._bases, self._derived, self._zeroed):
-            d.pop(name, None)
-
-    def _drop(self, prefix: str, keep: int, suffix: str = "") -> None:
-        """Release the numbered objects ``prefix{k}{suffix}`` for k >= keep (a plan with fewer levels)."""
-        for name in list(self._objects):
-            number = name[len(prefix):len(name) - len(suffix)] if name.endswith(suffix) else ""
-            if name.startswith(prefix) and number.isdigit() and int(number) >= keep:
-                self._release(name)
-
-    def _tables(self, prefix: str, tables) -> list:
-        self._drop(prefix, len(tables))
-        return [self._table(f"{prefix}{k}", t) for k, t in enumerate(tables)]
-
-    def _buffers(self, prefix: str, sizes) -> list:
-        self._drop(prefix, len(sizes))
-        return [self._buffer(f"{prefix}{k}", n) for k, n in enumerate(sizes)]
-
     # ------------------------------------------------------------------ taking a plan
 
     def set_plan(self, plan: Plan) -> None:
         """Take ``plan``'s tables into this pipeline's GPU objects (see the class docstring)."""
-        self._check(plan)
+        check_plan(plan, START_WEIGHTS)
         check_storage_size(self.ctx, plan)
         # what needs no GPU, prepared by the plan's builder (viewer.shading.upload), else here
         upload = upload_of(plan) or self._preparer.prepare(plan, translation=False)
+        objs = self._objects
         previous_controls = self.level_counts[0] if self.plan is not None else None
-        self.vertex_tables = self._tables("vertex table ", plan.vertex_tables)
-        self.slot_init = self._table("slot init", plan.slot_init)
+        self.vertex_tables = objs.tables("vertex table", plan.vertex_tables)
+        self.slot_init = objs.table("slot init", plan.slot_init)
         S = plan.shading_level
-        self._drop("normal table ", len(plan.normal_tables))
-        self._drop("normal table ", len(plan.normal_tables), " rest")
-        self._normal_pairs = [self._pair(f"normal table {k}", t, plan.vertex_tables[S + k])
+        objs.drop("normal table", len(plan.normal_tables))
+        objs.drop("normal table rest", len(plan.normal_tables))
+        self._normal_pairs = [derived.pair(objs, Key("normal table", k), Key("normal table", k, " rest"), t,
+                                           plan.vertex_tables[S + k])
                               for k, t in enumerate(plan.normal_tables)]
-        self.normal_tables = [pair if pair is not None else self._table(f"normal table {k}", t)
+        self.normal_tables = [pair if pair is not None else objs.table(Key("normal table", k), t)
                               for k, (pair, t) in enumerate(zip(self._normal_pairs, plan.normal_tables))]
-        self._set_limit_tables(plan)
+        limit = derived.limit_tables(objs, plan)
+        self.limit_fused, self.limit_position, self.tangent1, self.tangent2 = \
+            limit.fused, limit.position, limit.tangent1, limit.tangent2
+        self._limit_normal_slots, self._num_limit_normal_slots = limit.normal_slots, limit.num_normal_slots
         if self.limit_fused is not None:
-            self._limit_pair = self._pair("normal limit", plan.normal_limit, plan.limit_fused)
+            self._limit_pair = derived.pair(objs, "normal limit", "normal limit rest", plan.normal_limit,
+                                            plan.limit_fused)
         else:
             self._limit_pair = None
-            self._release("normal limit rest")
-        self.normal_limit = self._limit_pair or self._table("normal limit", plan.normal_limit)
-        self._set_limit_normal_tables(plan)
-        self.shading_faces = self._faces("shading faces", plan.shading_faces)
-        self.level_faces = self._faces("level faces", plan.level_faces)
+            objs.release("normal limit rest")
+        self.normal_limit = self._limit_pair or objs.table("normal limit", plan.normal_limit)
+        corners = derived.corner_normal(objs, plan)
+        self.corner_normal, self._listed_corners, self._num_listed_corners = \
+            corners.table, corners.listed_corners, corners.num_listed_corners
+        self.regular_from_sectors, self._in_place = derived.regular_from_sectors(objs, plan)
+        self.shading_faces = objs.faces("shading faces", plan.shading_faces)
+        self.level_faces = objs.faces("level faces", plan.level_faces)
 
-        counts = self._level_counts(plan)
+        counts = level_counts(plan)
         n_l = counts[-1]
         keep_positions = self._has_positions and previous_controls == counts[0]
         self.level_counts = counts
         # levels 1..L-1 are the pipeline's own (GpuArrays); the control points (the cage) and level
         # L are drawn: float[3n]
-        self._drop("positions ", len(counts))
-        self.level_positions = [self._buffer(f"positions {l}", 12 * n) if l in (0, len(counts) - 1)
-                                else self._array(f"positions {l}", n) for l, n in enumerate(counts)]
+        objs.drop("positions", len(counts))
+        self.level_positions = [objs.buffer(Key("positions", l), 12 * n) if l in (0, len(counts) - 1)
+                                else objs.array(Key("positions", l), n) for l, n in enumerate(counts)]
         self.positions = self.level_positions[-1]
-        self.limit_positions = self._buffer("limit positions", 12 * n_l)
+        self.limit_positions = objs.buffer("limit positions", 12 * n_l)
         # level L once more (an image or vec4[n]) for the kernels that gather from it
-        self._positions4 = self._array("positions L", n_l) if plan.vertex_tables else None
+        self._positions4 = objs.array("positions L", n_l) if plan.vertex_tables else None
         e = 16    # the pipeline's own SSBO arrays (tangents, corner sums, sector normals): vec4[n]
-        self._start = self._array("start vectors", len(plan.shading_faces.indices))
+        self._start = objs.array("start vectors", len(plan.shading_faces.indices))
         slot_counts = [plan.slot_init.num_rows] + [t.num_rows for t in plan.normal_tables]
-        self._drop("slots ", len(slot_counts))
-        self._slots = [self._array(f"slots {k}", n) for k, n in enumerate(slot_counts)]
-        self.subdivided_normals = self._buffer("subdivided normals", 12 * plan.num_slots)
-        self._tangent1 = self._buffer("tangent1 values", e * plan.num_slots)
-        self._tangent2 = self._buffer("tangent2 values", e * plan.num_slots)
+        objs.drop("slots", len(slot_counts))
+        self._slots = [objs.array(Key("slots", k), n) for k, n in enumerate(slot_counts)]
+        self.subdivided_normals = objs.buffer("subdivided normals", 12 * plan.num_slots)
+        self._tangent1 = objs.buffer("tangent1 values", e * plan.num_slots)
+        self._tangent2 = objs.buffer("tangent2 values", e * plan.num_slots)
         if self.limit_fused is not None:
             # slots that neither the fused table nor the tangent rows write are read as zero
-            self._tangent1 = self._zero_filled("tangent1 values", e * plan.num_slots,
-                                               self._derived["tangent1 rest"])
-            self._tangent2 = self._zero_filled("tangent2 values", e * plan.num_slots,
-                                               self._derived["tangent2 rest"])
-        self._corner_cross = self._buffer("corner crosses", e * max(self._num_listed_corners, 1))
+            self._tangent1 = objs.zero_filled("tangent1 values", e * plan.num_slots, objs.records["tangent1 rest"])
+            self._tangent2 = objs.zero_filled("tangent2 values", e * plan.num_slots, objs.records["tangent2 rest"])
+        self._corner_cross = objs.buffer("corner crosses", e * max(self._num_listed_corners, 1))
         # rows of the corner-normal table without entries are read as zero
-        self._corner_normal = self._zero_filled("corner normal values", e * plan.num_slots,
-                                                self._derived["corner normal"])
+        self._corner_normal = objs.zero_filled("corner normal values", e * plan.num_slots,
+                                               objs.records["corner normal"])
         if not self._in_place:
-            self._sector_normals = self._buffer("sector normals", e * plan.num_slots)
-        self.limit_normals = self._buffer("limit normals", 12 * plan.num_slots)
-        self.blend_weights = self._buffer("blend weights", 4 * n_l)
+            self._sector_normals = objs.buffer("sector normals", e * plan.num_slots)
+        self.limit_normals = objs.buffer("limit normals", 12 * plan.num_slots)
+        self.blend_weights = objs.buffer("blend weights", 4 * n_l)
         fill_buffer(self.blend_weights, upload.blend_weights.astype(np.float32))
         self.plan = plan
         self._has_positions = keep_positions
         self._response = upload.translation
-
-    def _row_table(self, name: str, table, rows, kind=GpuTable):
-        """The GPU copy of a derived table with a row list (the kernels' ROW_LIST) or without one
-        under ``name``: made, refilled in place, or kept (equal arrays).  Drops its patch."""
-        old = self._objects.get(name)
-        if old is not None and (old.rows is None) != (rows is None):
-            self._release(name)
-            old = None
-        if old is None:
-            old = self._objects[name] = kind(self.ctx, table, rows)
-        else:
-            source = self._sources.get(name)
-            same_rows = (rows is None) or (source is not None and source[1] is not None
-                                           and np.array_equal(source[1], rows))
-            if not (same_rows and _same_table(source[0] if source else None, table)):
-                old.set(table, rows)
-            elif rows is not None:
-                old.set_row_list(rows)     # (undoes rows a patch had taken over)
-            old.set_patch(None)
-        self._sources[name] = (table, rows)
-        return old
-
-    def _pair(self, name: str, table, first) -> GpuTable | None:
-        """``table`` computed mostly by the GPU table of ``first`` (a level's vertex table, or the
-        fused limit table) in the same pass: where their bases' rows are equal (the same entries,
-        the same weights; a normal table's rows are its level's position rows at slots of vertices
-        that are not sharp), ``first``'s rows applied to a second input give them
-        (stencil.comp's SECOND, limit_stencil.comp's NORMAL_LIMIT), and only the other rows are
-        a table here ("NAME rest", a row-list table run after, with ``table``'s patch).  None
-        (``table`` to be uploaded whole) where fewer than half of the rows are shared.
-
-        A normal table patched over ``first``'s base itself (viewer.shading.normals.slot_table: the
-        rows at sharp vertices replaced) has its patch's rows as the rest table; a later table
-        patched over the same base (a local rebuild merges its rows into that patch) then needs
-        as its patch only the rows that differ from those (``rows_differing``)."""
-        base, rows, patch, num_rows = patch_parts(table)
-        first_base = patch_parts(first)[0]
-        made = self._derived.get(f"{name} rest")
-        if made is None or made["first"] is not first_base or made["base"] is not base:
-            standing = table if base is first_base and rows is not None else None
-            if standing is not None:
-                paired = True
-                own_table, own = grown_patch(base, rows, patch, num_rows)
-                self._release(name)
-                self._row_table(f"{name} rest", own_table, own)
-            else:
-                shared = equal_rows(first_base, base)
-                paired = bool(shared.size) and shared.mean() >= 0.5
-                if paired:
-                    own = np.flatnonzero(~shared)
-                    self._release(name)
-                    self._row_table(f"{name} rest", take_rows(base, own), own)
-                else:
-                    self._release(f"{name} rest")
-            made = self._derived[f"{name} rest"] = {"first": first_base, "base": base, "paired": paired,
-                                                    "standing": standing}
-        if not made["paired"]:
-            return None
-        rest = self._objects[f"{name} rest"]
-        standing = made["standing"]
-        if rows is None or table is standing:
-            rest.set_patch(None)
-        elif self._sources.get(f"{name} rest patch") is not table or (rest.patch is None and standing is None):
-            if standing is None:
-                rest.set_patch(*grown_patch(base, rows, patch, num_rows), num_rows)
-            else:
-                differ = rows_differing(standing, table)
-                rest.set_patch(*rows_of(table, differ), num_rows) if differ.size else rest.set_patch(None)
-        self._sources[f"{name} rest patch"] = table
-        return rest
-
-    def _set_limit_tables(self, plan: Plan) -> None:
-        """Limit positions and tangents: from plan.limit_fused where the plan has it (each level-L
-        position read once for the three; the tangent rows it does not hold, those of sector slots
-        and sharp vertices, as row-list tables: ``_set_rest``), else from the three tables."""
-        fused = plan.limit_fused
-        n_l = plan.limit_position.num_rows
-        usable = (fused is not None and fused.num_rows == n_l and fused.num_inputs == n_l
-                  and plan.vertex_sectors is not None and len(plan.vertex_sectors) == n_l)
-        if not usable:
-            for name in ("limit fused", "tangent1 rest", "tangent2 rest", "limit normal slots"):
-                self._release(name)
-            self.limit_fused = None
-            self.limit_position = self._table("limit position", plan.limit_position)
-            self.tangent1 = self._table("tangent1", plan.tangent1)
-            self.tangent2 = self._table("tangent2", plan.tangent2)
-            return
-        for name in ("limit position", "tangent1", "tangent2"):
-            self._release(name)
-        self.limit_fused = self._table("limit fused", fused, GpuLimitTable)
-        covered = np.zeros(plan.num_slots, bool)
-        covered[:n_l] = np.asarray(plan.vertex_sectors) == 0
-        self.tangent1 = self._set_rest("tangent1 rest", plan.tangent1, covered)
-        self.tangent2 = self._set_rest("tangent2 rest", plan.tangent2, covered)
-        # the slots whose N_L the fused pass cannot give: those it does not cover, and those whose
-        # tangents the rest tables' patches write (after it)
-        again = union_values(np.flatnonzero(~covered), *(gpu.patch_rows for gpu in (self.tangent1, self.tangent2)))
-        buf = self._objects.get("limit normal slots")
-        if buf is None:
-            buf = self._objects["limit normal slots"] = int_buffer(self.ctx, again)
-        elif self._sources.get("limit normal slots") is None or \
-                not np.array_equal(self._sources["limit normal slots"], again):
-            fill_buffer(buf, again.astype(np.int32))
-        self._sources["limit normal slots"] = again
-        self._limit_normal_slots, self._num_limit_normal_slots = buf, int(again.size)
-
-    def _set_rest(self, name: str, table, covered: np.ndarray) -> GpuTable:
-        """The rows of a tangent table that the fused limit table does not write (``covered``: the
-        slots it writes), as a row-list table.
-
-        It is made from the table first seen over a base (with its patch, where it has one: the
-        "standing" table) and the coverage of that time; for a later table over that base only a
-        patch is made: the rows it holds otherwise than the standing table (for a standing plain
-        table: the rows its patch replaces) and those whose coverage changed, each the table's own
-        row (a covered slot's row is what the fused table writes).  The values buffer is cleared
-        only when the base changes, so rows that earlier patches wrote and that nothing writes now
-        are patched with empty rows (zero)."""
-        base, rows, patch, num_rows = patch_parts(table)
-        made = self._derived.get(name)
-        if made is None or made["base"] is not base:
-            # a table patched from its first build (viewer.subdiv.limit.LimitTables.tangents_over_slots:
-            # the rows of sharp vertices over the fused table's tangent channels) stands with its
-            # patch: later tables over the same base then need only the rows that differ from it
-            standing = table if rows is not None else None
-            sizes = np.zeros(num_rows, np.int64)
-            sizes[:base.num_rows] = np.diff(base.offsets)
-            if rows is not None:
-                sizes[rows] = np.diff(patch.offsets)
-            cov = covered[:num_rows].copy()
-            own = np.flatnonzero(~cov & (sizes > 0))
-            self._row_table(name, *rows_of(table, own))
-            # the rows written without a patch: the fused table's and these
-            made = self._derived[name] = {"base": base, "standing": standing, "covered": cov,
-                                          "own": cov | (sizes > 0), "patched": np.zeros(0, np.int64)}
-        gpu = self._objects[name]
-        cov = made["covered"]
-        changed = np.flatnonzero(cov != covered[:cov.shape[0]])
-        standing = made["standing"]
-        if standing is None:
-            redo = union_values(changed, rows)
-        elif table is standing:
-            redo = changed
-        elif rows is None:          # the base itself: the standing rows read from it again
-            redo = union_values(changed, standing.rows)
-        else:
-            redo = union_values(changed, rows_differing(standing, table))
-        stale = _unwritten(made, redo, num_rows)
-        made["patched"] = union_values(made["patched"], redo)
-        if redo.size or stale.size:
-            p_table, p_rows = rows_of(table, redo)
-            gpu.set_patch(stack_rows([p_table, empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs),
-                          np.concatenate([p_rows, stale]), num_rows)
-        else:
-            gpu.set_patch(None)
-        return gpu
-
-    def _set_limit_normal_tables(self, plan: Plan) -> None:
-        """The corner-normal and regular-from-sectors steps, done only where they change something.
-
-        corner_normal reads few face corners (those of corner-rule sectors, smooth valence-2
-        vertices and one-face crease sectors): only those corners' crosses are computed, listed as
-        vertex triples (corner_cross.comp with CORNER_LIST), and only the rows with entries are
-        written (the others stay zero).  regular_from_sectors is the identity except at the regular
-        slots of sharp vertices: limit_normals.comp then writes N_L straight into ``limit_normals``
-        and only those rows are replaced, in place (they read sector slots, which it does not write).
-        Both are made from a table's base; a patch over it adds a patch (``_set_corner_patch``,
-        ``_set_regular_patch``).
-        """
-        self._set_corner_normal(plan)
-        self._set_regular_from_sectors(plan)
-
-    def _set_corner_normal(self, plan: Plan) -> None:
-        base, rows, patch, num_rows = patch_parts(plan.corner_normal)
-        faces = plan.level_faces
-        made = self._derived.get("corner normal")
-        if made is None or made["base"] is not base or not _same_faces(made["faces"], faces):
-            listed = unique_values(base.indices)
-            triples = corner_triples(faces, listed)
-            buf = self._objects.get("listed corners")
-            if buf is None:
-                self._objects["listed corners"] = make_buffer(self.ctx, triples)
-            else:
-                fill_buffer(buf, triples)
-            sizes = np.diff(base.offsets)
-            cn_rows = np.flatnonzero(sizes > 0)
-            compact = Table(offsets_from_sizes(sizes[cn_rows]), np.searchsorted(listed, base.indices),
-                            base.weights, max(int(listed.size), 1))
-            self._row_table("corner normal", compact, cn_rows)
-            made = self._derived["corner normal"] = {"base": base, "faces": faces, "listed": listed,
-                                                     "triples": triples, "extra": None, "own": sizes > 0,
-                                                     "patched": np.zeros(0, np.int64)}
-        self._listed_corners = self._objects["listed corners"]
-        self.corner_normal = self._objects["corner normal"]
-        listed = made["listed"]
-        self._num_listed_corners = int(listed.size)
-        # the patch's rows, and empty ones for rows that earlier patches wrote and nothing writes now
-        # (the values buffer is cleared only when the base changes)
-        redo = rows if rows is not None else np.zeros(0, np.int64)
-        stale = _unwritten(made, redo, num_rows)
-        made["patched"] = union_values(made["patched"], redo)
-        if not redo.size and not stale.size:
-            self.corner_normal.set_patch(None)
-            return
-        p_table, p_rows = rows_of(plan.corner_normal, redo)
-        p_table = stack_rows([p_table, empty_rows(p_table, stale.size, p_table.num_inputs)], p_table.num_inputs)
-        p_rows = np.concatenate([p_rows, stale])
-        # they read corners of the base's list and maybe others: those are listed after them
-        idx = p_table.indices
-        pos, known = find_sorted(listed, idx)
-        extra = unique_values(idx[~known])
-        column = np.where(known, pos, listed.size + np.searchsorted(extra, idx))
-        total = int(listed.size + extra.size)
-        if extra.size and not (made["extra"] is not None and np.array_equal(made["extra"], extra)):
-            more = corner_triples(faces, extra)
-            buf = self._listed_corners
-            if 12 * total <= buf.size and listed.size:
-                fill_buffer(buf, more, offset=12 * int(listed.size))
-            else:
-                fill_buffer(buf, np.concatenate([made["triples"][:3 * listed.size], more]))
-            made["extra"] = extra
-        self._num_listed_corners = total
-        self.corner_normal.set_patch(Table(p_table.offsets, column, p_table.weights, max(total, 1)), p_rows,
-                                     num_rows)
-
-    def _set_regular_from_sectors(self, plan: Plan) -> None:
-        """regular_from_sectors in place (its rows that are not the identity, over the output of
-        limit_normals.comp) where no such row reads a row that one writes, else the whole table
-        out of place.  A patch over the base: its rows that are not the identity are written in
-        place and the base's rows it replaces are dropped from the row list (-1), or, out of place,
-        it is an ordinary patch."""
-        rfs = plan.regular_from_sectors
-        base, rows, patch, num_rows = patch_parts(rfs)
-        name = "regular from sectors"
-        made = self._derived.get(name)
-        if made is None or made["base"] is not base:
-            mask, compact = non_identity(base, np.arange(base.num_rows))
-            rows0 = np.flatnonzero(mask)
-            made = self._derived[name] = {"base": base, "rows": rows0, "compact": compact, "gpu_in_place": None,
-                                          "fits": not reads_written(compact.indices, rows0)}
-        in_place = made["fits"] and (rows is None or self._in_place_patch(made, rfs))
-        if in_place != made["gpu_in_place"]:
-            if in_place:
-                self._row_table(name, made["compact"], made["rows"])
-                made["list"] = made["rows"]
-            else:   # rows that read rows that are replaced too: the whole table, out of place
-                self._row_table(name, base, None)
-            made["gpu_in_place"] = in_place
-        gpu = self.regular_from_sectors = self._objects[name]
-        self._in_place = in_place
-        if not in_place:
-            gpu.set_patch(*grown_patch(base, rows, patch, num_rows), num_rows) if rows is not None else gpu.set_patch(None)
-            return
-        row_list, p_compact, p_rows = made["patch"] if rows is not None else (made["rows"], None, None)
-        if not np.array_equal(row_list, made["list"]):
-            gpu.set_row_list(row_list)
-            made["list"] = row_list
-        if p_rows is not None and p_rows.size:
-            gpu.set_patch(p_compact, p_rows, num_rows)
-        else:
-            gpu.set_patch(None)
-
-    @staticmethod
-    def _in_place_patch(made: dict, rfs) -> bool:
-        """Whether a patch of the in-place table keeps it in place (no row reads a row that is
-        written); then made["patch"] = (the base's row list with the replaced rows -1, the patch's
-        rows that are not the identity, their output rows)."""
-        base, rows, patch, num_rows = patch_parts(rfs)
-        p_table, p_rows = grown_patch(base, rows, patch, num_rows)
-        keep, p_compact = non_identity(p_table, p_rows)
-        p_rows = p_rows[keep]
-        rows0, compact = made["rows"], made["compact"]
-        replaced = np.zeros(max(base.num_rows, 1), bool)
-        replaced[rows[rows < base.num_rows]] = True
-        active = ~replaced[rows0]
-        read = np.concatenate([compact.indices[np.repeat(active, np.diff(compact.offsets))], p_compact.indices])
-        if reads_written(read, np.concatenate([rows0[active], p_rows])):
-            return False
-        made["patch"] = (np.where(active, rows0, -1), p_compact, p_rows)
-        return True
-
-    # ------------------------------------------------------------------ structure
-
-    @staticmethod
-    def _level_counts(plan: Plan) -> list[int]:
-        if plan.vertex_tables:
-            return [plan.vertex_tables[0].num_inputs] + [t.num_rows for t in plan.vertex_tables]
-        return [plan.limit_position.num_inputs]
-
-    @classmethod
-    def _check(cls, plan: Plan) -> None:
-        """The table sizes must chain; a plan that does not is a bug upstream, refused here (not on the GPU)."""
-        counts = cls._level_counts(plan)
-        L, S, W = plan.level, plan.shading_level, plan.weights_level
-        problems = []
-        if len(plan.vertex_tables) != L:
-            problems.append(f"{len(plan.vertex_tables)} vertex tables for level {L}")
-        for l, t in enumerate(plan.vertex_tables):
-            if t.num_inputs != counts[l]:
-                problems.append(f"vertex table {l} inputs")
-        if not 0 <= S <= L or not 0 <= W <= L:
-            problems.append("S, W must be in 0..L")
-        n_l = counts[-1]
-        slots = _chain(plan.normal_tables, plan.slot_init.num_rows, L - S, f"normal tables for S={S}, L={L}", problems)
-        if len(plan.shading_faces.indices) != plan.slot_init.num_inputs:
-            problems.append("slot_init inputs != level-S face corners")
-        if plan.normal_weights not in START_WEIGHTS or plan.renormalize not in ("level", "end"):
-            problems.append(f"normal weights {plan.normal_weights!r} / renormalize {plan.renormalize!r}")
-        for name in ("normal_limit", "tangent1", "tangent2", "corner_normal", "regular_from_sectors"):
-            if getattr(plan, name).num_rows != plan.num_slots:
-                problems.append(f"{name} rows != num_slots")
-        if plan.normal_limit.num_inputs != slots or slots != plan.num_slots:
-            problems.append("normal_limit inputs != level-L slots")
-        for name in ("limit_position", "tangent1", "tangent2", "blend_weight_limit"):
-            if getattr(plan, name).num_inputs != n_l:
-                problems.append(f"{name} inputs != level-L vertices")
-        if plan.limit_position.num_rows != n_l or plan.blend_weight_limit.num_rows != n_l:
-            problems.append("limit rows != level-L vertices")
-        if plan.corner_normal.num_inputs != len(plan.level_faces.indices):
-            problems.append("corner_normal inputs != level-L face corners")
-        if plan.regular_from_sectors.num_inputs != plan.num_slots:
-            problems.append("regular_from_sectors inputs != num_slots")
-        w = _chain(plan.blend_weight_tables, len(plan.control_blend_weights), L - W, f"weight tables for W={W}, L={L}", problems)
-        if w != n_l:
-            problems.append("weights do not reach level L")
-        if len(plan.corner_slot) != len(plan.faces.indices):
-            problems.append("corner_slot length != drawn face corners")
-        if problems:
-            raise SemisharpError("inconsistent plan: " + "; ".join(problems))
 
     @property
     def _translation(self):
@@ -806,12 +329,12 @@ class GpuPipeline:
         structure = self._structure()
         inc = None
         ev = self._evaluated
-        if (ev is not None and not self._lost and plan.edit_of is not None
+        if (ev is not None and not self._objects.lost and plan.edit_of is not None
                 and ev == (plan.edit_of, spherical, structure)):
             a = incremental.affected(plan, weights=False)
             if a is not None:
                 if self._active is None:
-                    self._active = self._objects["active rows"] = ActiveRows(self.ctx)
+                    self._active = self._objects.put("active rows", ActiveRows(self.ctx))
                 self._active.reset()
                 inc = self._increment(a, spherical)
         self._evaluated = None
@@ -820,7 +343,7 @@ class GpuPipeline:
         self.last_evaluation = "full" if inc is None else "incremental"
         self.last_rows = programs.dispatched() - before
         self._evaluated = (plan.serial, spherical, structure)
-        self._lost = False
+        self._objects.lost = False
         self.evaluations += 1
 
     def _structure(self) -> tuple:
@@ -848,8 +371,7 @@ class GpuPipeline:
         extra = [gpu.patch_rows for gpu in (self.tangent1, self.tangent2, self.regular_from_sectors)]
         level_l = union_values(a.subdivided, a.tangents, corner_sums, a.sector_normals, a.limit_normals,
                          a.limit_positions, a.fused, *extra)
-        made = self._derived["corner normal"]
-        listed = made["listed"]
+        listed = self._objects.records["corner normal"].listed
         at, found = find_sorted(listed, a.corners)      # (both sorted: the positions found ascend)
         corners = union_values(at[found], np.arange(listed.size, self._num_listed_corners))   # (a patch's corners)
         return {"positions": pos, "slots": slots, "start": a.start_faces, "level_l": level_l,
@@ -931,7 +453,7 @@ class GpuPipeline:
         defines = {"SRC_VEC4": v4, "DST_VEC4": out_vec4, "ROW_LIST": inline}
         listed = part("level_l")
         if inline and listed is not None:    # (the places in the slot list of the slots listed)
-            again = self._sources["limit normal slots"]
+            again = self._objects.held("limit normal slots").values
             at, found = find_sorted(again, listed)
             listed = at[found]
         count, where = self._listed(self._num_limit_normal_slots if inline else self.plan.num_slots, listed, defines)
@@ -968,40 +490,10 @@ class GpuPipeline:
 
     def gpu_bytes(self) -> int:
         """Bytes of every GPU buffer the pipeline holds (tables, arrays, face lists)."""
-        total = 0
-        for obj in self._objects.values():
-            if hasattr(obj, "nbytes"):
-                total += obj.nbytes()
-            elif isinstance(obj, GpuFaces):
-                total += obj.offsets.size + obj.indices.size
-            elif isinstance(obj, (GpuArray, ActiveRows)):
-                total += obj.buffer.size if obj.buffer is not None else 0
-            else:
-                total += obj.size
-        return total
+        return self._objects.nbytes()
 
     def release(self) -> None:
         """Free every GPU object of the pipeline (safe to call twice)."""
-        for obj in self._objects.values():
-            obj.release()
-        for d in (self._objects, self._sources, self._bases, self._derived, self._zeroed):
-            d.clear()
+        self._objects.release_all()
         self._preparer.clear()
         self._active, self._evaluated = None, None
-
-
-def _same_table(old, new) -> bool:
-    """Whether two Tables hold the same CSR arrays (the same object, or equal arrays)."""
-    if old is new:
-        return True
-    if old is None or old.num_inputs != new.num_inputs:
-        return False
-    return all(a.shape == b.shape and np.array_equal(a, b) for a, b in
-               ((old.offsets, new.offsets), (old.indices, new.indices), (old.weights, new.weights)))
-
-
-def _same_faces(old, new) -> bool:
-    if old is new:
-        return True
-    return old is not None and all(a.shape == b.shape and np.array_equal(a, b) for a, b in
-                                   ((old.offsets, new.offsets), (old.indices, new.indices)))

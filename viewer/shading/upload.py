@@ -24,9 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import SemisharpError
 from ..subdiv.rows import patch_parts, with_patch
 from ..subdiv.tables import Table, to_sparse
 from .plan import Faces, Plan
+from .table_fields import fields, table_items, table_name
 
 
 @dataclass(frozen=True)
@@ -176,3 +178,48 @@ def upload_of(plan: Plan) -> PlanUpload | None:
     """The upload prepared for ``plan`` by its builder, or None."""
     up = plan.prepared.upload
     return up if up is not None and up.serial == plan.serial else None
+
+
+# ------------------------------------------------------------------ checks
+
+def level_counts(plan: Plan) -> list[int]:
+    """The vertex counts of levels 0..L, from the vertex tables (the limit table's inputs at L = 0)."""
+    if plan.vertex_tables:
+        return [plan.vertex_tables[0].num_inputs] + [t.num_rows for t in plan.vertex_tables]
+    return [plan.limit_position.num_inputs]
+
+
+def check_plan(plan: Plan, normal_weights=None) -> None:
+    """Refuse a plan whose table sizes do not chain (a bug upstream, refused before anything is
+    uploaded): every table of viewer.shading.table_fields.TABLES (limit_fused, optional, is used
+    only where it fits) must have the rows and inputs of its row and input spaces at its levels;
+    ``normal_weights``: the start-vector weightings an evaluator knows."""
+    L, S, W = plan.level, plan.shading_level, plan.weights_level
+    if not 0 <= S <= L or not 0 <= W <= L:
+        raise SemisharpError("inconsistent plan: S, W must be in 0..L")
+    problems = []
+    for f in fields(optional=False):
+        if f.per_level and len(getattr(plan, f.name)) != L - f.levels(L, S, W):
+            problems.append(f"{len(getattr(plan, f.name))} {f.name} for L={L}, S={S}, W={W}")
+    if problems:
+        raise SemisharpError("inconsistent plan: " + "; ".join(problems))
+    sizes = {"vertices": dict(enumerate(level_counts(plan))),
+             "slots": {S + k: n for k, n in enumerate([plan.slot_init.num_rows] +
+                                                      [t.num_rows for t in plan.normal_tables])}}
+    corners = {"S": len(plan.shading_faces.indices), "L": len(plan.level_faces.indices)}
+    if sizes["slots"][L] != plan.num_slots:
+        problems.append("level-L slots != num_slots")
+    for f, k, t in table_items(plan, fields(optional=False)):
+        for what, space, level in (("rows", f.rows, f.row_level(plan, k)), ("inputs", f.inputs, f.input_level(plan, k))):
+            want = corners[f.level] if space == "corners" else sizes[space][level]
+            if getattr(t, "num_rows" if what == "rows" else "num_inputs") != want:
+                problems.append(f"{table_name(f, k)} {what} != level-{level} {space}")
+    if len(plan.control_blend_weights) != sizes["vertices"][W]:
+        problems.append("control_blend_weights != level-W vertices")
+    if (normal_weights is not None and plan.normal_weights not in normal_weights) or \
+            plan.renormalize not in ("level", "end"):
+        problems.append(f"normal weights {plan.normal_weights!r} / renormalize {plan.renormalize!r}")
+    if len(plan.corner_slot) != len(plan.faces.indices):
+        problems.append("corner_slot length != drawn face corners")
+    if problems:
+        raise SemisharpError("inconsistent plan: " + "; ".join(problems))
