@@ -240,3 +240,16 @@ def test_metrics_reports_every_mesh_and_the_total(tmp_path, capsys):
     assert data["total"]["vertices"] == sum(m["vertices"] for m in data["meshes"]) == 2 * 98
     assert main(["metrics", str(path), "--prim", "/World/Left", "--level", "2"]) == 0
     assert "total" not in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("text", ['#usda 1.0\ndef Mesh "A" {\n  point3f[] points = [(1,2',
+                                  '#usda 1.0\ndef Mesh "A" {\n  int[] faceVertexCounts = [4\n',
+                                  '#usda 1.0\n(\n'])
+def test_usd_parse_errors_are_one_line_in_plain_words(tmp_path, capsys, text):
+    path = tmp_path / "cut.usda"
+    path.write_text(text)
+    assert main(["render", str(path), "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"semisharp: {path}: cannot read as USD: line ")
+    for internal in ("pxrInternal", "pxrReserved", "pegtl", "Sdf_", "::", "at ''"):
+        assert internal not in err, err

@@ -117,9 +117,23 @@ def _pxr(path):
     return Gf, Sdf, Tf, Usd, UsdGeom, UsdUtils, Vt
 
 
+_PARSER_RULE = re.compile(r"parse error matching \w*::(\w+)")
+_CLOSERS = {"ListValueClose": "']'", "TupleValueClose": "')'", "DictionaryClose": "'}'", "MetadataClose": "')'"}
+
+
+def _parser_rule(found) -> str:
+    """A text parser's rule name in words: 'expected ']'' for ListValueClose, else its words."""
+    rule = found.group(1)
+    if rule in _CLOSERS:
+        return f"syntax error: expected {_CLOSERS[rule]}"
+    return "syntax error: expected " + re.sub(r"(?<=[a-z])(?=[A-Z])", " ", rule).lower()
+
+
 def _clean(text) -> str:
-    """A USD diagnostic as one short line (C++ namespaces dropped)."""
-    return " ".join(_NAMESPACE.sub("", str(text)).split())
+    """A USD diagnostic as one short line in plain words (C++ namespaces and parser rule names dropped;
+    "at ''" said as the end of the file)."""
+    text = _PARSER_RULE.sub(_parser_rule, _NAMESPACE.sub("", str(text)))
+    return " ".join(text.replace(" at '' in ", " at the end of the file, in ").split())
 
 
 def stderr_note(message: str) -> None:
