@@ -16,7 +16,7 @@ import pytest
 from helpers.viewer import ManualClock, wait
 from viewer.app.input import Input
 from viewer.app.recent import RecentFiles
-from viewer.app.state import MeshStats, ViewerState, plan_key
+from viewer.app.state import JOURNAL_LATEST, JOURNAL_QUIET, MOTION_SETTLE, WAVE_PERIOD, MeshStats, ViewerState, plan_key
 from viewer.app.worker import Worker
 from viewer.mesh.obj import read_obj
 from viewer.options import Options
@@ -81,6 +81,40 @@ def test_options_rebuild_only_what_they_invalidate(state):
     state.set_options("left", level=4, shading_level=4, weights_level=3)
     state.set_options("left", level=1)
     assert (state.options["left"].shading_level, state.options["left"].weights_level) == (1, 1)
+
+
+def test_the_state_reads_the_time_from_its_clock_only(state):
+    """Motion settle, the journal's debounce, the animation and the edit latency, on a clock that
+    stands still until the test advances it."""
+    clock = state.clock
+    state.note_motion()
+    assert not state.multisample_now()
+    clock.advance(MOTION_SETTLE / 2)
+    assert not state.multisample_now()
+    clock.advance(MOTION_SETTLE / 2)
+    assert state.multisample_now()
+    # the journal: JOURNAL_QUIET after the last change, never later than JOURNAL_LATEST after the first
+    state.select_all()
+    state.set_sharpness(1.0)
+    first = clock()
+    assert state.journal_wait() == pytest.approx(JOURNAL_QUIET)
+    for _ in range(4):                              # changes keep coming: the latest time wins
+        clock.advance(JOURNAL_LATEST / 4)
+        state.nudge_sharpness(1)
+        assert state.journal_wait() == pytest.approx(min(JOURNAL_QUIET, JOURNAL_LATEST - (clock() - first)))
+    assert state.journal_wait() == pytest.approx(0.0)
+    state.tick()
+    assert state.journal_wait() is None and state.journal.wait() and state.journal.path.is_file()
+    # the edit's plan reaches the screen 0.25 s (of the clock) after the last change
+    wait(state)
+    clock.advance(0.25)
+    state.plan_drawn("left")
+    assert state.last_latency == pytest.approx(0.25) and state.last_edit == (pytest.approx(0.25), False)
+    # the animation: one wave period later the control points are where they were
+    state.set_animate(True)
+    start = state.animated_positions()
+    assert not np.allclose(state.animated_positions(clock() + WAVE_PERIOD / 4), start)
+    np.testing.assert_allclose(state.animated_positions(clock() + WAVE_PERIOD), start, atol=1e-9)
 
 
 def test_plan_key_ignores_picture_and_evaluation_options_and_resolves_mesh_tags():
