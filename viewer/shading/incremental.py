@@ -26,14 +26,15 @@ from scipy import sparse
 
 from ..indexing import csr_items, in_sorted, union_values, unique_values
 from ..subdiv.patched import PatchedTable, base_of
+from ..subdiv.tables import SERIALS
 from .plan import Plan
 from .table_fields import fields, table_items
 
-_TRANSPOSES: dict = {}        # id(base table) -> (column offsets, rows), while the table lives
+_TRANSPOSES: dict = {}        # serial of a base table -> (column offsets, rows), while the table lives
 
 
 def _transpose(table):
-    key = id(table)
+    key = table.serial
     hit = _TRANSPOSES.get(key)
     if hit is not None:
         return hit
@@ -121,9 +122,10 @@ class _FaceTable:
         self.offsets, self.indices = np.asarray(faces.offsets), np.asarray(faces.indices)
         self.num_rows, self.num_inputs = len(self.offsets) - 1, int(num_vertices)
         self.nnz = len(self.indices)
+        self.serial = next(SERIALS)       # (its transpose is kept under it, as a table's)
 
 
-_FACE_TABLES: dict = {}
+_FACE_TABLES: dict = {}       # serial of a Faces -> its _FaceTable, while the faces live
 
 
 def _shading_vertices(plan: Plan) -> int:
@@ -133,7 +135,7 @@ def _shading_vertices(plan: Plan) -> int:
 
 
 def _face_table(faces, num_vertices: int) -> _FaceTable:
-    key = id(faces)
+    key = faces.serial
     t = _FACE_TABLES.get(key)
     if t is None:
         t = _FACE_TABLES[key] = _FaceTable(faces, num_vertices)

@@ -81,8 +81,8 @@ def equal_rows(first, table) -> np.ndarray:
     its first weights); rows past ``first``'s are not."""
     out = np.zeros(table.num_rows, bool)
     n = min(first.num_rows, table.num_rows)
-    if first is table or (first.offsets is table.offsets and first.indices is table.indices
-                          and first.weights is table.weights):    # (the same arrays: viewer.shading.normals)
+    if first.serial == table.serial or (first.offsets is table.offsets and first.indices is table.indices
+                                        and first.weights is table.weights):    # (the same arrays: viewer.shading.normals)
         out[:n] = True
         return out
     fw = first.weights if first.weights.ndim == 1 else first.weights[:, 0]
