@@ -361,6 +361,23 @@ def test_missing_third_party_module_is_named(tmp_path, monkeypatch, capsys):
     assert err.startswith("semisharp: figures needs the Python module 'glfw'") and err.count("\n") == 1
 
 
+def test_a_failing_import_inside_a_layer_is_an_internal_error(tmp_path, monkeypatch, capsys):
+    """A name missing inside the layer's own imports is a bug, not a command missing from the build."""
+    class Broken:
+        @staticmethod
+        def find_spec(name, path=None, target=None):
+            if name == "viewer.figures":
+                raise ImportError("cannot import name 'gone' from 'viewer.errors'", name="viewer.errors")
+            return None
+
+    monkeypatch.delitem(sys.modules, "viewer.figures", raising=False)
+    monkeypatch.setattr(sys, "meta_path", [Broken, *sys.meta_path])
+    monkeypatch.delenv("SEMISHARP_DEBUG", raising=False)
+    assert cli.main(["figures", "-o", str(tmp_path / "figs")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("semisharp: internal error: ImportError: cannot import name 'gone'") and err.count("\n") == 1
+
+
 @pytest.fixture
 def fake_window(monkeypatch):
     """viewer.app.window replaced by a fake run_viewer that records its calls and, when asked, saves

@@ -30,6 +30,7 @@ import math
 import os
 import sys
 import textwrap
+import traceback
 
 from . import __version__
 from . import options as opt
@@ -310,11 +311,16 @@ def _layer_of(command: str):
         yield
     except ImportError as err:
         missing = err.name or ""
-        if missing == "viewer" or missing.startswith("viewer."):
-            raise SemisharpError(f"{command} is not available in this build") from None
+        ours = missing == "viewer" or missing.startswith("viewer.")
         if isinstance(err, ModuleNotFoundError):
+            if ours:
+                raise SemisharpError(f"{command} is not available in this build") from None
             raise SemisharpError(f"{command} needs the Python module {missing!r}, which is not installed "
                                  "(install semisharp with its dependencies: pip install -e .)") from None
+        # a name the layer does not have, when this module's own import asked for it (not an import
+        # inside the layer that failed: that is a bug, reported as one)
+        if all(frame.f_code.co_filename == __file__ for frame, _ in traceback.walk_tb(err.__traceback__)):
+            raise SemisharpError(f"{command} is not available in this build") from None
         raise
 
 
