@@ -208,14 +208,14 @@ def _grid_with_a_hole(tmp: Path) -> Path:
 
 # case: (source, refine arguments, stage up axis, metersPerUnit)
 LEVEL2 = ["--level", "2", "--positions", "limit"]
-CASES = {
-    "blended": (CUBE, LEVEL2 + ["--normals", "blended"], "Y", 1.0),
-    "limit": (CUBE, LEVEL2 + ["--normals", "limit"], "Y", 1.0),
-    "subdivided": (CUBE, LEVEL2 + ["--normals", "subdivided"], "Y", 1.0),
-    "level-positions": (CUBE, ["--level", "2", "--positions", "level", "--normals", "blended"], "Y", 1.0),
-    "no-normals": (CUBE, LEVEL2, "Y", 1.0),
-    "hole": ("grid", LEVEL2 + ["--normals", "blended"], "Y", 1.0),           # hole faces left out
-    "loop": (ICOSAHEDRON, ["--level", "1", "--scheme", "loop", "--normals", "blended"], "Y", 1.0),   # triangles
+CASES = {      # an OBJ counts as centimetres unless --meters-per-unit says otherwise
+    "blended": (CUBE, LEVEL2 + ["--normals", "blended", "--meters-per-unit", "1"], "Y", 1.0),
+    "limit": (CUBE, LEVEL2 + ["--normals", "limit"], "Y", 0.01),
+    "subdivided": (CUBE, LEVEL2 + ["--normals", "subdivided"], "Y", 0.01),
+    "level-positions": (CUBE, ["--level", "2", "--positions", "level", "--normals", "blended"], "Y", 0.01),
+    "no-normals": (CUBE, LEVEL2, "Y", 0.01),
+    "hole": ("grid", LEVEL2 + ["--normals", "blended", "--meters-per-unit", "0.3048"], "Y", 0.3048),   # feet
+    "loop": (ICOSAHEDRON, ["--level", "1", "--scheme", "loop", "--normals", "blended"], "Y", 0.01),   # triangles
     "z-up-cm": ("z-up", LEVEL2 + ["--normals", "blended"], "Z", 0.01),
 }
 

@@ -112,7 +112,7 @@ def test_three_draws_the_bake_as_semisharp_does(ctx, tmp_path, model, normals, m
     source = REPO / "assets" / model
     out = tmp_path / "bake.glb"
     assert cli.main(["refine", str(source), "--level", "2", "--positions", "limit", "--normals", normals,
-                     "-o", str(out)]) == 0
+                     "--meters-per-unit", "1", "-o", str(out)]) == 0      # glTF in the OBJ's own numbers
     mesh = read_mesh(source)
     options = Options.create(level=2, normals=normals, positions="limit")
     ours, camera = semisharp_picture(ctx, mesh, options)

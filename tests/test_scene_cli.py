@@ -253,3 +253,20 @@ def test_usd_parse_errors_are_one_line_in_plain_words(tmp_path, capsys, text):
     assert err.count("\n") == 1 and err.startswith(f"semisharp: {path}: cannot read as USD: line ")
     for internal in ("pxrInternal", "pxrReserved", "pegtl", "Sdf_", "::", "at ''"):
         assert internal not in err, err
+
+
+def test_the_unit_of_an_obj_is_centimetres_unless_given(tmp_path, capsys):
+    obj = tmp_path / "box.obj"
+    obj.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in BOX) + "".join(
+        "f " + " ".join(str(BOX_INDICES[4 * f + k] + 1) for k in range(4)) + "\n" for f in range(6)))
+    for args, unit in (([], 0.01), (["--meters-per-unit", "0.3048"], 0.3048)):
+        for command in (["convert", str(obj)], ["refine", str(obj), "--level", "1"]):
+            out = tmp_path / "out.usda"
+            assert main([*command, *args, "-o", str(out)]) == 0
+            assert UsdGeom.GetStageMetersPerUnit(Usd.Stage.Open(str(out))) == pytest.approx(unit, rel=1e-12)
+    stage = two_boxes(tmp_path)
+    assert main(["refine", str(stage), "--level", "1", "--meters-per-unit", "1", "-o", str(tmp_path / "x.usda")]) == 2
+    assert "a USD stage says its own" in capsys.readouterr().err
+    assert main(["convert", str(obj), "--meters-per-unit", "0", "-o", str(tmp_path / "y.usda")]) == 2
+    assert "positive number" in capsys.readouterr().err
+    assert not (tmp_path / "x.usda").exists() and not (tmp_path / "y.usda").exists()

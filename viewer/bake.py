@@ -20,10 +20,11 @@ at that corner.  The OBJ and USD files keep the source's axes and units; the glT
 converts them (``gltf_frame``).
 
 Units and axes.  A USD stage says them (``upAxis``, ``metersPerUnit``; USD's fallbacks Y and 0.01
-where they are not authored); an OBJ file says neither and is taken as Y up in metres
-(``OBJ_UP_AXIS``, ``OBJ_METERS_PER_UNIT``): the glTF positions of an OBJ are then its own
-numbers, as most tools read an OBJ.  (Several meshes per file, and an option to set the unit of an
-OBJ, are the scenes issue's; everything here takes a list of meshes already.)
+where they are not authored); an OBJ file says neither and is taken as Y up in centimetres
+(``OBJ_UP_AXIS``, ``OBJ_METERS_PER_UNIT``: USD's own default unit) unless ``--meters-per-unit``
+gives its unit: the glTF positions of an OBJ are its numbers times that unit.  A USD scene's
+meshes are written together (viewer.scenes): one stage with each mesh at its prim path, one glTF
+node per mesh, one OBJ with an ``o`` group per mesh.
 
 The output path is checked before any work (``check_output``): an unknown suffix is one line, exit
 status 2, and nothing is written; the writer's module (pygltflib, usd-core) must be importable.
@@ -105,12 +106,12 @@ class BakedMesh:
     matrix: np.ndarray | None = None    # and the (4, 4) local-to-world transform it was placed with (row vectors)
 
 
-def source_units(path) -> tuple[str, float]:
+def source_units(path, obj_unit: float | None = None) -> tuple[str, float]:
     """(up axis "y" | "z", metersPerUnit) of a mesh file: a USD stage's (USD's fallbacks Y and 0.01
-    where not authored), else an OBJ's (Y, 1: metres)."""
+    where not authored), else an OBJ's (Y, and ``obj_unit``, by default OBJ_METERS_PER_UNIT)."""
     from .mesh.usd import is_usd
     if not is_usd(path):
-        return OBJ_UP_AXIS, OBJ_METERS_PER_UNIT
+        return OBJ_UP_AXIS, float(obj_unit) if obj_unit is not None else OBJ_METERS_PER_UNIT
     from pxr import Sdf, UsdGeom
     layer = Sdf.Layer.FindOrOpen(str(path))      # stage metadata lives on the root layer
     root = layer.pseudoRoot if layer is not None else None

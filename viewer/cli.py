@@ -111,6 +111,33 @@ def _add_file_options(p: argparse.ArgumentParser) -> None:
                                       "a finite number", "the stage's default time"))
 
 
+def _add_unit_option(p: argparse.ArgumentParser) -> None:
+    """--meters-per-unit: the length of an OBJ input's unit, which OBJ does not say."""
+    from .mesh.usd import OBJ_METERS_PER_UNIT
+    p.add_argument("--meters-per-unit", type=_positive_float, metavar="M",
+                   help=f"the length of one unit of an OBJ input in metres, which the file does not say, "
+                        f"authored as the USD outputs' metersPerUnit and used to convert the glTF outputs to "
+                        f"metres; a USD input says its own (default: {OBJ_METERS_PER_UNIT:g}, centimetres)")
+
+
+def _positive_float(text: str) -> float:
+    value = _finite_float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def obj_unit(args):
+    """The --meters-per-unit given (None: the default), refused for a USD input, which says its own."""
+    unit = getattr(args, "meters_per_unit", None)
+    if unit is not None:
+        from .mesh.io import is_usd
+        if is_usd(args.mesh):
+            raise SemisharpError("--meters-per-unit is the unit of an OBJ input; a USD stage says its own "
+                                 "(metersPerUnit)", str(args.mesh))
+    return unit
+
+
 def _finite_float(text: str) -> float:
     try:
         value = float(text)
@@ -185,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="file to write, its format from its suffix: .obj (v and f lines; with --normals a vn per "
                         "face corner, f v//vn), .glb or .gltf (glTF 2.0: the faces split into triangles as the "
                         "renderer splits them, POSITION and NORMAL per vertex and normal pair, the blend weight as "
-                        "_BLEND_WEIGHT, Y up, metres; an OBJ counts as Y up in metres), .usda, .usdc or .usd "
+                        "_BLEND_WEIGHT, Y up, metres; an OBJ counts as Y up, its unit --meters-per-unit), .usda, .usdc or .usd "
                         "(a UsdGeomMesh with subdivisionScheme none, faceVarying normals, "
                         "primvars:semisharp:blendWeight, the source's upAxis and metersPerUnit); hole faces left "
                         "out. A bake for other programs to draw as the viewer does: --positions limit (the "
@@ -203,6 +230,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "blended is then formed from them as the fragment shader does (default: cpu)")
     _add_options(p, "refine")
     _add_file_options(p)
+    _add_unit_option(p)
     p.set_defaults(handler=_cmd_refine)
 
     p = command("convert", "rewrite a mesh with OpenSubdiv 't' tags (e.g. from the fs/as format), or convert "
@@ -213,6 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="file to write, its format from its suffix: .usda or .usdc (.usd: crate) one UsdGeomMesh "
                         "with its creases, corners and holes; anything else OBJ with t tags (required)")
     _add_file_options(p)
+    _add_unit_option(p)
     p.set_defaults(handler=_cmd_convert)
 
     p = command("figures", "render the paper's Figures 1-5 (figure1.png ... figure5.png), each a composed, "
@@ -381,6 +410,7 @@ def _cmd_convert(args) -> int:
         raise SemisharpError("cannot write a .usdz package: write .usda or .usdc (and package it with usdzip)",
                              str(args.output))
     check_suffix(args.output, (".obj",) + tuple(WRITE_SUFFIXES), "convert")
+    unit = obj_unit(args)
     from .mesh.io import is_usd
     if is_usd(args.mesh) and os.path.splitext(str(args.output))[1].lower() in WRITE_SUFFIXES:
         # USD to USD: the scene whole, as authored (its meshes checked first: a bad one is named)
@@ -390,7 +420,11 @@ def _cmd_convert(args) -> int:
         with atomic_output(args.output) as tmp:
             write_flattened(args.mesh, tmp, args.output, prims=args.prim)
         return 0
-    write_mesh(read_mesh_of(args), args.output)
+    mesh = read_mesh_of(args)
+    if unit is not None:
+        from dataclasses import replace
+        mesh = replace(mesh, meters_per_unit=unit)
+    write_mesh(mesh, args.output)
     return 0
 
 
@@ -402,6 +436,7 @@ def _cmd_refine(args) -> int:
     options = options_from_args(args)
     # before any work: the format of -o by its suffix (and its writer's module), the two paths
     fmt = check_output(args.output)
+    unit = obj_unit(args)
     if args.limit and Path(args.limit).resolve() == Path(args.output).resolve():
         raise SemisharpError("the same file is named for two outputs", args.output)
     with _layer_of("refine"):
@@ -427,7 +462,7 @@ def _cmd_refine(args) -> int:
         else:
             mesh = read_mesh_of(args)
             result = refine(mesh, options, normals=args.normals, backend=args.backend)
-            up, meters_per_unit = source_units(args.mesh)
+            up, meters_per_unit = source_units(args.mesh, unit)
             baked = bake(result, up, meters_per_unit, options.positions, mesh_name(mesh, args.mesh), info)
             write_output(fmt, [baked], tmp, args.output, header)
         if tmp_limit is not None:

@@ -72,8 +72,9 @@ WRITE_SUFFIXES = (".usd", ".usda", ".usdc")
 INSTALL_HINT = ("reading or writing USD files needs Pixar's usd-core, which is not installed: "
                 "pip install 'semisharp[usd]' (or: pip install usd-core)")
 
-#: the length of an OBJ file's unit in metres, which OBJ does not say (USD outputs author it)
-OBJ_METERS_PER_UNIT = 1.0
+#: the length of an OBJ file's unit in metres, which OBJ does not say: centimetres, USD's own default
+#: (USD and glTF outputs of an OBJ use it unless --meters-per-unit gives another)
+OBJ_METERS_PER_UNIT = 0.01
 
 SUBDIVIDED_SCHEMES = ("catmullClark", "loop")
 SCHEME_FROM_USD = {"catmullClark": "catmark", "loop": "loop"}
@@ -587,7 +588,7 @@ def format_usd_stage(mesh: Mesh, name: str = "Mesh"):
     prim_name = Tf.MakeValidIdentifier(name) if name else "Mesh"
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z if getattr(mesh, "up_axis", None) == "z" else UsdGeom.Tokens.y)
-    # the unit of the stage it was read from; an OBJ says none: the one the bake takes for OBJ
+    # the unit of the stage it was read from (or --meters-per-unit); an OBJ says none: OBJ_METERS_PER_UNIT
     UsdGeom.SetStageMetersPerUnit(stage, mesh.meters_per_unit if mesh.meters_per_unit else OBJ_METERS_PER_UNIT)
     usd_mesh = UsdGeom.Mesh.Define(stage, Sdf.Path.absoluteRootPath.AppendChild(prim_name))
     stage.SetDefaultPrim(usd_mesh.GetPrim())

@@ -1,9 +1,14 @@
 """USD output of baked meshes (viewer.bake.BakedMesh): refined UsdGeomMeshes that renderers draw
 as they are, with Pixar's usd-core.
 
-``format_refined_stage(meshes, name)`` makes a stage with one Xform ``/NAME`` (the default prim;
-NAME: the output file's name) holding one UsdGeomMesh per source mesh, named as it (the source
-prim's name, or the OBJ file's stem):
+``format_refined_stage(meshes, name)`` makes a stage with one UsdGeomMesh per source mesh.  A USD
+scene's meshes (each BakedMesh with its ``prim_path`` and ``matrix``) stand at their own prim
+paths (a PointInstancer's instance ``MESH[k]`` beside its prototype mesh as ``MESH_k``), under
+Xforms without transforms of their own, each with its whole local-to-world transform as one
+``xformOp:transform`` and its points in its own space (``orientation = leftHanded`` where that
+transform mirrors, so that the faces still face out); the default prim is the first root prim.
+Other meshes (an OBJ's) stand under one Xform ``/NAME`` (the default prim; NAME: the output
+file's name), named as they are (the OBJ file's stem):
 
 * ``subdivisionScheme = "none"``: the mesh is refined already, and a renderer must not subdivide
   it again;
@@ -13,7 +18,7 @@ prim's name, or the OBJ file's stem):
 * ``normals`` with interpolation ``faceVarying``: one per face corner, in face-vertex order (each
   turned to its face's side, the normal the viewer draws at that corner), where the bake has them;
 * ``primvars:semisharp:blendWeight`` (float, ``vertex`` interpolation): the limit blend weight b;
-* the stage's ``upAxis`` and ``metersPerUnit`` are the source's (an OBJ: Y and 1): the positions
+* the stage's ``upAxis`` and ``metersPerUnit`` are the source's (an OBJ: Y and --meters-per-unit): the positions
   are the source's numbers, in its world space.
 
 The stage's layer documentation is the header of the bake (what it was made from and with).
