@@ -1,8 +1,11 @@
-"""Shared pytest fixtures: where the repository and the read-only shared material are."""
+"""Shared pytest fixtures: where the repository and the read-only shared material are, the
+headless GL context, and the release of the GPU pipelines the tests made.  The helpers the test
+modules share are in tests/helpers/ (no test module imports another)."""
 
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -45,3 +48,12 @@ def ctx():
         return shared_headless_context()
     except SemisharpError as exc:
         pytest.skip(str(exc))
+
+
+@pytest.fixture(autouse=True)
+def _release_pipelines():
+    """The pipelines helpers.gpu.run_pipeline made in a test are released after it."""
+    yield
+    gpu = sys.modules.get("helpers.gpu")
+    if gpu is not None:
+        gpu.release_pipelines()

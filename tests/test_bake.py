@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from threejs import validate_gltf
+from helpers.stages import write_z_up_stage
+from helpers.threejs import validate_gltf
 from viewer import bake, cli
 from viewer.mesh.mesh import Mesh
 from viewer.mesh.obj import write_obj
@@ -256,28 +257,6 @@ def test_every_gltf_output_passes_the_khronos_validator(baked):
     assert len(reports) == len(files)
     bad = [r for r in reports if (r["errors"], r["warnings"]) != (0, 0)]
     assert not bad, bad
-
-
-def write_z_up_stage(source: Path, path: Path) -> None:
-    """The OBJ ``source`` as a Z-up stage in centimetres: (x, y, z) -> 100 (x, -z, y), the mesh
-    /World/Body with its creases."""
-    pytest.importorskip("pxr")
-    from pxr import Gf, Usd, UsdGeom, Vt
-    from viewer.mesh.io import read_mesh
-    mesh = read_mesh(source)
-    turned = 100.0 * np.stack([mesh.positions[:, 0], -mesh.positions[:, 2], mesh.positions[:, 1]], axis=1)
-    stage = Usd.Stage.CreateNew(str(path))
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
-    UsdGeom.SetStageMetersPerUnit(stage, 0.01)
-    UsdGeom.Xform.Define(stage, "/World")
-    usd_mesh = UsdGeom.Mesh.Define(stage, "/World/Body")
-    usd_mesh.CreatePointsAttr(Vt.Vec3fArray([Gf.Vec3f(*p) for p in turned.tolist()]))
-    usd_mesh.CreateFaceVertexCountsAttr(Vt.IntArray(np.diff(mesh.face_offsets).tolist()))
-    usd_mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(mesh.face_indices.tolist()))
-    usd_mesh.CreateCreaseIndicesAttr(Vt.IntArray(mesh.crease_edges.ravel().tolist()))
-    usd_mesh.CreateCreaseLengthsAttr(Vt.IntArray([2] * len(mesh.crease_edges)))
-    usd_mesh.CreateCreaseSharpnessesAttr(Vt.FloatArray(mesh.crease_sharpness.tolist()))
-    stage.GetRootLayer().Save()
 
 
 def test_a_z_up_stage_in_centimetres_becomes_y_up_metres_in_gltf(baked):

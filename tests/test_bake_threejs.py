@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from threejs import render_in_three
+from helpers.threejs import render_in_three
 from viewer import cli
 from viewer.gpu.headless import BACKGROUND
 
@@ -130,7 +130,7 @@ def test_three_draws_the_bake_as_semisharp_does(ctx, tmp_path, model, normals, m
 def test_three_draws_a_z_up_centimetre_stage_upright_in_metres(ctx, tmp_path):
     """The bundled cube as a Z-up stage in centimetres, baked to .glb: three.js (Y up, metres)
     draws what semisharp draws of the Y-up cube in metres, with the same camera."""
-    from test_bake import write_z_up_stage
+    from helpers.stages import write_z_up_stage
     from viewer.mesh.io import read_mesh
     from viewer.options import Options
 

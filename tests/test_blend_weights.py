@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from shapes import cube, icosahedron, two_crease_cube
+from helpers.meshes import cube, icosahedron, two_crease_cube
 from viewer.options import Options
 from viewer.shading.build import build_plan, refine_options
 from viewer.shading.evaluate import evaluate

@@ -4,7 +4,7 @@ equal the ones its topology alone gives (a Level of the same arrays, nothing cac
 import numpy as np
 import pytest
 
-from shapes import cube, grid, icosahedron
+from helpers.meshes import cube, grid, icosahedron
 from viewer.subdiv.refine import _QuadLayout, child_topology, control_topology
 from viewer.subdiv.topology import Level
 

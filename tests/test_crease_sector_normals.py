@@ -19,7 +19,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from conftest import REPO, TEST_DATA
-from osd_golden import golden_cases, load_golden
+from helpers.osd_golden import golden_cases, load_golden
 from viewer import api, cli
 from viewer.mesh.mesh import Mesh
 from viewer.mesh.obj import read_obj
@@ -207,7 +207,7 @@ def test_shader_threshold_is_the_reference_one():
 
 def test_limit_normals_kernel_follows_the_rule(ctx):
     """shaders/limit_normals.comp on every kind of slot, including both branches of one-face sectors."""
-    from test_gpu_kernels import run_limit_normals_kernel
+    from helpers.gpu import run_limit_normals_kernel
 
     rng = np.random.default_rng(13)
     n = 800

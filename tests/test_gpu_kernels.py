@@ -20,21 +20,10 @@ from viewer.gpu.tables import GpuTable, float_buffer, int_buffer, make_buffer, r
 from viewer.shading.plan import Faces
 from viewer.shading.evaluate import corner_cross, face_area_vectors, normalize, spherical_apply
 from viewer.shading.limit_normals import limit_normals
-from viewer.subdiv.tables import Table, from_triplets
+from viewer.subdiv.tables import Table
 
-
-def random_table(rng, num_rows, num_inputs, nnz, empty_fraction=0.2, unit_rows=False) -> Table:
-    """A random CSR table; about ``empty_fraction`` of the rows are empty."""
-    live = np.flatnonzero(rng.random(num_rows) >= empty_fraction)
-    if live.size == 0 or nnz == 0:
-        return Table(np.zeros(num_rows + 1, np.int64), np.zeros(0, np.int64), np.zeros(0), num_inputs)
-    t = from_triplets(rng.choice(live, nnz), rng.integers(0, num_inputs, nnz), rng.uniform(-0.5, 1.0, nnz),
-                      num_rows, num_inputs)
-    if unit_rows:  # positive weights summing to 1 per row (the spherical average needs them)
-        w = np.abs(t.weights) + 0.05
-        sums = np.bincount(t.row_ids, w, minlength=num_rows)
-        t = Table(t.offsets, t.indices, w / sums[t.row_ids], num_inputs)
-    return t
+from helpers.gpu import run_limit_normals_kernel
+from helpers.tables import random_table
 
 
 def apply_on_gpu(ctx, table: Table, values: np.ndarray, **variant) -> np.ndarray:
@@ -170,21 +159,6 @@ def test_limit_normals_kernel(ctx):
     cc[100:300] = 0.0  # tangent slots: no corner normals
     ref = limit_normals(t1, t2, cc)   # the rule of viewer.shading.limit_normals
     np.testing.assert_allclose(run_limit_normals_kernel(ctx, t1, t2, cc), ref, rtol=0, atol=1e-5)
-
-
-def run_limit_normals_kernel(ctx, t1, t2, cc) -> np.ndarray:
-    """shaders/limit_normals.comp on (n, 3) tangents and corner sums: (n, 3) N_L read back."""
-    n = len(t1)
-    prog = programs.compute_program(ctx, "limit_normals.comp")
-    made = [float_buffer(ctx, values) for values in (t1, t2, cc)] + [make_buffer(ctx, nbytes=12 * n)]
-    try:
-        for name, buffer in zip(("INPUT_BINDING", "INPUT2_BINDING", "INPUT3_BINDING", "OUTPUT_BINDING"), made):
-            buffer.bind_to_storage_buffer(BINDINGS[name])
-        programs.run(ctx, prog, n, "limit normals")
-        return read_floats(made[-1], n, 3)
-    finally:
-        for buffer in made:
-            buffer.release()
 
 
 # --------------------------------------------------------------------------- loader

@@ -29,7 +29,7 @@ from viewer.subdiv.patched import PatchedTable, base_of, patch_table, plain, tak
 from viewer.subdiv.tables import ChannelTable, Table, from_triplets
 
 from conftest import TEST_DATA
-from test_gpu_pipeline import NORMAL_TOL, POSITION_TOL, assert_frames_close, model_size
+from helpers.gpu import NORMAL_TOL, assert_same_frames, check_frame, model_size
 
 SHAPES = TEST_DATA / "opensubdiv-shapes"
 
@@ -147,23 +147,6 @@ def frame_of(pipe, positions):
     return pipe.read_frame()
 
 
-def check_frame(frame, plan, positions, what=""):
-    """The frame against the numpy reference on the (patched) plan."""
-    ref = evaluate(plan, positions)
-    assert_frames_close(frame, ref, model_size(positions))
-    return ref
-
-
-def assert_same_frames(a, b, size):
-    for x, y, tol in ((a.positions, b.positions, POSITION_TOL * size),
-                      (a.limit_positions, b.limit_positions, POSITION_TOL * size),
-                      (a.limit_normals, b.limit_normals, NORMAL_TOL),
-                      (a.subdivided_normals, b.subdivided_normals, NORMAL_TOL),
-                      (a.blend_weights, b.blend_weights, 1e-5)):
-        assert x.shape == y.shape
-        np.testing.assert_allclose(x, y, rtol=0, atol=tol)
-
-
 def gpu_tables(pipe) -> dict:
     """name -> (GpuTable, its buffers' GL names) of every table the pipeline holds."""
     from viewer.gpu.tables import _GpuCsr
@@ -194,7 +177,7 @@ def test_gpu_table_patch_replaces_rows_and_grows(ctx, seed):
     """A base with a patch: replaced rows, rows past the base's (some patched, the others empty),
     more inputs; and a row-list base with some of its rows dropped."""
     from viewer.gpu.tables import GpuTable, float_buffer, make_buffer, read_floats
-    from test_gpu_kernels import random_table
+    from helpers.tables import random_table
 
     rng = np.random.default_rng(seed)
     n, m = int(rng.integers(50, 400)), int(rng.integers(20, 100))

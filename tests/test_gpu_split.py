@@ -15,8 +15,8 @@ from viewer.shading.build import PlanBuilder
 from viewer.shading.evaluate import evaluate
 
 from conftest import TEST_DATA
-from test_gpu_pipeline import assert_frames_close, model_size
-from test_local_rebuild import mesh_edges, set_edges
+from helpers.gpu import assert_frames_close, model_size
+from helpers.edits import mesh_edges, set_edges
 
 SHAPES = TEST_DATA / "opensubdiv-shapes"
 FIELDS = ("positions", "limit_positions", "limit_normals", "subdivided_normals", "blend_weights")

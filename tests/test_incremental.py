@@ -13,7 +13,7 @@ from viewer.options import Options
 from viewer.shading import incremental
 from viewer.shading.build import PlanBuilder
 from viewer.shading.evaluate import evaluate
-from test_local_rebuild import mesh_edges, set_edges, set_vertices
+from helpers.edits import mesh_edges, set_edges, set_vertices
 
 SHAPES = Path(__file__).resolve().parent / "data" / "opensubdiv-shapes"
 

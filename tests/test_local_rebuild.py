@@ -17,33 +17,9 @@ from viewer.shading.build import PlanBuilder, build_plan
 from viewer.shading.evaluate import evaluate
 from viewer.subdiv.patched import PatchedTable
 
+from helpers.edits import mesh_edges, set_edges, set_vertices
+
 SHAPES = Path(__file__).resolve().parent / "data" / "opensubdiv-shapes"
-
-
-def set_edges(mesh, edges, value):
-    """The mesh with the sharpness of ``edges`` ((m, 2) vertex pairs) set to ``value``."""
-    ce = np.asarray(mesh.crease_edges, np.int64).reshape(-1, 2)
-    cs = np.asarray(mesh.crease_sharpness, np.float32).copy()
-    for a, b in np.sort(np.asarray(edges, np.int64).reshape(-1, 2), axis=1):
-        hit = np.flatnonzero((ce[:, 0] == a) & (ce[:, 1] == b))
-        if hit.size:
-            cs[hit] = value
-        else:
-            ce = np.concatenate([ce, [[a, b]]])
-            cs = np.concatenate([cs, np.float32([value])])
-    order = np.lexsort((ce[:, 1], ce[:, 0]))
-    return dataclasses.replace(mesh, crease_edges=ce[order], crease_sharpness=cs[order].astype(np.float32))
-
-
-def set_vertices(mesh, vertices, value):
-    vs = np.asarray(mesh.vertex_sharpness, np.float32).copy()
-    vs[np.asarray(vertices)] = value
-    return dataclasses.replace(mesh, vertex_sharpness=vs)
-
-
-def mesh_edges(mesh):
-    from viewer.subdiv.refine import control_topology
-    return control_topology(mesh).edges
 
 
 def check_equal(builder: PlanBuilder, plan, mesh, options):
@@ -121,7 +97,6 @@ def test_random_edits_equal_a_full_rebuild_table_by_table(name, kw, monkeypatch)
     if not path.exists():
         pytest.skip(f"{name} not in tests/data")
     edit_and_compare(read_obj(path), Options.create(**kw), sum(map(ord, name)) + len(kw))
-
 
 
 def test_edits_of_a_large_mesh_are_local_with_the_default_limits():

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO, TEST_DATA
-from shapes import icosahedron
+from helpers.meshes import icosahedron
 from viewer.errors import SemisharpError
 from viewer.mesh.mesh import Mesh
 from viewer.mesh.obj import read_obj

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO, TEST_DATA
-from test_gpu_pipeline import _release_pipelines, check_real  # noqa: F401  (the fixture releases pipelines)
+from helpers.gpu import check_real
 from viewer.errors import SemisharpError
 from viewer.mesh.obj import read_obj
 from viewer.options import Options

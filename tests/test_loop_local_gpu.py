@@ -11,7 +11,7 @@ import pytest
 from viewer.bench import cube_sphere_triangles
 from viewer.options import Options
 
-from test_gpu_incremental import check_incremental_edits
+from helpers.edits import check_incremental_edits
 
 
 @pytest.fixture(scope="module")

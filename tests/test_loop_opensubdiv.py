@@ -14,7 +14,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from conftest import TEST_DATA
-from osd_golden import LOOP_GOLDEN_DIR, RULE_CORNER, RULE_CREASE, RULE_DART, RULE_SMOOTH, golden_cases, load_golden
+from helpers.osd_golden import (LOOP_GOLDEN_DIR, RULE_CORNER, RULE_CREASE, RULE_DART, RULE_SMOOTH, golden_cases,
+                                load_golden)
 from viewer.errors import SemisharpError
 from viewer.mesh.obj import read_obj
 from viewer.options import Options

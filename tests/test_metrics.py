@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from conftest import REPO
+from helpers.meshes import flat_grid
 from viewer import cli
-from viewer.mesh.mesh import Mesh
 from viewer.mesh.obj import read_obj
 from viewer.metrics import FIELD_NAMES, REGIONS, format_report, measure, region_seeds
 from viewer.options import Options
@@ -26,14 +26,6 @@ CLAIMS = json.loads((REPO / "docs" / "claims.json").read_text())
 README = (REPO / "README.md").read_text(encoding="utf-8")
 
 
-def grid(n=6, creases=None):
-    """A flat n x n grid of quads in the xy plane."""
-    pts = [(x, y, 0.0) for y in range(n + 1) for x in range(n + 1)]
-    faces = [[y * (n + 1) + x, y * (n + 1) + x + 1, (y + 1) * (n + 1) + x + 1, (y + 1) * (n + 1) + x]
-             for y in range(n) for x in range(n)]
-    return Mesh.from_faces(pts, faces, creases=creases or {})
-
-
 def level_of(mesh, **kw):
     opts = Options.create(**kw).resolve_for(mesh)
     h = build_hierarchy(mesh, refine_options(opts), opts.level)
@@ -44,7 +36,7 @@ def level_of(mesh, **kw):
 # ------------------------------------------------------------------------------ the measures
 
 def test_a_linear_field_has_no_roughness_and_a_bent_one_has():
-    _, lvl, slots = level_of(grid(), level=1)
+    _, lvl, slots = level_of(flat_grid(), level=1)
     lines = normal_lines(lvl, slots)
     assert len(lines) > 0
     x = np.zeros((slots.num_slots, 3))
@@ -62,7 +54,7 @@ def test_a_linear_field_has_no_roughness_and_a_bent_one_has():
 def test_lines_do_not_cross_a_sharp_edge_but_run_along_it():
     n = 4
     crease = {(2 + y * (n + 1), 2 + (y + 1) * (n + 1)): 10.0 for y in range(n)}   # the line x = 2
-    mesh = grid(n, crease)
+    mesh = flat_grid(n, crease)
     h, lvl, slots = level_of(mesh, level=1)
     lines = normal_lines(lvl, slots)
     x = h.vertex_tables[0].apply(mesh.positions)

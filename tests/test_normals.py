@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from shapes import cube, grid, icosahedron, random_rotation, sharp_cube, two_crease_cube
+from helpers.meshes import cube, grid, icosahedron, random_rotation, sharp_cube, two_crease_cube
 from viewer.mesh.mesh import Mesh
 from viewer.options import Options
 from viewer.shading.build import build_plan, refine_options

@@ -9,22 +9,11 @@ import numpy as np
 import pytest
 
 from conftest import TEST_DATA, find_shared_dir
+from helpers.compare import assert_same_mesh
+from helpers.meshes import DEGENERATE
 from viewer.errors import SemisharpError
 from viewer.mesh.mesh import Mesh
 from viewer.mesh.obj import format_float32, format_obj, format_plain_obj, read_obj, write_obj
-
-ARRAYS = ("positions", "face_offsets", "face_indices", "crease_edges", "crease_sharpness", "vertex_sharpness",
-          "holes")
-TAGS = ("interpolate_boundary", "crease_method", "smooth_triangles")
-
-
-def assert_same_mesh(a: Mesh, b: Mesh):
-    for name in ARRAYS:
-        x, y = getattr(a, name), getattr(b, name)
-        assert x.dtype == y.dtype and x.shape == y.shape, name
-        assert x.tobytes() == y.tobytes(), name        # bit-exact, -0.0 and all
-    for name in TAGS:
-        assert getattr(a, name) == getattr(b, name), name
 
 
 def _obj_files():
@@ -63,10 +52,6 @@ def test_all_opensubdiv_shapes_are_shipped():
 
 
 # OpenSubdiv's non-manifold shapes whose faces repeat a vertex: refused with the line
-DEGENERATE = {"catmark_nonman_edges", "catmark_nonman_quadpole8", "catmark_nonman_quadpole64",
-              "catmark_nonman_quadpole360", "loop_nonman_edges"}
-
-
 @pytest.mark.parametrize("path", _obj_files())
 def test_load_save_load_is_exact(path, tmp_path):
     if path.stem in DEGENERATE:

@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from conftest import TEST_DATA, find_shared_dir
-from test_obj import assert_same_mesh
+from helpers.compare import assert_same_mesh
+from helpers.meshes import DEGENERATE
 from viewer.app.edits import EditedMesh
 from viewer.app.journal import save_document
 from viewer.errors import SemisharpError
@@ -32,8 +33,6 @@ from viewer.subdiv.cage import control_cage
 SHAPES = TEST_DATA / "opensubdiv-shapes"
 BLENDER = TEST_DATA / "blender-export" / "box_blender.obj"
 OWNED_TAGS = {b"crease", b"corner", b"hole", b"interpolateboundary", b"creasemethod", b"smoothtriangles"}
-DEGENERATE = {"catmark_nonman_edges", "catmark_nonman_quadpole8", "catmark_nonman_quadpole64",
-              "catmark_nonman_quadpole360"}
 
 
 def paper(name: str) -> Path:

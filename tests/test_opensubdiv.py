@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from osd_golden import RULE_CREASE, RULE_DART, RULE_SMOOTH, golden_cases, load_golden
+from helpers.osd_golden import RULE_CREASE, RULE_DART, RULE_SMOOTH, golden_cases, load_golden
 from viewer.errors import SemisharpError
 from viewer.mesh.obj import read_obj
 from viewer.options import Options

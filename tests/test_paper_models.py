@@ -6,7 +6,7 @@ import itertools
 import numpy as np
 import pytest
 
-from shapes import icosahedron
+from helpers.meshes import icosahedron
 from viewer.mesh.obj import read_obj
 from viewer.options import Options
 from viewer.shading.build import build_plan, refine_options

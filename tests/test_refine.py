@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from shapes import cube, grid, random_affine, sharp_cube, two_crease_cube, icosahedron
+from helpers.meshes import cube, grid, random_affine, sharp_cube, two_crease_cube, icosahedron
 from viewer.errors import SemisharpError
 from viewer.mesh.mesh import Mesh
 from viewer.subdiv import rules

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO, TEST_DATA
-from test_gpu_pipeline import NORMAL_TOL, POSITION_TOL
+from helpers.gpu import NORMAL_TOL, POSITION_TOL
 
 SHAPES = TEST_DATA / "opensubdiv-shapes"
 

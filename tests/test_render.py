@@ -10,26 +10,17 @@ SEMISHARP_REGEN_REFERENCES=1 the references are rewritten from the current rende
 from __future__ import annotations
 
 import dataclasses
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from test_gpu_pipeline import load_real, ngon_plan, real_plan, smooth_plan, stretched_cube
-from viewer.gpu.png import read_png, write_png
+from helpers.gpu import load_real, ngon_plan, real_plan, smooth_plan, stretched_cube
+from helpers.render import REFERENCES, check_reference, compare_images, non_background
+from viewer.gpu.png import read_png
 from viewer.mesh import Mesh
 from viewer.options import MODES, Options
 
-HERE = Path(__file__).parent
-REFERENCES = HERE / "data" / "render-reference"
-ARTIFACTS = HERE / "artifacts"
 SIZE = (160, 120)
-BACKGROUND = np.array([235, 238, 242])
-
-MEAN_TOLERANCE = 2.0 / 255.0
-PIXEL_TOLERANCE = 32
-FRACTION_TOLERANCE = 0.01
 
 
 def cube_scene():
@@ -45,10 +36,6 @@ def render(ctx, p, plan, options, view=(30.0, 20.0), cage=None, size=SIZE):
     from viewer.gpu.headless import render_image
 
     return render_image(p, plan, options, size=size, view=view, cage=cage, ctx=ctx)
-
-
-def non_background(image) -> np.ndarray:
-    return np.abs(image.astype(int) - BACKGROUND).max(axis=2) > 6
 
 
 # --------------------------------------------------------------------------- properties
@@ -183,37 +170,6 @@ def test_fan_triangles():
 
 
 # --------------------------------------------------------------------------- reference images
-
-def compare_images(actual: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
-    """(mean absolute difference in [0, 1], fraction of pixels off by more than PIXEL_TOLERANCE)."""
-    diff = np.abs(actual.astype(int) - reference.astype(int))
-    return float(diff.mean() / 255.0), float((diff.max(axis=2) > PIXEL_TOLERANCE).mean())
-
-
-def check_reference(name: str, image: np.ndarray, artifacts: Path = ARTIFACTS) -> None:
-    path = REFERENCES / f"{name}.png"
-    if os.environ.get("SEMISHARP_REGEN_REFERENCES") == "1":
-        REFERENCES.mkdir(parents=True, exist_ok=True)
-        write_png(path, image)
-        return
-    if not path.exists():
-        pytest.fail(f"no reference image {path}; run with SEMISHARP_REGEN_REFERENCES=1 to create it")
-    reference = read_png(path)
-    ok = reference.shape == image.shape
-    if ok:
-        mean, fraction = compare_images(image, reference)
-        ok = mean < MEAN_TOLERANCE and fraction < FRACTION_TOLERANCE
-    if not ok:
-        artifacts.mkdir(parents=True, exist_ok=True)
-        write_png(artifacts / f"{name}-actual.png", image)
-        if reference.shape == image.shape:
-            diff = np.abs(image.astype(int) - reference.astype(int)).max(axis=2)
-            write_png(artifacts / f"{name}-diff.png",
-                      np.repeat(np.clip(diff * 4, 0, 255).astype(np.uint8)[:, :, None], 3, axis=2))
-            pytest.fail(f"{name}: mean difference {mean * 255:.2f}/255, {fraction:.2%} of pixels off by > "
-                        f"{PIXEL_TOLERANCE}; see {artifacts}")
-        pytest.fail(f"{name}: size {image.shape} != reference {reference.shape}")
-
 
 def _synthetic_scene(name):
     from viewer.subdiv.cage import control_cage as control_cage

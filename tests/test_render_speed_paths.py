@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from test_gpu_pipeline import ngon_plan, real_plan, stretched_cube, smooth_plan, with_fake_sectors
+from helpers.gpu import ngon_plan, real_plan, stretched_cube, smooth_plan, with_fake_sectors
 from viewer.options import MODES, NORMAL_FIELDS, Options
 
 SIZE = (160, 120)

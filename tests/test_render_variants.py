@@ -32,8 +32,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shapes import cube
-from test_render import check_reference, non_background
+from helpers.meshes import cube
+from helpers.render import check_reference, non_background
 from viewer.options import Options
 
 HERE = Path(__file__).parent
@@ -59,7 +59,7 @@ DARTS = (4, 7)
 # --------------------------------------------------------------------------- scenes
 
 @functools.lru_cache(maxsize=None)
-def icosahedron():
+def bundled_icosahedron():
     from viewer.mesh.obj import read_obj
 
     return read_obj(ICOSAHEDRON)
@@ -76,7 +76,7 @@ def plan_and_frame(scene: str, key: tuple):
     from viewer.shading.build import build_plan
     from viewer.shading.evaluate import evaluate
 
-    mesh = icosahedron() if scene == "icosahedron" else dart_cube()
+    mesh = bundled_icosahedron() if scene == "icosahedron" else dart_cube()
     plan = build_plan(mesh, Options.create(**dict(key)))
     return mesh, plan, evaluate(plan, mesh.positions)
 
@@ -189,7 +189,7 @@ def icosahedron_sharp_vertices() -> np.ndarray:
 
 
 def test_icosahedron_has_a_loop_of_three_sharp_edges():
-    mesh = icosahedron()
+    mesh = bundled_icosahedron()
     got = sorted(tuple(sorted(map(int, e))) for e, s in zip(np.reshape(mesh.crease_edges, (-1, 2)),
                                                             mesh.crease_sharpness) if s >= 10)
     assert got == ICO_LOOP

@@ -1,10 +1,7 @@
 import numpy as np
 
+from helpers.tables import random_table
 from viewer.subdiv.tables import from_triplets, identity
-
-
-def random_table(rng, rows=7, inputs=5, nnz=20):
-    return from_triplets(rng.integers(0, rows, nnz), rng.integers(0, inputs, nnz), rng.normal(size=nnz), rows, inputs)
 
 
 def test_apply_matches_dense():

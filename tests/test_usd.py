@@ -16,7 +16,8 @@ pxr = pytest.importorskip("pxr", reason="usd-core is not installed (pip install 
 from pxr import Gf, Sdf, Usd, UsdGeom, Vt  # noqa: E402
 
 from conftest import TEST_DATA  # noqa: E402
-from test_obj import DEGENERATE  # noqa: E402
+from helpers.compare import assert_same_mesh  # noqa: E402
+from helpers.meshes import DEGENERATE  # noqa: E402
 from viewer.api import refine  # noqa: E402
 from viewer.errors import SemisharpError  # noqa: E402
 from viewer.mesh.io import read_mesh, write_mesh  # noqa: E402
@@ -24,25 +25,12 @@ from viewer.mesh.obj import format_obj, read_obj  # noqa: E402
 from viewer.mesh.usd import format_usd_stage, read_usd, write_usd  # noqa: E402
 from viewer.options import Options  # noqa: E402
 
-ARRAYS = ("positions", "face_offsets", "face_indices", "crease_edges", "crease_sharpness", "vertex_sharpness",
-          "holes")
-TAGS = ("interpolate_boundary", "crease_method", "smooth_triangles", "scheme")
-
 # a cube: the 8 corners of [-1, 1]^3 and 6 outward (counter-clockwise, right-handed) quads
 CUBE_POINTS = [(-1, -1, -1), (1, -1, -1), (1, 1, -1), (-1, 1, -1), (-1, -1, 1), (1, -1, 1), (1, 1, 1), (-1, 1, 1)]
 CUBE_FACES = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [2, 3, 7, 6], [1, 2, 6, 5], [3, 0, 4, 7]]
 # three creases of several lengths: 0-1-2 (2 edges), 4-5-6-7 (3 edges), 3-7 (1 edge)
 CREASE_INDICES = [0, 1, 2, 4, 5, 6, 7, 3, 7]
 CREASE_LENGTHS = [3, 4, 2]
-
-
-def assert_same_mesh(a, b):
-    for name in ARRAYS:
-        x, y = getattr(a, name), getattr(b, name)
-        assert x.dtype == y.dtype and x.shape == y.shape, name
-        assert x.tobytes() == y.tobytes(), name
-    for name in TAGS:
-        assert getattr(a, name) == getattr(b, name), name
 
 
 def assert_same_refinement(a, b, level=2, options_b=None):
@@ -119,7 +107,7 @@ def test_cube_with_creases_corners_and_a_hole_equals_the_tagged_obj(tmp_path, pe
         interpolateBoundary="edgeOnly", triangleSubdivisionRule="smooth"))
     mesh = read_mesh(path)
     expected = obj(tmp_path, obj_text(CUBE_POINTS, CUBE_FACES, creases + CUBE_TAGS))
-    assert_same_mesh(mesh, expected)
+    assert_same_mesh(mesh, expected, scheme=True)
     assert mesh.crease_sharpness.dtype == np.float32
     assert mesh.source == f"{path}:/World/Cube" and mesh.face_lines is None
     assert_same_refinement(mesh, expected)
@@ -129,7 +117,7 @@ def test_untagged_cube_reads_without_tags_and_refines_like_the_obj(tmp_path):
     path = save(tmp_path, lambda stage: define_mesh(stage, "/Cube"), "cube.usdc")
     mesh = read_mesh(path)
     expected = obj(tmp_path, obj_text(CUBE_POINTS, CUBE_FACES))
-    assert_same_mesh(mesh, expected)
+    assert_same_mesh(mesh, expected, scheme=True)
     assert (mesh.interpolate_boundary, mesh.smooth_triangles, mesh.crease_method) == (None, None, None)
     assert_same_refinement(mesh, expected, level=3)
 
@@ -158,7 +146,7 @@ def test_left_handed_winding_is_flipped(tmp_path):
         creaseIndices=Vt.IntArray([0, 1, 2]), creaseLengths=Vt.IntArray([3]), creaseSharpnesses=Vt.FloatArray([2])))
     mesh = read_mesh(path)
     expected = obj(tmp_path, obj_text(CUBE_POINTS, CUBE_FACES, ["t crease 2/1/0 0 1 2", "t crease 2/1/0 1 2 2"]))
-    assert_same_mesh(mesh, expected)
+    assert_same_mesh(mesh, expected, scheme=True)
     assert_same_refinement(mesh, expected)
     # the same faces read right-handed are the inside-out cube
     right = save(tmp_path, lambda stage: define_mesh(stage, "/Cube", faces=left_faces), "right.usda")
@@ -184,7 +172,7 @@ def test_a_referenced_and_transformed_prim_is_read_in_world_space(tmp_path):
     assert notes == []
     world = np.asarray(CUBE_POINTS, np.float64) * 2 + [1.5, 2, 3]
     expected = obj(tmp_path, obj_text(world, CUBE_FACES, ["t corner 1/1/0 2 5"]))
-    assert_same_mesh(mesh, expected)
+    assert_same_mesh(mesh, expected, scheme=True)
     assert mesh.source.endswith("scene.usda:/World/Thing/Body")
     assert_same_refinement(mesh, expected)
 
@@ -230,7 +218,7 @@ def test_payloads_and_the_authored_variant_are_composed(tmp_path):
         prim.GetPayloads().AddPayload("./prop.usda")
         prim.GetVariantSets().GetVariantSet("shape").SetVariantSelection("square")
     mesh = read_mesh(save(tmp_path, scene))
-    assert_same_mesh(mesh, obj(tmp_path, obj_text(square, [[0, 1, 2, 3]], ["t corner 1/1/0 1 0.25"])))
+    assert_same_mesh(mesh, obj(tmp_path, obj_text(square, [[0, 1, 2, 3]], ["t corner 1/1/0 1 0.25"])), scheme=True)
     # without the scene's selection the asset's own one (cube) is read
     assert read_mesh(tmp_path / "prop.usda").num_vertices == 8
 
@@ -253,7 +241,7 @@ def test_animated_points_are_read_at_the_time_asked(tmp_path):
     first, notes = notes_of(path)
     assert first.positions.tolist() == low.tolist()
     assert len(notes) == 1 and "read at time 1" in notes[0] and "--time" in notes[0] and "/Wave" in notes[0]
-    assert_same_mesh(at2, obj(tmp_path, obj_text(low * 2, CUBE_FACES)))
+    assert_same_mesh(at2, obj(tmp_path, obj_text(low * 2, CUBE_FACES)), scheme=True)
 
     # the stage's startTimeCode, where authored; a default value, where there is one
     stage = Usd.Stage.Open(str(path))
@@ -315,7 +303,7 @@ def test_obj_to_usd_to_obj_is_exact(tmp_path, model, capsys):
         out = tmp_path / f"m{suffix}"
         write_mesh(mesh, out)
         back = read_mesh(out)
-        assert_same_mesh(back, mesh)
+        assert_same_mesh(back, mesh, scheme=True)
         assert format_obj(back) == format_obj(mesh)
 
 
@@ -329,7 +317,7 @@ def test_usd_to_obj_to_usd_is_exact_and_writing_is_repeatable(tmp_path):
     write_mesh(mesh, tmp_path / "a.obj")
     write_mesh(read_mesh(tmp_path / "a.obj"), tmp_path / "b.usda")
     again = read_mesh(tmp_path / "b.usda")
-    assert_same_mesh(again, mesh)
+    assert_same_mesh(again, mesh, scheme=True)
     write_mesh(again, tmp_path / "c.usda")
     text = (tmp_path / "b.usda").read_text()
     assert (tmp_path / "c.usda").read_text().replace('"c"', '"b"') == text
@@ -401,7 +389,7 @@ def test_usdz_packages_are_read(tmp_path):
                                                       cornerSharpnesses=Vt.FloatArray([1])), "inner.usdc")
     package = tmp_path / "cube.usdz"
     assert UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(str(inner)), str(package))
-    assert_same_mesh(read_mesh(package), read_mesh(inner))
+    assert_same_mesh(read_mesh(package), read_mesh(inner), scheme=True)
 
 
 def test_format_usd_stage_is_in_memory(tmp_path):
@@ -432,7 +420,7 @@ def test_a_loop_mesh_is_subdivided_with_loop_unless_the_scheme_is_given(tmp_path
     mesh = read_mesh(loop_stage(tmp_path))
     expected = read_obj(LOOP_MODEL)
     assert mesh.scheme == "loop" and expected.scheme is None
-    assert_same_mesh(mesh, dataclasses.replace(expected, scheme="loop"))
+    assert_same_mesh(mesh, dataclasses.replace(expected, scheme="loop"), scheme=True)
     assert Options().resolve_for(mesh).scheme == "loop" and Options().resolve_for(expected).scheme == "catmark"
     # without --scheme the file's scheme: the OBJ twin needs --scheme loop for the same surface
     assert_same_refinement(mesh, expected, options_b=Options(level=2, scheme="loop"))
@@ -452,7 +440,7 @@ def test_loop_meshes_round_trip_through_usd_and_obj_says_what_it_cannot_keep(tmp
     mesh = read_mesh(loop_stage(tmp_path))
     write_mesh(mesh, tmp_path / "again.usdc")
     back = read_mesh(tmp_path / "again.usdc")
-    assert_same_mesh(back, mesh)
+    assert_same_mesh(back, mesh, scheme=True)
     notes = []
     write_mesh(mesh, tmp_path / "loop.obj", notify=notes.append)
     assert len(notes) == 1 and "--scheme loop" in notes[0] and "loop.obj" in notes[0]

@@ -24,7 +24,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests"))
-from osd_golden import golden_path, load_golden  # noqa: E402
+from helpers.osd_golden import golden_path, load_golden  # noqa: E402
 
 REF_DIR = Path("/work/shared/data/opensubdiv-reference")
 POS_TOL = 1e-12

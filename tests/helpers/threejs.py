@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-JS = Path(__file__).resolve().parent / "js"
+REPO = Path(__file__).resolve().parents[2]
+JS = Path(__file__).resolve().parents[1] / "js"
 INSTALL = "run ./dev test, which installs them (npm packages into .cache/npm; chromium with apt as root)"
 
 

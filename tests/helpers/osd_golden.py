@@ -4,7 +4,7 @@ The files are produced by tools/osd_reference/ (OpenSubdiv 3.5.0, Far::TopologyR
 uniform refinement + Far::PrimvarRefinerReal<double>); see tests/data/osd-golden/README.md
 for the format.  numpy only.
 
-    from osd_golden import load_golden, golden_cases
+    from helpers.osd_golden import load_golden, golden_cases
     for name, level, method in golden_cases():
         g = load_golden(name, level, method)
         g["positions"], g["limit"], g["normals"], g["face_offsets"], g["face_indices"], ...
@@ -18,8 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-GOLDEN_DIR = Path(__file__).resolve().parent / "data" / "osd-golden"
-LOOP_GOLDEN_DIR = Path(__file__).resolve().parent / "data" / "osd-golden-loop"   # Sdc::SCHEME_LOOP, same format
+TEST_DATA = Path(__file__).resolve().parents[1] / "data"
+GOLDEN_DIR = TEST_DATA / "osd-golden"
+LOOP_GOLDEN_DIR = TEST_DATA / "osd-golden-loop"   # Sdc::SCHEME_LOOP, same format
 
 # Sdc::Crease::Rule values as written in the "rule" column
 RULE_UNKNOWN = 0

@@ -1,10 +1,16 @@
-"""Small named test shapes built in code (our own), shared by the test modules."""
+"""Small named test shapes built in code (our own), shared by the test modules: the cube (plain,
+every edge sharp, the paper's two-crease cube), the icosahedron, the bumped grid and the flat grid,
+and random affine maps and rotations."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from viewer.mesh.mesh import Mesh
+
+# the regression shapes whose faces repeat a vertex: read_obj refuses them (test_obj.py checks it)
+DEGENERATE = {"catmark_nonman_edges", "catmark_nonman_quadpole8", "catmark_nonman_quadpole64",
+              "catmark_nonman_quadpole360", "loop_nonman_edges"}
 
 CUBE_P = [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1], [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]]
 CUBE_F = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]]
@@ -45,6 +51,15 @@ def grid(n=4, m=3, creases=None, **kw) -> Mesh:
     idx = lambda i, j: i * (m + 1) + j
     f = [[idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)] for i in range(n) for j in range(m)]
     return Mesh.from_faces(p, f, creases, **kw)
+
+
+def flat_grid(n=6, creases=None) -> Mesh:
+    """A flat n x n grid of unit quads in the xy plane (z = 0), x and y from 0 to n; vertex
+    y * (n + 1) + x is at (x, y)."""
+    pts = [(x, y, 0.0) for y in range(n + 1) for x in range(n + 1)]
+    faces = [[y * (n + 1) + x, y * (n + 1) + x + 1, (y + 1) * (n + 1) + x + 1, (y + 1) * (n + 1) + x]
+             for y in range(n) for x in range(n)]
+    return Mesh.from_faces(pts, faces, creases=creases or {})
 
 
 def random_affine(seed=0):
