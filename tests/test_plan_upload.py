@@ -3,9 +3,9 @@ one description of its tables (viewer.shading.table_fields).
 
 * A plan from PlanBuilder carries its PlanUpload (blend weights, translation response); a plan changed
   with dataclasses.replace does not (it is prepared again, by the pipeline).
-* GpuPipeline.set_plan of a prepared plan runs no scipy: every scipy and table-product entry point
-  raises while it runs, for a full build and for local rebuilds; the frame is that of the same plan
-  set without its upload.
+* GpuPipeline.set_plan of a prepared plan runs no scipy and none of the analyses of the tables it
+  derives (pairing, corner lists, identity rows): they raise while it runs, for a full build and for
+  local rebuilds; the frame is that of the same plan set without its upload.
 * A local rebuild lists one PlanDelta per table it changed, naming the table it patched by serial.
 * TABLES describes every table field of a Plan, with the right row and input spaces.
 """
@@ -71,6 +71,7 @@ def test_set_plan_of_a_prepared_plan_runs_no_scipy(ctx, monkeypatch):
     from scipy import sparse
 
     import viewer.gpu.pipeline as pipeline_module
+    from viewer.gpu import derived
     import viewer.shading.upload as upload_module
     import viewer.subdiv.tables as tables_module
     from viewer.gpu.pipeline import GpuPipeline
@@ -90,6 +91,8 @@ def test_set_plan_of_a_prepared_plan_runs_no_scipy(ctx, monkeypatch):
                 m.setattr(UploadPreparer, "prepare", _raising)
                 m.setattr(UploadPreparer, "blend_weights", _raising)
                 m.setattr(UploadPreparer, "translation", _raising)
+                for name in ("pair_prep", "rest_prep", "corner_prep", "regular_prep"):    # (the pairing work)
+                    m.setattr(derived, name, _raising)
                 assert upload_of(plan) is not None
                 pipe.set_plan(plan)
                 assert pipe._translation is upload_of(plan).translation    # (reads no table)

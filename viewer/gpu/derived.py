@@ -12,6 +12,11 @@ edit uploads only its patches: each derived table is held by the pipeline's GpuO
 * ``regular_from_sectors``: the identity except at the regular slots of sharp vertices: its other
   rows written in place where that reads nothing it writes.
 
+What a record is made from, the analysis of a table's base (which rows pair, which are the
+identity, which corners are read), is worked out with the plan on its builder's thread
+(viewer.shading.upload.derived_preps) and used here where it is of the same tables; a plan that
+comes without it is analysed here, with the same functions.
+
 A patched table over the base a record was made for adds a patch: the rows it changed, and empty
 rows where an earlier patch wrote and nothing writes now (the values buffer is cleared only when
 the base changes).  The row algebra is viewer.subdiv.rows.
@@ -23,10 +28,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..indexing import find_sorted, in_sorted, offsets_from_sizes, union_values, unique_values
+from ..indexing import find_sorted, in_sorted, union_values, unique_values
 from ..shading.plan import Plan
-from ..subdiv.patched import stack_rows, take_rows
-from ..subdiv.rows import (corner_triples, empty_rows, equal_rows, grown_patch, non_identity, patch_parts,
+from ..shading.upload import corner_prep, limit_coverage, pair_deps, pair_prep, regular_prep, rest_prep
+from ..subdiv.patched import stack_rows
+from ..subdiv.rows import (corner_triples, empty_rows, grown_patch, non_identity, patch_parts,
                            reads_written, rows_differing, rows_of)
 from ..subdiv.tables import Table
 from .objects import GpuObjects, same
@@ -102,7 +108,7 @@ class RegularRecord:
     patch: tuple | None = None
 
 
-def pair(objs: GpuObjects, key, rest_key, table, first) -> GpuTable | None:
+def pair(objs: GpuObjects, key, rest_key, table, first, prep=None) -> GpuTable | None:
     """``table`` computed mostly by the GPU table of ``first`` (a level's vertex table, or the
     fused limit table) in the same pass: where their bases' rows are equal (the same entries,
     the same weights; a normal table's rows are its level's position rows at slots of vertices
@@ -114,27 +120,21 @@ def pair(objs: GpuObjects, key, rest_key, table, first) -> GpuTable | None:
     A normal table patched over ``first``'s base itself (viewer.shading.normals.slot_table: the
     rows at sharp vertices replaced) has its patch's rows as the rest table; a later table
     patched over the same base (a local rebuild merges its rows into that patch) then needs
-    as its patch only the rows that differ from those (``rows_differing``)."""
+    as its patch only the rows that differ from those (``rows_differing``).  ``prep``: the pairing
+    worked out with the plan (viewer.shading.upload.PairPrep), used where it is of these tables."""
     base, rows, patch, num_rows = patch_parts(table)
     first_base = patch_parts(first)[0]
     made = objs.records.get(rest_key)
     if made is None or not same(made.first, first_base) or not same(made.base, base):
-        standing = table if same(base, first_base) and rows is not None else None
-        if standing is not None:
-            paired = True
-            own_table, own = grown_patch(base, rows, patch, num_rows)
+        usable = prep is not None and prep.deps == pair_deps(table, first) and \
+            (prep.standing is None or prep.standing.serial == table.serial)
+        p = prep if usable else pair_prep(table, first)
+        if p.paired:
             objs.release(key)
-            objs.row_table(rest_key, own_table, own)
+            objs.row_table(rest_key, p.own_table, p.own)
         else:
-            shared = equal_rows(first_base, base)
-            paired = bool(shared.size) and shared.mean() >= 0.5
-            if paired:
-                own = np.flatnonzero(~shared)
-                objs.release(key)
-                objs.row_table(rest_key, take_rows(base, own), own)
-            else:
-                objs.release(rest_key)
-        made = objs.records[rest_key] = PairRecord(first_base, base, paired, standing)
+            objs.release(rest_key)
+        made = objs.records[rest_key] = PairRecord(p.first, p.base, p.paired, p.standing)
     if not made.paired:
         return None
     held = objs.held(rest_key)
@@ -165,26 +165,22 @@ class LimitTables:
     num_normal_slots: int = 0
 
 
-def limit_tables(objs: GpuObjects, plan: Plan) -> LimitTables:
+def limit_tables(objs: GpuObjects, plan: Plan, preps: dict) -> LimitTables:
     """Limit positions and tangents: from plan.limit_fused where the plan has it (each level-L
     position read once for the three; the tangent rows it does not hold, those of sector slots
-    and sharp vertices, as row-list tables: ``rest``), else from the three tables."""
-    fused = plan.limit_fused
-    n_l = plan.limit_position.num_rows
-    usable = (fused is not None and fused.num_rows == n_l and fused.num_inputs == n_l
-              and plan.vertex_sectors is not None and len(plan.vertex_sectors) == n_l)
-    if not usable:
+    and sharp vertices, as row-list tables: ``rest``), else from the three tables.  ``preps``: the
+    analyses prepared with the plan (viewer.shading.upload.derived_preps)."""
+    covered = limit_coverage(plan)
+    if covered is None:
         for key in ("limit fused", "tangent1 rest", "tangent2 rest", "limit normal slots"):
             objs.release(key)
         return LimitTables(None, objs.table("limit position", plan.limit_position),
                            objs.table("tangent1", plan.tangent1), objs.table("tangent2", plan.tangent2))
     for key in ("limit position", "tangent1", "tangent2"):
         objs.release(key)
-    gpu_fused = objs.table("limit fused", fused, GpuLimitTable)
-    covered = np.zeros(plan.num_slots, bool)
-    covered[:n_l] = np.asarray(plan.vertex_sectors) == 0
-    tangent1 = rest(objs, "tangent1 rest", plan.tangent1, covered)
-    tangent2 = rest(objs, "tangent2 rest", plan.tangent2, covered)
+    gpu_fused = objs.table("limit fused", plan.limit_fused, GpuLimitTable)
+    tangent1 = rest(objs, "tangent1 rest", plan.tangent1, covered, preps.get("tangent1 rest"))
+    tangent2 = rest(objs, "tangent2 rest", plan.tangent2, covered, preps.get("tangent2 rest"))
     # the slots whose N_L the fused pass cannot give: those it does not cover, and those whose
     # tangents the rest tables' patches write (after it)
     again = union_values(np.flatnonzero(~covered), *(gpu.patch_rows for gpu in (tangent1, tangent2)))
@@ -192,7 +188,7 @@ def limit_tables(objs: GpuObjects, plan: Plan) -> LimitTables:
     return LimitTables(gpu_fused, None, tangent1, tangent2, buf, int(again.size))
 
 
-def rest(objs: GpuObjects, key, table, covered: np.ndarray) -> GpuTable:
+def rest(objs: GpuObjects, key, table, covered: np.ndarray, prep=None) -> GpuTable:
     """The rows of a tangent table that the fused limit table does not write (``covered``: the
     slots it writes), as a row-list table.
 
@@ -209,16 +205,12 @@ def rest(objs: GpuObjects, key, table, covered: np.ndarray) -> GpuTable:
         # a table patched from its first build (viewer.subdiv.limit.LimitTables.tangents_over_slots:
         # the rows of sharp vertices over the fused table's tangent channels) stands with its
         # patch: later tables over the same base then need only the rows that differ from it
-        standing = table if rows is not None else None
-        sizes = np.zeros(num_rows, np.int64)
-        sizes[:base.num_rows] = np.diff(base.offsets)
-        if rows is not None:
-            sizes[rows] = np.diff(patch.offsets)
-        cov = covered[:num_rows].copy()
-        own = np.flatnonzero(~cov & (sizes > 0))
-        objs.row_table(key, *rows_of(table, own))
+        usable = prep is not None and prep.deps == (base.serial,) and prep.of == table.serial and \
+            np.array_equal(prep.covered, covered[:num_rows])
+        p = prep if usable else rest_prep(table, covered)
+        objs.row_table(key, p.own_table, p.own_rows)
         # the rows written without a patch: the fused table's and these
-        made = objs.records[key] = RestRecord(own=cov | (sizes > 0), base=base, standing=standing, covered=cov)
+        made = objs.records[key] = RestRecord(own=p.writes, base=base, standing=p.standing, covered=p.covered)
     gpu = objs.obj(key)
     cov = made.covered
     changed = np.flatnonzero(cov != covered[:cov.shape[0]])
@@ -251,7 +243,7 @@ class CornerNormal:
     num_listed_corners: int
 
 
-def corner_normal(objs: GpuObjects, plan: Plan) -> CornerNormal:
+def corner_normal(objs: GpuObjects, plan: Plan, prep=None) -> CornerNormal:
     """corner_normal reads few face corners (those of corner-rule sectors, smooth valence-2
     vertices and one-face crease sectors): only those corners' crosses are computed, listed as
     vertex triples (corner_cross.comp with CORNER_LIST), and only the rows with entries are
@@ -261,20 +253,15 @@ def corner_normal(objs: GpuObjects, plan: Plan) -> CornerNormal:
     faces = plan.level_faces
     made = objs.records.get("corner normal")
     if made is None or not same(made.base, base) or not same(made.faces, faces, arrays=True):
-        listed = unique_values(base.indices)
-        triples = corner_triples(faces, listed)
+        p = prep if prep is not None and prep.deps == (base.serial, faces.serial) else corner_prep(base, faces)
         buf = objs.obj("listed corners")
         if buf is None:
-            objs.put("listed corners", make_buffer(objs.ctx, triples))
+            objs.put("listed corners", make_buffer(objs.ctx, p.triples))
         else:
-            fill_buffer(buf, triples)
-        sizes = np.diff(base.offsets)
-        cn_rows = np.flatnonzero(sizes > 0)
-        compact = Table(offsets_from_sizes(sizes[cn_rows]), np.searchsorted(listed, base.indices),
-                        base.weights, max(int(listed.size), 1))
-        objs.row_table("corner normal", compact, cn_rows)
-        made = objs.records["corner normal"] = CornerRecord(own=sizes > 0, base=base, faces=faces, listed=listed,
-                                                            triples=triples)
+            fill_buffer(buf, p.triples)
+        objs.row_table("corner normal", p.compact, p.rows)
+        made = objs.records["corner normal"] = CornerRecord(own=p.writes, base=base, faces=faces, listed=p.listed,
+                                                            triples=p.triples)
     listed_corners = objs.obj("listed corners")
     gpu = objs.obj("corner normal")
     listed = made.listed
@@ -306,7 +293,7 @@ def corner_normal(objs: GpuObjects, plan: Plan) -> CornerNormal:
     return CornerNormal(gpu, listed_corners, total)
 
 
-def regular_from_sectors(objs: GpuObjects, plan: Plan) -> tuple[GpuTable, bool]:
+def regular_from_sectors(objs: GpuObjects, plan: Plan, prep=None) -> tuple[GpuTable, bool]:
     """(table, in place) of regular_from_sectors: in place (its rows that are not the identity,
     over the output of limit_normals.comp) where no such row reads a row that one writes, else the
     whole table out of place.  A patch over the base: its rows that are not the identity are
@@ -317,9 +304,8 @@ def regular_from_sectors(objs: GpuObjects, plan: Plan) -> tuple[GpuTable, bool]:
     key = "regular from sectors"
     made = objs.records.get(key)
     if made is None or not same(made.base, base):
-        mask, compact = non_identity(base, np.arange(base.num_rows))
-        rows0 = np.flatnonzero(mask)
-        made = objs.records[key] = RegularRecord(base, rows0, compact, not reads_written(compact.indices, rows0))
+        p = prep if prep is not None and prep.deps == (base.serial,) else regular_prep(base)
+        made = objs.records[key] = RegularRecord(base, p.rows, p.compact, p.fits)
     in_place = made.fits and (rows is None or _in_place_patch(made, rfs))
     if in_place != made.in_place:
         if in_place:

@@ -158,8 +158,8 @@ class GpuPipeline:
         check_plan(plan, START_WEIGHTS)
         check_storage_size(self.ctx, plan)
         # what needs no GPU, prepared by the plan's builder (viewer.shading.upload), else here
-        upload = upload_of(plan) or self._preparer.prepare(plan, translation=False)
-        objs = self._objects
+        upload = upload_of(plan) or self._preparer.prepare(plan, translation=False, derived=False)
+        objs, preps = self._objects, upload.derived or {}
         previous_controls = self.level_counts[0] if self.plan is not None else None
         self.vertex_tables = objs.tables("vertex table", plan.vertex_tables)
         self.slot_init = objs.table("slot init", plan.slot_init)
@@ -167,25 +167,26 @@ class GpuPipeline:
         objs.drop("normal table", len(plan.normal_tables))
         objs.drop("normal table rest", len(plan.normal_tables))
         self._normal_pairs = [derived.pair(objs, Key("normal table", k), Key("normal table", k, " rest"), t,
-                                           plan.vertex_tables[S + k])
+                                           plan.vertex_tables[S + k], preps.get(f"normal table {k} rest"))
                               for k, t in enumerate(plan.normal_tables)]
         self.normal_tables = [pair if pair is not None else objs.table(Key("normal table", k), t)
                               for k, (pair, t) in enumerate(zip(self._normal_pairs, plan.normal_tables))]
-        limit = derived.limit_tables(objs, plan)
+        limit = derived.limit_tables(objs, plan, preps)
         self.limit_fused, self.limit_position, self.tangent1, self.tangent2 = \
             limit.fused, limit.position, limit.tangent1, limit.tangent2
         self._limit_normal_slots, self._num_limit_normal_slots = limit.normal_slots, limit.num_normal_slots
         if self.limit_fused is not None:
             self._limit_pair = derived.pair(objs, "normal limit", "normal limit rest", plan.normal_limit,
-                                            plan.limit_fused)
+                                            plan.limit_fused, preps.get("normal limit rest"))
         else:
             self._limit_pair = None
             objs.release("normal limit rest")
         self.normal_limit = self._limit_pair or objs.table("normal limit", plan.normal_limit)
-        corners = derived.corner_normal(objs, plan)
+        corners = derived.corner_normal(objs, plan, preps.get("corner normal"))
         self.corner_normal, self._listed_corners, self._num_listed_corners = \
             corners.table, corners.listed_corners, corners.num_listed_corners
-        self.regular_from_sectors, self._in_place = derived.regular_from_sectors(objs, plan)
+        self.regular_from_sectors, self._in_place = derived.regular_from_sectors(objs, plan,
+                                                                                 preps.get("regular from sectors"))
         self.shading_faces = objs.faces("shading faces", plan.shading_faces)
         self.level_faces = objs.faces("level faces", plan.level_faces)
 

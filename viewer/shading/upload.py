@@ -25,7 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SemisharpError
-from ..subdiv.rows import patch_parts, with_patch
+from ..indexing import offsets_from_sizes, unique_values
+from ..subdiv.patched import take_rows
+from ..subdiv.rows import corner_triples, equal_rows, grown_patch, non_identity, patch_parts, reads_written, rows_of, \
+    with_patch
 from ..subdiv.tables import Table, to_sparse
 from .plan import Faces, Plan
 from .table_fields import fields, table_items, table_name
@@ -66,12 +69,15 @@ class Translation:
 class PlanUpload:
     """What uploading plan ``serial`` needs besides its tables: ``blend_weights`` (num level-L
     vertices,) float64 b, clamped where the plan says so; ``translation`` (a Translation, or None:
-    to be made when first needed); ``deltas``: the plan's PlanDeltas (None for a full build)."""
+    to be made when first needed); ``deltas``: the plan's PlanDeltas (None for a full build);
+    ``derived``: the analyses of the tables the GPU derives from the plan's (``derived_preps``; None:
+    made by the pipeline where it needs them)."""
 
     serial: int
     blend_weights: np.ndarray
     translation: Translation | None
     deltas: tuple | None = None
+    derived: dict | None = None
 
 
 class UploadPreparer:
@@ -80,12 +86,17 @@ class UploadPreparer:
 
     def __init__(self):
         self._products: dict = {}   # key -> a base table's product kept (_apply_kept, _apply_exact)
+        self._derived: dict = {}    # the last plan's derived_preps, taken again for the same tables
 
-    def prepare(self, plan: Plan, translation: bool = True) -> PlanUpload:
+    def prepare(self, plan: Plan, translation: bool = True, derived: bool = True) -> PlanUpload:
         """The PlanUpload of ``plan`` (``translation=False``: without its Translation, made later by
-        ``translation``)."""
+        ``translation``; ``derived=False``: without the derived tables' analyses, made by the
+        pipeline where it needs them)."""
+        preps = None
+        if derived:
+            preps = self._derived = derived_preps(plan, self._derived)
         return PlanUpload(plan.serial, self.blend_weights(plan), self.translation(plan) if translation else None,
-                          plan.deltas)
+                          plan.deltas, preps)
 
     def prepare_into(self, plan: Plan) -> Plan:
         """Prepare ``plan``'s upload and leave it in ``plan.prepared``; returns the plan."""
@@ -172,12 +183,159 @@ class UploadPreparer:
 
     def clear(self) -> None:
         self._products.clear()
+        self._derived = {}
 
 
 def upload_of(plan: Plan) -> PlanUpload | None:
     """The upload prepared for ``plan`` by its builder, or None."""
     up = plan.prepared.upload
     return up if up is not None and up.serial == plan.serial else None
+
+
+# ------------------------------------------------------------------ derived tables' analyses
+
+@dataclass(frozen=True)
+class PairPrep:
+    """How a normal table (or the normal limit) pairs with ``first`` (a level's vertex table, or the
+    fused limit table; viewer.gpu.derived.pair): ``paired`` (at least half its base's rows are
+    ``first``'s base's), the rows of its own (``own``, as the table ``own_table``); ``standing``:
+    the table itself where it is patched over ``first``'s base (its patch's rows are its own)."""
+    deps: tuple
+    first: object
+    base: object
+    paired: bool
+    standing: object = None
+    own_table: object = None
+    own: np.ndarray | None = None
+
+
+def pair_prep(table, first) -> PairPrep:
+    base, rows, patch, num_rows = patch_parts(table)
+    first_base = patch_parts(first)[0]
+    if base.serial == first_base.serial and rows is not None:
+        own_table, own = grown_patch(base, rows, patch, num_rows)
+        return PairPrep((first_base.serial, base.serial, True), first_base, base, True, table, own_table, own)
+    deps = (first_base.serial, base.serial, False)
+    shared = equal_rows(first_base, base)
+    if not (bool(shared.size) and shared.mean() >= 0.5):
+        return PairPrep(deps, first_base, base, False)
+    own = np.flatnonzero(~shared)
+    return PairPrep(deps, first_base, base, True, None, take_rows(base, own), own)
+
+
+def pair_deps(table, first) -> tuple:
+    """What a PairPrep depends on: the serials of the two bases, and whether the table is patched
+    over ``first``'s base (then the first such table stands for the later ones: derived.pair)."""
+    base, rows = patch_parts(table)[:2]
+    first_base = patch_parts(first)[0]
+    return first_base.serial, base.serial, base.serial == first_base.serial and rows is not None
+
+
+@dataclass(frozen=True)
+class RestPrep:
+    """A tangent table's rows that the fused limit table does not write (viewer.gpu.derived.rest),
+    for the coverage ``covered``: their table and rows (``own_table``, ``own_rows``), the rows its
+    base (with the fused table) writes (``writes``); ``standing``: the table, where it is patched."""
+    deps: tuple                 # (the base's serial,): a later plan over the base takes it again
+    of: int                     # the serial of the table it was made from
+    covered: np.ndarray
+    standing: object
+    own_table: object
+    own_rows: np.ndarray
+    writes: np.ndarray
+
+
+def rest_prep(table, covered: np.ndarray) -> RestPrep:
+    base, rows, patch, num_rows = patch_parts(table)
+    sizes = np.zeros(num_rows, np.int64)
+    sizes[:base.num_rows] = np.diff(base.offsets)
+    if rows is not None:
+        sizes[rows] = np.diff(patch.offsets)
+    cov = covered[:num_rows].copy()
+    own_table, own_rows = rows_of(table, np.flatnonzero(~cov & (sizes > 0)))
+    return RestPrep((base.serial,), table.serial, cov, table if rows is not None else None, own_table, own_rows,
+                    cov | (sizes > 0))
+
+
+def limit_coverage(plan: Plan) -> np.ndarray | None:
+    """(num_slots,) bool: the slots the fused limit table writes (None: the plan's fused table is
+    not used)."""
+    fused = plan.limit_fused
+    n_l = plan.limit_position.num_rows
+    if not (fused is not None and fused.num_rows == n_l and fused.num_inputs == n_l
+            and plan.vertex_sectors is not None and len(plan.vertex_sectors) == n_l):
+        return None
+    covered = np.zeros(plan.num_slots, bool)
+    covered[:n_l] = np.asarray(plan.vertex_sectors) == 0
+    return covered
+
+
+@dataclass(frozen=True)
+class CornerPrep:
+    """The corner-normal table's base over its corner list (viewer.gpu.derived.corner_normal): the
+    corners it reads (``listed``, sorted) and their vertex triples, its rows with entries
+    (``rows``) as ``compact`` over the list, and which rows have entries (``writes``)."""
+    deps: tuple
+    listed: np.ndarray
+    triples: np.ndarray
+    compact: Table
+    rows: np.ndarray
+    writes: np.ndarray
+
+
+def corner_prep(base, faces: Faces) -> CornerPrep:
+    listed = unique_values(base.indices)
+    sizes = np.diff(base.offsets)
+    rows = np.flatnonzero(sizes > 0)
+    compact = Table(offsets_from_sizes(sizes[rows]), np.searchsorted(listed, base.indices), base.weights,
+                    max(int(listed.size), 1))
+    return CornerPrep((base.serial, faces.serial), listed, corner_triples(faces, listed), compact, rows, sizes > 0)
+
+
+@dataclass(frozen=True)
+class RegularPrep:
+    """regular_from_sectors's base (viewer.gpu.derived.regular_from_sectors): its rows that are not
+    the identity (``rows``, as ``compact``), and whether they can be written in place (``fits``)."""
+    deps: tuple
+    rows: np.ndarray
+    compact: Table
+    fits: bool
+
+
+def regular_prep(base) -> RegularPrep:
+    mask, compact = non_identity(base, np.arange(base.num_rows))
+    rows = np.flatnonzero(mask)
+    return RegularPrep((base.serial,), rows, compact, not reads_written(compact.indices, rows))
+
+
+def derived_preps(plan: Plan, kept: dict | None = None) -> dict:
+    """key -> the analysis (PairPrep, RestPrep, CornerPrep, RegularPrep) of every table the GPU
+    pipeline derives from ``plan`` (viewer.gpu.derived; keys as the pipeline's objects), those in
+    ``kept`` (an earlier result) taken again where they were made from the same bases (serials):
+    the pipeline remakes a derived table only for a new base, and takes an analysis only where it
+    is of the tables it has (else it makes it itself)."""
+    kept = kept or {}
+    out = {}
+
+    def take(key, deps, make):
+        old = kept.get(key)
+        out[key] = old if old is not None and old.deps == deps else make()
+
+    S = plan.shading_level
+    for k, t in enumerate(plan.normal_tables):
+        first = plan.vertex_tables[S + k]
+        take(f"normal table {k} rest", pair_deps(t, first), lambda t=t, first=first: pair_prep(t, first))
+    covered = limit_coverage(plan)
+    if covered is not None:
+        take("normal limit rest", pair_deps(plan.normal_limit, plan.limit_fused),
+             lambda: pair_prep(plan.normal_limit, plan.limit_fused))
+        for name, t in (("tangent1 rest", plan.tangent1), ("tangent2 rest", plan.tangent2)):
+            take(name, (patch_parts(t)[0].serial,), lambda t=t: rest_prep(t, covered))
+    base = patch_parts(plan.corner_normal)[0]
+    take("corner normal", (base.serial, plan.level_faces.serial), lambda: corner_prep(base, plan.level_faces))
+    rfs = patch_parts(plan.regular_from_sectors)[0]
+    take("regular from sectors", (rfs.serial,), lambda: regular_prep(rfs))
+    return out
 
 
 # ------------------------------------------------------------------ checks
