@@ -38,6 +38,7 @@ from ..shading.plan import Faces, Plan
 from . import programs
 from .camera import Camera
 from .context import check_capabilities, check_gl
+from .objects import same
 from .pipeline import GpuPipeline
 from .programs import BINDINGS
 from .tables import fill_buffer, float_buffer, int_buffer, read_floats
@@ -194,8 +195,7 @@ class Renderer:
         """
         self.pipeline.set_plan(plan)
         old = self.plan
-        same_faces = old.faces is plan.faces or (np.array_equal(old.faces.offsets, plan.faces.offsets)
-                                                 and np.array_equal(old.faces.indices, plan.faces.indices))
+        same_faces = same(old.faces, plan.faces, arrays=True)
         if not same_faces:                  # a sharpness edit keeps them
             triangles = fan_triangles(plan.faces)
             fill_buffer(self.draw_vertex, np.asarray(plan.faces.indices, np.int32))
