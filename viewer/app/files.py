@@ -7,15 +7,11 @@ timed by the clock it is given) and the questions the panel asks as modal dialog
 unsaved edits before closing or opening another file, a recovery file to restore).  It reads and
 writes the Document (viewer/app/document.py) it is given; what a new document means beyond the
 document itself (plans, framing) is the ``start_document`` hook the ViewerState passes in.
-``Status`` holds the one-line error and message the panel shows, shared by the rooms.
 """
 
 from __future__ import annotations
 
-import os
-import sys
 import time
-import traceback
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
@@ -25,33 +21,10 @@ from .clock import Clock
 from .document import Document
 from .journal import SAVE_USD_SUFFIXES, Journal, find_recovery, save_document
 from .recent import RecentFiles
+from .status import Status, one_line
 
 JOURNAL_QUIET = 0.3          # seconds without a change before unsaved edits are journalled ...
 JOURNAL_LATEST = 0.8         # ... but never later than this after the first change not journalled
-
-
-def one_line(err: BaseException | str) -> str:
-    """An error as the one line the panel shows (as the command line prints it); anything but a
-    SemisharpError or an OSError is a bug, said so (SEMISHARP_DEBUG=1 prints its traceback)."""
-    if isinstance(err, str):
-        return " ".join(err.split())
-    if isinstance(err, OSError) and not isinstance(err, SemisharpError):
-        where = f"{err.filename}: " if err.filename else ""
-        return " ".join(f"{where}{err.strerror or err}".split())
-    text = " ".join(str(err).split()) or type(err).__name__
-    if not isinstance(err, SemisharpError):
-        if os.environ.get("SEMISHARP_DEBUG"):
-            traceback.print_exception(err, file=sys.stderr)
-        return f"internal error: {type(err).__name__}: {text} (SEMISHARP_DEBUG=1 shows the traceback)"
-    return text
-
-
-@dataclass
-class Status:
-    """What the panel's status line says: the last failure and the last success worth saying."""
-
-    error: str | None = None        # the last failure (load, build, save), one line
-    message: str | None = None      # the last success worth saying (screenshot saved)
 
 
 @dataclass

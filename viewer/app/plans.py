@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from ..mesh.mesh import Mesh
 from ..options import FIELDS, Options
 from .clock import Clock
-from .files import one_line
+from .status import one_line
 
 HALVES = ("left", "right")
 PLAN_CACHE_SIZE = 4

@@ -54,9 +54,10 @@ from ..mesh.mesh import Mesh
 from ..options import FIELDS, Options
 from .clock import Clock, default_clock
 from .document import SHARPNESS_KINDS, Document, MeshStats, count_text
-from .files import JOURNAL_LATEST, JOURNAL_QUIET, Files, Prompt, Status, one_line
+from .files import JOURNAL_LATEST, JOURNAL_QUIET, Files, Prompt
 from .plans import EDIT_HISTORY, HALVES, NOT_IN_PLAN, PLAN_CACHE_SIZE, Plans, Shown, plan_key
 from .recent import RecentFiles
+from .status import Status, one_line
 from .worker import Worker
 
 __all__ = ["ANTIALIAS", "COMPARE_PRESETS", "EDIT_HISTORY", "FRAME_HISTORY", "HALVES", "JOURNAL_LATEST",
