@@ -15,9 +15,12 @@ from pxr import Gf, Sdf, Usd, UsdGeom, Vt  # noqa: E402
 from viewer.mesh.scene import read_scene  # noqa: E402
 from viewer.mesh.usd import read_usd  # noqa: E402
 
-CUBE_POINTS = [(-1, -1, -1), (1, -1, -1), (1, 1, -1), (-1, 1, -1), (-1, -1, 1), (1, -1, 1), (1, 1, 1), (-1, 1, 1)]
-CUBE_COUNTS = [4] * 6
-CUBE_INDICES = [0, 3, 2, 1, 4, 5, 6, 7, 0, 1, 5, 4, 1, 2, 6, 5, 2, 3, 7, 6, 3, 0, 4, 7]
+from helpers.meshes import CUBE_F, CUBE_P  # noqa: E402
+
+# the cube of helpers.meshes as USD's counts and flat indices
+CUBE_POINTS = CUBE_P
+CUBE_COUNTS = [len(f) for f in CUBE_F]
+CUBE_INDICES = [i for f in CUBE_F for i in f]
 
 
 def cube(stage, path, scheme="catmullClark"):
