@@ -113,7 +113,7 @@ def ring_positions(lvl: Level, corners: np.ndarray) -> np.ndarray:
     else each is looked for in its vertex's ring: every position of those rings compared at once,
     each corner found at exactly one)."""
     corners = np.asarray(corners, np.int64)
-    made = lvl._cache.get("ring_position")
+    made = lvl.made("ring_position")
     if made is not None:
         return np.take(made, corners)
     offsets, ring = lvl.ring

@@ -96,12 +96,16 @@ class Level:
             self._cache[key] = fn()
         return self._cache[key]
 
-    def _derived(self, key, name, fn):
-        """As _c, but taken from the refinement's closed form ``name`` where it has one."""
-        if key not in self._cache:
+    def made(self, name: str):
+        """The derived array ``name`` where it was made already, else None (nothing is made)."""
+        return self._cache.get(name)
+
+    def _derived(self, name, fn):
+        """As _c (key ``name``), but taken from the refinement's closed form ``name`` where it has one."""
+        if name not in self._cache:
             made = self.refinement.take(name, self) if self.refinement is not None else None
-            self._cache[key] = fn() if made is None else made
-        return self._cache[key]
+            self._cache[name] = fn() if made is None else made
+        return self._cache[name]
 
     @property
     def num_faces(self) -> int:
@@ -170,17 +174,15 @@ class Level:
 
     @property
     def edge_is_boundary(self) -> np.ndarray:
-        return self._derived("edge_is_boundary", "edge_is_boundary", lambda: self.edge_corners[:, 1] < 0)
+        return self._derived("edge_is_boundary", lambda: self.edge_corners[:, 1] < 0)
 
     @property
     def vertex_face_count(self) -> np.ndarray:
-        return self._derived("vfc", "vertex_face_count",
-                             lambda: np.bincount(self.face_indices, minlength=self.num_vertices))
+        return self._derived("vertex_face_count", lambda: np.bincount(self.face_indices, minlength=self.num_vertices))
 
     @property
     def vertex_edge_count(self) -> np.ndarray:
-        return self._derived("vec", "vertex_edge_count",
-                             lambda: np.bincount(self.edges.ravel(), minlength=self.num_vertices))
+        return self._derived("vertex_edge_count", lambda: np.bincount(self.edges.ravel(), minlength=self.num_vertices))
 
     @property
     def vertex_boundary(self) -> np.ndarray:
@@ -198,7 +200,7 @@ class Level:
         def f():
             e = self.corner_edge
             return 2 * e + (np.take(self.edges[:, 1], e) == self.face_indices)
-        return self._derived("corner_end", "corner_end", f)
+        return self._derived("corner_end", f)
 
     @property
     def corner_twin(self) -> np.ndarray:
@@ -218,7 +220,7 @@ class Level:
         of the face across edge i+1.  A boundary vertex's ring starts at the corner whose edge 0 is a
         boundary edge and ends at the corner whose edge i+1 is one.
         """
-        return self._derived("ring", "ring", self._build_ring)
+        return self._derived("ring", self._build_ring)
 
     @property
     def ring_position(self):
@@ -240,7 +242,7 @@ class Level:
             after = self.next_corner(ring)
             opposite = ring ^ 2 if self.face_size == 4 else self.next_corner(after)
             return np.take(self.face_indices, after), np.take(self.face_indices, opposite)
-        return self._derived("ring_fan", "ring_fan", f)
+        return self._derived("ring_fan", f)
 
     def _build_ring(self):
         nv, nc = self.num_vertices, self.num_corners
