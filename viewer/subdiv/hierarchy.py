@@ -10,11 +10,11 @@ import numpy as np
 
 from ..errors import SemisharpError
 from ..mesh.mesh import Mesh
-from . import loop
+from . import loop, quad_children, triangle_children
 from .limit import build_limit
 from .loop_limit import build_loop_limit
-from .quad_children import child_corner_parent_face, level_counts
-from .refine import RefineOptions, child_topology, control_level, control_topology, subdivide
+from .quad_children import level_counts      # (Catmull-Clark's, read from here)
+from .refine import RefineOptions, control_level, control_topology, subdivide
 from .topology import Level
 
 # bytes per level-N vertex for topology and tables, measured loosely (and rounded up)
@@ -39,12 +39,13 @@ class SchemeSteps:
     build_limit: Callable
 
 
+# the entry points (refine, loop) and the child topology of each scheme (quad_children, triangle_children)
 SCHEMES = {
-    "catmark": SchemeSteps("catmark", control_topology, control_level, child_topology, subdivide, level_counts,
-                           child_corner_parent_face, build_limit),
-    "loop": SchemeSteps("loop", loop.loop_control_topology, loop.loop_control_level, loop.loop_child_topology,
-                        loop.loop_subdivide, loop.loop_level_counts, loop.child_corner_parent_face,
-                        build_loop_limit),
+    "catmark": SchemeSteps("catmark", control_topology, control_level, quad_children.child_topology, subdivide,
+                           level_counts, quad_children.child_corner_parent_face, build_limit),
+    "loop": SchemeSteps("loop", loop.loop_control_topology, loop.loop_control_level, triangle_children.child_topology,
+                        loop.loop_subdivide, triangle_children.level_counts,
+                        triangle_children.child_corner_parent_face, build_loop_limit),
 }
 
 
