@@ -34,3 +34,15 @@ def test_closed_forms_match_the_topology(mesh):
         a, b = _QuadLayout(lvl), _QuadLayout(bare)
         assert np.array_equal(a.offsets, b.offsets) and np.array_equal(a.indices, b.indices)
         assert np.array_equal(a.end_entry, b.end_entry)
+
+
+def test_a_refinement_lets_its_parent_go_once_its_closed_forms_are_taken():
+    lvl = child_topology(control_topology(cube()))
+    step = lvl.refinement
+    assert step.parent is not None and step.face_size == 4 and lvl.face_size == 4
+    for name in ("ring", "ring_fan", "corner_end", "vertex_face_count", "vertex_edge_count", "edge_is_boundary"):
+        getattr(lvl, name)
+    assert step.parent is not None and step.has("inner_edge_rows")     # the vertex table's, still to come
+    _QuadLayout(lvl)
+    assert step.parent is None and not any(step.has(name) for name in step.closed_forms)
+    assert step.take("ring", lvl) is None                              # each closed form once

@@ -15,7 +15,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "viewer"
 
 # lowest first
 LAYERS = [
-    {"viewer.errors", "viewer.indexing", "viewer.atomic", "viewer.resources", "viewer.options", "viewer.memory"},
+    {"viewer.errors", "viewer.indexing", "viewer.atomic", "viewer.resources", "viewer.options", "viewer.memory",
+     "viewer.colormap", "viewer.weight_methods", "viewer.picture_modes"},
     {"viewer.mesh"},
     {"viewer.subdiv"},
     {"viewer.shading"},
@@ -93,3 +94,24 @@ def test_the_checker_sees_an_upward_import(tmp_path):
 def test_every_module_has_a_layer():
     for module, _ in ALL:
         layer_of(module)
+
+
+# inside viewer.subdiv, OpenSubdiv's layers: the rules (Sdc) and the topology know nothing of the
+# other rooms; masks (Sdc on a level) and child topology (Vtr) not each other; the table assembly
+# (Far) reads masks and topology; only the entry points (refine, loop, hierarchy) join them
+SUBDIV_ROOMS = {
+    "rules": set(),
+    "topology": set(),
+    "masks": {"rules", "topology"},
+    "quad_children": {"rules", "topology"},
+    "triangle_children": {"rules", "topology"},
+    "assembly": {"rules", "topology", "masks", "quad_children", "tables"},
+}
+
+
+@pytest.mark.parametrize("room", sorted(SUBDIV_ROOMS))
+def test_subdiv_rooms_keep_their_layers(room):
+    path = PACKAGE / "subdiv" / f"{room}.py"
+    inside = {name.split(".")[2] for name, _ in imported(f"viewer.subdiv.{room}", path)
+              if name.startswith("viewer.subdiv.")}
+    assert inside <= SUBDIV_ROOMS[room], f"viewer.subdiv.{room} imports {sorted(inside - SUBDIV_ROOMS[room])}"
