@@ -16,7 +16,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "viewer"
 # lowest first
 LAYERS = [
     {"viewer.errors", "viewer.indexing", "viewer.atomic", "viewer.resources", "viewer.options", "viewer.memory",
-     "viewer.colormap", "viewer.weight_methods", "viewer.picture_modes"},
+     "viewer.colormap", "viewer.weight_methods", "viewer.picture_modes", "viewer.units"},
     {"viewer.mesh"},
     {"viewer.subdiv"},
     {"viewer.shading"},

@@ -39,10 +39,9 @@ import numpy as np
 
 from .errors import SemisharpError
 from .mesh.gltf import GLTF_HINT, fan_triangles, gltf_frame, gltf_vertices  # noqa: F401 (used by the tests and tools)
-from .mesh.usd import OBJ_METERS_PER_UNIT  # one value for every output of an OBJ
+from .units import OBJ_METERS_PER_UNIT, OBJ_UP_AXIS  # noqa: F401 (one value for every output of an OBJ)
 
 OUTPUT_FORMATS = {".obj": "obj", ".glb": "glb", ".gltf": "gltf", ".usda": "usd", ".usdc": "usd", ".usd": "usd"}
-OBJ_UP_AXIS = "y"
 USD_FALLBACK_METERS_PER_UNIT = 0.01   # UsdGeom's fallback (centimetres) where a stage does not say
 
 # --------------------------------------------------------------------------------------------

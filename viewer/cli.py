@@ -113,7 +113,7 @@ def _add_file_options(p: argparse.ArgumentParser) -> None:
 
 def _add_unit_option(p: argparse.ArgumentParser) -> None:
     """--meters-per-unit: the length of an OBJ input's unit, which OBJ does not say."""
-    from .mesh.usd import OBJ_METERS_PER_UNIT
+    from .units import OBJ_METERS_PER_UNIT
     p.add_argument("--meters-per-unit", type=_positive_float, metavar="M",
                    help=f"the length of one unit of an OBJ input in metres, which the file does not say, "
                         f"authored as the USD outputs' metersPerUnit and used to convert the glTF outputs to "

@@ -65,6 +65,7 @@ import numpy as np
 from ..atomic import atomic_output
 from ..errors import SemisharpError
 from ..indexing import offsets_from_sizes, run_index
+from ..units import OBJ_METERS_PER_UNIT
 from .mesh import Mesh, corner_neighbours
 
 READ_SUFFIXES = (".usd", ".usda", ".usdc", ".usdz")
@@ -72,9 +73,6 @@ WRITE_SUFFIXES = (".usd", ".usda", ".usdc")
 INSTALL_HINT = ("reading or writing USD files needs Pixar's usd-core, which is not installed: "
                 "pip install 'semisharp[usd]' (or: pip install usd-core)")
 
-#: the length of an OBJ file's unit in metres, which OBJ does not say: centimetres, USD's own default
-#: (USD and glTF outputs of an OBJ use it unless --meters-per-unit gives another)
-OBJ_METERS_PER_UNIT = 0.01
 
 SUBDIVIDED_SCHEMES = ("catmullClark", "loop")
 SCHEME_FROM_USD = {"catmullClark": "catmark", "loop": "loop"}
