@@ -4,6 +4,8 @@ layer, applied to a whole level at once).
 
 A step's masks are one record (``Masks``) of per-element coefficients, the same for both schemes:
 
+    face point of f      (Catmull-Clark) the mean of its vertices, whatever the sharpness: no
+                         coefficient (the assembly writes 1/size)
     edge point of e      vw[e] on each end, fw[e] on each adjacent face point (Catmull-Clark) or
                          opposite vertex (Loop); a crease is the midpoint (vw 1/2, fw 0), a smooth
                          edge the scheme's smooth mask, a semi-sharp edge whose child halves are not
