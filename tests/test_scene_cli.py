@@ -172,6 +172,16 @@ def test_every_shared_scene_refines_whole(shared_dir, tmp_path):
         source = Usd.Stage.Open(str(path))
         assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.GetStageUpAxis(source), path.name
         assert stage.GetRootLayer().pseudoRoot.HasInfo("metersPerUnit"), path.name
+        assert UsdGeom.GetStageMetersPerUnit(stage) == UsdGeom.GetStageMetersPerUnit(source), path.name
+        assert metadata_errors(out) == [], path.name
+        # convert: the same prims at the same paths, the metadata authored
+        converted = tmp_path / f"{path.stem}-converted.usda"
+        assert main(["convert", str(path), "-o", str(converted)]) == 0, path.name
+        again = Usd.Stage.Open(str(converted))
+        assert ([str(p.GetPath()) for p in again.Traverse(Usd.TraverseInstanceProxies())]
+                == [str(p.GetPath()) for p in source.Traverse(Usd.TraverseInstanceProxies())]), path.name
+        assert UsdGeom.GetStageUpAxis(again) == UsdGeom.GetStageUpAxis(source), path.name
+        assert metadata_errors(converted) == [], path.name
 
 
 def metadata_errors(path: Path) -> list:
