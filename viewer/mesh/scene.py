@@ -33,8 +33,8 @@ import numpy as np
 
 from ..errors import SemisharpError
 from .mesh import Mesh
-from .usd import (_candidates, _choose, _first_error, _names, _pxr, _read_prim, _usable, flipped_faces,
-                  open_stage, stderr_note, transformed, world_matrix)
+from .usd import (_choose, _first_error, _names, _pxr, _read_prim, _usable, flipped_faces, open_stage,
+                  reading_stage, stderr_note, transformed, world_matrix)
 
 
 @dataclass(frozen=True)
@@ -129,7 +129,7 @@ def read_scene(path, prims=None, time: float | None = None, notify=stderr_note,
     t = Usd.TimeCode(float(time)) if time is not None else Usd.TimeCode.Default()
     modules = (Gf, Sdf, Usd, UsdGeom)
     meshes, skipped = [], []
-    try:
+    with reading_stage(name, warning, diagnostics):
         wanted = _check_prims(stage, list(prims) if prims is not None else None, name, Sdf)
         local_cache: dict = {}      # prototype key -> the mesh in its own space (or the SemisharpError)
 
@@ -193,15 +193,6 @@ def read_scene(path, prims=None, time: float | None = None, notify=stderr_note,
             add(p, path_text, key, world_matrix(p, t), instancer)
         if not meshes:
             _refuse_empty(path, stage, wanted, skipped, time, scheme, name)
-    except Tf.ErrorException as err:
-        raise SemisharpError(f"cannot read the stage: {_first_error(err)}"
-                             + (f" ({warning})" if warning else ""), name) from None
-    except SemisharpError as err:
-        if warning:
-            raise SemisharpError(f"{err} ({warning})") from None
-        raise
-    finally:
-        diagnostics.TakeUncoalescedDiagnostics()
     if warning:
         notify(f"{name}: {warning}")
     up = "z" if str(UsdGeom.GetStageUpAxis(stage)).upper() == "Z" else "y"

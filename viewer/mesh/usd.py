@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import re
 import sys
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -196,6 +197,25 @@ def open_stage(path):
     return stage, warning, diagnostics
 
 
+@contextmanager
+def reading_stage(name: str, warning: str, diagnostics):
+    """Around the reading of an open stage (see open_stage): USD's own errors become one line naming
+    the file, the composition warning (if any) goes with an error, and USD's diagnostics are
+    drained at the end."""
+    from pxr import Tf
+    try:
+        yield
+    except Tf.ErrorException as err:
+        raise SemisharpError(f"cannot read the stage: {_first_error(err)}" + (f" ({warning})" if warning else ""),
+                             name) from None
+    except SemisharpError as err:
+        if warning:
+            raise SemisharpError(f"{err} ({warning})") from None
+        raise
+    finally:
+        diagnostics.TakeUncoalescedDiagnostics()
+
+
 def read_usd(path, prim: str | None = None, time: float | None = None, notify=stderr_note,
              scheme: str | None = None) -> Mesh:
     """The UsdGeomMesh ``prim`` (or the first subdividable, drawn one that reads) of the USD file ``path`` at ``time``
@@ -216,7 +236,7 @@ def read_usd(path, prim: str | None = None, time: float | None = None, notify=st
     notify = notify or (lambda line: None)
     stage, warning, diagnostics = open_stage(path)
     skipped = []        # (path, why) of candidates that did not read, without --prim
-    try:
+    with reading_stage(name, warning, diagnostics):
         meshes = list_meshes(stage)
         candidates = ([_choose(stage, meshes, prim, name, scheme)] if prim is not None
                       else _candidates(meshes, name, scheme))
@@ -235,12 +255,6 @@ def read_usd(path, prim: str | None = None, time: float | None = None, notify=st
                         raise SemisharpError(skipped[0][1]) from None
                     raise
                 skipped.append((chosen, str(err)))
-    except SemisharpError as err:
-        if warning:
-            raise SemisharpError(f"{err} ({warning})") from None
-        raise
-    finally:
-        diagnostics.TakeUncoalescedDiagnostics()
     if warning:
         notify(f"{name}: {warning}")
     if skipped:
