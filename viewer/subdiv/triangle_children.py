@@ -45,7 +45,8 @@ def child_corner_parent_face(parent: Level, child: Level) -> np.ndarray:
 
 def child_topology(lvl: Level) -> Level:
     """The child level's topology in closed form (no sharpness: all zero); see the module docstring.
-    Its rings come with it in closed form (``TriangleRefinement``), made when used."""
+    Its derived arrays that follow from the parent's (rings, fans, counts) come with it as a
+    ``TriangleRefinement`` record, made when used."""
     if (lvl.face_sizes != 3).any():
         raise ValueError("Loop refinement needs a level of triangles")
     V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
@@ -102,14 +103,45 @@ def child_topology(lvl: Level) -> Level:
 
 
 class TriangleRefinement(Refinement):
-    """The closed forms of a Loop child's derived arrays from its parent (``parent``): every child
-    face is a triangle (face sizes, corner faces and neighbours in closed form) and its rings."""
+    """The closed forms of a Loop child's derived arrays from its parent (``parent``) and its own
+    corner edges: every child face is a triangle (face sizes, corner faces and neighbours in closed
+    form); its rings and ring fans, corner edge ends, boundary edges, and the faces and edges at each
+    child vertex (as at the parent vertex; 6 and 6 at an edge point, 3 and 4 at a boundary one)."""
 
     face_size = 3
-    closed_forms = ("ring",)
+    closed_forms = ("ring", "ring_fan", "corner_end", "vertex_face_count", "vertex_edge_count",
+                    "edge_is_boundary")
 
     def ring(self, child: Level):
         return child_ring(self.parent)
+
+    def ring_fan(self, child: Level):
+        return child_ring_fan(self.parent)
+
+    def corner_end(self, child: Level) -> np.ndarray:
+        # Level.corner_end in closed form from the child's corner edges x: a corner triangle's
+        # corner 0 (at v') is at end x & 1 of its half (half 2e + k keeps edges[e, k] at end k), its
+        # corner 1 (m_out) at end 0 of its inner edge, its corner 2 (m_in) at the other end of its
+        # half than v'; a middle corner at end 1 of its inner edge (the next corner's, m_out -> m_in)
+        child_ce = child.corner_edge.reshape(-1, 4, 3)
+        out = np.left_shift(child_ce, 1)
+        out[:, :3, 0] |= child_ce[:, :3, 0] & 1
+        out[:, :3, 2] |= (child_ce[:, :3, 2] & 1) ^ 1
+        out[:, 3, :] |= 1
+        return out.reshape(-1)
+
+    def vertex_face_count(self, child: Level) -> np.ndarray:
+        p = self.parent
+        return np.concatenate([p.vertex_face_count, np.where(p.edge_is_boundary, 3, 6)])
+
+    def vertex_edge_count(self, child: Level) -> np.ndarray:
+        p = self.parent
+        return np.concatenate([p.vertex_edge_count, np.where(p.edge_is_boundary, 4, 6)])
+
+    def edge_is_boundary(self, child: Level) -> np.ndarray:
+        # the halves of the parent's boundary edges (none of the inner edges)
+        p = self.parent
+        return np.concatenate([np.repeat(p.edge_is_boundary, 2), np.zeros(p.num_corners, bool)])
 
 
 def child_ring(lvl: Level):
@@ -122,39 +154,80 @@ def child_ring(lvl: Level):
                         triangle), in the cycle A, B_d, M_d, A_d, B, M, started at its smallest
                         corner; a boundary edge (c alone): B, M, A (B's edge is a half of e).
     """
-    p_off, p_ring = lvl.ring
-    V, E, C = lvl.num_vertices, lvl.num_edges, lvl.num_corners
-    nxt = lvl.corner_next
-    ec = lvl.edge_corners
-    bnd = lvl.edge_is_boundary
-    offsets = np.concatenate([p_off[:-1], C + offsets_from_sizes(np.where(bnd, 3, 6))])
-    ring = np.empty(4 * C, np.int64)
-    ring[:C] = corner_triangle_corner(p_ring, 0)
+    offsets = _ring_offsets(lvl)
+    ring = np.empty(4 * lvl.num_corners, np.int64)
+    ring[:lvl.num_corners] = corner_triangle_corner(lvl.ring[1], 0)
 
     def corners_at(c):
         """(A, M, B) at the edge point of c's outgoing edge, in c's face."""
-        return corner_triangle_corner(c, 1), middle_corner(c), corner_triangle_corner(np.take(nxt, c), 2)
+        return corner_triangle_corner(c, 1), middle_corner(c), corner_triangle_corner(lvl.next_corner(c), 2)
 
-    inner = np.flatnonzero(~bnd)
-    if inner.size:
-        c, d = ec[inner, 0], ec[inner, 1]
-        a_c, m_c, b_c = corners_at(c)
-        a_d, m_d, b_d = corners_at(d)
-        cycle = np.stack([a_c, b_d, m_d, a_d, b_c, m_c], axis=1)
-        # the smallest corner: in the face of lower id, its A but where c is the face's last corner (B)
-        first = np.where(c // 3 < d // 3, np.where(c % 3 < 2, 0, 4), np.where(d % 3 < 2, 3, 1))
-        at = (first[:, None] + np.arange(6)) % 6
-        rows = np.take_along_axis(cycle, at, axis=1)
-        if inner.size == E:           # (no boundary: the edge points' rings follow one another)
-            ring[C:] = rows.reshape(-1)
-        else:
-            ring[offsets[V + inner][:, None] + np.arange(6)] = rows
-    outer = np.flatnonzero(bnd)
-    if outer.size:
-        a_c, m_c, b_c = corners_at(ec[outer, 0])      # (a boundary edge's one corner is its first)
-        pos = offsets[V + outer][:, None] + np.arange(3)
-        ring[pos] = np.stack([b_c, m_c, a_c], axis=1)
+    _edge_point_rings(lvl, offsets, ring, corners_at)
     return offsets, ring
+
+
+def child_ring_fan(lvl: Level):
+    """The child level's ``Level.ring_fan`` (the vertex after the ring corner's in its triangle, and
+    the one after that) in closed form from the parent's, position by position as ``child_ring``:
+
+    vertex point of v, corner c:   m_out(c), m_in(c)    (c's corner triangle v', m_out, m_in)
+    edge point of c's edge:        A: m_in(c), v        M: m_out(next(c)), m_in(c)
+                                   B: v_next, m_out(next(c))     (v_next the vertex of next(c))
+    with m_out(c) = V + corner_edge[c], m_in(c) = m_out(prev(c))."""
+    V, C = lvl.num_vertices, lvl.num_corners
+    offsets = _ring_offsets(lvl)
+    fv, e_out = lvl.face_indices, lvl.corner_edge
+    nbr, opp = np.empty(4 * C, np.int64), np.empty(4 * C, np.int64)
+    p_ring = lvl.ring[1]
+    np.add(np.take(e_out, p_ring), V, out=nbr[:C])
+    np.add(np.take(e_out, lvl.prev_corner(p_ring)), V, out=opp[:C])
+
+    def fan_at(c, which):
+        m_in = np.take(e_out, lvl.prev_corner(c)) + V
+        n = lvl.next_corner(c)
+        m_out_next = np.take(e_out, n) + V
+        if which == 0:
+            return m_in, m_out_next, np.take(fv, n)
+        return np.take(fv, c), m_in, m_out_next
+
+    _edge_point_rings(lvl, offsets, nbr, lambda c: fan_at(c, 0))
+    _edge_point_rings(lvl, offsets, opp, lambda c: fan_at(c, 1))
+    return nbr, opp
+
+
+def _ring_offsets(lvl: Level) -> np.ndarray:
+    """The child's ring offsets: the parent's rings' (vertex points), then 6 per edge point (3 on
+    the boundary)."""
+    return np.concatenate([lvl.ring[0][:-1], lvl.num_corners +
+                           offsets_from_sizes(np.where(lvl.edge_is_boundary, 3, 6))])
+
+
+def _edge_point_rings(lvl: Level, offsets: np.ndarray, out: np.ndarray, at) -> None:
+    """Write the edge points' ring entries into ``out`` (4C,): ``at(c)`` gives the entries (A, M, B)
+    (each (m,)) of the corners c at the edge point of each c's outgoing edge, placed in the ring order
+    of ``child_ring``.  In the cycle A_c, B_d, M_d, A_d, B_c, M_c of an interior edge started by c
+    and d the smallest corner is the A of the corner p = min(c, d) in the face of lower id, but its
+    B where p is its face's last corner: the cycle read from p's A, or from p's B (four on)."""
+    V, E, C = lvl.num_vertices, lvl.num_edges, lvl.num_corners
+    ec = lvl.edge_corners
+    bnd = lvl.edge_is_boundary
+    inner = np.flatnonzero(~bnd) if bnd.any() else None
+    c, d = (ec[:, 0], ec[:, 1]) if inner is None else (ec[inner, 0], ec[inner, 1])
+    if c.size:
+        p, q = np.minimum(c, d), np.maximum(c, d)
+        a_p, m_p, b_p = at(p)
+        a_q, m_q, b_q = at(q)
+        rows = np.empty((p.shape[0], 6), np.int64) if inner is not None else out[C:].reshape(-1, 6)
+        for j, col in enumerate((a_p, b_q, m_q, a_q, b_p, m_p)):
+            rows[:, j] = col
+        last = np.flatnonzero(p % 3 == 2)
+        rows[last] = np.take(rows, last, axis=0)[:, [4, 5, 0, 1, 2, 3]]
+        if inner is not None:
+            out[offsets[V + inner][:, None] + np.arange(6)] = rows
+    if inner is not None:
+        outer = np.flatnonzero(bnd)
+        a_c, m_c, b_c = at(ec[outer, 0])      # (a boundary edge's one corner is its first)
+        out[offsets[V + outer][:, None] + np.arange(3)] = np.stack([b_c, m_c, a_c], axis=1)
 
 
 def child_tags(lvl: Level, half_s: np.ndarray, child_vs: np.ndarray):
