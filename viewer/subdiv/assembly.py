@@ -9,7 +9,7 @@ is kept with the level (``Level._c``): a sharpness edit makes only the weights. 
                       points expanded to the quad's vertices, no sorting (``QuadLayout``)
     general_table     any polygon level (a Catmull-Clark control level), from (row, column, weight)
                       triplets merged by sorting
-    triangle_table    a level of triangles (Loop), blocks of rows of one shape (``TriangleLayout``)
+    triangle_table    a level of triangles (Loop), in closed form as quad_table (``TriangleLayout``)
 
 Rows are numbered as the child topology numbers the child's vertices (viewer.subdiv.quad_children,
 viewer.subdiv.triangle_children).
@@ -224,99 +224,107 @@ def _edge_ends(lvl: Level):
 # ---------------------------------------------------------------------------------------- Loop
 
 class TriangleLayout:
-    """The topology part of a triangle level's vertex table, kept with the level's topology: the
-    table's layout (every entry is there whatever the sharpness) and what the weights of each block
-    read.  Blocks: edge points of boundary edges, then of interior edges; vertices in no face;
-    vertex points grouped by ring size and boundary."""
+    """The topology part of a triangle level's vertex table in closed form, kept with the level's
+    topology: the table's offsets and indices (every entry is there whatever the sharpness, some
+    with weight 0) and where the weights of each kind of entry go.
+
+    Rows are [vertex points (V)] [edge points (E)], each made from one formula:
+        vertex point of v:   v, the far end of each ring edge (in ring order, an open ring's
+                             closing edge last);  a vertex in no face: v;
+        edge point of e:     its ends, then (interior edges) the vertex opposite e in each triangle.
+    Every row's entries are written in that order at the row's offset, so nothing is sorted or
+    grouped (as QuadLayout).
+    """
 
     def __init__(self, lvl: Level):
-        V, E = lvl.num_vertices, lvl.num_edges
+        V, E, C = lvl.num_vertices, lvl.num_edges, lvl.num_corners
         fv = lvl.face_indices
-        out = RowBlocks(V + E, V)
-        self.kinds = []
-
-        def add(kind, rows, cols):
-            if len(rows):
-                out.add(rows, cols)
-                self.kinds.append(kind)
-
-        # edge points: the two ends, and the opposite vertex of each triangle
+        off, ring = lvl.ring
+        k = np.diff(off)                                 # (V,) ring triangles at each vertex
+        is_open = lvl.vertex_boundary                    # (V,) open ring: one ring edge more than triangles
+        k_edges = k + is_open                            # (V,) ring edges
+        boundary = lvl.edge_is_boundary
+        bnd = np.flatnonzero(boundary)
+        self.offsets = np.empty(V + E + 1, np.int64)     # row sizes, summed in place
+        self.offsets[0] = 0
+        np.add(k_edges, 1, out=self.offsets[1:V + 1])
+        self.offsets[V + 1:] = 4
+        self.offsets[V + 1 + bnd] = 2
+        np.cumsum(self.offsets[1:], out=self.offsets[1:])
+        self.indices = idx = np.empty(int(self.offsets[-1]), np.int64)
+        self.num_inputs = V
+        self.vertex_end = vertex_end = int(self.offsets[V])
+        row0 = self.offsets[:V]
+        # vertex points: v, then its ring edges' far ends; the entries that are not a vertex's own
+        # or an open ring's closing one are the ring fan's, in ring order (one boolean scatter)
+        idx[row0] = np.arange(V, dtype=np.int64)
+        b = np.flatnonzero(is_open)
+        closing = lvl.prev_corner(np.take(ring, off[b + 1] - 1))   # its edge runs from the closing neighbour to v
+        at_closing = row0[b] + 1 + k[b]
+        idx[at_closing] = np.take(fv, closing)
+        is_ring = np.ones(vertex_end, bool)
+        is_ring[row0] = False
+        is_ring[at_closing] = False
+        idx[:vertex_end][is_ring] = lvl.ring_fan[0]
+        # the table entry of every edge end (2e + end) in the row of the vertex at that end: where a
+        # crease mask adds to the weight of the edge's far end
+        self.end_entry = np.empty(2 * E, np.int64)
+        self.end_entry[np.take(lvl.corner_end, ring)] = np.flatnonzero(is_ring)
+        self.end_entry[np.take(lvl.corner_end, closing) ^ 1] = at_closing
+        self.edge_ends = lvl.edges.reshape(-1)
+        # edge points: the edges after the last boundary edge are written in place (4 entries
+        # each); the ones before it are made 4 wide and the boundary edge points' extra entries dropped
         ec = lvl.edge_corners
-        a, b = lvl.edges[:, 0], lvl.edges[:, 1]
-        inner = ec[:, 1] >= 0
-        e = self.boundary = np.flatnonzero(~inner)
-        add("boundary", V + e, np.stack([a[e], b[e]], axis=1))
-        e = self.inner = np.flatnonzero(inner)
-        c01 = np.take(ec, e, axis=0)
-        cols = np.stack([a[e], b[e], fv[lvl.prev_corner(c01[:, 0])], fv[lvl.prev_corner(c01[:, 1])]], axis=1)
-        add("inner", V + e, cols)
-        # vertex points, grouped by ring size and boundary
-        self.groups = []            # (v, k, crease_at: the edge end of each ring edge at v)
-        for group in ring_groups(lvl):
-            if group[1] == 0:
-                add("lone", group[0], group[0][:, None])
-                continue
-            v, k, closed, corners, edges, nbr, crease_at = group
-            add(("ring", len(self.groups)), v, np.concatenate([v[:, None], nbr], axis=1))
-            self.groups.append((v, k, crease_at))
-        self.layout = out.layout()
+
+        def edge_rows(e0, e1, cols):
+            # the (e1 - e0, 4) entries of edge points e0 .. e1 - 1 as if all were interior
+            cols[:, :2] = lvl.edges[e0:e1]
+            cols[:, 2] = np.take(fv, lvl.prev_corner(ec[e0:e1, 0]))
+            cols[:, 3] = np.take(fv, lvl.prev_corner(np.maximum(ec[e0:e1, 1], 0)))
+
+        head = int(bnd[-1]) + 1 if bnd.size else 0
+        tail_start = int(self.offsets[V + head])
+        edge_rows(head, E, idx[tail_start:].reshape(E - head, 4))
+        if head:
+            cols = np.empty((head, 4), np.int64)
+            edge_rows(0, head, cols)
+            idx[vertex_end:tail_start] = cut_boundary_rows(cols, bnd)   # a boundary edge point reads its ends alone
+        self.edge_head = (head, tail_start)
+        self.edge_runs = np.stack([np.full(head, 2, np.int64), np.where(boundary[:head], 0, 2)], axis=1)
+        # the smooth mask's weights (self, per ring edge) by ring size, as rules gives them for
+        # each size; a vertex in no face: its own entry 1
+        self.k_edges = k_edges
+        self.lone = np.flatnonzero(k == 0)
+        s_self, s_edge = np.zeros(int(k.max(initial=0)) + 1), np.zeros(int(k.max(initial=0)) + 1)
+        for n in small_values(k):
+            s_self[n], s_edge[n] = rules.loop_smooth_vertex_weights(int(n))
+        self.smooth_self, self.smooth_edge = np.take(s_self, k), np.take(s_edge, k)
 
 
 def triangle_table(lvl: Level, m: Masks) -> Table:
     """The vertex table of a triangle level, each entry once, assembled without sorting (its layout
     kept with the level's topology: a sharpness edit makes only the weights)."""
     lay = lvl._c("tri_table_layout", lambda: TriangleLayout(lvl))
-    vw, fw, ws, wc, wk, crease_end = m.vw, m.fw, m.ws, m.wc, m.wk, m.crease_end
-    weights = []
-    for kind in lay.kinds:
-        if kind == "boundary":
-            e = lay.boundary
-            weights.append(np.stack([vw[e], vw[e]], axis=1))
-        elif kind == "inner":
-            e = lay.inner
-            weights.append(np.stack([vw[e], vw[e], fw[e], fw[e]], axis=1))
-        elif kind == "lone":
-            weights.append(np.ones(1))
-        else:
-            v, k, crease_at = lay.groups[kind[1]]
-            crease = np.take(crease_end, crease_at)
-            s_self, s_edge = rules.loop_smooth_vertex_weights(k)
-            w_s, w_c, w_k = ws[v][:, None], wc[v][:, None], wk[v][:, None]
-            w_self = w_s * s_self + 0.75 * w_c + w_k
-            w_edge = w_s * s_edge + np.where(crease, 0.125 * w_c, 0.0)
-            weights.append(np.concatenate([w_self, w_edge], axis=1))
-    return lay.layout.table(weights)
-
-
-def ring_groups(lvl: Level):
-    """The vertices grouped by ring size k and by closed (interior) or open (boundary) ring: first
-    ``(vertices in no face, 0)``, then per group ``(v (m,), k, closed, corners (m, k), edges (m, k or
-    k+1), nbr (m, k or k+1), crease_at (m, k or k+1))``: the ring's corners, its edges in ring order
-    (an open ring's closing edge last), the edge neighbours and the edge end (2e + end) of each edge
-    at v.  Topology alone."""
-    off, ring = lvl.ring
-    k_of = np.diff(off)
-    bnd = lvl.vertex_boundary
-    ring_nbr = lvl.ring_fan[0]          # the far end of each ring position's edge 0
-    corner_end = lvl.corner_end
-    yield np.flatnonzero(k_of == 0), 0
-    for k in small_values(k_of[k_of > 0]):
-        k = int(k)
-        for closed in (True, False):
-            v = np.flatnonzero((k_of == k) & (bnd != closed))
-            if v.size == 0:
-                continue
-            pos = off[v][:, None] + np.arange(k)[None, :]
-            corners = np.take(ring, pos)
-            edges = np.take(lvl.corner_edge, corners)
-            nbr = np.take(ring_nbr, pos)
-            ends = np.take(corner_end, corners)
-            if not closed:
-                last = lvl.prev_corner(corners[:, -1])   # its edge runs from the closing neighbour to v
-                edges = np.concatenate([edges, np.take(lvl.corner_edge, last)[:, None]], axis=1)
-                nbr = np.concatenate([nbr, np.take(lvl.face_indices, last)[:, None]], axis=1)
-                ends = np.concatenate([ends, (np.take(corner_end, last) ^ 1)[:, None]], axis=1)
-            yield v, k, closed, corners, edges, nbr, ends
+    out = np.empty(lay.indices.shape[0], np.float64)
+    vertex_end = lay.vertex_end
+    w_self = m.ws * lay.smooth_self + 0.75 * m.wc + m.wk
+    w_self[lay.lone] = 1.0
+    w_edge = m.ws * lay.smooth_edge
+    per_vertex = np.stack([w_self, w_edge], axis=1)
+    out[:vertex_end] = np.repeat(per_vertex.reshape(-1), np.stack([np.ones_like(lay.k_edges), lay.k_edges],
+                                                                   axis=1).reshape(-1))
+    # the crease mask's edges: 1/8 of the crease weight on their far ends
+    ends = np.flatnonzero(m.crease_end)
+    if ends.size:
+        out[lay.end_entry[ends]] += 0.125 * np.take(m.wc, np.take(lay.edge_ends, ends))
+    head, tail_start = lay.edge_head
+    if head:
+        per_edge = np.stack([m.vw[:head], m.fw[:head]], axis=1)
+        out[vertex_end:tail_start] = np.repeat(per_edge.reshape(-1), lay.edge_runs.reshape(-1))
+    tail = out[tail_start:].reshape(-1, 4)      # interior edge points, 4 entries each
+    tail[:, :2] = m.vw[head:, None]
+    tail[:, 2:] = m.fw[head:, None]
+    return Table(lay.offsets, lay.indices, out, lay.num_inputs)
 
 
 def triangle_bilinear_table(parent: Level) -> Table:
