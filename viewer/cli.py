@@ -499,10 +499,16 @@ def _cmd_view(args) -> int:
     path = args.mesh or str(default_model_path())
     with _layer_of("view"):
         from .app.window import run_viewer
-    # a USD file's --prim / --time are not carried by the path: that mesh is read here and handed over
-    # (and so is a USD file read with an explicit --scheme, which may subdivide a 'none' mesh)
+    # a USD file is a scene; its --prim (repeatable) / --time are not carried by the path: it is read
+    # here and handed over (and so is one read with an explicit --scheme, which may subdivide a 'none' mesh)
     from .mesh.io import is_usd
-    kw = {"mesh": read_mesh_of(args, path)} if file_options(args) or (args.scheme and is_usd(path)) else {}
+    if is_usd(path):
+        kw = {"mesh": read_scene_of(args)} if args.prim or args.time is not None or args.scheme else {}
+        scene = kw.get("mesh")
+        if scene is not None and args.prim and len(scene.meshes) == 1 and scene.meshes[0].path == args.prim[0]:
+            kw = {"mesh": read_mesh_of(args, path)}     # --prim naming one mesh: that mesh alone, as before
+    else:
+        kw = {"mesh": read_mesh_of(args, path)} if file_options(args) else {}
     if args.screenshot is None:
         rc = run_viewer(path, options, size=size, frames=args.frames, screenshot=None, cage=args.cage, **kw)
         return rc if isinstance(rc, int) else 0

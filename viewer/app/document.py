@@ -11,10 +11,16 @@ that undo finds the plan it had in the plans' cache.
 Every change goes through ``edit`` (one undoable step per gesture) and ends in ``on_edit(kinds)``,
 which the ViewerState sets to say what the change invalidates elsewhere (new plans for
 sharpness and holes, an upload of control positions for moves, the journal).
+
+A scene is one Document per mesh (viewer/app/outline.py) sharing one History: each step is owned
+by the document it changed, and undo / redo tell each owner what changed.  A document that must not
+be edited (an instance: it shares its prototype's topology) has ``read_only``, the one line an
+edit is refused with (``on_refused``).
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, replace
 from typing import Callable
 
@@ -26,6 +32,7 @@ from .picking import MODES as SELECTION_MODES
 from .picking import CageTopology, Hit
 
 SHARPNESS_KINDS = frozenset({"crease", "vertex", "hole"})   # edits that change the plan (not moves)
+_NUMBERS = itertools.count(1)    # document numbers, unique in the process (a scene's meshes have one each)
 
 
 @dataclass(frozen=True)
@@ -71,18 +78,21 @@ class Document:
         self.selection = np.zeros(0, np.int64)  # ids of the selected elements (of view.selection_mode)
         self.hover: Hit | None = None        # what a click would pick now
         self.on_edit: Callable[[set], None] = lambda kinds: None
+        self.read_only: str | None = None    # why this document cannot be edited (None: it can)
+        self.on_refused: Callable[[str], None] = lambda text: None
         self._generations: dict = {}         # (document, sharpness digest) -> generation
         self._generation_counter = 0
 
     # ------------------------------------------------------------------ content
 
-    def start(self, mesh: Mesh) -> None:
-        """A new document of ``mesh``: a fresh history, no selection."""
+    def start(self, mesh: Mesh, history: History | None = None, read_only: str | None = None) -> None:
+        """A new document of ``mesh``: a fresh history (or a scene's shared ``history``), no selection."""
         self.mesh = mesh
-        self.number += 1
+        self.number = next(_NUMBERS)
+        self.read_only = read_only
         edges, sharpness = control_cage_arrays(mesh)
         self.edited = EditedMesh(mesh, edges, sharpness)
-        self.history = History(self.edited)
+        self.history = History(self.edited) if history is None else history
         self.topology = CageTopology.of(mesh, edges)
         self.selection = np.zeros(0, np.int64)
         self.hover = None
@@ -293,15 +303,24 @@ class Document:
         """Undo or redo to the state after ``index`` steps (the panel's history list)."""
         self.end_gesture()
         before = self.history.index
-        kinds = self.history.goto(index)
+        steps = self.history.walk(index)
         if self.history.index == before:
             return False
-        self._edited(kinds)
+        changed: dict = {}                   # owner -> kinds (a scene's history walks several meshes)
+        for step in steps:
+            owner = step.owner if step.owner is not None else self
+            changed.setdefault(owner, set()).update(step.kinds)
+        for owner, kinds in changed.items():
+            owner._edited(kinds)
         return True
 
     def edit(self, label: str, items, gesture=None) -> bool:
-        """Apply ``items`` ((kind, ids, values), ...) as one undoable step (per ``gesture``)."""
-        if not self.history.change_many(label, items, gesture):
+        """Apply ``items`` ((kind, ids, values), ...) as one undoable step (per ``gesture``); a
+        read-only document refuses it (``on_refused`` with the reason)."""
+        if self.read_only is not None:
+            self.on_refused(self.read_only)
+            return False
+        if not self.history.change_many(label, items, gesture, target=self.edited, owner=self):
             return False
         self._edited({kind for kind, _, _ in items})
         return True

@@ -8,7 +8,9 @@ Sharpness is float32, as in the file format; 10 or more is infinitely sharp.
 
 ``History`` applies changes to an EditedMesh and keeps them as undoable steps: one step per
 gesture (a slider drag, a key press, a move, a restore), so undo goes back over a whole drag at
-once.  ``dirty`` says whether the steps applied differ from the ones last saved.
+once.  ``dirty`` says whether the steps applied differ from the ones last saved.  A scene's meshes
+share one History: each change names the EditedMesh it changes (``target``) and each step its
+``owner`` (the mesh's document), so undo and redo walk one list across the meshes.
 """
 
 from __future__ import annotations
@@ -78,6 +80,7 @@ class Change:
     ids: np.ndarray
     before: np.ndarray
     after: np.ndarray
+    target: EditedMesh | None = None    # the EditedMesh changed (None: the history's own)
 
 
 @dataclass
@@ -85,6 +88,7 @@ class Step:
     label: str
     changes: list
     gesture: object = None
+    owner: object = None                # what the step edited (a scene's history: the mesh's document)
 
     @property
     def kinds(self) -> set:
@@ -118,42 +122,50 @@ class History:
         the ``gesture`` of the step just made (same kind and ids) extends that step instead."""
         return self.change_many(label, [(kind, ids, values)], gesture)
 
-    def change_many(self, label: str, items, gesture=None) -> bool:
+    def change_many(self, label: str, items, gesture=None, target: EditedMesh | None = None,
+                    owner=None) -> bool:
+        """Set each (kind, ids, values) of ``items`` in ``target`` (default: the history's own
+        EditedMesh) as one step of ``owner``; see ``change``."""
+        edited = self.edited if target is None else target
         prepared = []
         for kind, ids, values in items:
             if kind not in KINDS:
                 raise ValueError(f"unknown edit kind {kind!r}")
             ids = np.asarray(ids, np.int64).reshape(-1)
-            target = self.edited.arrays[kind]
-            values = np.broadcast_to(np.asarray(values, target.dtype), (len(ids),) + target.shape[1:]).copy()
+            target_array = edited.arrays[kind]
+            values = np.broadcast_to(np.asarray(values, target_array.dtype),
+                                     (len(ids),) + target_array.shape[1:]).copy()
             prepared.append((kind, ids, values))
         last = self.steps[self.index - 1] if self.index else None
         if (gesture is not None and gesture == self._gesture and last is not None and last.gesture == gesture
-                and self.index == len(self.steps) and len(last.changes) == len(prepared)
+                and self.index == len(self.steps) and len(last.changes) == len(prepared) and last.owner is owner
                 and all(c.kind == k and np.array_equal(c.ids, i) for c, (k, i, _) in zip(last.changes, prepared))):
             changed = False
             for c, (kind, ids, values) in zip(last.changes, prepared):
-                changed |= not np.array_equal(self.edited.arrays[kind][ids], values)
+                changed |= not np.array_equal(edited.arrays[kind][ids], values)
                 c.after = values
-                self.edited.set(kind, ids, values)
+                edited.set(kind, ids, values)
             last.label = label
             return changed
         changes = []
         for kind, ids, values in prepared:
-            before = self.edited.get(kind, ids)
+            before = edited.get(kind, ids)
             if not np.array_equal(before, values):
-                changes.append(Change(kind, ids, before, values))
+                changes.append(Change(kind, ids, before, values, target))
         if not changes:
             return False
         del self.steps[self.index:]
         if self.saved > self.index:
             self.saved = -1
-        self.steps.append(Step(label, changes, gesture))
+        self.steps.append(Step(label, changes, gesture, owner))
         self.index += 1
         self._gesture = gesture
         for c in changes:
-            self.edited.set(c.kind, c.ids, c.after)
+            edited.set(c.kind, c.ids, c.after)
         return True
+
+    def _target(self, change: Change) -> EditedMesh:
+        return self.edited if change.target is None else change.target
 
     def end_gesture(self) -> None:
         """The gesture is over: the next change makes a new step even with the same gesture key.
@@ -177,7 +189,7 @@ class History:
             return None
         step = self.steps[self.index - 1]
         for c in reversed(step.changes):
-            self.edited.set(c.kind, c.ids, c.before)
+            self._target(c).set(c.kind, c.ids, c.before)
         self.index -= 1
         return step
 
@@ -187,19 +199,26 @@ class History:
             return None
         step = self.steps[self.index]
         for c in step.changes:
-            self.edited.set(c.kind, c.ids, c.after)
+            self._target(c).set(c.kind, c.ids, c.after)
         self.index += 1
         return step
 
     def goto(self, index: int) -> set:
         """Undo or redo until ``index`` steps are applied; returns the kinds of edit that changed."""
         kinds: set = set()
+        for step in self.walk(index):
+            kinds |= step.kinds
+        return kinds
+
+    def walk(self, index: int) -> list:
+        """Undo or redo until ``index`` steps are applied; returns the steps undone or redone."""
+        steps = []
         index = min(max(int(index), 0), len(self.steps))
         while self.index > index:
-            kinds |= self.undo().kinds
+            steps.append(self.undo())
         while self.index < index:
-            kinds |= self.redo().kinds
-        return kinds
+            steps.append(self.redo())
+        return steps
 
 
 def sharpness_text(value) -> str:

@@ -7,12 +7,21 @@ timed by the clock it is given) and the questions the panel asks as modal dialog
 unsaved edits before closing or opening another file, a recovery file to restore).  It reads and
 writes the Document (viewer/app/document.py) it is given; what a new document means beyond the
 document itself (plans, framing) is the ``start_document`` hook the ViewerState passes in.
+
+A USD file opens as a scene (viewer.mesh.scene.read_scene: every drawn mesh).  Its files are never
+written: Ctrl+S writes the edits as a layer of their own, ``NAME.edits.usda`` beside the stage
+(viewer.mesh.usd_edits: it sublayers the stage and holds overs of the edited meshes' creases,
+corners, holes and points), save as writes one flattened stage (.usda / .usdc).  Its recovery file
+holds the edited meshes' arrays by prim path (journal.scene_recovery_text), taken back into the
+meshes of those paths.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
+
+import numpy as np
 from pathlib import Path
 from typing import Callable
 
@@ -44,9 +53,10 @@ class Files:
     ``worker`` reads files ("load" slot); ``start_document(mesh, path, reframe)`` makes a mesh
     the new document (the ViewerState's, which also asks for its plans)."""
 
-    def __init__(self, document: Document, status: Status, worker, recent: RecentFiles, clock: Clock,
-                 start_document: Callable):
-        self.document = document
+    def __init__(self, document: Callable[[], Document], status: Status, worker, recent: RecentFiles,
+                 clock: Clock, start_document: Callable, model: Callable | None = None):
+        self._document = document
+        self._model = model if model is not None else (lambda: (None, []))
         self.status = status
         self.worker = worker
         self.recent = recent
@@ -62,6 +72,25 @@ class Files:
         self._journal_first = self._journal_last = None   # unjournalled change times
         self._after_save: tuple = ()         # the action an unsaved prompt's "save" continues with
         self._discarded: Journal | None = None  # the journal of edits discarded for a file being opened
+        self._restored: set = set()          # ids of the scene's documents a restore changed
+
+    @property
+    def document(self) -> Document:
+        """The selected mesh's document (all of a scene's share one history)."""
+        return self._document()
+
+    @property
+    def scene(self):
+        """The USD scene shown (viewer.mesh.scene.Scene), None for one mesh."""
+        return self._model()[0]
+
+    def edited_meshes(self) -> list:
+        """[(SceneMesh as read, edited Mesh in world space)] of the scene's meshes edited since it
+        was opened (a step of the history, undone or not, or a restore changed them)."""
+        _, entries = self._model()
+        steps = self.document.history.steps
+        touched = {id(step.owner) for step in steps} | self._restored
+        return [(e.source, e.doc.mesh) for e in entries if id(e.doc) in touched and not e.instance]
 
     # ------------------------------------------------------------------ a new document, opening
 
@@ -72,6 +101,7 @@ class Files:
         self.journal = Journal(self.path, beside=not self.is_bundled())
         self._journal_first = self._journal_last = None
         self.close_confirmed = False
+        self._restored = set()               # ids of the documents a restore changed
 
     def open(self, path: str, confirmed: bool = False) -> None:
         """Read a mesh file on the worker thread; on success it replaces the model, on failure the
@@ -83,8 +113,12 @@ class Files:
             return
         self.loading = path
         self.status.error = None
-        from ..mesh.io import read_mesh
-        self.worker.submit("load", lambda: read_mesh(path), tag=path)
+        from ..mesh.io import is_usd, read_mesh
+        if is_usd(path):
+            from ..mesh.scene import read_scene
+            self.worker.submit("load", lambda: read_scene(path, notify=lambda text: None), tag=path)
+        else:
+            self.worker.submit("load", lambda: read_mesh(path), tag=path)
 
     def loaded(self, done):
         """A finished read (the worker's Done of the "load" slot): the mesh to show, or None when it
@@ -111,17 +145,25 @@ class Files:
             return False
 
     def needs_save_as(self) -> bool:
-        """Saving needs a new name: a bundled model, or a USD file (a stage may compose more than the
-        one mesh read from it, which saving would replace, so its edits go to a new file of the same
-        format: ``NAME-edited.usda`` / ``.usdc``)."""
+        """Saving needs a new name: a bundled model, or one mesh read from a USD file (a stage may
+        compose more than that mesh, which saving would replace, so its edits go to a new file of
+        the same format: ``NAME-edited.usda`` / ``.usdc``).  A scene never does: its edits go to
+        their own layer (edits_target)."""
+        if self.scene is not None:
+            return False
         return self.is_bundled() or Path(self.path).suffix.lower() != ".obj"
+
+    def edits_target(self) -> Path:
+        """Where Ctrl+S writes a scene's edits: NAME.edits.usda beside the stage."""
+        from ..mesh.usd_edits import edits_path
+        return edits_path(self.path)
 
     def save_suffix(self) -> str:
         """The format saving keeps: the opened file's (.obj, .usda; .usdc for .usdc / .usd / .usdz)."""
         suffix = Path(self.path).suffix.lower()
         if self.is_bundled() or suffix == ".obj":
             return ".obj"
-        return ".usda" if suffix == ".usda" else ".usdc"
+        return ".usda" if suffix == ".usda" or self.scene is not None else ".usdc"
 
     def suggested_save_path(self) -> str:
         p = Path(self.path)
@@ -134,6 +176,8 @@ class Files:
         cannot: vertex sharpness and holes in a file whose sharpness is in fs / as lines (written
         as t corner / t hole tags); None otherwise."""
         from ..mesh.obj_save import tags_needed
+        if self.scene is not None:
+            return None
         needed = tags_needed(self.document.mesh)          # (cheap: the panel asks every frame)
         if not needed or self.save_suffix() != ".obj":
             return None
@@ -146,6 +190,8 @@ class Files:
         if self.needs_save_as():
             self.open_save_as()
             return False
+        if self.scene is not None:
+            return self._write_scene(str(self.edits_target()), flattened=False)
         return self._write(self.path)
 
     def open_save_as(self) -> None:
@@ -158,6 +204,15 @@ class Files:
         if not path.strip():
             self.status.error = "not saved: no file name given"
             return False
+        if self.scene is not None:
+            suffix = Path(path).suffix.lower()
+            if suffix == ".obj":
+                self.status.error = ("not saved: a scene is saved as one flattened USD stage (.usda / .usdc); "
+                                     "Ctrl+S writes its edits as a layer of their own")
+                return False
+            if suffix not in SAVE_USD_SUFFIXES:
+                path += ".usda"
+            return self._write_scene(path, flattened=True)
         if Path(path).suffix.lower() not in (".obj",) + SAVE_USD_SUFFIXES:
             path += self.save_suffix()
         return self._write(path)
@@ -185,6 +240,39 @@ class Files:
         self._journal_first = self._journal_last = None
         status.error, self.save_as_path = None, None
         status.message = "; ".join([f"saved {Path(path).name}"] + notes)
+        action, self._after_save = self._after_save, ()
+        if action:
+            self._continue(action)
+        return True
+
+    def _write_scene(self, path: str, flattened: bool) -> bool:
+        """Write a scene's edits: as the edits layer ``path`` over the stage, or (``flattened``) as
+        one flattened stage that becomes the model's file."""
+        from ..mesh.usd_edits import write_edits, write_flattened_edits
+        status = self.status
+        try:
+            if Path(path).resolve() == Path(self.path).resolve() and flattened:
+                from ..errors import SemisharpError as Refused
+                raise Refused("the stage opened is not written over: choose another name", path)
+            edited = self.edited_meshes()
+            if flattened:
+                write_flattened_edits(self.path, edited, path)
+            else:
+                write_edits(self.path, edited, path)
+        except Exception as err:        # a bug too is one line (one_line), the edits stay in the journal
+            status.error = f"not saved: {one_line(err)}; the files on disk are unchanged"
+            status.message = None
+            return False
+        self.journal.remove()
+        if flattened and str(Path(path).resolve()) != str(Path(self.path).resolve()):
+            self.path = path
+            self.recent.add(path)
+            self.journal = Journal(path, beside=True)
+            self.journal.remove()
+        self.document.history.mark_saved()
+        self._journal_first = self._journal_last = None
+        status.error, self.save_as_path = None, None
+        status.message = f"saved {Path(path).name}" + ("" if flattened else f" (the edits of {Path(self.path).name})")
         action, self._after_save = self._after_save, ()
         if action:
             self._continue(action)
@@ -235,14 +323,24 @@ class Files:
         """Write the recovery file now (or remove it when nothing is unsaved any more)."""
         self._journal_first = self._journal_last = None
         if self.document.dirty:
-            self.journal.write(self.document.mesh)
+            self.journal.write(self._journalled())
         else:
             self.journal.remove()
+
+    def _journalled(self):
+        """What the journal writes: the mesh, or a scene's edited meshes (SceneEdits)."""
+        if self.scene is None:
+            return self.document.mesh
+        from .journal import SceneEdits
+        _, entries = self._model()
+        touched = {id(step.owner) for step in self.document.history.steps} | self._restored
+        return SceneEdits({e.path: {k: v.copy() for k, v in e.doc.edited.arrays.items()}
+                           for e in entries if id(e.doc) in touched})
 
     def close(self) -> None:
         """The viewer ends: unsaved edits not discarded are journalled before it returns."""
         if self.document.dirty and not self.edits_discarded:
-            self.journal.write(self.document.mesh)
+            self.journal.write(self._journalled())
         if self.journal is not None:
             self.journal.wait()
 
@@ -304,6 +402,8 @@ class Files:
 
     def restore(self, recovery: str) -> bool:
         """Take the edits kept in a recovery file into the document (one undoable step; unsaved)."""
+        if self.scene is not None:
+            return self._restore_scene(recovery)
         from ..mesh.obj import read_obj
         try:
             mesh = read_obj(recovery, sharp_sidecar=False)
@@ -320,5 +420,36 @@ class Files:
         if not document.history.dirty:
             document.history.mark_unsaved()
         self.status.message = f"restored the unsaved edits from {Path(recovery).name}"
+        self._journal_first = self._journal_last = self.clock()
+        return True
+
+    def _restore_scene(self, recovery: str) -> bool:
+        """A scene's recovery file: each mesh's arrays taken back (one undoable step per mesh)."""
+        from .journal import read_scene_recovery
+        try:
+            kept = read_scene_recovery(recovery)
+        except (SemisharpError, OSError) as err:
+            self.status.error = f"cannot restore: {one_line(err)}"
+            return False
+        _, entries = self._model()
+        by_path = {e.path: e for e in entries}
+        missing, restored = [], 0
+        for path, arrays in kept.items():
+            entry = by_path.get(path)
+            doc = entry.doc if entry is not None else None
+            if doc is None or set(arrays) != set(doc.edited.arrays) or any(
+                    arrays[k].shape != doc.edited.arrays[k].shape for k in arrays):
+                missing.append(path)
+                continue
+            items = [(kind, np.arange(len(values)), values) for kind, values in arrays.items()]
+            if doc.read_only is None:
+                doc.edit("restore the unsaved edits", items)
+                self._restored.add(id(doc))
+            restored += 1
+        history = self.document.history
+        if not history.dirty:
+            history.mark_unsaved()
+        self.status.message = (f"restored the unsaved edits of {restored} mesh(es) from {Path(recovery).name}"
+                               + (f"; not in the scene (or of other topology): {', '.join(missing)}" if missing else ""))
         self._journal_first = self._journal_last = self.clock()
         return True

@@ -264,7 +264,8 @@ class Input:
         if not len(state.selection):
             return False
         hit = self._pick(*self.cursor)
-        return hit is not None and bool(np.isin(hit.index, state.selection))
+        return (hit is not None and (hit.mesh is None or hit.mesh == state.selected)
+                and bool(np.isin(hit.index, state.selection)))
 
     def _click(self, mods: int) -> None:
         """A left click in the view: select (see the module docstring)."""

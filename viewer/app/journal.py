@@ -9,6 +9,10 @@ from the model's absolute path).  Every write is atomic (a temporary file rename
 viewer leaves the previous complete recovery file, never half of one.  A recovery file newer than
 its model is offered when the model is opened; saving (or discarding the edits) removes it.
 
+A USD scene's recovery file (``SceneEdits``) has the same two comment lines, then the edited meshes'
+arrays (crease, vertex, hole, move: viewer/app/edits.py EditedMesh) by prim path, as one base64
+line of an ``.npz`` archive: exact, and read back without USD.
+
 Saving (``save_document``) writes atomically: on any failure the old file is untouched and the
 error says why.  A model read from OBJ is written back as its own file with only the lines of
 what was edited changed (viewer.mesh.obj_save): ``fs`` / ``as`` lines (the paper authors' format,
@@ -21,10 +25,14 @@ wins), so it is renamed ``NAME.sharp.bak``.
 
 from __future__ import annotations
 
+import base64
 import hashlib
+import io
+import json
 import os
 import re
 import threading
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -96,6 +104,45 @@ def recovery_text(mesh: Mesh, model) -> str:
             "# open the model in semisharp view to restore them, or open this file itself\n" + format_obj(mesh))
 
 
+@dataclass(frozen=True)
+class SceneEdits:
+    """What a scene's recovery file keeps: prim path -> {kind: array} of each edited mesh."""
+
+    meshes: dict
+
+
+SCENE_MARK = "# scene edits (npz, base64):"
+
+
+def scene_recovery_text(edits: SceneEdits, model) -> str:
+    """The recovery file of a scene's edits (see the module docstring)."""
+    paths = list(edits.meshes)
+    arrays = {f"m{i}_{kind}": np.asarray(values) for i, p in enumerate(paths)
+              for kind, values in edits.meshes[p].items()}
+    buffer = io.BytesIO()
+    np.savez(buffer, paths=np.array(json.dumps(paths)), **arrays)
+    return (f"{HEADER}{Path(model).resolve()}\n"
+            "# open the scene in semisharp view to restore them\n"
+            f"{SCENE_MARK}\n{base64.b64encode(buffer.getvalue()).decode('ascii')}\n")
+
+
+def read_scene_recovery(path) -> dict:
+    """prim path -> {kind: array} from a scene's recovery file; SemisharpError if it is none."""
+    lines = Path(path).read_text(encoding="utf-8").splitlines()
+    if len(lines) < 4 or not lines[0].startswith(HEADER) or lines[2] != SCENE_MARK:
+        raise SemisharpError("not a recovery file of a scene's edits", str(path))
+    try:
+        data = np.load(io.BytesIO(base64.b64decode(lines[3], validate=True)), allow_pickle=False)
+        paths = json.loads(str(data["paths"]))
+        out = {}
+        for i, p in enumerate(paths):
+            out[p] = {kind: data[f"m{i}_{kind}"] for kind in ("crease", "vertex", "hole", "move")
+                      if f"m{i}_{kind}" in data.files}
+        return out
+    except (ValueError, KeyError, OSError) as err:
+        raise SemisharpError(f"the scene's recovery file is damaged ({err})", str(path)) from None
+
+
 class Journal:
     """The recovery file of one model.  ``write(mesh)`` is called by the window's thread; the
     text is formatted and written on a thread of its own (the newest state wins), so a large mesh
@@ -142,8 +189,9 @@ class Journal:
                     self._written += 1
                     self._lock.notify_all()
 
-    def _write_now(self, mesh: Mesh) -> None:
-        text = recovery_text(mesh, self.model)
+    def _write_now(self, mesh) -> None:
+        text = (scene_recovery_text(mesh, self.model) if isinstance(mesh, SceneEdits)
+                else recovery_text(mesh, self.model))
         problems = []
         for path in self.places:
             try:

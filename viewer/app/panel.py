@@ -31,6 +31,7 @@ from ..picture_modes import picture_mode
 from .browser import FileBrowser
 from .edits import sharpness_text
 from .input import KEYS
+from .outline import rows as outline_rows
 from .picking import MODES as SELECTION_MODES
 from .recent import distinct_names
 from .state import COMPARE_PRESETS, HALVES, ViewerState
@@ -60,6 +61,7 @@ NORMAL_NAMES = {"limit": "limit normals N_L", "subdivided": "subdivided normals 
                 "blended": "blended normals N_B"}
 SELECTION_ROWS = 10          # selected elements listed by name (the rest are counted)
 HISTORY_ROWS = 8             # history rows visible without scrolling
+OUTLINER_ROWS = 12           # outliner rows visible without scrolling
 LABEL_TEXT = 0xFFFFFFFF      # labels over the view: white on a dark, translucent box (ImU32: ABGR)
 LABEL_BOX = 0xB0302A26
 
@@ -203,6 +205,8 @@ class Panel:
         self._file(state)
         if imgui.collapsing_header("Status", imgui.TreeNodeFlags_.default_open):
             self._status(state, scene_info, scale)
+        if state.is_scene and imgui.collapsing_header("Outliner", imgui.TreeNodeFlags_.default_open):
+            self._outliner(state)
         if imgui.collapsing_header("Edit", imgui.TreeNodeFlags_.default_open):
             self._edit(state)
         halves = self._editing(state)
@@ -418,6 +422,42 @@ class Panel:
         imgui.end_disabled()
         self._history(state)
 
+    def _outliner(self, state: ViewerState) -> None:
+        """The scene's meshes as a tree by prim path: a box per row shows or hides the mesh (a group:
+        every mesh below it), a click on a mesh's name selects it (the edit tools act on it)."""
+        rows = outline_rows(state.outline)
+        height = min(len(rows), OUTLINER_ROWS) * imgui.get_frame_height_with_spacing() \
+            + imgui.get_style().frame_padding.y * 2
+        imgui.begin_child("##outliner", imgui.ImVec2(-1, height), imgui.ChildFlags_.borders)
+        indent = imgui.get_style().indent_spacing
+        for node in rows:
+            shown = [state.entries[i].visible for i in node.meshes]
+            imgui.set_cursor_pos_x(imgui.get_cursor_pos_x() + indent * node.depth * 0.75)
+            changed, on = imgui.checkbox(f"##visible{node.path}", all(shown))
+            if changed:
+                state.set_visible(node.meshes, on)
+            self._note_rect(f"outliner-visible:{node.path}")
+            tooltip(f"Show or hide {node.path}" + ("" if node.mesh is not None
+                                                   else f" ({len(node.meshes)} mesh{'es' if len(node.meshes) != 1 else ''} below it)"))
+            imgui.same_line()
+            if node.mesh is None:
+                imgui.text_colored(DIM_COLOUR, node.name)
+                continue
+            entry = state.entries[node.mesh]
+            label = node.name + ("  (instance)" if entry.instance else "")
+            if not all(shown):
+                imgui.push_style_color(imgui.Col_.text, DIM_COLOUR)
+            clicked, _ = imgui.selectable(f"{label}##mesh{node.mesh}", node.mesh == state.selected)
+            if not all(shown):
+                imgui.pop_style_color()
+            self._note_rect(f"outliner:{node.path}")
+            if clicked:
+                state.select_mesh(node.mesh)
+            tooltip(f"{node.path}: {entry.doc.mesh.num_vertices} vertices, {entry.doc.mesh.num_faces} faces"
+                    + (". An instance: it shares its prototype's topology and cannot be edited on its own."
+                       if entry.instance else ". Click to select it: the edit tools act on it."))
+        imgui.end_child()
+
     def _selection_list(self, state, mode, sel, values) -> None:
         noun = {"edge": ("edge", "edges"), "vertex": ("vertex", "vertices"), "face": ("face", "faces")}[mode]
         imgui.text(f"{len(sel)} {noun[0] if len(sel) == 1 else noun[1]} selected")
@@ -473,6 +513,8 @@ class Panel:
         if imgui.begin_list_box("##history", imgui.ImVec2(-1, height)):
             for i in range(len(history.steps) + 1):
                 label = f"opened {Path(state.path).name}" if i == 0 else history.steps[i - 1].label
+                if i and state.is_scene:
+                    label = f"{state.name_of(history.steps[i - 1].owner)}: {label}"   # the step's mesh
                 if i == history.saved and i:
                     label += "  (saved)"
                 future = i > history.index
@@ -625,7 +667,13 @@ class Panel:
 
     def _status(self, state: ViewerState, info: dict, scale: float) -> None:
         s = state.stats
-        rows = [("control mesh", f"{s.vertices} vertices, {s.faces} faces"),
+        rows = []
+        if state.is_scene:
+            usd = state.usd
+            rows.append(("scene", f"{len(state.entries)} meshes, {usd.num_faces} control faces; "
+                                  f"{len(state.plan_owners())} plans"))
+            rows.append(("selected", state.mesh_label()))
+        rows += [("control mesh", f"{s.vertices} vertices, {s.faces} faces"),
                 ("", f"{s.extraordinary} extraordinary vertices, {s.crease_edges} crease edges")]
         for half in state.visible_halves():
             shown = state.shown[half]

@@ -46,6 +46,7 @@ class Hit:
     index: int              # edge id (level-0 edge order), vertex id or face id
     distance: float         # window units from the cursor
     depth: float            # view-space depth of the picked point
+    mesh: int | None = None  # the scene's mesh it is of (None: the one mesh)
 
 
 @dataclass(frozen=True)

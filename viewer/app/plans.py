@@ -9,6 +9,10 @@ the worker thread for a new one (a newer request supersedes an older one, viewer
 half has on (or for) the screen; the scene swaps it in and calls ``drawn`` on the first frame
 that shows it, which gives the latency from the request to the screen (of an edit: the edit
 latency), timed by the clock the room is given.
+
+A scene has one Plans per prototype (its meshes' instances share the plan), each with worker slots
+of its own (``prefix`` + half: the first mesh's are "left" and "right"), so that an edit of one
+mesh asks for that mesh's plans only and the others keep theirs.
 """
 
 from __future__ import annotations
@@ -53,10 +57,11 @@ class Plans:
     the worker's thread (default: one viewer.shading.build.PlanBuilder, which keeps the topology
     across sharpness and option edits)."""
 
-    def __init__(self, worker, clock: Clock, builder=None):
+    def __init__(self, worker, clock: Clock, builder=None, prefix: str = ""):
         self.worker = worker
         self.clock = clock
         self.builder = builder
+        self.prefix = prefix         # of the worker slots: prefix + half
         self.shown: dict[str, Shown | None] = {h: None for h in HALVES}
         self.last_latency: float | None = None  # request -> on screen of the last new plan, seconds
         self.edit_latencies = deque(maxlen=EDIT_HISTORY)   # seconds, edits whose tables were built
@@ -83,14 +88,14 @@ class Plans:
         shown = self.shown[half]
         if shown is not None and (shown.generation, shown.key) == wanted:
             self._wanted[half] = None
-            self.worker.cancel(half)
+            self.worker.cancel(self.prefix + half)
             return
         now = self.clock()
         self._edit_request[half] = edit
         cached = self._cache.get(wanted)
         if cached is not None:
             self._cache.move_to_end(wanted)
-            self.worker.cancel(half)
+            self.worker.cancel(self.prefix + half)
             self._show(half, cached[0], key, generation, cached[1], cached=True, requested_at=now)
             return
         if self._wanted[half] == wanted:
@@ -98,19 +103,30 @@ class Plans:
         self._wanted[half] = wanted
         self._requested_at[half] = now
         builder = self.build_function()
-        self.worker.submit(half, lambda: builder(mesh, key), tag=wanted)
+        self.worker.submit(self.prefix + half, lambda: builder(mesh, key), tag=wanted)
+
+    def owns(self, slot: str) -> bool:
+        """Whether the worker slot ``slot`` is one of this room's."""
+        return slot.startswith(self.prefix) and slot[len(self.prefix):] in HALVES
 
     def finished(self, done) -> str | None:
         """A plan the worker built (its Done): cached, and shown when still wanted; the error's
         one line when the build failed."""
         generation, key = done.tag
+        half = done.slot[len(self.prefix):]
         if done.error is not None:
-            self._wanted[done.slot] = None
+            self._wanted[half] = None
             return one_line(done.error)
         self._remember((generation, key), done.value, done.seconds)
-        if (generation, key) == self._wanted[done.slot]:
-            self._show(done.slot, done.value, key, generation, done.seconds, cached=False)
+        if (generation, key) == self._wanted[half]:
+            self._show(half, done.value, key, generation, done.seconds, cached=False)
         return None
+
+    def cancel(self) -> None:
+        """Nothing more is wanted (the mesh left the viewer): the pending builds are dropped."""
+        for half in HALVES:
+            self.worker.cancel(self.prefix + half)
+            self._wanted[half] = None
 
     def waiting(self, halves) -> list:
         """The ones of ``halves`` whose requested plan is not on screen yet."""

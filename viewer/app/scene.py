@@ -60,7 +60,7 @@ class _Half:
 class Scene:
     def __init__(self, ctx: moderngl.Context):
         self.ctx = ctx
-        self.halves = {h: _Half() for h in HALVES}
+        self.parts: list = [self._part()]   # per mesh of the state's entries: half -> _Half
         self.difference = DifferenceView(ctx)
         self.samples = min(SAMPLES, ctx.max_samples) if ctx.max_samples > 1 else 0
         self.multisampled = False     # whether the last draw used the multisampled framebuffer
@@ -69,35 +69,78 @@ class Scene:
         self._owned: list = []
         self.views: dict = {}           # half -> picking.View of the last frame
         self._frame_counter = 0
-        self._positions_key = None
-        self.drawn_positions = None     # the control positions the last frame was drawn with
+        self._positions: list = []      # per mesh: (control positions, key) of this frame
+        self._selected = 0
         self.pixel_scale = (1.0, 1.0)   # framebuffer pixels per window unit of the last frame
+
+    @staticmethod
+    def _part() -> dict:
+        return {h: _Half() for h in HALVES}
+
+    @property
+    def halves(self) -> dict:
+        """The first mesh's halves (the one mesh of an OBJ file)."""
+        return self.parts[0]
+
+    @property
+    def drawn_positions(self):
+        """The control positions the selected mesh was last drawn with."""
+        return self.positions_of(self._selected)
+
+    def positions_of(self, mesh: int):
+        """The control positions mesh ``mesh`` was last drawn with (None before the first frame)."""
+        return self._positions[mesh][0] if mesh < len(self._positions) else None
+
+    def all_halves(self):
+        """Every mesh's _Half objects."""
+        return [half for part in self.parts for half in part.values()]
 
     # ------------------------------------------------------------------ state -> GPU objects
 
     def sync(self, state: ViewerState) -> None:
         self._frame_counter += 1
         self._up_axis(state)
-        self._control_positions(state)
-        for name in state.visible_halves():
-            half = self.halves[name]
-            try:
-                self._sync_half(state, name, half)
-            except SemisharpError as err:     # e.g. a level whose buffers the driver refuses
-                state.error = one_line(err)
-                state.shown[name] = half.shown
+        self._meshes(state)
+        for i, entry in state.visible_entries():
+            for name in state.visible_halves():
+                half = self.parts[i][name]
+                try:
+                    self._sync_half(state, i, entry, name, half)
+                except SemisharpError as err:     # e.g. a level whose buffers the driver refuses
+                    state.error = one_line(err)
+                    entry.plans.shown[name] = half.shown
         if state.frame_pending:
-            left = self.halves["left"]
-            ready = left.renderer is not None and left.shown is not None
-            if ready and (state.frame_pending == "frame" or left.shown.document == state.document):
-                state.frame_points(left.renderer.framing_points(state.options["left"]))
+            points = []
+            for i, entry in state.visible_entries():
+                left = self.parts[i]["left"]
+                ready = left.renderer is not None and left.shown is not None
+                if not ready or (state.frame_pending != "frame"
+                                 and left.shown.document != entry.plan_owner.doc.number):
+                    return
+                points.append(left.renderer.framing_points(state.options["left"]))
+            if points:
+                state.frame_points(np.concatenate(points))
 
-    def _sync_half(self, state: ViewerState, name: str, half: _Half) -> None:
-        shown, options = state.shown[name], state.options[name]
+    def _meshes(self, state: ViewerState) -> None:
+        """One part per mesh of the state (the renderers of meshes gone released), and each mesh's
+        control positions for this frame."""
+        while len(self.parts) > len(state.entries):
+            for half in self.parts.pop().values():
+                if half.renderer is not None:
+                    half.renderer.release()
+        while len(self.parts) < len(state.entries):
+            self.parts.append(self._part())
+        self._selected = state.selected
+        self._positions = [self._control_positions(state, i, e) for i, e in enumerate(state.entries)]
+
+    def _sync_half(self, state: ViewerState, index: int, entry, name: str, half: _Half) -> None:
+        shown, options = entry.plans.shown[name], state.options[name]
         if shown is None:
             return
-        current = shown.document == state.document        # the plan is for the document's faces
-        positions = self.drawn_positions if current else None
+        doc = entry.doc
+        current = shown.document == entry.plan_owner.doc.number   # the plan is for the document's faces
+        positions, positions_key = self._positions[index]
+        positions = positions if current else None
         if shown is not half.shown:
             if half.renderer is None:
                 if not current:
@@ -112,24 +155,28 @@ class Scene:
                     half.cage = half.highlight = None
                 half.renderer.set_plan(shown.plan, positions)
             half.shown, half.fresh, half.document = shown, True, shown.document
-            half.averaging, half.positions_version = options.averaging, self._positions_key
+            half.averaging, half.positions_version = options.averaging, positions_key
         renderer = half.renderer
         if not current:
             return
-        if half.positions_version != self._positions_key or half.averaging != options.averaging:
+        if half.positions_version != positions_key or half.averaging != options.averaging:
             renderer.options = options
             renderer.update(positions, options.averaging)
-            half.averaging, half.positions_version = options.averaging, self._positions_key
-        cage = (state.cage_version, state.view.cage)
+            half.averaging, half.positions_version = options.averaging, positions_key
+        cage = (doc.number, doc.cage_version, state.view.cage)
         if half.cage != cage:
             if state.view.cage:
-                renderer.set_cage(*state.cage_edges)
+                renderer.set_cage(*doc.cage_edges)
             else:
                 renderer.set_cage(None)
             half.cage = cage
-        highlight = self._highlight_key(state) + (self._positions_key,)
+        if index == state.selected:
+            highlight = self._highlight_key(state) + (positions_key,)
+            layers = (lambda: self._highlight_layers(state, positions)) if state.view.cage else list
+        else:
+            highlight, layers = None, list
         if half.highlight != highlight:
-            renderer.set_highlights(self._highlight_layers(state, positions) if state.view.cage else [])
+            renderer.set_highlights(layers())
             half.highlight = highlight
 
     @staticmethod
@@ -143,14 +190,13 @@ class Scene:
             state.camera.up = up
             state.frame_pending = "home"
 
-    def _control_positions(self, state: ViewerState) -> None:
-        """The control positions to draw this frame: the document's, or the animation's."""
-        if state.view.animate:
-            self.drawn_positions = state.animated_positions()
-            self._positions_key = ("animate", self._frame_counter)
-        else:
-            self.drawn_positions = state.mesh.positions
-            self._positions_key = (state.document, state.positions_version)
+    def _control_positions(self, state: ViewerState, index: int, entry) -> tuple:
+        """(the control positions to draw mesh ``index`` with this frame, their key): the
+        document's, or (the selected mesh) the animation's."""
+        if state.view.animate and index == state.selected:
+            return state.animated_positions(), ("animate", self._frame_counter)
+        doc = entry.doc
+        return doc.mesh.positions, (doc.number, doc.positions_version)
 
     @staticmethod
     def _highlight_key(state: ViewerState):
@@ -166,7 +212,8 @@ class Scene:
         topo, mode, sel, hover = state.topology, state.view.selection_mode, state.selection, state.hover
         slack = element_slack(topo, state.mesh.positions if positions is None else positions, mode)
         layers = []
-        hovered = None if hover is None or hover.kind != mode else np.array([hover.index])
+        elsewhere = hover is not None and hover.mesh is not None and hover.mesh != state.selected
+        hovered = None if hover is None or hover.kind != mode or elsewhere else np.array([hover.index])
         if mode == "edge":
             layers.append(("segments", topo.edges[sel], SELECTED, LINE_WIDTH, slack[sel]))
             if hovered is not None:
@@ -184,8 +231,8 @@ class Scene:
                 layers.append(("triangles", topo.fan[mine], FACE_HOVERED, 0.0, slack[topo.fan_face[mine]]))
         return layers
 
-    def renderer(self, name: str) -> Renderer | None:
-        return self.halves[name].renderer
+    def renderer(self, name: str, mesh: int = 0) -> Renderer | None:
+        return self.parts[mesh][name].renderer
 
     # ------------------------------------------------------------------ drawing
 
@@ -218,7 +265,7 @@ class Scene:
     def draw(self, state: ViewerState, size, scale, multisample: bool = True) -> list:
         """Draw the view of ``state`` into a framebuffer of ``size`` pixels (``scale`` pixels per
         window unit), 4x multisampled unless ``multisample`` is False (or the driver has none);
-        returns the halves that showed a new plan for the first time."""
+        returns (mesh, half) of the halves that showed a new plan for the first time."""
         size = (max(int(size[0]), 1), max(int(size[1]), 1))
         self._framebuffers(size)
         self.multisampled = bool(multisample and self.samples)
@@ -231,26 +278,29 @@ class Scene:
         drawn = []
         self.views = {}
         self.pixel_scale = tuple(scale)
+        difference = state.difference_shown()
         for name, rect in state.half_rects():
             viewport = _pixels(rect, size, scale)
             if viewport[2] <= 0 or viewport[3] <= 0:
                 continue
             camera = state.camera.camera(viewport[2] / viewport[3])
-            half = self.halves[name]
-            if half.renderer is None:
-                continue
-            if half.document == state.document:
-                self.views[name] = View(camera.view, camera.projection, tuple(rect))
-            if state.difference_shown():
-                right = self.halves["right"]
-                self.difference.draw(msaa, half.renderer, right.renderer, camera, state.options["left"],
-                                     state.options["right"], light, state.view.difference_range, viewport)
-                for h in (half, right):
-                    drawn += self._first_draw(h, name if h is half else "right")
-            else:
-                half.renderer.draw(msaa, camera, state.options[name], light=light, viewport=viewport,
-                                   xray=state.view.xray)
-                drawn += self._first_draw(half, name)
+            for i, entry in state.visible_entries():
+                half = self.parts[i][name]
+                if half.renderer is None:
+                    continue
+                if half.document == entry.plan_owner.doc.number:
+                    self.views[name] = View(camera.view, camera.projection, tuple(rect))
+                if difference:
+                    right = self.parts[i]["right"]
+                    if right.renderer is None:
+                        continue
+                    self.difference.draw(msaa, half.renderer, right.renderer, camera, state.options["left"],
+                                         state.options["right"], light, state.view.difference_range, viewport)
+                    drawn += self._first_draw(half, i, name) + self._first_draw(right, i, "right")
+                else:
+                    half.renderer.draw(msaa, camera, state.options[name], light=light, viewport=viewport,
+                                       xray=state.view.xray)
+                    drawn += self._first_draw(half, i, name)
         if self.multisampled:
             ctx.copy_framebuffer(self._target, msaa)
         self._target.use()
@@ -258,10 +308,10 @@ class Scene:
         return drawn
 
     @staticmethod
-    def _first_draw(half: _Half, name: str) -> list:
+    def _first_draw(half: _Half, mesh: int, name: str) -> list:
         if half.fresh:
             half.fresh = False
-            return [name]
+            return [(mesh, name)]
         return []
 
     def surface_depth(self, view: View):
@@ -296,7 +346,7 @@ class Scene:
         return np.ascontiguousarray(np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1])
 
     def release(self) -> None:
-        for half in self.halves.values():
+        for half in self.all_halves():
             if half.renderer is not None:
                 half.renderer.release()
                 half.renderer = None

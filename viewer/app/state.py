@@ -16,6 +16,14 @@ screenshots), reads its attributes of old through to the rooms (``state.mesh``, 
 ``state.shown``, ...) and wires the rooms together: an edit of the document asks for new plans
 and notes the change for the journal; a file read becomes a new document.
 
+Scenes.  The model is a list of meshes (``entries``, viewer/app/outline.py MeshEntry): one for an
+OBJ file, one per drawn mesh of a USD scene (``usd``: the viewer.mesh.scene.Scene read), each with
+its own document and plans (the instances of one prototype share the plans of its first mesh), the
+documents sharing one History.  One of them is *selected* (``selected``): ``state.doc`` and
+``state.plans`` are its rooms, so the selection and edit tools act on it; picking an element of
+another mesh selects that mesh.  An edit asks for the edited mesh's plans only; an option change
+for every mesh's.  A mesh can be hidden (``set_visible``): it is neither drawn nor picked.
+
 Time.  One clock (viewer/app/clock.py; ``time.perf_counter`` unless one is passed in) is shared
 by the state, its rooms and the worker it makes: the motion settle, the journal's debounce, the
 animation and the latency statistics all read it, so tests advance a clock instead of sleeping.
@@ -43,6 +51,7 @@ through a prompt (``prompt``, answered with ``answer``).
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -55,6 +64,7 @@ from ..options import FIELDS, Options
 from .clock import Clock, default_clock
 from .document import SHARPNESS_KINDS, Document, MeshStats, count_text
 from .files import JOURNAL_LATEST, JOURNAL_QUIET, Files, Prompt
+from .outline import INSTANCE_READ_ONLY, MeshEntry, outline
 from .plans import EDIT_HISTORY, HALVES, NOT_IN_PLAN, PLAN_CACHE_SIZE, Plans, Shown, plan_key
 from .recent import RecentFiles
 from .status import Status, one_line
@@ -147,7 +157,7 @@ def _room_action(room: str, cls, name: str):
 class ViewerState:
     """The view of a document, and the facade of its rooms; see the module docstring."""
 
-    def __init__(self, mesh: Mesh, path: str, options: Options, cage: bool = False,
+    def __init__(self, mesh, path: str, options: Options, cage: bool = False,
                  worker: Worker | None = None, recent: RecentFiles | None = None,
                  plan_builder=None, clock: Clock = default_clock):
         self.clock = clock
@@ -158,11 +168,17 @@ class ViewerState:
         self.camera.set_view(*HOME_VIEW)
         self.view = ViewSettings(cage=bool(cage))
         self.status = Status()
-        self.doc = Document(self.view, scheme=lambda: self.options["left"].scheme)
-        self.doc.on_edit = self._edited
-        self.plans = Plans(worker, clock, plan_builder)
-        self.files = Files(self.doc, self.status, worker, recent if recent is not None else RecentFiles.default(),
-                           clock, self._new_document)
+        self._plan_slots = itertools.count(1)       # worker slot prefixes of the scene's other meshes
+        self.model = 0                               # bumped per model (file) shown
+        first = Document(self.view, scheme=self._scheme)
+        self.entries: list[MeshEntry] = [MeshEntry("", first, Plans(worker, clock, plan_builder))]
+        self.selected = 0                            # the entry the selection and edit tools act on
+        self.usd = None                              # the viewer.mesh.scene.Scene shown, None for one mesh
+        self.outline: list = []                      # the outliner's tree (outline.Node roots) of a scene
+        self._wire(first)
+        self.files = Files(lambda: self.doc, self.status, worker,
+                           recent if recent is not None else RecentFiles.default(), clock, self._new_document,
+                           model=self._model)
         self.frame_pending: str | None = None  # "home" (a new model) or "frame" (F): when a plan is on screen
         self.screenshot_requests: list = []  # paths (None: next to the model) to save after drawing
         self.frame_times = deque(maxlen=FRAME_HISTORY)  # seconds
@@ -176,6 +192,31 @@ class ViewerState:
         self.recent.add(path)
 
     # ------------------------------------------------------------------ the rooms, read through
+
+    @property
+    def doc(self) -> Document:
+        """The selected mesh's document."""
+        return self.entries[self.selected].doc
+
+    @property
+    def plans(self) -> Plans:
+        """The selected mesh's plans (its prototype's)."""
+        return self.entries[self.selected].plans
+
+    def _scheme(self):
+        return self.options["left"].scheme
+
+    def _wire(self, doc: Document) -> None:
+        doc.on_edit = lambda kinds, d=doc: self._edited(kinds, d)
+        doc.on_refused = self._refused
+
+    def _refused(self, text: str) -> None:
+        self.status.error = text
+        self.status.message = None
+
+    def _model(self):
+        """(the USD scene shown or None, the entries): what the files room saves and journals."""
+        return self.usd, self.entries
 
     error = _room_attribute("status", "error")      # the last failure (load, build, save), one line
     message = _room_attribute("status", "message")  # the last success worth saying (screenshot saved)
@@ -214,11 +255,9 @@ class ViewerState:
     set_selection_mode = _room_action("doc", Document, "set_selection_mode")
     cycle_selection_mode = _room_action("doc", Document, "cycle_selection_mode")
     element_count = _room_action("doc", Document, "element_count")
-    select = _room_action("doc", Document, "select")
     select_all = _room_action("doc", Document, "select_all")
     select_none = _room_action("doc", Document, "select_none")
     select_ids = _room_action("doc", Document, "select_ids")
-    select_linked = _room_action("doc", Document, "select_linked")
     selection_values = _room_action("doc", Document, "selection_values")
     selected_vertices = _room_action("doc", Document, "selected_vertices")
     set_sharpness = _room_action("doc", Document, "set_sharpness")
@@ -268,11 +307,15 @@ class ViewerState:
 
     # ------------------------------------------------------------------ the document, wired
 
-    def set_mesh(self, mesh: Mesh, path: str | None = None, reframe: bool = True) -> None:
-        """Show another control mesh: a file just read (``path``) starts a new document; the
-        current one with other sharpness, holes or positions (same faces, no path) is one
-        undoable edit of it.  New plans are requested for the shown halves; the old surface stays
-        on screen until they arrive."""
+    def set_mesh(self, mesh, path: str | None = None, reframe: bool = True) -> None:
+        """Show another control mesh: a file just read (``path``) starts a new document (a
+        viewer.mesh.scene.Scene: one per mesh, see set_scene); the current one with other
+        sharpness, holes or positions (same faces, no path) is one undoable edit of it.  New plans
+        are requested for the shown halves; the old surface stays on screen until they arrive."""
+        from ..mesh.scene import Scene
+        if isinstance(mesh, Scene):
+            self.set_scene(mesh, path, reframe)
+            return
         if path is None and self.doc.same_faces(mesh):
             self.doc.take_content("set the mesh", mesh)
             if reframe:
@@ -281,28 +324,142 @@ class ViewerState:
         self._new_document(mesh, path, reframe)
 
     def _new_document(self, mesh: Mesh, path: str | None, reframe: bool) -> None:
+        self._keep_entries([self.entries[0]])
+        self.usd, self.outline = None, []
         self.files.start(path)
         self.doc.start(mesh)
+        self._shown_model(reframe)
+
+    def set_scene(self, scene, path: str | None = None, reframe: bool = True) -> None:
+        """Show a USD scene (viewer.mesh.scene.Scene) read from ``path``: one document per mesh
+        sharing one history, one Plans per prototype (its instances share the plan; instances are
+        read-only), every mesh shown, the first selected."""
+        first = self.entries[0]
+        self._keep_entries([first])
+        entries, owners, history = [], {}, None
+        for i, placed in enumerate(scene.meshes):
+            doc = first.doc if i == 0 else Document(self.view, scheme=self._scheme)
+            self._wire(doc)
+            owner = owners.get(placed.prototype)
+            if owner is not None:
+                plans = owner.plans
+            elif i == 0:
+                plans = first.plans
+            else:
+                plans = Plans(self.worker, self.clock, self.plans.builder, prefix=f"m{next(self._plan_slots)}:")
+            read_only = INSTANCE_READ_ONLY.format(path=placed.path) if placed.instancer is not None else None
+            doc.start(placed.mesh, history=history, read_only=read_only)
+            history = doc.history
+            entry = MeshEntry(placed.path, doc, plans, placed, owner)
+            owners.setdefault(placed.prototype, entry)
+            entries.append(entry)
+        self.entries, self.selected = entries, 0
+        self.usd = scene
+        self.outline = outline([e.path for e in entries])
+        self.files.start(path)
+        self._shown_model(reframe)
+        note = scene.skipped_note()
+        if note:
+            self.message = note
+
+    def _keep_entries(self, keep: list) -> None:
+        """Only ``keep`` stay: the builds the others wait for are dropped."""
+        kept = {id(e.plans) for e in keep}
+        for entry in self.entries:
+            if id(entry.plans) not in kept:
+                entry.plans.cancel()
+        self.entries, self.selected = list(keep), 0
+
+    def _shown_model(self, reframe: bool) -> None:
+        """A new model is in the entries: framed, its plans asked for, a recovery file offered."""
+        self.model += 1
         if reframe:
             self.frame_pending = "home"
         for half in self.visible_halves():
             self._request(half)
         self.files.offer_recovery()
 
-    def _edited(self, kinds: set) -> None:
-        """What the changed kinds of edit invalidate beyond the document: plans (sharpness,
-        holes), cheap frames while a drag goes on; the change is noted for the journal."""
+    def _edited(self, kinds: set, doc: Document | None = None) -> None:
+        """What the changed kinds of edit of ``doc`` (default: the selected mesh's) invalidate
+        beyond the document: its plans (sharpness, holes; the other meshes keep theirs), cheap
+        frames while a drag goes on; the change is noted for the journal."""
+        entry = self.entry_of(doc) if doc is not None else self.entries[self.selected]
         if kinds & SHARPNESS_KINDS:
             for half in self.visible_halves():
-                self._request(half, edit=True)
+                self._request(half, edit=True, entry=entry.plan_owner)
             self.note_motion()                   # a slider drag: cheap frames until it rests
         if "move" in kinds:
             self.note_motion()                   # frames of a drag are drawn as fast as they can be
         self.message = None
         self.files.note_change()
 
-    def _request(self, half: str, edit: bool = False) -> None:
-        self.plans.request(half, self.options[half], self.mesh, self.generation, self.document, edit)
+    def _request(self, half: str, edit: bool = False, entry: MeshEntry | None = None) -> None:
+        """Ask for ``half``'s plan of ``entry`` (default: of every mesh, once per prototype)."""
+        for owner in ([entry] if entry is not None else self.plan_owners()):
+            doc = owner.doc
+            owner.plans.request(half, self.options[half], doc.mesh, doc.generation, doc.number, edit)
+
+    def plan_owners(self) -> list:
+        """The entries plans are requested for: one per prototype."""
+        return [e for e in self.entries if e.owner is None]
+
+    def entry_of(self, doc: Document) -> MeshEntry:
+        return next(e for e in self.entries if e.doc is doc)
+
+    def name_of(self, doc) -> str:
+        """The name of the mesh whose document ``doc`` is (the last part of its prim path)."""
+        entry = next((e for e in self.entries if e.doc is doc), None)
+        return entry.name if entry is not None else ""
+
+    # ------------------------------------------------------------------ the scene's meshes
+
+    @property
+    def is_scene(self) -> bool:
+        """Whether a USD scene is shown (its meshes in the outliner), not one mesh."""
+        return self.usd is not None
+
+    @property
+    def selected_entry(self) -> MeshEntry:
+        return self.entries[self.selected]
+
+    def select_mesh(self, index: int) -> None:
+        """Make mesh ``index`` the one the selection and edit tools act on."""
+        index = int(index)
+        if not 0 <= index < len(self.entries):
+            raise ValueError(f"no mesh {index} (the scene has {len(self.entries)})")
+        if index != self.selected:
+            self.doc.end_gesture()
+            self.doc.hover = None
+            self.selected = index
+
+    def set_visible(self, indices, on: bool) -> None:
+        """Show or hide the meshes ``indices`` (an outliner row's: a mesh or a group)."""
+        for i in indices:
+            self.entries[int(i)].visible = bool(on)
+
+    def visible_entries(self) -> list:
+        """(index, entry) of the meshes drawn and picked."""
+        return [(i, e) for i, e in enumerate(self.entries) if e.visible]
+
+    def mesh_label(self) -> str:
+        """The selected mesh as the panel and the status area name it ('' for one mesh)."""
+        if not self.is_scene:
+            return ""
+        entry = self.selected_entry
+        return entry.path + (" (instance)" if entry.instance else "")
+
+    def select(self, hit=None, toggle: bool = False, loop: bool = False) -> None:
+        """A click (see Document.select); a hit on another mesh selects that mesh first."""
+        if hit is not None and getattr(hit, "mesh", None) is not None and hit.mesh != self.selected:
+            self.select_mesh(hit.mesh)
+            toggle = False
+        self.doc.select(hit, toggle, loop)
+
+    def select_linked(self, hit=None) -> int:
+        """L (see Document.select_linked); a hit on another mesh selects that mesh first."""
+        if hit is not None and getattr(hit, "mesh", None) is not None and hit.mesh != self.selected:
+            self.select_mesh(hit.mesh)
+        return self.doc.select_linked(hit)
 
     # ------------------------------------------------------------------ animation
 
@@ -411,7 +568,7 @@ class ViewerState:
             self.request_frame()
 
     def _remember_single_view(self) -> None:
-        self._single_view = SingleView(dict(self.options), self.options["left"], self.camera.copy(), self.document)
+        self._single_view = SingleView(dict(self.options), self.options["left"], self.camera.copy(), self.model)
 
     def _restore_single_view(self) -> bool:
         """Give back the single view remembered when the split began; whether the camera came back too."""
@@ -424,7 +581,7 @@ class ViewerState:
         self.options["right"] = single.options["right"]
         self.set_options("left", **{f.name: getattr(target, f.name) for f in FIELDS
                                     if getattr(target, f.name) != getattr(now, f.name)})
-        if single.document != self.document or (single.framed is not None
+        if single.document != self.model or (single.framed is not None
                                                  and camera_state(self.camera) != single.framed):
             return False                 # another model, or the user moved the camera in the split view
         cam, saved = self.camera, single.camera
@@ -470,7 +627,8 @@ class ViewerState:
     def edit_waits_for_screen(self) -> bool:
         """Whether the plan of an edit is ready and not drawn yet: that frame is drawn without
         multisampling (twice to four times as fast on a software rasteriser), the next one with."""
-        return self.plans.edit_waits_for_screen(self.visible_halves())
+        halves = self.visible_halves()
+        return any(e.plans.edit_waits_for_screen(halves) for e in self.plan_owners())
 
     def request_frame(self) -> None:
         """Frame all (F): the scene reads the drawn points back and calls ``frame_points``."""
@@ -511,19 +669,27 @@ class ViewerState:
                     self.recent.add(done.tag)
                     self.error = None
                 continue
-            error = self.plans.finished(done)
+            plans = next((e.plans for e in self.plan_owners() if e.plans.owns(done.slot)), None)
+            if plans is None:
+                continue                         # a build for a mesh no longer shown
+            error = plans.finished(done)
             if error is not None:
                 self.error = error
 
     def building(self) -> list:
-        """The halves whose requested plan is not on screen yet (and 'file' while reading one)."""
+        """The halves whose requested plan is not on screen yet, of any mesh (and 'file' while
+        reading one)."""
         out = ["file"] if self.loading else []
-        return out + self.plans.waiting(self.visible_halves())
+        halves = self.visible_halves()
+        waiting = {h for e in self.plan_owners() for h in e.plans.waiting(halves)}
+        return out + [h for h in halves if h in waiting]
 
-    def plan_drawn(self, half: str) -> None:
-        """The scene drew this half's newest plan for the first time: note the latency (of an
-        edit: the edit latency, from the change to this frame)."""
-        self.plans.drawn(half, self.generation)
+    def plan_drawn(self, half: str, mesh: int | None = None) -> None:
+        """The scene drew this half's newest plan of mesh ``mesh`` (default: the selected one) for
+        the first time: note the latency (of an edit: the edit latency, from the change to this
+        frame)."""
+        entry = self.entries[self.selected if mesh is None else mesh]
+        entry.plans.drawn(half, entry.plan_owner.doc.generation)
 
     def difference_unavailable(self) -> str | None:
         """Why the difference heat map cannot be shown now, or None when it can."""

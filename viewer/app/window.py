@@ -88,8 +88,11 @@ class ViewerWindow:
 
     def __init__(self, path: str, options: Options, size=(1280, 800), cage: bool = False, mesh=None,
                  worker=None, recent=None, clock: Clock = default_clock):
-        from ..mesh.io import read_mesh
+        from ..mesh.io import is_usd, read_mesh
 
+        if mesh is None and is_usd(path):         # a USD file is a scene: every mesh it draws
+            from ..mesh.scene import read_scene
+            mesh = read_scene(path)
         mesh = mesh if mesh is not None else read_mesh(path)
         check_display()
         import glfw
@@ -281,7 +284,10 @@ class ViewerWindow:
 
     def pick(self, x: float, y: float, kind: str | None = None):
         """The cage element (of ``kind``, default the selection mode) under window point (x, y) as
-        the last frame drew it (viewer/app/picking.py), or None; nothing while the cage is hidden."""
+        the last frame drew it (viewer/app/picking.py), or None; nothing while the cage is hidden.
+        Every shown mesh is picked from: the nearest hit wins, and says its mesh (``Hit.mesh``)."""
+        import dataclasses
+
         from .picking import pick
         state, scene = self.state, self.scene
         if not state.view.cage or scene is None or scene.drawn_positions is None:
@@ -289,11 +295,18 @@ class ViewerWindow:
         for half, view in scene.views.items():
             rx, ry, rw, rh = view.rect
             if rx <= x < rx + rw and ry <= y < ry + rh:
-                if len(scene.drawn_positions) != state.topology.num_vertices:
-                    return None
                 depth = None if state.view.xray else scene.surface_depth(view)
-                return pick(kind or state.view.selection_mode, (x, y), scene.drawn_positions, state.topology,
-                            view, depth)
+                best = None
+                for i, entry in state.visible_entries():
+                    positions, topology = scene.positions_of(i), entry.doc.topology
+                    if positions is None or len(positions) != topology.num_vertices:
+                        continue
+                    hit = pick(kind or state.view.selection_mode, (x, y), positions, topology, view, depth)
+                    if hit is not None and (best is None or (hit.distance, hit.depth) < (best.distance, best.depth)):
+                        best = dataclasses.replace(hit, mesh=i)
+                if best is not None and not state.is_scene:
+                    best = dataclasses.replace(best, mesh=None)   # one mesh: a hit as it always was
+                return best
         return None
 
     def box_select(self, box):
@@ -361,7 +374,8 @@ class ViewerWindow:
             return True
         start = self._last_step = self.clock()
         state.tick(start)
-        title = f"semisharp - {Path(state.path).name}{' *' if state.dirty else ''}"
+        mesh = f" - {state.mesh_label()}" if state.is_scene else ""
+        title = f"semisharp - {Path(state.path).name}{mesh}{' *' if state.dirty else ''}"
         if title != self._title:
             glfw.set_window_title(self.window, title)
             self._title = title
@@ -391,8 +405,8 @@ class ViewerWindow:
             self._save_screenshots()
         self.scene.present()
         glfw.swap_buffers(self.window)
-        for half in drawn:
-            state.plan_drawn(half)
+        for mesh, half in drawn:
+            state.plan_drawn(half, mesh)
         self.frames += 1
         self._quiet_frames = 0 if self._events != self._events_seen else self._quiet_frames + 1
         self._events_seen = self._events
@@ -413,7 +427,7 @@ class ViewerWindow:
         if state.view.animate or (journal is not None and journal <= 0) or self.input_queued():
             return False
         return (settled and self._events == self._events_seen and not state.screenshot_requests
-                and not state.frame_pending and not any(h.fresh for h in self.scene.halves.values())
+                and not state.frame_pending and not any(h.fresh for h in self.scene.all_halves())
                 and (self.scene.multisampled or not state.multisample_now() or not self.scene.samples))
 
     def typing(self) -> bool:
@@ -488,8 +502,9 @@ class ViewerWindow:
                 return
             state = self.state
             ready = not state.building() and all(
-                self.scene.halves[h].shown is state.shown[h] and state.shown[h] is not None
-                for h in state.visible_halves())
+                self.scene.parts[i][h].shown is e.plans.shown[h] and e.plans.shown[h] is not None
+                for i, e in state.visible_entries() for h in state.visible_halves()
+                if i < len(self.scene.parts))
             if ready and not state.frame_pending:
                 return
             if state.shown["left"] is None and state.error:
