@@ -51,55 +51,65 @@ def child_topology(lvl: Level) -> Level:
         raise ValueError("Loop refinement needs a level of triangles")
     V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
     fv = lvl.face_indices
-    corners = np.arange(C)
-    nxt, prv = lvl.corner_next, lvl.corner_prev
-    e_out = lvl.corner_edge
-    e_in = e_out[prv]
-    m_out, m_in = V + e_out, V + e_in
-    fc = corners.reshape(F, 3)
+    e_out = lvl.corner_edge.reshape(F, 3)
+    # child faces: the corner triangles (v', m_out, m_in), then the middle one (m_0, m_1, m_2)
     child_fv = np.empty((F, 4, 3), np.int64)
     child_fv[:, :3, 0] = fv.reshape(F, 3)
-    child_fv[:, :3, 1] = m_out.reshape(F, 3)
-    child_fv[:, :3, 2] = m_in.reshape(F, 3)
-    child_fv[:, 3, :] = m_out[fc]
-    child_fv = child_fv.reshape(-1)
+    np.add(e_out, V, out=child_fv[:, :3, 1])
+    _from_prev(child_fv[:, :3, 1], child_fv[:, :3, 2])          # m_in: the previous corner's m_out
+    child_fv[:, 3, :] = child_fv[:, :3, 1]
     child_fo = np.arange(4 * F + 1, dtype=np.int64) * 3
-    # edges
-    e_ids = np.arange(E)
-    half_edges = np.empty((2 * E, 2), np.int64)
-    half_edges[0::2, 0] = lvl.edges[:, 0]
-    half_edges[0::2, 1] = V + e_ids
-    half_edges[1::2, 0] = V + e_ids
-    half_edges[1::2, 1] = lvl.edges[:, 1]
-    inner_edges = np.stack([m_out, m_in], axis=1)
-    child_edges = np.concatenate([half_edges, inner_edges])
-    # corner -> edge
-    half_out = lvl.corner_end                       # the half of c's outgoing edge at c,
-    half_in = lvl.corner_end[prv] ^ 1               # and of its incoming edge
+    # child edges: the halves (edges[e, 0], m_e), (m_e, edges[e, 1]), then the inner edges (m_out, m_in)
+    child_edges = np.empty((2 * E + C, 2), np.int64)
+    halves = child_edges[:2 * E].reshape(E, 4)
+    halves[:, 0] = lvl.edges[:, 0]
+    halves[:, 1] = np.arange(V, V + E, dtype=np.int64)
+    halves[:, 2] = halves[:, 1]
+    halves[:, 3] = lvl.edges[:, 1]
+    child_edges[2 * E:].reshape(F, 3, 2)[...] = child_fv[:, :3, 1:]
+    # corner -> edge: the half of c's outgoing edge at c, c's inner edge, the half of its incoming
+    # edge (the other end of the previous corner's); middle corner k runs m_k -> m_{k+1}: the inner
+    # edge of corner k+1
+    ends = lvl.corner_end.reshape(F, 3)
     child_ce = np.empty((F, 4, 3), np.int64)
-    child_ce[:, :3, 0] = half_out.reshape(F, 3)
-    child_ce[:, :3, 1] = (2 * E + corners).reshape(F, 3)
-    child_ce[:, :3, 2] = half_in.reshape(F, 3)
-    child_ce[:, 3, :] = 2 * E + nxt[fc]          # middle corner k runs m_k -> m_{k+1}: inner edge of k+1
-    child_ce = child_ce.reshape(-1)
+    child_ce[:, :3, 0] = ends
+    child_ce[:, :3, 1] = np.arange(2 * E, 2 * E + C, dtype=np.int64).reshape(F, 3)
+    _from_prev(ends, child_ce[:, :3, 2])
+    child_ce[:, :3, 2] ^= 1
+    _from_next(child_ce[:, :3, 1], child_ce[:, 3, :])
     # corners starting each child edge: for a parent corner c starting edge e (slot k of
     # edge_corners), corner 0 of c's corner triangle starts the half at fv[c], and corner 2 of
     # next(c)'s starts the other half (both in the same face, so in slot k too); inner edge c is
     # started by corner 1 of c's corner triangle and by the middle corner of prev(c).
     ec = lvl.edge_corners
-    child_ec = np.full((2 * E + C, 2), -1, np.int64)
+    child_ec = np.empty((2 * E + C, 2), np.int64)
+    by_half = child_ec[:2 * E].reshape(E, 2, 2)        # [e, half, k]
+    all_ends = lvl.corner_end
     for k in (0, 1):
-        c = ec[:, k]
-        ok = c >= 0
-        e_ok, c = e_ids[ok], c[ok]
-        at_first = fv[c] == lvl.edges[e_ok, 0]
-        child_ec[2 * e_ok + ~at_first, k] = corner_triangle_corner(c, 0)
-        child_ec[2 * e_ok + at_first, k] = corner_triangle_corner(nxt[c], 2)
-    child_ec[2 * E:, 0] = corner_triangle_corner(corners, 1)
-    child_ec[2 * E:, 1] = middle_corner(prv)
+        c = ec[:, k] if k == 0 else np.maximum(ec[:, k], 0)
+        at_first = (np.take(all_ends, c) & 1) == 0     # c starts e at edges[e, 0]: its half is 2e
+        here, there = corner_triangle_corner(c, 0), corner_triangle_corner(lvl.next_corner(c), 2)
+        by_half[:, 0, k] = np.where(at_first, here, there)
+        by_half[:, 1, k] = np.where(at_first, there, here)
+    by_half[lvl.edge_is_boundary, :, 1] = -1
+    inner_ec = child_ec[2 * E:].reshape(F, 3, 2)
+    inner_ec[:, :, 0] = corner_triangle_corner(np.arange(C, dtype=np.int64), 1).reshape(F, 3)
+    _from_prev(middle_corner(np.arange(C, dtype=np.int64)).reshape(F, 3), inner_ec[:, :, 1])
     ne2 = 2 * E + C
-    return Level(V + E, child_fo, child_fv, child_edges, child_ce, child_ec, np.zeros(ne2, F32),
-                 np.zeros(V + E, F32), np.zeros(4 * F, bool), TriangleRefinement(lvl))
+    return Level(V + E, child_fo, child_fv.reshape(-1), child_edges, child_ce.reshape(-1), child_ec,
+                 np.zeros(ne2, F32), np.zeros(V + E, F32), np.zeros(4 * F, bool), TriangleRefinement(lvl))
+
+
+def _from_prev(a: np.ndarray, out: np.ndarray) -> None:
+    """out[:, k] = a[:, k - 1] for (F, 3) per-corner arrays of a triangle level (the previous corner's)."""
+    out[:, 1:] = a[:, :-1]
+    out[:, 0] = a[:, 2]
+
+
+def _from_next(a: np.ndarray, out: np.ndarray) -> None:
+    """out[:, k] = a[:, k + 1] for (F, 3) per-corner arrays of a triangle level (the next corner's)."""
+    out[:, :-1] = a[:, 1:]
+    out[:, 2] = a[:, 0]
 
 
 class TriangleRefinement(Refinement):
@@ -113,10 +123,13 @@ class TriangleRefinement(Refinement):
                     "edge_is_boundary")
 
     def ring(self, child: Level):
-        return child_ring(self.parent)
+        # the ring fans come out of the same pass over the parent's edges: kept for ring_fan
+        offsets, ring, self._fan = _child_rings(self.parent, fan=True)
+        return offsets, ring
 
     def ring_fan(self, child: Level):
-        return child_ring_fan(self.parent)
+        fan, self._fan = getattr(self, "_fan", None), None
+        return fan if fan is not None else _child_rings(self.parent, fan=True)[2]
 
     def corner_end(self, child: Level) -> np.ndarray:
         # Level.corner_end in closed form from the child's corner edges x: a corner triangle's
@@ -154,16 +167,7 @@ def child_ring(lvl: Level):
                         triangle), in the cycle A, B_d, M_d, A_d, B, M, started at its smallest
                         corner; a boundary edge (c alone): B, M, A (B's edge is a half of e).
     """
-    offsets = _ring_offsets(lvl)
-    ring = np.empty(4 * lvl.num_corners, np.int64)
-    ring[:lvl.num_corners] = corner_triangle_corner(lvl.ring[1], 0)
-
-    def corners_at(c):
-        """(A, M, B) at the edge point of c's outgoing edge, in c's face."""
-        return corner_triangle_corner(c, 1), middle_corner(c), corner_triangle_corner(lvl.next_corner(c), 2)
-
-    _edge_point_rings(lvl, offsets, ring, corners_at)
-    return offsets, ring
+    return _child_rings(lvl, fan=False)[:2]
 
 
 def child_ring_fan(lvl: Level):
@@ -174,60 +178,64 @@ def child_ring_fan(lvl: Level):
     edge point of c's edge:        A: m_in(c), v        M: m_out(next(c)), m_in(c)
                                    B: v_next, m_out(next(c))     (v_next the vertex of next(c))
     with m_out(c) = V + corner_edge[c], m_in(c) = m_out(prev(c))."""
+    return _child_rings(lvl, fan=True)[2]
+
+
+def _child_rings(lvl: Level, fan: bool):
+    """(ring offsets, ring corners, ring fan or None) of the child level (``child_ring``,
+    ``child_ring_fan``): the fan from the same corners, in one pass over the parent's edges."""
     V, C = lvl.num_vertices, lvl.num_corners
-    offsets = _ring_offsets(lvl)
     fv, e_out = lvl.face_indices, lvl.corner_edge
-    nbr, opp = np.empty(4 * C, np.int64), np.empty(4 * C, np.int64)
+    offsets = np.concatenate([lvl.ring[0][:-1], C + offsets_from_sizes(np.where(lvl.edge_is_boundary, 3, 6))])
     p_ring = lvl.ring[1]
-    np.add(np.take(e_out, p_ring), V, out=nbr[:C])
-    np.add(np.take(e_out, lvl.prev_corner(p_ring)), V, out=opp[:C])
+    outs = [np.empty(4 * C, np.int64) for _ in range(3 if fan else 1)]
+    outs[0][:C] = corner_triangle_corner(p_ring, 0)
+    if fan:
+        np.add(np.take(e_out, p_ring), V, out=outs[1][:C])
+        np.add(np.take(e_out, lvl.prev_corner(p_ring)), V, out=outs[2][:C])
 
-    def fan_at(c, which):
-        m_in = np.take(e_out, lvl.prev_corner(c)) + V
+    def at(c):
+        """Per output, (A, M, B) at the edge point of c's outgoing edge, in c's face."""
         n = lvl.next_corner(c)
+        ring = (corner_triangle_corner(c, 1), middle_corner(c), corner_triangle_corner(n, 2))
+        if not fan:
+            return [ring]
+        m_in = np.take(e_out, lvl.prev_corner(c)) + V
         m_out_next = np.take(e_out, n) + V
-        if which == 0:
-            return m_in, m_out_next, np.take(fv, n)
-        return np.take(fv, c), m_in, m_out_next
+        v_next = np.take(fv, n)
+        return [ring, (m_in, m_out_next, v_next), (np.take(fv, c), m_in, m_out_next)]
 
-    _edge_point_rings(lvl, offsets, nbr, lambda c: fan_at(c, 0))
-    _edge_point_rings(lvl, offsets, opp, lambda c: fan_at(c, 1))
-    return nbr, opp
+    _edge_point_rings(lvl, offsets, outs, at)
+    return offsets, outs[0], (outs[1], outs[2]) if fan else None
 
 
-def _ring_offsets(lvl: Level) -> np.ndarray:
-    """The child's ring offsets: the parent's rings' (vertex points), then 6 per edge point (3 on
-    the boundary)."""
-    return np.concatenate([lvl.ring[0][:-1], lvl.num_corners +
-                           offsets_from_sizes(np.where(lvl.edge_is_boundary, 3, 6))])
-
-
-def _edge_point_rings(lvl: Level, offsets: np.ndarray, out: np.ndarray, at) -> None:
-    """Write the edge points' ring entries into ``out`` (4C,): ``at(c)`` gives the entries (A, M, B)
-    (each (m,)) of the corners c at the edge point of each c's outgoing edge, placed in the ring order
-    of ``child_ring``.  In the cycle A_c, B_d, M_d, A_d, B_c, M_c of an interior edge started by c
-    and d the smallest corner is the A of the corner p = min(c, d) in the face of lower id, but its
-    B where p is its face's last corner: the cycle read from p's A, or from p's B (four on)."""
-    V, E, C = lvl.num_vertices, lvl.num_edges, lvl.num_corners
+def _edge_point_rings(lvl: Level, offsets: np.ndarray, outs: list, at) -> None:
+    """Write the edge points' ring entries into each of ``outs`` ((4C,) each): ``at(c)`` gives, per
+    output, the entries (A, M, B) (each (m,)) of the corners c at the edge point of each c's
+    outgoing edge, placed in the ring order of ``child_ring``.  In the cycle A_c, B_d, M_d, A_d,
+    B_c, M_c of an interior edge started by c and d the smallest corner is the A of the corner
+    p = min(c, d) in the face of lower id, but its B where p is its face's last corner: the cycle
+    read from p's A, or from p's B (four on)."""
+    V, C = lvl.num_vertices, lvl.num_corners
     ec = lvl.edge_corners
     bnd = lvl.edge_is_boundary
     inner = np.flatnonzero(~bnd) if bnd.any() else None
     c, d = (ec[:, 0], ec[:, 1]) if inner is None else (ec[inner, 0], ec[inner, 1])
     if c.size:
         p, q = np.minimum(c, d), np.maximum(c, d)
-        a_p, m_p, b_p = at(p)
-        a_q, m_q, b_q = at(q)
-        rows = np.empty((p.shape[0], 6), np.int64) if inner is not None else out[C:].reshape(-1, 6)
-        for j, col in enumerate((a_p, b_q, m_q, a_q, b_p, m_p)):
-            rows[:, j] = col
-        last = np.flatnonzero(p % 3 == 2)
-        rows[last] = np.take(rows, last, axis=0)[:, [4, 5, 0, 1, 2, 3]]
-        if inner is not None:
-            out[offsets[V + inner][:, None] + np.arange(6)] = rows
+        last = p % 3 == 2
+        for out, (a_p, m_p, b_p), (a_q, m_q, b_q) in zip(outs, at(p), at(q)):
+            rows = np.empty((p.shape[0], 6), np.int64) if inner is not None else out[C:].reshape(-1, 6)
+            cycle = (a_p, b_q, m_q, a_q, b_p, m_p)
+            for j in range(6):
+                rows[:, j] = cycle[j]
+                np.copyto(rows[:, j], cycle[(j + 4) % 6], where=last)
+            if inner is not None:
+                out[offsets[V + inner][:, None] + np.arange(6)] = rows
     if inner is not None:
         outer = np.flatnonzero(bnd)
-        a_c, m_c, b_c = at(ec[outer, 0])      # (a boundary edge's one corner is its first)
-        out[offsets[V + outer][:, None] + np.arange(3)] = np.stack([b_c, m_c, a_c], axis=1)
+        for out, (a_c, m_c, b_c) in zip(outs, at(ec[outer, 0])):   # (a boundary edge's one corner is its first)
+            out[offsets[V + outer][:, None] + np.arange(3)] = np.stack([b_c, m_c, a_c], axis=1)
 
 
 def child_tags(lvl: Level, half_s: np.ndarray, child_vs: np.ndarray):
