@@ -219,3 +219,147 @@ def test_an_unsaved_scene_edit_is_recovered_on_reopening(scene_state, tmp_path):
         again.close()
     finally:
         worker.close()
+
+
+# ----------------------------------------------------------------------------- the window
+
+def _centre(rect):
+    x0, y0, x1, y1 = rect
+    return ((x0 + x1) / 2, (y0 + y1) / 2)
+
+
+@pytest.fixture
+def xin(display):
+    """Real X input (ImGui reads the pointer from glfw: a click on the panel needs real events)."""
+    import xevents
+    why = xevents.available(display)
+    if why is not None:
+        pytest.skip(f"no real X events: {why}")
+    x = xevents.XInput(display)
+    yield x
+    x.move(1279, 1023)
+    x.close()
+
+
+def panel_click(viewer, xin, rect):
+    """A real left click at the middle of a panel item's ``rect``, then frames until ImGui took it."""
+    import glfw
+    from imgui_bundle import imgui
+    wx, wy = glfw.get_window_pos(viewer.window)
+    cx, cy = _centre(rect)
+    queue = imgui.get_current_context().input_events_queue
+    for action in ("move", "click"):
+        getattr(xin, action)(wx + cx, wy + cy)
+        empty = 0
+        for _ in range(600):
+            viewer.step()
+            empty = empty + 1 if queue.size() == 0 else 0
+            if empty >= 3:
+                break
+    viewer.step()
+    viewer.step()
+
+
+def test_the_window_draws_the_scene_and_its_outliner_shows_hides_and_selects(open_viewer, tmp_path, xin):
+    import glfw
+    from helpers.viewer import projected
+    stage = make_scene(tmp_path / "town.usda")
+    viewer = open_viewer(stage, Options(level=2), size=(960, 560))
+    state, panel = viewer.state, viewer.panel
+    settle(viewer)
+    assert state.is_scene and len(state.entries) == 4 and state.camera.up == "z"
+    assert all(viewer.scene.renderer("left", i) is not None for i in range(4))
+    # one plan per prototype: the two instances' renderers draw one plan
+    assert viewer.scene.parts[2]["left"].shown is viewer.scene.parts[3]["left"].shown
+    picture = view_pixels(viewer)
+    from viewer.gpu.png import write_png
+    write_png(tmp_path / "scene.png", viewer.pixels())
+    whole = model_mask(picture, state.view.background)
+    # every mesh is on the picture, framed together: its centre projects inside the view, on the surface
+    x, y, w, h = state.view_rect
+    for entry in state.entries:
+        (cx, cy), = projected(viewer, entry.doc.mesh.positions.mean(0, keepdims=True))[0]
+        assert x < cx < x + w and 0 < cy < h and whole[int(cy - y), int(cx - x)]
+    # the outliner: a row per prim, a box hides the crowd (both instances), a click selects the ball
+    for path in ("/World", "/World/Geo", "/World/Geo/Cube", "/World/Geo/Ball", "/World/Crowd",
+                 "/World/Crowd/Protos/Box[1]"):
+        assert f"outliner-visible:{path}" in panel.item_rects
+    crowd = np.concatenate([projected(viewer, e.doc.mesh.positions)[0] for e in state.entries[2:]])
+    cx0, cy0 = np.floor(crowd.min(0) - (x, y)).astype(int)
+    cx1, cy1 = np.ceil(crowd.max(0) - (x, y)).astype(int)
+    assert whole[max(cy0, 0):cy1, max(cx0, 0):cx1].mean() > 0.05
+    panel_click(viewer, xin, panel.item_rects["outliner-visible:/World/Crowd"])
+    assert [e.visible for e in state.entries] == [True, True, False, False]
+    settle(viewer)
+    hidden = model_mask(view_pixels(viewer), state.view.background)
+    assert hidden.sum() < whole.sum() * 0.8
+    assert hidden[max(cy0, 0):cy1, max(cx0, 0):cx1].mean() < whole[max(cy0, 0):cy1, max(cx0, 0):cx1].mean() / 3
+    panel_click(viewer, xin, panel.item_rects["outliner:/World/Geo/Ball"])
+    assert state.selected == 1 and state.mesh_label() == "/World/Geo/Ball"
+    panel_click(viewer, xin, panel.item_rects["outliner-visible:/World/Crowd"])
+    assert all(e.visible for e in state.entries)
+    # picking an edge of the cube in the view selects the cube and the edge
+    viewer.key(glfw.KEY_TAB, glfw.PRESS)
+    settle(viewer)
+    cube = state.entries[0]
+    xy, _, _ = projected(viewer, cube.doc.mesh.positions)
+    edges = cube.doc.topology.edges
+    lengths = np.linalg.norm(xy[edges[:, 0]] - xy[edges[:, 1]], axis=1)
+    hit_edge = None
+    for e in np.argsort(-lengths):
+        at = (xy[edges[e, 0]] + xy[edges[e, 1]]) / 2
+        hit = viewer.pick(*at)
+        if hit is not None and hit.mesh == 0 and hit.kind == "edge":
+            hit_edge = (int(hit.index), at)
+            break
+    assert hit_edge is not None, "no edge of the cube can be picked"
+    click(viewer, hit_edge[1])
+    assert state.selected == 0 and state.selection.tolist() == [hit_edge[0]]
+    viewer.step()
+    assert "/World/Geo/Cube" in glfw.get_window_title(viewer.window) if hasattr(glfw, "get_window_title") else True
+
+
+def test_an_edit_in_the_window_rebuilds_only_its_mesh_and_the_split_view_covers_the_scene(open_viewer, tmp_path):
+    stage = make_scene(tmp_path / "town.usda", instances=1)
+    viewer = open_viewer(stage, Options(level=2), size=(900, 500))
+    state = viewer.state
+    settle(viewer)
+    shown = [e.plans.shown["left"] for e in state.entries]
+    state.select_mesh(1)
+    state.select_ids([0, 3])
+    assert state.set_sharpness(10.0)
+    settle(viewer)
+    now = [e.plans.shown["left"] for e in state.entries]
+    assert now[0] is shown[0] and now[2] is shown[2] and now[1] is not shown[1]
+    assert viewer.scene.parts[1]["left"].shown is now[1]
+    assert state.last_edit is not None and state.last_edit[0] >= 0
+    # the split view and the difference heat map draw every mesh
+    state.apply_preset("variants")
+    settle(viewer)
+    assert all(viewer.scene.renderer("right", i) is not None for i in range(len(state.entries)))
+    state.toggle_difference()
+    settle(viewer)
+    assert state.difference_shown()
+    mask = model_mask(view_pixels(viewer), state.view.background)
+    assert mask.mean() > 0.03
+
+
+def test_opening_a_scene_from_a_mesh_and_a_mesh_from_a_scene(open_viewer, tmp_path):
+    stage = make_scene(tmp_path / "town.usda", instances=1)
+    viewer = open_viewer(None, Options(level=1), size=(800, 480))
+    state = viewer.state
+    assert not state.is_scene and len(state.entries) == 1
+    obj = state.path
+    state.open(str(stage))
+    settle(viewer)
+    assert state.is_scene and [e.path for e in state.entries][:2] == ["/World/Geo/Cube", "/World/Geo/Ball"]
+    assert len(viewer.scene.parts) == 3 and all(viewer.scene.renderer("left", i) for i in range(3))
+    assert str(stage) in [str(p) for p in state.recent.paths]
+    state.open(str(tmp_path / "missing.usda"))           # a failed open keeps the scene
+    while state.loading:
+        viewer.step()
+    assert state.is_scene and "missing.usda" in state.error
+    state.open(obj)
+    settle(viewer)
+    assert not state.is_scene and len(state.entries) == 1 and len(viewer.scene.parts) == 1
+    assert viewer.scene.renderer("left") is not None
