@@ -9,8 +9,10 @@ variant A (left) and B (right) as `V` splits it, at Figure 4's settings (level 4
 corner of the view and the colour bar at the bottom right (what
 ``semisharp view assets/icosahedron_creases.obj --mode weights --frames 3 --screenshot OUT.png
 --size 1280x800`` shows); docs/viewer-browser.png: the file browser, opened with a click on
-Browse..., in the folder of the bundled models.  The clicks go through the window's event handlers
-as in tests/test_viewer_panel.py.
+Browse..., in the folder of the bundled models; docs/viewer-scene.png: a USD scene (needs usd-core)
+composed of the bundled models by reference, side by side, with the outliner, one of them selected
+and its cage shown.  The clicks go through the window's event handlers as in
+tests/test_viewer_panel.py.
 """
 
 from __future__ import annotations
@@ -63,7 +65,52 @@ def main() -> int:
             viewer.step()
         write_png(ROOT / "docs" / "viewer.png", viewer.pixels())
     print("wrote docs/viewer-labels.png, docs/viewer-browser.png, docs/viewer.png")
+    scene_picture()
     return 0
+
+
+def scene_picture() -> None:
+    """docs/viewer-scene.png: the bundled models referenced into one stage, in the viewer."""
+    import tempfile
+
+    try:
+        from pxr import Gf, Usd, UsdGeom
+    except ImportError:
+        print("docs/viewer-scene.png left as it is: usd-core is not installed")
+        return
+    from viewer.app.recent import RecentFiles
+    from viewer.app.window import ViewerWindow
+    from viewer.gpu.png import write_png
+    from viewer.mesh.io import read_mesh, write_mesh
+    from viewer.options import Options
+    from viewer.resources import asset_path
+
+    names = ("cube_creases", "icosahedron_creases", "suzanne_creases", "tripod_creases")
+    with tempfile.TemporaryDirectory() as folder:
+        stage = Usd.Stage.CreateNew(str(Path(folder) / "shelf.usda"))
+        UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+        UsdGeom.Xform.Define(stage, "/Shelf")
+        x = 0.0
+        for name in names:
+            mesh = read_mesh(asset_path(f"{name}.obj"))
+            write_mesh(mesh, Path(folder) / f"{name}.usda")
+            lo, hi = mesh.positions.min(0), mesh.positions.max(0)
+            scale = 2.0 / float((hi - lo).max())
+            prim = stage.DefinePrim(f"/Shelf/{name.split('_')[0].capitalize()}")   # typed by what it references
+            prim.GetReferences().AddReference(f"./{name}.usda")
+            api = UsdGeom.XformCommonAPI(UsdGeom.Xformable(prim))
+            api.SetScale(Gf.Vec3f(scale, scale, scale))
+            api.SetTranslate(Gf.Vec3d(x - scale * float(lo[0]), -scale * float(lo[1]), 0.0))
+            x += scale * float(hi[0] - lo[0]) + 0.6
+        stage.GetRootLayer().Save()
+        with ViewerWindow(str(Path(folder) / "shelf.usda"), Options(level=3), size=SIZE, recent=RecentFiles(None),
+                          cage=True) as viewer:
+            viewer.wait_until_shown()
+            viewer.state.select_mesh(2)
+            for _ in range(6):
+                viewer.step()
+            write_png(ROOT / "docs" / "viewer-scene.png", viewer.pixels())
+    print("wrote docs/viewer-scene.png")
 
 
 if __name__ == "__main__":
