@@ -363,3 +363,35 @@ def test_opening_a_scene_from_a_mesh_and_a_mesh_from_a_scene(open_viewer, tmp_pa
     settle(viewer)
     assert not state.is_scene and len(state.entries) == 1 and len(viewer.scene.parts) == 1
     assert viewer.scene.renderer("left") is not None
+
+
+def test_closing_with_unsaved_scene_edits_saves_them_as_the_edits_layer(scene_state, tmp_path):
+    state, stage, _ = scene_state
+    original = stage.read_bytes()
+    state.select_mesh(1)
+    state.select_ids([1])
+    state.set_sharpness(2.5)
+    assert not state.request_close() and state.prompt.kind == "unsaved"
+    state.answer("save")
+    assert state.close_confirmed and not state.dirty and (tmp_path / "town.edits.usda").is_file()
+    assert stage.read_bytes() == original
+    # the edits layer opens as the edited scene, and its own Ctrl+S writes that layer again
+    worker = Worker()
+    try:
+        again = ViewerState(read_scene(tmp_path / "town.edits.usda"), str(tmp_path / "town.edits.usda"),
+                            Options(level=1), worker=worker, recent=RecentFiles(tmp_path / "recent2.txt"),
+                            clock=ManualClock())
+        ball = again.entries[1]
+        assert ball.path == "/World/Geo/Ball" and ball.doc.edited.arrays["crease"][1] == np.float32(2.5)
+        assert again.files.edits_target() == tmp_path / "town.edits.usda"
+        again.select_mesh(0)
+        again.select_ids([0])
+        again.set_sharpness(1.5)
+        assert again.save() and stage.read_bytes() == original
+        edited = read_scene(tmp_path / "town.edits.usda")
+        from viewer.subdiv.cage import control_cage
+        sharp = {m.path: control_cage(m.mesh).sharpness for m in edited.meshes}
+        assert sharp["/World/Geo/Cube"][0] == np.float32(1.5) and sharp["/World/Geo/Ball"][1] == np.float32(2.5)
+        again.close()
+    finally:
+        worker.close()

@@ -379,7 +379,8 @@ class Files:
                 self._after_save = prompt.action
                 if self.needs_save_as():
                     self.open_save_as()
-                elif not self._write(self.path):
+                elif not (self._write_scene(str(self.edits_target()), flattened=False) if self.scene is not None
+                          else self._write(self.path)):
                     self._after_save = ()
             elif choice == "discard":
                 self._continue(prompt.action, discard=True)
