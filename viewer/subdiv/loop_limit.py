@@ -28,11 +28,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..indexing import small_values
 from . import rules
-from .limit import LimitTables, corner_sum_table
+from .limit import LimitTables, corner_sum_table, fan_pieces, fan_runs
 from .masks import limit_rules
 from .sectors import Sectors, compute_sectors, fan_block
-from .tables import RowBlocks
+from .tables import PieceBlocks
 from .topology import Level
 
 
@@ -79,7 +80,6 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     V = lvl.num_vertices
     rule = limit_rules(lvl)
     ring = sec.ring_corners
-    prv = lvl.corner_prev
     fv = lvl.face_indices
     ring_nbr = lvl.ring_fan[0]
     edges = lvl.edges
@@ -94,29 +94,51 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         pos = fan_block(sec, which, n)
         nbr = np.empty((which.shape[0], n + 1), np.int64)
         nbr[:, :n] = np.take(ring_nbr, pos)          # the far ends of the positions' edges 0
-        nbr[:, n] = fv[prv[ring[pos[:, -1]]]] if closing else nbr[:, 0]
+        nbr[:, n] = fv[lvl.prev_corner(ring[pos[:, -1]])] if closing else nbr[:, 0]
         return nbr
 
-    position = RowBlocks(V, V)
-    tangent1 = RowBlocks(num_sectors, V)
-    tangent2 = RowBlocks(num_sectors, V)
+    # every row of the position table is one block, its own vertex last: smooth rows [ring, v],
+    # crease rows [a, b, v], the others [v] (weight 1, or 0 where no rule applies); the tangent
+    # tables' rows are sectors, each in one block
+    position = PieceBlocks(V, V)
+    tangent1 = PieceBlocks(num_sectors, V)
+    tangent2 = PieceBlocks(num_sectors, V)
     smoothish = (rule == rules.SMOOTH) | (rule == rules.DART)
-    diag = np.where((rule == rules.CORNER) | (nfaces == 0), 1.0, 0.0)
+    plain = np.ones(V, bool)
 
-    # smooth / dart sectors (one per vertex, cyclic); tangents only where they span a plane
-    smooth_s = smoothish[svert] & (k > 0)
-    for n in np.unique(k[smooth_s]):
+    # smooth / dart sectors (one per vertex, cyclic); tangents only where they span a plane.  The
+    # fans that do not wrap around their ring (all but some darts') are read in place, runs of them
+    # at consecutive vertices (most regular vertices) as ranges (as viewer.subdiv.limit.build_limit)
+    smooth_s = np.flatnonzero(smoothish[svert] & (k > 0))
+    smooth_k = k[smooth_s]
+    for n in small_values(smooth_k):
         n = int(n)
-        which = np.nonzero(smooth_s & (k == n))[0]
+        which = smooth_s[smooth_k == n]
         v = svert[which]
-        nbr = fan(which, n, closing=False)[:, :n]
+        plain[v] = False
         sw, ew = smooth_limit_weights(n)
-        diag[v] = sw
-        position.add(v, nbr, np.full(n, float(ew)))
-        if n > 2:
-            t1, t2 = smooth_tangent_weights(n)
-            tangent1.add(which, nbr, t1)
-            tangent2.add(which, nbr, t2)
+        wp = np.concatenate([np.full(n, float(ew)), [sw]])
+        t1, t2 = smooth_tangent_weights(n)
+        start = sec.sector_start[which]
+        wraps = start + n > np.take(sec.ring_offsets[1:], v)
+        parts = []
+        if wraps.any():
+            wrapped = np.flatnonzero(wraps)
+            parts.append((which[wrapped], v[wrapped], fan(which[wrapped], n, closing=False)[:, :n]))
+        runs, others = fan_runs(which, v, start, n, wraps)
+        for lo, hi in runs:
+            parts.append((range(int(which[lo]), int(which[hi - 1]) + 1), range(int(v[lo]), int(v[hi - 1]) + 1),
+                          (ring_nbr, range(int(start[lo]), int(start[hi - 1]) + n, n))))
+        if others is not None:
+            which, v, start = which[others], v[others], start[others]
+        if which.size:
+            parts.append((which, v, (ring_nbr, start)))
+        for sectors_of, u, nbr in parts:
+            nbr = fan_pieces(range(n), nbr, None, n)
+            position.add(u, nbr + [u], wp)
+            if n > 2:
+                tangent1.add(sectors_of, nbr, t1)
+                tangent2.add(sectors_of, nbr, t2)
 
     # crease vertices: position from the two sharp neighbours, tangents per sector
     crease_v = rule == rules.CREASE
@@ -125,23 +147,25 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     ends = np.take(edges, np.flatnonzero(lvl.edge_sharpness > 0), axis=0)
     ends_v, ends_nb = ends.ravel(), ends[:, ::-1].ravel()
     at_crease = crease_v[ends_v]
-    diag = np.where(crease_v, 2.0 / 3.0, diag)
     cv = ends_v[at_crease]
     order = np.argsort(cv, kind="stable")
     cv = cv[order]
     nb = ends_nb[at_crease][order]
-    position.add(cv[0::2], np.stack([nb[0::2], nb[1::2]], axis=1), np.array([1.0, 1.0]) / 6.0)
+    plain[cv[0::2]] = False
+    position.add(cv[0::2], [np.stack([nb[0::2], nb[1::2], cv[0::2]], axis=1)],
+                 np.concatenate([np.array([1.0, 1.0]) / 6.0, [2.0 / 3.0]]))
     crease_s = crease_v[svert]
     for n in np.unique(k[crease_s & (k > 0)]):
         n = int(n)
         which = np.nonzero(crease_s & (k == n))[0]
         v = svert[which]
         nbr = fan(which, n, closing=True)
-        tangent1.add(which, nbr[:, [0, n]], np.array([0.5, -0.5]))
+        tangent1.add(which, [nbr[:, [0, n]]], np.array([0.5, -0.5]))
         vw, ew = crease_cross_tangent_weights(n)
-        tangent2.add(which, np.concatenate([v[:, None], nbr], axis=1), np.concatenate([[vw], ew]))
+        tangent2.add(which, [v, nbr], np.concatenate([[vw], ew]))
 
-    position.add(np.arange(V), np.arange(V)[:, None], diag[:, None])
+    rest = np.flatnonzero(plain)
+    position.add(rest, [rest], np.where((rule == rules.CORNER) | (nfaces == 0), 1.0, 0.0)[rest][:, None])
     position = position.build()      # the tangent tables are built when used (LimitTables.tangents_over)
 
     # corner-normal sums: every face corner of a corner-rule sector; all corners of the faces of a
