@@ -278,7 +278,8 @@ class TriangleLayout:
 
         def edge_rows(e0, e1, cols):
             # the (e1 - e0, 4) entries of edge points e0 .. e1 - 1 as if all were interior
-            cols[:, :2] = lvl.edges[e0:e1]
+            cols[:, 0] = lvl.edges[e0:e1, 0]
+            cols[:, 1] = lvl.edges[e0:e1, 1]
             cols[:, 2] = np.take(fv, lvl.prev_corner(ec[e0:e1, 0]))
             cols[:, 3] = np.take(fv, lvl.prev_corner(np.maximum(ec[e0:e1, 1], 0)))
 
@@ -322,8 +323,8 @@ def triangle_table(lvl: Level, m: Masks) -> Table:
         per_edge = np.stack([m.vw[:head], m.fw[:head]], axis=1)
         out[vertex_end:tail_start] = np.repeat(per_edge.reshape(-1), lay.edge_runs.reshape(-1))
     tail = out[tail_start:].reshape(-1, 4)      # interior edge points, 4 entries each
-    tail[:, :2] = m.vw[head:, None]
-    tail[:, 2:] = m.fw[head:, None]
+    for j, w in enumerate((m.vw, m.vw, m.fw, m.fw)):
+        tail[:, j] = w[head:]
     return Table(lay.offsets, lay.indices, out, lay.num_inputs)
 
 

@@ -54,10 +54,11 @@ def child_topology(lvl: Level) -> Level:
     e_out = lvl.corner_edge.reshape(F, 3)
     # child faces: the corner triangles (v', m_out, m_in), then the middle one (m_0, m_1, m_2)
     child_fv = np.empty((F, 4, 3), np.int64)
-    child_fv[:, :3, 0] = fv.reshape(F, 3)
-    np.add(e_out, V, out=child_fv[:, :3, 1])
-    _from_prev(child_fv[:, :3, 1], child_fv[:, :3, 2])          # m_in: the previous corner's m_out
-    child_fv[:, 3, :] = child_fv[:, :3, 1]
+    _shifted(fv.reshape(F, 3), child_fv[:, :3, 0])
+    for k in range(3):
+        np.add(e_out[:, k], V, out=child_fv[:, k, 1])
+    _shifted(child_fv[:, :3, 1], child_fv[:, :3, 2], -1)      # m_in: the previous corner's m_out
+    _shifted(child_fv[:, :3, 1], child_fv[:, 3, :])
     child_fo = np.arange(4 * F + 1, dtype=np.int64) * 3
     # child edges: the halves (edges[e, 0], m_e), (m_e, edges[e, 1]), then the inner edges (m_out, m_in)
     child_edges = np.empty((2 * E + C, 2), np.int64)
@@ -66,17 +67,19 @@ def child_topology(lvl: Level) -> Level:
     halves[:, 1] = np.arange(V, V + E, dtype=np.int64)
     halves[:, 2] = halves[:, 1]
     halves[:, 3] = lvl.edges[:, 1]
-    child_edges[2 * E:].reshape(F, 3, 2)[...] = child_fv[:, :3, 1:]
+    inner = child_edges[2 * E:].reshape(F, 3, 2)
+    for j in (0, 1):
+        _shifted(child_fv[:, :3, 1 + j], inner[:, :, j])
     # corner -> edge: the half of c's outgoing edge at c, c's inner edge, the half of its incoming
     # edge (the other end of the previous corner's); middle corner k runs m_k -> m_{k+1}: the inner
     # edge of corner k+1
     ends = lvl.corner_end.reshape(F, 3)
     child_ce = np.empty((F, 4, 3), np.int64)
-    child_ce[:, :3, 0] = ends
-    child_ce[:, :3, 1] = np.arange(2 * E, 2 * E + C, dtype=np.int64).reshape(F, 3)
-    _from_prev(ends, child_ce[:, :3, 2])
+    _shifted(ends, child_ce[:, :3, 0])
+    _shifted(np.arange(2 * E, 2 * E + C, dtype=np.int64).reshape(F, 3), child_ce[:, :3, 1])
+    _shifted(ends, child_ce[:, :3, 2], -1)
     child_ce[:, :3, 2] ^= 1
-    _from_next(child_ce[:, :3, 1], child_ce[:, 3, :])
+    _shifted(child_ce[:, :3, 1], child_ce[:, 3, :], 1)
     # corners starting each child edge: for a parent corner c starting edge e (slot k of
     # edge_corners), corner 0 of c's corner triangle starts the half at fv[c], and corner 2 of
     # next(c)'s starts the other half (both in the same face, so in slot k too); inner edge c is
@@ -93,23 +96,20 @@ def child_topology(lvl: Level) -> Level:
         by_half[:, 1, k] = np.where(at_first, there, here)
     by_half[lvl.edge_is_boundary, :, 1] = -1
     inner_ec = child_ec[2 * E:].reshape(F, 3, 2)
-    inner_ec[:, :, 0] = corner_triangle_corner(np.arange(C, dtype=np.int64), 1).reshape(F, 3)
-    _from_prev(middle_corner(np.arange(C, dtype=np.int64)).reshape(F, 3), inner_ec[:, :, 1])
+    corners = np.arange(C, dtype=np.int64).reshape(F, 3)
+    _shifted(corner_triangle_corner(corners, 1), inner_ec[:, :, 0])
+    _shifted(middle_corner(corners), inner_ec[:, :, 1], -1)
     ne2 = 2 * E + C
     return Level(V + E, child_fo, child_fv.reshape(-1), child_edges, child_ce.reshape(-1), child_ec,
                  np.zeros(ne2, F32), np.zeros(V + E, F32), np.zeros(4 * F, bool), TriangleRefinement(lvl))
 
 
-def _from_prev(a: np.ndarray, out: np.ndarray) -> None:
-    """out[:, k] = a[:, k - 1] for (F, 3) per-corner arrays of a triangle level (the previous corner's)."""
-    out[:, 1:] = a[:, :-1]
-    out[:, 0] = a[:, 2]
-
-
-def _from_next(a: np.ndarray, out: np.ndarray) -> None:
-    """out[:, k] = a[:, k + 1] for (F, 3) per-corner arrays of a triangle level (the next corner's)."""
-    out[:, :-1] = a[:, 1:]
-    out[:, 2] = a[:, 0]
+def _shifted(a: np.ndarray, out: np.ndarray, step: int = 0) -> None:
+    """out[:, k] = a[:, k + step] (mod 3) for (F, 3) per-corner arrays of a triangle level: step -1
+    the previous corner's, 1 the next one's.  Column by column: a strided (F, 3) copy is several
+    times slower."""
+    for k in range(3):
+        out[:, k] = a[:, (k + step) % 3]
 
 
 class TriangleRefinement(Refinement):
