@@ -27,9 +27,9 @@ def test_closed_forms_match_the_topology(name):
     for _ in range(3):
         lvl = child_topology(lvl)
         bare = _bare(lvl)
-        for field in ("ring", "ring_fan"):       # the generic ring search starts where the closed form does
-            for got, want in zip(getattr(lvl, field), getattr(bare, field)):
-                assert got.dtype == want.dtype and np.array_equal(got, want), field
+        for got, want in zip(lvl.ring, bare.ring):       # the generic ring search starts where the closed form does
+            assert got.dtype == want.dtype and np.array_equal(got, want)
+        assert np.array_equal(lvl.ring_neighbours, bare.ring_fan[0])
         for field in ("corner_end", "vertex_face_count", "vertex_edge_count", "edge_is_boundary"):
             got, want = getattr(lvl, field), getattr(bare, field)
             assert got.dtype == want.dtype and np.array_equal(got, want), field

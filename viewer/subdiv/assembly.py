@@ -265,7 +265,7 @@ class TriangleLayout:
         is_ring = np.ones(vertex_end, bool)
         is_ring[row0] = False
         is_ring[at_closing] = False
-        idx[:vertex_end][is_ring] = lvl.ring_fan[0]
+        idx[:vertex_end][is_ring] = lvl.ring_neighbours
         # the table entry of every edge end (2e + end) in the row of the vertex at that end: where a
         # crease mask adds to the weight of the edge's far end
         self.end_entry = np.empty(2 * E, np.int64)

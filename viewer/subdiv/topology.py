@@ -256,6 +256,12 @@ class Level:
             return np.take(self.face_indices, after), np.take(self.face_indices, opposite)
         return self._derived("ring_fan", f)
 
+    @property
+    def ring_neighbours(self) -> np.ndarray:
+        """(C,) ``ring_fan[0]`` alone: the far end of each ring position's edge 0 (what a triangle
+        level's tables read; its refinement gives it without the opposite vertices)."""
+        return self._derived("ring_neighbours", lambda: self.ring_fan[0])
+
     def _build_ring(self):
         nv, nc = self.num_vertices, self.num_corners
         fv = self.face_indices

@@ -45,7 +45,7 @@ def child_corner_parent_face(parent: Level, child: Level) -> np.ndarray:
 
 def child_topology(lvl: Level) -> Level:
     """The child level's topology in closed form (no sharpness: all zero); see the module docstring.
-    Its derived arrays that follow from the parent's (rings, fans, counts) come with it as a
+    Its derived arrays that follow from the parent's (rings, ring neighbours, counts) come with it as a
     ``TriangleRefinement`` record, made when used."""
     if (lvl.face_sizes != 3).any():
         raise ValueError("Loop refinement needs a level of triangles")
@@ -115,21 +115,22 @@ def _shifted(a: np.ndarray, out: np.ndarray, step: int = 0) -> None:
 class TriangleRefinement(Refinement):
     """The closed forms of a Loop child's derived arrays from its parent (``parent``) and its own
     corner edges: every child face is a triangle (face sizes, corner faces and neighbours in closed
-    form); its rings and ring fans, corner edge ends, boundary edges, and the faces and edges at each
-    child vertex (as at the parent vertex; 6 and 6 at an edge point, 3 and 4 at a boundary one)."""
+    form); its rings and ring neighbours (``Level.ring_neighbours``: a triangle level's tables read
+    no opposite vertices), corner edge ends, boundary edges, and the faces and edges at each child
+    vertex (as at the parent vertex; 6 and 6 at an edge point, 3 and 4 at a boundary one)."""
 
     face_size = 3
-    closed_forms = ("ring", "ring_fan", "corner_end", "vertex_face_count", "vertex_edge_count",
+    closed_forms = ("ring", "ring_neighbours", "corner_end", "vertex_face_count", "vertex_edge_count",
                     "edge_is_boundary")
 
     def ring(self, child: Level):
-        # the ring fans come out of the same pass over the parent's edges: kept for ring_fan
-        offsets, ring, self._fan = _child_rings(self.parent, fan=True)
+        # the ring neighbours come out of the same pass over the parent's edges: kept for ring_neighbours
+        offsets, ring, self._neighbours = _child_rings(self.parent, neighbours=True)
         return offsets, ring
 
-    def ring_fan(self, child: Level):
-        fan, self._fan = getattr(self, "_fan", None), None
-        return fan if fan is not None else _child_rings(self.parent, fan=True)[2]
+    def ring_neighbours(self, child: Level):
+        made, self._neighbours = getattr(self, "_neighbours", None), None
+        return made if made is not None else _child_rings(self.parent, neighbours=True)[2]
 
     def corner_end(self, child: Level) -> np.ndarray:
         # Level.corner_end in closed form from the child's corner edges x: a corner triangle's
@@ -167,46 +168,41 @@ def child_ring(lvl: Level):
                         triangle), in the cycle A, B_d, M_d, A_d, B, M, started at its smallest
                         corner; a boundary edge (c alone): B, M, A (B's edge is a half of e).
     """
-    return _child_rings(lvl, fan=False)[:2]
+    return _child_rings(lvl, neighbours=False)[:2]
 
 
-def child_ring_fan(lvl: Level):
-    """The child level's ``Level.ring_fan`` (the vertex after the ring corner's in its triangle, and
-    the one after that) in closed form from the parent's, position by position as ``child_ring``:
+def child_ring_neighbours(lvl: Level) -> np.ndarray:
+    """The child level's ``Level.ring_neighbours`` (the vertex after the ring corner's in its
+    triangle) in closed form from the parent's, position by position as ``child_ring``:
 
-    vertex point of v, corner c:   m_out(c), m_in(c)    (c's corner triangle v', m_out, m_in)
-    edge point of c's edge:        A: m_in(c), v        M: m_out(next(c)), m_in(c)
-                                   B: v_next, m_out(next(c))     (v_next the vertex of next(c))
+    vertex point of v, corner c:   m_out(c)  (c's corner triangle v', m_out, m_in)
+    edge point of c's edge:        A: m_in(c),  M: m_out(next(c)),  B: the vertex of next(c)
     with m_out(c) = V + corner_edge[c], m_in(c) = m_out(prev(c))."""
-    return _child_rings(lvl, fan=True)[2]
+    return _child_rings(lvl, neighbours=True)[2]
 
 
-def _child_rings(lvl: Level, fan: bool):
-    """(ring offsets, ring corners, ring fan or None) of the child level (``child_ring``,
-    ``child_ring_fan``): the fan from the same corners, in one pass over the parent's edges."""
+def _child_rings(lvl: Level, neighbours: bool):
+    """(ring offsets, ring corners, ring neighbours or None) of the child level (``child_ring``,
+    ``child_ring_neighbours``): the neighbours from the same corners, in one pass over the parent's edges."""
     V, C = lvl.num_vertices, lvl.num_corners
     fv, e_out = lvl.face_indices, lvl.corner_edge
     offsets = np.concatenate([lvl.ring[0][:-1], C + offsets_from_sizes(np.where(lvl.edge_is_boundary, 3, 6))])
     p_ring = lvl.ring[1]
-    outs = [np.empty(4 * C, np.int64) for _ in range(3 if fan else 1)]
+    outs = [np.empty(4 * C, np.int64) for _ in range(2 if neighbours else 1)]
     outs[0][:C] = corner_triangle_corner(p_ring, 0)
-    if fan:
+    if neighbours:
         np.add(np.take(e_out, p_ring), V, out=outs[1][:C])
-        np.add(np.take(e_out, lvl.prev_corner(p_ring)), V, out=outs[2][:C])
 
     def at(c):
         """Per output, (A, M, B) at the edge point of c's outgoing edge, in c's face."""
         n = lvl.next_corner(c)
         ring = (corner_triangle_corner(c, 1), middle_corner(c), corner_triangle_corner(n, 2))
-        if not fan:
+        if not neighbours:
             return [ring]
-        m_in = np.take(e_out, lvl.prev_corner(c)) + V
-        m_out_next = np.take(e_out, n) + V
-        v_next = np.take(fv, n)
-        return [ring, (m_in, m_out_next, v_next), (np.take(fv, c), m_in, m_out_next)]
+        return [ring, (np.take(e_out, lvl.prev_corner(c)) + V, np.take(e_out, n) + V, np.take(fv, n))]
 
     _edge_point_rings(lvl, offsets, outs, at)
-    return offsets, outs[0], (outs[1], outs[2]) if fan else None
+    return offsets, outs[0], outs[1] if neighbours else None
 
 
 def _edge_point_rings(lvl: Level, offsets: np.ndarray, outs: list, at) -> None:
