@@ -90,10 +90,12 @@ def child_topology(lvl: Level) -> Level:
     all_ends = lvl.corner_end
     for k in (0, 1):
         c = ec[:, k] if k == 0 else np.maximum(ec[:, k], 0)
-        at_first = (np.take(all_ends, c) & 1) == 0     # c starts e at edges[e, 0]: its half is 2e
         here, there = corner_triangle_corner(c, 0), corner_triangle_corner(lvl.next_corner(c), 2)
-        by_half[:, 0, k] = np.where(at_first, here, there)
-        by_half[:, 1, k] = np.where(at_first, there, here)
+        by_half[:, 0, k] = here
+        by_half[:, 1, k] = there
+        at_second = np.flatnonzero(np.take(all_ends, c) & 1)   # c starts e at edges[e, 1]: its half is 2e + 1
+        by_half[at_second, 0, k] = np.take(there, at_second)
+        by_half[at_second, 1, k] = np.take(here, at_second)
     by_half[lvl.edge_is_boundary, :, 1] = -1
     inner_ec = child_ec[2 * E:].reshape(F, 3, 2)
     corners = np.arange(C, dtype=np.int64).reshape(F, 3)
@@ -219,13 +221,13 @@ def _edge_point_rings(lvl: Level, offsets: np.ndarray, outs: list, at) -> None:
     c, d = (ec[:, 0], ec[:, 1]) if inner is None else (ec[inner, 0], ec[inner, 1])
     if c.size:
         p, q = np.minimum(c, d), np.maximum(c, d)
-        last = p % 3 == 2
+        last = np.flatnonzero(p % 3 == 2)
         for out, (a_p, m_p, b_p), (a_q, m_q, b_q) in zip(outs, at(p), at(q)):
             rows = np.empty((p.shape[0], 6), np.int64) if inner is not None else out[C:].reshape(-1, 6)
             cycle = (a_p, b_q, m_q, a_q, b_p, m_p)
-            for j in range(6):
+            for j in range(6):                 # (column by column, and the rows read from B after)
                 rows[:, j] = cycle[j]
-                np.copyto(rows[:, j], cycle[(j + 4) % 6], where=last)
+                rows[last, j] = np.take(cycle[(j + 4) % 6], last)
             if inner is not None:
                 out[offsets[V + inner][:, None] + np.arange(6)] = rows
     if inner is not None:
