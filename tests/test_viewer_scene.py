@@ -315,6 +315,21 @@ def test_the_window_draws_the_scene_and_its_outliner_shows_hides_and_selects(ope
     assert hit_edge is not None, "no edge of the cube can be picked"
     click(viewer, hit_edge[1])
     assert state.selected == 0 and state.selection.tolist() == [hit_edge[0]]
+    # the element under the cursor on another mesh is highlighted there
+    ball = state.entries[1]
+    bxy, _, _ = projected(viewer, ball.doc.mesh.positions)
+    bedges = ball.doc.topology.edges
+    for e in np.argsort(-np.linalg.norm(bxy[bedges[:, 0]] - bxy[bedges[:, 1]], axis=1)):
+        at = (bxy[bedges[e, 0]] + bxy[bedges[e, 1]]) / 2
+        hit = viewer.pick(*at)
+        if hit is not None and hit.mesh == 1:
+            break
+    assert hit is not None and hit.mesh == 1
+    viewer.mouse_move(*at)
+    viewer.step()
+    viewer.step()
+    assert state.hover is not None and state.hover.mesh == 1
+    assert viewer.scene.renderer("left", 1)._highlights and state.selected == 0
     viewer.step()
     assert "/World/Geo/Cube" in glfw.get_window_title(viewer.window) if hasattr(glfw, "get_window_title") else True
 

@@ -1,6 +1,9 @@
 """The GL side of the viewer: the GPU objects derived from a ViewerState, and the drawing of its view.
 
-``Scene(ctx)`` keeps one Renderer per half of the view.  ``sync(state)`` brings them up to date
+``Scene(ctx)`` keeps one Renderer per half of the view and per mesh of the state's model (one for
+an OBJ file, one per mesh of a USD scene: ``parts``, in the order of ``state.entries``); every
+visible mesh is synced and drawn with the one camera, the highlights on the selected mesh (and the
+element under the cursor on whichever mesh it is).  ``sync(state)`` brings them up to date
 once per frame, on the window's thread: a plan that arrived from the worker is swapped into the
 half's renderer (``Renderer.set_plan``, which keeps programs and buffers), a change of averaging
 evaluates again, a change of the control positions (a move, the animation) uploads them, the
@@ -170,9 +173,13 @@ class Scene:
             else:
                 renderer.set_cage(None)
             half.cage = cage
+        hover = state.hover
         if index == state.selected:
             highlight = self._highlight_key(state) + (positions_key,)
             layers = (lambda: self._highlight_layers(state, positions)) if state.view.cage else list
+        elif state.view.cage and hover is not None and hover.mesh == index:   # under the cursor: another mesh's
+            highlight = (doc.number, state.view.selection_mode, hover.kind, hover.index, positions_key)
+            layers = lambda: self._hover_layers(state, doc, positions)      # noqa: E731
         else:
             highlight, layers = None, list
         if half.highlight != highlight:
@@ -202,7 +209,22 @@ class Scene:
     def _highlight_key(state: ViewerState):
         hover = state.hover
         return (state.document, state.view.cage, state.view.selection_mode, state.selection.tobytes(),
-                None if hover is None else (hover.kind, hover.index))
+                None if hover is None else (hover.kind, hover.index, hover.mesh))
+
+    @staticmethod
+    def _hover_layers(state: ViewerState, doc, positions) -> list:
+        """The element under the cursor on a mesh that is not the selected one (magenta)."""
+        hover, topo = state.hover, doc.topology
+        if hover.kind != state.view.selection_mode:
+            return []
+        slack = element_slack(topo, positions, hover.kind)
+        one = np.array([hover.index])
+        if hover.kind == "edge":
+            return [("segments", topo.edges[one], HOVERED, LINE_WIDTH, slack[one])]
+        if hover.kind == "vertex":
+            return [("points", one, HOVERED, POINT_SIZE, slack[one])]
+        mine = topo.fan_face == hover.index
+        return [("triangles", topo.fan[mine], FACE_HOVERED, 0.0, slack[topo.fan_face[mine]])]
 
     @staticmethod
     def _highlight_layers(state: ViewerState, positions=None) -> list:

@@ -512,6 +512,11 @@ class ViewerWindow:
             if deadline.passed():
                 raise SemisharpError("the viewer's tables took too long to build")
             pause(0.002)
+            # while the worker builds, its result is waited for rather than frames drawn that show
+            # only "building..." (a scene's frame draws every mesh; the worker gets the processor)
+            worker = state.worker
+            while worker.busy() and not worker.has_results() and not deadline.passed():
+                pause(BUILD_POLL / 4)
 
     def run(self, frames: int | None = None, screenshot: str | None = None) -> int:
         """The event loop until the window closes (0); with ``frames``, draw that many frames once
