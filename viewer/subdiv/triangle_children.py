@@ -77,8 +77,8 @@ def child_topology(lvl: Level) -> Level:
     child_ce = np.empty((F, 4, 3), np.int64)
     _shifted(ends, child_ce[:, :3, 0])
     _shifted(np.arange(2 * E, 2 * E + C, dtype=np.int64).reshape(F, 3), child_ce[:, :3, 1])
-    _shifted(ends, child_ce[:, :3, 2], -1)
-    child_ce[:, :3, 2] ^= 1
+    for k in range(3):
+        np.bitwise_xor(ends[:, k - 1], 1, out=child_ce[:, k, 2])
     _shifted(child_ce[:, :3, 1], child_ce[:, 3, :], 1)
     # corners starting each child edge: for a parent corner c starting edge e (slot k of
     # edge_corners), corner 0 of c's corner triangle starts the half at fv[c], and corner 2 of
@@ -90,7 +90,8 @@ def child_topology(lvl: Level) -> Level:
     all_ends = lvl.corner_end
     for k in (0, 1):
         c = ec[:, k] if k == 0 else np.maximum(ec[:, k], 0)
-        here, there = corner_triangle_corner(c, 0), corner_triangle_corner(lvl.next_corner(c), 2)
+        first, n, _ = _in_face(c)
+        here, there = 3 * c + first, 3 * n + first + 2     # corner_triangle_corner(c, 0), (n, 2)
         by_half[:, 0, k] = here
         by_half[:, 1, k] = there
         at_second = np.flatnonzero(np.take(all_ends, c) & 1)   # c starts e at edges[e, 1]: its half is 2e + 1
@@ -98,12 +99,27 @@ def child_topology(lvl: Level) -> Level:
         by_half[at_second, 1, k] = np.take(here, at_second)
     by_half[lvl.edge_is_boundary, :, 1] = -1
     inner_ec = child_ec[2 * E:].reshape(F, 3, 2)
-    corners = np.arange(C, dtype=np.int64).reshape(F, 3)
-    _shifted(corner_triangle_corner(corners, 1), inner_ec[:, :, 0])
-    _shifted(middle_corner(corners), inner_ec[:, :, 1], -1)
+    base = np.arange(0, 12 * F, 12, dtype=np.int64)    # corner 12f + 3k + 1 of corner 3f + k's triangle,
+    for k in range(3):                                 # middle corner 12f + 9 + k
+        np.add(base, 3 * k + 1, out=inner_ec[:, k, 0])
+        np.add(base, 9 + (k - 1) % 3, out=inner_ec[:, k, 1])
     ne2 = 2 * E + C
     return Level(V + E, child_fo, child_fv.reshape(-1), child_edges, child_ce.reshape(-1), child_ec,
                  np.zeros(ne2, F32), np.zeros(V + E, F32), np.zeros(4 * F, bool), TriangleRefinement(lvl))
+
+
+def _in_face(c: np.ndarray):
+    """(the first corner of their triangle, the next corner, the previous corner) of corners c of a
+    triangle level, by one division (no look-up in the neighbour arrays)."""
+    c = np.asarray(c, np.int64)
+    first = c // 3
+    first *= 3
+    r = c - first
+    n = c + 1
+    n -= 3 * (r == 2)
+    prv = c - 1
+    prv += 3 * (r == 0)
+    return first, n, prv
 
 
 def _shifted(a: np.ndarray, out: np.ndarray, step: int = 0) -> None:
@@ -197,11 +213,12 @@ def _child_rings(lvl: Level, neighbours: bool):
 
     def at(c):
         """Per output, (A, M, B) at the edge point of c's outgoing edge, in c's face."""
-        n = lvl.next_corner(c)
-        ring = (corner_triangle_corner(c, 1), middle_corner(c), corner_triangle_corner(n, 2))
+        first, n, prv = _in_face(c)
+        # (corner_triangle_corner(c, 1), middle_corner(c), corner_triangle_corner(n, 2))
+        ring = (3 * c + first + 1, 3 * first + c + 9, 3 * n + first + 2)
         if not neighbours:
             return [ring]
-        return [ring, (np.take(e_out, lvl.prev_corner(c)) + V, np.take(e_out, n) + V, np.take(fv, n))]
+        return [ring, (np.take(e_out, prv) + V, np.take(e_out, n) + V, np.take(fv, n))]
 
     _edge_point_rings(lvl, offsets, outs, at)
     return offsets, outs[0], outs[1] if neighbours else None
