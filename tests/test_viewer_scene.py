@@ -194,6 +194,10 @@ def test_the_edits_are_saved_as_a_layer_of_their_own_and_reopen(scene_state, tmp
     flat = read_scene(tmp_path / "flat.usda")
     assert control_cage(next(m for m in flat.meshes if m.path == "/World/Geo/Ball").mesh).sharpness[0] == 3.5
     assert not state.save_as(str(tmp_path / "flat.obj")) and "a scene is saved as" in state.error
+    state.open_save_as()
+    assert state.save_as_path == str(tmp_path / "flat-edited.usda")
+    # a file the scene composes is never written, not even by save as
+    assert not state.save_as(str(stage)) and "never written" in state.error and stage.read_bytes() == original
 
 
 def test_an_unsaved_scene_edit_is_recovered_on_reopening(scene_state, tmp_path):
@@ -331,7 +335,7 @@ def test_the_window_draws_the_scene_and_its_outliner_shows_hides_and_selects(ope
     assert state.hover is not None and state.hover.mesh == 1
     assert viewer.scene.renderer("left", 1)._highlights and state.selected == 0
     viewer.step()
-    assert "/World/Geo/Cube" in glfw.get_window_title(viewer.window) if hasattr(glfw, "get_window_title") else True
+    assert glfw.get_window_title(viewer.window) == "semisharp - town.usda - /World/Geo/Cube"
 
 
 def test_an_edit_in_the_window_rebuilds_only_its_mesh_and_the_split_view_covers_the_scene(open_viewer, tmp_path):

@@ -73,6 +73,7 @@ class Files:
         self._after_save: tuple = ()         # the action an unsaved prompt's "save" continues with
         self._discarded: Journal | None = None  # the journal of edits discarded for a file being opened
         self._restored: set = set()          # ids of the scene's documents a restore changed
+        self._opened = ""                    # the file the document was opened from
 
     @property
     def document(self) -> Document:
@@ -102,6 +103,7 @@ class Files:
         self._journal_first = self._journal_last = None
         self.close_confirmed = False
         self._restored = set()               # ids of the documents a restore changed
+        self._opened = self.path             # the file the document was opened from (a scene's files stay unwritten)
 
     def open(self, path: str, confirmed: bool = False) -> None:
         """Read a mesh file on the worker thread; on success it replaces the model, on failure the
@@ -195,7 +197,8 @@ class Files:
         return self._write(self.path)
 
     def open_save_as(self) -> None:
-        self.save_as_path = self.suggested_save_path() if self.needs_save_as() else self.path
+        self.save_as_path = (self.suggested_save_path() if self.needs_save_as() or self.scene is not None
+                             else self.path)
 
     def save_as(self, path: str) -> bool:
         """Write the document to ``path`` (OBJ, or USD for .usda / .usdc / .usd; another name gets
@@ -251,9 +254,9 @@ class Files:
         from ..mesh.usd_edits import write_edits, write_flattened_edits
         status = self.status
         try:
-            if Path(path).resolve() == Path(self.path).resolve() and flattened:
-                from ..errors import SemisharpError as Refused
-                raise Refused("the stage opened is not written over: choose another name", path)
+            if flattened and str(Path(path).resolve()) in self._stage_files():
+                raise SemisharpError("is a file of the scene opened, which is never written: choose another name",
+                                     path)
             edited = self.edited_meshes()
             if flattened:
                 write_flattened_edits(self.path, edited, path)
@@ -277,6 +280,17 @@ class Files:
         if action:
             self._continue(action)
         return True
+
+    def _stage_files(self) -> set:
+        """The resolved paths of every layer the scene composes, as opened and as now saved (the
+        user's files, which saving never writes)."""
+        from ..mesh.usd import open_stage
+        out = set()
+        for path in dict.fromkeys(p for p in (self._opened, self.path) if p):
+            stage, _, diagnostics = open_stage(path)
+            diagnostics.TakeUncoalescedDiagnostics()
+            out |= {str(Path(layer.realPath).resolve()) for layer in stage.GetUsedLayers() if layer.realPath}
+        return out
 
     def screenshot_path(self) -> Path:
         """A new name next to the model: NAME-001.png, NAME-002.png, ... (the first one not taken).

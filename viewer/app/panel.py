@@ -256,8 +256,12 @@ class Panel:
         imgui.set_next_window_pos(imgui.ImVec2(x + w / 2, y + h / 2), imgui.Cond_.always, imgui.ImVec2(0.5, 0.5))
         opened, _ = imgui.begin_popup_modal("Save as###saveas", None, _MODAL_FLAGS)
         if opened:
-            imgui.text("Save the model with its edits as (OBJ: the file's own lines, the edited ones changed;")
-            imgui.text(".usda / .usdc: one UsdGeomMesh):")
+            if state.is_scene:
+                imgui.text("Save the scene with its edits as one flattened stage (.usda / .usdc); Ctrl+S")
+                imgui.text(f"writes the edits alone, as {state.files.edits_target().name} over the stage:")
+            else:
+                imgui.text("Save the model with its edits as (OBJ: the file's own lines, the edited ones changed;")
+                imgui.text(".usda / .usdc: one UsdGeomMesh):")
             if imgui.is_window_appearing():
                 imgui.set_keyboard_focus_here()
             imgui.push_item_width(380 * scale)
