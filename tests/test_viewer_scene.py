@@ -300,6 +300,11 @@ def test_the_window_draws_the_scene_and_its_outliner_shows_hides_and_selects(ope
     assert hidden[max(cy0, 0):cy1, max(cx0, 0):cx1].mean() < whole[max(cy0, 0):cy1, max(cx0, 0):cx1].mean() / 3
     panel_click(viewer, xin, panel.item_rects["outliner:/World/Geo/Ball"])
     assert state.selected == 1 and state.mesh_label() == "/World/Geo/Ball"
+    state.set_visible(range(4), False)                  # nothing shown: nothing drawn, nothing framed
+    state.request_frame()
+    settle(viewer)
+    assert not model_mask(view_pixels(viewer), state.view.background)[40:].any() and state.frame_pending is None
+    state.set_visible([0, 1], True)
     panel_click(viewer, xin, panel.item_rects["outliner-visible:/World/Crowd"])
     assert all(e.visible for e in state.entries)
     # picking an edge of the cube in the view selects the cube and the edge

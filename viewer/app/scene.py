@@ -123,6 +123,8 @@ class Scene:
                 points.append(left.renderer.framing_points(state.options["left"]))
             if points:
                 state.frame_points(np.concatenate(points))
+            else:
+                state.frame_pending = None      # every mesh hidden: nothing to frame
 
     def _meshes(self, state: ViewerState) -> None:
         """One part per mesh of the state (the renderers of meshes gone released), and each mesh's
