@@ -190,7 +190,7 @@ SHARED_SCENES = {      # file: (meshes, level-0 faces, up axis)
 
 def test_every_shared_scene_reads_whole(shared_dir):
     folder = Path(shared_dir) / "data" / "usd-scenes"
-    found = sorted(p.name for p in folder.glob("*.usd*"))
+    found = sorted(p.name for p in folder.iterdir() if p.suffix in (".usd", ".usda", ".usdc", ".usdz"))
     assert found == sorted(SHARED_SCENES)
     for name, (count, faces, up) in SHARED_SCENES.items():
         scene = read_scene(folder / name, notify=None)
