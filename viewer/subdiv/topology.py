@@ -161,28 +161,25 @@ class Level:
         return self._c("corner_neighbours", self._neighbours)[1]
 
     def next_corner(self, c: np.ndarray) -> np.ndarray:
-        """``corner_next[c]`` (in closed form at a level of quads, and for a few corners at a level
-        of triangles, without making corner_next)."""
+        """``corner_next[c]`` (in closed form at a level of quads or triangles, without making corner_next)."""
         if self.face_size == 4:
             return _in_quad(c, 1)
-        if self._few_triangle_corners(c):
+        if self._triangles_in_closed_form():
             return _in_triangle(c, 1)
         return np.take(self.corner_next, c)
 
     def prev_corner(self, c: np.ndarray) -> np.ndarray:
-        """``corner_prev[c]`` (in closed form at a level of quads, and for a few corners at a level
-        of triangles, without making corner_prev)."""
+        """``corner_prev[c]`` (in closed form at a level of quads or triangles, without making corner_prev)."""
         if self.face_size == 4:
             return _in_quad(c, 3)
-        if self._few_triangle_corners(c):
+        if self._triangles_in_closed_form():
             return _in_triangle(c, 2)
         return np.take(self.corner_prev, c)
 
-    def _few_triangle_corners(self, c) -> bool:
-        # at a level of triangles whose neighbour arrays are not made, for fewer corners than it
-        # costs to make them (a division per corner against two arrays of all corners)
-        return (self.face_size == 3 and "corner_neighbours" not in self._cache
-                and np.size(c) * 8 < self.num_corners)
+    def _triangles_in_closed_form(self) -> bool:
+        # at a level of triangles whose neighbour arrays are not made: a division per corner costs
+        # less than making two arrays of all corners to look them up
+        return self.face_size == 3 and "corner_neighbours" not in self._cache
 
     @property
     def edge_is_boundary(self) -> np.ndarray:
@@ -315,8 +312,11 @@ def _in_quad(c: np.ndarray, step: int) -> np.ndarray:
 def _in_triangle(c: np.ndarray, step: int) -> np.ndarray:
     """The corner ``step`` (1 or 2) places after corner c in its triangle (corners 3t .. 3t+2)."""
     c = np.asarray(c, np.int64)
+    at = c // 3                  # (c - 3 (c // 3): numpy divides by a constant much faster than it takes a remainder)
+    at *= -3
+    at += c
     out = c + step
-    out -= 3 * (c % 3 >= 3 - step)
+    out -= 3 * (at >= 3 - step)
     return out
 
 
