@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import item_windows, run_index, small_values
+from ..indexing import item_windows, run_index, run_ranges, small_values
 from . import rules
 from .masks import Masks
 from .quad_children import cut_boundary_rows
@@ -266,12 +266,9 @@ class TriangleLayout:
         is_ring[row0] = False
         is_ring[at_closing] = False
         idx[:vertex_end][is_ring] = lvl.ring_neighbours
-        # the table entry of every edge end (2e + end) in the row of the vertex at that end: where a
-        # crease mask adds to the weight of the edge's far end
-        self.end_entry = np.empty(2 * E, np.int64)
-        self.end_entry[np.take(lvl.corner_end, ring)] = np.flatnonzero(is_ring)
-        self.end_entry[np.take(lvl.corner_end, closing) ^ 1] = at_closing
-        self.edge_ends = lvl.edges.reshape(-1)
+        # what finds the entry of an edge end in the row of the vertex at that end (end_entries)
+        self.ring, self.row0, self.k = (off, ring), row0, k
+        self.edge_ends, self.edge_corners, self.corner_end = lvl.edges.reshape(-1), lvl.edge_corners, lvl.corner_end
         # edge points: the edges after the last boundary edge are written in place (4 entries
         # each); the ones before it are made 4 wide and the boundary edge points' extra entries dropped
         ec = lvl.edge_corners
@@ -302,6 +299,25 @@ class TriangleLayout:
         self.smooth_self, self.smooth_edge = np.take(s_self, k), np.take(s_edge, k)
 
 
+    def end_entries(self, ends: np.ndarray) -> np.ndarray:
+        """The table entries of a few edge ends (2e + end) in the rows of the vertices at those ends
+        (where a crease mask adds to the weight of the edge's far end): the entry of the ring corner
+        that starts e at the vertex, else (the closing edge of an open ring) the row's last."""
+        off, ring = self.ring
+        v = np.take(self.edge_ends, ends)
+        pair = np.take(self.edge_corners, ends // 2, axis=0)
+        at_v = (pair >= 0) & (np.take(self.corner_end, np.maximum(pair, 0)) == ends[:, None])
+        c = np.where(at_v[:, 0], pair[:, 0], np.where(at_v[:, 1], pair[:, 1], -1))
+        # the ring position of each such corner, looked for in its vertex's ring
+        n = np.take(self.k, v)
+        cand = run_ranges(np.take(off, v), n)
+        found = cand[np.take(ring, cand) == np.repeat(c, n)]
+        entry = np.take(self.row0, v) + 1 + np.take(self.k, v)     # the closing edge: the row's last entry
+        has = c >= 0
+        entry[has] = np.take(self.row0, v[has]) + 1 + found - np.take(off, v[has])
+        return entry
+
+
 def triangle_table(lvl: Level, m: Masks) -> Table:
     """The vertex table of a triangle level, each entry once, assembled without sorting (its layout
     kept with the level's topology: a sharpness edit makes only the weights)."""
@@ -317,7 +333,7 @@ def triangle_table(lvl: Level, m: Masks) -> Table:
     # the crease mask's edges: 1/8 of the crease weight on their far ends
     ends = np.flatnonzero(m.crease_end)
     if ends.size:
-        out[lay.end_entry[ends]] += 0.125 * np.take(m.wc, np.take(lay.edge_ends, ends))
+        out[lay.end_entries(ends)] += 0.125 * np.take(m.wc, np.take(lay.edge_ends, ends))
     head, tail_start = lay.edge_head
     if head:
         per_edge = np.stack([m.vw[:head], m.fw[:head]], axis=1)
