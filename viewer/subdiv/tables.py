@@ -209,10 +209,10 @@ class PieceBlocks:
         weights = np.empty((indices.shape[0], k) if k else indices.shape[0], np.float64)
         for (rows, _, n, w), at in zip(blocks, places):
             m = len(rows)
-            if isinstance(at, int):            # a range of rows: one slice
-                weights[at:at + m * n].reshape((m, n, k) if k else (m, n))[...] = w
-            else:
-                item_windows(weights, n)[at] = row_items(w, m, (n, k) if k else (n,))
+            # each row's weights one item (a range of rows: every n-th item of one slice; a broadcast
+            # of (m, n) weights row by row is several times slower)
+            dest = item_windows(weights, n)
+            dest[slice(at, at + m * n, n) if isinstance(at, int) else at] = row_items(w, m, (n, k) if k else (n,))
         if not k:
             return Table(offsets, indices, weights, self.num_inputs)
         return ChannelTable(offsets, indices, weights, self.num_inputs)
@@ -239,11 +239,10 @@ class PieceBlocks:
         for rows, pieces, n, _ in blocks:
             if isinstance(rows, range) and one_block:
                 m, at = len(rows), int(fill[rows.start])
-                target = indices[at:at + m * n].reshape(m, n)
                 col = 0
-                for p in pieces:
+                for p in pieces:             # each row's columns of a piece one item
                     width = _piece_width(p)
-                    target[:, col:col + width] = _piece_columns(p, m)
+                    item_windows(indices, width)[at + col:at + col + m * n:n] = _piece_items(p, m)
                     col += width
                 places.append(at)
                 continue
@@ -283,14 +282,13 @@ def _as_index(r) -> np.ndarray:
     return np.arange(r.start, r.stop, r.step, dtype=np.int64) if isinstance(r, range) else r
 
 
-def _piece_columns(p, m: int) -> np.ndarray:
-    """(m, w) the columns of a piece of a block of a range of rows (positions: a range), as a view
-    of its values."""
+def _piece_items(p, m: int) -> np.ndarray:
+    """(m,) the columns of a piece of a block of a range of rows (positions: a range), one void item
+    per row (``item_windows``), as a view of its values where the piece is a fan."""
     if not isinstance(p, tuple):
-        return _as_index(p).reshape(m, -1)
+        return row_items(_as_index(p).reshape(m, -1), m, (_piece_width(p),))
     values, positions, width = p
-    step = values.strides[0]
-    return np.lib.stride_tricks.as_strided(values[positions.start:], (m, width), (positions.step * step, step))
+    return item_windows(values, width)[positions.start:positions.start + m * positions.step:positions.step]
 
 
 def _mapped_rows(rows, row_of: np.ndarray):
