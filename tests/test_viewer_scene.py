@@ -123,7 +123,7 @@ def test_a_scene_has_a_document_per_mesh_and_a_plan_per_prototype(scene_state):
     assert state.entries[3].plans is state.entries[2].plans
     assert len(builder.builds) == 3 and all(o.plans.shown["left"] is not None for o in owners)
     assert len({id(e.doc.history) for e in state.entries}) == 1     # one history for the scene
-    assert state.camera.up == "z" or state.options["left"].resolve_for(state.mesh).up == "z"
+    assert state.options["left"].resolve_for(state.mesh).up == "z"          # the stage's up axis
 
 
 def test_an_edit_of_the_second_mesh_rebuilds_only_its_plan_and_undo_crosses_meshes(scene_state):
@@ -302,6 +302,8 @@ def test_the_window_draws_the_scene_and_its_outliner_shows_hides_and_selects(ope
     assert state.selected == 1 and state.mesh_label() == "/World/Geo/Ball"
     state.set_visible(range(4), False)                  # nothing shown: nothing drawn, nothing framed
     state.request_frame()
+    wx, wy = glfw.get_window_pos(viewer.window)
+    xin.move(wx + x + w - 5, wy + h - 5)                # no tooltip of the outliner over the view
     settle(viewer)
     assert not model_mask(view_pixels(viewer), state.view.background)[40:].any() and state.frame_pending is None
     state.set_visible([0, 1], True)

@@ -464,7 +464,7 @@ class Files:
         history = self.document.history
         if not history.dirty:
             history.mark_unsaved()
-        self.status.message = (f"restored the unsaved edits of {restored} mesh(es) from {Path(recovery).name}"
-                               + (f"; not in the scene (or of other topology): {', '.join(missing)}" if missing else ""))
+        gone = f"; not in the scene (or of other topology): {', '.join(missing)}" if missing else ""
+        self.status.message = f"restored the unsaved edits of {restored} mesh(es) from {Path(recovery).name}{gone}"
         self._journal_first = self._journal_last = self.clock()
         return True

@@ -441,8 +441,9 @@ class Panel:
             if changed:
                 state.set_visible(node.meshes, on)
             self._note_rect(f"outliner-visible:{node.path}")
+            n = len(node.meshes)
             tooltip(f"Show or hide {node.path}" + ("" if node.mesh is not None
-                                                   else f" ({len(node.meshes)} mesh{'es' if len(node.meshes) != 1 else ''} below it)"))
+                                                   else f" ({n} mesh{'es' if n != 1 else ''} below it)"))
             imgui.same_line()
             if node.mesh is None:
                 imgui.text_colored(DIM_COLOUR, node.name)
