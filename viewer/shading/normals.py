@@ -51,8 +51,8 @@ def _face_corner_of(source: Level, faces: np.ndarray, vertices: np.ndarray) -> n
     """(m,) the corner of face ``faces[i]`` at vertex ``vertices[i]`` (the last one where it is there
     twice), -1 where the face does not have that vertex."""
     sizes = source.face_sizes
-    n = int(sizes.max()) if sizes.size else 0
-    if sizes.size and int(sizes.min()) == n:
+    n = source.face_size or (int(sizes.max()) if sizes.size else 0)
+    if source.face_size:
         # faces of one size (every level after the first step): one look at an (m, n) block
         if n <= 8:
             # which of the face's n vertices are the vertex, as a bit pattern; its highest bit
