@@ -140,8 +140,16 @@ class Level:
     @property
     def corner_face(self) -> np.ndarray:
         n = self._made_uniform()
-        return self._c("corner_face", lambda: np.repeat(np.arange(self.num_faces, dtype=np.int64), n) if n else
-                       np.repeat(np.arange(self.num_faces), self.face_sizes))
+
+        def f():
+            if n == 3:           # corner // 3: numpy divides by a constant twice as fast as it repeats by 3
+                c = np.arange(self.num_corners, dtype=np.int64)
+                c //= 3
+                return c
+            if n:
+                return np.repeat(np.arange(self.num_faces, dtype=np.int64), n)
+            return np.repeat(np.arange(self.num_faces), self.face_sizes)
+        return self._c("corner_face", f)
 
     def _neighbours(self):
         n = self._made_uniform()
