@@ -353,11 +353,12 @@ def _retarget(sub: Table, row_slot: np.ndarray, target: Slots, target_corner_to_
     nf = np.int64(max(source.num_faces, 1))
     key = unique_values(reg_slot * nf + reg_face)
     reg_slot, reg_face = key // nf, key % nf
-    r_off = offsets_from_sizes(np.bincount(reg_slot, minlength=nt))
-    # join entries (slot, p) with the region faces of the slot
-    cnt = r_off[r_s + 1] - r_off[r_s]
+    # join entries (slot, p) with the region faces of the slot (reg_slot is sorted: each slot's
+    # faces found by bisection, not counted over every slot)
+    start = np.searchsorted(reg_slot, r_s, side="left")
+    cnt = np.searchsorted(reg_slot, r_s, side="right") - start
     e_rep = np.repeat(entry, cnt)
-    f_rep = reg_face[run_ranges(r_off[r_s], cnt)]
+    f_rep = reg_face[run_ranges(start, cnt)]
     # is p a vertex of that face?  look for it among the face's corners
     corner = _face_corner_of(source, f_rep, p_s[e_rep])
     hit = np.flatnonzero(corner >= 0)
