@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..indexing import offsets_from_sizes
+from ..indexing import item_windows, offsets_from_sizes, row_items
 from .rules import F32
 from .topology import Level, Refinement
 
@@ -51,14 +51,16 @@ def child_topology(lvl: Level) -> Level:
         raise ValueError("Loop refinement needs a level of triangles")
     V, F, E, C = lvl.num_vertices, lvl.num_faces, lvl.num_edges, lvl.num_corners
     fv = lvl.face_indices
-    e_out = lvl.corner_edge.reshape(F, 3)
+    # Each corner triangle's three entries (of the faces, of the corner edges) are made per parent
+    # corner in a (C, 3) array and copied as one item per parent face (``_fill_faces``): a write
+    # of every column of the interleaved child arrays one by one is several passes over them.
+    m_out = lvl.corner_edge.reshape(F, 3) + V         # the edge point of each corner's outgoing edge
     # child faces: the corner triangles (v', m_out, m_in), then the middle one (m_0, m_1, m_2)
-    child_fv = np.empty((F, 4, 3), np.int64)
-    _shifted(fv.reshape(F, 3), child_fv[:, :3, 0])
-    for k in range(3):
-        np.add(e_out[:, k], V, out=child_fv[:, k, 1])
-    _shifted(child_fv[:, :3, 1], child_fv[:, :3, 2], -1)      # m_in: the previous corner's m_out
-    _shifted(child_fv[:, :3, 1], child_fv[:, 3, :])
+    tri = np.empty((F, 3, 3), np.int64)
+    tri[:, :, 0] = fv.reshape(F, 3)
+    tri[:, :, 1] = m_out
+    _shifted(m_out, tri[:, :, 2], -1)                 # m_in: the previous corner's m_out
+    child_fv = _fill_faces(tri, m_out)
     child_fo = np.arange(4 * F + 1, dtype=np.int64) * 3
     # child edges: the halves (edges[e, 0], m_e), (m_e, edges[e, 1]), then the inner edges (m_out, m_in)
     child_edges = np.empty((2 * E + C, 2), np.int64)
@@ -67,19 +69,19 @@ def child_topology(lvl: Level) -> Level:
     halves[:, 1] = np.arange(V, V + E, dtype=np.int64)
     halves[:, 2] = halves[:, 1]
     halves[:, 3] = lvl.edges[:, 1]
-    inner = child_edges[2 * E:].reshape(F, 3, 2)
-    for j in (0, 1):
-        _shifted(child_fv[:, :3, 1 + j], inner[:, :, j])
+    item_windows(child_edges[2 * E:].reshape(-1), 2)[0::2] = item_windows(tri.reshape(-1), 2)[1::3]
     # corner -> edge: the half of c's outgoing edge at c, c's inner edge, the half of its incoming
     # edge (the other end of the previous corner's); middle corner k runs m_k -> m_{k+1}: the inner
     # edge of corner k+1
     ends = lvl.corner_end.reshape(F, 3)
-    child_ce = np.empty((F, 4, 3), np.int64)
-    _shifted(ends, child_ce[:, :3, 0])
-    _shifted(np.arange(2 * E, 2 * E + C, dtype=np.int64).reshape(F, 3), child_ce[:, :3, 1])
+    inner = np.arange(2 * E, 2 * E + C, dtype=np.int64).reshape(F, 3)
+    tri[:, :, 0] = ends
+    tri[:, :, 1] = inner
     for k in range(3):
-        np.bitwise_xor(ends[:, k - 1], 1, out=child_ce[:, k, 2])
-    _shifted(child_ce[:, :3, 1], child_ce[:, 3, :], 1)
+        np.bitwise_xor(ends[:, k - 1], 1, out=tri[:, k, 2])
+    middle = np.empty((F, 3), np.int64)
+    _shifted(inner, middle, 1)
+    child_ce = _fill_faces(tri, middle)
     # corners starting each child edge: for a parent corner c starting edge e (slot k of
     # edge_corners), corner 0 of c's corner triangle starts the half at fv[c], and corner 2 of
     # next(c)'s starts the other half (both in the same face, so in slot k too); inner edge c is
@@ -120,6 +122,18 @@ def _in_face(c: np.ndarray):
     prv = c - 1
     prv += 3 * (r == 0)
     return first, n, prv
+
+
+def _fill_faces(tri: np.ndarray, middle: np.ndarray) -> np.ndarray:
+    """(F, 4, 3) per child face of a Loop step: parent face f's corner triangles' entries
+    ``tri[f]`` ((F, 3, 3), per parent corner), then its middle triangle's ``middle[f]`` ((F, 3));
+    each parent face's nine and three entries copied as one item."""
+    F = tri.shape[0]
+    out = np.empty((F, 4, 3), np.int64)
+    flat = out.reshape(-1)
+    item_windows(flat, 9)[0::12] = row_items(tri.reshape(F, 9), F, (9,))
+    item_windows(flat, 3)[9::12] = row_items(middle, F, (3,))
+    return out
 
 
 def _shifted(a: np.ndarray, out: np.ndarray, step: int = 0) -> None:
