@@ -23,7 +23,7 @@ from ..indexing import item_windows, run_index, run_ranges, small_values
 from . import rules
 from .masks import Masks
 from .quad_children import cut_boundary_rows
-from .tables import RowBlocks, Table, from_triplets
+from .tables import Table, from_triplets
 from .topology import Level
 
 
@@ -237,7 +237,7 @@ class TriangleLayout:
     """
 
     def __init__(self, lvl: Level):
-        V, E, C = lvl.num_vertices, lvl.num_edges, lvl.num_corners
+        V, E = lvl.num_vertices, lvl.num_edges
         fv = lvl.face_indices
         off, ring = lvl.ring
         k = np.diff(off)                                 # (V,) ring triangles at each vertex
@@ -256,7 +256,7 @@ class TriangleLayout:
         self.vertex_end = vertex_end = int(self.offsets[V])
         row0 = self.offsets[:V]
         # vertex points: v, then its ring edges' far ends; the entries that are not a vertex's own
-        # or an open ring's closing one are the ring fan's, in ring order (one boolean scatter)
+        # or an open ring's closing one are the ring neighbours, in ring order (one boolean scatter)
         idx[row0] = np.arange(V, dtype=np.int64)
         b = np.flatnonzero(is_open)
         closing = lvl.prev_corner(np.take(ring, off[b + 1] - 1))   # its edge runs from the closing neighbour to v
@@ -291,13 +291,12 @@ class TriangleLayout:
         self.edge_runs = np.stack([np.full(head, 2, np.int64), np.where(boundary[:head], 0, 2)], axis=1)
         # the smooth mask's weights (self, per ring edge) by ring size, as rules gives them for
         # each size; a vertex in no face: its own entry 1
-        self.k_edges = k_edges
         self.lone = np.flatnonzero(k == 0)
         s_self, s_edge = np.zeros(int(k.max(initial=0)) + 1), np.zeros(int(k.max(initial=0)) + 1)
         for n in small_values(k):
             s_self[n], s_edge[n] = rules.loop_smooth_vertex_weights(int(n))
         self.smooth_self, self.smooth_edge = np.take(s_self, k), np.take(s_edge, k)
-
+        self.vertex_runs = np.stack([np.ones_like(k_edges), k_edges], axis=1).reshape(-1)   # (self, ring edges)
 
     def end_entries(self, ends: np.ndarray) -> np.ndarray:
         """The table entries of a few edge ends (2e + end) in the rows of the vertices at those ends
@@ -328,8 +327,7 @@ def triangle_table(lvl: Level, m: Masks) -> Table:
     w_self[lay.lone] = 1.0
     w_edge = m.ws * lay.smooth_edge
     per_vertex = np.stack([w_self, w_edge], axis=1)
-    out[:vertex_end] = np.repeat(per_vertex.reshape(-1), np.stack([np.ones_like(lay.k_edges), lay.k_edges],
-                                                                   axis=1).reshape(-1))
+    out[:vertex_end] = np.repeat(per_vertex.reshape(-1), lay.vertex_runs)
     # the crease mask's edges: 1/8 of the crease weight on their far ends
     ends = np.flatnonzero(m.crease_end)
     if ends.size:

@@ -157,11 +157,11 @@ class TriangleRefinement(Refinement):
 
     def ring(self, child: Level):
         # the ring neighbours come out of the same pass over the parent's edges: kept for ring_neighbours
-        offsets, ring, self._neighbours = _child_rings(self.parent, neighbours=True)
+        offsets, ring, self._ring_neighbours = _child_rings(self.parent, neighbours=True)
         return offsets, ring
 
     def ring_neighbours(self, child: Level):
-        made, self._neighbours = getattr(self, "_neighbours", None), None
+        made, self._ring_neighbours = getattr(self, "_ring_neighbours", None), None
         return made if made is not None else _child_rings(self.parent, neighbours=True)[2]
 
     def corner_end(self, child: Level) -> np.ndarray:
