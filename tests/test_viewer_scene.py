@@ -62,7 +62,8 @@ def make_scene(path, instances=2):
 
 
 class Counting:
-    """A plan builder that counts the builds per mesh (by face count and first source)."""
+    """A plan builder that notes the mesh (its source: file and prim) of every build, with one
+    PlanBuilder per mesh as the viewer's own Plans rooms have."""
 
     def __init__(self):
         from viewer.shading.build import PlanBuilder
@@ -87,6 +88,7 @@ def wait(state):
                     owner.plans.drawn(half, owner.doc.generation)
         if not state.building() and not state.worker.busy():
             return
+    raise AssertionError("the scene's plans were not all shown")
 
 
 @pytest.fixture
@@ -146,12 +148,16 @@ def test_an_edit_of_the_second_mesh_rebuilds_only_its_plan_and_undo_crosses_mesh
     assert state.set_sharpness(2.0)
     history = state.history
     assert [s.owner for s in history.steps] == [ball.doc, cube.doc] and state.dirty
+    state.select_mesh(2)
     assert state.undo() and cube.doc.edited.arrays["crease"][2] == 0
     assert ball.doc.edited.arrays["crease"][0] == np.float32(4.0)
+    assert state.selected == 0                                       # undo shows the mesh it changed
     assert state.undo() and ball.doc.edited.arrays["crease"][0] == 0 and not state.dirty
+    assert state.selected == 1
     wait(state)
     assert ball.plans.shown["left"].generation == ball.doc.generation
     assert state.redo() and ball.doc.edited.arrays["crease"][0] == np.float32(4.0)
+    assert state.goto(2) and state.selected == 0 and cube.doc.edited.arrays["crease"][2] == np.float32(2.0)
 
 
 def test_an_instance_is_not_edited_and_says_why(scene_state):

@@ -267,9 +267,6 @@ class ViewerState:
     move_vertices = _room_action("doc", Document, "move_vertices")
     set_positions = _room_action("doc", Document, "set_positions")
     end_gesture = _room_action("doc", Document, "end_gesture")
-    undo = _room_action("doc", Document, "undo")
-    redo = _room_action("doc", Document, "redo")
-    goto = _room_action("doc", Document, "goto")
 
     # the files' actions
     open = _room_action("files", Files, "open")
@@ -410,6 +407,26 @@ class ViewerState:
         """The name of the mesh whose document ``doc`` is (the last part of its prim path)."""
         entry = next((e for e in self.entries if e.doc is doc), None)
         return entry.name if entry is not None else ""
+
+    def undo(self) -> bool:
+        return self.goto(self.history.index - 1)
+
+    def redo(self) -> bool:
+        return self.goto(self.history.index + 1)
+
+    def goto(self, index: int) -> bool:
+        """Undo or redo to the state after ``index`` steps (the panel's history list); in a scene
+        the mesh of the last step undone or redone becomes the selected one (the edit is seen)."""
+        before = self.history.index
+        if not self.doc.goto(index):
+            return False
+        history = self.history
+        if self.is_scene:
+            step = history.steps[history.index] if history.index < before else history.steps[history.index - 1]
+            mesh = next((i for i, e in enumerate(self.entries) if e.doc is step.owner), None)
+            if mesh is not None:
+                self.select_mesh(mesh)
+        return True
 
     # ------------------------------------------------------------------ the scene's meshes
 
