@@ -271,6 +271,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=_with_default("fewer cases and repeats (what the test suite runs)", "off"))
     p.add_argument("--against-opensubdiv", action="store_true",
                    help=_with_default("also time OpenSubdiv on the same models, where it is installed", "off"))
+    p.add_argument("--window", action="store_true",
+                   help=_with_default("time the viewer window instead: edits to the screen and frames while "
+                                      "the camera moves, quiet and with one core loaded (needs a display)", "off"))
     p.set_defaults(handler=_cmd_bench)
     return parser
 
@@ -584,8 +587,10 @@ def _cmd_metrics(args) -> int:
 def _cmd_bench(args) -> int:
     from .atomic import atomic_output
     with _layer_of("bench"):
-        from .bench import run_bench
+        from .bench import run_bench, run_window_bench
     kw = dict(quick=args.quick, against_opensubdiv=args.against_opensubdiv)
+    if getattr(args, "window", False):
+        run_bench, kw = run_window_bench, dict(quick=args.quick)
     if args.json is None:
         rc = run_bench(None, **kw)
     else:

@@ -50,6 +50,20 @@ class Shown:
     cached: bool = False
     edit: bool = False          # requested by an edit of the mesh (its latency is the edit latency)
     document: int = 0           # the document (file opened) it was built for
+    built: tuple = ()           # (started, finished, taken by the window) on the clock: the phases
+
+
+def phases(shown: Shown, drawn_at: float) -> dict:
+    """Where the time from a plan's request to its first frame went, in seconds: ``queued``
+    (request -> the worker starts it), ``build`` (the worker's job), ``wait`` (built -> the window
+    takes it, at the start of a frame), ``frame`` (that frame: the swap-in, upload, evaluation,
+    drawing and swap), ``total``.  A cached plan has only ``frame`` and ``total``."""
+    total = drawn_at - shown.requested_at
+    if not shown.built:
+        return {"total": total, "frame": total}
+    started, finished, taken = shown.built
+    return {"total": total, "queued": started - shown.requested_at, "build": finished - started,
+            "wait": taken - finished, "frame": drawn_at - taken}
 
 
 class Plans:
@@ -66,6 +80,7 @@ class Plans:
         self.last_latency: float | None = None  # request -> on screen of the last new plan, seconds
         self.edit_latencies = deque(maxlen=EDIT_HISTORY)   # seconds, edits whose tables were built
         self.last_edit: tuple | None = None  # (seconds to the screen, cached) of the last edit
+        self.last_phases: dict | None = None  # of the last new plan drawn: seconds per phase (``phases``)
         self._wanted: dict[str, tuple | None] = {h: None for h in HALVES}
         self._requested_at: dict[str, float] = {}
         self._cache: OrderedDict = OrderedDict()
@@ -120,6 +135,7 @@ class Plans:
         self._remember((generation, key), done.value, done.seconds)
         if (generation, key) == self._wanted[half]:
             self._show(half, done.value, key, generation, done.seconds, cached=False)
+            self.shown[half].built = (done.started_at, done.finished_at, self.clock())
         return None
 
     def cancel(self) -> None:
@@ -137,7 +153,9 @@ class Plans:
         edit of the current ``generation``: the edit latency, from the change to this frame)."""
         shown = self.shown[half]
         if shown is not None and shown.requested_at:
-            self.last_latency = self.clock() - shown.requested_at
+            now = self.clock()
+            self.last_latency = now - shown.requested_at
+            self.last_phases = phases(shown, now)
             shown.requested_at = 0.0
             if shown.edit and shown.generation == generation:
                 self.last_edit = (self.last_latency, shown.cached)

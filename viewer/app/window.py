@@ -29,6 +29,10 @@ IDLE_AFTER_FRAMES = 3       # frames drawn after the last input before the loop 
 IDLE_WAIT = 0.25            # seconds the idle loop sleeps at most (it wakes on any event)
 BUILD_POLL = 0.02           # ... while the worker builds, so that its result is shown at once
 BUILD_FRAME_INTERVAL = 0.1  # seconds between frames drawn for input while the worker builds
+# the phases of a frame (ViewerWindow.frame_phases): the panel laid out (and the worker's results
+# taken), the GPU objects brought up to date (a new plan's upload and evaluation), the 3D view and the
+# panel drawn, the picture copied to the window and swapped
+FRAME_PHASES = ("panel", "sync", "draw", "swap")
 TEXT_POLL = 0.02            # seconds the loop waits at most for events while a text field is active
 
 
@@ -138,6 +142,8 @@ class ViewerWindow:
         self._quiet_frames = 0
         self._text_click = False                 # a left press into a text field not taken by ImGui yet
         self.frames = 0
+        self.profile = False                     # the bench's phases: see _finish_for_profile
+        self.frame_phases: dict = {}             # the last frame's seconds per FRAME_PHASES
         self.last_pixels = None
         self._last_step = float("-inf")
 
@@ -372,7 +378,9 @@ class ViewerWindow:
         if fb[0] <= 0 or fb[1] <= 0 or win[0] <= 0 or win[1] <= 0:   # minimised
             glfw.wait_events_timeout(0.1)
             return True
-        start = self._last_step = self.clock()
+        clock = self.clock
+        start = self._last_step = clock()
+        marks = [start]
         state.tick(start)
         mesh = f" - {state.mesh_label()}" if state.is_scene else ""
         title = f"semisharp - {Path(state.path).name}{mesh}{' *' if state.dirty else ''}"
@@ -398,13 +406,20 @@ class ViewerWindow:
             self._text_click = False
 
         self._update_hover()
+        marks.append(clock())
         self.scene.sync(state)
+        self._finish_for_profile()
+        marks.append(clock())
         drawn = self.scene.draw(state, fb, (fb[0] / win[0], fb[1] / win[1]), state.multisample_now())
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())   # into the scene's picture
+        self._finish_for_profile()
+        marks.append(clock())
         if state.screenshot_requests:
             self._save_screenshots()
         self.scene.present()
         glfw.swap_buffers(self.window)
+        marks.append(clock())
+        self.frame_phases = dict(zip(FRAME_PHASES, (b - a for a, b in zip(marks, marks[1:]))))
         for mesh, half in drawn:
             state.plan_drawn(half, mesh)
         self.frames += 1
@@ -414,6 +429,12 @@ class ViewerWindow:
         if state.view.animate:
             state.animation_frames.append(state.frame_times[-1])
         return True
+
+    def _finish_for_profile(self) -> None:
+        """With ``profile`` set (the bench), wait for the GL work queued so far, so that each phase
+        of ``frame_phases`` holds its own GPU time (else it lands wherever the driver waits)."""
+        if self.profile:
+            self.ctx.finish()
 
     def idle(self) -> bool:
         """Whether the picture is settled: no input since the last frame and none for a few frames

@@ -27,6 +27,8 @@ class Done:
     error: BaseException | None
     seconds: float
     tag: Any = None
+    started_at: float = 0.0     # the clock when the job began and ended (the phases of a latency)
+    finished_at: float = 0.0
 
 
 class Worker:
@@ -109,10 +111,10 @@ class Worker:
                 value = job()
             except BaseException as exc:   # reported to the window's thread, which shows it
                 error = exc
-            seconds = self.clock() - start
+            end = self.clock()
             with self._lock:
                 self._running = None
-                self._done.append(Done(slot, ticket, value, error, seconds, tag))
+                self._done.append(Done(slot, ticket, value, error, end - start, tag, start, end))
                 self._lock.notify_all()
             notify = self.on_done
             if notify is not None:
