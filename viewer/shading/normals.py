@@ -101,8 +101,15 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
     else:
         # the rows that may change: regular rows with an entry that reads a sharp source vertex, and
         # every sector slot
-        sharp_entries = np.flatnonzero(np.take(source_sharp, mask.indices))
-        hit = np.searchsorted(mask.offsets, sharp_entries, side="right") - 1
+        near = _triangle_near_rows(target, target_corner_to_source_face, source, source_sharp)
+        if near is None:
+            sharp_entries = np.flatnonzero(np.take(source_sharp, mask.indices))
+            hit = np.searchsorted(mask.offsets, sharp_entries, side="right") - 1
+        else:                    # only the rows near a sharp source vertex looked at
+            starts = mask.offsets[near]
+            sizes = mask.offsets[near + 1] - starts
+            reads = np.take(source_sharp, np.take(mask.indices, run_ranges(starts, sizes)))
+            hit = np.repeat(near, sizes)[reads]
         regular = hit[np.concatenate([[True], hit[1:] != hit[:-1]])] if hit.size else hit
         if regular.size == 0 and nt == V:
             return as_is
@@ -115,6 +122,33 @@ def slot_table(mask: Table, target: Slots, target_corner_to_source_face: np.ndar
     if cand.size == 0:
         return as_is
     return PatchedTable(mask, cand, patch, nt)
+
+
+def _triangle_near_rows(target: Slots, target_corner_to_source_face: np.ndarray, source: Level,
+                        source_sharp: np.ndarray) -> np.ndarray | None:
+    """The target vertices whose mask rows can read a sharp source vertex (sorted), where the
+    source is a level of triangles and the target the level itself (a limit row reads its vertex
+    and edge neighbours: the vertices of the triangles at sharp vertices) or its Loop child (also the
+    edge points of those triangles' edges: an edge point reads its ends and opposite vertices);
+    else None (every entry looked at)."""
+    if source.face_size != 3:
+        return None
+    V, E = source.num_vertices, source.num_edges
+    c2f = target_corner_to_source_face
+    num_targets = target.sectors.ring_offsets.shape[0] - 1
+    limit = c2f is source.corner_face and num_targets == V
+    child = num_targets == V + E and c2f.shape[0] == 4 * source.num_corners
+    if not (limit or child):
+        return None
+    ring_offsets, ring = source.ring
+    sharp_v = np.flatnonzero(source_sharp)
+    at_sharp = np.take(ring, run_ranges(ring_offsets[sharp_v], ring_offsets[sharp_v + 1] - ring_offsets[sharp_v]))
+    corners = (at_sharp // 3 * 3)[:, None] + np.arange(3)          # every corner of their triangles
+    near = np.zeros(num_targets, bool)
+    near[np.take(source.face_indices, corners)] = True
+    if child:
+        near[V + np.take(source.corner_edge, corners)] = True
+    return np.flatnonzero(near)
 
 
 def _quad_layout(target: Slots, target_corner_to_source_face: np.ndarray, source: Level) -> str | None:
