@@ -71,9 +71,9 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
         sector_start = offsets[:-1].copy()
         sector_faces = counts.copy()
     else:
-        sector_vertex = np.repeat(np.arange(V), nsec)
-        sector_start = np.repeat(offsets[:-1], nsec)      # ring start (for vertices without splits)
-        sector_faces = np.repeat(counts, nsec)
+        sector_vertex = np.repeat(np.arange(V), nsec)     # (then per sector by it: a gather is faster than a repeat)
+        sector_start = np.take(offsets, sector_vertex)   # ring start (for vertices without splits)
+        sector_faces = np.take(counts, sector_vertex)
     if split_pos.size:
         # vertices with splits: the j-th split (from 0) of v starts sector sec_base[v] + j; positions
         # before v's first split belong to its last sector (the fan wraps around the ring)
@@ -98,7 +98,7 @@ def compute_sectors(lvl: Level, sharpness: np.ndarray | None = None) -> Sectors:
         sector_faces[own] = np.bincount(np.searchsorted(own, ring_sector[pos]), minlength=own.shape[0])
     # interior vertices of one split (a dart) or none: cyclic; per vertex, then per sector
     cyclic_v = ~boundary_v & (m <= 1)
-    sector_cyclic = cyclic_v if one_each else np.repeat(cyclic_v, nsec)
+    sector_cyclic = cyclic_v if one_each else np.take(cyclic_v, sector_vertex)
     # a corner's sector: its vertex's one sector (its vertex, where every vertex has one), but at
     # vertices with splits
     corner_sector = np.array(lvl.face_indices, np.int64) if one_each else np.take(sec_base[:-1], lvl.face_indices)

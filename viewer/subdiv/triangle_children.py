@@ -61,7 +61,7 @@ def child_topology(lvl: Level) -> Level:
     tri[:, :, 1] = m_out
     _shifted(m_out, tri[:, :, 2], -1)                 # m_in: the previous corner's m_out
     child_fv = _fill_faces(tri, m_out)
-    child_fo = np.arange(4 * F + 1, dtype=np.int64) * 3
+    child_fo = np.arange(0, 12 * F + 1, 3, dtype=np.int64)
     # child edges: the halves (edges[e, 0], m_e), (m_e, edges[e, 1]), then the inner edges (m_out, m_in)
     child_edges = np.empty((2 * E + C, 2), np.int64)
     halves = child_edges[:2 * E].reshape(E, 4)
