@@ -706,6 +706,9 @@ class Panel:
         building = state.building()
         if building:
             rows.append(("", "building " + ", ".join(building) + "..."))
+        note = state.interactive_note()
+        if note is not None:
+            rows.append(("picture", note))
         times = np.asarray(state.frame_times, np.float64) * 1e3
         if len(times):
             recent = times[-30:]

@@ -34,6 +34,14 @@ from .picking import VISIBLE_BEHIND, View, element_sizes
 from .state import HALVES, ViewerState, one_line
 
 SAMPLES = 4
+# the interactive picture (while the camera moves, a slider drags, an edit reaches the screen): the
+# surface drawn some levels coarser from the same tables (Renderer.draw's ``coarser``: fewer
+# triangles, what a software rasteriser spends most on) and/or into a smaller framebuffer scaled
+# up; the rungs of INTERACTIVE, cheapest last, (levels coarser, linear scale); Scene.adapt climbs
+# them by the last interactive frames' times to keep a frame within FRAME_BUDGET seconds
+INTERACTIVE = ((0, 1.0), (0, 0.75), (1, 0.75), (1, 0.5), (2, 0.5), (2, 0.35), (3, 0.35), (3, 0.25))
+FIRST_INTERACTIVE = 3                # the rung an interactive picture starts at
+FRAME_BUDGET = 0.05                  # seconds: >= 20 frames a second
 # highlight colours (r, g, b, a) and sizes in pixels (times the framebuffer's scale): cyan and
 # magenta, hues the cage's sharpness ramp (dark grey, green through yellow to red) never takes
 SELECTED = (0.0, 0.78, 1.0, 1.0)
@@ -70,6 +78,13 @@ class Scene:
         self._size = None
         self._msaa = self._target = None
         self._owned: list = []
+        self._low = None                # the reduced picture's framebuffer (made on first use)
+        self._low_size = None
+        self._low_owned: list = []
+        self._upscale = self._upscale_vao = None
+        self.rung = FIRST_INTERACTIVE   # into INTERACTIVE, while interactive
+        self.reduced = 1.0              # the linear scale the last frame's 3D view was drawn at
+        self.coarser = 0                # and how many levels coarser its surfaces (at most)
         self.views: dict = {}           # half -> picking.View of the last frame
         self._frame_counter = 0
         self._positions: list = []      # per mesh: (control positions, key) of this frame
@@ -154,11 +169,15 @@ class Scene:
                 half.renderer.update(positions, options.averaging)
             else:
                 half.renderer.options = options          # set_plan evaluates with its averaging
+                # the control positions only where they changed since the renderer took them: an
+                # upload of them makes the pipeline evaluate every table again, where a local
+                # rebuild of the same positions evaluates only the rows the edit reaches
+                moved = half.positions_version != positions_key or half.document != shown.document
                 if half.document != shown.document:      # cage and highlights belong to the old mesh
                     half.renderer.set_cage(None)
                     half.renderer.set_highlights([])
                     half.cage = half.highlight = None
-                half.renderer.set_plan(shown.plan, positions)
+                half.renderer.set_plan(shown.plan, positions if moved else None)
             half.shown, half.fresh, half.document = shown, True, shown.document
             half.averaging, half.positions_version = options.averaging, positions_key
         renderer = half.renderer
@@ -286,22 +305,30 @@ class Scene:
         """The resolved picture of the last ``draw`` (the panel is drawn into it)."""
         return self._target
 
-    def draw(self, state: ViewerState, size, scale, multisample: bool = True) -> list:
+    def draw(self, state: ViewerState, size, scale, multisample: bool = True, interactive: bool = False) -> list:
         """Draw the view of ``state`` into a framebuffer of ``size`` pixels (``scale`` pixels per
         window unit), 4x multisampled unless ``multisample`` is False (or the driver has none);
-        returns (mesh, half) of the halves that showed a new plan for the first time."""
+        ``interactive``: as the rung ``rung`` of INTERACTIVE says (some levels coarser, into a
+        smaller framebuffer scaled up; never multisampled); returns (mesh, half) of the halves that showed a new plan for the first time."""
         size = (max(int(size[0]), 1), max(int(size[1]), 1))
         self._framebuffers(size)
-        self.multisampled = bool(multisample and self.samples)
+        full = size
+        self.pixel_scale = tuple(scale)    # of the full picture (picking reads its depth)
+        coarser, factor = INTERACTIVE[self.rung] if interactive else (0, 1.0)
+        if factor < 1.0:
+            size = (max(int(round(size[0] * factor)), 1), max(int(round(size[1] * factor)), 1))
+            self._reduced_framebuffer(size)
+            scale = (scale[0] * size[0] / full[0], scale[1] * size[1] / full[1])
+        self.reduced, self.coarser = factor, coarser
+        self.multisampled = bool(multisample and self.samples and factor == 1.0)
         ctx = self.ctx
-        msaa = self._msaa if self.multisampled else self._target
+        msaa = self._low if factor < 1.0 else self._msaa if self.multisampled else self._target
         msaa.use()
         ctx.viewport = (0, 0, *size)
         msaa.clear(*state.view.background, 1.0, depth=1.0)
         light = state.view.light()
         drawn = []
         self.views = {}
-        self.pixel_scale = tuple(scale)
         difference = state.difference_shown()
         for name, rect in state.half_rects():
             viewport = _pixels(rect, size, scale)
@@ -323,13 +350,65 @@ class Scene:
                     drawn += self._first_draw(half, i, name) + self._first_draw(right, i, "right")
                 else:
                     half.renderer.draw(msaa, camera, state.options[name], light=light, viewport=viewport,
-                                       xray=state.view.xray)
+                                       xray=state.view.xray, coarser=coarser)
                     drawn += self._first_draw(half, i, name)
         if self.multisampled:
             ctx.copy_framebuffer(self._target, msaa)
+        elif factor < 1.0:
+            self._scale_up(full)
         self._target.use()
-        ctx.viewport = (0, 0, *size)
+        ctx.viewport = (0, 0, *full)
         return drawn
+
+    def _reduced_framebuffer(self, size) -> None:
+        """The framebuffer of the reduced picture: a colour and a depth texture of ``size``."""
+        if size == self._low_size:
+            return
+        for obj in self._low_owned:
+            obj.release()
+        ctx = self.ctx
+        color = ctx.texture(size, 4)
+        color.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        depth = ctx.depth_texture(size)
+        depth.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        depth.compare_func = ""                 # read as values, not compared
+        self._low = ctx.framebuffer([color], depth)
+        self._low_owned = [self._low, color, depth]
+        self._low_size = size
+
+    def _scale_up(self, full) -> None:
+        """Draw the reduced picture's colour over the whole picture (filtered); its depth stays in
+        the reduced framebuffer (Scene.surface_depth reads it there)."""
+        ctx = self.ctx
+        if self._upscale is None:
+            from ..gpu import programs
+            self._upscale = programs.render_program(ctx, "upscale.vert", "upscale.frag")
+            self._upscale_vao = ctx.vertex_array(self._upscale, [])
+        _, color, _ = self._low_owned
+        self._target.use()
+        ctx.viewport = (0, 0, *full)
+        color.use(0)
+        self._upscale["color_image"] = 0
+        ctx.disable(moderngl.DEPTH_TEST)
+        self._upscale_vao.render(moderngl.TRIANGLES, vertices=3)
+        ctx.enable(moderngl.DEPTH_TEST)
+
+    def interactive_picture(self) -> tuple:
+        """(levels coarser, linear scale) the next interactive frame is drawn at: its rung, the
+        levels no more than the drawn surfaces allow (Renderer.coarser_steps)."""
+        steps, factor = INTERACTIVE[self.rung]
+        renderers = [h.renderer for h in self.all_halves() if h.renderer is not None]
+        if steps and renderers:
+            steps = max(r.coarser_steps(steps) for r in renderers)
+        return steps, factor
+
+    def adapt(self, frame_seconds: float) -> None:
+        """After an interactive frame of ``frame_seconds``: a cheaper rung where it took longer than
+        FRAME_BUDGET, a dearer one where it took under a third of it (a rung about halves the work)."""
+        if frame_seconds > FRAME_BUDGET and self.rung < len(INTERACTIVE) - 1:
+            self.rung += 1
+        elif frame_seconds < FRAME_BUDGET / 3 and self.rung > 0:
+            self.rung -= 1
 
     @staticmethod
     def _first_draw(half: _Half, mesh: int, name: str) -> list:
@@ -343,6 +422,10 @@ class Scene:
         (inf where nothing was drawn), read from the picture's depth buffer."""
         sx, sy = self.pixel_scale
         w, h = self._size
+        source = self._target
+        if self.reduced < 1.0:           # the last frame's depth is the reduced picture's
+            lw, lh = self._low_size
+            sx, sy, w, h, source = sx * lw / w, sy * lh / h, lw, lh, self._low
 
         def depth(points):
             pts = np.asarray(points, np.float64).reshape(-1, 2)
@@ -352,7 +435,7 @@ class Scene:
             py = np.clip(h - 1 - np.floor(pts[:, 1] * sy).astype(int), 0, h - 1)     # GL rows go up
             x0, y0 = int(px.min()), int(py.min())
             bw, bh = int(px.max()) - x0 + 1, int(py.max()) - y0 + 1
-            data = self._target.read(viewport=(x0, y0, bw, bh), attachment=-1, dtype="f4", components=1,
+            data = source.read(viewport=(x0, y0, bw, bh), attachment=-1, dtype="f4", components=1,
                                      alignment=1)
             block = np.frombuffer(data, np.float32).reshape(bh, bw)
             return view.depth_from_buffer(block[py - y0, px - x0])
@@ -375,10 +458,13 @@ class Scene:
                 half.renderer.release()
                 half.renderer = None
         self.difference.release()
-        for obj in self._owned:
+        for obj in self._owned + self._low_owned:
             obj.release()
-        self._owned = []
-        self._size = None
+        self._owned, self._low_owned = [], []
+        self._size = self._low_size = None
+        if self._upscale_vao is not None:
+            self._upscale_vao.release()
+            self._upscale_vao = None
 
 
 def element_slack(topo, positions, mode: str) -> np.ndarray:

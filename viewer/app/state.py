@@ -128,6 +128,7 @@ class ViewSettings:
     show_help: bool = False
     selection_mode: str = "edge"        # one of viewer.app.picking.MODES
     xray: bool = False                  # pick (and highlight) cage elements hidden behind the surface too
+    reduce_while_moving: bool = True    # interactive frames at a reduced resolution (ViewerState.interactive_now)
     animate: bool = False               # deform the control points over time (a wave)
 
     def light(self) -> tuple:
@@ -184,6 +185,7 @@ class ViewerState:
         self.frame_times = deque(maxlen=FRAME_HISTORY)  # seconds
         self.view_rect = (0.0, 0.0, 1.0, 1.0)   # the 3D view in window coordinates (x, y, w, h; y down)
         self.last_motion = float("-inf")        # the clock at the last camera motion
+        self.interactive_picture = (0, 1.0)     # (levels coarser, linear scale) the window draws at now
         self.gpu_name = ""
         self.animation_start = clock()
         self.animation_frames = deque(maxlen=60)           # frame seconds while animating
@@ -640,6 +642,24 @@ class ViewerState:
             return (self.clock() - self.last_motion >= MOTION_SETTLE and not self.building()
                     and not self.edit_waits_for_screen())
         return mode == "always"
+
+    def interactive_now(self) -> bool:
+        """Whether this frame is an interactive one (ViewSettings.reduce_while_moving): the camera
+        moved or a slider dragged less than MOTION_SETTLE ago, or an edit's new plan waits for the
+        screen.  The window then draws the 3D view at a reduced resolution that keeps it at 20
+        frames a second or more (viewer/app/scene.py), and the full picture once still."""
+        if not self.view.reduce_while_moving or self.view.animate:
+            return False
+        return self.clock() - self.last_motion < MOTION_SETTLE or self.edit_waits_for_screen()
+
+    def interactive_note(self) -> str | None:
+        """What the status area says while the picture is reduced (None: the full picture)."""
+        steps, factor = self.interactive_picture
+        if not steps and factor >= 1.0:
+            return None
+        parts = ([f"{steps} level{'s' if steps > 1 else ''} coarser"] if steps else []) \
+            + ([f"{factor * 100:.0f}% resolution"] if factor < 1.0 else [])
+        return f"moving: {', '.join(parts)}; the full picture when still"
 
     def edit_waits_for_screen(self) -> bool:
         """Whether the plan of an edit is ready and not drawn yet: that frame is drawn without

@@ -388,6 +388,8 @@ class ViewerWindow:
             glfw.set_window_title(self.window, title)
             self._title = title
 
+        interactive = state.interactive_now()
+        state.interactive_picture = self.scene.interactive_picture() if interactive else (0, 1.0)
         imgui.backends.opengl3_new_frame()
         imgui.backends.glfw_new_frame()
         imgui.new_frame()
@@ -410,7 +412,8 @@ class ViewerWindow:
         self.scene.sync(state)
         self._finish_for_profile()
         marks.append(clock())
-        drawn = self.scene.draw(state, fb, (fb[0] / win[0], fb[1] / win[1]), state.multisample_now())
+        drawn = self.scene.draw(state, fb, (fb[0] / win[0], fb[1] / win[1]), state.multisample_now(),
+                                interactive)
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())   # into the scene's picture
         self._finish_for_profile()
         marks.append(clock())
@@ -426,6 +429,8 @@ class ViewerWindow:
         self._quiet_frames = 0 if self._events != self._events_seen else self._quiet_frames + 1
         self._events_seen = self._events
         state.frame_times.append(self.clock() - start)
+        if interactive:
+            self.scene.adapt(state.frame_times[-1])    # the next interactive frame's resolution
         if state.view.animate:
             state.animation_frames.append(state.frame_times[-1])
         return True
@@ -439,7 +444,7 @@ class ViewerWindow:
     def idle(self) -> bool:
         """Whether the picture is settled: no input since the last frame and none for a few frames
         before (ImGui needs them to settle its hover states), no screenshot due, no new plan to
-        show, multisampled as asked.  While the worker builds, the few frames are not waited for:
+        show, multisampled as asked, drawn at full resolution once no longer interactive.  While the worker builds, the few frames are not waited for:
         the "building..." note is drawn already, and not drawing leaves the worker the processor
         (and Python's interpreter lock); they follow when the new plan is shown."""
         state = self.state
@@ -449,7 +454,8 @@ class ViewerWindow:
             return False
         return (settled and self._events == self._events_seen and not state.screenshot_requests
                 and not state.frame_pending and not any(h.fresh for h in self.scene.all_halves())
-                and (self.scene.multisampled or not state.multisample_now() or not self.scene.samples))
+                and (self.scene.multisampled or not state.multisample_now() or not self.scene.samples)
+                and (self.scene.reduced >= 1.0 or state.interactive_now()))
 
     def typing(self) -> bool:
         """Whether keys go to a text field of the panel: one is active (also in the frame that
@@ -488,6 +494,9 @@ class ViewerWindow:
             journal = self.state.journal_wait()
             if journal is not None:
                 timeout = min(timeout, max(journal, 0.0))
+            if self.scene.reduced < 1.0:      # the full picture once still, not an idle wait later
+                from .state import MOTION_SETTLE
+                timeout = min(timeout, max(self.state.last_motion + MOTION_SETTLE - self.clock(), 0.0))
             self._glfw.wait_events_timeout(timeout)
             if journal is not None and self.state.journal_wait() <= 0:
                 return self.step()

@@ -80,6 +80,41 @@ def fan_triangles(faces: Faces) -> np.ndarray:
     return np.stack([first, first + j, first + j + 1], axis=1).ravel().astype(np.int32)
 
 
+def coarser_quads(faces: Faces, steps: int) -> np.ndarray | None:
+    """(Q, 4) face-corner ids of the faces ``steps`` levels coarser than ``faces``, each corner one
+    of a face of ``faces`` (drawn with that corner's vertex and normal slot), or None where
+    ``faces`` are not laid out as Catmull-Clark refines quads.
+
+    A refined quad level holds four children per parent quad, in the parent's corner order; child
+    k is (vertex child of the parent's corner k, edge child, face point, edge child of the edge
+    before), so its corner 2 is the face point all four share, its corner 1 the edge point child
+    k + 1 has as corner 3, and the parent quad is the corners 0 of its four children.  Each step
+    checks that and takes those corners; a level with holes, triangles (Loop) or the polygons of
+    level 0 is not so laid out.  The coarse surface passes through level-L limit points with their
+    limit normals, as the full one does: a cheaper picture of the same surface (the viewer draws it
+    while the camera moves).
+    """
+    off = np.asarray(faces.offsets, np.int64)
+    idx = np.asarray(faces.indices, np.int64)
+    if len(off) < 2 or not np.all(np.diff(off) == 4):
+        return None
+    quads = off[:-1, None] + np.arange(4)           # the faces' own corners
+    for _ in range(steps):
+        if len(quads) == 0 or len(quads) % 4:
+            return None
+        groups = quads.reshape(-1, 4, 4)            # parent, child k, corner j
+        v = idx[groups]
+        if not (np.all(v[:, :, 2] == v[:, :1, 2]) and np.all(v[:, :, 1] == np.roll(v[:, :, 3], -1, axis=1))):
+            return None
+        quads = groups[:, :, 0]
+    return quads
+
+
+def quad_triangles(quads: np.ndarray) -> np.ndarray:
+    """(3 T,) int32: quads (Q, 4) of face-corner ids fanned as fan_triangles fans a face."""
+    return np.asarray(quads, np.int64)[:, [0, 1, 2, 0, 2, 3]].ravel().astype(np.int32)
+
+
 # --------------------------------------------------------------------------- frame memory (llvmpipe)
 
 # llvmpipe (Mesa's software rasteriser) bins each frame's triangles into memory it allocates with
@@ -137,6 +172,7 @@ class Renderer:
         self._wire = None            # (edges buffer, edge count) of the drawn faces, made on first use
         self._owns_pipeline = pipeline is None
         self._surfaces: dict = {}    # (mode, normal field) -> (program, vertex array), see _surface
+        self._coarser: dict = {}     # steps -> (index buffer, corners, {(mode, normals): vertex array}) or None
         self.pipeline = pipeline
         try:
             if pipeline is None:
@@ -181,6 +217,41 @@ class Renderer:
             made = self._surfaces[(mode, normals)] = (prog, vao)
         return made
 
+    def coarser_steps(self, steps: int) -> int:
+        """The most levels, up to ``steps``, that the surface can be drawn coarser (coarser_quads;
+        never below level 1)."""
+        steps = min(int(steps), max(self.plan.level - 1, 0))
+        while steps > 0 and self._coarse(steps) is None:
+            steps -= 1
+        return steps
+
+    def _coarse(self, steps: int):
+        """(index buffer, corner count, vertex arrays) of the surface ``steps`` levels coarser, or None."""
+        if steps not in self._coarser:
+            quads = coarser_quads(self.plan.faces, steps)
+            if quads is None:
+                self._coarser[steps] = None
+            else:
+                triangles = quad_triangles(quads)
+                self._coarser[steps] = (int_buffer(self.ctx, triangles), len(triangles), {})
+        return self._coarser[steps]
+
+    def _coarse_vao(self, steps: int, mode: str, normals: str) -> tuple[moderngl.VertexArray, int]:
+        buffer, count, vaos = self._coarse(steps)
+        prog, _ = self._surface(mode, normals)
+        vao = vaos.get((mode, normals))
+        if vao is None:
+            vao = vaos[(mode, normals)] = self.ctx.vertex_array(prog, [], index_buffer=buffer, index_element_size=4)
+        return vao, count
+
+    def _release_coarser(self) -> None:
+        for made in self._coarser.values():
+            if made is not None:
+                for vao in made[2].values():
+                    vao.release()
+                made[0].release()
+        self._coarser = {}
+
     def __enter__(self) -> "Renderer":
         return self
 
@@ -205,6 +276,7 @@ class Renderer:
             fill_buffer(self.triangle_index, triangles)
             self.num_triangle_corners = len(triangles)
             self._release_wire()
+            self._release_coarser()
         if not (same_faces and np.array_equal(old.corner_slot, plan.corner_slot)):
             fill_buffer(self.draw_slot, np.asarray(plan.corner_slot, np.int32))
         self.plan = plan
@@ -337,7 +409,7 @@ class Renderer:
         prog["projection"].write(np.asarray(camera.projection, np.float32).T.tobytes())
 
     def draw(self, fbo: moderngl.Framebuffer, camera: Camera, options: Options | None = None,
-             light=DEFAULT_LIGHT, viewport=None, xray: bool = False) -> None:
+             light=DEFAULT_LIGHT, viewport=None, xray: bool = False, coarser: int = 0) -> None:
         """Draw the surface (the wireframe, the cage and the highlights over it) into ``fbo`` with
         ``camera``; does not clear.
 
@@ -346,6 +418,8 @@ class Renderer:
         tables, so they may change every frame.  ``light``: the light (and isophote) direction in
         view space.  ``viewport``: (x, y, w, h) in the framebuffer, default all of it.  ``xray``:
         the cage and the highlights at full strength behind the surface too (else dimmed there).
+        ``coarser``: the surface that many levels coarser (``coarser_steps``; no wireframe), the
+        cheap picture of an interactive frame.
         """
         ctx, p = self.ctx, self.pipeline
         opts = options if options is not None else self.options
@@ -367,12 +441,16 @@ class Renderer:
                 prog[name] = float(DIFFERENCE_RANGE_DEGREES)
             else:                  # an Options field of that name (picture_modes)
                 prog[name] = float(getattr(opts, name))
-        wire = bool(opts.wireframe) and self.num_triangle_corners > 0
+        coarser = self.coarser_steps(coarser) if coarser > 0 else 0
+        corners = self.num_triangle_corners
+        if coarser:
+            vao, corners = self._coarse_vao(coarser, opts.mode, opts.normals)
+        wire = bool(opts.wireframe) and self.num_triangle_corners > 0 and not coarser
         if wire:   # the surface a little behind its own edges, so that they pass the depth test
             ctx.polygon_offset = WIRE_POLYGON_OFFSET
         try:
-            if self.num_triangle_corners:
-                vao.render(moderngl.TRIANGLES, vertices=self.num_triangle_corners)
+            if corners:
+                vao.render(moderngl.TRIANGLES, vertices=corners)
         finally:
             if wire:
                 ctx.polygon_offset = (0.0, 0.0)
@@ -490,6 +568,7 @@ class Renderer:
         self.set_cage(None)
         self._release_highlights()
         self._release_wire()
+        self._release_coarser()
         for obj in self._owned:
             obj.release()
         self._owned.clear()
