@@ -92,6 +92,10 @@ def test_the_edits_layer_opens_as_the_edited_scene_and_the_stage_is_untouched(sc
     stage = Usd.Stage.Open(str(out))                             # everything else from the stage below
     assert UsdGeom.PrimvarsAPI(stage.GetPrimAtPath("/Set/B")).GetPrimvar("displayColor").Get()[0] == Gf.Vec3f(1, 0, 0)
     assert stage.GetDefaultPrim().GetPath() == Sdf.Path("/Set")
+    assert layer.pseudoRoot.GetInfo("upAxis") == "Z" and layer.pseudoRoot.GetInfo("metersPerUnit") == 0.01
+    checker = pytest.importorskip("pxr.UsdValidation").ValidationRegistry().GetOrLoadValidatorByName(
+        "usdGeomValidators:StageMetadataChecker")
+    assert [e.GetMessage() for e in checker.Validate(stage)] == []
 
 
 def test_saving_again_into_the_edits_layer_keeps_the_other_meshes_edits(scene_file):

@@ -124,11 +124,14 @@ def _edits_layer(stage_path, edited, out_path, modules_all):
         layer = Sdf.Layer.CreateAnonymous(EDITS_SUFFIX)
         layer.subLayerPaths = [_relative(Path(os.path.abspath(stage_path)), out_path)]
         source = Sdf.Layer.FindOrOpen(str(stage_path))
-        if source is not None:              # the stage's frame, said again where tools read it first
-            for key in ("upAxis", "metersPerUnit", "defaultPrim", "startTimeCode", "endTimeCode",
-                        "timeCodesPerSecond"):
+        if source is not None:              # the stage's metadata: a stage reads it from its root layer
+            for key in ("defaultPrim", "startTimeCode", "endTimeCode", "timeCodesPerSecond",
+                        "framesPerSecond"):
                 if source.pseudoRoot.HasInfo(key):
                     layer.pseudoRoot.SetInfo(key, source.pseudoRoot.GetInfo(key))
+        below = Usd.Stage.Open(str(stage_path))     # its frame, authored (USD's fallbacks where it says none)
+        layer.pseudoRoot.SetInfo("upAxis", str(UsdGeom.GetStageUpAxis(below)))
+        layer.pseudoRoot.SetInfo("metersPerUnit", float(UsdGeom.GetStageMetersPerUnit(below)))
     data = dict(layer.customLayerData)
     data[EDITS_MARK] = 1
     layer.customLayerData = data
