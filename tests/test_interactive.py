@@ -139,13 +139,22 @@ def test_an_edit_reaches_the_screen_in_an_interactive_frame(open_viewer, monkeyp
 def test_the_rung_follows_the_frame_times(open_viewer):
     viewer = _viewer(open_viewer, level=2)
     scene = viewer.scene
-    scene.rung = 0
-    scene.adapt(FRAME_BUDGET * 1.5)
+    scene.rung, scene._rung_seconds = 0, {}
+    scene.adapt(FRAME_BUDGET * 1.5)                 # too slow: a cheaper rung
     assert scene.rung == 1
-    scene.adapt(FRAME_BUDGET * 0.6)                 # within the budget, not far: stays
+    scene.adapt(FRAME_BUDGET * 0.6)                 # fits, and the dearer rung is known too slow: stays
     assert scene.rung == 1
-    scene.adapt(FRAME_BUDGET * 0.2)
-    assert scene.rung == 0
+    scene.adapt(FRAME_BUDGET * 0.8)
+    assert scene.rung == 1
+    scene.rung = 3                                  # untried dearer rung: tried when this one is fast
+    scene.adapt(FRAME_BUDGET * 0.6)
+    assert scene.rung == 3
+    scene.adapt(FRAME_BUDGET * 0.3)
+    assert scene.rung == 2
+    scene.adapt(FRAME_BUDGET * 0.5)                 # rung 1's frames (a mean of 0.7) fit: back up
+    assert scene.rung == 1
+    scene.adapt(FRAME_BUDGET * 0.5)                 # rung 0's did not: stays
+    assert scene.rung == 1
     for _ in range(2 * len(INTERACTIVE)):
         scene.adapt(1.0)
     assert scene.rung == len(INTERACTIVE) - 1      # the cheapest, no further

@@ -555,13 +555,14 @@ def run_bench(json_path: str | None, quick: bool = False, against_opensubdiv: bo
 #                           of WINDOW_MOTION_FRAMES frames after a few to start the motion
 #     still_frame_ms        a frame once the camera is still and the full picture drawn (multisampled)
 #     interactive_note      what the status area says while the camera moves (the reduced picture)
+#     load_average          the machine's one-minute load after the case (the spinner counts 1)
 
 WINDOW_SIZE = (1280, 800)
 WINDOW_LEVELS = (3, 4)
 WINDOW_EDITS = 5
 WINDOW_MOTION_FRAMES = 30
 WINDOW_FIELDS = ("model", "level", "load", "faces", "window_edit_ms", "window_edit_phases",
-                 "interactive_frame_ms", "still_frame_ms", "interactive_note")
+                 "interactive_frame_ms", "still_frame_ms", "interactive_note", "load_average")
 EDIT_TIMEOUT_S = 60.0
 
 
@@ -674,6 +675,8 @@ def window_case(model: str, path: Path, level: int, load: str, tmp: Path, edits:
         row["interactive_note"] = note
         still = window_still(viewer)
         row["still_frame_ms"] = statistics.median(still)
+    # the machine's load over the last minute, after the case (another user's work shows here)
+    row["load_average"] = round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None
     copy.unlink(missing_ok=True)
     return row
 

@@ -38,7 +38,7 @@ SAMPLES = 4
 # surface drawn some levels coarser from the same tables (Renderer.draw's ``coarser``: fewer
 # triangles, what a software rasteriser spends most on) and/or into a smaller framebuffer scaled
 # up; the rungs of INTERACTIVE, cheapest last, (levels coarser, linear scale); Scene.adapt climbs
-# them by the last interactive frames' times to keep a frame within FRAME_BUDGET seconds
+# them by the interactive frames' times to keep a frame within FRAME_BUDGET seconds
 INTERACTIVE = ((0, 1.0), (0, 0.75), (1, 0.75), (1, 0.5), (2, 0.5), (2, 0.35), (3, 0.35), (3, 0.25))
 FIRST_INTERACTIVE = 3                # the rung an interactive picture starts at
 FRAME_BUDGET = 0.05                  # seconds: >= 20 frames a second
@@ -83,6 +83,7 @@ class Scene:
         self._low_owned: list = []
         self._upscale = self._upscale_vao = None
         self.rung = FIRST_INTERACTIVE   # into INTERACTIVE, while interactive
+        self._rung_seconds: dict = {}   # rung -> a running mean of its frames' seconds (adapt)
         self.reduced = 1.0              # the linear scale the last frame's 3D view was drawn at
         self.coarser = 0                # and how many levels coarser its surfaces (at most)
         self.views: dict = {}           # half -> picking.View of the last frame
@@ -404,11 +405,19 @@ class Scene:
 
     def adapt(self, frame_seconds: float) -> None:
         """After an interactive frame of ``frame_seconds``: a cheaper rung where it took longer than
-        FRAME_BUDGET, a dearer one where it took under a third of it (a rung about halves the work)."""
-        if frame_seconds > FRAME_BUDGET and self.rung < len(INTERACTIVE) - 1:
-            self.rung += 1
-        elif frame_seconds < FRAME_BUDGET / 3 and self.rung > 0:
-            self.rung -= 1
+        FRAME_BUDGET; a dearer one where that rung's last frames (a running mean) fit the budget,
+        or, not tried yet, where this frame took under half of it."""
+        times = self._rung_seconds
+        last = times.get(self.rung)
+        times[self.rung] = frame_seconds if last is None else 0.5 * (last + frame_seconds)
+        if frame_seconds > FRAME_BUDGET:
+            if self.rung < len(INTERACTIVE) - 1:
+                self.rung += 1
+            return
+        if self.rung > 0:
+            dearer = times.get(self.rung - 1)
+            if (dearer is None and frame_seconds < FRAME_BUDGET / 2) or (dearer is not None and dearer < 0.85 * FRAME_BUDGET):
+                self.rung -= 1
 
     @staticmethod
     def _first_draw(half: _Half, mesh: int, name: str) -> list:
