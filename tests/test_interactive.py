@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from viewer.app.scene import FRAME_BUDGET, INTERACTIVE
+from viewer.app.scene import FRAME_BUDGET, INTERACTIVE, RUNG_MEMORY
 from viewer.gpu.render import coarser_quads, quad_triangles
 from viewer.mesh.obj import read_obj
 from viewer.options import Options
@@ -155,6 +155,11 @@ def test_the_rung_follows_the_frame_times(open_viewer):
     assert scene.rung == 1
     scene.adapt(FRAME_BUDGET * 0.5)                 # rung 0's did not: stays
     assert scene.rung == 1
+    for _ in range(RUNG_MEMORY):                    # rung 0's time forgotten: it is tried again
+        scene.adapt(FRAME_BUDGET * 0.6)
+    assert scene.rung == 1
+    scene.adapt(FRAME_BUDGET * 0.4)
+    assert scene.rung == 0
     for _ in range(2 * len(INTERACTIVE)):
         scene.adapt(1.0)
     assert scene.rung == len(INTERACTIVE) - 1      # the cheapest, no further

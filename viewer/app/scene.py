@@ -41,6 +41,7 @@ SAMPLES = 4
 # them by the interactive frames' times to keep a frame within FRAME_BUDGET seconds
 INTERACTIVE = ((0, 1.0), (0, 0.75), (1, 0.75), (1, 0.5), (2, 0.5), (2, 0.35), (3, 0.35), (3, 0.25))
 FIRST_INTERACTIVE = 3                # the rung an interactive picture starts at
+RUNG_MEMORY = 30                     # interactive frames a rung's time is trusted for (Scene.adapt)
 FRAME_BUDGET = 0.05                  # seconds: >= 20 frames a second
 # highlight colours (r, g, b, a) and sizes in pixels (times the framebuffer's scale): cyan and
 # magenta, hues the cage's sharpness ramp (dark grey, green through yellow to red) never takes
@@ -83,7 +84,8 @@ class Scene:
         self._low_owned: list = []
         self._upscale = self._upscale_vao = None
         self.rung = FIRST_INTERACTIVE   # into INTERACTIVE, while interactive
-        self._rung_seconds: dict = {}   # rung -> a running mean of its frames' seconds (adapt)
+        self._rung_seconds: dict = {}   # rung -> (a running mean of its frames' seconds, when: adapt)
+        self._interactive_frames = 0
         self.reduced = 1.0              # the linear scale the last frame's 3D view was drawn at
         self.coarser = 0                # and how many levels coarser its surfaces (at most)
         self.views: dict = {}           # half -> picking.View of the last frame
@@ -405,18 +407,23 @@ class Scene:
 
     def adapt(self, frame_seconds: float) -> None:
         """After an interactive frame of ``frame_seconds``: a cheaper rung where it took longer than
-        FRAME_BUDGET; a dearer one where that rung's last frames (a running mean) fit the budget,
-        or, not tried yet, where this frame took under half of it."""
-        times = self._rung_seconds
+        FRAME_BUDGET; a dearer one where that rung's frames (a running mean, forgotten after
+        RUNG_MEMORY interactive frames: the view or the model changes) fit 85% of the budget, or,
+        not known, where this frame took under half of it."""
+        self._interactive_frames += 1
+        now, times = self._interactive_frames, self._rung_seconds
         last = times.get(self.rung)
-        times[self.rung] = frame_seconds if last is None else 0.5 * (last + frame_seconds)
+        mean = frame_seconds if last is None or now - last[1] > RUNG_MEMORY else 0.5 * (last[0] + frame_seconds)
+        times[self.rung] = (mean, now)
         if frame_seconds > FRAME_BUDGET:
             if self.rung < len(INTERACTIVE) - 1:
                 self.rung += 1
             return
         if self.rung > 0:
             dearer = times.get(self.rung - 1)
-            if (dearer is None and frame_seconds < FRAME_BUDGET / 2) or (dearer is not None and dearer < 0.85 * FRAME_BUDGET):
+            if dearer is not None and now - dearer[1] > RUNG_MEMORY:
+                dearer = None
+            if (dearer is None and frame_seconds < FRAME_BUDGET / 2) or (dearer is not None and dearer[0] < 0.85 * FRAME_BUDGET):
                 self.rung -= 1
 
     @staticmethod
