@@ -1,4 +1,4 @@
-"""viewer/bench.py's window bench (`semisharp bench --window`): the real viewer loop on Xvfb, one
+"""viewer/app/bench_window.py's window bench (`semisharp bench --window`): the real viewer loop on Xvfb, one
 quick case here, end to end; its JSON has the fields it promises and its phases add up to the
 latency it reports.  No timing target is asserted (a test machine's load decides those)."""
 
@@ -8,7 +8,8 @@ import json
 
 import pytest
 
-from viewer import bench, cli
+from viewer import cli
+from viewer.app import bench_window as bench
 from viewer.resources import default_model_path
 
 from helpers.viewer import display  # noqa: F401 (fixture)

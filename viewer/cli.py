@@ -591,7 +591,7 @@ def _cmd_bench(args) -> int:
     kw = dict(quick=args.quick, against_opensubdiv=args.against_opensubdiv)
     if getattr(args, "window", False):
         with _layer_of("bench"):
-            from .bench import run_window_bench
+            from .app.bench_window import run_window_bench
         run_bench, kw = run_window_bench, dict(quick=args.quick)
     if args.json is None:
         rc = run_bench(None, **kw)
