@@ -132,3 +132,63 @@ def test_a_rewritten_case_is_measured_from_an_obj_with_t_tags(tmp_path):
         assert np.array_equal(m.face_indices, original.face_indices)
         assert np.array_equal(m.crease_edges, original.crease_edges)
         assert np.array_equal(m.crease_sharpness, original.crease_sharpness)
+
+
+def _fake_tool(gl_eval_ms, returncode=0):
+    """A stand-in for OpenSubdiv's timing tool (nothing compiled): its JSON, or a failure."""
+    import subprocess
+
+    calls = []
+
+    def run(args, env):
+        calls.append((args, env))
+        if returncode:
+            return subprocess.CompletedProcess(args, returncode, "", "osd_timing: error: refused")
+        data = {"build_ms": 2.0, "eval_ms": 0.5, "opensubdiv": "3.5.0", "full_topology": "--full-topology" in args}
+        if "--no-gl" in args:
+            data.update(gl_eval_ms=None, gl_note="--no-gl", build_ms=3.0)
+        elif gl_eval_ms is None:
+            data.update(gl_eval_ms=None, gl_note="no OpenGL 4.3 core context (eglCreateContext failed)")
+        else:
+            data.update(gl_eval_ms=gl_eval_ms, gl_renderer="llvmpipe")
+        return subprocess.CompletedProcess(args, 0, json.dumps(data), "")
+    return run, calls
+
+
+def _bench_against_fake(tmp_path, monkeypatch, run):
+    monkeypatch.setattr(bench, "osd_missing", lambda: None)
+    monkeypatch.setattr(bench, "build_osd_tool", lambda: tmp_path / "osd_timing")
+    monkeypatch.setattr(bench, "_run_tool", run)
+    out = tmp_path / "bench.json"
+    assert bench.run_bench(str(out), quick=True, against_opensubdiv=True) == 0
+    return json.loads(out.read_text())["cases"][0]
+
+
+def test_against_opensubdiv_records_its_gl_evaluator_and_its_build_as_users_get_it(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "12345")
+    run, calls = _fake_tool(0.25)
+    row = _bench_against_fake(tmp_path, monkeypatch, run)
+    assert tuple(row) == bench.FIELDS + bench.OSD_FIELDS
+    assert {"osd_gl_eval_ms", "osd_build_as_users_ms"} <= set(bench.OSD_FIELDS)
+    assert row["osd_build_ms"] == 2.0 and row["osd_eval_ms"] == 0.5
+    assert row["osd_gl_eval_ms"] == 0.25 and row["osd_build_as_users_ms"] == 3.0
+    (first, _), (users, users_env) = calls
+    assert "--full-topology" not in first
+    assert "--full-topology" in users and "--no-gl" in users
+    assert not any(k.startswith("MALLOC_") for k in users_env)         # glibc's default heap
+    printed = capsys.readouterr().out
+    assert "GPU pos / OSD GL" in printed and "OSD as users" in printed
+
+
+def test_opensubdivs_gl_evaluator_is_null_with_a_note_where_its_context_is_missing(tmp_path, monkeypatch, capsys):
+    run, _ = _fake_tool(None)
+    row = _bench_against_fake(tmp_path, monkeypatch, run)
+    assert row["osd_gl_eval_ms"] is None and row["osd_build_ms"] == 2.0 and row["osd_build_as_users_ms"] == 3.0
+    assert "eglCreateContext failed" in capsys.readouterr().out
+
+
+def test_a_failing_opensubdiv_tool_leaves_its_fields_null_not_the_bench(tmp_path, monkeypatch):
+    run, _ = _fake_tool(None, returncode=2)
+    row = _bench_against_fake(tmp_path, monkeypatch, run)
+    assert all(row[k] is None for k in bench.OSD_FIELDS)
+    assert row["build_ms"] > 0

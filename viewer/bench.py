@@ -41,7 +41,18 @@ Per case (the JSON's fields, in this order):
     osd_build_ms, osd_eval_ms   (--against-opensubdiv) OpenSubdiv 3.5's Far refiner +
                          StencilTableFactory, and Osd::CpuEvaluator::EvalStencils on float positions,
                          for the same mesh and level (tools/osd_reference/osd_timing.cpp), run
-                         right after ours
+                         right after ours under this process's heap settings (viewer.memory), the
+                         last level holding only what interpolation needs
+    osd_gl_eval_ms       (--against-opensubdiv) OpenSubdiv's GPU evaluator on the same driver as
+                         ours: Osd::GLComputeEvaluator::EvalStencils over an Osd::GLStencilTableSSBO
+                         of that stencil table (positions only), in a headless EGL context, glFinish
+                         around each run; null where the tool could not make the context or was
+                         built without libosdGPU (the row's "osd" says why).  Compare it with
+                         apply_gpu_ms (every table) and apply_gpu_positions_ms (positions only)
+    osd_build_as_users_ms   (--against-opensubdiv) OpenSubdiv's build as its users get it: glibc's
+                         default heap (the tool run without this process's heap settings), -O2, one
+                         thread, fullTopologyInLastLevel (the last level's full topology, which our
+                         tables build too): osd_timing --full-topology
 
 Times are medians of REPEAT runs (``--quick``: QUICK_REPEAT) after one warm-up run, fewer (at least
 3) where the runs of one measure pass MEASURE_BUDGET_S; OpenSubdiv's, from its tool, are medians
@@ -81,7 +92,7 @@ OSD_INSTALL = "apt-get update && apt-get install -y libosd-dev g++"
 FIELDS = ("model", "level", "scheme", "control_faces", "vertices", "refine_build_ms", "build_ms",
           "table_entries", "table_bytes", "apply_cpu_ms", "apply_gpu_ms", "apply_gpu_positions_ms", "frame_ms",
           "edit_ms", "peak_rss_mb", "table_bytes_per_vertex", "gpu_bytes_per_vertex", "rss_bytes_per_vertex")
-OSD_FIELDS = ("osd_build_ms", "osd_eval_ms")
+OSD_FIELDS = ("osd_build_ms", "osd_eval_ms", "osd_gl_eval_ms", "osd_build_as_users_ms")
 FRAME_SIZE = (1280, 720)
 SYNTHETIC_SIZES = (24, 46, 92)       # cube-sphere grids: 3,456, 12,696 and 50,784 control quads
 LOOP_SIZE = 24                       # the Loop case: that grid's quads cut in two, 6,912 triangles
@@ -389,20 +400,43 @@ def osd_missing() -> str | None:
 def build_osd_tool() -> Path:
     out = OSD_TOOL_DIR / "build" / "osd_timing"
     src = OSD_TOOL_DIR / "osd_timing.cpp"
-    if not out.exists() or out.stat().st_mtime < src.stat().st_mtime:
+    script = OSD_TOOL_DIR / "build.sh"
+    if not out.exists() or out.stat().st_mtime < max(src.stat().st_mtime, script.stat().st_mtime):
         subprocess.run(["sh", str(OSD_TOOL_DIR / "build.sh"), "--timing", str(out)], check=True,
                        stdout=subprocess.DEVNULL)
     return out
 
 
+def _run_tool(args: list[str], env: dict) -> subprocess.CompletedProcess:
+    """Run OpenSubdiv's timing tool (one place, which the tests replace)."""
+    return subprocess.run(args, capture_output=True, text=True, timeout=900, env=env)
+
+
 def run_osd(tool: Path, path: Path, level: int, crease_method: str, repeat: int, scheme: str = "catmark") -> dict:
+    """OpenSubdiv's fields for one case: two runs of the tool, (1) under this process's heap
+    settings, last level minimal, with the GL compute evaluator; (2) as OpenSubdiv's users get it:
+    glibc's default heap, --full-topology, builds only."""
     loop = ["--loop"] if scheme == "loop" else []
-    out = subprocess.run([str(tool), str(path), str(level), crease_method, "--repeat", str(max(repeat, 3))] + loop,
-                         capture_output=True, text=True, timeout=900, env=dict(os.environ, **heap_environment()))
+    base = [str(tool), str(path), str(level), crease_method, "--repeat", str(max(repeat, 3))] + loop
+    row = {k: None for k in OSD_FIELDS}
+    out = _run_tool(base, dict(os.environ, **heap_environment()))
     if out.returncode != 0:
-        return {"osd_build_ms": None, "osd_eval_ms": None, "osd": out.stderr.strip()}
+        row["osd"] = out.stderr.strip() or f"osd_timing exited with {out.returncode}"
+        return row
     data = json.loads(out.stdout)
-    return {"osd_build_ms": data["build_ms"], "osd_eval_ms": data["eval_ms"], "osd": data}
+    row.update(osd_build_ms=data["build_ms"], osd_eval_ms=data["eval_ms"], osd_gl_eval_ms=data.get("gl_eval_ms"))
+    if row["osd_gl_eval_ms"] is None:
+        data.setdefault("gl_note", "the tool gave no gl_eval_ms")
+    default_heap = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
+    users = _run_tool(base + ["--full-topology", "--no-gl"], default_heap)
+    if users.returncode == 0:
+        as_users = json.loads(users.stdout)
+        row["osd_build_as_users_ms"] = as_users["build_ms"]
+        data["as_users"] = as_users
+    else:
+        data["as_users"] = users.stderr.strip() or f"osd_timing exited with {users.returncode}"
+    row["osd"] = data
+    return row
 
 
 # ------------------------------------------------------------------------------------ the report
@@ -418,7 +452,8 @@ COLUMNS = [("model", "model", "{}"), ("level", "L", "{}"), ("scheme", "scheme", 
            ("peak_rss_mb", "RSS MB", "{:.0f}"), ("table_bytes_per_vertex", "B/V tables", "{:.0f}"),
            ("gpu_bytes_per_vertex", "B/V GPU", "{:.0f}"), ("rss_bytes_per_vertex", "B/V RSS", "{:.0f}"),
            ("osd_build_ms", "OSD build", "{:.1f}"),
-           ("osd_eval_ms", "OSD eval", "{:.2f}")]
+           ("osd_eval_ms", "OSD CPU eval", "{:.2f}"), ("osd_gl_eval_ms", "OSD GL eval", "{:.2f}"),
+           ("osd_build_as_users_ms", "OSD build as users", "{:.1f}")]
 
 
 def _cell(row, spread, key, fmt) -> str:
@@ -442,16 +477,24 @@ def format_table(rows, spreads, columns=COLUMNS) -> str:
 
 
 def ratio_table(rows) -> str:
-    """Ours / OpenSubdiv's per case (< 1: faster than OpenSubdiv)."""
-    lines = ["ratios to OpenSubdiv (same run):  build / OSD build   refine / OSD build   "
-             "GPU all / OSD eval   GPU pos / OSD eval"]
+    """Ours / OpenSubdiv's per case (< 1: faster than OpenSubdiv).  Builds against OpenSubdiv's in
+    this run (heap as ours, last level minimal) and as its users get it (default heap, full
+    topology); the GPU against OpenSubdiv's GL compute evaluator (positions) on the same driver."""
+    lines = ["ratios to OpenSubdiv:  build / OSD build   build / OSD as users   refine / OSD build   "
+             "GPU all / OSD GL   GPU pos / OSD GL"]
+    notes = set()
     for r in rows:
-        if not r.get("osd_build_ms") or not r.get("osd_eval_ms"):
+        if not r.get("osd_build_ms"):
             continue
-        q = lambda a, b: f"{r[a] / r[b]:.2f}x" if r.get(a) is not None else "-"
+        q = lambda a, b: f"{r[a] / r[b]:.2f}x" if r.get(a) is not None and r.get(b) else "-"
         lines.append(f"  {r['model']:>20} L{r['level']}   {q('build_ms', 'osd_build_ms'):>8}   "
-                     f"{q('refine_build_ms', 'osd_build_ms'):>8}   {q('apply_gpu_ms', 'osd_eval_ms'):>8}   "
-                     f"{q('apply_gpu_positions_ms', 'osd_eval_ms'):>8}")
+                     f"{q('build_ms', 'osd_build_as_users_ms'):>8}   "
+                     f"{q('refine_build_ms', 'osd_build_ms'):>8}   {q('apply_gpu_ms', 'osd_gl_eval_ms'):>8}   "
+                     f"{q('apply_gpu_positions_ms', 'osd_gl_eval_ms'):>8}")
+        osd = r.get("osd")
+        if r.get("osd_gl_eval_ms") is None and isinstance(osd, dict) and osd.get("gl_note"):
+            notes.add(osd["gl_note"])
+    lines += [f"  OpenSubdiv's GL evaluator left out: {n}" for n in sorted(notes)]
     return "\n".join(lines)
 
 
@@ -520,6 +563,8 @@ def run_bench(json_path: str | None, quick: bool = False, against_opensubdiv: bo
     machine["gl_renderer"] = sorted({str(r.get("gpu")) for r in rows})
     if tool is not None:
         machine["opensubdiv"] = next((r["osd"]["opensubdiv"] for r in rows if isinstance(r.get("osd"), dict)), None)
+        machine["opensubdiv_gl_renderer"] = next((r["osd"].get("gl_renderer") for r in rows
+                                                  if isinstance(r.get("osd"), dict) and r["osd"].get("gl_renderer")), None)
     print(f"semisharp bench: times in ms, median of {repeat} after a warm-up (min-max); "
           f"{machine.get('cpu', machine['processor'])}, {machine['cpu_count']} cores; GPU: "
           f"{', '.join(machine['gl_renderer'])}")

@@ -9,13 +9,23 @@
 //           control vertices: generateIntermediateLevels = false, factorized; --intermediate
 //           keeps every level's stencils instead)
 //   eval    Osd::CpuEvaluator::EvalStencils on float xyz positions (one thread), every stencil
+//   gl_eval Osd::GLComputeEvaluator::EvalStencils (libosdGPU) over an Osd::GLStencilTableSSBO of
+//           the same table, float xyz positions in Osd::GLVertexBuffers, in a headless EGL
+//           OpenGL 4.3+ core context (no surface); glFinish before and after each run.  Where no
+//           such context can be made (or the tool was built without libosdGPU / EGL), gl_eval_ms
+//           is null and gl_note says why; the other timings are unaffected.
+//
+// --full-topology: RefineUniform with fullTopologyInLastLevel = true (the last level's edges and
+// their relations too, which a user who draws or edits the refined mesh needs; our tables build
+// them as well).  Without it the last level holds only what interpolation needs.
 //
 // Each is run once to warm up and then REPEAT times (fewer when one run takes longer than the
 // budget of about 3 s); it prints one JSON object: medians and min / max in milliseconds, the
 // refined vertex count, the stencil count and entries.
 //
 // Usage:  osd_timing SHAPE.obj LEVEL [uniform|chaikin] [--repeat N] [--intermediate] [--loop]
-// (--loop: Loop's scheme, for a mesh of triangles; else Catmull-Clark)
+//                    [--full-topology] [--no-gl]
+// (--loop: Loop's scheme, for a mesh of triangles; else Catmull-Clark; --no-gl: gl_eval left out)
 //
 // Not part of the product: nothing in viewer/ links it; bench builds it with build.sh when
 // libosd-dev and g++ are present.
@@ -28,10 +38,28 @@
 #include <opensubdiv/osd/cpuEvaluator.h>
 #include <opensubdiv/version.h>
 
+#ifndef OSD_TIMING_NO_GL
+#define GL_GLEXT_PROTOTYPES 1
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <opensubdiv/osd/opengl.h>
+#include <opensubdiv/osd/glComputeEvaluator.h>
+#include <opensubdiv/osd/glVertexBuffer.h>
+
+// libosdGPU calls OpenGL through function pointers of its own loader, which it fills (from the
+// libGL.so.1 it opens: glvnd's entry points, which dispatch to the EGL context made current)
+// only when the application asks; the loader's header is not installed, its entry point is
+// exported by libosdGPU.
+namespace OpenSubdiv { namespace internal { namespace GLLoader {
+bool applicationInitializeGL();
+} } }
+#endif
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -147,21 +175,71 @@ void putStats(char const * name, Stats const & s) {
                 name, s.median, name, s.min, name, s.max, name, s.runs);
 }
 
+#ifndef OSD_TIMING_NO_GL
+// A headless OpenGL 4.3+ core context through EGL: Mesa's surfaceless platform where it is
+// offered, else the default display; no surface (EGL_KHR_surfaceless_context).  Empty string on
+// success, else what failed.
+std::string makeHeadlessContext() {
+    EGLDisplay dpy = EGL_NO_DISPLAY;
+    char const * clientExt = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+    auto getPlatformDisplay = (PFNEGLGETPLATFORMDISPLAYEXTPROC)eglGetProcAddress("eglGetPlatformDisplayEXT");
+    if (clientExt && std::strstr(clientExt, "EGL_MESA_platform_surfaceless") && getPlatformDisplay)
+        dpy = getPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    EGLint major = 0, minor = 0;
+    if (dpy == EGL_NO_DISPLAY || !eglInitialize(dpy, &major, &minor)) {
+        dpy = eglGetDisplay(EGL_DEFAULT_DISPLAY);
+        if (dpy == EGL_NO_DISPLAY || !eglInitialize(dpy, &major, &minor))
+            return "no EGL display could be initialized";
+    }
+    char const * ext = eglQueryString(dpy, EGL_EXTENSIONS);
+    if (!ext || !std::strstr(ext, "EGL_KHR_surfaceless_context"))
+        return "EGL display without EGL_KHR_surfaceless_context";
+    if (!eglBindAPI(EGL_OPENGL_API)) return "eglBindAPI(EGL_OPENGL_API) failed";
+    EGLint cfgAttrs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+    EGLConfig cfg = nullptr;
+    EGLint ncfg = 0;
+    bool noConfig = std::strstr(ext, "EGL_KHR_no_config_context") != nullptr;
+    if (!eglChooseConfig(dpy, cfgAttrs, &cfg, 1, &ncfg) || ncfg < 1) {
+        if (!noConfig) return "no EGL config for desktop OpenGL";
+        cfg = nullptr;   // EGL_NO_CONFIG_KHR
+    }
+    EGLint ctxAttrs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 3,
+                         EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+    EGLContext ctx = eglCreateContext(dpy, cfg, EGL_NO_CONTEXT, ctxAttrs);
+    if (ctx == EGL_NO_CONTEXT) return "no OpenGL 4.3 core context (eglCreateContext failed)";
+    if (!eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx)) return "eglMakeCurrent failed";
+    return "";
+}
+
+#endif
+
+std::string jsonString(std::string const & s) {
+    std::string out = "\"";
+    for (char c : s) {
+        if (c == '"' || c == '\\') out += '\\';
+        if ((unsigned char)c < 0x20) { out += ' '; continue; }
+        out += c;
+    }
+    return out + "\"";
+}
 } // namespace
 
 int main(int argc, char ** argv) {
     std::vector<std::string> args(argv + 1, argv + argc);
     int repeat = 7;
-    bool intermediate = false, loop = false;
+    bool intermediate = false, loop = false, fullTopology = false, useGl = true;
     std::vector<std::string> pos;
     for (size_t i = 0; i < args.size(); ++i) {
         if (args[i] == "--repeat" && i + 1 < args.size()) repeat = std::max(1, std::atoi(args[++i].c_str()));
         else if (args[i] == "--intermediate") intermediate = true;
         else if (args[i] == "--loop") loop = true;
+        else if (args[i] == "--full-topology") fullTopology = true;
+        else if (args[i] == "--no-gl") useGl = false;
         else pos.push_back(args[i]);
     }
     if (pos.size() < 2 || pos.size() > 3) {
-        std::cerr << "usage: osd_timing SHAPE.obj LEVEL [uniform|chaikin] [--repeat N] [--intermediate] [--loop]\n";
+        std::cerr << "usage: osd_timing SHAPE.obj LEVEL [uniform|chaikin] [--repeat N] [--intermediate] [--loop] "
+                     "[--full-topology] [--no-gl]\n";
         return 1;
     }
     Input in = readObj(pos[0]);
@@ -203,7 +281,9 @@ int main(int argc, char ** argv) {
         double t0 = now_ms();
         std::unique_ptr<Far::TopologyRefiner> refiner(Factory::Create(desc, Factory::Options(loop ? Sdc::SCHEME_LOOP : Sdc::SCHEME_CATMARK, opts)));
         if (!refiner) die("OpenSubdiv refused the shape " + pos[0]);
-        refiner->RefineUniform(Far::TopologyRefiner::UniformOptions(level));
+        Far::TopologyRefiner::UniformOptions uo(level);
+        uo.fullTopologyInLastLevel = fullTopology;
+        refiner->RefineUniform(uo);
         double t1 = now_ms();
         table.reset(Far::StencilTableFactory::Create(*refiner, so));
         double t2 = now_ms();
@@ -228,11 +308,68 @@ int main(int argc, char ** argv) {
     double checksum = 0;
     for (float x : dst) checksum += x;
 
+    // OpenSubdiv's GL compute evaluator over the same table, on the same driver as ours
+    std::string glNote, glRenderer;
+    Stats g{0, 0, 0, 0};
+    double glChecksum = 0;
+    bool glOk = false;
+#ifdef OSD_TIMING_NO_GL
+    glNote = useGl ? "osd_timing was built without libosdGPU / EGL" : "--no-gl";
+#else
+    if (!useGl) {
+        glNote = "--no-gl";
+    } else if ((glNote = makeHeadlessContext()).empty()) {
+        char const * r = (char const *)glGetString(GL_RENDERER);
+        glRenderer = r ? r : "?";
+        bool loaded = OpenSubdiv::internal::GLLoader::applicationInitializeGL();
+        std::unique_ptr<Osd::GLStencilTableSSBO> ssbo;
+        std::unique_ptr<Osd::GLVertexBuffer> srcBuf, dstBuf;
+        std::unique_ptr<Osd::GLComputeEvaluator> ev;
+        if (loaded) {
+            ssbo.reset(Osd::GLStencilTableSSBO::Create(table.get()));
+            srcBuf.reset(Osd::GLVertexBuffer::Create(3, n0));
+            dstBuf.reset(Osd::GLVertexBuffer::Create(3, rows));
+            ev.reset(Osd::GLComputeEvaluator::Create(desc3, desc3, Osd::BufferDescriptor(), Osd::BufferDescriptor()));
+        }
+        if (!loaded) {
+            glNote = "OpenSubdiv's GL loader found no OpenGL functions";
+        } else if (!ssbo || !srcBuf || !dstBuf || !ev) {
+            glNote = "Osd::GLComputeEvaluator::Create failed (compute shader not compiled)";
+        } else {
+            srcBuf->UpdateData(src.data(), 0, n0);
+            glFinish();
+            bool okRun = true;
+            auto glEval = [&]() {
+                glFinish();
+                okRun = Osd::GLComputeEvaluator::EvalStencils(srcBuf.get(), desc3, dstBuf.get(), desc3, ssbo.get(), ev.get()) && okRun;
+                glFinish();
+            };
+            g = timeIt(glEval, std::max(repeat, 15), 2000.0);
+            std::vector<float> back(3 * (size_t)rows);
+            glBindBuffer(GL_ARRAY_BUFFER, dstBuf->BindVBO());
+            glGetBufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)(back.size() * sizeof(float)), back.data());
+            glBindBuffer(GL_ARRAY_BUFFER, 0);
+            for (float x : back) glChecksum += x;
+            GLenum err = glGetError();
+            if (!okRun) glNote = "EvalStencils returned false";
+            else if (err != GL_NO_ERROR) glNote = "GL error " + std::to_string((int)err);
+            else glOk = true;
+        }
+    }
+#endif
+
     std::sort(refine_t.begin(), refine_t.end());
     std::sort(stencil_t.begin(), stencil_t.end());
     std::printf("{");
     putStats("build", b);
     putStats("eval", e);
+    if (glOk) {
+        putStats("gl_eval", g);
+        std::printf("\"gl_checksum\": %.6g, \"gl_renderer\": %s, ", glChecksum, jsonString(glRenderer).c_str());
+    } else {
+        std::printf("\"gl_eval_ms\": null, \"gl_note\": %s, ", jsonString(glNote).c_str());
+    }
+    std::printf("\"full_topology\": %s, ", fullTopology ? "true" : "false");
     std::printf("\"refine_ms\": %.4f, \"stencil_factory_ms\": %.4f, ", refine_t[refine_t.size() / 2],
                 stencil_t[stencil_t.size() / 2]);
     std::printf("\"control_vertices\": %d, \"vertices\": %d, \"stencils\": %d, \"entries\": %zu, "
