@@ -57,7 +57,8 @@ Per case (the JSON's fields, in this order):
 Times are medians of REPEAT runs (``--quick``: QUICK_REPEAT) after one warm-up run, fewer (at least
 3) where the runs of one measure pass MEASURE_BUDGET_S; OpenSubdiv's, from its tool, are medians
 after a warm-up of max(REPEAT, 3) builds (fewer where they pass about 3 s) and max(REPEAT, 15)
-evaluations (fewer past about 2 s).  The counts (vertices, entries, bytes) are exact, peak_rss_mb
+evaluations, on the CPU and on the GL compute evaluator each (fewer past about 2 s); its build as
+users get it is a second run of the tool (builds only).  The counts (vertices, entries, bytes) are exact, peak_rss_mb
 is one process.  The printed table gives the min-max spread.
 """
 
