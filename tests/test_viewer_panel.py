@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from imgui_bundle import imgui
 
-from helpers.viewer import SHAPES, display, open_viewer, view_pixels  # noqa: F401 (fixtures)
+from helpers.viewer import SHAPES, display, open_viewer, view_pixels, xin  # noqa: F401 (fixtures)
 from viewer.app.browser import FileBrowser, Folder, crumbs
 from viewer.app.panel import colour_bar, picture_label, recent_files
 from viewer.app.recent import RecentFiles, distinct_names
@@ -29,17 +29,6 @@ from viewer.resources import asset_path
 SHAPE_A, SHAPE_B = SHAPES / "catmark_cube_creases0.obj", SHAPES / "catmark_torus_creases0.obj"
 
 
-@pytest.fixture
-def xin(display):
-    """Real input for the display (skips where XTEST is not available)."""
-    import xevents
-    why = xevents.available(display)
-    if why is not None:
-        pytest.skip(f"no real X events: {why}")
-    x = xevents.XInput(display)
-    yield x
-    x.move(1279, 1023)                  # out of the way of the next test's window (the screen's corner)
-    x.close()
 
 
 def steps(viewer, n=3):

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers.viewer import ManualClock, click, display, model_mask, open_viewer, settle, view_pixels  # noqa: F401
+from helpers.viewer import ManualClock, click, display, model_mask, open_viewer, settle, view_pixels, xin  # noqa: F401
 
 pxr = pytest.importorskip("pxr")
 SHAPES = Path(__file__).resolve().parent / "data" / "opensubdiv-shapes"
@@ -238,17 +238,6 @@ def _centre(rect):
     return ((x0 + x1) / 2, (y0 + y1) / 2)
 
 
-@pytest.fixture
-def xin(display):
-    """Real X input (ImGui reads the pointer from glfw: a click on the panel needs real events)."""
-    import xevents
-    why = xevents.available(display)
-    if why is not None:
-        pytest.skip(f"no real X events: {why}")
-    x = xevents.XInput(display)
-    yield x
-    x.move(1279, 1023)
-    x.close()
 
 
 def panel_click(viewer, xin, rect):

@@ -146,6 +146,20 @@ def display():
 
 
 @pytest.fixture
+def xin(display):
+    """Real X input for the display (ImGui reads the pointer from glfw: a click on the panel needs
+    real events); skips where XTEST is not available."""
+    import xevents
+    why = xevents.available(display)
+    if why is not None:
+        pytest.skip(f"no real X events: {why}")
+    x = xevents.XInput(display)
+    yield x
+    x.move(1279, 1023)                  # out of the way of the next test's window (the screen's corner)
+    x.close()
+
+
+@pytest.fixture
 def open_viewer(display, tmp_path, monkeypatch):
     """open_viewer(path=None, options=None, **kw) -> a ViewerWindow with its model on screen, on a
     SkippingClock of its own (``viewer.clock``: tests skip time instead of sleeping)."""

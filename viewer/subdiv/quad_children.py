@@ -19,7 +19,7 @@ import numpy as np
 
 from ..indexing import item_windows
 from .rules import F32
-from .topology import Level, Refinement
+from .topology import Level, Refinement, split_edges
 
 
 def _from_prev(lvl: Level, a: np.ndarray, out: np.ndarray, add: int = 0) -> None:
@@ -64,11 +64,7 @@ def child_topology(lvl: Level) -> Level:
     child_fo = np.arange(0, 4 * C + 1, 4, dtype=np.int64)
     # child edges: the halves (edges[e, 0], m_e), (m_e, edges[e, 1]), then the inner edges (m_out, f')
     child_edges = np.empty((2 * E + C, 2), np.int64)
-    halves = child_edges[:2 * E].reshape(E, 4)
-    halves[:, 0] = lvl.edges[:, 0]
-    halves[:, 1] = np.arange(VF, VF + E, dtype=np.int64)
-    halves[:, 2] = halves[:, 1]
-    halves[:, 3] = lvl.edges[:, 1]
+    split_edges(lvl.edges, VF, child_edges[:2 * E])
     if C:                                               # (m_out, f') of each face: one 16-byte item each
         item_windows(child_edges[2 * E:].reshape(-1), 2)[0::2] = item_windows(child_fv.reshape(-1), 2)[1::4]
     # the half of e at vertex fv[c] is 2e + the end of e at fv[c]: the corner's edge end

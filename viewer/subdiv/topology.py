@@ -362,3 +362,14 @@ def build_level0(num_vertices: int, face_offsets: np.ndarray, face_indices: np.n
     nf = fo.shape[0] - 1
     return Level(num_vertices, fo, fv, edges, inv.astype(np.int64), edge_corners,
                  np.zeros(ne, np.float32), np.zeros(num_vertices, np.float32), np.zeros(nf, bool))
+
+
+def split_edges(edges: np.ndarray, first_edge_point: int, out: np.ndarray) -> None:
+    """The two child halves of every parent edge e, (edges[e, 0], m_e) then (m_e, edges[e, 1]) with
+    m_e = first_edge_point + e, written into ``out`` ((2E, 2) int64): both schemes split an edge so."""
+    halves = out.reshape(len(edges), 4)
+    halves[:, 0] = edges[:, 0]
+    halves[:, 1] = np.arange(first_edge_point, first_edge_point + len(edges), dtype=np.int64)
+    halves[:, 2] = halves[:, 1]
+    halves[:, 3] = edges[:, 1]
+

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..indexing import item_windows, offsets_from_sizes, row_items
 from .rules import F32
-from .topology import Level, Refinement
+from .topology import Level, Refinement, split_edges
 
 
 def corner_triangle_corner(c: np.ndarray, j) -> np.ndarray:
@@ -64,11 +64,7 @@ def child_topology(lvl: Level) -> Level:
     child_fo = np.arange(0, 12 * F + 1, 3, dtype=np.int64)
     # child edges: the halves (edges[e, 0], m_e), (m_e, edges[e, 1]), then the inner edges (m_out, m_in)
     child_edges = np.empty((2 * E + C, 2), np.int64)
-    halves = child_edges[:2 * E].reshape(E, 4)
-    halves[:, 0] = lvl.edges[:, 0]
-    halves[:, 1] = np.arange(V, V + E, dtype=np.int64)
-    halves[:, 2] = halves[:, 1]
-    halves[:, 3] = lvl.edges[:, 1]
+    split_edges(lvl.edges, V, child_edges[:2 * E])
     item_windows(child_edges[2 * E:].reshape(-1), 2)[0::2] = item_windows(tri.reshape(-1), 2)[1::3]
     # corner -> edge: the half of c's outgoing edge at c, c's inner edge, the half of its incoming
     # edge (the other end of the previous corner's); middle corner k runs m_k -> m_{k+1}: the inner
