@@ -103,9 +103,9 @@ def _add_file_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("file options (USD)")
     g.add_argument("--prim", metavar="PATH", action="append",
                    help=_with_default("narrows a USD scene to the meshes at or below this absolute prim path, "
-                                      "such as /World/Body; repeatable (view and convert to OBJ: one mesh)",
-                                      "render, refine and metrics take every drawn mesh of the scene; view "
-                                      "and convert the first subdividable one, naming the others"))
+                                      "such as /World/Body; repeatable (convert to OBJ: one mesh)",
+                                      "view, render, refine, metrics and convert to USD take every drawn mesh "
+                                      "of the scene; convert to OBJ the first subdividable one, naming the others"))
     g.add_argument("--time", type=_finite_float, metavar="T",
                    help=_with_default("the time code at which a USD file's points and transforms are read, "
                                       "a finite number", "the stage's default time"))
