@@ -111,17 +111,21 @@ def test_edits_of_a_large_mesh_are_local_with_the_default_limits():
         assert builder.last_build == "local"
 
 
-def test_a_local_plan_evaluates_to_the_frame_of_a_full_build():
-    mesh = read_obj(SHAPES / "catmark_car.obj")
-    options = Options.create(level=2)
+@pytest.mark.parametrize("scheme", ["catmark", "loop"])
+def test_a_local_plan_evaluates_to_the_frame_of_a_full_build(scheme):
+    if scheme == "catmark":
+        mesh, options, edited = read_obj(SHAPES / "catmark_car.obj"), Options.create(level=2), [100, 2000]
+    else:
+        mesh, options, edited = loop_mesh("cube_sphere_12"), Options.create(scheme="loop", level=2), [100, 500]
     builder = PlanBuilder(mesh)
     builder.build(mesh, options)
     edges = mesh_edges(mesh)
     for value in (3.0, 0.0, 10.0):
-        mesh = set_edges(mesh, edges[[100, 2000]], value)
+        mesh = set_edges(mesh, edges[edited], value)
         plan = builder.build(mesh, options)
         assert builder.last_build == "local"
-        assert isinstance(plan.vertex_tables[-1], PatchedTable) and isinstance(plan.normal_limit, PatchedTable)
+        if scheme == "catmark":
+            assert isinstance(plan.vertex_tables[-1], PatchedTable) and isinstance(plan.normal_limit, PatchedTable)
         assert_same_frame(plan, mesh, options)
 
 
@@ -328,19 +332,6 @@ def test_loop_edits_of_a_large_mesh_are_local_with_the_default_limits():
     assert isinstance(last, PatchedTable) and last.base is before.vertex_tables[-1]
     assert 0 < last.rows.size < 0.02 * last.num_rows
     check_equal(builder, plan, mesh, options)
-
-
-def test_a_local_loop_plan_evaluates_to_the_frame_of_a_full_build():
-    mesh = loop_mesh("cube_sphere_12")
-    options = Options.create(scheme="loop", level=2)
-    builder = PlanBuilder(mesh)
-    builder.build(mesh, options)
-    edges = mesh_edges(mesh)
-    for value in (3.0, 0.0, 10.0):
-        mesh = set_edges(mesh, edges[[100, 500]], value)
-        plan = builder.build(mesh, options)
-        assert builder.last_build == "local"
-        assert_same_frame(plan, mesh, options)
 
 
 def test_a_loop_hole_or_scheme_change_rebuilds_in_full():
