@@ -34,6 +34,8 @@ from ..memory import keep_heap
 from ..mesh.mesh import corner_neighbours
 from ..options import NORMAL_FIELDS, Options
 from ..picture_modes import DIFFERENCE_RANGE_DEGREES, picture_mode, shader_defines
+from ..indexing import union_values
+from ..shading import incremental
 from ..shading.plan import Faces, Plan
 from . import programs
 from .camera import Camera
@@ -41,7 +43,7 @@ from .context import check_capabilities, check_gl
 from .objects import same
 from .pipeline import GpuPipeline
 from .programs import BINDINGS
-from .tables import fill_buffer, float_buffer, int_buffer, read_floats
+from .tables import ActiveRows, fill_buffer, float_buffer, int_buffer, read_floats
 
 DEFAULT_LIGHT = (-0.45, 0.6, 1.0)   # view space: from the upper left, in front (also the isophote direction)
 CAGE_VISIBLE_BEHIND = 0.5   # a cage edge may lie this fraction of its length behind the surface (= picking.VISIBLE_BEHIND)
@@ -115,6 +117,22 @@ def quad_triangles(quads: np.ndarray) -> np.ndarray:
     return np.asarray(quads, np.int64)[:, [0, 1, 2, 0, 2, 3]].ravel().astype(np.int32)
 
 
+def moved_vertices(plan: Plan) -> np.ndarray:
+    """Sorted level-L vertices whose position or limit position can differ, for the same control
+    positions, between the evaluation of ``plan`` (a local rebuild: ``plan.edit_of``) and that of
+    the plan it was rebuilt from: the rows the edit replaced in the vertex tables, the limit
+    position table and the fused limit table, and every row that reads a level's changed vertex
+    (as viewer.shading.incremental.affected follows them)."""
+    rows = plan.edited_rows
+    changed = np.zeros(0, np.int64)
+    for l, table in enumerate(plan.vertex_tables):
+        changed = union_values(rows.get(f"vertex_tables.{l}"), incremental.readers(table, changed))
+    limit = [rows.get("limit_position"), incremental.readers(plan.limit_position, changed)]
+    if plan.limit_fused is not None:
+        limit += [rows.get("limit_fused"), incremental.readers(plan.limit_fused, changed)]
+    return union_values(changed, *limit)
+
+
 # --------------------------------------------------------------------------- frame memory (llvmpipe)
 
 # llvmpipe (Mesa's software rasteriser) bins each frame's triangles into memory it allocates with
@@ -182,7 +200,9 @@ class Renderer:
             self.draw_slot = self._own(int_buffer(ctx, plan.corner_slot))
             self.draw_face_offsets = self._own(int_buffer(ctx, plan.faces.offsets))
             self.corner_area = self._own(ctx.buffer(reserve=max(12 * len(plan.faces.indices), 4)))
-            self._areas_of = None      # (pipeline evaluation, positions buffer) the corner areas are of
+            self._areas_of = None      # (pipeline evaluation, positions buffer, plan) the corner areas are of
+            self._area_faces = None    # the ActiveRows of an incremental corner-area pass, made on first use
+            self._evaluated_as = None  # (pipeline evaluation, plan, averaging) of the renderer's last evaluation
             self.num_triangle_corners = len(triangles)
             self.triangle_index = self._own(int_buffer(ctx, triangles))
             self._surface(self.options.mode, self.options.normals)   # the first picture's, made now
@@ -263,11 +283,17 @@ class Renderer:
 
         The pipeline is evaluated again with ``control_positions``, or with the ones it holds when
         the control mesh kept its vertex count; the cage stays (it is the caller's to change).
+        The plan drawn already (an edit that changed no table returns it: viewer.shading.local),
+        without new positions, its evaluation the renderer's last with that averaging, changes
+        nothing.
         """
+        if plan is self.plan and control_positions is None and self._evaluated_as == self._evaluation(plan):
+            return                          # an edit that changed no table: its evaluation is on the GPU
         self.pipeline.set_plan(plan)
         old = self.plan
         same_faces = same(old.faces, plan.faces, arrays=True)
         if not same_faces:                  # a sharpness edit keeps them
+            self._areas_of = None
             triangles = fan_triangles(plan.faces)
             fill_buffer(self.draw_vertex, np.asarray(plan.faces.indices, np.int32))
             fill_buffer(self.draw_face_offsets, np.asarray(plan.faces.offsets, np.int32))
@@ -283,7 +309,15 @@ class Renderer:
         if control_positions is not None:
             self.pipeline.set_control_positions(control_positions)
         if self.pipeline.has_positions:
-            self.pipeline.evaluate(self.options.averaging)
+            self._evaluate(self.options.averaging)
+
+    def _evaluation(self, plan: Plan, averaging: str | None = None) -> tuple:
+        p = self.pipeline
+        return (p.evaluations, plan.serial, p.plan is plan, averaging or self.options.averaging)
+
+    def _evaluate(self, averaging: str) -> None:
+        self.pipeline.evaluate(averaging)
+        self._evaluated_as = self._evaluation(self.plan, averaging)
 
     def set_cage(self, edges: np.ndarray | None, sharpness: np.ndarray | None = None) -> None:
         """Control-cage edges (E, 2) into the control vertices and their (E,) sharpness; None hides it."""
@@ -354,7 +388,7 @@ class Renderer:
     def update(self, control_positions: np.ndarray, averaging: str | None = None) -> None:
         """Upload new control positions and evaluate the pipeline (``averaging``: default the options')."""
         self.pipeline.set_control_positions(control_positions)
-        self.pipeline.evaluate(averaging or self.options.averaging)
+        self._evaluate(averaging or self.options.averaging)
 
     def drawn_buffer(self, options: Options | None = None) -> moderngl.Buffer:
         """The positions drawn: the limit ones or the level-L ones, as ``options.positions`` says."""
@@ -372,20 +406,45 @@ class Renderer:
 
     def _corner_areas(self, positions: moderngl.Buffer) -> None:
         """Per drawn face corner, its face's area vector at ``positions`` (start_vectors.comp with
-        START_AREA), unless they are of the pipeline's current evaluation and those positions."""
+        START_AREA), unless they are of the pipeline's current evaluation and those positions;
+        after an incremental evaluation of a local rebuild, only of the faces it can move
+        (``_moved_faces``)."""
         key = (self.pipeline.evaluations, positions.glo, self.plan.serial)
         if key == self._areas_of:
             return
         faces = len(self.plan.faces.offsets) - 1
         if faces:
-            prog = programs.compute_program(self.ctx, "start_vectors.comp", {"START_WEIGHTS": "START_AREA"})
-            self.draw_face_offsets.bind_to_storage_buffer(BINDINGS["FACE_OFFSETS_BINDING"])
-            self.draw_vertex.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
-            positions.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
-            self.corner_area.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
-            programs.run(self.ctx, prog, faces, "corner areas")
-            self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+            defines = {"START_WEIGHTS": "START_AREA"}
+            count, where = faces, None
+            moved = self._moved_faces(positions)
+            if moved is not None:
+                if self._area_faces is None:
+                    self._area_faces = self._own(ActiveRows(self.ctx))
+                self._area_faces.reset()
+                count, where = self._area_faces.over(moved, defines)
+            if count:
+                prog = programs.compute_program(self.ctx, "start_vectors.comp", defines)
+                self.draw_face_offsets.bind_to_storage_buffer(BINDINGS["FACE_OFFSETS_BINDING"])
+                self.draw_vertex.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
+                positions.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
+                self.corner_area.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+                programs.run(self.ctx, prog, count, "corner areas", where)
+                self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         self._areas_of = key
+
+    def _moved_faces(self, positions: moderngl.Buffer) -> np.ndarray | None:
+        """The drawn faces whose area vectors the pipeline's last evaluation can have changed, or
+        None for all of them.  Some only where the corner areas are of the evaluation just before
+        it, at ``positions``, for the plan that the drawn plan is a local rebuild of, and that
+        evaluation was incremental (the rows an edit reaches, recomputed with the full
+        evaluation's bits): the faces with a corner at a level-L vertex whose position or limit
+        position the edit can change (``moved_vertices``)."""
+        p, plan = self.pipeline, self.plan
+        if (plan.edit_of is None or plan.edited_rows is None or p.plan is not plan
+                or p.last_evaluation != "incremental"
+                or self._areas_of != (p.evaluations - 1, positions.glo, plan.edit_of)):
+            return None
+        return incremental._faces_of_vertices(plan.faces, moved_vertices(plan), plan.limit_position.num_rows)
 
     def bind_surface(self, options: Options | None = None) -> None:
         """Bind what surface.vert pulls from: the drawn positions, N_L, N_S, b and the face corners
