@@ -97,10 +97,19 @@ uniform int count;  // number of rows
 // part, viewer/gpu/tables.py): they hold rows row_base ..., indexed from 0
 uniform int row_base;
 
-// Rows longer than this are summed with compensation (Kahan, `precise` keeping the rounding-error
-// terms): float32 then loses no accuracy on the long rows of high-valence vertices (a valence-360
-// pole row has 721 terms); shorter rows, nearly all, are summed plainly (measured faster).
-const int LONG_ROW = 32;
+// Rows longer than LONG_ROW (viewer/gpu/tables.py gives it) are summed with compensation (Kahan,
+// `precise` keeping the rounding-error terms): float32 then loses no accuracy on the long rows of
+// high-valence vertices (a valence-360 pole row has 721 terms); shorter rows, nearly all, are
+// summed plainly (measured faster).  SHORT_ROWS: the bound table has no longer row, and the
+// compensated loop is compiled out (as stencil.comp's).
+#ifndef LONG_ROW
+#error "limit_stencil.comp: LONG_ROW is defined by viewer/gpu/tables.py"
+#endif
+#ifdef SHORT_ROWS
+const bool ONLY_SHORT_ROWS = true;
+#else
+const bool ONLY_SHORT_ROWS = false;
+#endif
 
 void main()
 {
@@ -137,7 +146,7 @@ void main()
 #define NORMAL_STEP(i, w)
 #define NORMAL_STEP_KAHAN(i, w)
 #endif
-    if (end - begin <= LONG_ROW) {
+    if (ONLY_SHORT_ROWS || end - begin <= LONG_ROW) {
         for (int k = begin; k < end; ++k) {
             ENTRY(k, i, w)
             vec3 x = LOAD_SRC(i);

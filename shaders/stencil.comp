@@ -120,8 +120,17 @@ uniform int count;  // number of rows
 // part, viewer/gpu/tables.py): they hold rows row_base ..., indexed from 0
 uniform int row_base;
 
-// Rows of more terms than this are always summed with compensation (see the top).
-const int LONG_ROW = 32;
+// Rows of more than LONG_ROW terms (viewer/gpu/tables.py gives it) are always summed with
+// compensation (see the top).  SHORT_ROWS: no row of the bound table has more (tables.py knows it
+// from the offsets), so the test is left out: the same sums, without a branch per entry.
+#ifndef LONG_ROW
+#error "stencil.comp: LONG_ROW is defined by viewer/gpu/tables.py"
+#endif
+#ifdef SHORT_ROWS
+const bool ONLY_SHORT_ROWS = true;
+#else
+const bool ONLY_SHORT_ROWS = false;
+#endif
 #ifdef PLAIN_SUMS
 const bool PLAIN_FIRST = true;
 #else
@@ -205,7 +214,7 @@ void main()
 #else
     // PLAIN_SUMS / SECOND_PLAIN_SUMS: rows of up to LONG_ROW terms summed plainly (the others
     // compensated all the same)
-    bool short_row = end - begin <= LONG_ROW;
+    bool short_row = ONLY_SHORT_ROWS || end - begin <= LONG_ROW;
     bool plain = PLAIN_FIRST && short_row;
     precise vec3 acc = vec3(0.0);
     precise vec3 comp = vec3(0.0);

@@ -14,7 +14,7 @@ import pytest
 
 from viewer.errors import SemisharpError
 from viewer.gpu import context as gpu_context
-from viewer.gpu import programs
+from viewer.gpu import programs, tables
 from viewer.gpu.programs import BINDINGS
 from viewer.gpu.tables import GpuTable, float_buffer, int_buffer, make_buffer, read_floats
 from viewer.shading.plan import Faces
@@ -241,8 +241,12 @@ def test_common_refuses_without_bindings(ctx):
 
 
 def test_every_shader_compiles(ctx):
-    for name, defines in (("stencil.comp", {"COMPONENTS": 1}), ("stencil.comp", {"COMPONENTS": 3, "SPHERICAL": True}),
-                          ("stencil.comp", {"COMPONENTS": 1, "CLAMP_OUTPUT": True}),
+    rows = {"LONG_ROW": tables.LONG_ROW}
+    for name, defines in (("stencil.comp", {"COMPONENTS": 1, **rows}),
+                          ("stencil.comp", {"COMPONENTS": 3, "SPHERICAL": True, **rows}),
+                          ("stencil.comp", {"COMPONENTS": 1, "CLAMP_OUTPUT": True, **rows}),
+                          ("stencil.comp", {"COMPONENTS": 3, "PLAIN_SUMS": True, "SHORT_ROWS": True, **rows}),
+                          ("limit_stencil.comp", {"SHORT_ROWS": True, **rows}), ("limit_stencil.comp", rows),
                           ("start_vectors.comp", {"START_WEIGHTS": "START_ANGLE"}), ("corner_cross.comp", None), ("limit_normals.comp", None)):
         assert isinstance(programs.compute_program(ctx, name, defines), moderngl.ComputeShader)
     with pytest.raises(SemisharpError, match=r"shaders/stencil\.comp:\d+:.*COMPONENTS"):

@@ -46,6 +46,10 @@ _uploaded = [0]
 #: bytes one table buffer may hold at most (None: the driver's limits; tests set a small one)
 MAX_BUFFER_BYTES: int | None = None
 
+#: rows of more entries than this are summed with compensation by the kernels (LONG_ROW in
+#: stencil.comp and limit_stencil.comp); a table with none is run with SHORT_ROWS (no test per entry)
+LONG_ROW = 32
+
 
 def buffer_limit(ctx: moderngl.Context, texel_bytes: int = 4) -> int:
     """The most bytes one buffer that a kernel binds whole may hold: the driver's storage-block
@@ -324,6 +328,7 @@ class _Part:
     def __init__(self, ctx: moderngl.Context, fmt: str):
         self.ctx, self.format = ctx, fmt
         self.r0 = self.r1 = 0
+        self.longest = 0           # entries of the longest row
         self.offsets = self.entries = self.rows = None
         self.views = ()
 
@@ -331,6 +336,7 @@ class _Part:
         """(Re)fill the buffers with rows r0 .. r1 - 1: ``offsets`` from 0, their ``entries``, ``rows``
         (their piece of the row list, int32) or None."""
         self.r0, self.r1 = int(r0), int(r1)
+        self.longest = int(np.diff(offsets).max(initial=0))
         if self.offsets is None:
             self.offsets = int_buffer(self.ctx, offsets)
             self.entries = make_buffer(self.ctx, entries)
@@ -594,6 +600,9 @@ class _GpuCsr:
             defines["ACTIVE_ROWS"] = True
         if self._has_rows:
             defines["ROW_LIST"] = True
+        defines["LONG_ROW"] = LONG_ROW
+        if all(part.longest <= LONG_ROW for part in self.parts):
+            defines["SHORT_ROWS"] = True
         images = all(part.images for part in self.parts)
         if images:
             defines["TABLE_IMAGES"] = True
