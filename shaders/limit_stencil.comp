@@ -10,8 +10,10 @@
 //
 // NORMAL_LIMIT: the first weights also applied to the slot normals at INPUT2 (NORMALS_VEC4: vec4[n]),
 // normalized and written to OUTPUT4: the normal-limit rows that are the limit-position rows.
-// LIMIT_NORMALS: N_L of the row's (regular) slot as well, from the two tangents and the corner sum
-// at INPUT3 (limit_normals.comp's rule), written to OUTPUT5 (LIMIT_NORMALS_VEC4: vec4[n]).
+// LIMIT_NORMALS: N_L of the row's (regular) slot as well, from the two tangents and, with
+// CORNER_SUMS, the corner sum at INPUT3 (limit_normals.comp's rule; without, the rule for a zero
+// corner sum: the same bits where the sum is zero, and the pipeline runs the rows with a corner
+// sum again with CORNER_SUMS), written to OUTPUT5 (LIMIT_NORMALS_VEC4: vec4[n]).
 // NO_TANGENTS (with LIMIT_NORMALS): the tangents are not written (nothing else reads them).
 // SRC_IMAGE, NORMALS_IMAGE: the positions / slot normals (vec4[n]) read through imageBuffers (common.glsl).
 // SRC_VEC4, TANGENTS_VEC4 (the corner sums too): the positions read, the tangents written as vec4[n] (not float[3n]).
@@ -76,7 +78,9 @@ layout(std430, binding = INPUT2_BINDING) readonly buffer Normals { float normals
 layout(std430, binding = OUTPUT4_BINDING) writeonly buffer Output4 { float normal_limit[]; };
 #endif
 #ifdef LIMIT_NORMALS
-#ifdef TANGENTS_VEC4
+#if !defined(CORNER_SUMS)
+#define LOAD_CORNER(i) vec3(0.0)
+#elif defined(TANGENTS_VEC4)
 layout(std430, binding = INPUT3_BINDING) readonly buffer CornerNormal { vec4 corner_normal[]; };
 #define LOAD_CORNER(i) LOAD4(corner_normal, i)
 #else

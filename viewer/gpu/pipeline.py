@@ -88,6 +88,18 @@ def largest_buffer_bytes(plan: Plan) -> int:
     return max(vec4_bytes, corner_bytes)
 
 
+#: the share of the level-L vertices with a corner sum up to which the fused limit pass leaves the
+#: sums to a second pass over those rows (see _evaluate)
+FEW_CORNER_ROWS = 0.02
+
+
+def corner_rows(table, num_vertices: int) -> np.ndarray:
+    """The sorted elements below ``num_vertices`` that a row-list table (a GpuTable made with rows)
+    and its patch write."""
+    rows = union_values(table.row_list, table.patch_rows)
+    return rows[(rows >= 0) & (rows < num_vertices)]
+
+
 def check_storage_size(ctx: moderngl.Context, plan: Plan) -> None:
     """Refuse, before anything is uploaded, a plan whose arrays exceed the driver's storage-block size."""
     limit = int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 0) or 0)
@@ -185,6 +197,11 @@ class GpuPipeline:
         corners = derived.corner_normal(objs, plan, preps.get("corner normal"))
         self.corner_normal, self._listed_corners, self._num_listed_corners = \
             corners.table, corners.listed_corners, corners.num_listed_corners
+        # the level-L vertices whose regular slot may have a corner sum (the rows the corner-normal
+        # table and its patch write): where they are few, the fused limit pass gives N_L without
+        # reading sums, and those rows are run again with theirs (None: one pass reads them all)
+        rows = corner_rows(self.corner_normal, plan.limit_position.num_rows)
+        self._corner_rows = rows if rows.size <= FEW_CORNER_ROWS * plan.limit_position.num_rows else None
         self.regular_from_sectors, self._in_place = derived.regular_from_sectors(objs, plan,
                                                                                  preps.get("regular from sectors"))
         self.shading_faces = objs.faces("shading faces", plan.shading_faces)
@@ -280,6 +297,11 @@ class GpuPipeline:
         faces.bind()
         programs.run(self.ctx, prog, count, name, where)
 
+    def _active_rows(self) -> ActiveRows:
+        if self._active is None:
+            self._active = self._objects.put("active rows", ActiveRows(self.ctx))
+        return self._active
+
     def _act(self, elements):
         """A table pass's ``active`` argument: None (all rows) or (ActiveRows, elements)."""
         return None if elements is None else (self._active, elements)
@@ -334,10 +356,10 @@ class GpuPipeline:
                 and ev == (plan.edit_of, spherical, structure)):
             a = incremental.affected(plan, weights=False)
             if a is not None:
-                if self._active is None:
-                    self._active = self._objects.put("active rows", ActiveRows(self.ctx))
-                self._active.reset()
+                self._active_rows()
                 inc = self._increment(a, spherical)
+        if self._active is not None:
+            self._active.reset()
         self._evaluated = None
         before = programs.dispatched()
         self._evaluate(spherical, inc)
@@ -437,12 +459,21 @@ class GpuPipeline:
         out_vec4 = v4 and not self._in_place
         inline = self.limit_fused is not None
         if self.limit_fused is not None:
-            self.limit_fused.apply(p_l, (self.limit_positions, self._tangent1, self._tangent2),
-                                   step="limit position and tangents", src_vec4=p4, tangents_vec4=v4,
+            outputs = (self.limit_positions, self._tangent1, self._tangent2)
+            rows = self._corner_rows
+            self.limit_fused.apply(p_l, outputs, step="limit position and tangents", src_vec4=p4, tangents_vec4=v4,
                                    normals=(slots[-1], self.subdivided_normals, v4)
                                    if nl_pair is not None and not spherical else None,
-                                   limit_normals=(self._corner_normal, sector_normals, out_vec4) if inline else None,
-                                   active=lv)
+                                   limit_normals=(None if rows is not None else self._corner_normal, sector_normals,
+                                                  out_vec4), active=lv)
+            # the rows whose slot has a corner sum once more, with it: the same bits as one pass
+            # that reads every row's sum (the others are zero), without a load per row
+            redo = rows if rows is None or inc is None else \
+                np.intersect1d(rows, inc["level_l"], assume_unique=True)
+            if redo is not None and redo.size:
+                self.limit_fused.apply(p_l, outputs, step="limit normals with corner sums", src_vec4=p4,
+                                       tangents_vec4=v4, limit_normals=(self._corner_normal, sector_normals, out_vec4),
+                                       active=(self._active_rows(), redo))
             if nl_pair is not None:
                 nl_pair.apply(slots[-1], self.subdivided_normals, spherical=spherical, normalize_output=not spherical,
                               src_vec4=v4, plain_sums=True, step="normal limit (rest)", active=lv)

@@ -685,7 +685,8 @@ class GpuLimitTable(_GpuCsr):
         weights applied to the slot normals too, normalized (plan.normal_limit's rows that are
         the limit-position rows), float[3n].  ``limit_normals`` = (corner sums, output, output is
         vec4): each row's slot's N_L from its tangents and corner sum (as limit_normals.comp),
-        for the table's rows and the patch's; the corner sums as the tangents (tangents_vec4)."""
+        for the table's rows and the patch's; the corner sums as the tangents (tangents_vec4), or
+        None: N_L as for a zero corner sum (the same bits where the sum is zero), without reading them."""
         for k, out in enumerate(outputs):
             if out.size < (16 if tangents_vec4 and k else 12) * self.num_outputs:
                 raise ValueError(f"{step}: output buffer too small")
@@ -694,12 +695,14 @@ class GpuLimitTable(_GpuCsr):
             raise ValueError(f"{step}: input buffer too small")
         if limit_normals is not None:
             corners, out, out_vec4 = limit_normals
-            if corners.size < (16 if tangents_vec4 else 12) * self.num_outputs or \
+            if (corners is not None and corners.size < (16 if tangents_vec4 else 12) * self.num_outputs) or \
                     out.size < (16 if out_vec4 else 12) * self.num_outputs:
                 raise ValueError(f"{step}: limit-normal buffers too small")
             # (the tangents are then not written: only N_L reads them)
             defines.update(LIMIT_NORMALS=True, LIMIT_NORMALS_VEC4=bool(out_vec4), NO_TANGENTS=True)
-            corners.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
+            if corners is not None:
+                defines["CORNER_SUMS"] = True
+                corners.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
             out.bind_to_storage_buffer(BINDINGS["OUTPUT5_BINDING"])
         own = dict(defines)
         if normals is not None:
