@@ -159,3 +159,18 @@ def test_moved_vertices_hold_every_vertex_an_edit_moves(case):
             checked += differ.size > 0
         old = plan
     assert checked >= 2
+
+
+def test_coarser_quad_levels_are_coarser_quads_of_each_level():
+    from viewer.gpu.render import coarser_quad_levels, coarser_quads
+    from viewer.shading.build import build_plan
+
+    mesh = read_obj(SHAPES / "catmark_car.obj")
+    faces = build_plan(mesh, Options.create(level=3)).faces
+    levels = coarser_quad_levels(faces, 5)
+    assert len(levels) == 4                    # levels 3, 2, 1, 0 (the car's control faces are quads)
+    for k, quads in enumerate(levels):
+        assert np.array_equal(quads, coarser_quads(faces, k))
+    assert coarser_quads(faces, 4) is None
+    assert [len(q) for q in coarser_quad_levels(faces, 1)] == [len(faces.offsets) - 1, (len(faces.offsets) - 1) // 4]
+    assert coarser_quad_levels(build_plan(cube_sphere_triangles(4), Options.create(level=2, scheme="loop")).faces, 2) == []

@@ -29,14 +29,14 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import run_index
+from ..indexing import in_sorted, run_index, union_values, unique_values
 from ..memory import keep_heap
 from ..mesh.mesh import corner_neighbours
 from ..options import NORMAL_FIELDS, Options
 from ..picture_modes import DIFFERENCE_RANGE_DEGREES, picture_mode, shader_defines
-from ..indexing import union_values
 from ..shading import incremental
 from ..shading.plan import Faces, Plan
+from ..subdiv.patched import PatchedTable
 from . import programs
 from .camera import Camera
 from .context import check_capabilities, check_gl
@@ -96,20 +96,29 @@ def coarser_quads(faces: Faces, steps: int) -> np.ndarray | None:
     limit normals, as the full one does: a cheaper picture of the same surface (the viewer draws it
     while the camera moves).
     """
+    levels = coarser_quad_levels(faces, steps)
+    return levels[steps] if len(levels) > steps else None
+
+
+def coarser_quad_levels(faces: Faces, steps: int) -> list:
+    """[coarser_quads(faces, k) for k = 0, 1, ...] up to ``steps``, as far as they exist (one pass:
+    each level is made from the one before)."""
     off = np.asarray(faces.offsets, np.int64)
     idx = np.asarray(faces.indices, np.int64)
     if len(off) < 2 or not np.all(np.diff(off) == 4):
-        return None
+        return []
     quads = off[:-1, None] + np.arange(4)           # the faces' own corners
+    levels = [quads]
     for _ in range(steps):
         if len(quads) == 0 or len(quads) % 4:
-            return None
+            break
         groups = quads.reshape(-1, 4, 4)            # parent, child k, corner j
         v = idx[groups]
         if not (np.all(v[:, :, 2] == v[:, :1, 2]) and np.all(v[:, :, 1] == np.roll(v[:, :, 3], -1, axis=1))):
-            return None
+            break
         quads = groups[:, :, 0]
-    return quads
+        levels.append(quads)
+    return levels
 
 
 def quad_triangles(quads: np.ndarray) -> np.ndarray:
@@ -126,11 +135,33 @@ def moved_vertices(plan: Plan) -> np.ndarray:
     rows = plan.edited_rows
     changed = np.zeros(0, np.int64)
     for l, table in enumerate(plan.vertex_tables):
-        changed = union_values(rows.get(f"vertex_tables.{l}"), incremental.readers(table, changed))
-    limit = [rows.get("limit_position"), incremental.readers(plan.limit_position, changed)]
+        changed = union_values(rows.get(f"vertex_tables.{l}"), _readers(table, changed))
+    limit = [rows.get("limit_position"), _readers(plan.limit_position, changed)]
     if plan.limit_fused is not None:
-        limit += [rows.get("limit_fused"), incremental.readers(plan.limit_fused, changed)]
+        limit += [rows.get("limit_fused"), _readers(plan.limit_fused, changed)]
     return union_values(changed, *limit)
+
+
+def _readers(table, changed: np.ndarray) -> np.ndarray:
+    """incremental.readers (the sorted rows of ``table`` with an entry that reads one of the inputs
+    ``changed``), with a patched table's patch entries looked up in a mask of the inputs: a
+    patch holds every row replaced since the last full build (tens of thousands of entries at
+    level 4), searched for each a few thousand changed ids otherwise."""
+    changed = np.asarray(changed, np.int64)
+    if not isinstance(table, PatchedTable) or not changed.size:
+        return incremental.readers(table, changed)
+    out = incremental.readers(table.base, changed)
+    rows, patch = table.rows, table.patch
+    if not rows.size:
+        return out
+    out = out[~in_sorted(out, rows)]                   # those rows are the patch's now
+    mask = np.zeros(max(int(patch.num_inputs), int(changed[-1]) + 1), bool)
+    mask[changed] = True
+    hit = np.flatnonzero(mask[np.asarray(patch.indices)])
+    if not hit.size:
+        return out
+    k = np.searchsorted(np.asarray(patch.offsets), hit, side="right") - 1     # the entries' patch rows
+    return unique_values(np.concatenate([out, rows[k]]))
 
 
 # --------------------------------------------------------------------------- frame memory (llvmpipe)
@@ -191,6 +222,7 @@ class Renderer:
         self._owns_pipeline = pipeline is None
         self._surfaces: dict = {}    # (mode, normal field) -> (program, vertex array), see _surface
         self._coarser: dict = {}     # steps -> (index buffer, corners, {(mode, normals): vertex array}) or None
+        self._coarse_levels = None   # coarser_quad_levels of the drawn faces, made on first use
         self.pipeline = pipeline
         try:
             if pipeline is None:
@@ -248,7 +280,9 @@ class Renderer:
     def _coarse(self, steps: int):
         """(index buffer, corner count, vertex arrays) of the surface ``steps`` levels coarser, or None."""
         if steps not in self._coarser:
-            quads = coarser_quads(self.plan.faces, steps)
+            if self._coarse_levels is None:     # every level at once: the picture's rung moves between them
+                self._coarse_levels = [None] + coarser_quad_levels(self.plan.faces, max(self.plan.level - 1, 0))[1:]
+            quads = self._coarse_levels[steps] if steps < len(self._coarse_levels) else None
             if quads is None:
                 self._coarser[steps] = None
             else:
@@ -271,6 +305,7 @@ class Renderer:
                     vao.release()
                 made[0].release()
         self._coarser = {}
+        self._coarse_levels = None
 
     def __enter__(self) -> "Renderer":
         return self
