@@ -63,10 +63,11 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import find_sorted, union_values
+from ..indexing import find_sorted, in_sorted, union_values
 from ..shading import incremental
 from ..shading.plan import Frame, Plan
 from ..shading.upload import UploadPreparer, check_plan, level_counts, upload_of
+from ..subdiv.rows import patch_parts
 from . import derived, programs
 from .programs import BINDINGS
 from .context import check_capabilities
@@ -93,11 +94,17 @@ def largest_buffer_bytes(plan: Plan) -> int:
 FEW_CORNER_ROWS = 0.02
 
 
-def corner_rows(table, num_vertices: int) -> np.ndarray:
-    """The sorted elements below ``num_vertices`` that a row-list table (a GpuTable made with rows)
-    and its patch write."""
-    rows = union_values(table.row_list, table.patch_rows)
-    return rows[(rows >= 0) & (rows < num_vertices)]
+def rows_with_entries(table, held=None) -> tuple:
+    """(the sorted rows of a plan table that have entries, what to pass as ``held`` next time):
+    a PatchedTable's are its base's (kept in ``held`` while the base is the same) but those its
+    patch replaces, and the patch's own rows with entries."""
+    base, rows, patch, _ = patch_parts(table)
+    if held is None or held[0] != base.serial:
+        held = (base.serial, np.flatnonzero(np.diff(base.offsets) > 0))
+    own = held[1]
+    if rows is None:
+        return own, held
+    return union_values(own[~in_sorted(own, rows)], rows[np.diff(patch.offsets) > 0]), held
 
 
 def check_storage_size(ctx: moderngl.Context, plan: Plan) -> None:
@@ -149,6 +156,7 @@ class GpuPipeline:
         # or changed its contents since (re-allocated, cleared, released)
         self._evaluated = None
         self._active = None
+        self._corner_base = None         # (serial, rows with entries) of the corner-normal table's base
         self.last_evaluation = None      # "full" / "incremental": what the last evaluate() ran
         self.last_rows = 0               # invocations it dispatched
         try:
@@ -200,8 +208,10 @@ class GpuPipeline:
         # the level-L vertices whose regular slot may have a corner sum (the rows the corner-normal
         # table and its patch write): where they are few, the fused limit pass gives N_L without
         # reading sums, and those rows are run again with theirs (None: one pass reads them all)
-        rows = corner_rows(self.corner_normal, plan.limit_position.num_rows)
-        self._corner_rows = rows if rows.size <= FEW_CORNER_ROWS * plan.limit_position.num_rows else None
+        n_l = plan.limit_position.num_rows
+        rows, self._corner_base = rows_with_entries(plan.corner_normal, self._corner_base)
+        rows = rows[:np.searchsorted(rows, n_l)]
+        self._corner_rows = rows if rows.size <= FEW_CORNER_ROWS * n_l else None
         self.regular_from_sectors, self._in_place = derived.regular_from_sectors(objs, plan,
                                                                                  preps.get("regular from sectors"))
         self.shading_faces = objs.faces("shading faces", plan.shading_faces)
