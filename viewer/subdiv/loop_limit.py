@@ -97,12 +97,16 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         nbr[:, n] = fv[lvl.prev_corner(ring[pos[:, -1]])] if closing else nbr[:, 0]
         return nbr
 
-    # every row of the position table is one block, its own vertex last: smooth rows [ring, v],
-    # crease rows [a, b, v], the others [v] (weight 1, or 0 where no rule applies); the tangent
-    # tables' rows are sectors, each in one block
-    position = PieceBlocks(V, V)
-    tangent1 = PieceBlocks(num_sectors, V)
-    tangent2 = PieceBlocks(num_sectors, V)
+    # The fused table (LimitTables.fused): every row one block, the limit position's columns with
+    # its own vertex last, smooth rows [ring, v], crease rows [a, b, v] (then, at a crease vertex of
+    # one sector, its tangents' columns), the others [v] (weight 1, or 0 where no rule applies); its
+    # tangent channels are the tangents of a vertex of one sector.  The tangent tables' rows are
+    # sectors, each in one block: those of vertices of one sector (the fused rows' tangents), and
+    # (sharp*) those of the sectors of sharp vertices (vertices of several sectors)
+    fused = PieceBlocks(V, V, channels=3)
+    tangent1, tangent2 = PieceBlocks(num_sectors, V), PieceBlocks(num_sectors, V)
+    sharp1, sharp2 = PieceBlocks(num_sectors, V), PieceBlocks(num_sectors, V)
+    one_sector = sec.vertex_sectors == 1
     smoothish = (rule == rules.SMOOTH) | (rule == rules.DART)
     plain = np.ones(V, bool)
 
@@ -119,6 +123,9 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
         sw, ew = smooth_limit_weights(n)
         wp = np.concatenate([np.full(n, float(ew)), [sw]])
         t1, t2 = smooth_tangent_weights(n)
+        # (a smooth vertex of two faces has no tangent plane: tangents 0, its corner sums are used)
+        wf = np.stack([wp, np.append(t1, 0.0), np.append(t2, 0.0)], axis=1) if n > 2 else \
+            np.stack([wp, np.zeros(n + 1), np.zeros(n + 1)], axis=1)
         start = sec.sector_start[which]
         wraps = start + n > np.take(sec.ring_offsets[1:], v)
         parts = []
@@ -135,7 +142,7 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
             parts.append((which, v, (ring_nbr, start)))
         for sectors_of, u, nbr in parts:
             nbr = fan_pieces(range(n), nbr, None, n)
-            position.add(u, nbr + [u], wp)
+            fused.add(u, nbr + [u], wf)
             if n > 2:
                 tangent1.add(sectors_of, nbr, t1)
                 tangent2.add(sectors_of, nbr, t2)
@@ -152,25 +159,47 @@ def build_loop_limit(lvl: Level, sec: Sectors | None = None) -> LimitTables:
     cv = cv[order]
     nb = ends_nb[at_crease][order]
     plain[cv[0::2]] = False
-    position.add(cv[0::2], [np.stack([nb[0::2], nb[1::2], cv[0::2]], axis=1)],
-                 np.concatenate([np.array([1.0, 1.0]) / 6.0, [2.0 / 3.0]]))
+    crease_cols = np.stack([nb[0::2], nb[1::2], cv[0::2]], axis=1)
+    crease_w = np.concatenate([np.array([1.0, 1.0]) / 6.0, [2.0 / 3.0]])
+    crease_multi = ~one_sector[cv[0::2]]      # their tangents are their sectors' (other slots)
+    fused.add(cv[0::2][crease_multi], [crease_cols[crease_multi]], np.stack([crease_w, [0] * 3, [0] * 3], axis=1))
     crease_s = crease_v[svert]
     for n in np.unique(k[crease_s & (k > 0)]):
         n = int(n)
         which = np.nonzero(crease_s & (k == n))[0]
         v = svert[which]
         nbr = fan(which, n, closing=True)
-        tangent1.add(which, [nbr[:, [0, n]]], np.array([0.5, -0.5]))
+        t1_cols = nbr[:, [0, n]]
         vw, ew = crease_cross_tangent_weights(n)
-        tangent2.add(which, [v, nbr], np.concatenate([[vw], ew]))
+        t2_w = np.concatenate([[vw], ew])
+        own = one_sector[v]
+        for part, t1, t2 in ((own, tangent1, tangent2), (~own, sharp1, sharp2)):
+            if part.any():
+                t1.add(which[part], [t1_cols[part]], np.array([0.5, -0.5]))
+                t2.add(which[part], [v[part], nbr[part]], t2_w)
+        # a crease vertex of one sector (on a boundary): [a, b, v | the tangents' columns] in one row
+        if own.any():
+            u = v[own]
+            at = np.searchsorted(cv, u)           # (each crease vertex twice in cv, in order)
+            w = np.zeros((3 + 2 + t2_w.shape[0], 3))
+            w[:3, 0] = crease_w
+            w[3:5, 1] = [0.5, -0.5]
+            w[5:, 2] = t2_w
+            fused.add(u, [np.stack([nb[at], nb[at + 1], u], axis=1), t1_cols[own], u, nbr[own]], w)
 
     rest = np.flatnonzero(plain)
-    position.add(rest, [rest], np.where((rule == rules.CORNER) | (nfaces == 0), 1.0, 0.0)[rest][:, None])
-    position = position.build()      # the tangent tables are built when used (LimitTables.tangents_over)
+    rest_w = np.where((rule == rules.CORNER) | (nfaces == 0), 1.0, 0.0)[rest][:, None]
+    fused.add(rest, [rest], np.stack([rest_w, np.zeros_like(rest_w), np.zeros_like(rest_w)], axis=2))
+    # the tangent tables are built when used (LimitTables.tangents_over); the limit position table
+    # is the fused table's first channel, a view of its weights (a crease vertex of one sector has
+    # zero-weight entries there for the columns of its tangents)
+    fused = fused.build()
+    position = fused.channel(0)
 
     # corner-normal sums: every face corner of a corner-rule sector; all corners of the faces of a
     # smooth vertex with two faces and of a crease sector of one face (see the module docstring)
     corner_s = np.flatnonzero((rule == rules.CORNER)[svert])
     two_s = np.flatnonzero((smoothish & (nfaces <= 2))[svert] | (crease_s & (k == 1)))
     corner_sum = corner_sum_table(lvl, sec, corner_s, two_s)
-    return LimitTables(position, tangent1, tangent2, corner_sum, rule, sec)
+    return LimitTables(position, tangent1.joined(sharp1), tangent2.joined(sharp2), corner_sum, rule, sec, fused,
+                       sharp_tangents=(sharp1, sharp2))
