@@ -205,9 +205,9 @@ class GpuPipeline:
         corners = derived.corner_normal(objs, plan, preps.get("corner normal"))
         self.corner_normal, self._listed_corners, self._num_listed_corners = \
             corners.table, corners.listed_corners, corners.num_listed_corners
-        # the level-L vertices whose regular slot may have a corner sum (the rows the corner-normal
-        # table and its patch write): where they are few, the fused limit pass gives N_L without
-        # reading sums, and those rows are run again with theirs (None: one pass reads them all)
+        # the level-L vertices whose regular slot may have a corner sum (its corner-normal row has
+        # entries): where they are few, the fused limit pass gives N_L without reading sums, and
+        # those rows are run again with theirs (None: one pass reads them all)
         n_l = plan.limit_position.num_rows
         rows, self._corner_base = rows_with_entries(plan.corner_normal, self._corner_base)
         rows = rows[:np.searchsorted(rows, n_l)]
