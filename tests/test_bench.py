@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from conftest import REPO, TEST_DATA
 from viewer import bench, cli
@@ -192,3 +193,21 @@ def test_a_failing_opensubdiv_tool_leaves_its_fields_null_not_the_bench(tmp_path
     row = _bench_against_fake(tmp_path, monkeypatch, run)
     assert all(row[k] is None for k in bench.OSD_FIELDS)
     assert row["build_ms"] > 0
+
+
+def test_the_device_script_measures_the_car_and_writes_its_json(tmp_path, capsys):
+    # tools/device/bench.py, the real-GPU run (tools/device/run.sh), on this machine's GPU: one level
+    import importlib.util
+
+    script = REPO / "tools" / "device" / "bench.py"
+    if not script.exists():
+        pytest.skip("tools/ is not in this copy of semisharp")
+    spec = importlib.util.spec_from_file_location("device_bench", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main(["--out", str(tmp_path), "--levels", "1", "--repeat", "1"]) == 0
+    data = json.loads((tmp_path / "device_bench.json").read_text())
+    (row,) = data["rows"]
+    assert row["model"] == "catmark_car" and row["level"] == 1 and row["vertices"] > 1642
+    assert row["apply_gpu_ms"] > 0 and row["frame_ms"] > 0 and row.get("osd_gl_eval_ms") is None
+    assert "catmark_car 1" in capsys.readouterr().out
