@@ -121,6 +121,14 @@ def coarser_quad_levels(faces: Faces, steps: int) -> list:
     return levels
 
 
+def sequential_triangles(faces: Faces) -> bool:
+    """Whether fan_triangles(faces) is 0, 1, 2, ...: every face a triangle (Loop's levels).  Such
+    triangles are drawn without their index buffer: the same vertex ids in the same order, without
+    llvmpipe's index fetch and vertex cache."""
+    off = np.asarray(faces.offsets, np.int64)
+    return len(off) > 1 and bool(np.all(np.diff(off) == 3))
+
+
 def quad_triangles(quads: np.ndarray) -> np.ndarray:
     """(3 T,) int32: quads (Q, 4) of face-corner ids fanned as fan_triangles fans a face."""
     return np.asarray(quads, np.int64)[:, [0, 1, 2, 0, 2, 3]].ravel().astype(np.int32)
@@ -197,7 +205,8 @@ class Renderer:
     ``draw_face_offsets``, and ``triangle_index`` (``num_triangle_corners`` face-corner ids, faces
     fanned into triangles); and ``corner_area`` (float32, per face corner its face's area vector at
     the drawn positions, remade by start_vectors.comp whenever the pipeline evaluated again or the
-    drawn positions changed).  A corner is drawn on its own (not shared with the other faces of
+    drawn positions changed).  Where every drawn face is a triangle (Loop) the index is 0, 1, 2, ...
+    and the surface is drawn without it (``sequential``).  A corner is drawn on its own (not shared with the other faces of
     its vertex) because its normals are turned to its face's side (shaders/draw_corner.glsl).  The surface program is one per picture mode and normal field (the two
     compiled in as SURFACE_MODE / SURFACE_FIELD), made on first use; a frame binds only the one it
     draws.  The pipeline is its own unless one is passed in (then the caller releases it).
@@ -221,6 +230,7 @@ class Renderer:
         self._wire = None            # (edges buffer, edge count) of the drawn faces, made on first use
         self._owns_pipeline = pipeline is None
         self._surfaces: dict = {}    # (mode, normal field) -> (program, vertex array), see _surface
+        self._plain: dict = {}       # program -> its vertex array without the index (sequential triangles)
         self._coarser: dict = {}     # steps -> (index buffer, corners, {(mode, normals): vertex array}) or None
         self._coarse_levels = None   # coarser_quad_levels of the drawn faces, made on first use
         self.pipeline = pipeline
@@ -237,6 +247,7 @@ class Renderer:
             self._evaluated_as = None  # (pipeline evaluation, plan, averaging) of the renderer's last evaluation
             self.num_triangle_corners = len(triangles)
             self.triangle_index = self._own(int_buffer(ctx, triangles))
+            self.sequential = sequential_triangles(plan.faces)   # the triangle index is 0, 1, 2, ...
             self._surface(self.options.mode, self.options.normals)   # the first picture's, made now
             self._cage_program = programs.render_program(ctx, "cage.vert", "cage.frag")
             self._cage_vao = self._own(ctx.vertex_array(self._cage_program, []))
@@ -268,6 +279,14 @@ class Renderer:
             vao = self._own(self.ctx.vertex_array(prog, [], index_buffer=self.triangle_index, index_element_size=4))
             made = self._surfaces[(mode, normals)] = (prog, vao)
         return made
+
+    def _plain_vao(self, prog: moderngl.Program) -> moderngl.VertexArray:
+        """``prog``'s vertex array without an index buffer (gl_VertexID = the triangle corner's own
+        index: the face corner of sequential triangles)."""
+        vao = self._plain.get(prog.glo)
+        if vao is None:
+            vao = self._plain[prog.glo] = self._own(self.ctx.vertex_array(prog, []))
+        return vao
 
     def coarser_steps(self, steps: int) -> int:
         """The most levels, up to ``steps``, that the surface can be drawn coarser (coarser_quads;
@@ -336,6 +355,7 @@ class Renderer:
                 self.corner_area.orphan(12 * len(plan.faces.indices))
             fill_buffer(self.triangle_index, triangles)
             self.num_triangle_corners = len(triangles)
+            self.sequential = sequential_triangles(plan.faces)
             self._release_wire()
             self._release_coarser()
         if not (same_faces and np.array_equal(old.corner_slot, plan.corner_slot)):
@@ -539,6 +559,8 @@ class Renderer:
         corners = self.num_triangle_corners
         if coarser:
             vao, corners = self._coarse_vao(coarser, opts.mode, opts.normals)
+        elif self.sequential:
+            vao = self._plain_vao(prog)
         wire = bool(opts.wireframe) and self.num_triangle_corners > 0 and not coarser
         if wire:   # the surface a little behind its own edges, so that they pass the depth test
             ctx.polygon_offset = WIRE_POLYGON_OFFSET
@@ -614,7 +636,8 @@ class Renderer:
             fbo.use()
             ctx.viewport = viewport
             self._depth_pass(True, "<=")
-            self._depth_vao.render(moderngl.TRIANGLES, vertices=self.num_triangle_corners)
+            vao = self._plain_vao(prog) if self.sequential else self._depth_vao
+            vao.render(moderngl.TRIANGLES, vertices=self.num_triangle_corners)
         finally:
             fbo.color_mask = mask
             fbo.depth_mask = False
@@ -667,5 +690,6 @@ class Renderer:
             obj.release()
         self._owned.clear()
         self._surfaces.clear()
+        self._plain.clear()
         if self._owns_pipeline and self.pipeline is not None:
             self.pipeline.release()
