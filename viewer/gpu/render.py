@@ -29,14 +29,13 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import in_sorted, run_index, union_values, unique_values
+from ..indexing import run_index, union_values
 from ..memory import keep_heap
 from ..mesh.mesh import corner_neighbours
 from ..options import NORMAL_FIELDS, Options
 from ..picture_modes import DIFFERENCE_RANGE_DEGREES, picture_mode, shader_defines
 from ..shading import incremental
 from ..shading.plan import Faces, Plan
-from ..subdiv.patched import PatchedTable
 from . import programs
 from .camera import Camera
 from .context import check_capabilities, check_gl
@@ -143,33 +142,11 @@ def moved_vertices(plan: Plan) -> np.ndarray:
     rows = plan.edited_rows
     changed = np.zeros(0, np.int64)
     for l, table in enumerate(plan.vertex_tables):
-        changed = union_values(rows.get(f"vertex_tables.{l}"), _readers(table, changed))
-    limit = [rows.get("limit_position"), _readers(plan.limit_position, changed)]
+        changed = union_values(rows.get(f"vertex_tables.{l}"), incremental.readers(table, changed))
+    limit = [rows.get("limit_position"), incremental.readers(plan.limit_position, changed)]
     if plan.limit_fused is not None:
-        limit += [rows.get("limit_fused"), _readers(plan.limit_fused, changed)]
+        limit += [rows.get("limit_fused"), incremental.readers(plan.limit_fused, changed)]
     return union_values(changed, *limit)
-
-
-def _readers(table, changed: np.ndarray) -> np.ndarray:
-    """incremental.readers (the sorted rows of ``table`` with an entry that reads one of the inputs
-    ``changed``), with a patched table's patch entries looked up in a mask of the inputs: a
-    patch holds every row replaced since the last full build (tens of thousands of entries at
-    level 4), searched for each a few thousand changed ids otherwise."""
-    changed = np.asarray(changed, np.int64)
-    if not isinstance(table, PatchedTable) or not changed.size:
-        return incremental.readers(table, changed)
-    out = incremental.readers(table.base, changed)
-    rows, patch = table.rows, table.patch
-    if not rows.size:
-        return out
-    out = out[~in_sorted(out, rows)]                   # those rows are the patch's now
-    mask = np.zeros(max(int(patch.num_inputs), int(changed[-1]) + 1), bool)
-    mask[changed] = True
-    hit = np.flatnonzero(mask[np.asarray(patch.indices)])
-    if not hit.size:
-        return out
-    k = np.searchsorted(np.asarray(patch.offsets), hit, side="right") - 1     # the entries' patch rows
-    return unique_values(np.concatenate([out, rows[k]]))
 
 
 # --------------------------------------------------------------------------- frame memory (llvmpipe)
@@ -499,7 +476,7 @@ class Renderer:
                 or p.last_evaluation != "incremental"
                 or self._areas_of != (p.evaluations - 1, positions.glo, plan.edit_of)):
             return None
-        return incremental._faces_of_vertices(plan.faces, moved_vertices(plan), plan.limit_position.num_rows)
+        return incremental.faces_of_vertices(plan.faces, moved_vertices(plan), plan.limit_position.num_rows)
 
     def bind_surface(self, options: Options | None = None) -> None:
         """Bind what surface.vert pulls from: the drawn positions, N_L, N_S, b and the face corners
@@ -535,7 +512,7 @@ class Renderer:
         ``coarser``: the surface that many levels coarser (``coarser_steps``; no wireframe), the
         cheap picture of an interactive frame.
         """
-        ctx, p = self.ctx, self.pipeline
+        ctx = self.ctx
         opts = options if options is not None else self.options
         fbo.use()
         if viewport is not None:

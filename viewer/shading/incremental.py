@@ -75,9 +75,14 @@ def readers(table, changed: np.ndarray) -> np.ndarray:
     out = unique_values(rws[csr_items(ptr, c)].astype(np.int64)) if c.size else np.zeros(0, np.int64)
     if rows is not None and rows.size:
         out = out[~in_sorted(out, rows)]                   # those rows are the patch's now
-        hit = in_sorted(patch.indices, changed)
-        if hit.any():
-            k = np.repeat(np.arange(patch.num_rows, dtype=np.int64), np.diff(patch.offsets))[hit]
+        # the patch's entries looked up in a mask of the inputs (a patch holds every row replaced
+        # since the last full build: tens of thousands of entries at level 4, each searched among
+        # a few thousand changed ids otherwise)
+        mask = np.zeros(max(int(patch.num_inputs), int(changed[-1]) + 1), bool)
+        mask[changed] = True
+        hit = np.flatnonzero(mask[np.asarray(patch.indices)])
+        if hit.size:
+            k = np.searchsorted(np.asarray(patch.offsets), hit, side="right") - 1     # the entries' rows
             return unique_values(np.concatenate([out, rows[k]]))
     return out
 
@@ -144,7 +149,7 @@ def _face_table(faces, num_vertices: int) -> _FaceTable:
     return t
 
 
-def _faces_of_vertices(faces, vertices: np.ndarray, num_vertices: int) -> np.ndarray:
+def faces_of_vertices(faces, vertices: np.ndarray, num_vertices: int) -> np.ndarray:
     """Sorted faces (a Faces CSR) with a corner at one of ``vertices``."""
     return readers(_face_table(faces, num_vertices), vertices)
 
@@ -161,7 +166,7 @@ def affected(plan: Plan, weights: bool = True) -> Affected | None:
     positions = [none]
     for l, t in enumerate(plan.vertex_tables):
         positions.append(union_values(e.get(f"vertex_tables.{l}"), readers(t, positions[-1])))
-    start_faces = _faces_of_vertices(plan.shading_faces, positions[S], _shading_vertices(plan)) if positions[S].size else none
+    start_faces = faces_of_vertices(plan.shading_faces, positions[S], _shading_vertices(plan)) if positions[S].size else none
     start_corners = csr_items(plan.shading_faces.offsets, start_faces).astype(np.int64)
     slots = [union_values(e.get("slot_init"), readers(plan.slot_init, start_corners))]
     for k, t in enumerate(plan.normal_tables):
@@ -172,7 +177,7 @@ def affected(plan: Plan, weights: bool = True) -> Affected | None:
     n_l = plan.limit_position.num_rows
     # the crosses of the corners of every face at a changed vertex (a superset of the corners whose
     # vertex or neighbours changed)
-    corners = csr_items(np.asarray(plan.level_faces.offsets), _faces_of_vertices(plan.level_faces, p_l, n_l)) if p_l.size else none
+    corners = csr_items(np.asarray(plan.level_faces.offsets), faces_of_vertices(plan.level_faces, p_l, n_l)) if p_l.size else none
     corner_sums = union_values(e.get("corner_normal"), readers(plan.corner_normal, corners))
     sector_normals = union_values(tangents, corner_sums)
     limit_normals_ = union_values(e.get("regular_from_sectors"), readers(plan.regular_from_sectors, sector_normals))
