@@ -13,7 +13,9 @@ The rule "an object made for a table stands for it while the table is the same" 
 (viewer.shading.local) keeps its bases, so the pipeline uploads only their patches.
 
 ``lost`` says that some object lost or changed its contents since the pipeline last cleared it
-(made, re-allocated, cleared, released): an incremental evaluation then cannot follow.
+(made, cleared, released): an incremental evaluation then cannot follow.  A work buffer or array
+that must grow (a local rebuild adds slots) keeps what it held (``tables.grow_buffer``), so it
+is not lost.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import numpy as np
 from ..shading.plan import Faces
 from ..subdiv.rows import grown_patch, patch_parts
 from .programs import BINDINGS
-from .tables import ActiveRows, GpuArray, GpuTable, fill_buffer, int_buffer, make_buffer
+from .tables import ActiveRows, GpuArray, GpuTable, fill_buffer, grow_buffer, int_buffer, make_buffer
 
 
 def same(old, new, arrays: bool = False) -> bool:
@@ -209,7 +211,8 @@ class GpuObjects(Mapping):
 
     def buffer(self, key, nbytes: int) -> moderngl.Buffer:
         """A work buffer of at least ``nbytes`` under ``key``, re-allocated only when it must grow
-        (then by a quarter more at least: slot arrays grow by a few slots per edit)."""
+        (then by a quarter more at least: slot arrays grow by a few slots per edit), keeping what
+        it held (a zero-filled buffer's new bytes are zeros)."""
         held = self._held.get(key)
         if held is not None and isinstance(held.obj, GpuArray):      # (an array under that key before)
             self.release(key)
@@ -218,9 +221,9 @@ class GpuObjects(Mapping):
             held = self._held[key] = Held(make_buffer(self.ctx, nbytes=nbytes))
             self.lost = True
         elif held.obj.size < nbytes:
-            held.obj.orphan(max(int(nbytes), held.obj.size + held.obj.size // 4, 4))
-            held.zeroed = None
-            self.lost = True
+            old = grow_buffer(self.ctx, held.obj, max(int(nbytes), held.obj.size + held.obj.size // 4, 4))
+            if held.zeroed is not None:
+                held.obj.write(bytes(held.obj.size - old), offset=old)
         return held.obj
 
     def buffers(self, group: str, sizes) -> list:
@@ -229,7 +232,7 @@ class GpuObjects(Mapping):
 
     def array(self, key, count: int) -> GpuArray:
         """A vec3 array of the pipeline's own that kernels gather from, under ``key``: a GpuArray
-        (vec4[n], read through an imageBuffer)."""
+        (vec4[n], read through an imageBuffer; grown keeping its elements)."""
         held = self._held.get(key)
         if held is not None and not isinstance(held.obj, GpuArray):
             self.release(key)
@@ -237,15 +240,15 @@ class GpuObjects(Mapping):
         if held is None:
             held = self._held[key] = Held(GpuArray(self.ctx, count))
             self.lost = True
-        elif held.obj.ensure(count):
-            self.lost = True
+        else:
+            held.obj.ensure(count)
         return held.obj
 
     def zero_filled(self, key, nbytes: int, writers) -> moderngl.Buffer:
         """``buffer`` for an array whose elements that no kernel writes read as zero: filled with
-        zeros (all of it) when it is new or re-allocated or ``writers`` (what writes it: the derived
-        tables' record) are not those of the last fill; elements a patch wrote since stay written
-        by the patches that follow (viewer.gpu.derived)."""
+        zeros (all of it) when it is new or ``writers`` (what writes it: the derived tables'
+        record) are not those of the last fill, its new bytes when it grows; elements a patch wrote
+        since stay written by the patches that follow (viewer.gpu.derived)."""
         buf = self.buffer(key, nbytes)
         held = self._held[key]
         if held.zeroed is not writers:

@@ -120,6 +120,21 @@ def fill_buffer(buffer: moderngl.Buffer, values: np.ndarray, offset: int = 0) ->
         buffer.write(raw, offset=offset)
 
 
+def grow_buffer(ctx: moderngl.Context, buffer: moderngl.Buffer, nbytes: int) -> int:
+    """Re-allocate ``buffer`` (the same GL buffer) to ``nbytes`` keeping what it held (copied out
+    to a scratch buffer and back, on the GPU); the bytes past the old size are undefined.  Returns
+    the old size."""
+    old = buffer.size
+    scratch = ctx.buffer(reserve=old)
+    try:
+        ctx.copy_buffer(scratch, buffer)
+        buffer.orphan(int(nbytes))
+        ctx.copy_buffer(buffer, scratch, size=old)
+    finally:
+        scratch.release()
+    return old
+
+
 def float_buffer(ctx: moderngl.Context, values: np.ndarray) -> moderngl.Buffer:
     return make_buffer(ctx, np.asarray(values, dtype=np.float32))
 
@@ -218,8 +233,8 @@ class GpuArray:
     loads image texels faster than storage-buffer elements, measured a third faster on the car's last
     vertex table at level 3; writes stay storage-buffer stores, which are cheaper than image stores).
     Where buffer textures cannot be made it is read as the buffer (``view`` None).  ``ensure(n)``
-    makes room for n elements (re-allocating by a quarter more at least when it must grow: what it
-    held is lost)."""
+    makes room for n elements (re-allocating by a quarter more at least when it must grow, keeping
+    the elements it held)."""
 
     def __init__(self, ctx: moderngl.Context, count: int):
         self.ctx = ctx
@@ -238,7 +253,7 @@ class GpuArray:
         """Room for ``count`` elements; True when the buffer was re-allocated."""
         if count <= self.capacity:
             return False
-        self.buffer.orphan(max(16 * int(count), self.buffer.size + self.buffer.size // 4))
+        grow_buffer(self.ctx, self.buffer, max(16 * int(count), self.buffer.size + self.buffer.size // 4))
         self._view.attach()
         return True
 
