@@ -107,3 +107,29 @@ def test_rows_with_entries_of_patched_tables():
         assert np.array_equal(rows, np.flatnonzero(np.diff(full.offsets) > 0)), step
         patched += hasattr(table, "full")
     assert patched >= 2
+
+
+def test_a_growing_buffer_keeps_what_it_held(ctx):
+    from viewer.gpu.objects import GpuObjects
+    from viewer.gpu.tables import read_floats
+
+    objs = GpuObjects(ctx)
+    try:
+        values = np.arange(1, 101, dtype=np.float32)
+        buf = objs.buffer("work", 400)
+        buf.write(values.tobytes())
+        zero = objs.zero_filled("zeros", 400, writers="w")
+        zero.write(values.tobytes())
+        arr = objs.array("array", 25)
+        arr.buffer.write(values.tobytes())
+        objs.lost = False
+        assert objs.buffer("work", 4000) is buf and buf.size >= 4000
+        assert np.array_equal(read_floats(buf, 100), values)
+        assert objs.zero_filled("zeros", 4000, writers="w") is zero
+        got = read_floats(zero, zero.size // 4)
+        assert np.array_equal(got[:100], values) and not got[100:].any()
+        assert objs.array("array", 250) is arr and arr.capacity >= 250
+        assert np.array_equal(arr.read(25).ravel(), values.reshape(25, 4)[:, :3].ravel())
+        assert not objs.lost
+    finally:
+        objs.release_all()
