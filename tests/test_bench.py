@@ -151,7 +151,7 @@ def _fake_tool(gl_eval_ms, returncode=0):
         elif gl_eval_ms is None:
             data.update(gl_eval_ms=None, gl_note="no OpenGL 4.3 core context (eglCreateContext failed)")
         else:
-            data.update(gl_eval_ms=gl_eval_ms, gl_renderer="llvmpipe")
+            data.update(gl_eval_ms=gl_eval_ms, gl_eval_min_ms=gl_eval_ms - 0.05 * len(calls), gl_renderer="llvmpipe")
         return subprocess.CompletedProcess(args, 0, json.dumps(data), "")
     return run, calls
 
@@ -173,18 +173,24 @@ def test_against_opensubdiv_records_its_gl_evaluator_and_its_build_as_users_get_
     assert {"osd_gl_eval_ms", "osd_build_as_users_ms"} <= set(bench.OSD_FIELDS)
     assert row["osd_build_ms"] == 2.0 and row["osd_eval_ms"] == 0.5
     assert row["osd_gl_eval_ms"] == 0.25 and row["osd_build_as_users_ms"] == 3.0
-    (first, _), (users, users_env) = calls
-    assert "--full-topology" not in first
+    # the rounds in turn: OpenSubdiv's GL evaluation alone (--gl-only), GPU_ROUNDS times, before its
+    # full run and its build as users get it; the fastest of its runs and of ours
+    rounds, ((first, _), (users, users_env)) = calls[:-2], calls[-2:]
+    assert len(rounds) == bench.GPU_ROUNDS and all("--gl-only" in args for args, _ in rounds)
+    assert row["osd_gl_eval_min_ms"] == pytest.approx(0.25 - 0.05 * bench.GPU_ROUNDS)
+    assert 0 < row["apply_gpu_min_ms"] <= row["apply_gpu_ms"]
+    assert "--full-topology" not in first and "--gl-only" not in first
     assert "--full-topology" in users and "--no-gl" in users
     assert not any(k.startswith("MALLOC_") for k in users_env)         # glibc's default heap
     printed = capsys.readouterr().out
-    assert "GPU pos / OSD GL" in printed and "OSD as users" in printed
+    assert "GPU pos / OSD GL" in printed and "OSD as users" in printed and "fastest in turn" in printed
 
 
 def test_opensubdivs_gl_evaluator_is_null_with_a_note_where_its_context_is_missing(tmp_path, monkeypatch, capsys):
     run, _ = _fake_tool(None)
     row = _bench_against_fake(tmp_path, monkeypatch, run)
     assert row["osd_gl_eval_ms"] is None and row["osd_build_ms"] == 2.0 and row["osd_build_as_users_ms"] == 3.0
+    assert row["osd_gl_eval_min_ms"] is None and row["apply_gpu_min_ms"] is None
     assert "eglCreateContext failed" in capsys.readouterr().out
 
 

@@ -53,6 +53,13 @@ Per case (the JSON's fields, in this order):
                          default heap (the tool run without this process's heap settings), -O2, one
                          thread, fullTopologyInLastLevel (the last level's full topology, which our
                          tables build too): osd_timing --full-topology
+    apply_gpu_min_ms, osd_gl_eval_min_ms   (--against-opensubdiv) the fastest run of ours (every
+                         table) and of OpenSubdiv's GL evaluator over GPU_ROUNDS rounds taken in
+                         turn (OpenSubdiv's tool, `osd_timing --gl-only`, then REPEAT runs of ours, and
+                         again), after the medians above: on a machine whose speed changes from one
+                         second to the next (this one's llvmpipe runs fall into groups about 2x apart)
+                         the medians of two measurements made at different moments can differ by that
+                         much; the fastest of runs made in turn is what each side does undisturbed
 
 Times are medians of REPEAT runs (``--quick``: QUICK_REPEAT) after one warm-up run, fewer (at least
 3) where the runs of one measure pass MEASURE_BUDGET_S; OpenSubdiv's, from its tool, are medians
@@ -93,7 +100,9 @@ OSD_INSTALL = "apt-get update && apt-get install -y libosd-dev g++"
 FIELDS = ("model", "level", "scheme", "control_faces", "vertices", "refine_build_ms", "build_ms",
           "table_entries", "table_bytes", "apply_cpu_ms", "apply_gpu_ms", "apply_gpu_positions_ms", "frame_ms",
           "edit_ms", "peak_rss_mb", "table_bytes_per_vertex", "gpu_bytes_per_vertex", "rss_bytes_per_vertex")
-OSD_FIELDS = ("osd_build_ms", "osd_eval_ms", "osd_gl_eval_ms", "osd_build_as_users_ms")
+OSD_FIELDS = ("osd_build_ms", "osd_eval_ms", "osd_gl_eval_ms", "osd_build_as_users_ms", "apply_gpu_min_ms",
+              "osd_gl_eval_min_ms")
+GPU_ROUNDS = 3                       # (--against-opensubdiv) rounds of ours and OpenSubdiv's GL evaluation in turn
 FRAME_SIZE = (1280, 720)
 SYNTHETIC_SIZES = (24, 46, 92)       # cube-sphere grids: 3,456, 12,696 and 50,784 control quads
 LOOP_SIZE = 24                       # the Loop case: that grid's quads cut in two, 6,912 triangles
@@ -283,7 +292,10 @@ def bench_case(case: Case, mesh: Mesh, path: Path, repeat: int, spread: dict, os
     row["table_bytes"] = int(sum(8 * t.nnz + 4 * (t.num_rows + 1) for t in tables))
     put("apply_cpu_ms", timed(lambda: evaluate(plan, mesh.positions), repeat))
     row.update({k: None for k in ("apply_gpu_ms", "apply_gpu_positions_ms", "frame_ms", "edit_ms")})
-    _bench_gpu(row, put, mesh, plan, opts, repeat)
+    osd_gl = None
+    if osd_tool is not None:
+        osd_gl = lambda: run_osd_gl(osd_tool, path, L, ropts.crease_method, repeat, case.scheme)
+    _bench_gpu(row, put, mesh, plan, opts, repeat, osd_gl)
     gpu_bytes = row.pop("gpu_bytes", None)
     row["peak_rss_mb"] = peak_rss_mb(path, L, case.scheme)
     n = max(row["vertices"], 1)
@@ -291,11 +303,15 @@ def bench_case(case: Case, mesh: Mesh, path: Path, repeat: int, spread: dict, os
     row["gpu_bytes_per_vertex"] = None if gpu_bytes is None else gpu_bytes / n
     row["rss_bytes_per_vertex"] = row["peak_rss_mb"] * 2**20 / n
     if osd_tool is not None:
+        rounds = {k: row.pop(k) for k in ("apply_gpu_min_ms", "osd_gl_eval_min_ms") if k in row}
         row.update(run_osd(osd_tool, path, L, ropts.crease_method, repeat, case.scheme))
+        row.update(rounds)
     return row
 
 
-def _bench_gpu(row, put, mesh, plan, opts, repeat) -> None:
+def _bench_gpu(row, put, mesh, plan, opts, repeat, osd_gl=None) -> None:
+    """The GPU fields of a case; ``osd_gl`` (--against-opensubdiv): a function giving OpenSubdiv's
+    fastest GL evaluation now (or None), for the rounds taken in turn with ours (GPU_ROUNDS)."""
     from .shading.build import PlanBuilder, build_plan
     try:
         from .gpu.context import shared_headless_context
@@ -323,8 +339,19 @@ def _bench_gpu(row, put, mesh, plan, opts, repeat) -> None:
             pipe.evaluate_positions()
             ctx.finish()
 
-        put("apply_gpu_ms", timed(compute, repeat))
+        every = timed(compute, repeat)
+        put("apply_gpu_ms", every)
         put("apply_gpu_positions_ms", timed(positions, repeat))
+        if osd_gl is not None:
+            ours, theirs = [min(every)], []
+            for _ in range(GPU_ROUNDS):
+                t = osd_gl()
+                if t is None:
+                    break
+                theirs.append(t)
+                ours.append(min(timed(compute, repeat)))
+            row["apply_gpu_min_ms"] = min(ours) if theirs else None
+            row["osd_gl_eval_min_ms"] = min(theirs) if theirs else None
         color = ctx.renderbuffer(FRAME_SIZE, 4)
         depth = ctx.depth_renderbuffer(FRAME_SIZE)
         fbo = ctx.framebuffer([color], depth)
@@ -413,6 +440,16 @@ def _run_tool(args: list[str], env: dict) -> subprocess.CompletedProcess:
     return subprocess.run(args, capture_output=True, text=True, timeout=900, env=env)
 
 
+def run_osd_gl(tool: Path, path: Path, level: int, crease_method: str, repeat: int, scheme: str = "catmark"):
+    """OpenSubdiv's fastest GL evaluation (ms) in one run of its tool (``--gl-only``: one build,
+    max(repeat, 15) evaluations), under this process's heap settings; None where it gives none."""
+    args = [str(tool), str(path), str(level), crease_method, "--repeat", str(max(repeat, 3)), "--gl-only"]
+    out = _run_tool(args + (["--loop"] if scheme == "loop" else []), dict(os.environ, **heap_environment()))
+    if out.returncode != 0:
+        return None
+    return json.loads(out.stdout).get("gl_eval_min_ms")
+
+
 def run_osd(tool: Path, path: Path, level: int, crease_method: str, repeat: int, scheme: str = "catmark") -> dict:
     """OpenSubdiv's fields for one case: two runs of the tool, (1) under this process's heap
     settings, last level minimal, with the GL compute evaluator; (2) as OpenSubdiv's users get it:
@@ -482,7 +519,7 @@ def ratio_table(rows) -> str:
     this run (heap as ours, last level minimal) and as its users get it (default heap, full
     topology); the GPU against OpenSubdiv's GL compute evaluator (positions) on the same driver."""
     lines = ["ratios to OpenSubdiv:  build / OSD build   build / OSD as users   refine / OSD build   "
-             "GPU all / OSD GL   GPU pos / OSD GL"]
+             "GPU all / OSD GL   GPU pos / OSD GL   GPU all / OSD GL, fastest in turn"]
     notes = set()
     for r in rows:
         if not r.get("osd_build_ms"):
@@ -491,7 +528,8 @@ def ratio_table(rows) -> str:
         lines.append(f"  {r['model']:>20} L{r['level']}   {q('build_ms', 'osd_build_ms'):>8}   "
                      f"{q('build_ms', 'osd_build_as_users_ms'):>8}   "
                      f"{q('refine_build_ms', 'osd_build_ms'):>8}   {q('apply_gpu_ms', 'osd_gl_eval_ms'):>8}   "
-                     f"{q('apply_gpu_positions_ms', 'osd_gl_eval_ms'):>8}")
+                     f"{q('apply_gpu_positions_ms', 'osd_gl_eval_ms'):>8}   "
+                     f"{q('apply_gpu_min_ms', 'osd_gl_eval_min_ms'):>8}")
         osd = r.get("osd")
         if r.get("osd_gl_eval_ms") is None and isinstance(osd, dict) and osd.get("gl_note"):
             notes.add(osd["gl_note"])

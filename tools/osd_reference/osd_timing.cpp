@@ -227,7 +227,7 @@ std::string jsonString(std::string const & s) {
 int main(int argc, char ** argv) {
     std::vector<std::string> args(argv + 1, argv + argc);
     int repeat = 7;
-    bool intermediate = false, loop = false, fullTopology = false, useGl = true;
+    bool intermediate = false, loop = false, fullTopology = false, useGl = true, glOnly = false;
     std::vector<std::string> pos;
     for (size_t i = 0; i < args.size(); ++i) {
         if (args[i] == "--repeat" && i + 1 < args.size()) repeat = std::max(1, std::atoi(args[++i].c_str()));
@@ -235,11 +235,12 @@ int main(int argc, char ** argv) {
         else if (args[i] == "--loop") loop = true;
         else if (args[i] == "--full-topology") fullTopology = true;
         else if (args[i] == "--no-gl") useGl = false;
+        else if (args[i] == "--gl-only") glOnly = true;   // one build and one CPU evaluation: the GL evaluation's timing
         else pos.push_back(args[i]);
     }
     if (pos.size() < 2 || pos.size() > 3) {
         std::cerr << "usage: osd_timing SHAPE.obj LEVEL [uniform|chaikin] [--repeat N] [--intermediate] [--loop] "
-                     "[--full-topology] [--no-gl]\n";
+                     "[--full-topology] [--no-gl] [--gl-only]\n";
         return 1;
     }
     Input in = readObj(pos[0]);
@@ -293,7 +294,7 @@ int main(int argc, char ** argv) {
         refine_t.push_back(refine_last);
         stencil_t.push_back(stencil_last);
     };
-    Stats b = timeIt(build, repeat, 3000.0);
+    Stats b = timeIt(build, glOnly ? 1 : repeat, 3000.0);
 
     int n0 = desc.numVertices;
     int rows = table->GetNumStencils();
@@ -304,7 +305,7 @@ int main(int argc, char ** argv) {
                                         &table->GetSizes()[0], &table->GetOffsets()[0],
                                         &table->GetControlIndices()[0], &table->GetWeights()[0], 0, rows);
     };
-    Stats e = timeIt(eval, std::max(repeat, 15), 2000.0);
+    Stats e = timeIt(eval, glOnly ? 1 : std::max(repeat, 15), 2000.0);
     double checksum = 0;
     for (float x : dst) checksum += x;
 
