@@ -177,7 +177,7 @@ def test_against_opensubdiv_records_its_gl_evaluator_and_its_build_as_users_get_
     # full run and its build as users get it; the fastest of its runs and of ours
     rounds, ((first, _), (users, users_env)) = calls[:-2], calls[-2:]
     assert len(rounds) == bench.GPU_ROUNDS and all("--gl-only" in args for args, _ in rounds)
-    assert row["osd_gl_eval_min_ms"] == pytest.approx(0.25 - 0.05 * bench.GPU_ROUNDS)
+    assert row["osd_gl_eval_min_ms"] == pytest.approx(0.25 - 0.05 * (bench.GPU_ROUNDS + 1))   # (its full run too)
     assert 0 < row["apply_gpu_min_ms"] <= row["apply_gpu_ms"]
     assert "--full-topology" not in first and "--gl-only" not in first
     assert "--full-topology" in users and "--no-gl" in users

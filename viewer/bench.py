@@ -56,7 +56,7 @@ Per case (the JSON's fields, in this order):
     apply_gpu_min_ms, osd_gl_eval_min_ms   (--against-opensubdiv) the fastest run of ours (every
                          table) and of OpenSubdiv's GL evaluator over GPU_ROUNDS rounds taken in
                          turn (OpenSubdiv's tool, `osd_timing --gl-only`, then REPEAT runs of ours, and
-                         again), after the medians above: on a machine whose speed changes from one
+                         again), after the medians above, and of the runs those medians are of: on a machine whose speed changes from one
                          second to the next (this one's llvmpipe runs fall into groups about 2x apart)
                          the medians of two measurements made at different moments can differ by that
                          much; the fastest of runs made in turn is what each side does undisturbed
@@ -305,6 +305,10 @@ def bench_case(case: Case, mesh: Mesh, path: Path, repeat: int, spread: dict, os
     if osd_tool is not None:
         rounds = {k: row.pop(k) for k in ("apply_gpu_min_ms", "osd_gl_eval_min_ms") if k in row}
         row.update(run_osd(osd_tool, path, L, ropts.crease_method, repeat, case.scheme))
+        # (OpenSubdiv's fastest GL run: of the rounds and of its full run)
+        full = row["osd"].get("gl_eval_min_ms") if isinstance(row.get("osd"), dict) else None
+        if rounds.get("osd_gl_eval_min_ms") is not None and full is not None:
+            rounds["osd_gl_eval_min_ms"] = min(rounds["osd_gl_eval_min_ms"], full)
         row.update(rounds)
     return row
 
