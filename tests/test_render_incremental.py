@@ -129,13 +129,11 @@ def test_the_plan_drawn_already_is_not_evaluated_again(ctx):
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_moved_vertices_hold_every_vertex_an_edit_moves(case):
-    """moved_vertices: the level-L vertices of incremental.affected's positions, limit positions and
-    fused limit rows, and a superset of those whose position or limit position the edit changed
-    (the numpy evaluation of both plans)."""
-    from viewer.gpu.render import moved_vertices
+    """incremental.moved_vertices (what the renderer remakes the corner areas of, from the
+    pipeline's last Affected): a superset of the level-L vertices whose position or limit position
+    the edit changed (the numpy evaluation of both plans)."""
     from viewer.shading import incremental
     from viewer.shading.evaluate import evaluate
-    from viewer.indexing import union_values
 
     make, kw = CASES[case]
     mesh = make()
@@ -149,9 +147,7 @@ def test_moved_vertices_hold_every_vertex_an_edit_moves(case):
         mesh = random_edit(mesh, edges, rng, step)
         plan = builder.build(mesh, options)
         if plan.edit_of is not None:
-            moved = moved_vertices(plan)
-            a = incremental.affected(plan, weights=False)
-            assert np.array_equal(moved, union_values(a.positions[-1], a.limit_positions, a.fused))
+            moved = incremental.moved_vertices(incremental.affected(plan, weights=False))
             before, after = evaluate(old, mesh.positions), evaluate(plan, mesh.positions)
             differ = np.flatnonzero(np.any(before.positions != after.positions, axis=1)
                                     | np.any(before.limit_positions != after.limit_positions, axis=1))

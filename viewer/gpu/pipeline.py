@@ -159,6 +159,7 @@ class GpuPipeline:
         self._corner_base = None         # (serial, rows with entries) of the corner-normal table's base
         self.last_evaluation = None      # "full" / "incremental": what the last evaluate() ran
         self.last_rows = 0               # invocations it dispatched
+        self.last_affected = None        # an incremental one's incremental.Affected (None after a full one)
         try:
             self.set_plan(plan)
         except Exception:
@@ -329,6 +330,7 @@ class GpuPipeline:
             raise RuntimeError("set_control_positions() before evaluate_positions()")
         self._positions()
         self._evaluated = None
+        self.last_evaluation = self.last_affected = None     # (the buffers hold no whole evaluation now)
         self.evaluations += 1
         self.ctx.memory_barrier(moderngl.ALL_BARRIER_BITS)
 
@@ -374,6 +376,7 @@ class GpuPipeline:
         before = programs.dispatched()
         self._evaluate(spherical, inc)
         self.last_evaluation = "full" if inc is None else "incremental"
+        self.last_affected = a if inc is not None else None
         self.last_rows = programs.dispatched() - before
         self._evaluated = (plan.serial, spherical, structure)
         self._objects.lost = False

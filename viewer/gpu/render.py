@@ -29,7 +29,7 @@ import moderngl
 import numpy as np
 
 from ..errors import SemisharpError
-from ..indexing import run_index, union_values
+from ..indexing import run_index
 from ..memory import keep_heap
 from ..mesh.mesh import corner_neighbours
 from ..options import NORMAL_FIELDS, Options
@@ -131,22 +131,6 @@ def sequential_triangles(faces: Faces) -> bool:
 def quad_triangles(quads: np.ndarray) -> np.ndarray:
     """(3 T,) int32: quads (Q, 4) of face-corner ids fanned as fan_triangles fans a face."""
     return np.asarray(quads, np.int64)[:, [0, 1, 2, 0, 2, 3]].ravel().astype(np.int32)
-
-
-def moved_vertices(plan: Plan) -> np.ndarray:
-    """Sorted level-L vertices whose position or limit position can differ, for the same control
-    positions, between the evaluation of ``plan`` (a local rebuild: ``plan.edit_of``) and that of
-    the plan it was rebuilt from: the rows the edit replaced in the vertex tables, the limit
-    position table and the fused limit table, and every row that reads a level's changed vertex
-    (as viewer.shading.incremental.affected follows them)."""
-    rows = plan.edited_rows
-    changed = np.zeros(0, np.int64)
-    for l, table in enumerate(plan.vertex_tables):
-        changed = union_values(rows.get(f"vertex_tables.{l}"), incremental.readers(table, changed))
-    limit = [rows.get("limit_position"), incremental.readers(plan.limit_position, changed)]
-    if plan.limit_fused is not None:
-        limit += [rows.get("limit_fused"), incremental.readers(plan.limit_fused, changed)]
-    return union_values(changed, *limit)
 
 
 # --------------------------------------------------------------------------- frame memory (llvmpipe)
@@ -470,13 +454,14 @@ class Renderer:
         it, at ``positions``, for the plan that the drawn plan is a local rebuild of, and that
         evaluation was incremental (the rows an edit reaches, recomputed with the full
         evaluation's bits): the faces with a corner at a level-L vertex whose position or limit
-        position the edit can change (``moved_vertices``)."""
+        position the edit can change (incremental.moved_vertices of the evaluation's Affected)."""
         p, plan = self.pipeline, self.plan
         if (plan.edit_of is None or plan.edited_rows is None or p.plan is not plan
                 or p.last_evaluation != "incremental"
                 or self._areas_of != (p.evaluations - 1, positions.glo, plan.edit_of)):
             return None
-        return incremental.faces_of_vertices(plan.faces, moved_vertices(plan), plan.limit_position.num_rows)
+        return incremental.faces_of_vertices(plan.faces, incremental.moved_vertices(p.last_affected),
+                                             plan.limit_position.num_rows)
 
     def bind_surface(self, options: Options | None = None) -> None:
         """Bind what surface.vert pulls from: the drawn positions, N_L, N_S, b and the face corners

@@ -195,6 +195,12 @@ def affected(plan: Plan, weights: bool = True) -> Affected | None:
                     limit_normals_, limit_positions, weights, blend_weights, fused)
 
 
+def moved_vertices(a: Affected) -> np.ndarray:
+    """The sorted level-L vertices whose position or limit position the edit of ``a`` can change
+    (its level-L positions, limit positions and fused limit rows)."""
+    return union_values(a.positions[-1], a.limit_positions, a.fused)
+
+
 def _changed_weights(plan: Plan) -> np.ndarray:
     rows = plan.edited_rows.get("control_blend_weights")
     return np.zeros(0, np.int64) if rows is None else np.asarray(rows, np.int64)
