@@ -32,7 +32,7 @@ void main()
     int slot = draw_slot[corner];
     vec4 view_position = view * vec4(LOAD3(positions, vertex), 1.0);
     v_view_position = view_position.xyz;
-    vec3 area = LOAD3(corner_area, corner);
+    vec3 area = corner_face_area(corner);
     v_limit_normal[0] = face_side(LOAD3(limit_normals, slot), area);
     v_subdivided_normal[0] = face_side(LOAD3(subdivided_normals, slot), area);
     v_blend_weight[0] = blend_weights[vertex];

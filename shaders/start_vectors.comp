@@ -7,7 +7,8 @@
 //   START_AREA         A_f, the face's area vector
 //   START_CORNER_AREA  (next - v) x (prev - v)
 // A_f is Newell's sum_k (v_k - v_0) x (v_{k+1} - v_0), twice the area times n_f, taken relative to
-// v_0 for float32 accuracy away from the origin.  SRC_VEC4 / DST_VEC4: positions / vectors as
+// v_0 for float32 accuracy away from the origin.  PER_FACE (with START_AREA): one vector per face,
+// at the face's index (the drawn faces' areas, viewer/gpu/render.py).  SRC_VEC4 / DST_VEC4: positions / vectors as
 // vec4[n] instead of float[3n]; SRC_IMAGE: positions (vec4[n]) through an imageBuffer.
 #include "common.glsl"
 
@@ -17,6 +18,9 @@
 #define START_CORNER_AREA 3
 #ifndef START_WEIGHTS
 #error "start_vectors.comp: define START_WEIGHTS (START_UNIFORM, START_ANGLE, START_AREA or START_CORNER_AREA)"
+#endif
+#if defined(PER_FACE) && START_WEIGHTS != START_AREA
+#error "start_vectors.comp: PER_FACE is for START_AREA"
 #endif
 
 layout(local_size_x = LOCAL_SIZE) in;
@@ -69,7 +73,9 @@ void main()
         area += cross(prev, d);
         prev = d;
     }
-#if START_WEIGHTS == START_AREA
+#if START_WEIGHTS == START_AREA && defined(PER_FACE)
+    STORE_START(face, area);
+#elif START_WEIGHTS == START_AREA
     for (int k = begin; k < end; ++k)
         STORE_START(k, area);
 #else

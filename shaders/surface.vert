@@ -37,7 +37,7 @@ void main()
     int slot = draw_slot[corner];
     vec4 view_position = view * vec4(LOAD3(positions, vertex), 1.0);
     v_view_position = view_position.xyz;
-    vec3 area = LOAD3(corner_area, corner);
+    vec3 area = corner_face_area(corner);
     vec3 n_l = face_side(LOAD3(limit_normals, slot), area);
     vec3 n_s = face_side(LOAD3(subdivided_normals, slot), area);
 #ifdef VIEW_SPACE_NORMALS

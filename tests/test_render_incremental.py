@@ -1,4 +1,4 @@
-"""The renderer after a local edit (Renderer.set_plan of a local rebuild): the corner areas are made
+"""The renderer after a local edit (Renderer.set_plan of a local rebuild): the face areas are made
 again only for the faces the edit can move (Renderer._moved_faces), and must equal a full pass over
 every face bit for bit; a plan already drawn (an edit that changed no table) is not evaluated
 again and draws the same picture."""
@@ -34,24 +34,24 @@ CASES = {
 }
 
 
-def corner_areas(renderer: Renderer, options: Options) -> tuple[bytes, int]:
+def face_areas(renderer: Renderer, options: Options) -> tuple[bytes, int]:
     """(the corner-area buffer's bytes after binding the surface with ``options``, invocations run)."""
     before = programs.dispatched()
     renderer.bind_surface(options)
     renderer.ctx.finish()
-    return renderer.corner_area.read(), programs.dispatched() - before
+    return renderer.face_area.read(), programs.dispatched() - before
 
 
-def full_corner_areas(renderer: Renderer, options: Options) -> bytes:
+def full_face_areas(renderer: Renderer, options: Options) -> bytes:
     renderer._areas_of = None          # forget what they are of: every face again
-    areas, ran = corner_areas(renderer, options)
+    areas, ran = face_areas(renderer, options)
     assert ran == len(renderer.plan.faces.offsets) - 1
     return areas
 
 
 @pytest.mark.parametrize("positions", ["limit", "level"])
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_corner_areas_after_local_edits_equal_a_full_pass(ctx, case, positions):
+def test_face_areas_after_local_edits_equal_a_full_pass(ctx, case, positions):
     make, kw = CASES[case]
     mesh = make()
     options = Options.create(positions=positions, **kw)
@@ -63,19 +63,19 @@ def test_corner_areas_after_local_edits_equal_a_full_pass(ctx, case, positions):
     with Renderer(ctx, plan, options) as renderer:
         renderer.update(mesh.positions)
         faces = len(plan.faces.offsets) - 1
-        assert corner_areas(renderer, options)[1] == faces
+        assert face_areas(renderer, options)[1] == faces
         for step in range(8):
             mesh = random_edit(mesh, edges, rng, step)
             plan = builder.build(mesh, options)
             renderer.set_plan(plan)
-            got, ran = corner_areas(renderer, options)
+            got, ran = face_areas(renderer, options)
             if renderer.pipeline.last_evaluation == "incremental" and plan.edit_of is not None:
                 assert ran < faces
                 incremental_passes += 1
             else:
                 assert ran in (0, faces)
-            assert got == full_corner_areas(renderer, options), f"edit {step}"
-            assert corner_areas(renderer, options)[1] == 0        # made once per evaluation
+            assert got == full_face_areas(renderer, options), f"edit {step}"
+            assert face_areas(renderer, options)[1] == 0        # made once per evaluation
     assert incremental_passes >= 3
 
 
@@ -92,15 +92,15 @@ def test_areas_of_another_drawn_buffer_are_made_in_full(ctx):
     with Renderer(ctx, plan, options) as renderer:
         renderer.update(mesh.positions)
         for step in range(8):
-            corner_areas(renderer, options)
+            face_areas(renderer, options)
             mesh = random_edit(mesh, edges, rng, step)
             renderer.set_plan(builder.build(mesh, options))
             if renderer.pipeline.last_evaluation == "incremental":
                 break
         assert renderer.pipeline.last_evaluation == "incremental"
-        got, ran = corner_areas(renderer, level)
+        got, ran = face_areas(renderer, level)
         assert ran == len(renderer.plan.faces.offsets) - 1
-        assert got == full_corner_areas(renderer, level)
+        assert got == full_face_areas(renderer, level)
 
 
 def test_the_plan_drawn_already_is_not_evaluated_again(ctx):
@@ -129,7 +129,7 @@ def test_the_plan_drawn_already_is_not_evaluated_again(ctx):
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_moved_vertices_hold_every_vertex_an_edit_moves(case):
-    """incremental.moved_vertices (what the renderer remakes the corner areas of, from the
+    """incremental.moved_vertices (what the renderer remakes the face areas of, from the
     pipeline's last Affected): a superset of the level-L vertices whose position or limit position
     the edit changed (the numpy evaluation of both plans)."""
     from viewer.shading import incremental

@@ -47,8 +47,11 @@ def test_drawing_buffers_give_every_triangle_corner_its_vertex_slot_and_face_are
         assert np.array_equal(read_ints(r.draw_face_offsets, len(plan.faces.offsets)), plan.faces.offsets)
         for positions in ("limit", "level"):
             r.bind_surface(Options(positions=positions))
-            area = np.frombuffer(r.corner_area.read(size=12 * n), np.float32).reshape(n, 3)
-            expect = drawn_face_areas(frame, plan, positions)
+            # one area vector per face_corners corners: per face where the faces have one size
+            k = r.face_corners
+            assert k == (4 if name != "ngons" else 1)
+            area = np.frombuffer(r.face_area.read(size=12 * (n // k)), np.float32).reshape(n // k, 3)
+            expect = drawn_face_areas(frame, plan, positions)[::k]
             assert np.abs(area - expect).max() < 1e-4 * max(1.0, np.abs(expect).max())
 
 

@@ -68,6 +68,7 @@ class DifferenceView:
         left.triangle_index.bind_to_storage_buffer(COMPARE_BINDINGS["TRIANGLE_CORNERS_BINDING"])
         model = np.eye(4)
         model[:3, 3] = lp.origin    # positions are relative to the pipeline's origin (see Renderer)
+        prog["face_corners"] = left.face_corners
         prog["view"].write(np.asarray(camera.view @ model, np.float32).T.tobytes())
         prog["projection"].write(np.asarray(camera.projection, np.float32).T.tobytes())
         prog["normal_field"].value = [NORMAL_FIELDS.index(left_options.normals),

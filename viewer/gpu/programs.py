@@ -62,7 +62,7 @@ BINDINGS = {
     "CORNER_SLOT_BINDING": 5,
     "CAGE_EDGES_BINDING": 6,
     "CAGE_SHARPNESS_BINDING": 7,
-    "CORNER_AREA_BINDING": 8,         # draw_corner.glsl: per face corner, its face's area vector
+    "FACE_AREA_BINDING": 8,           # draw_corner.glsl: per drawn face, its area vector
 }
 
 # What the host defines for a shared file when a program includes it (Python's values of the

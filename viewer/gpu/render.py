@@ -120,6 +120,20 @@ def coarser_quad_levels(faces: Faces, steps: int) -> list:
     return levels
 
 
+def face_corners(faces: Faces) -> int:
+    """The corners of every drawn face where they all have as many (4 after a Catmull-Clark step,
+    3 after a Loop step), else 1: the face areas are held per ``face_corners`` corners, so per face
+    or, for faces of several sizes (the n-gons of level 0), per corner, and the vertex shaders read
+    corner c's at c / face_corners."""
+    sizes = np.diff(np.asarray(faces.offsets, np.int64))
+    return int(sizes[0]) if sizes.size and np.all(sizes == sizes[0]) else 1
+
+
+def face_area_slots(faces: Faces) -> int:
+    """The face-area vectors a Renderer holds for ``faces`` (one per face_corners corners)."""
+    return len(faces.indices) // face_corners(faces)
+
+
 def sequential_triangles(faces: Faces) -> bool:
     """Whether fan_triangles(faces) is 0, 1, 2, ...: every face a triangle (Loop's levels).  Such
     triangles are drawn without their index buffer: the same vertex ids in the same order, without
@@ -164,9 +178,10 @@ class Renderer:
     Buffers it owns (int32, refilled in place by ``set_plan``): per face corner of the drawn faces
     ``draw_vertex`` (its level-L vertex) and ``draw_slot`` (its normal slot), the faces'
     ``draw_face_offsets``, and ``triangle_index`` (``num_triangle_corners`` face-corner ids, faces
-    fanned into triangles); and ``corner_area`` (float32, per face corner its face's area vector at
-    the drawn positions, remade by start_vectors.comp whenever the pipeline evaluated again or the
-    drawn positions changed).  Where every drawn face is a triangle (Loop) the index is 0, 1, 2, ...
+    fanned into triangles); and ``face_area`` (float32, per drawn face its area vector at the drawn
+    positions, remade by start_vectors.comp whenever the pipeline evaluated again or the drawn
+    positions changed; corner c's is c / ``face_corners``: every face after a subdivision step has
+    as many corners, and faces of several sizes have theirs per corner, face_corners 1).  Where every drawn face is a triangle (Loop) the index is 0, 1, 2, ...
     and the surface is drawn without it (``sequential``).  A corner is drawn on its own (not shared with the other faces of
     its vertex) because its normals are turned to its face's side (shaders/draw_corner.glsl).  The surface program is one per picture mode and normal field (the two
     compiled in as SURFACE_MODE / SURFACE_FIELD), made on first use; a frame binds only the one it
@@ -202,9 +217,10 @@ class Renderer:
             self.draw_vertex = self._own(int_buffer(ctx, plan.faces.indices))
             self.draw_slot = self._own(int_buffer(ctx, plan.corner_slot))
             self.draw_face_offsets = self._own(int_buffer(ctx, plan.faces.offsets))
-            self.corner_area = self._own(ctx.buffer(reserve=max(12 * len(plan.faces.indices), 4)))
-            self._areas_of = None      # (pipeline evaluation, positions buffer, plan) the corner areas are of
-            self._area_faces = None    # the ActiveRows of an incremental corner-area pass, made on first use
+            self.face_corners = face_corners(plan.faces)
+            self.face_area = self._own(ctx.buffer(reserve=max(12 * face_area_slots(plan.faces), 4)))
+            self._areas_of = None      # (pipeline evaluation, positions buffer, plan) the face areas are of
+            self._area_faces = None    # the ActiveRows of an incremental face-area pass, made on first use
             self._evaluated_as = None  # (pipeline evaluation, plan, averaging) of the renderer's last evaluation
             self.num_triangle_corners = len(triangles)
             self.triangle_index = self._own(int_buffer(ctx, triangles))
@@ -312,8 +328,9 @@ class Renderer:
             triangles = fan_triangles(plan.faces)
             fill_buffer(self.draw_vertex, np.asarray(plan.faces.indices, np.int32))
             fill_buffer(self.draw_face_offsets, np.asarray(plan.faces.offsets, np.int32))
-            if self.corner_area.size < 12 * len(plan.faces.indices):
-                self.corner_area.orphan(12 * len(plan.faces.indices))
+            self.face_corners = face_corners(plan.faces)
+            if self.face_area.size < 12 * face_area_slots(plan.faces):
+                self.face_area.orphan(12 * face_area_slots(plan.faces))
             fill_buffer(self.triangle_index, triangles)
             self.num_triangle_corners = len(triangles)
             self.sequential = sequential_triangles(plan.faces)
@@ -420,9 +437,9 @@ class Renderer:
             pts = np.concatenate([pts, read_floats(p.level_positions[0], p.level_counts[0], 3)])
         return pts + p.origin
 
-    def _corner_areas(self, positions: moderngl.Buffer) -> None:
-        """Per drawn face corner, its face's area vector at ``positions`` (start_vectors.comp with
-        START_AREA), unless they are of the pipeline's current evaluation and those positions;
+    def _face_areas(self, positions: moderngl.Buffer) -> None:
+        """Per drawn face, its area vector at ``positions`` (start_vectors.comp with START_AREA and
+        PER_FACE), unless they are of the pipeline's current evaluation and those positions;
         after an incremental evaluation of a local rebuild, only of the faces it can move
         (``_moved_faces``)."""
         key = (self.pipeline.evaluations, positions.glo, self.plan.serial)
@@ -430,7 +447,7 @@ class Renderer:
             return
         faces = len(self.plan.faces.offsets) - 1
         if faces:
-            defines = {"START_WEIGHTS": "START_AREA"}
+            defines = {"START_WEIGHTS": "START_AREA", "PER_FACE": self.face_corners > 1}
             count, where = faces, None
             moved = self._moved_faces(positions)
             if moved is not None:
@@ -443,14 +460,14 @@ class Renderer:
                 self.draw_face_offsets.bind_to_storage_buffer(BINDINGS["FACE_OFFSETS_BINDING"])
                 self.draw_vertex.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
                 positions.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
-                self.corner_area.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
-                programs.run(self.ctx, prog, count, "corner areas", where)
+                self.face_area.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+                programs.run(self.ctx, prog, count, "face areas", where)
                 self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         self._areas_of = key
 
     def _moved_faces(self, positions: moderngl.Buffer) -> np.ndarray | None:
         """The drawn faces whose area vectors the pipeline's last evaluation can have changed, or
-        None for all of them.  Some only where the corner areas are of the evaluation just before
+        None for all of them.  Some only where the face areas are of the evaluation just before
         it, at ``positions``, for the plan that the drawn plan is a local rebuild of, and that
         evaluation was incremental (the rows an edit reaches, recomputed with the full
         evaluation's bits): the faces with a corner at a level-L vertex whose position or limit
@@ -467,14 +484,14 @@ class Renderer:
         """Bind what surface.vert pulls from: the drawn positions, N_L, N_S, b and the face corners
         (with their faces' area vectors, made first where the positions changed)."""
         p = self.pipeline
-        self._corner_areas(self.drawn_buffer(options))
+        self._face_areas(self.drawn_buffer(options))
         self.drawn_buffer(options).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
         p.limit_normals.bind_to_storage_buffer(BINDINGS["LIMIT_NORMALS_BINDING"])
         p.subdivided_normals.bind_to_storage_buffer(BINDINGS["SUBDIVIDED_NORMALS_BINDING"])
         p.blend_weights.bind_to_storage_buffer(BINDINGS["BLEND_WEIGHTS_BINDING"])
         self.draw_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
         self.draw_slot.bind_to_storage_buffer(BINDINGS["CORNER_SLOT_BINDING"])
-        self.corner_area.bind_to_storage_buffer(BINDINGS["CORNER_AREA_BINDING"])
+        self.face_area.bind_to_storage_buffer(BINDINGS["FACE_AREA_BINDING"])
 
     def _matrices(self, prog: moderngl.Program, camera: Camera) -> None:
         # the pipeline's positions are relative to its origin: fold the shift into the view matrix
@@ -507,6 +524,7 @@ class Renderer:
         self.bind_surface(opts)
         prog, vao = self._surface(opts.mode, opts.normals)
         self._matrices(prog, camera)
+        prog["face_corners"] = self.face_corners
         for name in ("p",) + picture_mode(opts.mode).uniforms:   # p: every mode's N_B
             if name not in prog:   # a uniform the picture does not use is optimised away
                 continue
