@@ -122,6 +122,7 @@ def test_gpu_turns_each_drawn_corner_as_numpy_does(ctx, shared_dir):
         renderer.bind_surface(opts)
         prog["view"].write(np.eye(4, dtype=np.float32).tobytes())
         prog["projection"].write(np.eye(4, dtype=np.float32).tobytes())
+        prog["face_corners"] = renderer.face_corners       # (as Renderer.draw sets it)
         vao = ctx.vertex_array(prog, [])
         vao.transform(out, mode=moderngl.POINTS, vertices=n)
         got = np.frombuffer(out.read(), np.float32).reshape(n, 2, 3).astype(np.float64)

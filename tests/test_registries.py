@@ -121,7 +121,8 @@ def test_the_colour_bars():
 @pytest.mark.parametrize("mode", MODES)
 def test_a_mode_reads_the_uniforms_its_record_lists(ctx, cube_mesh, mode):
     """The uniforms live in the mode's program (blended normals: every input in use) are the
-    matrices, p and the record's uniforms, so the renderer sets each one it reads."""
+    matrices, p, face_corners (draw_corner.glsl) and the record's uniforms, so the renderer sets
+    each one it reads."""
     import moderngl
 
     from viewer.gpu.render import Renderer
@@ -131,7 +132,7 @@ def test_a_mode_reads_the_uniforms_its_record_lists(ctx, cube_mesh, mode):
     with Renderer(ctx, build_plan(cube_mesh, opts), opts) as renderer:
         prog, _ = renderer._surface(mode, "blended")
         live = {name for name in prog if isinstance(prog[name], moderngl.Uniform)}
-    assert live == {"view", "projection", "p"} | set(picture_mode(mode).uniforms)
+    assert live == {"view", "projection", "p", "face_corners"} | set(picture_mode(mode).uniforms)
 
 
 # --------------------------------------------------------------------------- the heat map
