@@ -303,13 +303,11 @@ def bench_case(case: Case, mesh: Mesh, path: Path, repeat: int, spread: dict, os
     row["gpu_bytes_per_vertex"] = None if gpu_bytes is None else gpu_bytes / n
     row["rss_bytes_per_vertex"] = row["peak_rss_mb"] * 2**20 / n
     if osd_tool is not None:
-        rounds = {k: row.pop(k) for k in ("apply_gpu_min_ms", "osd_gl_eval_min_ms") if k in row}
         row.update(run_osd(osd_tool, path, L, ropts.crease_method, repeat, case.scheme))
         # (OpenSubdiv's fastest GL run: of the rounds and of its full run)
         full = row["osd"].get("gl_eval_min_ms") if isinstance(row.get("osd"), dict) else None
-        if rounds.get("osd_gl_eval_min_ms") is not None and full is not None:
-            rounds["osd_gl_eval_min_ms"] = min(rounds["osd_gl_eval_min_ms"], full)
-        row.update(rounds)
+        if row.get("osd_gl_eval_min_ms") is not None and full is not None:
+            row["osd_gl_eval_min_ms"] = min(row["osd_gl_eval_min_ms"], full)
     return row
 
 
@@ -460,7 +458,7 @@ def run_osd(tool: Path, path: Path, level: int, crease_method: str, repeat: int,
     glibc's default heap, --full-topology, builds only."""
     loop = ["--loop"] if scheme == "loop" else []
     base = [str(tool), str(path), str(level), crease_method, "--repeat", str(max(repeat, 3))] + loop
-    row = {k: None for k in OSD_FIELDS}
+    row = {k: None for k in OSD_FIELDS if not k.endswith("_min_ms")}     # (the rounds' are _bench_gpu's)
     out = _run_tool(base, dict(os.environ, **heap_environment()))
     if out.returncode != 0:
         row["osd"] = out.stderr.strip() or f"osd_timing exited with {out.returncode}"
