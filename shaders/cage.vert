@@ -20,8 +20,8 @@ out float v_depth;
 void main()
 {
     int e = gl_VertexID / 2;
-    vec3 a = LOAD3(positions, edges[2 * e]), b = LOAD3(positions, edges[2 * e + 1]);
-    v_sharpness = sharpness[e];
+    vec3 a = LOAD3(positions, AT(edges, 2 * e)), b = LOAD3(positions, AT(edges, 2 * e + 1));
+    v_sharpness = AT(sharpness, e);
     v_slack = visible_behind * length(b - a);          // the view matrix is rigid: world lengths
     vec4 eye = view * vec4((gl_VertexID % 2) == 0 ? a : b, 1.0);
     v_depth = -eye.z;

@@ -7,14 +7,21 @@
 #error "common.glsl: buffer bindings are not defined; load shaders through viewer/gpu/programs.py"
 #endif
 
-#define LOAD3(buf, i) vec3(buf[3 * (i)], buf[3 * (i) + 1], buf[3 * (i) + 2])
+// Every array is read and written through AT(buf, i) and PUT(buf, i, v), never buf[i]: the loader
+// (viewer/gpu/programs.py) follows each storage-buffer declaration with buf's AT and PUT, which are
+// buf[i] there, or, for a buffer larger than one storage block (the host defines TEXELS_<binding>:
+// viewer/gpu/storage.py), declares an imageBuffer over the buffer instead and loads and stores its
+// texels.  The kernels' text is the same either way.
+#define AT(buf, i) buf##_AT(i)
+#define PUT(buf, i, v) buf##_PUT(i, v)
+#define LOAD3(buf, i) vec3(AT(buf, 3 * (i)), AT(buf, 3 * (i) + 1), AT(buf, 3 * (i) + 2))
 #define STORE3(buf, i, v) { vec3 store3_v_ = (v); int store3_i_ = 3 * (i); \
-    buf[store3_i_] = store3_v_.x; buf[store3_i_ + 1] = store3_v_.y; buf[store3_i_ + 2] = store3_v_.z; }
+    PUT(buf, store3_i_, store3_v_.x); PUT(buf, store3_i_ + 1, store3_v_.y); PUT(buf, store3_i_ + 2, store3_v_.z); }
 
 // The pipeline's own vec3 arrays (those no draw reads) may be vec4[n] instead (one load or store
 // per element; w unused): a kernel's *_VEC4 define says which of its buffers are.
-#define LOAD4(buf, i) buf[i].xyz
-#define STORE4(buf, i, v) buf[i] = vec4((v), 0.0)
+#define LOAD4(buf, i) AT(buf, i).xyz
+#define STORE4(buf, i, v) PUT(buf, i, vec4((v), 0.0))
 
 // A vec4[n] array a kernel gathers from may be read through an rgba32f imageBuffer over the same
 // buffer instead (viewer.gpu.tables.GpuArray): llvmpipe loads image texels faster than
@@ -54,7 +61,7 @@ int element_index()
 #ifdef ACTIVE_ROWS
 layout(std430, binding = ACTIVE_ROWS_BINDING) readonly buffer ActiveRows { int active_rows[]; };
 uniform int active_base;
-#define ACTIVE(i) active_rows[active_base + (i)]
+#define ACTIVE(i) AT(active_rows, active_base + (i))
 #else
 #define ACTIVE(i) (i)
 #endif

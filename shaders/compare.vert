@@ -27,17 +27,17 @@ out float v_blend_weight[2];        // b
 
 void main()
 {
-    int corner = triangle_corners[gl_VertexID];
-    int vertex = draw_vertex[corner];
-    int slot = draw_slot[corner];
+    int corner = AT(triangle_corners, gl_VertexID);
+    int vertex = AT(draw_vertex, corner);
+    int slot = AT(draw_slot, corner);
     vec4 view_position = view * vec4(LOAD3(positions, vertex), 1.0);
     v_view_position = view_position.xyz;
     vec3 area = corner_face_area(corner);
     v_limit_normal[0] = face_side(LOAD3(limit_normals, slot), area);
     v_subdivided_normal[0] = face_side(LOAD3(subdivided_normals, slot), area);
-    v_blend_weight[0] = blend_weights[vertex];
+    v_blend_weight[0] = AT(blend_weights, vertex);
     v_limit_normal[1] = face_side(LOAD3(right_limit_normals, slot), area);
     v_subdivided_normal[1] = face_side(LOAD3(right_subdivided_normals, slot), area);
-    v_blend_weight[1] = right_blend_weights[vertex];
+    v_blend_weight[1] = AT(right_blend_weights, vertex);
     gl_Position = projection * view_position;
 }

@@ -41,20 +41,20 @@ void main()
     if (k >= count)
         return;
     k = ACTIVE(k);
-    vec3 v = LOAD_POSITION(face_indices[3 * k]);
-    STORE_CROSS(k, cross(LOAD_POSITION(face_indices[3 * k + 1]) - v, LOAD_POSITION(face_indices[3 * k + 2]) - v));
+    vec3 v = LOAD_POSITION(AT(face_indices, 3 * k));
+    STORE_CROSS(k, cross(LOAD_POSITION(AT(face_indices, 3 * k + 1)) - v, LOAD_POSITION(AT(face_indices, 3 * k + 2)) - v));
 #else
     int face = element_index();
     if (face >= count)
         return;
     face = ACTIVE(face);
-    int begin = face_offsets[face];
-    int end = face_offsets[face + 1];
+    int begin = AT(face_offsets, face);
+    int end = AT(face_offsets, face + 1);
     for (int k = begin; k < end; ++k) {
         int next = k + 1 == end ? begin : k + 1;
         int prev = k == begin ? end - 1 : k - 1;
-        vec3 v = LOAD_POSITION(face_indices[k]);
-        vec3 n = cross(LOAD_POSITION(face_indices[next]) - v, LOAD_POSITION(face_indices[prev]) - v);
+        vec3 v = LOAD_POSITION(AT(face_indices, k));
+        vec3 n = cross(LOAD_POSITION(AT(face_indices, next)) - v, LOAD_POSITION(AT(face_indices, prev)) - v);
         STORE_CROSS(k, n);
     }
 #endif

@@ -39,22 +39,22 @@ float depth_of(int vertex)
 void main()
 {
     if (primitive == 2) {
-        v_slack = slack[gl_VertexID / 3];
-        v_depth = depth_of(ids[gl_VertexID]);
-        gl_Position = clip_of(ids[gl_VertexID]);
+        v_slack = AT(slack, gl_VertexID / 3);
+        v_depth = depth_of(AT(ids, gl_VertexID));
+        gl_Position = clip_of(AT(ids, gl_VertexID));
         return;
     }
     int k = gl_VertexID / 6;
     int j = gl_VertexID % 6;
-    v_slack = slack[k];
+    v_slack = AT(slack, k);
     if (primitive == 0) {
-        v_depth = depth_of(ids[k]);
-        vec4 c = clip_of(ids[k]);
+        v_depth = depth_of(AT(ids, k));
+        vec4 c = clip_of(AT(ids, k));
         gl_Position = c + vec4(SQUARE[j] * size / viewport_size * c.w, 0.0, 0.0);
         return;
     }
-    vec4 a = clip_of(ids[2 * k]);
-    vec4 b = clip_of(ids[2 * k + 1]);
+    vec4 a = clip_of(AT(ids, 2 * k));
+    vec4 b = clip_of(AT(ids, 2 * k + 1));
     if (a.w <= 0.0 || b.w <= 0.0) {          // an end behind the eye: not drawn
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         return;
@@ -64,6 +64,6 @@ void main()
     d = length(d) > 0.0 ? normalize(d) : vec2(1.0, 0.0);
     vec2 n = vec2(-d.y, d.x);
     vec4 c = BAND[j].x > 0.5 ? b : a;
-    v_depth = depth_of(BAND[j].x > 0.5 ? ids[2 * k + 1] : ids[2 * k]);
+    v_depth = depth_of(BAND[j].x > 0.5 ? AT(ids, 2 * k + 1) : AT(ids, 2 * k));
     gl_Position = c + vec4(n * BAND[j].y * size / viewport_size * c.w, 0.0, 0.0);
 }

@@ -65,7 +65,7 @@ void main()
         return;
     slot = ACTIVE(slot);
 #ifdef ROW_LIST
-    slot = slots[slot];
+    slot = AT(slots, slot);
 #endif
     STORE_NORMAL(slot, limit_normal(LOAD_INPUT(tangent1, slot), LOAD_INPUT(tangent2, slot),
                                     LOAD_INPUT(corner_normal, slot)));

@@ -34,9 +34,9 @@ layout(rgba32f, binding = ENTRIES_IMAGE_UNIT) readonly uniform imageBuffer entri
 #define ENTRY(k, i, w) vec4 entry_ = imageLoad(entries_image, k); int i = floatBitsToInt(entry_.w); vec3 w = entry_.xyz;
 #else
 layout(std430, binding = TABLE_OFFSETS_BINDING) readonly buffer TableOffsets { int offsets[]; };
-#define OFFSET(r) offsets[r]
+#define OFFSET(r) AT(offsets, r)
 layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { vec4 entries[]; };
-#define ENTRY(k, i, w) vec4 entry_ = entries[k]; int i = floatBitsToInt(entry_.w); vec3 w = entry_.xyz;
+#define ENTRY(k, i, w) vec4 entry_ = AT(entries, k); int i = floatBitsToInt(entry_.w); vec3 w = entry_.xyz;
 #endif
 #if defined(SRC_IMAGE)
 layout(rgba32f, binding = SRC_IMAGE_UNIT) readonly uniform imageBuffer src_image;
@@ -125,7 +125,7 @@ void main()
 #endif
     int table_row = row + row_base;
 #ifdef ROW_LIST
-    int out_row = rows[row];
+    int out_row = AT(rows, row);
     if (out_row < 0)
         return;
 #else

@@ -53,23 +53,23 @@ void main()
     if (face >= count)
         return;
     face = ACTIVE(face);
-    int begin = face_offsets[face];
-    int end = face_offsets[face + 1];
+    int begin = AT(face_offsets, face);
+    int end = AT(face_offsets, face + 1);
     if (end <= begin)
         return;
 #if START_WEIGHTS == START_CORNER_AREA
     for (int k = begin; k < end; ++k) {
         int next = k + 1 == end ? begin : k + 1;
         int prev = k == begin ? end - 1 : k - 1;
-        vec3 v = LOAD_POSITION(face_indices[k]);
-        STORE_START(k, cross(LOAD_POSITION(face_indices[next]) - v, LOAD_POSITION(face_indices[prev]) - v));
+        vec3 v = LOAD_POSITION(AT(face_indices, k));
+        STORE_START(k, cross(LOAD_POSITION(AT(face_indices, next)) - v, LOAD_POSITION(AT(face_indices, prev)) - v));
     }
 #else
-    vec3 v0 = LOAD_POSITION(face_indices[begin]);
+    vec3 v0 = LOAD_POSITION(AT(face_indices, begin));
     vec3 area = vec3(0.0);
     vec3 prev = vec3(0.0);
     for (int k = begin + 1; k < end; ++k) {
-        vec3 d = LOAD_POSITION(face_indices[k]) - v0;
+        vec3 d = LOAD_POSITION(AT(face_indices, k)) - v0;
         area += cross(prev, d);
         prev = d;
     }
@@ -87,9 +87,9 @@ void main()
     for (int k = begin; k < end; ++k) {
         int next = k + 1 == end ? begin : k + 1;
         int pk = k == begin ? end - 1 : k - 1;
-        vec3 v = LOAD_POSITION(face_indices[k]);
-        vec3 a = LOAD_POSITION(face_indices[next]) - v;
-        vec3 b = LOAD_POSITION(face_indices[pk]) - v;
+        vec3 v = LOAD_POSITION(AT(face_indices, k));
+        vec3 a = LOAD_POSITION(AT(face_indices, next)) - v;
+        vec3 b = LOAD_POSITION(AT(face_indices, pk)) - v;
         float s = length(cross(a, b));
         float c = dot(a, b);
         STORE_START(k, s == 0.0 && c == 0.0 ? vec3(0.0) : unit * atan(s, c));   // atan(0, 0) is undefined

@@ -56,15 +56,15 @@ layout(rg32i, binding = ENTRIES_IMAGE_UNIT) readonly uniform iimageBuffer entrie
 #endif
 #else
 layout(std430, binding = TABLE_OFFSETS_BINDING) readonly buffer TableOffsets { int offsets[]; };
-#define OFFSET(r) offsets[r]
+#define OFFSET(r) AT(offsets, r)
 #ifdef CHANNEL_ENTRIES
 // the entries of a three-channel table (limit_stencil.comp's), with their first weights
 layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { vec4 entries[]; };
-#define ENTRY(k, i, w) vec4 entry_ = entries[k]; int i = floatBitsToInt(entry_.w); float w = entry_.x;
+#define ENTRY(k, i, w) vec4 entry_ = AT(entries, k); int i = floatBitsToInt(entry_.w); float w = entry_.x;
 #else
 // each entry's input index and weight side by side (one load per entry)
 layout(std430, binding = TABLE_ENTRIES_BINDING) readonly buffer TableEntries { ivec2 entries[]; };
-#define ENTRY(k, i, w) ivec2 entry_ = entries[k]; int i = entry_.x; float w = intBitsToFloat(entry_.y);
+#define ENTRY(k, i, w) ivec2 entry_ = AT(entries, k); int i = entry_.x; float w = intBitsToFloat(entry_.y);
 #endif
 #endif
 #if COMPONENTS == 3 && defined(SRC_IMAGE)
@@ -185,7 +185,7 @@ void main()
 #endif
     int table_row = row + row_base;
 #ifdef ROW_LIST
-    int out_row = rows[row];
+    int out_row = AT(rows, row);
     if (out_row < 0)
         return;
 #else
@@ -199,7 +199,7 @@ void main()
     precise float comp = 0.0;
     for (int k = begin; k < end; ++k) {
         ENTRY(k, i, w)
-        precise float y = w * src[i] - comp;
+        precise float y = w * AT(src, i) - comp;
         precise float t = acc + y;
         comp = (t - acc) - y;
         acc = t;
@@ -207,7 +207,7 @@ void main()
 #ifdef CLAMP_OUTPUT
     acc = clamp(acc, 0.0, 1.0);
 #endif
-    dst[out_row] = acc;
+    PUT(dst, out_row, acc);
 #elif COMPONENTS == 3
 #ifdef SPHERICAL
     vec3 acc = spherical_average(begin, end);

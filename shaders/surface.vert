@@ -33,8 +33,8 @@ out float v_blend_weight;       // b
 void main()
 {
     int corner = gl_VertexID;
-    int vertex = draw_vertex[corner];
-    int slot = draw_slot[corner];
+    int vertex = AT(draw_vertex, corner);
+    int slot = AT(draw_slot, corner);
     vec4 view_position = view * vec4(LOAD3(positions, vertex), 1.0);
     v_view_position = view_position.xyz;
     vec3 area = corner_face_area(corner);
@@ -47,6 +47,6 @@ void main()
     v_limit_normal = n_l;
     v_subdivided_normal = n_s;
 #endif
-    v_blend_weight = blend_weights[vertex];
+    v_blend_weight = AT(blend_weights, vertex);
     gl_Position = projection * view_position;
 }

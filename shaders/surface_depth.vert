@@ -13,6 +13,6 @@ uniform mat4 projection;
 
 void main()
 {
-    vec4 view_position = view * vec4(LOAD3(positions, draw_vertex[gl_VertexID]), 1.0);
+    vec4 view_position = view * vec4(LOAD3(positions, AT(draw_vertex, gl_VertexID)), 1.0);
     gl_Position = projection * view_position;
 }

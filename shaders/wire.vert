@@ -13,5 +13,5 @@ uniform mat4 projection;
 
 void main()
 {
-    gl_Position = projection * (view * vec4(LOAD3(positions, edges[gl_VertexID]), 1.0));
+    gl_Position = projection * (view * vec4(LOAD3(positions, AT(edges, gl_VertexID)), 1.0));
 }

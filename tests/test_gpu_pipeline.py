@@ -160,13 +160,16 @@ def test_real_shape_options(ctx, name, opts):
     check_real(ctx, name, mesh, plan)
 
 
-def test_plans_too_large_for_the_drivers_storage_buffers_are_refused(ctx, monkeypatch):
+def test_plans_too_large_for_the_drivers_buffers_are_refused(ctx, monkeypatch):
+    """An array past one storage block is bound as texels; past one buffer texture too, the plan
+    is refused (tests/test_gpu_texels.py runs the texel path)."""
     from viewer.gpu import pipeline as gp
 
     p, f = stretched_cube()
     plan = smooth_plan(p, f, 2)
-    need = gp.largest_buffer_bytes(plan)
-    assert need > 0
-    monkeypatch.setattr(type(ctx), "info", property(lambda self: {"GL_MAX_SHADER_STORAGE_BLOCK_SIZE": need - 1}))
-    with pytest.raises(SemisharpError, match=r"level 2 needs a .* storage buffer.*lower level"):
+    nbytes, texels = max(gp.largest_arrays(plan))
+    assert nbytes > 0 and texels > 0
+    monkeypatch.setattr(type(ctx), "info", property(lambda self: {"GL_MAX_SHADER_STORAGE_BLOCK_SIZE": nbytes - 1,
+                                                                  "GL_MAX_TEXTURE_BUFFER_SIZE": texels - 1}))
+    with pytest.raises(SemisharpError, match=r"level 2 needs an array of .* texels.*lower level"):
         gp.GpuPipeline(ctx, plan)

@@ -1,13 +1,13 @@
 """Tables split over several GPU buffers (viewer.gpu.tables: parts of consecutive rows, one pass
 per part) evaluate as the unsplit tables do, bit for bit: a small buffer limit forced
-(tables.MAX_BUFFER_BYTES) makes small models take the split path."""
+(storage.MAX_BUFFER_BYTES) makes small models take the split path."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from viewer.gpu import tables
+from viewer.gpu import storage, tables
 from viewer.gpu.pipeline import GpuPipeline
 from viewer.mesh.obj import read_obj
 from viewer.options import Options
@@ -67,7 +67,7 @@ def test_split_tables_evaluate_as_unsplit(ctx, monkeypatch, car, views, averagin
     plan = PlanBuilder(car).build(car, Options.create(level=2))
     whole, parts = frame_of(ctx, plan, car.positions, averaging)
     assert max(v for k, v in parts.items() if k != "bytes") == 1
-    monkeypatch.setattr(tables, "MAX_BUFFER_BYTES", SMALL)
+    monkeypatch.setattr(storage, "MAX_BUFFER_BYTES", SMALL)
     split, parts = frame_of(ctx, plan, car.positions, averaging)
     assert parts["vertex table 1"] > 10 and parts["limit fused"] > 10, parts
     assert_same(split, whole)
@@ -98,7 +98,7 @@ def test_incremental_evaluation_of_split_tables(ctx, monkeypatch, car):
     rng = np.random.default_rng(3)
 
     def limited(limit, fn, *args):
-        monkeypatch.setattr(tables, "MAX_BUFFER_BYTES", limit)
+        monkeypatch.setattr(storage, "MAX_BUFFER_BYTES", limit)
         return fn(*args)
 
     incremental_runs = 0

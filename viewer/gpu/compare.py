@@ -17,6 +17,7 @@ from . import programs
 from .camera import Camera
 from .context import check_gl
 from .render import SURFACE_DEFINES, Renderer
+from .storage import bind_storage
 
 # bindings of the right half's buffers and of the triangle corners, above the drawing ones (0-8)
 COMPARE_BINDINGS = {
@@ -42,30 +43,37 @@ class DifferenceView:
         self.ctx = ctx
         blocks = int(ctx.info.get("GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS", 0) or 0)
         self.available = blocks >= max(STORAGE_BLOCKS, max(COMPARE_BINDINGS.values()) + 1)
-        self._program = None
-        self._vao = None
+        self._vaos: dict = {}      # program -> its vertex array (no attributes)
         if self.available:
-            self._program = programs.render_program(ctx, "compare.vert", "compare.frag",
-                                                    {**SURFACE_DEFINES, **COMPARE_BINDINGS})
-            self._vao = ctx.vertex_array(self._program, [])
+            self._program_of({})   # (compiled now; a variant with arrays bound as texels on first use)
+
+    def _program_of(self, texels: dict) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        prog = programs.render_program(self.ctx, "compare.vert", "compare.frag",
+                                       {**SURFACE_DEFINES, **COMPARE_BINDINGS, **texels})
+        vao = self._vaos.get(prog.glo)
+        if vao is None:
+            vao = self._vaos[prog.glo] = self.ctx.vertex_array(prog, [])
+        return prog, vao
 
     def draw(self, fbo: moderngl.Framebuffer, left: Renderer, right: Renderer, camera: Camera,
              left_options: Options, right_options: Options, light, range_degrees: float,
              viewport=None) -> None:
         """Draw the heat map on the left renderer's surface (positions as ``left_options`` says)."""
-        ctx, prog = self.ctx, self._program
+        ctx = self.ctx
         fbo.use()
         if viewport is not None:
             ctx.viewport = tuple(int(v) for v in viewport)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
         lp, rp = left.pipeline, right.pipeline
-        left.bind_surface(left_options)
-        rp.limit_normals.bind_to_storage_buffer(COMPARE_BINDINGS["RIGHT_LIMIT_NORMALS_BINDING"])
-        rp.subdivided_normals.bind_to_storage_buffer(COMPARE_BINDINGS["RIGHT_SUBDIVIDED_NORMALS_BINDING"])
-        rp.blend_weights.bind_to_storage_buffer(COMPARE_BINDINGS["RIGHT_BLEND_WEIGHTS_BINDING"])
-        # the renderer's index buffer read as a storage buffer: no vertex array per plan
-        left.triangle_index.bind_to_storage_buffer(COMPARE_BINDINGS["TRIANGLE_CORNERS_BINDING"])
+        texels = left.bind_surface(left_options)
+        # (the renderer's index buffer read as a storage buffer: no vertex array per plan)
+        for buffer, binding, kind in ((rp.limit_normals, "RIGHT_LIMIT_NORMALS_BINDING", "float"),
+                                      (rp.subdivided_normals, "RIGHT_SUBDIVIDED_NORMALS_BINDING", "float"),
+                                      (rp.blend_weights, "RIGHT_BLEND_WEIGHTS_BINDING", "float"),
+                                      (left.triangle_index, "TRIANGLE_CORNERS_BINDING", "int")):
+            bind_storage(buffer, binding, texels, kind, COMPARE_BINDINGS)
+        prog, vao = self._program_of(texels)
         model = np.eye(4)
         model[:3, 3] = lp.origin    # positions are relative to the pipeline's origin (see Renderer)
         prog["face_corners"] = left.face_corners
@@ -79,10 +87,10 @@ class DifferenceView:
         d = np.asarray(light, np.float64)
         prog["light_direction"] = tuple(float(v) for v in d / (np.linalg.norm(d) or 1.0))
         if left.num_triangle_corners:
-            self._vao.render(moderngl.TRIANGLES, vertices=left.num_triangle_corners)
+            vao.render(moderngl.TRIANGLES, vertices=left.num_triangle_corners)
         check_gl(ctx, "drawing the difference heat map")
 
     def release(self) -> None:
-        if self._vao is not None:
-            self._vao.release()
-            self._vao = None
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()

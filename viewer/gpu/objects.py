@@ -28,7 +28,7 @@ import numpy as np
 
 from ..shading.plan import Faces
 from ..subdiv.rows import grown_patch, patch_parts
-from .programs import BINDINGS
+from .storage import bind_storage
 from .tables import ActiveRows, GpuArray, GpuTable, fill_buffer, grow_buffer, int_buffer, make_buffer
 
 
@@ -72,9 +72,10 @@ class GpuFaces:
         fill_buffer(self.indices, np.asarray(faces.indices).astype(np.int32))
         self._counts(faces)
 
-    def bind(self) -> None:
-        self.offsets.bind_to_storage_buffer(BINDINGS["FACE_OFFSETS_BINDING"])
-        self.indices.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
+    def bind(self, defines: dict) -> None:
+        """Bind both for a face kernel (before its program is chosen: ``defines`` as storage.bind_storage)."""
+        bind_storage(self.offsets, "FACE_OFFSETS_BINDING", defines, "int")
+        bind_storage(self.indices, "FACE_INDICES_BINDING", defines, "int")
 
     def nbytes(self) -> int:
         return self.offsets.size + self.indices.size

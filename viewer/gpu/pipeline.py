@@ -23,7 +23,10 @@ limit_normals.comp then does the listed other slots).  Only the rows that differ
 their own, row lists run after.  The pipeline's own arrays (levels 1..L-1, a copy of level L, area
 vectors, slot normals) are vec4[n] storage buffers read through imageBuffers
 (viewer.gpu.tables.GpuArray); tangents, corner sums and sector normals are vec4[n]; the arrays
-drawn (level 0 for the cage, level L, limit positions, N_L, N_S, b) are float[3n].
+drawn (level 0 for the cage, level L, limit positions, N_L, N_S, b) are float[3n].  An array larger
+than one storage block is read and written as the texels of an imageBuffer over it instead
+(viewer.gpu.storage.bind_storage: every array is bound before its kernel is chosen), and a table
+larger than one buffer is split into parts (viewer.gpu.tables).
 
 Incremental evaluation: after ``set_plan`` of a local rebuild (``plan.edit_of``) of the plan whose
 evaluation the buffers hold, for the same control positions and averaging, ``evaluate()`` runs
@@ -69,9 +72,9 @@ from ..shading.plan import Frame, Plan
 from ..shading.upload import UploadPreparer, check_plan, level_counts, upload_of
 from ..subdiv.rows import patch_parts
 from . import derived, programs
-from .programs import BINDINGS
 from .context import check_capabilities
 from .objects import GpuFaces, GpuObjects, Key
+from .storage import bind_storage, takes_texels, texel_limit
 from .tables import ActiveRows, GpuArray, GpuTable, bind_array, fill_buffer, read_floats
 
 #: Options.normal_weights -> start_vectors.comp's START_WEIGHTS
@@ -79,14 +82,15 @@ START_WEIGHTS = {"uniform": "START_UNIFORM", "angle": "START_ANGLE", "area": "ST
                  "corner-area": "START_CORNER_AREA"}
 
 
-def largest_buffer_bytes(plan: Plan) -> int:
-    """The size of the largest storage buffer the pipeline binds whole for a plan: its arrays (vec3
-    as float[3n] or vec4[n], face corners as int32).  Tables are not counted: one that does not fit
-    in a buffer is split over several (viewer.gpu.tables: parts of consecutive rows)."""
-    vec4_bytes = 16 * max(plan.limit_position.num_rows, plan.num_slots, len(plan.shading_faces.indices),
-                          plan.slot_init.num_rows, *(t.num_rows for t in plan.normal_tables))
-    corner_bytes = 4 * max(len(plan.level_faces.indices), len(plan.faces.indices))
-    return max(vec4_bytes, corner_bytes)
+def largest_arrays(plan: Plan) -> list[tuple[int, int]]:
+    """(bytes, texels) of the largest arrays the pipeline and the renderer bind for a plan: vec3 as
+    vec4[n] (a texel each) or float[3n] (three), face corners as int32 (one).  Tables are not
+    counted: one that does not fit in a buffer is split over several (viewer.gpu.tables)."""
+    n4 = max(plan.limit_position.num_rows, plan.num_slots, len(plan.shading_faces.indices),
+             plan.slot_init.num_rows, *(t.num_rows for t in plan.normal_tables))
+    n3 = max(plan.limit_position.num_rows, plan.num_slots)
+    corners = max(len(plan.level_faces.indices), len(plan.faces.indices))
+    return [(16 * n4, n4), (12 * n3, 3 * n3), (4 * corners, corners)]
 
 
 #: the share of the level-L vertices with a corner sum up to which the fused limit pass leaves the
@@ -108,12 +112,15 @@ def rows_with_entries(table, held=None) -> tuple:
 
 
 def check_storage_size(ctx: moderngl.Context, plan: Plan) -> None:
-    """Refuse, before anything is uploaded, a plan whose arrays exceed the driver's storage-block size."""
-    limit = int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 0) or 0)
-    need = largest_buffer_bytes(plan)
-    if limit and need > limit:
-        raise SemisharpError(f"level {plan.level} needs a {need / 2**20:.0f} MiB storage buffer; this OpenGL driver "
-                             f"allows {limit / 2**20:.0f} MiB per buffer: choose a lower level")
+    """Refuse, before anything is uploaded, a plan with an array that neither fits in one storage
+    block nor in one buffer texture (viewer.gpu.storage: the texel path)."""
+    limit = texel_limit(ctx)
+    for nbytes, texels in largest_arrays(plan):
+        if not takes_texels(ctx, nbytes):
+            continue
+        if limit and texels > limit:
+            raise SemisharpError(f"level {plan.level} needs an array of {texels} texels; this OpenGL driver allows "
+                                 f"{limit} per buffer texture: choose a lower level")
 
 
 class GpuPipeline:
@@ -304,8 +311,8 @@ class GpuPipeline:
         count, where = self._listed(faces.num_faces, listed, defines)
         if not count:
             return
+        faces.bind(defines)
         prog = programs.compute_program(self.ctx, name, defines)
-        faces.bind()
         programs.run(self.ctx, prog, count, name, where)
 
     def _active_rows(self) -> ActiveRows:
@@ -462,9 +469,9 @@ class GpuPipeline:
             bind_array(p_l, p4, "INPUT_BINDING", "SRC_IMAGE_UNIT", False, defines, "SRC")
             count, where = self._listed(self._num_listed_corners, part("corners"), defines)
             if count:
+                bind_storage(self._listed_corners, "FACE_INDICES_BINDING", defines, "int")
+                bind_storage(self._corner_cross, "OUTPUT_BINDING", defines, "vec4")
                 prog = programs.compute_program(self.ctx, "corner_cross.comp", defines)
-                self._listed_corners.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
-                self._corner_cross.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
                 programs.run(self.ctx, prog, count, "corner_cross.comp (listed corners)", where)
             self.corner_normal.apply(self._corner_cross, self._corner_normal, src_vec4=v4, dst_vec4=v4,
                                      step="corner normal", active=act(part("corner_sums")))
@@ -503,13 +510,14 @@ class GpuPipeline:
             listed = at[found]
         count, where = self._listed(self._num_limit_normal_slots if inline else self.plan.num_slots, listed, defines)
         if count:
-            prog = programs.compute_program(self.ctx, "limit_normals.comp", defines)
             if inline:
-                self._limit_normal_slots.bind_to_storage_buffer(BINDINGS["TABLE_ROWS_BINDING"])
-            self._tangent1.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
-            self._tangent2.bind_to_storage_buffer(BINDINGS["INPUT2_BINDING"])
-            self._corner_normal.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
-            sector_normals.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+                bind_storage(self._limit_normal_slots, "TABLE_ROWS_BINDING", defines, "int")
+            kind = "vec4" if v4 else "float"
+            bind_storage(self._tangent1, "INPUT_BINDING", defines, kind)
+            bind_storage(self._tangent2, "INPUT2_BINDING", defines, kind)
+            bind_storage(self._corner_normal, "INPUT3_BINDING", defines, kind)
+            bind_storage(sector_normals, "OUTPUT_BINDING", defines, "vec4" if out_vec4 else "float")
+            prog = programs.compute_program(self.ctx, "limit_normals.comp", defines)
             programs.run(self.ctx, prog, count, "limit_normals.comp", where)
         self.regular_from_sectors.apply(sector_normals, self.limit_normals, normalize_output=True,
                                         src_vec4=v4 and not self._in_place, step="regular from sectors", active=lv)

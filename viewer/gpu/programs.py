@@ -74,9 +74,21 @@ INCLUDE_DEFINES = {
 LOCAL_SIZE = 64  # compute work-group size (x); see dispatch_size
 MAX_GROUPS_X = 65535  # GL_MAX_COMPUTE_WORK_GROUP_COUNT guaranteed by GL 4.3 (per dimension)
 
+#: arrays a program reads through imageBuffers (TEXELS_<binding>) use image unit TEXEL_UNIT_BASE +
+#: the binding's number (units 0-3 are the GpuArrays' and tables' views: SRC_IMAGE_UNIT ...)
+TEXEL_UNIT_BASE = 8
+
 _FILE_LINE_STRIDE = 100000
 _INCLUDE_RE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
 _VERSION_RE = re.compile(r"^\s*#\s*version\b")
+# a storage-buffer array, as every shader declares one: one line, one unsized array
+_ARRAY_RE = re.compile(r"^(\s*)layout\(std430, binding = (\w+)\) (readonly |writeonly |)buffer \w+ "
+                       r"\{ (float|int|vec4|ivec2) (\w+)\[\]; \};(.*)$")
+# element type -> (image format, image type, a texel's element, an element as a texel)
+_TEXEL_TYPES = {"float": ("r32f", "imageBuffer", ".x", "vec4({})"),
+                "int": ("r32i", "iimageBuffer", ".x", "ivec4({})"),
+                "vec4": ("rgba32f", "imageBuffer", "", "{}"),
+                "ivec2": ("rg32i", "iimageBuffer", ".xy", "ivec4({}, 0, 0)")}
 _ERROR_RE = re.compile(r"^\s*(\d+):(\d+)\((\d+)\):\s*(.*)$")
 
 _cache: "weakref.WeakKeyDictionary[moderngl.Context, dict]" = weakref.WeakKeyDictionary()
@@ -105,12 +117,35 @@ def _define_lines(defines: dict) -> list[str]:
     return lines
 
 
+def texel_unit(binding: int) -> int:
+    """The image unit of the array at storage binding ``binding`` where a program reads it as texels."""
+    return TEXEL_UNIT_BASE + int(binding)
+
+
+def _array_lines(m: re.Match, values: dict, texels: set) -> list[str]:
+    """A storage-buffer array's declaration and its AT / PUT (common.glsl): the buffer's elements,
+    or where ``texels`` holds its binding, an imageBuffer of the same name over the buffer's texels."""
+    indent, binding, access, kind, array, rest = m.groups()
+    if binding not in texels:
+        return [m.group(0), f"#define {array}_AT(i) {array}[i]", f"#define {array}_PUT(i, v) {array}[i] = (v)"]
+    fmt, image, part, texel = _TEXEL_TYPES[kind]
+    unit = texel_unit(values[binding])
+    return [f"{indent}layout({fmt}, binding = {unit}) {access}uniform {image} {array}_texels;{rest}",
+            f"#define {array}_AT(i) imageLoad({array}_texels, i){part}",
+            f"#define {array}_PUT(i, v) imageStore({array}_texels, i, {texel.format('(v)')})"]
+
+
 def preprocess(name: str, defines: dict | None = None) -> tuple[str, list[str]]:
     """The source to compile and the list of files it was made of (index = file number).
 
-    File 0 is ``name``; included files follow in the order they are first included.
+    File 0 is ``name``; included files follow in the order they are first included.  Every
+    storage-buffer array is declared with its AT and PUT (``_array_lines``; TEXELS_<binding> in
+    ``defines``: as an imageBuffer).
     """
     files = [name]
+    values = {**BINDINGS, **(defines or {})}
+    texels = {key[len("TEXELS_"):] for key, value in (defines or {}).items()
+              if key.startswith("TEXELS_") and value is not False}
 
     def expand(fname: str, number: int, stack: tuple) -> list[str]:
         out = []
@@ -129,6 +164,9 @@ def preprocess(name: str, defines: dict | None = None) -> tuple[str, list[str]]:
                 k = len(files) - 1
                 out.append(f"#line {k * _FILE_LINE_STRIDE + 1} {k}")
                 out.extend(expand(inc, k, stack + (inc,)))
+                out.append(f"#line {base + i + 1} {number}")
+            elif (a := _ARRAY_RE.match(line)) is not None:
+                out.extend(_array_lines(a, values, texels))
                 out.append(f"#line {base + i + 1} {number}")
             else:
                 out.append(line)
@@ -240,12 +278,34 @@ def run(ctx: moderngl.Context, program: moderngl.ComputeShader, count: int, step
 
     if count <= 0:
         return
-    if active is not None:
-        active[0].bind_to_storage_buffer(BINDINGS["ACTIVE_ROWS_BINDING"])
-        program["active_base"] = int(active[1])
+    if active is None:
+        _run(ctx, program, count)
+    else:
+        # the list bound whole, or where the buffer is larger than one storage block, in windows
+        # of consecutive elements (the offset aligned as GL asks), one dispatch each
+        from .storage import block_limit, storage_alignment
+
+        buffer, base = active[0], int(active[1])
+        binding = BINDINGS["ACTIVE_ROWS_BINDING"]
+        if buffer.size <= block_limit(ctx):
+            buffer.bind_to_storage_buffer(binding)
+            program["active_base"] = base
+            _run(ctx, program, count)
+        else:
+            align = max(storage_alignment(ctx) // 4, 1)
+            window = max((block_limit(ctx) // 4 - align) // align * align, align)
+            for first in range(base, base + count, window):
+                start = first - first % align
+                n = min(window, base + count - first)
+                buffer.bind_to_storage_buffer(binding, offset=4 * start, size=4 * (first - start + n))
+                program["active_base"] = first - start
+                _run(ctx, program, n)
+    check_gl(ctx, step)
+
+
+def _run(ctx: moderngl.Context, program: moderngl.ComputeShader, count: int) -> None:
     _dispatched[0] += int(count)
     program["count"] = int(count)
     gx, gy = dispatch_size(count)
     program.run(gx, gy, 1)
     ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
-    check_gl(ctx, step)

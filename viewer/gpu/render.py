@@ -41,7 +41,7 @@ from .camera import Camera
 from .context import check_capabilities, check_gl
 from .objects import same
 from .pipeline import GpuPipeline
-from .programs import BINDINGS
+from .storage import bind_storage
 from .tables import ActiveRows, fill_buffer, float_buffer, int_buffer, read_floats
 
 DEFAULT_LIGHT = (-0.45, 0.6, 1.0)   # view space: from the upper left, in front (also the isophote direction)
@@ -207,6 +207,7 @@ class Renderer:
         self._owns_pipeline = pipeline is None
         self._surfaces: dict = {}    # (mode, normal field) -> (program, vertex array), see _surface
         self._plain: dict = {}       # program -> its vertex array without the index (sequential triangles)
+        self._indexed: dict = {}     # program -> its vertex array with the triangle index
         self._coarser: dict = {}     # steps -> (index buffer, corners, {(mode, normals): vertex array}) or None
         self._coarse_levels = None   # coarser_quad_levels of the drawn faces, made on first use
         self.pipeline = pipeline
@@ -226,15 +227,9 @@ class Renderer:
             self.triangle_index = self._own(int_buffer(ctx, triangles))
             self.sequential = sequential_triangles(plan.faces)   # the triangle index is 0, 1, 2, ...
             self._surface(self.options.mode, self.options.normals)   # the first picture's, made now
-            self._cage_program = programs.render_program(ctx, "cage.vert", "cage.frag")
-            self._cage_vao = self._own(ctx.vertex_array(self._cage_program, []))
-            self._highlight_program = programs.render_program(ctx, "highlight.vert", "highlight.frag")
-            self._highlight_vao = self._own(ctx.vertex_array(self._highlight_program, []))
-            self._wire_program = programs.render_program(ctx, "wire.vert", "wire.frag")
-            self._wire_vao = self._own(ctx.vertex_array(self._wire_program, []))
-            self._depth_program = programs.render_program(ctx, "surface_depth.vert", "surface_depth.frag")
-            self._depth_vao = self._own(ctx.vertex_array(self._depth_program, [], index_buffer=self.triangle_index,
-                                                         index_element_size=4))
+            for vertex, fragment in (("cage.vert", "cage.frag"), ("highlight.vert", "highlight.frag"),
+                                     ("wire.vert", "wire.frag"), ("surface_depth.vert", "surface_depth.frag")):
+                programs.render_program(ctx, vertex, fragment)     # (compiled now; their variants on first use)
         except Exception:
             self.release()
             raise
@@ -244,18 +239,36 @@ class Renderer:
         self._owned.append(obj)
         return obj
 
-    def _surface(self, mode: str, normals: str) -> tuple[moderngl.Program, moderngl.VertexArray]:
+    def _surface(self, mode: str, normals: str, texels: dict | None = None) -> tuple[moderngl.Program,
+                                                                                        moderngl.VertexArray]:
         """The surface program of picture mode ``mode`` with normal field ``normals``, and its vertex
-        array (no attributes: the triangle index only)."""
-        made = self._surfaces.get((mode, normals))
+        array (no attributes: the triangle index only); ``texels``: the arrays bound as texels
+        (the TEXELS_* defines that bind_surface set, viewer.gpu.storage)."""
+        key = (mode, normals, tuple(sorted(texels or ())))
+        made = self._surfaces.get(key)
         if made is None:
             picture = picture_mode(mode)
             prog = programs.render_program(self.ctx, "surface.vert", "surface.frag", {
                 **SURFACE_DEFINES, "SURFACE_MODE": picture.define, "SURFACE_FIELD": f"FIELD_{normals.upper()}",
-                "WORLD_SPACE_NORMALS": picture.world_normals})
-            vao = self._own(self.ctx.vertex_array(prog, [], index_buffer=self.triangle_index, index_element_size=4))
-            made = self._surfaces[(mode, normals)] = (prog, vao)
+                "WORLD_SPACE_NORMALS": picture.world_normals, **(texels or {})})
+            made = self._surfaces[key] = (prog, self._indexed_vao(prog))
         return made
+
+    def _indexed_vao(self, prog: moderngl.Program) -> moderngl.VertexArray:
+        """``prog``'s vertex array with the triangle index (no attributes)."""
+        vao = self._indexed.get(prog.glo)
+        if vao is None:
+            vao = self._indexed[prog.glo] = self._own(self.ctx.vertex_array(prog, [], index_buffer=self.triangle_index,
+                                                                            index_element_size=4))
+        return vao
+
+    def _program(self, vertex: str, fragment: str, arrays) -> moderngl.Program:
+        """Bind ``arrays`` ((buffer, binding, GLSL element type) triples, viewer.gpu.storage) and
+        return the program of ``vertex`` + ``fragment`` that reads them as they are bound."""
+        texels: dict = {}
+        for buffer, binding, kind in arrays:
+            bind_storage(buffer, binding, texels, kind)
+        return programs.render_program(self.ctx, vertex, fragment, texels)
 
     def _plain_vao(self, prog: moderngl.Program) -> moderngl.VertexArray:
         """``prog``'s vertex array without an index buffer (gl_VertexID = the triangle corner's own
@@ -286,12 +299,11 @@ class Renderer:
                 self._coarser[steps] = (int_buffer(self.ctx, triangles), len(triangles), {})
         return self._coarser[steps]
 
-    def _coarse_vao(self, steps: int, mode: str, normals: str) -> tuple[moderngl.VertexArray, int]:
+    def _coarse_vao(self, steps: int, prog: moderngl.Program) -> tuple[moderngl.VertexArray, int]:
         buffer, count, vaos = self._coarse(steps)
-        prog, _ = self._surface(mode, normals)
-        vao = vaos.get((mode, normals))
+        vao = vaos.get(prog.glo)
         if vao is None:
-            vao = vaos[(mode, normals)] = self.ctx.vertex_array(prog, [], index_buffer=buffer, index_element_size=4)
+            vao = vaos[prog.glo] = self.ctx.vertex_array(prog, [], index_buffer=buffer, index_element_size=4)
         return vao, count
 
     def _release_coarser(self) -> None:
@@ -456,11 +468,11 @@ class Renderer:
                 self._area_faces.reset()
                 count, where = self._area_faces.over(moved, defines)
             if count:
+                bind_storage(self.draw_face_offsets, "FACE_OFFSETS_BINDING", defines, "int")
+                bind_storage(self.draw_vertex, "FACE_INDICES_BINDING", defines, "int")
+                bind_storage(positions, "INPUT_BINDING", defines, "float")
+                bind_storage(self.face_area, "OUTPUT_BINDING", defines, "float")
                 prog = programs.compute_program(self.ctx, "start_vectors.comp", defines)
-                self.draw_face_offsets.bind_to_storage_buffer(BINDINGS["FACE_OFFSETS_BINDING"])
-                self.draw_vertex.bind_to_storage_buffer(BINDINGS["FACE_INDICES_BINDING"])
-                positions.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
-                self.face_area.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
                 programs.run(self.ctx, prog, count, "face areas", where)
                 self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         self._areas_of = key
@@ -480,18 +492,22 @@ class Renderer:
         return incremental.faces_of_vertices(plan.faces, incremental.moved_vertices(p.last_affected),
                                              plan.limit_position.num_rows)
 
-    def bind_surface(self, options: Options | None = None) -> None:
+    def bind_surface(self, options: Options | None = None) -> dict:
         """Bind what surface.vert pulls from: the drawn positions, N_L, N_S, b and the face corners
-        (with their faces' area vectors, made first where the positions changed)."""
+        (with their faces' area vectors, made first where the positions changed).  Returns the
+        TEXELS_* defines of the arrays bound as texels (viewer.gpu.storage), for the program."""
         p = self.pipeline
         self._face_areas(self.drawn_buffer(options))
-        self.drawn_buffer(options).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
-        p.limit_normals.bind_to_storage_buffer(BINDINGS["LIMIT_NORMALS_BINDING"])
-        p.subdivided_normals.bind_to_storage_buffer(BINDINGS["SUBDIVIDED_NORMALS_BINDING"])
-        p.blend_weights.bind_to_storage_buffer(BINDINGS["BLEND_WEIGHTS_BINDING"])
-        self.draw_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
-        self.draw_slot.bind_to_storage_buffer(BINDINGS["CORNER_SLOT_BINDING"])
-        self.face_area.bind_to_storage_buffer(BINDINGS["FACE_AREA_BINDING"])
+        texels: dict = {}
+        for buffer, binding, kind in ((self.drawn_buffer(options), "POSITIONS_BINDING", "float"),
+                                      (p.limit_normals, "LIMIT_NORMALS_BINDING", "float"),
+                                      (p.subdivided_normals, "SUBDIVIDED_NORMALS_BINDING", "float"),
+                                      (p.blend_weights, "BLEND_WEIGHTS_BINDING", "float"),
+                                      (self.draw_vertex, "CORNER_VERTEX_BINDING", "int"),
+                                      (self.draw_slot, "CORNER_SLOT_BINDING", "int"),
+                                      (self.face_area, "FACE_AREA_BINDING", "float")):
+            bind_storage(buffer, binding, texels, kind)
+        return texels
 
     def _matrices(self, prog: moderngl.Program, camera: Camera) -> None:
         # the pipeline's positions are relative to its origin: fold the shift into the view matrix
@@ -521,8 +537,7 @@ class Renderer:
             ctx.viewport = tuple(int(v) for v in viewport)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
-        self.bind_surface(opts)
-        prog, vao = self._surface(opts.mode, opts.normals)
+        prog, vao = self._surface(opts.mode, opts.normals, self.bind_surface(opts))
         self._matrices(prog, camera)
         prog["face_corners"] = self.face_corners
         for name in ("p",) + picture_mode(opts.mode).uniforms:   # p: every mode's N_B
@@ -538,7 +553,7 @@ class Renderer:
         coarser = self.coarser_steps(coarser) if coarser > 0 else 0
         corners = self.num_triangle_corners
         if coarser:
-            vao, corners = self._coarse_vao(coarser, opts.mode, opts.normals)
+            vao, corners = self._coarse_vao(coarser, prog)
         elif self.sequential:
             vao = self._plain_vao(prog)
         wire = bool(opts.wireframe) and self.num_triangle_corners > 0 and not coarser
@@ -588,24 +603,25 @@ class Renderer:
             self.ctx.disable(moderngl.DEPTH_TEST)
 
     def _draw_wireframe(self, camera: Camera, opts: Options) -> None:
-        ctx, prog = self.ctx, self._wire_program
+        ctx = self.ctx
         edges, count = self.wire_edges()
         if not count:
             return
-        self.drawn_buffer(opts).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
-        edges.bind_to_storage_buffer(BINDINGS["CAGE_EDGES_BINDING"])
+        prog = self._program("wire.vert", "wire.frag", ((self.drawn_buffer(opts), "POSITIONS_BINDING", "float"),
+                                                        (edges, "CAGE_EDGES_BINDING", "int")))
         self._matrices(prog, camera)
         prog["color"] = WIRE_COLOR
         self._depth_pass(True, "<=")
-        self._wire_vao.render(moderngl.LINES, vertices=2 * count)
+        self._plain_vao(prog).render(moderngl.LINES, vertices=2 * count)
         check_gl(ctx, "drawing the wireframe")
 
     def _restore_surface_depth(self, fbo, camera: Camera, opts: Options) -> None:
         """The surface's own depth back into the buffer after the wireframe (for which it was pushed
         back by WIRE_POLYGON_OFFSET): its triangles again, depth only (shaders/surface_depth.*)."""
-        ctx, prog = self.ctx, self._depth_program
-        self.drawn_buffer(opts).bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
-        self.draw_vertex.bind_to_storage_buffer(BINDINGS["CORNER_VERTEX_BINDING"])
+        ctx = self.ctx
+        prog = self._program("surface_depth.vert", "surface_depth.frag",
+                             ((self.drawn_buffer(opts), "POSITIONS_BINDING", "float"),
+                              (self.draw_vertex, "CORNER_VERTEX_BINDING", "int")))
         self._matrices(prog, camera)
         # moderngl applies a framebuffer's colour mask when it is bound, which also sets its viewport
         viewport, mask = ctx.viewport, fbo.color_mask
@@ -616,7 +632,7 @@ class Renderer:
             fbo.use()
             ctx.viewport = viewport
             self._depth_pass(True, "<=")
-            vao = self._plain_vao(prog) if self.sequential else self._depth_vao
+            vao = self._plain_vao(prog) if self.sequential else self._indexed_vao(prog)
             vao.render(moderngl.TRIANGLES, vertices=self.num_triangle_corners)
         finally:
             fbo.color_mask = mask
@@ -627,29 +643,29 @@ class Renderer:
         check_gl(ctx, "restoring the surface's depth")
 
     def _draw_cage(self, camera: Camera, xray: bool) -> None:
-        ctx, p, prog = self.ctx, self.pipeline, self._cage_program
-        p.level_positions[0].bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
-        self._cage[0].bind_to_storage_buffer(BINDINGS["CAGE_EDGES_BINDING"])
-        self._cage[1].bind_to_storage_buffer(BINDINGS["CAGE_SHARPNESS_BINDING"])
+        ctx, p = self.ctx, self.pipeline
+        prog = self._program("cage.vert", "cage.frag", ((p.level_positions[0], "POSITIONS_BINDING", "float"),
+                                                        (self._cage[0], "CAGE_EDGES_BINDING", "int"),
+                                                        (self._cage[1], "CAGE_SHARPNESS_BINDING", "float")))
         self._matrices(prog, camera)
         if "visible_behind" in prog:
             prog["visible_behind"] = CAGE_VISIBLE_BEHIND
         for test, func, strength in self._passes(xray):
             self._depth_pass(test, func)
             prog["strength"] = strength
-            self._cage_vao.render(moderngl.LINES, vertices=2 * self._cage[2])
+            self._plain_vao(prog).render(moderngl.LINES, vertices=2 * self._cage[2])
         check_gl(ctx, "drawing the cage")
 
     def _draw_highlights(self, fbo, camera: Camera, viewport, xray: bool) -> None:
-        ctx, p, prog = self.ctx, self.pipeline, self._highlight_program
+        ctx, p = self.ctx, self.pipeline
         size = tuple(viewport[2:]) if viewport is not None else fbo.size
-        p.level_positions[0].bind_to_storage_buffer(BINDINGS["POSITIONS_BINDING"])
-        self._matrices(prog, camera)
-        if "viewport_size" in prog:
-            prog["viewport_size"] = (float(size[0]), float(size[1]))
         for primitive, ids, vertices, rgba, px, slack in self._highlights:
-            ids.bind_to_storage_buffer(BINDINGS["CAGE_EDGES_BINDING"])
-            slack.bind_to_storage_buffer(BINDINGS["CAGE_SHARPNESS_BINDING"])
+            prog = self._program("highlight.vert", "highlight.frag",
+                                 ((p.level_positions[0], "POSITIONS_BINDING", "float"), (ids, "CAGE_EDGES_BINDING", "int"),
+                                  (slack, "CAGE_SHARPNESS_BINDING", "float")))
+            self._matrices(prog, camera)
+            if "viewport_size" in prog:
+                prog["viewport_size"] = (float(size[0]), float(size[1]))
             prog["primitive"] = {"points": 0, "segments": 1, "triangles": 2}[primitive]
             if "size" in prog:
                 prog["size"] = px
@@ -657,7 +673,7 @@ class Renderer:
             for test, func, strength in self._passes(xray):
                 self._depth_pass(test, func)
                 prog["strength"] = strength
-                self._highlight_vao.render(moderngl.TRIANGLES, vertices=vertices)
+                self._plain_vao(prog).render(moderngl.TRIANGLES, vertices=vertices)
         check_gl(ctx, "drawing the highlighted cage elements")
 
     def release(self) -> None:
@@ -671,5 +687,6 @@ class Renderer:
         self._owned.clear()
         self._surfaces.clear()
         self._plain.clear()
+        self._indexed.clear()
         if self._owns_pipeline and self.pipeline is not None:
             self.pipeline.release()

@@ -22,16 +22,15 @@ Buffer limits: a table whose entries do not fit in one storage block (GL_MAX_SHA
 runs of consecutive rows each with its own offsets (from 0), entries and row list (``_Part``); a
 pass runs the kernel once per part with the uniform ``row_base`` (the part's first row), so the
 kernels index a part's buffers by its local row and write the table's row.  ``buffer_limit(ctx)``
-is the bytes one buffer may hold: the driver's, or ``MAX_BUFFER_BYTES`` / the environment variable
-SEMISHARP_GPU_BUFFER_LIMIT where set (smaller, for tests: the split path on small models).
+(viewer.gpu.storage) is the bytes one buffer may hold: the driver's, or ``storage.MAX_BUFFER_BYTES``
+/ the environment variable SEMISHARP_GPU_BUFFER_LIMIT where set (smaller, for tests: the split path
+on small models).  Arrays are not split: one larger than a storage block is bound as texels
+(viewer.gpu.storage.bind_storage).
 
 ``uploaded_bytes()`` counts the bytes written into buffers by this module (for tests and timings).
 """
 
 from __future__ import annotations
-
-import ctypes
-import os
 
 import moderngl
 import numpy as np
@@ -39,35 +38,14 @@ import numpy as np
 from ..indexing import find_sorted
 from . import programs
 from .programs import BINDINGS
+from .storage import _BufferTextures, _BufferView, bind_storage, buffer_limit
 
 _INT32_MAX = np.iinfo(np.int32).max
 _uploaded = [0]
 
-#: bytes one table buffer may hold at most (None: the driver's limits; tests set a small one)
-MAX_BUFFER_BYTES: int | None = None
-
 #: rows of more entries than this are summed with compensation by the kernels (LONG_ROW in
 #: stencil.comp and limit_stencil.comp); a table with none is run with SHORT_ROWS (no test per entry)
 LONG_ROW = 32
-
-
-def buffer_limit(ctx: moderngl.Context, texel_bytes: int = 4) -> int:
-    """The most bytes one buffer that a kernel binds whole may hold: the driver's storage-block
-    size, and its buffer-texture size (texels of ``texel_bytes``), or a smaller override
-    (``MAX_BUFFER_BYTES``, SEMISHARP_GPU_BUFFER_LIMIT)."""
-    limits = []
-    block = int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 0) or 0)
-    if block > 0:
-        limits.append(block)
-    texels = int(ctx.info.get("GL_MAX_TEXTURE_BUFFER_SIZE", 0) or 0)
-    if texels > 0:
-        limits.append(texels * int(texel_bytes))
-    env = os.environ.get("SEMISHARP_GPU_BUFFER_LIMIT")
-    if env:
-        limits.append(int(env))
-    if MAX_BUFFER_BYTES is not None:
-        limits.append(int(MAX_BUFFER_BYTES))
-    return max(min(limits), 16) if limits else 1 << 62
 
 
 def part_bounds(offsets: np.ndarray, max_entries: int, max_rows: int) -> list[tuple[int, int]]:
@@ -162,71 +140,6 @@ def _same_array(a, b) -> bool:
     return a.glo == b.glo
 
 
-class _BufferTextures:
-    """Buffer textures (moderngl makes none): the few GL calls, from the GL library that dispatches
-    to the current context (libOpenGL, else libGL).  ``functions()`` is None where there is none."""
-
-    _loaded = None
-
-    @classmethod
-    def functions(cls):
-        if cls._loaded is None:
-            cls._loaded = False
-            for name in ("libOpenGL.so.0", "libGL.so.1"):
-                try:
-                    lib = ctypes.CDLL(name)
-                    fns = {f: getattr(lib, f) for f in ("glGenTextures", "glDeleteTextures", "glBindTexture",
-                                                        "glTexBuffer", "glBindImageTexture", "glGetIntegerv")}
-                except (OSError, AttributeError):
-                    continue
-                cls._loaded = fns
-                break
-        return cls._loaded or None
-
-
-_GL_TEXTURE_BUFFER, _GL_READ_ONLY, _GL_MAX_TEXTURE_BUFFER_SIZE = 0x8C2A, 0x88B8, 0x8C2B
-_GL_FORMATS = {"rgba32f": (0x8814, 16), "rg32i": (0x823B, 8), "r32i": (0x8235, 4)}
-
-
-class _BufferView:
-    """An image view (a buffer texture of ``fmt``) over a storage buffer, for kernels that read it
-    through an imageBuffer: llvmpipe loads image texels faster than storage-buffer elements.
-    ``name`` is None where buffer textures cannot be made (no GL library to call, a driver limit);
-    ``attach()`` again after the buffer is re-allocated."""
-
-    def __init__(self, buffer: moderngl.Buffer, fmt: str):
-        self.buffer, self.format = buffer, fmt
-        self.name = None
-        self._fns = _BufferTextures.functions()
-        self.attach()
-
-    def attach(self) -> None:
-        fns = self._fns
-        if fns is None:
-            return
-        gl_format, texel = _GL_FORMATS[self.format]
-        limit = ctypes.c_int(0)
-        fns["glGetIntegerv"](_GL_MAX_TEXTURE_BUFFER_SIZE, ctypes.byref(limit))
-        if self.buffer.size // texel > limit.value:
-            self.release()
-            return
-        if self.name is None:
-            name = ctypes.c_uint(0)
-            fns["glGenTextures"](1, ctypes.byref(name))
-            self.name = name.value
-        fns["glBindTexture"](_GL_TEXTURE_BUFFER, self.name)
-        fns["glTexBuffer"](_GL_TEXTURE_BUFFER, gl_format, self.buffer.glo)
-        fns["glBindTexture"](_GL_TEXTURE_BUFFER, 0)
-
-    def bind(self, unit: int) -> None:
-        self._fns["glBindImageTexture"](unit, self.name, 0, 0, 0, _GL_READ_ONLY, _GL_FORMATS[self.format][0])
-
-    def release(self) -> None:
-        if self.name is not None:
-            self._fns["glDeleteTextures"](1, ctypes.byref(ctypes.c_uint(self.name)))
-        self.name = None
-
-
 class GpuArray:
     """vec3 elements as vec4[n] (w unused) in a storage buffer, which kernels write, and an rgba32f
     buffer texture over it, through which kernels that gather from it read (an imageBuffer: llvmpipe
@@ -283,7 +196,7 @@ def bind_array(obj, vec4: bool, binding: str, unit: str, write: bool, defines: d
         obj, vec4 = obj.buffer, True
     if vec4:
         defines[f"{name}_VEC4"] = True
-    obj.bind_to_storage_buffer(BINDINGS[binding])
+    bind_storage(obj, binding, defines, "vec4" if vec4 else "float")
     return obj.size // (16 if vec4 else 12)
 
 
@@ -567,8 +480,8 @@ class _GpuCsr:
         if plain_sums and components == 3 and not spherical:
             defines["PLAIN_SUMS"] = True
         if components == 1:
-            src.bind_to_storage_buffer(BINDINGS["INPUT_BINDING"])
-            dst.bind_to_storage_buffer(BINDINGS["OUTPUT_BINDING"])
+            bind_storage(src, "INPUT_BINDING", defines, "float")
+            bind_storage(dst, "OUTPUT_BINDING", defines, "float")
             room = (src.size // 4, dst.size // 4)
         else:
             room = (bind_array(src, src_vec4, "INPUT_BINDING", "SRC_IMAGE_UNIT", False, defines, "SRC"),
@@ -604,7 +517,8 @@ class _GpuCsr:
     def _dispatch(self, shader: str, defines: dict, step: str, active=None, outputs=()) -> None:
         """Run ``shader`` over the table's rows (or, with ``active`` = (ActiveRows, output
         elements), the rows that write those elements: ACTIVE_ROWS), once per part (the uniform
-        ``row_base``: its first row), the part bound, ``outputs`` bound to the output bindings in order."""
+        ``row_base``: its first row), the part bound, ``outputs`` ((buffer, GLSL element type)
+        pairs) bound to the output bindings in order."""
         if self.num_rows == 0:
             return
         listed = None
@@ -621,9 +535,9 @@ class _GpuCsr:
         images = all(part.images for part in self.parts)
         if images:
             defines["TABLE_IMAGES"] = True
+        for (out, kind), name in zip(outputs, ("OUTPUT_BINDING", "OUTPUT2_BINDING", "OUTPUT3_BINDING")):
+            bind_storage(out, name, defines, kind)
         prog = programs.compute_program(self.ctx, shader, defines)
-        for out, name in zip(outputs, ("OUTPUT_BINDING", "OUTPUT2_BINDING", "OUTPUT3_BINDING")):
-            out.bind_to_storage_buffer(BINDINGS[name])
         many = len(self.parts) > 1
         for part in self.parts:
             if listed is None:
@@ -717,8 +631,8 @@ class GpuLimitTable(_GpuCsr):
             defines.update(LIMIT_NORMALS=True, LIMIT_NORMALS_VEC4=bool(out_vec4), NO_TANGENTS=True)
             if corners is not None:
                 defines["CORNER_SUMS"] = True
-                corners.bind_to_storage_buffer(BINDINGS["INPUT3_BINDING"])
-            out.bind_to_storage_buffer(BINDINGS["OUTPUT5_BINDING"])
+                bind_storage(corners, "INPUT3_BINDING", defines, "vec4" if tangents_vec4 else "float")
+            bind_storage(out, "OUTPUT5_BINDING", defines, "vec4" if out_vec4 else "float")
         own = dict(defines)
         if normals is not None:
             n_src, n_dst, n_vec4 = normals
@@ -727,10 +641,12 @@ class GpuLimitTable(_GpuCsr):
             if (bind_array(n_src, n_vec4, "INPUT2_BINDING", "SRC2_IMAGE_UNIT", False, own, "NORMALS") < self.num_inputs
                     or n_dst.size < 12 * self.num_rows):
                 raise ValueError(f"{step}: normal buffers too small")
-            n_dst.bind_to_storage_buffer(BINDINGS["OUTPUT4_BINDING"])
-        self._dispatch("limit_stencil.comp", own, step, active, outputs)
+            bind_storage(n_dst, "OUTPUT4_BINDING", own, "float")
+        kinds = ("float",) + ("vec4" if tangents_vec4 else "float",) * 2
+        self._dispatch("limit_stencil.comp", own, step, active, tuple(zip(outputs, kinds)))
         if self.patch is not None:
-            self.patch._dispatch("limit_stencil.comp", dict(defines), f"{step} (patch)", active, outputs)
+            self.patch._dispatch("limit_stencil.comp", dict(defines), f"{step} (patch)", active,
+                                 tuple(zip(outputs, kinds)))
 
     def apply_first_channel(self, src: moderngl.Buffer, dst: moderngl.Buffer, *, spherical: bool = False,
                             normalize_output: bool = False, src_vec4: bool = False, step: str = "first channel",
