@@ -185,7 +185,8 @@ class Renderer:
     and the surface is drawn without it (``sequential``).  A corner is drawn on its own (not shared with the other faces of
     its vertex) because its normals are turned to its face's side (shaders/draw_corner.glsl).  The surface program is one per picture mode and normal field (the two
     compiled in as SURFACE_MODE / SURFACE_FIELD), made on first use; a frame binds only the one it
-    draws.  The pipeline is its own unless one is passed in (then the caller releases it).
+    draws.  Every draw binds its arrays first and then takes the program that reads them as they
+    are bound (an array past one storage block as texels: viewer.gpu.storage).  The pipeline is its own unless one is passed in (then the caller releases it).
     ``release()`` (or leaving a ``with`` block) frees what it owns; a failed constructor frees
     what it made.
     """
@@ -205,10 +206,10 @@ class Renderer:
         self._highlights: list = []  # (primitive, ids buffer, count, rgba, size, slack buffer) over the cage
         self._wire = None            # (edges buffer, edge count) of the drawn faces, made on first use
         self._owns_pipeline = pipeline is None
-        self._surfaces: dict = {}    # (mode, normal field) -> (program, vertex array), see _surface
+        self._surfaces: dict = {}    # (mode, normal field, texel arrays) -> (program, vertex array), see _surface
         self._plain: dict = {}       # program -> its vertex array without the index (sequential triangles)
         self._indexed: dict = {}     # program -> its vertex array with the triangle index
-        self._coarser: dict = {}     # steps -> (index buffer, corners, {(mode, normals): vertex array}) or None
+        self._coarser: dict = {}     # steps -> (index buffer, corners, {program: vertex array}) or None
         self._coarse_levels = None   # coarser_quad_levels of the drawn faces, made on first use
         self.pipeline = pipeline
         try:
