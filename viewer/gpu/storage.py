@@ -1,8 +1,8 @@
 """How a kernel or a draw reaches an array: a storage buffer, or its texels past one storage block.
 
 A storage block holds at most GL_MAX_SHADER_STORAGE_BLOCK_SIZE bytes (128 MiB on llvmpipe and on
-several Mesa drivers: 8.4M vec4 elements, the level-L vertices of about a 2M-face model at level 2
-more).  Tables past it are split into parts of consecutive rows (viewer.gpu.tables); an array cannot
+several Mesa drivers: 8.4M vec4 elements, e.g. catmark_pawn's 9.6M level-7 vertices do not fit).
+Tables past it are split into parts of consecutive rows (viewer.gpu.tables); an array cannot
 be, since kernels gather from it at any index and write it at any row of a row list.  So an array
 larger than one block is read and written through an imageBuffer over the same buffer instead: a
 buffer texture holds GL_MAX_TEXTURE_BUFFER_SIZE texels (2^27 on llvmpipe: 44M vertices as float[3n],
@@ -14,9 +14,10 @@ TEXELS_<binding> for the program, whose loader then declares that array as an im
 ``programs.texel_unit`` (programs.preprocess; every shader reads and writes arrays through AT and
 PUT, common.glsl).  The program must be chosen after its arrays are bound, with the defines they set.
 
-``buffer_limit(ctx)`` is the bytes one buffer bound whole may hold: the driver's, or smaller where
-``MAX_BUFFER_BYTES`` or the environment variable SEMISHARP_GPU_BUFFER_LIMIT is set (for tests: the
-split tables and the texel path on small models).
+``block_limit(ctx)`` is the bytes an array may have to be bound as a storage buffer, and
+``buffer_limit(ctx)`` those of one table part (read as a storage buffer or as texels): the
+driver's, or smaller where ``MAX_BUFFER_BYTES`` or the environment variable
+SEMISHARP_GPU_BUFFER_LIMIT is set (for tests: the split tables and the texel path on small models).
 
 Buffer textures are made with a few GL calls (moderngl makes none), from the GL library that
 dispatches to the current context.  A buffer's texel views are kept on the buffer, re-attached when
