@@ -216,3 +216,23 @@ def test_arrays_past_a_buffer_texture_too_are_refused(ctx, monkeypatch, car):
     with pytest.raises(SemisharpError, match=r"^level 2 needs an array of \d+ texels; this OpenGL driver allows "
                                              r"1000 per buffer texture: choose a lower level$"):
         GpuPipeline(ctx, plan)
+
+
+def test_too_few_image_units_for_the_texel_path_are_refused(ctx, monkeypatch, car):
+    """A driver with fewer image units than the texel path binds (programs.texel_unit) is told so
+    in one line, before anything is uploaded (and, should a binding get there, at the binding)."""
+    from viewer.gpu.storage import bind_storage
+
+    plan = PlanBuilder(car).build(car, Options.create(level=2))
+    monkeypatch.setattr(storage, "MAX_BUFFER_BYTES", LIMIT)
+    monkeypatch.setattr(storage, "_integer", lambda key, default=0: 8 if key == storage._GL_MAX_IMAGE_UNITS
+                        else default)
+    with pytest.raises(SemisharpError, match=r"^level 2 needs an array of \d+ MiB, more than one storage block of "
+                                             r"this OpenGL driver, and its 8 image units are too few"):
+        GpuPipeline(ctx, plan)
+    buffer = ctx.buffer(reserve=2 * LIMIT)
+    try:
+        with pytest.raises(SemisharpError, match=r"image units are too few to read it as texels: choose a lower level$"):
+            bind_storage(buffer, "OUTPUT_BINDING", {}, "float")
+    finally:
+        buffer.release()

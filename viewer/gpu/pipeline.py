@@ -74,7 +74,7 @@ from ..subdiv.rows import patch_parts
 from . import derived, programs
 from .context import check_capabilities
 from .objects import GpuFaces, GpuObjects, Key
-from .storage import bind_storage, takes_texels, texel_limit
+from .storage import bind_storage, takes_texels, texel_limit, texel_units_missing
 from .tables import ActiveRows, GpuArray, GpuTable, bind_array, fill_buffer, read_floats
 
 #: Options.normal_weights -> start_vectors.comp's START_WEIGHTS
@@ -118,6 +118,11 @@ def check_storage_size(ctx: moderngl.Context, plan: Plan) -> None:
     for nbytes, texels in largest_arrays(plan):
         if not takes_texels(ctx, nbytes):
             continue
+        units = texel_units_missing(ctx)
+        if units:
+            raise SemisharpError(f"level {plan.level} needs an array of {nbytes / 2**20:.0f} MiB, more than one storage "
+                                 f"block of this OpenGL driver, and its {units} image units are too few to read it "
+                                 f"as texels: choose a lower level")
         if limit and texels > limit:
             raise SemisharpError(f"level {plan.level} needs an array of {texels} texels; this OpenGL driver allows "
                                  f"{limit} per buffer texture: choose a lower level")

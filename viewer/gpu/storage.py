@@ -40,7 +40,7 @@ from .programs import BINDINGS
 MAX_BUFFER_BYTES: int | None = None
 
 _GL_TEXTURE_BUFFER, _GL_MAX_TEXTURE_BUFFER_SIZE, _GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT = 0x8C2A, 0x8C2B, 0x90DF
-_GL_READ_ONLY, _GL_READ_WRITE = 0x88B8, 0x88BA
+_GL_READ_ONLY, _GL_READ_WRITE, _GL_MAX_IMAGE_UNITS = 0x88B8, 0x88BA, 0x8F38
 # image format -> (GL internal format, bytes per texel)
 _GL_FORMATS = {"rgba32f": (0x8814, 16), "rg32i": (0x823B, 8), "r32i": (0x8235, 4), "r32f": (0x822E, 4)}
 # an array's GLSL element type -> its texels' format (programs._TEXEL_TYPES declares the same)
@@ -82,14 +82,19 @@ def texel_limit(ctx: moderngl.Context) -> int:
     return _driver_limit(ctx, "GL_MAX_TEXTURE_BUFFER_SIZE")
 
 
-def storage_alignment(ctx: moderngl.Context) -> int:
-    """GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT: the bytes a storage range's offset is a multiple of."""
+def _integer(key: int, default: int = 0) -> int:
+    """glGetIntegerv(key) of the current context (``default`` where no GL library can be called)."""
     fns = _BufferTextures.functions()
     if fns is None:
-        return 256      # (the largest any driver asks)
+        return default
     value = ctypes.c_int(0)
-    fns["glGetIntegerv"](_GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT, ctypes.byref(value))
-    return max(int(value.value), 4)
+    fns["glGetIntegerv"](key, ctypes.byref(value))
+    return int(value.value)
+
+
+def storage_alignment(ctx: moderngl.Context) -> int:
+    """GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT: the bytes a storage range's offset is a multiple of."""
+    return max(_integer(_GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT, 256), 4)   # (256: the largest any driver asks)
 
 
 class _BufferTextures:
@@ -204,6 +209,15 @@ def takes_texels(ctx: moderngl.Context, nbytes: int) -> bool:
     return nbytes > block_limit(ctx) and _BufferTextures.functions() is not None
 
 
+def texel_units_missing(ctx: moderngl.Context) -> int:
+    """The image units this context's driver has (0: enough, or unknown) where it has fewer than the
+    texel path may bind (programs.texel_unit of every storage binding)."""
+    units = _integer(_GL_MAX_IMAGE_UNITS)
+    # (the difference view's own bindings, viewer.gpu.compare, lie below the compute kernels' highest)
+    need = programs.texel_unit(max(v for k, v in BINDINGS.items() if k.endswith("_BINDING"))) + 1
+    return units if 0 < units < need else 0
+
+
 def bind_storage(buffer: moderngl.Buffer, binding: str, defines: dict, kind: str, bindings=BINDINGS) -> bool:
     """Bind ``buffer``, an array of GLSL ``kind`` (float, int, vec4, ivec2), at the storage role
     ``binding`` (a key of ``bindings``): as a storage buffer where it fits in one block, else as
@@ -218,7 +232,12 @@ def bind_storage(buffer: moderngl.Buffer, binding: str, defines: dict, kind: str
         texels = buffer.size // _GL_FORMATS[fmt][1]
         raise SemisharpError(f"an array of {texels} {kind} elements is more than this OpenGL driver holds in one "
                              f"buffer texture ({texel_limit(buffer.ctx)} texels): choose a lower level")
-    _BufferTextures.functions()["glBindImageTexture"](programs.texel_unit(bindings[binding]), name, 0, 0, 0,
-                                                      _GL_READ_WRITE, _GL_FORMATS[fmt][0])
+    unit = programs.texel_unit(bindings[binding])
+    units = _integer(_GL_MAX_IMAGE_UNITS)
+    if unit >= units:
+        raise SemisharpError(f"an array of {buffer.size / 2**20:.0f} MiB is more than one storage block of this "
+                             f"OpenGL driver holds, and its {units} image units are too few to read it as texels: "
+                             f"choose a lower level")
+    _BufferTextures.functions()["glBindImageTexture"](unit, name, 0, 0, 0, _GL_READ_WRITE, _GL_FORMATS[fmt][0])
     defines[f"TEXELS_{binding}"] = True
     return True
