@@ -61,20 +61,18 @@ def _driver_limit(ctx: moderngl.Context, key: str) -> int:
     return int(ctx.info.get(key, 0) or 0)
 
 
-def buffer_limit(ctx: moderngl.Context, texel_bytes: int = 4) -> int:
-    """The most bytes one table buffer may hold (a table's parts are read as storage buffers or
-    as texels of ``texel_bytes``): the driver's storage-block size and buffer-texture size, or a
-    smaller override (``MAX_BUFFER_BYTES``, SEMISHARP_GPU_BUFFER_LIMIT)."""
-    limits = [x for x in (_driver_limit(ctx, "GL_MAX_SHADER_STORAGE_BLOCK_SIZE"),
-                          _driver_limit(ctx, "GL_MAX_TEXTURE_BUFFER_SIZE") * int(texel_bytes)) if x > 0]
-    limits += _override()
-    return max(min(limits), 16) if limits else 1 << 62
-
-
 def block_limit(ctx: moderngl.Context) -> int:
-    """The most bytes an array may have to be bound as a storage buffer (past it: its texels)."""
+    """The most bytes an array may have to be bound as a storage buffer (past it: its texels): the
+    driver's storage-block size, or a smaller override (``MAX_BUFFER_BYTES``, SEMISHARP_GPU_BUFFER_LIMIT)."""
     limits = [x for x in (_driver_limit(ctx, "GL_MAX_SHADER_STORAGE_BLOCK_SIZE"),) if x > 0] + _override()
     return max(min(limits), 16) if limits else 1 << 62
+
+
+def buffer_limit(ctx: moderngl.Context, texel_bytes: int = 4) -> int:
+    """The most bytes one table part's buffer may hold (read as a storage buffer or as texels of
+    ``texel_bytes``): ``block_limit``, and the driver's buffer-texture size."""
+    texels = texel_limit(ctx)
+    return min(block_limit(ctx), max(texels * int(texel_bytes), 16)) if texels > 0 else block_limit(ctx)
 
 
 def texel_limit(ctx: moderngl.Context) -> int:
