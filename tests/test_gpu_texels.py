@@ -225,8 +225,9 @@ def test_too_few_image_units_for_the_texel_path_are_refused(ctx, monkeypatch, ca
 
     plan = PlanBuilder(car).build(car, Options.create(level=2))
     monkeypatch.setattr(storage, "MAX_BUFFER_BYTES", LIMIT)
+    integer = storage._integer
     monkeypatch.setattr(storage, "_integer", lambda key, default=0: 8 if key == storage._GL_MAX_IMAGE_UNITS
-                        else default)
+                        else integer(key, default))
     with pytest.raises(SemisharpError, match=r"^level 2 needs an array of \d+ MiB, more than one storage block of "
                                              r"this OpenGL driver, and its 8 image units are too few"):
         GpuPipeline(ctx, plan)

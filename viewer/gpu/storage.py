@@ -117,6 +117,25 @@ class _BufferTextures:
         return cls._loaded or None
 
 
+def _attach(fns, name, buffer: moderngl.Buffer, fmt: str):
+    """Point the buffer texture ``name`` (made where None) at ``buffer``'s current storage as texels
+    of ``fmt``; returns its name, or None where the buffer has more texels than a buffer texture
+    holds (the texture, if any, deleted)."""
+    gl_format, texel = _GL_FORMATS[fmt]
+    if buffer.size // texel > _integer(_GL_MAX_TEXTURE_BUFFER_SIZE):
+        if name is not None:
+            fns["glDeleteTextures"](1, ctypes.byref(ctypes.c_uint(name)))
+        return None
+    if name is None:
+        handle = ctypes.c_uint(0)
+        fns["glGenTextures"](1, ctypes.byref(handle))
+        name = handle.value
+    fns["glBindTexture"](_GL_TEXTURE_BUFFER, name)
+    fns["glTexBuffer"](_GL_TEXTURE_BUFFER, gl_format, buffer.glo)
+    fns["glBindTexture"](_GL_TEXTURE_BUFFER, 0)
+    return name
+
+
 class _BufferView:
     """An image view (a buffer texture of ``fmt``) over a storage buffer, for kernels that read it
     through an imageBuffer: llvmpipe loads image texels faster than storage-buffer elements.
@@ -130,22 +149,8 @@ class _BufferView:
         self.attach()
 
     def attach(self) -> None:
-        fns = self._fns
-        if fns is None:
-            return
-        gl_format, texel = _GL_FORMATS[self.format]
-        limit = ctypes.c_int(0)
-        fns["glGetIntegerv"](_GL_MAX_TEXTURE_BUFFER_SIZE, ctypes.byref(limit))
-        if self.buffer.size // texel > limit.value:
-            self.release()
-            return
-        if self.name is None:
-            name = ctypes.c_uint(0)
-            fns["glGenTextures"](1, ctypes.byref(name))
-            self.name = name.value
-        fns["glBindTexture"](_GL_TEXTURE_BUFFER, self.name)
-        fns["glTexBuffer"](_GL_TEXTURE_BUFFER, gl_format, self.buffer.glo)
-        fns["glBindTexture"](_GL_TEXTURE_BUFFER, 0)
+        if self._fns is not None:     # (None after: too many texels, the texture deleted)
+            self.name = _attach(self._fns, self.name, self.buffer, self.format)
 
     def bind(self, unit: int) -> None:
         self._fns["glBindImageTexture"](unit, self.name, 0, 0, 0, _GL_READ_ONLY, _GL_FORMATS[self.format][0])
@@ -171,19 +176,11 @@ class _TexelViews:
         name = self.names.get(fmt)
         if name is not None and self.sizes[fmt] == buffer.size:
             return name
-        fns, (gl_format, texel) = self.fns, _GL_FORMATS[fmt]
-        limit = ctypes.c_int(0)
-        fns["glGetIntegerv"](_GL_MAX_TEXTURE_BUFFER_SIZE, ctypes.byref(limit))
-        if buffer.size // texel > limit.value:
-            return None
+        name = _attach(self.fns, name, buffer, fmt)
         if name is None:
-            handle = ctypes.c_uint(0)
-            fns["glGenTextures"](1, ctypes.byref(handle))
-            name = self.names[fmt] = handle.value
-        fns["glBindTexture"](_GL_TEXTURE_BUFFER, name)
-        fns["glTexBuffer"](_GL_TEXTURE_BUFFER, gl_format, buffer.glo)
-        fns["glBindTexture"](_GL_TEXTURE_BUFFER, 0)
-        self.sizes[fmt] = buffer.size
+            self.names.pop(fmt, None)
+            return None
+        self.names[fmt], self.sizes[fmt] = name, buffer.size
         return name
 
     def delete(self) -> None:
